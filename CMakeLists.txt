@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.20)
+project(gisfluid VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(GISFLUID_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(GISFLUID_NATIVE "Tune for this CPU (-march=native); off for a portable build" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(GDAL REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 CONFIG QUIET)
+
+# Warnings live in an interface target (as pbrt-v4's pbrt_warnings), not in global flags.
+add_library(gisfluid_warnings INTERFACE)
+target_compile_options(gisfluid_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+
+add_library(gisfluid_tuning INTERFACE)
+if(GISFLUID_NATIVE)
+  target_compile_options(gisfluid_tuning INTERFACE $<$<CONFIG:Release>:-march=native>)
+endif()
+
+# ---- core: physics, grid, surface. Eigen + OpenMP + std only (no OSG, no GDAL). ----
+file(GLOB GISFLUID_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/*.cpp)
+add_library(gisfluid_core STATIC ${GISFLUID_CORE_SOURCES})
+target_include_directories(gisfluid_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
+target_link_libraries(gisfluid_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
+                      PRIVATE gisfluid_warnings gisfluid_tuning)
+
+# ---- io: GDAL rasters, scene JSON, stats JSON, exporters. ----
+file(GLOB GISFLUID_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/io/*.cpp)
+add_library(gisfluid_io STATIC ${GISFLUID_IO_SOURCES})
+target_include_directories(gisfluid_io PUBLIC ${CMAKE_SOURCE_DIR}/include)
+if(TARGET GDAL::GDAL)
+  set(GISFLUID_GDAL_TARGET GDAL::GDAL)
+else()
+  set(GISFLUID_GDAL_TARGET ${GDAL_LIBRARY})
+  target_include_directories(gisfluid_io PRIVATE ${GDAL_INCLUDE_DIR})
+endif()
+target_link_libraries(gisfluid_io PUBLIC gisfluid_core nlohmann_json::nlohmann_json
+                      PRIVATE ${GISFLUID_GDAL_TARGET} gisfluid_warnings gisfluid_tuning)
+
+# ---- the command-line application ----
+add_executable(gisfluid src/app/main.cpp src/app/Progress.cpp)
+target_include_directories(gisfluid PRIVATE ${CMAKE_SOURCE_DIR}/src/app)
+target_link_libraries(gisfluid PRIVATE gisfluid_io gisfluid_core gisfluid_warnings)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(gisfluid PRIVATE CLI11::CLI11)
+endif()
+
+if(GISFLUID_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,91 @@
+#pragma once
+/// @file Heightfield.h
+/// A regular DEM grid in local metres and its height/normal by the paper's triangle split
+/// (Wang et al. 2012, §4 step 1, eq. 4.1).
+///
+/// World frame as in the paper: x east (along DEM columns), y up, z along DEM rows (south for a
+/// north-up raster). Node (col, row) lies at (col * dx, h[row][col], row * dz).
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gisfluid {
+
+/// The linear map between local metres and the DEM's own CRS (map units):
+///   mapX = originX + x * unitsPerMetreX,   mapY = originY + z * unitsPerMetreY.
+/// For a north-up projected raster unitsPerMetreY is negative (rows go south). For a geographic
+/// raster the io layer converts degrees to local metres around the DEM's centre, so the factors
+/// are degrees per metre there (an equirectangular approximation, exact enough at DEM scale).
+struct MapFrame {
+    double originX = 0.0;           ///< map X of node (0, 0), DEM CRS units
+    double originY = 0.0;           ///< map Y of node (0, 0), DEM CRS units
+    double unitsPerMetreX = 1.0;    ///< map units per local metre along +x
+    double unitsPerMetreY = -1.0;   ///< map units per local metre along +z
+    bool geographic = false;        ///< the DEM's CRS is in degrees
+    std::string crsWkt;             ///< the DEM's CRS as WKT ("" when it has none)
+
+    double mapX(double x) const { return originX + x * unitsPerMetreX; }
+    double mapY(double z) const { return originY + z * unitsPerMetreY; }
+    double localX(double mx) const { return (mx - originX) / unitsPerMetreX; }
+    double localZ(double my) const { return (my - originY) / unitsPerMetreY; }
+};
+
+/// Elevation grid with spacing, origin and a nodata mask.
+///
+/// Nodata rule (documented in docs/architecture.md): a triangle that touches a nodata node is a
+/// *hole*: there is no ground there, and a particle over it drains out of the simulation and is
+/// counted in `removed_nodata`. `sample()` returns false over such a triangle.
+class Heightfield {
+public:
+    Heightfield() = default;
+    /// @param heights row-major, heights[row * cols + col], metres
+    /// @param valid   same layout, 1 where the node holds an elevation, 0 for nodata; empty = all valid
+    Heightfield(int cols, int rows, float dx, float dz, std::vector<float> heights,
+                std::vector<std::uint8_t> valid = {});
+
+    int cols() const { return m_cols; }
+    int rows() const { return m_rows; }
+    float dx() const { return m_dx; }
+    float dz() const { return m_dz; }
+    float extentX() const { return float(m_cols - 1) * m_dx; }
+    float extentZ() const { return float(m_rows - 1) * m_dz; }
+    float minHeight() const { return m_minHeight; }  ///< over valid nodes
+    float maxHeight() const { return m_maxHeight; }  ///< over valid nodes
+    std::size_t validNodes() const { return m_validCount; }
+
+    float node(int col, int row) const { return m_h[std::size_t(row) * m_cols + col]; }
+    bool nodeValid(int col, int row) const { return m_valid[std::size_t(row) * m_cols + col] != 0; }
+    const std::vector<float>& heights() const { return m_h; }
+    const std::vector<std::uint8_t>& validMask() const { return m_valid; }
+
+    /// True when (x, z) lies inside the grid's extent (whether or not there is data there).
+    bool inside(float x, float z) const {
+        return x >= 0.f && z >= 0.f && x <= extentX() && z <= extentZ();
+    }
+
+    /// Height of the terrain surface under (x, z) by eq. (4.1): the cell (m, n) with
+    /// m = floor(x / dx), n = floor(z / dz) is split along its diagonal from Ver1 = node (m, n) to
+    /// node (m+1, n+1); with the cell fractions u = (x - m dx)/dx, w = (z - n dz)/dz, triangle 1
+    /// (w >= u: nodes (m,n), (m,n+1), (m+1,n+1)) or triangle 2 (w < u: nodes (m,n), (m+1,n),
+    /// (m+1,n+1)) is interpolated linearly. The paper tests (z_i - z)/(x_i - x) >= 1; we compare
+    /// cell fractions so that non-square cells split on their true diagonal.
+    /// @param normal if given, the triangle's unit normal (pointing up, n.y > 0)
+    /// @return false outside the extent or over a triangle touching nodata (a hole)
+    bool sample(float x, float z, float& height, Eigen::Vector3f* normal = nullptr) const;
+
+    /// The map frame (DEM CRS <-> local metres) this grid came with.
+    MapFrame frame;
+    /// Where the grid came from (file name or "synthetic ..."), for messages.
+    std::string sourceName;
+
+private:
+    int m_cols = 0, m_rows = 0;
+    float m_dx = 1.f, m_dz = 1.f;
+    float m_minHeight = 0.f, m_maxHeight = 0.f;
+    std::size_t m_validCount = 0;
+    std::vector<float> m_h;
+    std::vector<std::uint8_t> m_valid;
+};
+
+}  // namespace gisfluid

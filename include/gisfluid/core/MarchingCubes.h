@@ -1,0 +1,59 @@
+#pragma once
+/// @file MarchingCubes.h
+/// Free-surface extraction from particles (Wang et al. 2012 §5; Lorensen & Cline 1987).
+/// The density field of eq. (2.1), rho(x) = sum_j m W_poly6(x - x_j, h), is sampled only on the
+/// grid vertices within h of some particle (sparse blocks, never the whole bounding box); cells
+/// are triangulated with the 256-case tables, edge crossings by linear interpolation, vertex
+/// normals from central differences of the sampled density, and every edge vertex is shared by
+/// the triangles around it (an indexed mesh, no duplicates).
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace gisfluid {
+
+/// An indexed triangle mesh: positions and normals as xyz triples, three indices a triangle,
+/// counter-clockwise seen from outside the fluid (normals point out of the fluid).
+struct SurfaceMesh {
+    std::vector<float> positions;
+    std::vector<float> normals;
+    std::vector<std::uint32_t> indices;
+    std::size_t vertexCount() const { return positions.size() / 3; }
+    std::size_t triangleCount() const { return indices.size() / 3; }
+    void clear() { positions.clear(); normals.clear(); indices.clear(); }
+};
+
+struct MarchingCubesSettings {
+    float cellSize = 0.5f;       ///< grid cell edge (m); about one particle radius
+    float supportRadius = 2.0f;  ///< h of the poly6 kernel used for the field (m)
+    float particleMass = 1.0f;   ///< m_j (kg)
+    float isoDensity = 500.0f;   ///< iso-surface density (kg/m^3), paper eq. (5.1) made configurable
+};
+
+/// Reusable extractor: buffers are kept between calls (splashsurf's `_inplace` habit), so a
+/// per-frame rebuild does not reallocate once the fluid's size is steady.
+class MarchingCubes {
+public:
+    struct Stats {
+        std::size_t verticesSampled = 0;  ///< grid vertices whose density was evaluated
+        std::size_t cellsVisited = 0;     ///< cells classified against the 256-case table
+        std::size_t triangles = 0;
+    };
+
+    explicit MarchingCubes(const MarchingCubesSettings& settings);
+    const MarchingCubesSettings& settings() const { return m_settings; }
+
+    /// Extracts the iso-surface of n particles at (x[i], y[i], z[i]) into `out` (cleared first).
+    void extract(const float* x, const float* y, const float* z, std::size_t n, SurfaceMesh& out);
+
+    const Stats& lastStats() const { return m_stats; }
+
+private:
+    MarchingCubesSettings m_settings;
+    Stats m_stats;
+    struct Impl;
+    std::shared_ptr<Impl> m_impl;
+};
+
+}  // namespace gisfluid

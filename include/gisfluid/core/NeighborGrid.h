@@ -1,0 +1,200 @@
+#pragma once
+/// @file NeighborGrid.h
+/// Grid-based neighbour search (Wang et al. 2012, §3): cells of edge h, the cell of a particle by
+/// eq. (3.1), the cell index by eq. (3.2) Gindex = y_i * W * D + z_i * W + x_i (x fastest, then
+/// z, then y), and the 27-cell stencil {x_i ± 1, y_i ± 1, z_i ± 1}.
+///
+/// Two implementations behind one compile-time interface (both have build(), forEachNeighbor()):
+///  - LinkedCellGrid: the paper's method, a particle list per cell (a head per cell and a "next"
+///    link per particle, the paper's Particle* pointer). Kept as the reference the benchmarks
+///    compare against.
+///  - CountingSortGrid: the fast path. Particles are counting-sorted by cell index, so a cell is
+///    a contiguous range and, because x is the fastest index, the three cells x_i-1..x_i+1 of a
+///    stencil row are one contiguous range: 9 ranges instead of 27 lists. The simulation
+///    periodically permutes all particle arrays into this order (Particles::permute) so that
+///    neighbours are also neighbours in memory.
+/// The grid covers the fluid's bounding box, not the DEM. When that box holds far more cells than
+/// there are particles (a flood spread thinly over a valley), cell indices are hashed into a
+/// table of about 2N buckets instead (Teschner et al. 2003), so memory stays O(N).
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace gisfluid {
+
+/// The cell lattice over a set of points: eq. (3.1) cell coordinates relative to the bounding
+/// box's minimum corner (so negative coordinates need no special case), eq. (3.2) index, or its
+/// hash when the box is too sparse for a dense index.
+struct GridGeometry {
+    float cellSize = 1.f, invCell = 1.f;
+    float minX = 0.f, minY = 0.f, minZ = 0.f;
+    std::int64_t dimX = 1, dimY = 1, dimZ = 1;  ///< GridWidth (x), GridDepth (y), GridHeight (z)
+    bool hashed = false;
+    std::uint32_t tableSize = 1;                 ///< dense cell count, or hash buckets (power of 2)
+
+    /// Fits the lattice to the bounding box of n points; n may be 0.
+    void fit(const float* x, const float* y, const float* z, std::size_t n, float h);
+
+    /// eq. (3.1): cell coordinate along one axis, clamped into the lattice.
+    static int coord(float p, float pmin, float inv, std::int64_t dim) {
+        const int c = int((p - pmin) * inv);
+        return c < 0 ? 0 : (c >= dim ? int(dim - 1) : c);
+    }
+    void cellOf(float px, float py, float pz, int& ix, int& iy, int& iz) const {
+        ix = coord(px, minX, invCell, dimX);
+        iy = coord(py, minY, invCell, dimY);
+        iz = coord(pz, minZ, invCell, dimZ);
+    }
+    /// eq. (3.2) Gindex, or its hash into tableSize buckets. Requires 0 <= i < dim on each axis.
+    std::uint32_t key(std::int64_t ix, std::int64_t iy, std::int64_t iz) const {
+        if (!hashed) return std::uint32_t((iy * dimZ + iz) * dimX + ix);
+        const std::uint64_t hsh = std::uint64_t(ix) * 73856093ull ^ std::uint64_t(iy) * 19349663ull ^
+                                  std::uint64_t(iz) * 83492791ull;
+        return std::uint32_t(hsh & (tableSize - 1));
+    }
+    /// The distinct keys of the 27-cell stencil around (ix, iy, iz); returns how many.
+    int stencilKeys(int ix, int iy, int iz, std::uint32_t keys[27]) const;
+};
+
+/// The paper's per-cell particle lists (reference implementation).
+class LinkedCellGrid {
+public:
+    /// Inserts n particles into the cells of edge h (Step 1 and 2 of §3). The arrays must stay
+    /// valid and unchanged until the next build().
+    void build(const float* x, const float* y, const float* z, std::size_t n, float h);
+
+    /// Calls f(j, dx, dy, dz, r2) for every particle j with r2 = |x_i - x_j|^2 < h^2, j == i
+    /// included (dx = x_i - x_j). Step 3 of §3: visit the 27 cells around particle i.
+    template <class F>
+    void forEachNeighbor(std::uint32_t i, F&& f) const {
+        const float xi = m_x[i], yi = m_y[i], zi = m_z[i];
+        int ix, iy, iz;
+        m_geo.cellOf(xi, yi, zi, ix, iy, iz);
+        std::uint32_t keys[27];
+        const int nk = m_geo.stencilKeys(ix, iy, iz, keys);
+        for (int k = 0; k < nk; ++k) {
+            for (std::int32_t j = m_head[keys[k]]; j >= 0; j = m_next[j]) {
+                const float dx = xi - m_x[j], dy = yi - m_y[j], dz = zi - m_z[j];
+                const float r2 = dx * dx + dy * dy + dz * dz;
+                if (r2 < m_h2) f(std::uint32_t(j), dx, dy, dz, r2);
+            }
+        }
+    }
+
+    const GridGeometry& geometry() const { return m_geo; }
+    float supportRadius() const { return m_h; }
+    std::size_t size() const { return m_n; }
+    std::size_t memoryBytes() const {
+        return m_head.capacity() * sizeof(std::int32_t) + m_next.capacity() * sizeof(std::int32_t);
+    }
+
+private:
+    GridGeometry m_geo;
+    const float *m_x = nullptr, *m_y = nullptr, *m_z = nullptr;
+    std::size_t m_n = 0;
+    float m_h = 1.f, m_h2 = 1.f;
+    std::vector<std::int32_t> m_head;  ///< first particle of each cell, -1 if empty
+    std::vector<std::int32_t> m_next;  ///< next particle in the same cell, -1 at the end
+};
+
+/// Counting sort by cell (the fast path).
+class CountingSortGrid {
+public:
+    /// Sorts n particles by cell. The arrays must stay valid until the next build() or
+    /// markReordered().
+    void build(const float* x, const float* y, const float* z, std::size_t n, float h);
+
+    /// Particle indices in cell order: sortedOrder()[k] is the k-th particle of the sort.
+    const std::vector<std::uint32_t>& sortedOrder() const { return m_sorted; }
+    /// Call after the particle arrays were permuted by sortedOrder() (Particles::permute):
+    /// the grid then indexes particles directly, with the new array pointers.
+    void markReordered(const float* x, const float* y, const float* z);
+    /// True when the particle arrays are in cell order (no indirection).
+    bool reordered() const { return m_identity; }
+
+    template <class F>
+    void forEachNeighbor(std::uint32_t i, F&& f) const {
+        const float xi = m_x[i], yi = m_y[i], zi = m_z[i];
+        int ix, iy, iz;
+        m_geo.cellOf(xi, yi, zi, ix, iy, iz);
+        if (!m_geo.hashed) {
+            // x is the fastest index of eq. (3.2): cells x_i-1 .. x_i+1 of each (y, z) row of the
+            // stencil are consecutive, so their particles form one range in the sorted order.
+            const int x0 = ix > 0 ? ix - 1 : 0;
+            const int x1 = ix + 1 < m_geo.dimX ? ix + 1 : int(m_geo.dimX - 1);
+            const int y0 = iy > 0 ? iy - 1 : 0, y1 = iy + 1 < m_geo.dimY ? iy + 1 : int(m_geo.dimY - 1);
+            const int z0 = iz > 0 ? iz - 1 : 0, z1 = iz + 1 < m_geo.dimZ ? iz + 1 : int(m_geo.dimZ - 1);
+            for (int cy = y0; cy <= y1; ++cy)
+                for (int cz = z0; cz <= z1; ++cz) {
+                    const std::uint32_t kb = m_geo.key(x0, cy, cz), ke = m_geo.key(x1, cy, cz);
+                    visitRange(m_cellStart[kb], m_cellStart[ke + 1], xi, yi, zi, f);
+                }
+        } else {
+            std::uint32_t keys[27];
+            const int nk = m_geo.stencilKeys(ix, iy, iz, keys);
+            for (int k = 0; k < nk; ++k)
+                visitRange(m_cellStart[keys[k]], m_cellStart[keys[k] + 1], xi, yi, zi, f);
+        }
+    }
+
+    const GridGeometry& geometry() const { return m_geo; }
+    float supportRadius() const { return m_h; }
+    std::size_t size() const { return m_n; }
+    std::size_t memoryBytes() const {
+        return (m_cellStart.capacity() + m_sorted.capacity() + m_keys.capacity()) *
+               sizeof(std::uint32_t);
+    }
+
+private:
+    template <class F>
+    void visitRange(std::uint32_t b, std::uint32_t e, float xi, float yi, float zi, F& f) const {
+        if (m_identity) {
+            for (std::uint32_t j = b; j < e; ++j) {
+                const float dx = xi - m_x[j], dy = yi - m_y[j], dz = zi - m_z[j];
+                const float r2 = dx * dx + dy * dy + dz * dz;
+                if (r2 < m_h2) f(j, dx, dy, dz, r2);
+            }
+        } else {
+            for (std::uint32_t k = b; k < e; ++k) {
+                const std::uint32_t j = m_sorted[k];
+                const float dx = xi - m_x[j], dy = yi - m_y[j], dz = zi - m_z[j];
+                const float r2 = dx * dx + dy * dy + dz * dz;
+                if (r2 < m_h2) f(j, dx, dy, dz, r2);
+            }
+        }
+    }
+
+    GridGeometry m_geo;
+    const float *m_x = nullptr, *m_y = nullptr, *m_z = nullptr;
+    std::size_t m_n = 0;
+    float m_h = 1.f, m_h2 = 1.f;
+    bool m_identity = false;
+    std::vector<std::uint32_t> m_cellStart;  ///< tableSize + 1 offsets into the sorted order
+    std::vector<std::uint32_t> m_sorted;     ///< particle index of each sorted slot
+    std::vector<std::uint32_t> m_keys;       ///< cell key of each particle (scratch)
+};
+
+/// O(n^2) reference for tests only.
+class BruteForceNeighbors {
+public:
+    void build(const float* x, const float* y, const float* z, std::size_t n, float h) {
+        m_x = x; m_y = y; m_z = z; m_n = n; m_h2 = h * h;
+    }
+    template <class F>
+    void forEachNeighbor(std::uint32_t i, F&& f) const {
+        for (std::uint32_t j = 0; j < m_n; ++j) {
+            const float dx = m_x[i] - m_x[j], dy = m_y[i] - m_y[j], dz = m_z[i] - m_z[j];
+            const float r2 = dx * dx + dy * dy + dz * dz;
+            if (r2 < m_h2) f(j, dx, dy, dz, r2);
+        }
+    }
+
+private:
+    const float *m_x = nullptr, *m_y = nullptr, *m_z = nullptr;
+    std::size_t m_n = 0;
+    float m_h2 = 1.f;
+};
+
+}  // namespace gisfluid

@@ -1,0 +1,104 @@
+#pragma once
+/// @file Scene.h
+/// The scene as plain data: what the terrain is, what the fluid is, where it comes from, how time
+/// advances and what is drawn. Parsed from JSON by gisfluid_io (SceneJson.h), documented key by
+/// key in docs/scene-format.md. Units: metres, seconds, kilograms; source positions in the DEM's
+/// own CRS, blocks and box walls in local metres (x east, y up, z along rows from DEM node (0,0)).
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace gisfluid {
+
+/// A synthetic terrain for validation and tests (no DEM file).
+struct SyntheticTerrain {
+    std::string type = "flat";  ///< "flat" | "slope" | "bowl"
+    double sizeX = 100.0;       ///< extent along x (m)
+    double sizeZ = 100.0;       ///< extent along z (m)
+    double spacing = 1.0;       ///< node spacing (m)
+    double elevation = 0.0;     ///< height of node (0,0) / of the flat plane (m)
+    double slopeDeg = 0.0;      ///< "slope": the plane falls along +x at this angle
+    double depth = 10.0;        ///< "bowl": paraboloid depth at the centre (m)
+};
+
+struct TerrainSpec {
+    std::string dem;            ///< path of a GDAL raster ("" = none)
+    bool synthetic = false;     ///< use `syntheticSpec` instead of a DEM
+    SyntheticTerrain syntheticSpec;
+    int band = 0;               ///< 1-based raster band; 0 = the only one
+    double cellSizeIfNoGeoref = 0.0;
+    double verticalScale = 1.0; ///< display exaggeration only; physics uses true heights
+    double kStiff = -1.0;       ///< rebound stiffness (1/s^2, per unit mass); <0: from the sound speed
+    double kDamp = -1.0;        ///< rebound damping (1/s, per unit mass); <0: critical-ish default
+    std::string contact = "penalty";  ///< "paper" (eq. 4.2 as printed) | "penalty"
+};
+
+struct FluidSpec {
+    std::string method = "wcsph";     ///< "paper" | "wcsph"
+    double particleRadius = -1.0;     ///< r (m); rest spacing 2r; <0: DEM cell / 20
+    double restDensity = 1000.0;      ///< rho_0 (kg/m^3)
+    double stiffness = -1.0;          ///< EOS constant; <0: from soundSpeed (paper: k = c^2 [m^2/s^2];
+                                      ///< wcsph: Tait B = rho_0 c^2 / 7 [Pa])
+    double soundSpeed = 30.0;         ///< numerical sound speed c (m/s), used when stiffness < 0
+    double viscosity = 0.05;          ///< kinematic viscosity nu (m^2/s)
+    double gravity = 9.81;            ///< m/s^2, pointing -y
+};
+
+struct NeighborSpec {
+    std::string method = "grid";      ///< "grid" (counting sort) | "paper" (per-cell lists)
+    int reorderEvery = 16;            ///< permute particle arrays into cell order every N steps (0 = never)
+};
+
+struct SourceSpec {
+    double x = 0.0, y = 0.0;          ///< DEM CRS (or local metres for a synthetic terrain)
+    double discharge = -1.0;          ///< m^3/s; <0: emission.defaultDischarge
+    double start = 0.0;               ///< s
+    double end = std::numeric_limits<double>::infinity();  ///< s
+};
+
+struct EmissionSpec {
+    double defaultDischarge = -1.0;   ///< m^3/s for sources without one; <0: 50 particle volumes/s
+    double speed = 2.0;               ///< exit speed at the nozzle (m/s), sets its area A = Q / speed
+};
+
+struct BlockSpec {                    ///< an initial box of fluid at rest spacing (local metres)
+    double min[3] = {0, 0, 0};
+    double max[3] = {1, 1, 1};
+    double velocity[3] = {0, 0, 0};
+};
+
+struct BoxSpec {                      ///< axis-aligned walls (a tank), local metres
+    bool enabled = false;
+    double min[3] = {0, 0, 0};
+    double max[3] = {1, 1, 1};
+};
+
+struct TimeSpec {
+    double maxDt = -1.0;              ///< upper bound of the step (s); <0: the frame time
+    double cfl = 0.4;                 ///< Courant number
+    double frameDt = 1.0 / 30.0;      ///< simulated seconds per frame
+    int frames = 300;                 ///< how long a headless run lasts (frames)
+    double seconds = -1.0;            ///< or simulated seconds (overrides frames when > 0)
+};
+
+struct RenderSpec {
+    std::string surface = "mesh";     ///< "mesh" | "particles" | "none"
+    double iso = 0.5;                 ///< iso-surface density as a fraction of rho_0 (eq. 5.1)
+    double cellSize = -1.0;           ///< marching cubes cell (m); <0: the particle radius
+};
+
+struct Scene {
+    std::string description;
+    std::string path;                 ///< the scene file ("" when built from a DEM alone)
+    TerrainSpec terrain;
+    FluidSpec fluid;
+    NeighborSpec neighbors;
+    EmissionSpec emission;
+    std::vector<SourceSpec> sources;
+    std::vector<BlockSpec> blocks;
+    BoxSpec box;
+    TimeSpec time;
+    RenderSpec render;
+};
+
+}  // namespace gisfluid

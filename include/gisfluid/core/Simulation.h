@@ -1,0 +1,139 @@
+#pragma once
+/// @file Simulation.h
+/// Owns the particles, the neighbour grid, the solver, the terrain contact and the sources, and
+/// advances them: advance(frameDt) takes as many adaptive sub-steps as the frame needs. One step:
+///   neighbours (grid build, periodic reorder) → density (2.1) → pressure (EOS) → forces (2.2)
+///   → terrain rebound (4.2) → time step → integrate → guard → remove → emit.
+/// Only what a scene uses runs: no terrain pass without terrain, no wall pass without a box; the
+/// grid covers the fluid's bounding box. Surface extraction is not here (MarchingCubes), so a run
+/// that shows no surface never builds one.
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gisfluid/core/Emitter.h"
+#include "gisfluid/core/Heightfield.h"
+#include "gisfluid/core/Particles.h"
+#include "gisfluid/core/Scene.h"
+#include "gisfluid/core/Solver.h"
+#include "gisfluid/core/TerrainContact.h"
+
+namespace gisfluid {
+
+/// Everything the simulation needs, with every default resolved (see resolveConfig()).
+struct SimulationConfig {
+    SolverParams solver;
+    ContactParams contact;
+    WallBox box;
+    float particleRadius = 0.5f;  ///< r (m): rest spacing 2r, kernel support h = 4r
+    float cfl = 0.4f;
+    double maxDt = 1.0 / 30.0;    ///< upper bound of a step (s), never forced
+    double dtFloor = 1.0e-6;      ///< the step is never shorter (a stiffer setting is clamped, with a note)
+    NeighborSearch::Kind neighbors = NeighborSearch::Kind::CountingSort;
+    int reorderEvery = 16;
+    float emissionSpeed = 2.f;    ///< requested nozzle exit speed (m/s)
+    double defaultDischarge = 1.0;  ///< m^3/s for sources without one
+    float soundSpeed = 30.f;      ///< c of the EOS (m/s)
+};
+
+/// Resolves a scene's defaults against its terrain (null for a box-only scene): the particle
+/// radius from the DEM's cell (r = cell / 20), the EOS stiffness from the sound speed, the contact
+/// stiffness so that its natural frequency equals the fluid's (K = (c / 2r)^2, K_damp = c / 2r).
+SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain);
+
+/// Why a step had the length it had.
+enum class StepLimit { MaxDt, Frame, Cfl, Force, Viscosity, Contact, Floor, Count };
+const char* stepLimitName(StepLimit limit);
+
+struct SimulationCounters {
+    std::uint64_t steps = 0;
+    std::uint64_t emitted = 0;            ///< particles released by sources and blocks
+    std::uint64_t removedOutside = 0;     ///< left the DEM's extent (or fell past the domain)
+    std::uint64_t removedNodata = 0;      ///< drained through a nodata hole
+    std::uint64_t guardCorrections = 0;   ///< times the guard put a particle back on the surface
+    std::uint64_t belowTerrain = 0;       ///< particles under the surface after a step, summed: 0
+    std::uint64_t nanParticles = 0;       ///< particles with a non-finite state, removed: 0
+    std::uint64_t accelerationClamps = 0; ///< accelerations cut to keep the floor step stable
+    double simTime = 0.0;                 ///< s
+    double maxDensityRatio = 0.0;         ///< max rho_i / rho_0 seen
+    double maxSpeed = 0.0;                ///< max |v| seen (m/s)
+    double emittedVolume = 0.0;           ///< m^3 (particles x (2r)^3)
+    double scheduledVolume = 0.0;         ///< ∫ Q dt over the sources (m^3)
+    double dtMin = std::numeric_limits<double>::infinity();
+    double dtMax = 0.0;
+    std::uint64_t stepLimits[int(StepLimit::Count)] = {};
+};
+
+class Simulation {
+public:
+    /// @param terrain may be null (a box-only validation scene)
+    Simulation(const SimulationConfig& config, std::shared_ptr<const Heightfield> terrain);
+
+    /// Adds a source at a DEM-CRS position (local metres for a synthetic terrain). Throws
+    /// InputError naming the position when it lies outside the DEM, over nodata, or (with an
+    /// elevation) inside the terrain. @return its index
+    std::size_t addSource(const SourceSpec& spec, float elevation = std::numeric_limits<float>::quiet_NaN());
+    /// The same in local metres.
+    std::size_t addSourceLocal(float x, float z, double discharge, double start = 0.0,
+                               double end = std::numeric_limits<double>::infinity(),
+                               float elevation = std::numeric_limits<float>::quiet_NaN());
+    /// Removes the source nearest to local (x, z); false when there is none.
+    bool removeNearestSource(float x, float z);
+    const std::vector<Emitter>& sources() const { return m_sources; }
+
+    /// Fills a box (local metres) with particles at rest spacing, skipping points inside the
+    /// terrain. Throws InputError when none is left. @return particles added
+    std::size_t addBlock(const BlockSpec& block, const std::string& name = "blocks[]");
+
+    /// Advances by frameDt simulated seconds in adaptive sub-steps.
+    void advance(double frameDt);
+    /// One step no longer than dtLimit (and time.max_dt). @return the step taken (s)
+    double step(double dtLimit);
+    /// Removes all particles and restarts time and counters; sources stay.
+    void reset();
+
+    const Particles& particles() const { return m_particles; }
+    const SimulationCounters& counters() const { return m_counters; }
+    StageTimes& stageMs() { return m_ms; }
+    const StageTimes& stageMs() const { return m_ms; }
+    const SimulationConfig& config() const { return m_config; }
+    const Heightfield* terrain() const { return m_terrain.get(); }
+    std::shared_ptr<const Heightfield> terrainPtr() const { return m_terrain; }
+    const Solver& solver() const { return *m_solver; }
+    const NeighborSearch& neighborSearch() const { return m_neighbors; }
+    double time() const { return m_counters.simTime; }
+    float particleRadius() const { return m_config.particleRadius; }
+    float supportRadius() const { return m_config.solver.supportRadius; }
+    float particleMass() const { return m_config.solver.particleMass; }
+    float restDensity() const { return m_config.solver.restDensity; }
+    float particleVolume() const;
+
+    /// Notes said once each (a stiff setting that shortened the step, a clamp); taken by the app.
+    std::vector<std::string> takeNotes();
+
+private:
+    void emit(double t0, double t1);
+    void emitLayerStack(Emitter& e, int layers);
+    void removeLost();
+    void noteOnce(int key, const std::string& text);
+
+    SimulationConfig m_config;
+    std::shared_ptr<const Heightfield> m_terrain;
+    std::unique_ptr<Solver> m_solver;
+    TerrainContact m_contact;
+    NeighborSearch m_neighbors;
+    Particles m_particles;
+    std::vector<Emitter> m_sources;
+    SimulationCounters m_counters;
+    StageTimes m_ms;
+    std::uint32_t m_nextId = 0;
+    std::vector<std::uint8_t> m_removeMask;
+    std::vector<float> m_columnY;
+    std::vector<std::string> m_notes;
+    std::uint32_t m_notedKeys = 0;
+    float m_killY = -1.0e30f;
+};
+
+}  // namespace gisfluid

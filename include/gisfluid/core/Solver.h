@@ -1,0 +1,104 @@
+#pragma once
+/// @file Solver.h
+/// One interface for the SPH pressure/viscosity methods. A solver computes, for the current
+/// particle positions and velocities, the densities (eq. 2.1), the pressures from its equation of
+/// state, and the accelerations from pressure, viscosity and gravity (eq. 2.2). Terrain contact,
+/// time step and integration belong to Simulation.
+///
+/// Methods:
+///  - "paper": Müller et al. 2003 as the paper uses it: poly6 density, p = k (rho - rho_0),
+///    spiky pressure gradient with the symmetric (p_i + p_j) / 2 rho_j form, viscosity Laplacian.
+///  - "wcsph": Becker & Teschner 2007, "Weakly compressible SPH for free surface flows": cubic
+///    spline kernel, Tait EOS p = B ((rho / rho_0)^7 - 1), symmetric momentum-conserving pressure
+///    force -m (p_i / rho_i^2 + p_j / rho_j^2) grad W, and the laminar viscosity of Morris et al.
+///    1997 (as SPlisHSPlasH's "Standard" viscosity).
+/// Both clamp negative pressure to 0 (no tension at the free surface, where the particle
+/// deficiency would otherwise pull particles into clumps).
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gisfluid/core/NeighborGrid.h"
+#include "gisfluid/core/Particles.h"
+
+namespace gisfluid {
+
+/// Runtime choice between the two grids with one call site: `dispatch` hands the concrete grid to
+/// a generic lambda, so every pass is compiled against each grid and inlined (no virtual call
+/// per neighbour).
+class NeighborSearch {
+public:
+    enum class Kind { CountingSort, PaperLists };
+    explicit NeighborSearch(Kind kind = Kind::CountingSort) : m_kind(kind) {}
+    Kind kind() const { return m_kind; }
+    const char* name() const { return m_kind == Kind::CountingSort ? "grid" : "paper"; }
+
+    void build(const Particles& p, float h) {
+        if (m_kind == Kind::CountingSort)
+            m_grid.build(p.x.data(), p.y.data(), p.z.data(), p.size(), h);
+        else
+            m_lists.build(p.x.data(), p.y.data(), p.z.data(), p.size(), h);
+    }
+    template <class Fn>
+    void dispatch(Fn&& fn) const {
+        if (m_kind == Kind::CountingSort)
+            fn(m_grid);
+        else
+            fn(m_lists);
+    }
+    /// Only the counting-sort grid has a cell order to permute particles into.
+    bool canReorder() const { return m_kind == Kind::CountingSort; }
+    const std::vector<std::uint32_t>& sortedOrder() const { return m_grid.sortedOrder(); }
+    void markReordered(const Particles& p) { m_grid.markReordered(p.x.data(), p.y.data(), p.z.data()); }
+    const GridGeometry& geometry() const {
+        return m_kind == Kind::CountingSort ? m_grid.geometry() : m_lists.geometry();
+    }
+    std::size_t memoryBytes() const {
+        return m_kind == Kind::CountingSort ? m_grid.memoryBytes() : m_lists.memoryBytes();
+    }
+
+private:
+    Kind m_kind;
+    CountingSortGrid m_grid;
+    LinkedCellGrid m_lists;
+};
+
+struct SolverParams {
+    std::string method = "wcsph";
+    float supportRadius = 2.f;   ///< h: kernel support (m), 4 particle radii: ~33 neighbours
+    float particleMass = 1.f;    ///< m (kg)
+    float restDensity = 1000.f;  ///< rho_0 (kg/m^3)
+    float stiffness = 1000.f;    ///< paper: k (m^2/s^2); wcsph: Tait B (Pa)
+    float viscosity = 0.f;       ///< kinematic nu (m^2/s)
+    float gravity = 9.81f;       ///< m/s^2 along -y
+};
+
+/// Milliseconds spent per stage, summed over a run.
+struct StageTimes {
+    double neighbors = 0, density = 0, pressure = 0, forces = 0, terrain = 0, integrate = 0,
+           emit = 0, surface = 0, render = 0;
+};
+
+class Solver {
+public:
+    virtual ~Solver() = default;
+    virtual const char* name() const = 0;
+    /// Densities, pressures and the accelerations (pressure + viscosity + gravity) into p.ax..az.
+    virtual void computeAccelerations(Particles& p, const NeighborSearch& ns, StageTimes& ms) = 0;
+    /// The numerical speed of sound of the EOS (m/s), for the CFL condition.
+    virtual float soundSpeed() const = 0;
+    const SolverParams& params() const { return m_params; }
+
+protected:
+    explicit Solver(const SolverParams& params) : m_params(params) {}
+    SolverParams m_params;
+};
+
+/// Throws InputError for an unknown method, naming `fluid.method` and the value.
+std::unique_ptr<Solver> makeSolver(const SolverParams& params);
+
+/// The methods makeSolver() knows.
+const std::vector<std::string>& solverMethods();
+
+}  // namespace gisfluid

@@ -1,0 +1,129 @@
+#include "gisfluid/core/TerrainContact.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace gisfluid {
+namespace {
+
+using Index = std::ptrdiff_t;
+
+/// A small lift above the surface that survives float rounding at the terrain's elevation.
+float liftAbove(float ground, float radius) {
+    const float ulp = std::abs(ground) * std::numeric_limits<float>::epsilon();
+    return std::max(1e-3f * radius, 8.f * ulp);
+}
+
+}  // namespace
+
+float TerrainContact::stableDt() const {
+    float dt = std::numeric_limits<float>::infinity();
+    if (m_params.kStiff > 0.f) dt = std::min(dt, 1.f / std::sqrt(m_params.kStiff));
+    if (m_params.kDamp > 0.f) dt = std::min(dt, 1.f / m_params.kDamp);
+    return dt;
+}
+
+void TerrainContact::applyRebound(const Heightfield* terrain, const WallBox& box,
+                                  Particles& p) const {
+    const Index n = Index(p.size());
+    const float R = m_params.radius, ks = m_params.kStiff, kd = m_params.kDamp;
+    const bool paper = m_params.model == ContactParams::Model::Paper;
+    // eq. (4.2) for one contact with distance d along unit normal (nx, ny, nz)
+    auto rebound = [&](Index i, float d, float nx, float ny, float nz) {
+        if (!(d < R)) return;
+        const float spring = paper ? ks * (2.f * R - d) : ks * (R - d);
+        const float un = p.vx[i] * nx + p.vy[i] * ny + p.vz[i] * nz;
+        const float f = std::max(0.f, spring - kd * un);
+        p.ax[i] += f * nx;
+        p.ay[i] += f * ny;
+        p.az[i] += f * nz;
+    };
+#pragma omp parallel for schedule(static)
+    for (Index i = 0; i < n; ++i) {
+        if (terrain) {
+            float ground;
+            Eigen::Vector3f nrm;
+            // Step 1: T_i straight below X_i, on the triangle of eq. (4.1); Step 2: d = |X_i - T_i|
+            // (signed: below the surface d < 0 and the spring pushes harder).
+            if (terrain->sample(p.x[i], p.z[i], ground, &nrm))
+                rebound(i, p.y[i] - ground, nrm.x(), nrm.y(), nrm.z());
+        }
+        if (box.enabled) {
+            rebound(i, p.x[i] - box.min[0], 1.f, 0.f, 0.f);
+            rebound(i, box.max[0] - p.x[i], -1.f, 0.f, 0.f);
+            rebound(i, p.y[i] - box.min[1], 0.f, 1.f, 0.f);
+            rebound(i, box.max[1] - p.y[i], 0.f, -1.f, 0.f);
+            rebound(i, p.z[i] - box.min[2], 0.f, 0.f, 1.f);
+            rebound(i, box.max[2] - p.z[i], 0.f, 0.f, -1.f);
+        }
+    }
+}
+
+std::size_t TerrainContact::guard(const Heightfield* terrain, const WallBox& box,
+                                  Particles& p) const {
+    const Index n = Index(p.size());
+    const float R = m_params.radius, e = m_params.restitution;
+    std::size_t corrected = 0;
+    // reflect and damp the velocity's component into the surface (normal pointing out of it)
+    auto reflect = [&](Index i, float nx, float ny, float nz) {
+        const float un = p.vx[i] * nx + p.vy[i] * ny + p.vz[i] * nz;
+        if (un < 0.f) {
+            const float s = (1.f + e) * un;
+            p.vx[i] -= s * nx;
+            p.vy[i] -= s * ny;
+            p.vz[i] -= s * nz;
+        }
+    };
+#pragma omp parallel for schedule(static) reduction(+ : corrected)
+    for (Index i = 0; i < n; ++i) {
+        bool fixed = false;
+        if (box.enabled) {
+            float* pos[3] = {&p.x[i], &p.y[i], &p.z[i]};
+            for (int a = 0; a < 3; ++a) {
+                float nrm[3] = {0.f, 0.f, 0.f};
+                if (*pos[a] < box.min[a]) {
+                    *pos[a] = box.min[a] + liftAbove(box.min[a], R);
+                    nrm[a] = 1.f;
+                } else if (*pos[a] > box.max[a]) {
+                    *pos[a] = box.max[a] - liftAbove(box.max[a], R);
+                    nrm[a] = -1.f;
+                } else {
+                    continue;
+                }
+                reflect(i, nrm[0], nrm[1], nrm[2]);
+                fixed = true;
+            }
+        }
+        if (terrain) {
+            float ground;
+            Eigen::Vector3f nrm;
+            if (terrain->sample(p.x[i], p.z[i], ground, &nrm) && p.y[i] < ground) {
+                p.y[i] = ground + liftAbove(ground, R);
+                reflect(i, nrm.x(), nrm.y(), nrm.z());
+                fixed = true;
+            }
+        }
+        corrected += fixed ? 1 : 0;
+    }
+    return corrected;
+}
+
+std::size_t TerrainContact::countBelow(const Heightfield* terrain, const WallBox& box,
+                                       const Particles& p) const {
+    const Index n = Index(p.size());
+    std::size_t below = 0;
+#pragma omp parallel for schedule(static) reduction(+ : below)
+    for (Index i = 0; i < n; ++i) {
+        bool under = false;
+        if (box.enabled)
+            under = p.x[i] < box.min[0] || p.x[i] > box.max[0] || p.y[i] < box.min[1] ||
+                    p.y[i] > box.max[1] || p.z[i] < box.min[2] || p.z[i] > box.max[2];
+        float ground;
+        if (terrain && terrain->sample(p.x[i], p.z[i], ground) && p.y[i] < ground) under = true;
+        below += under ? 1 : 0;
+    }
+    return below;
+}
+
+}  // namespace gisfluid

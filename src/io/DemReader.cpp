@@ -1,0 +1,335 @@
+/// @file DemReader.cpp
+/// GDAL raster -> Heightfield in local metres (see DemReader.h).
+///
+/// Conventions:
+///  - Heightfield nodes are PIXEL CENTRES: node (col, row) is the centre of pixel (col, row), so
+///    the map coordinates of node (0, 0) are (gt[0] + 0.5 gt[1], gt[3] + 0.5 gt[5]).
+///  - Rows always map to +z and columns to +x; a flipped raster (gt[1] < 0 or gt[5] > 0) keeps
+///    its signs in MapFrame::unitsPerMetreX/Y.
+///  - Horizontal units: projected map units x linear-unit factor (feet become metres);
+///    geographic degrees become metres around the DEM's centre latitude (equirectangular);
+///    a DEM without CRS runs in its map units taken as metres (one warning line).
+///  - Heights: the band values (with the band's scale/offset applied) in the CRS vertical unit
+///    are taken as metres as they are; no vertical unit conversion is done.
+///  - Memory: the raster is read in strips of rows, each strip's GDAL block cache flushed
+///    behind it, straight into the final float buffer; a grid over options.maxCells is read
+///    downsampled by GDAL's average resampling, so cols*rows floats are never allocated.
+#include "gisfluid/io/DemReader.h"
+
+#include <gdal.h>
+#include <gdal_priv.h>
+#include <cpl_error.h>
+#include <cpl_vsi.h>
+#include <ogr_spatialref.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "gisfluid/core/Error.h"
+
+namespace gisfluid::io {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+void registerGdalOnce() {
+    static std::once_flag once;
+    std::call_once(once, [] { GDALAllRegister(); });
+}
+
+/// Silences GDAL's own error printing for the lifetime of the guard (per thread); the last
+/// error message stays available through CPLGetLastErrorMsg() and goes into our messages.
+class QuietGdalErrors {
+public:
+    QuietGdalErrors() {
+        CPLPushErrorHandler(CPLQuietErrorHandler);
+        CPLErrorReset();
+    }
+    ~QuietGdalErrors() { CPLPopErrorHandler(); }
+    QuietGdalErrors(const QuietGdalErrors&) = delete;
+    QuietGdalErrors& operator=(const QuietGdalErrors&) = delete;
+};
+
+struct DatasetCloser {
+    void operator()(GDALDataset* ds) const {
+        if (ds) GDALClose(GDALDataset::ToHandle(ds));
+    }
+};
+using DatasetPtr = std::unique_ptr<GDALDataset, DatasetCloser>;
+
+std::string quoted(const std::string& path) { return "'" + path + "'"; }
+
+/// GDAL's last error message, or @p fallback when GDAL said nothing.
+std::string gdalMessage(const char* fallback) {
+    const char* msg = CPLGetLastErrorMsg();
+    std::string s = (msg && *msg) ? std::string(msg) : std::string(fallback);
+    while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
+    return s;
+}
+
+std::string fmt(double v) {
+    std::ostringstream os;
+    os.precision(6);
+    os << v;
+    return os.str();
+}
+
+bool pathExists(const std::string& path) {
+    VSIStatBufL st;
+    return VSIStatExL(path.c_str(), &st, VSI_STAT_EXISTS_FLAG) == 0;
+}
+
+/// Metres per degree of latitude / longitude at latitude phi (degrees): the standard series
+/// for the WGS84 ellipsoid.
+double metresPerDegreeLat(double phiDeg) {
+    const double p = phiDeg * kPi / 180.0;
+    return 111132.92 - 559.82 * std::cos(2 * p) + 1.175 * std::cos(4 * p) -
+           0.0023 * std::cos(6 * p);
+}
+double metresPerDegreeLon(double phiDeg) {
+    const double p = phiDeg * kPi / 180.0;
+    return 111412.84 * std::cos(p) - 93.5 * std::cos(3 * p) + 0.118 * std::cos(5 * p);
+}
+
+struct Axes {
+    double metresPerUnitX = 1.0;  ///< local metres per CRS unit along map X
+    double metresPerUnitY = 1.0;  ///< local metres per CRS unit along map Y
+    bool geographic = false;
+};
+
+}  // namespace
+
+Heightfield readDem(const std::string& path, const DemReadOptions& options) {
+    registerGdalOnce();
+    QuietGdalErrors quiet;
+    const std::string q = quoted(path);
+
+    // ---- open ----
+    DatasetPtr ds(GDALDataset::FromHandle(
+        GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
+    if (!ds) {
+        if (!pathExists(path)) throw InputError("cannot open DEM " + q + ": no such file");
+        throw InputError("cannot read DEM " + q + ": " +
+                         gdalMessage("not a raster in any format GDAL knows"));
+    }
+
+    // ---- band ----
+    const int nBands = ds->GetRasterCount();
+    if (nBands < 1) {
+        std::string msg = "cannot read DEM " + q + ": it holds no raster band";
+        if (char** sub = ds->GetMetadata("SUBDATASETS"); sub && CSLCount(sub) > 0) {
+            const char* first = CSLFetchNameValue(sub, "SUBDATASET_1_NAME");
+            msg += " (it is a container of subdatasets; open one of them";
+            if (first) msg += std::string(", e.g. '") + first + "'";
+            msg += ")";
+        }
+        throw InputError(msg);
+    }
+    int bandIndex = options.band;
+    if (bandIndex == 0) {
+        if (nBands > 1)
+            throw InputError("DEM " + q + " has " + std::to_string(nBands) +
+                             " bands; choose one with terrain.band (1.." +
+                             std::to_string(nBands) + ")");
+        bandIndex = 1;
+    }
+    if (bandIndex < 1 || bandIndex > nBands)
+        throw InputError("DEM " + q + ": band " + std::to_string(bandIndex) +
+                         " is out of range; the DEM has " + std::to_string(nBands) +
+                         (nBands == 1 ? " band" : " bands"));
+    GDALRasterBand* band = ds->GetRasterBand(bandIndex);
+    if (!band) throw InputError("cannot read DEM " + q + ": " + gdalMessage("no such band"));
+
+    const int cols = ds->GetRasterXSize();
+    const int rows = ds->GetRasterYSize();
+    if (cols < 2 || rows < 2)
+        throw InputError("DEM " + q + " is " + std::to_string(cols) + " x " +
+                         std::to_string(rows) + " cells; a DEM needs at least 2 x 2");
+
+    // ---- CRS ----
+    const OGRSpatialReference* srs = ds->GetSpatialRef();
+    if (srs && srs->IsEmpty()) srs = nullptr;
+    std::string crsWkt;
+    if (srs) {
+        char* wkt = nullptr;
+        if (srs->exportToWkt(&wkt) == OGRERR_NONE && wkt) crsWkt = wkt;
+        CPLFree(wkt);
+    }
+
+    // ---- geotransform ----
+    double gt[6] = {0, 1, 0, 0, 0, 1};
+    bool georef = ds->GetGeoTransform(gt) == CE_None;
+    // Some drivers report the default identity transform for an unreferenced image.
+    if (georef && !srs && gt[0] == 0 && gt[1] == 1 && gt[2] == 0 && gt[3] == 0 && gt[4] == 0 &&
+        gt[5] == 1)
+        georef = false;
+    bool warnedNoCrs = false;
+    if (!georef) {
+        if (!(options.cellSizeIfNoGeoref > 0)) {
+            std::string msg = "DEM " + q +
+                              " has no georeference (geotransform); georeference it (e.g. "
+                              "gdal_translate -a_ullr ... -a_srs ...) or give a cell size to "
+                              "read it as an unreferenced grid";
+            if (ds->GetGCPCount() > 0)
+                msg += " (it has ground control points only: warp it with gdalwarp first)";
+            throw InputError(msg);
+        }
+        const double cs = options.cellSizeIfNoGeoref;
+        // Origin 0,0 at node (0,0); rows run towards -Y as in an image.
+        gt[0] = -0.5 * cs;
+        gt[1] = cs;
+        gt[2] = 0;
+        gt[3] = 0.5 * cs;
+        gt[4] = 0;
+        gt[5] = -cs;
+        std::cerr << "warning: DEM " << q << " has no georeference; using a cell size of "
+                  << fmt(cs) << (srs ? " CRS units" : " m") << "\n";
+        warnedNoCrs = true;
+    }
+    if (gt[2] != 0.0 || gt[4] != 0.0)
+        throw InputError("DEM " + q +
+                         " has a rotated geotransform; warp it north-up first (gdalwarp)");
+    if (!(gt[1] != 0.0) || !(gt[5] != 0.0) || !std::isfinite(gt[1]) || !std::isfinite(gt[5]) ||
+        !std::isfinite(gt[0]) || !std::isfinite(gt[3]))
+        throw InputError("DEM " + q + " has an invalid geotransform (pixel size " + fmt(gt[1]) +
+                         " x " + fmt(gt[5]) + ")");
+
+    Axes axes;
+    if (srs && srs->IsGeographic()) {
+        double radPerUnit = srs->GetAngularUnits(nullptr);
+        if (!(radPerUnit > 0)) radPerUnit = kPi / 180.0;
+        const double degPerUnit = radPerUnit * 180.0 / kPi;
+        // The geotransform is in GDAL's traditional GIS order: X = longitude, Y = latitude.
+        const double latCentre = (gt[3] + 0.5 * rows * gt[5]) * degPerUnit;
+        if (!(std::fabs(latCentre) <= 90.0))
+            throw InputError("DEM " + q + " is geographic but its centre latitude is " +
+                             fmt(latCentre) + " degrees");
+        axes.geographic = true;
+        axes.metresPerUnitX = metresPerDegreeLon(latCentre) * degPerUnit;
+        axes.metresPerUnitY = metresPerDegreeLat(latCentre) * degPerUnit;
+        if (!(axes.metresPerUnitX > 0))
+            throw InputError("DEM " + q + " is geographic and lies at a pole (latitude " +
+                             fmt(latCentre) + "); reproject it to a projected CRS first");
+    } else if (srs) {
+        // Projected (or local/engineering): linear units, e.g. 0.3048 for international feet.
+        double f = srs->GetLinearUnits(nullptr);
+        if (!(f > 0) || !std::isfinite(f)) f = 1.0;
+        axes.metresPerUnitX = axes.metresPerUnitY = f;
+    } else if (!warnedNoCrs) {
+        std::cerr << "warning: DEM " << q << " has no CRS; its units are taken as metres\n";
+    }
+
+    // ---- output grid (downsampled when over the cell budget) ----
+    const std::size_t budget = std::max<std::size_t>(options.maxCells, 4);
+    const std::size_t fullCells = std::size_t(cols) * std::size_t(rows);
+    int outCols = cols, outRows = rows;
+    if (fullCells > budget) {
+        auto dimFor = [](int n, int f) { return std::max(std::min(n, 2), (n + f - 1) / f); };
+        int f = std::max(2, int(std::floor(std::sqrt(double(fullCells) / double(budget)))));
+        while (std::size_t(dimFor(cols, f)) * std::size_t(dimFor(rows, f)) > budget &&
+               (dimFor(cols, f) > 2 || dimFor(rows, f) > 2))
+            ++f;
+        outCols = dimFor(cols, f);
+        outRows = dimFor(rows, f);
+    }
+    const double ratioX = double(cols) / double(outCols);  // source pixels per output node
+    const double ratioY = double(rows) / double(outRows);
+    const double px = gt[1] * ratioX;  // output pixel size, CRS units (signed)
+    const double py = gt[5] * ratioY;
+    const float dx = float(std::fabs(px) * axes.metresPerUnitX);
+    const float dz = float(std::fabs(py) * axes.metresPerUnitY);
+    if (outCols != cols || outRows != rows) {
+        std::cerr << "note: DEM " << q << " is " << cols << " x " << rows << " cells at "
+                  << fmt(std::fabs(gt[1]) * axes.metresPerUnitX) << " x "
+                  << fmt(std::fabs(gt[5]) * axes.metresPerUnitY) << " m; reading it at "
+                  << outCols << " x " << outRows << " cells at " << fmt(dx) << " x " << fmt(dz)
+                  << " m to stay within " << budget << " cells\n";
+    }
+
+    // ---- read, in strips of rows, into the final buffer ----
+    const std::size_t outCells = std::size_t(outCols) * std::size_t(outRows);
+    std::vector<float> heights(outCells);
+    const bool resample = (outCols != cols || outRows != rows);
+    int blockX = 0, blockY = 0;
+    band->GetBlockSize(&blockX, &blockY);
+    blockY = std::max(1, blockY);
+    const int srcBytes = std::max(1, GDALGetDataTypeSizeBytes(band->GetRasterDataType()));
+    // Source rows per strip: at least two block rows, about 64 MB of source data, block-aligned.
+    const double rowBytes = double(cols) * srcBytes;
+    int srcStripRows = int(std::min<double>(rows, std::max(2.0 * blockY, (64.0 * 1024 * 1024) / rowBytes)));
+    srcStripRows = std::max(1, (srcStripRows + blockY - 1) / blockY * blockY);
+    const int outStripRows = std::max(1, int(std::floor(srcStripRows / ratioY)));
+
+    for (int r0 = 0; r0 < outRows; r0 += outStripRows) {
+        const int r1 = std::min(outRows, r0 + outStripRows);
+        GDALRasterIOExtraArg extra;
+        INIT_RASTERIO_EXTRA_ARG(extra);
+        int yOff = r0, ySize = r1 - r0;
+        if (resample) {
+            extra.eResampleAlg = GRIORA_Average;
+            extra.bFloatingPointWindowValidity = TRUE;
+            extra.dfXOff = 0.0;
+            extra.dfXSize = double(cols);
+            extra.dfYOff = double(r0) * ratioY;
+            extra.dfYSize = std::min(double(rows), double(r1) * ratioY) - extra.dfYOff;
+            yOff = std::max(0, int(std::floor(extra.dfYOff)));
+            const int yEnd = std::min(rows, int(std::ceil(extra.dfYOff + extra.dfYSize - 1e-9)));
+            ySize = std::max(1, yEnd - yOff);
+        }
+        CPLErrorReset();
+        const CPLErr err = band->RasterIO(
+            GF_Read, 0, yOff, cols, ySize, heights.data() + std::size_t(r0) * outCols, outCols,
+            r1 - r0, GDT_Float32, sizeof(float), GSpacing(sizeof(float)) * outCols, &extra);
+        if (err != CE_None || CPLGetLastErrorType() == CE_Failure ||
+            CPLGetLastErrorType() == CE_Fatal)
+            throw InputError("cannot read DEM " + q + " (rows " + std::to_string(yOff) + ".." +
+                             std::to_string(yOff + ySize - 1) + "): " +
+                             gdalMessage("read error; the file may be truncated or corrupt"));
+        band->FlushCache(false);  // drop this strip's blocks: the cache never holds the raster
+    }
+
+    // ---- nodata, scale/offset ----
+    int hasNoData = 0;
+    const double noData = band->GetNoDataValue(&hasNoData);
+    const float noDataF = float(noData);
+    const bool noDataIsNan = hasNoData && std::isnan(noData);
+    int hasScale = 0, hasOffset = 0;
+    const double scale = band->GetScale(&hasScale);
+    const double offset = band->GetOffset(&hasOffset);
+    const bool scaled = (hasScale && scale != 1.0) || (hasOffset && offset != 0.0);
+    std::vector<std::uint8_t> valid(outCells, 1);
+    std::size_t validCount = 0;
+    for (std::size_t i = 0; i < outCells; ++i) {
+        float& h = heights[i];
+        if (std::isnan(h) || (hasNoData && !noDataIsNan && h == noDataF) || !std::isfinite(h)) {
+            valid[i] = 0;
+            continue;
+        }
+        if (scaled) h = float(double(h) * (hasScale ? scale : 1.0) + (hasOffset ? offset : 0.0));
+        ++validCount;
+    }
+    if (validCount == 0)
+        throw InputError("DEM " + q + " holds no elevation: every cell is nodata");
+
+    Heightfield hf(outCols, outRows, dx, dz, std::move(heights), std::move(valid));
+    hf.sourceName = path;
+    hf.frame.originX = gt[0] + 0.5 * px;
+    hf.frame.originY = gt[3] + 0.5 * py;
+    hf.frame.unitsPerMetreX = (px < 0 ? -1.0 : 1.0) / axes.metresPerUnitX;
+    hf.frame.unitsPerMetreY = (py < 0 ? -1.0 : 1.0) / axes.metresPerUnitY;
+    hf.frame.geographic = axes.geographic;
+    hf.frame.crsWkt = crsWkt;
+    return hf;
+}
+
+}  // namespace gisfluid::io
