@@ -52,7 +52,8 @@ target_link_libraries(gisfluid_io PUBLIC gisfluid_core nlohmann_json::nlohmann_j
                       PRIVATE ${GISFLUID_GDAL_TARGET} gisfluid_warnings gisfluid_tuning)
 
 # ---- the command-line application ----
-add_executable(gisfluid src/app/main.cpp src/app/Progress.cpp)
+file(GLOB GISFLUID_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
+add_executable(gisfluid ${GISFLUID_APP_SOURCES})
 target_include_directories(gisfluid PRIVATE ${CMAKE_SOURCE_DIR}/src/app)
 target_link_libraries(gisfluid PRIVATE gisfluid_io gisfluid_core gisfluid_warnings)
 if(TARGET CLI11::CLI11)

@@ -94,7 +94,7 @@ void CountingSortGrid::build(const float* x, const float* y, const float* z, std
     m_sorted.resize(n);
     m_cellStart.assign(std::size_t(m_geo.tableSize) + 1, 0u);
     const GridGeometry geo = m_geo;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= 4096)
     for (std::ptrdiff_t i = 0; i < std::ptrdiff_t(n); ++i) {
         int ix, iy, iz;
         geo.cellOf(x[i], y[i], z[i], ix, iy, iz);

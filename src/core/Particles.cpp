@@ -27,7 +27,7 @@ void Particles::permute(const std::vector<std::uint32_t>& order) {
     m_scratchU.resize(n);
     forEachArray(
         [&](std::vector<float>& a) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= 4096)
             for (std::ptrdiff_t i = 0; i < std::ptrdiff_t(n); ++i) m_scratchF[i] = a[order[i]];
             a.swap(m_scratchF);
         },

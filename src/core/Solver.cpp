@@ -27,7 +27,7 @@ public:
         {  // density, eq. (2.1) with A = rho: rho_i = sum_j m W_poly6(x_i - x_j, h)
             ScopedTimer t(ms.density);
             ns.dispatch([&](const auto& grid) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= 1024)
                 for (Index i = 0; i < n; ++i) {
                     float rho = 0.f;
                     grid.forEachNeighbor(std::uint32_t(i), [&](std::uint32_t, float, float, float,
@@ -39,14 +39,14 @@ public:
         {  // EOS p = k (rho - rho_0), no tension
             ScopedTimer t(ms.pressure);
             const float k = m_params.stiffness;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= 1024)
             for (Index i = 0; i < n; ++i) p.pressure[i] = std::max(0.f, k * (p.density[i] - rho0));
         }
         {  // forces, eq. (2.2): symmetric pressure gradient + viscosity Laplacian + gravity
             ScopedTimer t(ms.forces);
             const float nu = m_params.viscosity, g = m_params.gravity;
             ns.dispatch([&](const auto& grid) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= 1024)
                 for (Index i = 0; i < n; ++i) {
                     const float pi = p.pressure[i], rhoi = p.density[i];
                     const float vxi = p.vx[i], vyi = p.vy[i], vzi = p.vz[i];
@@ -95,7 +95,7 @@ public:
         {  // density, eq. (2.1) with the cubic spline
             ScopedTimer t(ms.density);
             ns.dispatch([&](const auto& grid) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= 1024)
                 for (Index i = 0; i < n; ++i) {
                     float rho = 0.f;
                     grid.forEachNeighbor(std::uint32_t(i),
@@ -110,7 +110,7 @@ public:
            // p / rho^2 is stored for the force pass
             ScopedTimer t(ms.pressure);
             const float B = m_params.stiffness;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= 1024)
             for (Index i = 0; i < n; ++i) {
                 const float ratio = p.density[i] / rho0;
                 const float r2 = ratio * ratio, r7 = r2 * r2 * r2 * ratio;
@@ -124,7 +124,7 @@ public:
             // Morris: a_i = 2 (d + 2) nu sum_j m / rho_j (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W
             const float viscCoef = 10.f * nu;
             ns.dispatch([&](const auto& grid) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= 1024)
                 for (Index i = 0; i < n; ++i) {
                     const float rhoi = p.density[i];
                     const float pri = p.pressure[i] / (rhoi * rhoi);

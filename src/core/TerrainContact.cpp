@@ -39,7 +39,7 @@ void TerrainContact::applyRebound(const Heightfield* terrain, const WallBox& box
         p.ay[i] += f * ny;
         p.az[i] += f * nz;
     };
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= 4096)
     for (Index i = 0; i < n; ++i) {
         if (terrain) {
             float ground;
@@ -75,7 +75,7 @@ std::size_t TerrainContact::guard(const Heightfield* terrain, const WallBox& box
             p.vz[i] -= s * nz;
         }
     };
-#pragma omp parallel for schedule(static) reduction(+ : corrected)
+#pragma omp parallel for schedule(static) reduction(+ : corrected) if (n >= 4096)
     for (Index i = 0; i < n; ++i) {
         bool fixed = false;
         if (box.enabled) {
@@ -113,7 +113,7 @@ std::size_t TerrainContact::countBelow(const Heightfield* terrain, const WallBox
                                        const Particles& p) const {
     const Index n = Index(p.size());
     std::size_t below = 0;
-#pragma omp parallel for schedule(static) reduction(+ : below)
+#pragma omp parallel for schedule(static) reduction(+ : below) if (n >= 4096)
     for (Index i = 0; i < n; ++i) {
         bool under = false;
         if (box.enabled)

@@ -54,6 +54,7 @@ struct SourceSpec {
     double discharge = -1.0;          ///< m^3/s; <0: emission.defaultDischarge
     double start = 0.0;               ///< s
     double end = std::numeric_limits<double>::infinity();  ///< s
+    double elevation = std::numeric_limits<double>::quiet_NaN();  ///< nozzle height (m); NaN: just above the ground
 };
 
 struct EmissionSpec {

@@ -36,6 +36,8 @@ struct SimulationConfig {
     float emissionSpeed = 2.f;    ///< requested nozzle exit speed (m/s)
     double defaultDischarge = 1.0;  ///< m^3/s for sources without one
     float soundSpeed = 30.f;      ///< c of the EOS (m/s)
+    std::size_t maxParticles = 4u << 20;  ///< emission stops there (with a note): memory stays bounded
+    int maxSubstepsPerFrame = 20000;      ///< a frame ends there (with a note): a stiff setting never hangs
 };
 
 /// Resolves a scene's defaults against its terrain (null for a box-only scene): the particle
@@ -56,6 +58,8 @@ struct SimulationCounters {
     std::uint64_t belowTerrain = 0;       ///< particles under the surface after a step, summed: 0
     std::uint64_t nanParticles = 0;       ///< particles with a non-finite state, removed: 0
     std::uint64_t accelerationClamps = 0; ///< accelerations cut to keep the floor step stable
+    std::uint64_t emissionCapped = 0;     ///< layers not released because maxParticles was reached
+    std::uint64_t framesCut = 0;          ///< frames ended at maxSubstepsPerFrame
     double simTime = 0.0;                 ///< s
     double maxDensityRatio = 0.0;         ///< max rho_i / rho_0 seen
     double maxSpeed = 0.0;                ///< max |v| seen (m/s)

@@ -1,0 +1,40 @@
+#pragma once
+/// @file SceneJson.h
+/// Scene files: JSON -> gisfluid::Scene, with strict validation. Every key, type, default and
+/// range is documented in docs/scene-format.md.
+///
+/// Every error throws gisfluid::InputError with one line that names the file, the full key path
+/// (e.g. `sources[1].x`) and the bad value, e.g.
+///   data/scenes/x.json: fluid.particle_radius: must be > 0 (got -1)
+///   data/scenes/x.json: unknown key 'fluid.stifness' (did you mean 'fluid.stiffness'?)
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "gisfluid/core/Scene.h"
+
+namespace gisfluid::io {
+
+/// Reads a scene file; overrides are "dotted.key=value" strings applied to the JSON before
+/// validation (--set). The file may hold // and /* */ comments.
+Scene loadScene(const std::string& path, const std::vector<std::string>& overrides = {});
+
+/// A scene for a bare DEM file (gisfluid DEM-file): {"terrain":{"dem":path}} plus the overrides.
+/// The DEM path is kept as given; Scene::path is "".
+Scene sceneForDem(const std::string& demPath, const std::vector<std::string>& overrides = {});
+
+/// Validates a JSON document into a Scene; `path` is used in messages and to resolve a relative
+/// terrain.dem against the scene file's directory. Scene::path = path.
+Scene sceneFromJson(const nlohmann::json& doc, const std::string& path);
+
+/// Applies one "a.b.c=value" to doc. The value is parsed as JSON when it parses (1e6, true,
+/// [1,2,3], "text"), `nan`/`inf`/`-inf` become those numbers (so that validation rejects them by
+/// name), anything else is taken as a string. Array elements by index: sources.0.discharge=5;
+/// an index equal to the array's size appends. Missing objects on the way are created (a missing
+/// node followed by an index becomes an array). Throws InputError naming the assignment when it
+/// is malformed (no '=', an empty key or key segment, an index out of range, a path through a
+/// value that is not an object or array).
+void applyOverride(nlohmann::json& doc, const std::string& assignment);
+
+}  // namespace gisfluid::io

@@ -1,0 +1,26 @@
+#pragma once
+/// @file StatsJson.h
+/// The `--stats` run summary. Its keys are a contract (shared/DESIGN.md): particles, emitted,
+/// removed_outside, guard_corrections, below_terrain, nan_particles, max_density_ratio, steps,
+/// sim_time_s, wall_s and stage_ms {neighbors, density, pressure, forces, terrain, integrate,
+/// surface, render}; more keys may be added, none renamed.
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "gisfluid/core/Simulation.h"
+
+namespace gisfluid::io {
+
+struct RunInfo {
+    long frames = 0;
+    double wallSeconds = 0.0;
+    std::string scenePath;
+    std::string description;
+    std::vector<std::string> notes;
+    std::size_t surfaceTriangles = 0;  ///< of the last surface built (0 when none was)
+};
+
+nlohmann::json runStats(const Simulation& sim, const RunInfo& run);
+
+}  // namespace gisfluid::io

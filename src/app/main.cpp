@@ -1,0 +1,252 @@
+// gisfluid: the command-line entry. Only wiring lives here: read the scene or DEM, build the
+// simulation, run it, report. See shared/DESIGN.md for the command-line contract.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <new>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "Progress.h"
+#include "gisfluid/core/Error.h"
+#include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/SyntheticTerrain.h"
+#include "gisfluid/io/DemReader.h"
+#include "gisfluid/io/OutputFile.h"
+#include "gisfluid/io/SceneJson.h"
+#include "gisfluid/io/StatsJson.h"
+
+namespace {
+
+using namespace gisfluid;
+
+struct Options {
+    std::string input;
+    bool headless = false;
+    long frames = -1;
+    double seconds = -1.0;
+    std::vector<std::string> sources;
+    std::vector<std::string> sets;
+    std::string statsPath;
+    bool quiet = false;
+};
+
+bool endsWithJson(const std::string& path) {
+    if (path.size() < 5) return false;
+    std::string ext = path.substr(path.size() - 5);
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return ext == ".json";
+}
+
+/// "--source X,Y[,Q]": two or three numbers.
+SourceSpec parseSourceOption(const std::string& text) {
+    std::vector<double> v;
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+        std::size_t used = 0;
+        double d = 0.0;
+        try {
+            d = std::stod(item, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        while (used < item.size() && std::isspace(static_cast<unsigned char>(item[used]))) ++used;
+        if (item.empty() || used != item.size() || !std::isfinite(d))
+            throw InputError("--source " + text + ": '" + item + "' is not a number (expected X,Y or X,Y,Q)");
+        v.push_back(d);
+    }
+    if (v.size() < 2 || v.size() > 3)
+        throw InputError("--source " + text + ": expected X,Y or X,Y,Q (DEM CRS coordinates, discharge m^3/s)");
+    SourceSpec s;
+    s.x = v[0];
+    s.y = v[1];
+    if (v.size() == 3) {
+        if (!(v[2] > 0.0)) throw InputError("--source " + text + ": discharge Q must be > 0 m^3/s");
+        s.discharge = v[2];
+    }
+    return s;
+}
+
+std::shared_ptr<const Heightfield> loadTerrain(const Scene& scene) {
+    if (scene.terrain.synthetic)
+        return std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
+    if (scene.terrain.dem.empty()) return nullptr;
+    io::DemReadOptions opt;
+    opt.band = scene.terrain.band;
+    opt.cellSizeIfNoGeoref = scene.terrain.cellSizeIfNoGeoref;
+    return std::make_shared<const Heightfield>(io::readDem(scene.terrain.dem, opt));
+}
+
+/// The valid node nearest the DEM's centre: where a source goes when none is given.
+bool centreSource(const Heightfield& t, float& x, float& z) {
+    const int cc = t.cols() / 2, cr = t.rows() / 2;
+    long best = -1;
+    double bestD = 1e300;
+    for (int r = 0; r + 1 < t.rows(); ++r)
+        for (int c = 0; c + 1 < t.cols(); ++c) {
+            const float px = (float(c) + 0.5f) * t.dx(), pz = (float(r) + 0.5f) * t.dz();
+            float g;
+            if (!t.sample(px, pz, g)) continue;
+            const double d = double(c - cc) * (c - cc) + double(r - cr) * (r - cr);
+            if (d < bestD) {
+                bestD = d;
+                best = long(r) * t.cols() + c;
+                x = px;
+                z = pz;
+            }
+        }
+    return best >= 0;
+}
+
+int run(const Options& opt) {
+    // ---- the scene ----
+    Scene scene = endsWithJson(opt.input) ? io::loadScene(opt.input, opt.sets)
+                                          : io::sceneForDem(opt.input, opt.sets);
+    if (opt.frames >= 0) {
+        scene.time.frames = int(opt.frames);
+        scene.time.seconds = -1.0;
+    }
+    if (opt.seconds > 0.0) scene.time.seconds = opt.seconds;
+    const double frameDt = scene.time.frameDt;
+    const long frames = scene.time.seconds > 0.0 ? long(std::ceil(scene.time.seconds / frameDt - 1e-9))
+                                                 : long(scene.time.frames);
+    if (frames > 10000000L)
+        throw InputError("--seconds " + std::to_string(scene.time.seconds) + ": more than 10^7 frames of " +
+                         std::to_string(frameDt) + " s");
+
+    std::shared_ptr<const Heightfield> terrain = loadTerrain(scene);
+    const SimulationConfig config = resolveConfig(scene, terrain.get());
+    Simulation sim(config, terrain);
+
+    for (std::size_t i = 0; i < scene.sources.size(); ++i) {
+        try {
+            sim.addSource(scene.sources[i]);
+        } catch (const InputError& e) {
+            throw InputError((scene.path.empty() ? std::string() : scene.path + ": ") + "sources[" +
+                             std::to_string(i) + "]: " + e.what());
+        }
+    }
+    for (const std::string& s : opt.sources) {
+        try {
+            sim.addSource(parseSourceOption(s));
+        } catch (const InputError& e) {
+            const std::string what = e.what();
+            throw InputError(what.rfind("--source", 0) == 0 ? what : "--source " + s + ": " + what);
+        }
+    }
+    for (std::size_t i = 0; i < scene.blocks.size(); ++i)
+        sim.addBlock(scene.blocks[i], (scene.path.empty() ? std::string() : scene.path + ": ") + "blocks[" +
+                                          std::to_string(i) + "]");
+
+    Progress progress(frames, !opt.quiet && app::stderrIsTerminal());
+    std::vector<std::string> notes;
+    auto note = [&](const std::string& text) {
+        notes.push_back(text);
+        if (!opt.quiet) progress.note(text);
+    };
+    if (terrain && terrain->frame.crsWkt.empty() && !terrain->frame.geographic && !scene.terrain.synthetic)
+        notes.push_back(terrain->sourceName + " has no CRS: its units are taken as metres");
+    if (sim.sources().empty() && scene.blocks.empty() && terrain) {
+        float x, z;
+        if (centreSource(*terrain, x, z)) {
+            sim.addSourceLocal(x, z, config.defaultDischarge);
+            const Emitter& e = sim.sources().back();
+            note("no source given: one at the DEM's centre, " + std::to_string(e.mapX) + "," +
+                 std::to_string(e.mapY) + " (use --source X,Y[,Q] to place one)");
+        }
+    }
+
+    // ---- run ----
+    if (!opt.quiet) {
+        std::fprintf(stderr, "gisfluid: %s, %ld frames of %.4g s, method %s, r = %.4g m, %zu source(s)\n",
+                     terrain ? terrain->sourceName.c_str() : "box", frames, frameDt, sim.solver().name(),
+                     double(config.particleRadius), sim.sources().size());
+    }
+    for (long f = 1; f <= frames; ++f) {
+        sim.advance(frameDt);
+        for (const std::string& n : sim.takeNotes()) note(n);
+        progress.update(f, sim.time(), sim.particles().size(), f == frames);
+    }
+    progress.finish();
+    const double wall = progress.elapsedSeconds();
+    const SimulationCounters& c = sim.counters();
+
+    if (!opt.statsPath.empty()) {
+        io::RunInfo info;
+        info.frames = frames;
+        info.wallSeconds = wall;
+        info.scenePath = scene.path;
+        info.description = scene.description;
+        info.notes = notes;
+        io::writeFileAtomically(opt.statsPath, io::runStats(sim, info).dump(2) + "\n");
+    }
+    if (!opt.quiet) {
+        std::printf("gisfluid: %ld frames, %.3g s simulated in %.3g s wall, %llu steps (dt %.3g .. %.3g s)\n",
+                    frames, c.simTime, wall, static_cast<unsigned long long>(c.steps),
+                    std::isfinite(c.dtMin) ? c.dtMin : 0.0, c.dtMax);
+        std::printf("  particles %zu (emitted %llu, left the DEM %llu, drained into nodata %llu)\n",
+                    sim.particles().size(), static_cast<unsigned long long>(c.emitted),
+                    static_cast<unsigned long long>(c.removedOutside),
+                    static_cast<unsigned long long>(c.removedNodata));
+        std::printf("  volume emitted %.4g m^3 of %.4g m^3 scheduled; max density %.3f rho0, max speed %.3g m/s\n",
+                    c.emittedVolume, c.scheduledVolume, c.maxDensityRatio, c.maxSpeed);
+        std::printf("  below terrain %llu, guard corrections %llu, non-finite %llu\n",
+                    static_cast<unsigned long long>(c.belowTerrain),
+                    static_cast<unsigned long long>(c.guardCorrections),
+                    static_cast<unsigned long long>(c.nanParticles));
+        if (!opt.statsPath.empty()) std::printf("  stats: %s\n", opt.statsPath.c_str());
+    }
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App cli{"gisfluid: SPH water over real terrain (Wang et al. 2012), headless or in a window"};
+    Options opt;
+    cli.add_option("input", opt.input, "a scene (.json) or a DEM raster (GeoTIFF, ASCII grid, HGT, ...)")
+        ->required();
+    cli.add_flag("--headless", opt.headless, "off-screen, no window");
+    cli.add_option("--frames", opt.frames, "frames to run (default: the scene's time.frames)")
+        ->check(CLI::Range(0L, 10000000L));
+    cli.add_option("--seconds", opt.seconds, "simulated seconds to run (instead of --frames)")
+        ->check(CLI::PositiveNumber);
+    cli.add_option("--source", opt.sources, "a fluid source at DEM-CRS X,Y with discharge Q m^3/s")
+        ->type_name("X,Y[,Q]")
+        ->allow_extra_args(false);
+    cli.add_option("--set", opt.sets, "override a scene field, e.g. fluid.stiffness=1e6")
+        ->type_name("KEY=VALUE")
+        ->allow_extra_args(false);
+    cli.add_option("--stats", opt.statsPath, "write a JSON run summary here")->type_name("FILE.json");
+    cli.add_flag("-q,--quiet", opt.quiet, "no progress, notes or summary");
+    try {
+        cli.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return cli.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return cli.exit(e);
+    } catch (const CLI::ParseError& e) {
+        std::fprintf(stderr, "gisfluid: %s (see --help)\n", e.what());
+        return 2;
+    }
+    try {
+        return run(opt);
+    } catch (const InputError& e) {
+        std::fprintf(stderr, "gisfluid: %s\n", e.what());
+        return 2;
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "gisfluid: out of memory for %s; use a larger fluid.particle_radius or a smaller DEM\n",
+                     opt.input.c_str());
+        return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "gisfluid: internal error: %s\n", e.what());
+        return 1;
+    }
+}

@@ -1,0 +1,517 @@
+#include "gisfluid/core/Simulation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "gisfluid/core/Error.h"
+#include "gisfluid/core/Timer.h"
+
+namespace gisfluid {
+namespace {
+
+using Index = std::ptrdiff_t;
+
+std::string fmt(double v) {
+    std::ostringstream s;
+    s.precision(6);
+    s << v;
+    return s.str();
+}
+
+enum NoteKey : int {
+    kNoteFloor = 0,
+    kNoteClamp = 1,
+    kNoteCapParticles = 2,
+    kNoteFrameCut = 3,
+    kNoteNan = 4,
+    kNoteNozzle = 5,
+};
+
+}  // namespace
+
+const char* stepLimitName(StepLimit limit) {
+    switch (limit) {
+        case StepLimit::MaxDt: return "max_dt";
+        case StepLimit::Frame: return "frame";
+        case StepLimit::Cfl: return "cfl";
+        case StepLimit::Force: return "force";
+        case StepLimit::Viscosity: return "viscosity";
+        case StepLimit::Contact: return "contact";
+        case StepLimit::Floor: return "floor";
+        default: return "?";
+    }
+}
+
+SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain) {
+    SimulationConfig c;
+    const FluidSpec& f = scene.fluid;
+    // r = cell / 20: a DEM cell holds 10 particle spacings, so a valley a few cells wide is
+    // resolved by tens of particles across while a 300-frame run stays interactive.
+    float r;
+    if (f.particleRadius > 0.0)
+        r = float(f.particleRadius);
+    else if (terrain)
+        r = std::min(terrain->dx(), terrain->dz()) / 20.f;
+    else
+        r = 0.05f;
+    c.particleRadius = r;
+    const float spacing = 2.f * r;
+
+    SolverParams& s = c.solver;
+    s.method = f.method;
+    s.supportRadius = 4.f * r;  // h = 2 spacings: about 33 neighbours on the rest lattice
+    s.restDensity = float(f.restDensity);
+    s.particleMass = float(f.restDensity) * spacing * spacing * spacing;  // m = rho_0 (2r)^3
+    s.viscosity = float(f.viscosity);
+    s.gravity = float(f.gravity);
+    const double c0 = f.soundSpeed;
+    if (f.stiffness > 0.0)
+        s.stiffness = float(f.stiffness);
+    else if (f.method == "paper")
+        s.stiffness = float(c0 * c0);  // p = k (rho - rho_0): dp/drho = k = c^2
+    else
+        s.stiffness = float(f.restDensity * c0 * c0 / 7.0);  // Tait: dp/drho at rho_0 = 7 B / rho_0 = c^2
+    // The sound speed the solver really has (a user stiffness changes it).
+    c.soundSpeed = makeSolver(s)->soundSpeed();
+
+    ContactParams& k = c.contact;
+    k.model = scene.terrain.contact == "paper" ? ContactParams::Model::Paper
+                                               : ContactParams::Model::Penalty;
+    k.radius = r;
+    // Default contact stiffness: natural frequency omega = 2 c / (2r), so the contact's stable
+    // step 1/omega = (2r) / (2c) is a little longer than the CFL step 0.4 (2r)/c and the wall is
+    // as stiff as the fluid allows without shortening the step; damping K_d = omega (half critical).
+    const float omega = 2.f * c.soundSpeed / spacing;
+    k.kStiff = scene.terrain.kStiff > 0.0 ? float(scene.terrain.kStiff) : omega * omega;
+    k.kDamp = scene.terrain.kDamp >= 0.0 ? float(scene.terrain.kDamp) : omega;
+
+    c.box.enabled = scene.box.enabled;
+    for (int a = 0; a < 3; ++a) {
+        c.box.min[a] = float(scene.box.min[a]);
+        c.box.max[a] = float(scene.box.max[a]);
+    }
+    c.cfl = float(scene.time.cfl);
+    c.maxDt = scene.time.maxDt > 0.0 ? scene.time.maxDt : scene.time.frameDt;
+    c.neighbors = scene.neighbors.method == "paper" ? NeighborSearch::Kind::PaperLists
+                                                    : NeighborSearch::Kind::CountingSort;
+    c.reorderEvery = scene.neighbors.reorderEvery;
+    c.emissionSpeed = float(scene.emission.speed);
+    const double particleVolume = double(spacing) * spacing * spacing;
+    c.defaultDischarge = scene.emission.defaultDischarge > 0.0 ? scene.emission.defaultDischarge
+                                                               : 50.0 * particleVolume;
+    return c;
+}
+
+Simulation::Simulation(const SimulationConfig& config, std::shared_ptr<const Heightfield> terrain)
+    : m_config(config),
+      m_terrain(std::move(terrain)),
+      m_solver(makeSolver(config.solver)),
+      m_contact(config.contact),
+      m_neighbors(config.neighbors) {
+    // Whatever falls this far below the lowest ground (or the tank's floor) has left the domain.
+    const float h = m_config.solver.supportRadius;
+    if (m_terrain)
+        m_killY = m_terrain->minHeight() - 100.f * h;
+    else if (m_config.box.enabled)
+        m_killY = m_config.box.min[1] - 100.f * h;
+}
+
+float Simulation::particleVolume() const {
+    const float s = 2.f * m_config.particleRadius;
+    return s * s * s;
+}
+
+void Simulation::noteOnce(int key, const std::string& text) {
+    const std::uint32_t bit = 1u << key;
+    if (m_notedKeys & bit) return;
+    m_notedKeys |= bit;
+    m_notes.push_back(text);
+}
+
+std::vector<std::string> Simulation::takeNotes() {
+    std::vector<std::string> out;
+    out.swap(m_notes);
+    return out;
+}
+
+std::size_t Simulation::addSource(const SourceSpec& spec, float elevation) {
+    if (std::isnan(elevation) && !std::isnan(spec.elevation)) elevation = float(spec.elevation);
+    const std::string where = "source (" + fmt(spec.x) + ", " + fmt(spec.y) + ")";
+    double lx = spec.x, lz = spec.y;
+    if (m_terrain) {
+        const MapFrame& fr = m_terrain->frame;
+        lx = fr.localX(spec.x);
+        lz = fr.localZ(spec.y);
+        if (!m_terrain->inside(float(lx), float(lz))) {
+            const double x0 = fr.mapX(0.0), x1 = fr.mapX(m_terrain->extentX());
+            const double y0 = fr.mapY(0.0), y1 = fr.mapY(m_terrain->extentZ());
+            throw InputError(where + " lies outside the DEM " + m_terrain->sourceName + ", which spans x " +
+                             fmt(std::min(x0, x1)) + " .. " + fmt(std::max(x0, x1)) + ", y " +
+                             fmt(std::min(y0, y1)) + " .. " + fmt(std::max(y0, y1)) +
+                             " (in the DEM's CRS)");
+        }
+    }
+    const double q = spec.discharge > 0.0 ? spec.discharge : m_config.defaultDischarge;
+    try {
+        return addSourceLocal(float(lx), float(lz), q, spec.start, spec.end, elevation);
+    } catch (const InputError& e) {
+        throw InputError(where + ": " + e.what());
+    }
+}
+
+std::size_t Simulation::addSourceLocal(float x, float z, double discharge, double start, double end,
+                                       float elevation) {
+    if (!(discharge > 0.0) || !std::isfinite(discharge))
+        throw InputError("discharge must be > 0 m^3/s (got " + fmt(discharge) + ")");
+    if (m_terrain) {
+        float ground;
+        if (!m_terrain->inside(x, z)) throw InputError("lies outside the DEM");
+        if (!m_terrain->sample(x, z, ground))
+            throw InputError("lies over nodata in " + m_terrain->sourceName + " (no ground there)");
+        if (!std::isnan(elevation) && elevation < ground)
+            throw InputError("elevation " + fmt(elevation) + " m is inside the terrain (ground at " +
+                             fmt(ground) + " m)");
+    } else if (m_config.box.enabled) {
+        const WallBox& b = m_config.box;
+        if (x < b.min[0] || x > b.max[0] || z < b.min[2] || z > b.max[2])
+            throw InputError("lies outside the box");
+    }
+    Emitter e;
+    e.x = x;
+    e.z = z;
+    if (m_terrain) {
+        e.mapX = m_terrain->frame.mapX(x);
+        e.mapY = m_terrain->frame.mapY(z);
+    } else {
+        e.mapX = x;
+        e.mapY = z;
+    }
+    e.discharge = discharge;
+    e.start = start;
+    e.end = end;
+    e.elevation = elevation;
+    // Nozzle area A = Q / speed = (n 2r)^2; n is capped so one layer stays a small part of the
+    // particle budget (a larger Q then leaves faster instead of wider).
+    const double s = 2.0 * m_config.particleRadius;
+    const double side = std::sqrt(discharge / std::max(1e-6, double(m_config.emissionSpeed)));
+    e.nozzle = int(std::clamp(std::lround(side / s), 1l, 64l));
+    e.exitSpeed = float(discharge / (double(e.nozzle) * e.nozzle * s * s));
+    m_sources.push_back(e);
+    return m_sources.size() - 1;
+}
+
+bool Simulation::removeNearestSource(float x, float z) {
+    if (m_sources.empty()) return false;
+    std::size_t best = 0;
+    float bestD = std::numeric_limits<float>::infinity();
+    for (std::size_t i = 0; i < m_sources.size(); ++i) {
+        const float d = (m_sources[i].x - x) * (m_sources[i].x - x) + (m_sources[i].z - z) * (m_sources[i].z - z);
+        if (d < bestD) {
+            bestD = d;
+            best = i;
+        }
+    }
+    m_sources.erase(m_sources.begin() + Index(best));
+    return true;
+}
+
+std::size_t Simulation::addBlock(const BlockSpec& block, const std::string& name) {
+    const float s = 2.f * m_config.particleRadius;
+    std::size_t added = 0;
+    const float lo[3] = {float(block.min[0]), float(block.min[1]), float(block.min[2])};
+    const float hi[3] = {float(block.max[0]), float(block.max[1]), float(block.max[2])};
+    // Particle centres sit half a spacing inside the box, so the block's volume is n (2r)^3.
+    const long nx = std::max(0l, long(std::floor((hi[0] - lo[0]) / s + 1e-4f)));
+    const long ny = std::max(0l, long(std::floor((hi[1] - lo[1]) / s + 1e-4f)));
+    const long nz = std::max(0l, long(std::floor((hi[2] - lo[2]) / s + 1e-4f)));
+    const double total = double(nx) * double(ny) * double(nz);
+    if (total + double(m_particles.size()) > double(m_config.maxParticles))
+        throw InputError(name + ": holds " + fmt(total) + " particles at spacing " + fmt(s) +
+                         " m, more than the limit of " + fmt(double(m_config.maxParticles)) +
+                         "; use a larger fluid.particle_radius or a smaller block");
+    m_particles.reserve(m_particles.size() + std::size_t(total));
+    for (long j = 0; j < ny; ++j)
+        for (long k = 0; k < nz; ++k)
+            for (long i = 0; i < nx; ++i) {
+                const float px = lo[0] + (float(i) + 0.5f) * s;
+                const float py = lo[1] + (float(j) + 0.5f) * s;
+                const float pz = lo[2] + (float(k) + 0.5f) * s;
+                if (m_terrain) {
+                    float ground;
+                    if (!m_terrain->sample(px, pz, ground) || py < ground + m_config.particleRadius) continue;
+                }
+                m_particles.push(px, py, pz, float(block.velocity[0]), float(block.velocity[1]),
+                                 float(block.velocity[2]), float(m_counters.simTime), m_nextId++);
+                ++added;
+            }
+    if (added == 0)
+        throw InputError(name + ": no particle fits (the block is thinner than one spacing " + fmt(s) +
+                         " m, or lies inside the terrain or over nodata)");
+    m_counters.emitted += added;
+    m_counters.emittedVolume += double(added) * particleVolume();
+    return added;
+}
+
+void Simulation::reset() {
+    m_particles.clear();
+    const std::uint32_t keepNotes = m_notedKeys;
+    m_counters = SimulationCounters{};
+    m_notedKeys = keepNotes;
+    m_nextId = 0;
+    for (Emitter& e : m_sources) {
+        e.owedVolume = 0.0;
+        e.emittedVolume = 0.0;
+        e.emittedParticles = 0;
+    }
+}
+
+void Simulation::advance(double frameDt) {
+    double remaining = frameDt;
+    int substeps = 0;
+    // A frame ends within a millionth of its length: float round-off never adds a sliver step.
+    while (remaining > 1e-9 * frameDt) {
+        remaining -= step(remaining);
+        if (++substeps >= m_config.maxSubstepsPerFrame && remaining > 1e-9 * frameDt) {
+            ++m_counters.framesCut;
+            noteOnce(kNoteFrameCut, "a frame needed more than " + std::to_string(m_config.maxSubstepsPerFrame) +
+                                        " sub-steps (dt " + fmt(m_counters.dtMin) +
+                                        " s); frames are cut there, so simulated time runs slower than frames");
+            break;
+        }
+    }
+}
+
+double Simulation::step(double dtLimit) {
+    Particles& p = m_particles;
+    const float r = m_config.particleRadius, s = 2.f * r, h = m_config.solver.supportRadius;
+    const double t0 = m_counters.simTime;
+    double dt = std::min(dtLimit, m_config.maxDt);
+    StepLimit limit = dtLimit < m_config.maxDt ? StepLimit::Frame : StepLimit::MaxDt;
+    auto tighten = [&](double candidate, StepLimit why) {
+        if (candidate < dt) {
+            dt = candidate;
+            limit = why;
+        }
+    };
+
+    if (!p.empty()) {
+        {
+            ScopedTimer timer(m_ms.neighbors);
+            m_neighbors.build(p, h);
+            if (m_neighbors.canReorder() && m_config.reorderEvery > 0 &&
+                m_counters.steps % std::uint64_t(m_config.reorderEvery) == 0) {
+                // Permute every particle array into cell order (CompactNSearch's z-sort idea with
+                // the grid's own order): neighbours become neighbours in memory.
+                p.permute(m_neighbors.sortedOrder());
+                m_neighbors.markReordered(p);
+            }
+        }
+        m_solver->computeAccelerations(p, m_neighbors, m_ms);
+        if (m_terrain || m_config.box.enabled) {
+            ScopedTimer timer(m_ms.terrain);
+            m_contact.applyRebound(m_terrain.get(), m_config.box, p);
+        }
+
+        ScopedTimer timer(m_ms.integrate);
+        const Index n = Index(p.size());
+        float v2max = 0.f, a2max = 0.f, rhoMax = 0.f;
+#pragma omp parallel for schedule(static) reduction(max : v2max, a2max, rhoMax) if (n >= 4096)
+        for (Index i = 0; i < n; ++i) {
+            const float v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
+            const float a2 = p.ax[i] * p.ax[i] + p.ay[i] * p.ay[i] + p.az[i] * p.az[i];
+            if (std::isfinite(v2)) v2max = std::max(v2max, v2);
+            if (std::isfinite(a2)) a2max = std::max(a2max, a2);
+            if (std::isfinite(p.density[i])) rhoMax = std::max(rhoMax, p.density[i]);
+        }
+        const double vmax = std::sqrt(double(v2max)), amax = std::sqrt(double(a2max));
+        m_counters.maxSpeed = std::max(m_counters.maxSpeed, vmax);
+        m_counters.maxDensityRatio =
+            std::max(m_counters.maxDensityRatio, double(rhoMax) / m_config.solver.restDensity);
+
+        // The step limits (Monaghan 1992; Becker & Teschner 2007 §5): sound crossing a spacing,
+        // a particle accelerating across a quarter spacing, viscous diffusion over h, and the
+        // contact spring of eq. (4.2).
+        tighten(m_config.cfl * s / (m_config.soundSpeed + vmax), StepLimit::Cfl);
+        if (amax > 0.0) tighten(0.25 * std::sqrt(s / amax), StepLimit::Force);
+        if (m_config.solver.viscosity > 0.f)
+            tighten(0.125 * double(h) * h / m_config.solver.viscosity, StepLimit::Viscosity);
+        if (m_terrain || m_config.box.enabled) tighten(m_contact.stableDt(), StepLimit::Contact);
+        // A frame's last piece is split in two halves rather than leaving a sliver step.
+        if (dt < dtLimit && dt > 0.5 * dtLimit) {
+            dt = 0.5 * dtLimit;
+        }
+        float aCap = std::numeric_limits<float>::infinity();
+        if (dt < m_config.dtFloor) {
+            // Stiffer than the floor step allows: keep the floor and cut accelerations to the
+            // force limit at that step, so the run stays finite and says so.
+            dt = m_config.dtFloor;
+            limit = StepLimit::Floor;
+            aCap = float(s / (16.0 * dt * dt));
+            noteOnce(kNoteFloor, "the stable step fell below time floor " + fmt(m_config.dtFloor) +
+                                     " s (sound speed " + fmt(m_config.soundSpeed) +
+                                     " m/s); accelerations are clamped there");
+        }
+        // Symplectic Euler: v(t+dt) = v + a dt, x(t+dt) = x + v(t+dt) dt.
+        const float fdt = float(dt);
+        std::uint64_t clamps = 0;
+#pragma omp parallel for schedule(static) reduction(+ : clamps) if (n >= 4096)
+        for (Index i = 0; i < n; ++i) {
+            float ax = p.ax[i], ay = p.ay[i], az = p.az[i];
+            const float a2 = ax * ax + ay * ay + az * az;
+            if (a2 > aCap * aCap) {
+                const float f = aCap / std::sqrt(a2);
+                ax *= f;
+                ay *= f;
+                az *= f;
+                ++clamps;
+            }
+            p.vx[i] += ax * fdt;
+            p.vy[i] += ay * fdt;
+            p.vz[i] += az * fdt;
+            p.x[i] += p.vx[i] * fdt;
+            p.y[i] += p.vy[i] * fdt;
+            p.z[i] += p.vz[i] * fdt;
+        }
+        m_counters.accelerationClamps += clamps;
+    }
+    if (p.empty()) {
+        // Nothing moves: the step is only bounded by the frame and max_dt (sources still run).
+        if (dt > m_config.maxDt) dt = m_config.maxDt;
+    }
+
+    if (!p.empty() && (m_terrain || m_config.box.enabled)) {
+        ScopedTimer timer(m_ms.terrain);
+        m_counters.guardCorrections += m_contact.guard(m_terrain.get(), m_config.box, p);
+        m_counters.belowTerrain += m_contact.countBelow(m_terrain.get(), m_config.box, p);
+    }
+    removeLost();
+    {
+        ScopedTimer timer(m_ms.emit);
+        emit(t0, t0 + dt);
+    }
+    m_counters.simTime = t0 + dt;
+    ++m_counters.steps;
+    ++m_counters.stepLimits[int(limit)];
+    m_counters.dtMin = std::min(m_counters.dtMin, dt);
+    m_counters.dtMax = std::max(m_counters.dtMax, dt);
+    return dt;
+}
+
+void Simulation::removeLost() {
+    Particles& p = m_particles;
+    const Index n = Index(p.size());
+    if (n == 0) return;
+    m_removeMask.assign(std::size_t(n), 0);
+    std::uint64_t nan = 0, outside = 0, nodata = 0;
+    const Heightfield* hf = m_terrain.get();
+    const float killY = m_killY;
+#pragma omp parallel for schedule(static) reduction(+ : nan, outside, nodata) if (n >= 4096)
+    for (Index i = 0; i < n; ++i) {
+        const float x = p.x[i], y = p.y[i], z = p.z[i];
+        if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || !std::isfinite(p.vx[i]) ||
+            !std::isfinite(p.vy[i]) || !std::isfinite(p.vz[i])) {
+            m_removeMask[i] = 1;
+            ++nan;
+            continue;
+        }
+        if (y < killY) {
+            m_removeMask[i] = 1;
+            ++outside;
+            continue;
+        }
+        if (hf) {
+            float ground;
+            if (!hf->inside(x, z)) {
+                m_removeMask[i] = 1;
+                ++outside;
+            } else if (!hf->sample(x, z, ground)) {
+                m_removeMask[i] = 1;  // a nodata hole: no ground, the water drains out
+                ++nodata;
+            }
+        }
+    }
+    if (nan + outside + nodata == 0) return;
+    p.removeMarked(m_removeMask);
+    m_counters.nanParticles += nan;
+    m_counters.removedOutside += outside;
+    m_counters.removedNodata += nodata;
+    if (nan)
+        noteOnce(kNoteNan, std::to_string(nan) + " particle(s) had a non-finite state and were removed");
+}
+
+void Simulation::emit(double t0, double t1) {
+    for (Emitter& e : m_sources) {
+        const double due = e.scheduledVolume(t0, t1);
+        if (due <= 0.0) continue;
+        e.owedVolume += due;
+        m_counters.scheduledVolume += due;
+        const double s = 2.0 * m_config.particleRadius;
+        const double layerVolume = double(e.nozzle) * e.nozzle * s * s * s;
+        int layers = int(std::floor(e.owedVolume / layerVolume + 1e-9));
+        if (layers <= 0) continue;
+        const std::size_t perLayer = std::size_t(e.nozzle) * std::size_t(e.nozzle);
+        const std::size_t room = m_config.maxParticles > m_particles.size()
+                                     ? (m_config.maxParticles - m_particles.size()) / perLayer
+                                     : 0;
+        if (std::size_t(layers) > room) {
+            m_counters.emissionCapped += std::size_t(layers) - room;
+            noteOnce(kNoteCapParticles, "the particle limit (" + std::to_string(m_config.maxParticles) +
+                                            ") is reached: sources stop emitting");
+            e.owedVolume -= double(std::size_t(layers) - room) * layerVolume;  // not owed any more
+            layers = int(room);
+            if (layers == 0) continue;
+        }
+        emitLayerStack(e, layers);
+        e.owedVolume -= double(layers) * layerVolume;
+    }
+}
+
+void Simulation::emitLayerStack(Emitter& e, int layers) {
+    Particles& p = m_particles;
+    const int n = e.nozzle;
+    const float r = m_config.particleRadius, s = 2.f * r;
+    const float half = 0.5f * float(n - 1) * s;
+    // The nozzle's footprint: n x n columns at rest spacing, centred on the source.
+    float base = e.elevation;
+    if (std::isnan(base)) {
+        float top = -std::numeric_limits<float>::infinity();
+        for (int a = 0; a < n; ++a)
+            for (int b = 0; b < n; ++b) {
+                const float px = e.x - half + float(a) * s, pz = e.z - half + float(b) * s;
+                float g;
+                if (m_terrain && m_terrain->sample(px, pz, g)) top = std::max(top, g);
+            }
+        if (!std::isfinite(top)) top = m_config.box.enabled ? m_config.box.min[1] : 0.f;
+        base = top + s;  // one spacing above the highest ground under the nozzle
+    }
+    // Water pooled under the nozzle must not be overlapped: the new layers go on top of the
+    // highest particle inside the nozzle's columns.
+    const Index count = Index(p.size());
+    const float x0 = e.x - half - r, x1 = e.x + half + r, z0 = e.z - half - r, z1 = e.z + half + r;
+    float highest = -std::numeric_limits<float>::infinity();
+#pragma omp parallel for schedule(static) reduction(max : highest) if (count >= 4096)
+    for (Index i = 0; i < count; ++i)
+        if (p.x[i] >= x0 && p.x[i] <= x1 && p.z[i] >= z0 && p.z[i] <= z1 && p.y[i] >= base - s)
+            highest = std::max(highest, p.y[i]);
+    if (std::isfinite(highest)) base = std::max(base, highest + s);
+
+    const float t = float(m_counters.simTime);
+    p.reserve(p.size() + std::size_t(layers) * std::size_t(n) * std::size_t(n));
+    // The oldest layer is lowest: it left the nozzle first and has moved furthest down.
+    for (int l = 0; l < layers; ++l) {
+        const float py = base + float(layers - 1 - l) * s;
+        for (int a = 0; a < n; ++a)
+            for (int b = 0; b < n; ++b)
+                p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t,
+                       m_nextId++);
+    }
+    const std::uint64_t added = std::uint64_t(layers) * std::uint64_t(n) * std::uint64_t(n);
+    e.emittedParticles += added;
+    e.emittedVolume += double(added) * particleVolume();
+    m_counters.emitted += added;
+    m_counters.emittedVolume += double(added) * particleVolume();
+}
+
+}  // namespace gisfluid

@@ -1,0 +1,69 @@
+#include "gisfluid/io/StatsJson.h"
+
+#include <cmath>
+
+namespace gisfluid::io {
+
+nlohmann::json runStats(const Simulation& sim, const RunInfo& run) {
+    const SimulationCounters& c = sim.counters();
+    const StageTimes& ms = sim.stageMs();
+    const SimulationConfig& cfg = sim.config();
+    nlohmann::json j;
+    j["particles"] = sim.particles().size();
+    j["emitted"] = c.emitted;
+    j["removed_outside"] = c.removedOutside;
+    j["removed_nodata"] = c.removedNodata;
+    j["guard_corrections"] = c.guardCorrections;
+    j["below_terrain"] = c.belowTerrain;
+    j["nan_particles"] = c.nanParticles;
+    j["max_density_ratio"] = c.maxDensityRatio;
+    j["max_speed_m_s"] = c.maxSpeed;
+    j["steps"] = c.steps;
+    j["frames"] = run.frames;
+    j["sim_time_s"] = c.simTime;
+    j["wall_s"] = run.wallSeconds;
+    j["stage_ms"] = {{"neighbors", ms.neighbors}, {"density", ms.density},   {"pressure", ms.pressure},
+                     {"forces", ms.forces},       {"terrain", ms.terrain},   {"integrate", ms.integrate},
+                     {"emit", ms.emit},           {"surface", ms.surface},   {"render", ms.render}};
+    j["dt_min_s"] = std::isfinite(c.dtMin) ? c.dtMin : 0.0;
+    j["dt_max_s"] = c.dtMax;
+    nlohmann::json limits = nlohmann::json::object();
+    for (int i = 0; i < int(StepLimit::Count); ++i) limits[stepLimitName(StepLimit(i))] = c.stepLimits[i];
+    j["step_limits"] = limits;
+    j["acceleration_clamps"] = c.accelerationClamps;
+    j["emission_capped_layers"] = c.emissionCapped;
+    j["frames_cut"] = c.framesCut;
+    j["emitted_volume_m3"] = c.emittedVolume;
+    j["scheduled_volume_m3"] = c.scheduledVolume;
+    j["method"] = sim.solver().name();
+    j["neighbor_search"] = sim.neighborSearch().name();
+    j["particle_radius_m"] = cfg.particleRadius;
+    j["support_radius_m"] = cfg.solver.supportRadius;
+    j["particle_mass_kg"] = cfg.solver.particleMass;
+    j["sound_speed_m_s"] = cfg.soundSpeed;
+    j["stiffness"] = cfg.solver.stiffness;
+    j["k_stiff"] = cfg.contact.kStiff;
+    j["k_damp"] = cfg.contact.kDamp;
+    const GridGeometry& g = sim.neighborSearch().geometry();
+    j["grid"] = {{"cells_x", g.dimX}, {"cells_y", g.dimY}, {"cells_z", g.dimZ}, {"hashed", g.hashed},
+                 {"table_size", g.tableSize}, {"cell_size_m", g.cellSize}};
+    j["surface_triangles"] = run.surfaceTriangles;
+    nlohmann::json sources = nlohmann::json::array();
+    for (const Emitter& e : sim.sources())
+        sources.push_back({{"x", e.mapX}, {"y", e.mapY}, {"discharge_m3_s", e.discharge},
+                           {"nozzle", e.nozzle}, {"exit_speed_m_s", e.exitSpeed},
+                           {"emitted_volume_m3", e.emittedVolume}, {"emitted_particles", e.emittedParticles}});
+    j["sources"] = sources;
+    if (const Heightfield* t = sim.terrain()) {
+        j["terrain"] = {{"file", t->sourceName}, {"cols", t->cols()}, {"rows", t->rows()},
+                        {"dx_m", t->dx()}, {"dz_m", t->dz()}, {"min_elevation_m", t->minHeight()},
+                        {"max_elevation_m", t->maxHeight()}, {"geographic", t->frame.geographic},
+                        {"has_crs", !t->frame.crsWkt.empty()}};
+    }
+    if (!run.scenePath.empty()) j["scene"] = run.scenePath;
+    if (!run.description.empty()) j["description"] = run.description;
+    j["notes"] = run.notes;
+    return j;
+}
+
+}  // namespace gisfluid::io

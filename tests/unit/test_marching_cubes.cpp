@@ -1,0 +1,422 @@
+/// @file test_marching_cubes.cpp
+/// Surface extraction (Wang et al. 2012 §5): topology (closed, oriented 2-manifold), geometry
+/// against an analytic sphere, shared vertices, normals, sparsity, and the density field of
+/// eq. (2.1) checked against a brute-force evaluation.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <random>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "gisfluid/core/Kernels.h"
+#include "gisfluid/core/MarchingCubes.h"
+
+namespace gisfluid {
+namespace {
+
+struct Cloud {
+    std::vector<float> x, y, z;
+    void add(double px, double py, double pz) {
+        x.push_back(float(px));
+        y.push_back(float(py));
+        z.push_back(float(pz));
+    }
+    std::size_t size() const { return x.size(); }
+};
+
+SurfaceMesh extract(MarchingCubes& mc, const Cloud& c) {
+    SurfaceMesh m;
+    mc.extract(c.x.data(), c.y.data(), c.z.data(), c.size(), m);
+    return m;
+}
+
+using V3 = std::array<double, 3>;
+V3 pos(const SurfaceMesh& m, std::uint32_t i) {
+    return {m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]};
+}
+V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+V3 cross(const V3& a, const V3& b) {
+    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+double norm(const V3& a) { return std::sqrt(dot(a, a)); }
+
+/// Topology of an indexed triangle mesh.
+struct Topology {
+    bool closedOriented = true;   ///< every directed edge once, and its reverse once
+    bool vertexManifold = true;   ///< the triangles around each vertex form one fan (a disk)
+    bool noDegenerate = true;     ///< no triangle repeats a vertex index
+    bool allReferenced = true;    ///< every vertex is used by some triangle
+    long euler = 0;               ///< V - E + F
+    int components = 0;           ///< connected components (through shared edges)
+};
+
+Topology topology(const SurfaceMesh& m) {
+    Topology t;
+    const std::size_t nv = m.vertexCount(), nf = m.triangleCount();
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
+    std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> link(nv);  // per vertex: (next, prev)
+    for (std::size_t f = 0; f < nf; ++f) {
+        const std::uint32_t v[3] = {m.indices[3 * f], m.indices[3 * f + 1], m.indices[3 * f + 2]};
+        if (v[0] == v[1] || v[1] == v[2] || v[0] == v[2]) t.noDegenerate = false;
+        for (int k = 0; k < 3; ++k) {
+            ++directed[{v[k], v[(k + 1) % 3]}];
+            link[v[k]].push_back({v[(k + 1) % 3], v[(k + 2) % 3]});
+        }
+    }
+    std::set<std::pair<std::uint32_t, std::uint32_t>> undirected;
+    for (const auto& [e, count] : directed) {
+        if (count != 1 || directed.count({e.second, e.first}) == 0 ||
+            directed.at({e.second, e.first}) != 1)
+            t.closedOriented = false;
+        undirected.insert({std::min(e.first, e.second), std::max(e.first, e.second)});
+    }
+    // Each vertex's fan: following next -> the triangle whose prev is it must visit all.
+    for (std::size_t v = 0; v < nv; ++v) {
+        const auto& L = link[v];
+        if (L.empty()) {
+            t.allReferenced = false;
+            continue;
+        }
+        std::map<std::uint32_t, std::uint32_t> nextOf;  // prev -> next around v
+        for (const auto& [nx, pv] : L) nextOf[pv] = nx;
+        std::uint32_t start = L[0].first, cur = start;
+        std::size_t steps = 0;
+        do {
+            auto it = nextOf.find(cur);
+            if (it == nextOf.end()) break;
+            cur = it->second;
+            ++steps;
+        } while (cur != start && steps <= L.size());
+        if (cur != start || steps != L.size()) t.vertexManifold = false;
+    }
+    t.euler = long(nv) - long(undirected.size()) + long(nf);
+    // components by union-find over vertices
+    std::vector<std::uint32_t> parent(nv);
+    for (std::size_t i = 0; i < nv; ++i) parent[i] = std::uint32_t(i);
+    auto find = [&](std::uint32_t a) {
+        while (parent[a] != a) a = parent[a] = parent[parent[a]];
+        return a;
+    };
+    for (const auto& e : undirected) parent[find(e.first)] = find(e.second);
+    std::set<std::uint32_t> roots;
+    for (std::size_t i = 0; i < nv; ++i) roots.insert(find(std::uint32_t(i)));
+    t.components = int(roots.size());
+    return t;
+}
+
+void expectClosedManifold(const SurfaceMesh& m, long euler, int components) {
+    const Topology t = topology(m);
+    EXPECT_TRUE(t.noDegenerate);
+    EXPECT_TRUE(t.closedOriented) << "an edge is not shared by exactly two consistently oriented triangles";
+    EXPECT_TRUE(t.vertexManifold);
+    EXPECT_TRUE(t.allReferenced);
+    EXPECT_EQ(t.euler, euler);
+    EXPECT_EQ(t.components, components);
+}
+
+double area(const SurfaceMesh& m) {
+    double a = 0;
+    for (std::size_t f = 0; f < m.triangleCount(); ++f) {
+        const V3 p = pos(m, m.indices[3 * f]), q = pos(m, m.indices[3 * f + 1]), r = pos(m, m.indices[3 * f + 2]);
+        a += 0.5 * norm(cross(sub(q, p), sub(r, p)));
+    }
+    return a;
+}
+
+/// Enclosed volume by the divergence theorem: sum over triangles of p . (q x r) / 6.
+double volume(const SurfaceMesh& m, const V3& origin) {
+    double v = 0;
+    for (std::size_t f = 0; f < m.triangleCount(); ++f) {
+        const V3 p = sub(pos(m, m.indices[3 * f]), origin), q = sub(pos(m, m.indices[3 * f + 1]), origin),
+                 r = sub(pos(m, m.indices[3 * f + 2]), origin);
+        v += dot(p, cross(q, r)) / 6.0;
+    }
+    return v;
+}
+
+// ---- a sphere of fluid: particles on a cubic lattice of spacing 2r inside radius R ----
+constexpr double kRho0 = 1000.0;
+constexpr double kR = 0.05;           // particle radius r (m)
+constexpr double kSpacing = 2 * kR;   // lattice spacing 2r
+constexpr double kSphereR = 10 * kSpacing;  // radius of the sphere of particle centres
+const V3 kCentre = {3.21, -1.7, 0.45};      // off the grid origin on purpose
+
+MarchingCubesSettings fluidSettings() {
+    MarchingCubesSettings s;
+    s.cellSize = float(kR);
+    s.supportRadius = float(4 * kR);
+    s.particleMass = float(kRho0 * kSpacing * kSpacing * kSpacing);
+    s.isoDensity = float(0.5 * kRho0);
+    return s;
+}
+
+Cloud sphereCloud(const V3& centre, double R) {
+    Cloud c;
+    const int n = int(std::ceil(R / kSpacing));
+    for (int k = -n; k <= n; ++k)
+        for (int j = -n; j <= n; ++j)
+            for (int i = -n; i <= n; ++i) {
+                const double dx = i * kSpacing, dy = j * kSpacing, dz = k * kSpacing;
+                if (dx * dx + dy * dy + dz * dz <= R * R + 1e-12)
+                    c.add(centre[0] + dx, centre[1] + dy, centre[2] + dz);
+            }
+    return c;
+}
+
+/// One particle: the iso level is half the particle's own peak density, so the surface is the
+/// sphere |x - x_p| = h sqrt(1 - 2^(-1/3)) ~ 0.454 h.
+MarchingCubesSettings singleSettings() {
+    MarchingCubesSettings s;
+    s.cellSize = 0.1f;
+    s.supportRadius = 1.0f;
+    s.particleMass = 1.0f;
+    s.isoDensity = 0.5f * Poly6Kernel(1.0f).W(0.f);
+    return s;
+}
+
+TEST(MarchingCubes, EmptyInputGivesEmptyMesh) {
+    MarchingCubes mc(fluidSettings());
+    SurfaceMesh m;
+    m.positions = {1, 2, 3};  // stale content must be cleared
+    m.normals = {0, 0, 1};
+    m.indices = {0, 0, 0};
+    mc.extract(nullptr, nullptr, nullptr, 0, m);
+    EXPECT_EQ(m.vertexCount(), 0u);
+    EXPECT_EQ(m.triangleCount(), 0u);
+    EXPECT_TRUE(m.normals.empty());
+    EXPECT_EQ(mc.lastStats().verticesSampled, 0u);
+    EXPECT_EQ(mc.lastStats().triangles, 0u);
+
+    // A particle too light to reach the iso density gives no surface either.
+    MarchingCubesSettings s = fluidSettings();
+    s.particleMass = 1e-6f;
+    MarchingCubes light(s);
+    Cloud c;
+    c.add(0, 0, 0);
+    EXPECT_EQ(extract(light, c).triangleCount(), 0u);
+}
+
+TEST(MarchingCubes, OneParticleGivesClosedSphere) {
+    MarchingCubes mc(singleSettings());
+    const double expectR = 1.0 * std::sqrt(1.0 - std::pow(0.5, 1.0 / 3.0));
+    // on a lattice vertex, on a block corner, off the lattice, at negative coordinates
+    const V3 places[] = {{0, 0, 0}, {0.8, 0.8, 0.8}, {0.0137, 0.4521, -0.2893}, {-12.345, -6.78, -0.001}};
+    for (const V3& p : places) {
+        SCOPED_TRACE(::testing::Message() << "particle at " << p[0] << " " << p[1] << " " << p[2]);
+        Cloud c;
+        c.add(p[0], p[1], p[2]);
+        const SurfaceMesh m = extract(mc, c);
+        ASSERT_GT(m.triangleCount(), 20u);
+        EXPECT_EQ(m.normals.size(), m.positions.size());
+        EXPECT_EQ(mc.lastStats().triangles, m.triangleCount());
+        expectClosedManifold(m, 2, 1);
+        // the vertices lie near the analytic iso sphere (linear interpolation error only)
+        for (std::uint32_t i = 0; i < m.vertexCount(); ++i)
+            EXPECT_NEAR(norm(sub(pos(m, i), p)), expectR, 0.02);
+        EXPECT_GT(volume(m, p), 0.0);  // counter-clockwise from outside
+    }
+}
+
+TEST(MarchingCubes, SphereAreaAndVolumeMatchAnalytic) {
+    // Particles on a lattice of spacing 2r fill the ball |x - centre| <= R; each stands for a
+    // cube of side 2r (its mass is rho0 (2r)^3), so the fluid's volume is N (2r)^3 and the
+    // analytic sphere is the one of that volume, Rs = (3 N (2r)^3 / (4 pi))^(1/3). (For a ball
+    // of lattice points N (2r)^3 ~ 4/3 pi R^3, i.e. Rs ~ R: the "+ r" of a flat lattice face
+    // does not apply, since the lattice points near the poles of the ball lie well inside R.)
+    // Across a flat boundary the kernel-smoothed density falls to half of rho0 at the boundary
+    // (the kernel is symmetric), so the iso surface rho = rho0 / 2 approximates that sphere,
+    // give or take (i) the staircase of lattice points along the boundary (amplitude up to ~r,
+    // averaging out over the sphere), (ii) a curvature shift of order h^2 / R inward and (iii)
+    // the poly6 lattice sum differing from rho0 by a few percent in the bulk. Together these
+    // stay well below the tolerance of 10% of the area and 10% of the volume for R = 20 r
+    // (measured: about 2%); a wrong iso level, kernel, mass or a missing part of the surface
+    // moves them by far more (a shift of the radius by one cell r alone is ~10% in area and
+    // ~15% in volume).
+    MarchingCubes mc(fluidSettings());
+    const Cloud c = sphereCloud(kCentre, kSphereR);
+    const SurfaceMesh m = extract(mc, c);
+    ASSERT_GT(m.triangleCount(), 1000u);
+    const double Rs = std::cbrt(3.0 * double(c.size()) * kSpacing * kSpacing * kSpacing / (4.0 * M_PI));
+    ASSERT_NEAR(Rs, kSphereR, kR);
+    const double A = 4.0 * M_PI * Rs * Rs, V = 4.0 / 3.0 * M_PI * Rs * Rs * Rs;
+    EXPECT_NEAR(area(m) / A, 1.0, 0.10) << "area " << area(m) << " analytic " << A;
+    EXPECT_NEAR(volume(m, kCentre) / V, 1.0, 0.10) << "volume " << volume(m, kCentre) << " analytic " << V;
+    // the volume does not depend on the origin of the divergence theorem (closed surface)
+    EXPECT_NEAR(volume(m, {0, 0, 0}), volume(m, kCentre), 1e-3 * V);
+    // every vertex is within a cell or so of the analytic radius
+    for (std::uint32_t i = 0; i < m.vertexCount(); ++i)
+        EXPECT_NEAR(norm(sub(pos(m, i), kCentre)), Rs, 2 * kR);
+}
+
+TEST(MarchingCubes, SphereIsWatertight) {
+    MarchingCubes mc(fluidSettings());
+    const SurfaceMesh m = extract(mc, sphereCloud(kCentre, kSphereR));
+    expectClosedManifold(m, 2, 1);
+    EXPECT_EQ(mc.lastStats().triangles, m.triangleCount());
+    EXPECT_GT(mc.lastStats().cellsVisited, 0u);
+    EXPECT_GT(mc.lastStats().verticesSampled, 0u);
+}
+
+TEST(MarchingCubes, NoDuplicatedVertices) {
+    MarchingCubes mc(fluidSettings());
+    // the sphere, and a random blob whose surface has many small features
+    Cloud blob;
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-0.4, 0.4);
+    for (int i = 0; i < 400; ++i) blob.add(u(rng), u(rng), u(rng));
+    for (const Cloud* c : {&blob}) {
+        const SurfaceMesh m = extract(mc, *c);
+        ASSERT_GT(m.vertexCount(), 0u);
+        std::set<std::array<float, 3>> seen;
+        for (std::uint32_t i = 0; i < m.vertexCount(); ++i)
+            EXPECT_TRUE(seen.insert({m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]}).second)
+                << "vertex " << i << " duplicated";
+        const Topology t = topology(m);
+        EXPECT_TRUE(t.closedOriented);
+        EXPECT_TRUE(t.allReferenced);
+    }
+    const SurfaceMesh m = extract(mc, sphereCloud(kCentre, kSphereR));
+    std::set<std::array<float, 3>> seen;
+    for (std::uint32_t i = 0; i < m.vertexCount(); ++i)
+        EXPECT_TRUE(seen.insert({m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]}).second);
+}
+
+TEST(MarchingCubes, NormalsAreUnitAndPointOutward) {
+    MarchingCubes mc(fluidSettings());
+    const SurfaceMesh m = extract(mc, sphereCloud(kCentre, kSphereR));
+    ASSERT_EQ(m.normals.size(), m.positions.size());
+    std::size_t closeToRadial = 0;
+    for (std::uint32_t i = 0; i < m.vertexCount(); ++i) {
+        const V3 n = {m.normals[3 * i], m.normals[3 * i + 1], m.normals[3 * i + 2]};
+        EXPECT_NEAR(norm(n), 1.0, 1e-5);
+        const V3 radial = sub(pos(m, i), kCentre);
+        const double cosine = dot(n, radial) / norm(radial);
+        EXPECT_GT(cosine, 0.0) << "normal of vertex " << i << " points inward";
+        if (cosine > 0.95) ++closeToRadial;
+    }
+    EXPECT_GT(closeToRadial, m.vertexCount() * 9 / 10);
+    // the triangles wind counter-clockwise seen from outside: face normals agree with the
+    // vertex normals
+    for (std::size_t f = 0; f < m.triangleCount(); ++f) {
+        const std::uint32_t a = m.indices[3 * f], b = m.indices[3 * f + 1], c = m.indices[3 * f + 2];
+        const V3 fn = cross(sub(pos(m, b), pos(m, a)), sub(pos(m, c), pos(m, a)));
+        V3 vn = {0, 0, 0};
+        for (std::uint32_t v : {a, b, c})
+            for (int k = 0; k < 3; ++k) vn[k] += m.normals[3 * v + k];
+        EXPECT_GT(dot(fn, vn), 0.0) << "triangle " << f;
+    }
+}
+
+TEST(MarchingCubes, SamplesOnlyNearParticles) {
+    MarchingCubes mc(fluidSettings());
+    Cloud c;
+    const V3 far = {200.0, -150.0, 250.0};
+    for (const V3& o : {V3{0, 0, 0}, far})
+        for (int i = 0; i < 2; ++i)
+            for (int j = 0; j < 2; ++j)
+                for (int k = 0; k < 2; ++k) c.add(o[0] + i * kSpacing, o[1] + j * kSpacing, o[2] + k * kSpacing);
+    const SurfaceMesh m = extract(mc, c);
+    const MarchingCubes::Stats& st = mc.lastStats();
+    // bounding box of the particles grown by h, in lattice vertices
+    const double cell = kR, h = 4 * kR;
+    double box = 1;
+    for (int a = 0; a < 3; ++a) box *= (std::abs(far[a]) + kSpacing + 2 * h) / cell + 1;
+    EXPECT_GT(box, 1e10);
+    EXPECT_GT(st.verticesSampled, 0u);
+    // each cluster reaches at most (extent + 2h) / cell + 1 vertices along each axis
+    const double perCluster = std::pow((kSpacing + 2 * h) / cell + 1, 3);
+    EXPECT_LE(double(st.verticesSampled), 2 * perCluster);
+    EXPECT_LT(double(st.cellsVisited), 1e-5 * box);
+    expectClosedManifold(m, 4, 2);  // two separate spheres
+}
+
+TEST(MarchingCubes, MatchesBruteForceDensityField) {
+    // eq. (2.1) with A = rho: rho(x) = sum_j m W_poly6(x - x_j, h), evaluated directly on every
+    // lattice vertex of the bounding box; the mesh must have exactly one vertex on each lattice
+    // edge whose ends straddle the iso density, at the linearly interpolated crossing.
+    MarchingCubesSettings s;
+    s.cellSize = 0.1f;
+    s.supportRadius = 0.35f;
+    s.particleMass = 2.0f;
+    s.isoDensity = 20.0f;
+    MarchingCubes mc(s);
+    Cloud c;
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-0.5, 0.5);
+    for (int i = 0; i < 60; ++i) c.add(u(rng), u(rng), u(rng));
+    const SurfaceMesh m = extract(mc, c);
+    ASSERT_GT(m.vertexCount(), 0u);
+
+    const Poly6Kernel W(s.supportRadius);
+    auto rho = [&](int i, int j, int k) {
+        double sum = 0;
+        for (std::size_t p = 0; p < c.size(); ++p) {
+            const double dx = i * double(s.cellSize) - c.x[p], dy = j * double(s.cellSize) - c.y[p],
+                         dz = k * double(s.cellSize) - c.z[p];
+            sum += s.particleMass * W.W(float(dx * dx + dy * dy + dz * dz));
+        }
+        return sum;
+    };
+    const int lo = -10, hi = 10;  // covers [-0.5 - h, 0.5 + h] with margin
+    const int n = hi - lo + 1;
+    std::vector<double> grid(std::size_t(n) * n * n);
+    auto at = [&](int i, int j, int k) -> double& { return grid[(std::size_t(k - lo) * n + (j - lo)) * n + (i - lo)]; };
+    for (int k = lo; k <= hi; ++k)
+        for (int j = lo; j <= hi; ++j)
+            for (int i = lo; i <= hi; ++i) at(i, j, k) = rho(i, j, k);
+    std::map<std::array<int, 4>, double> crossings;  // (lower vertex, axis) -> crossing coordinate
+    for (int k = lo; k <= hi; ++k)
+        for (int j = lo; j <= hi; ++j)
+            for (int i = lo; i <= hi; ++i)
+                for (int a = 0; a < 3; ++a) {
+                    const int i1 = i + (a == 0), j1 = j + (a == 1), k1 = k + (a == 2);
+                    if (i1 > hi || j1 > hi || k1 > hi) continue;
+                    const double v0 = at(i, j, k), v1 = at(i1, j1, k1);
+                    if ((v0 >= s.isoDensity) == (v1 >= s.isoDensity)) continue;
+                    const int base[3] = {i, j, k};
+                    crossings[{i, j, k, a}] = (base[a] + (s.isoDensity - v0) / (v1 - v0)) * s.cellSize;
+                }
+    EXPECT_EQ(m.vertexCount(), crossings.size());
+    std::size_t matched = 0;
+    for (std::uint32_t v = 0; v < m.vertexCount(); ++v) {
+        const V3 p = pos(m, v);
+        // which lattice edge the vertex is on: the coordinate furthest from the lattice
+        int axis = 0, base[3];
+        double worst = -1;
+        for (int a = 0; a < 3; ++a) {
+            const double g = p[a] / s.cellSize, off = std::abs(g - std::round(g));
+            base[a] = int(std::lround(g));
+            if (off > worst) worst = off, axis = a;
+        }
+        base[axis] = int(std::floor(p[axis] / s.cellSize));
+        auto it = crossings.find({base[0], base[1], base[2], axis});
+        if (it == crossings.end()) continue;
+        ++matched;
+        EXPECT_NEAR(p[axis], it->second, 1e-3 * s.cellSize);
+    }
+    EXPECT_EQ(matched, crossings.size());
+    expectClosedManifold(m, topology(m).euler, topology(m).components);  // closed, whatever its genus
+}
+
+TEST(MarchingCubes, ReusedExtractorGivesIdenticalOutput) {
+    MarchingCubes mc(fluidSettings());
+    const Cloud big = sphereCloud(kCentre, kSphereR);
+    const SurfaceMesh a = extract(mc, big);
+    Cloud small;
+    small.add(0, 0, 0);
+    (void)extract(mc, small);
+    const SurfaceMesh b = extract(mc, big);
+    EXPECT_EQ(a.positions, b.positions);
+    EXPECT_EQ(a.normals, b.normals);
+    EXPECT_EQ(a.indices, b.indices);
+}
+
+}  // namespace
+}  // namespace gisfluid

@@ -1,0 +1,402 @@
+// The simulation as a whole: terrain contact on a slope, a resting pool, emitted volume against
+// discharge x time, bad sources, step control, removal at the DEM's edge and over nodata.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "gisfluid/core/Error.h"
+#include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/SyntheticTerrain.h"
+
+using namespace gisfluid;
+
+namespace {
+
+std::shared_ptr<const Heightfield> slope(double deg, double size = 40.0, double spacing = 1.0) {
+    SyntheticTerrain s;
+    s.type = "slope";
+    s.sizeX = size;
+    s.sizeZ = size;
+    s.spacing = spacing;
+    s.elevation = 50.0;
+    s.slopeDeg = deg;
+    return std::make_shared<const Heightfield>(makeSyntheticTerrain(s));
+}
+
+std::shared_ptr<const Heightfield> flat(double size = 20.0, double spacing = 1.0) {
+    SyntheticTerrain s;
+    s.type = "flat";
+    s.sizeX = size;
+    s.sizeZ = size;
+    s.spacing = spacing;
+    s.elevation = 5.0;
+    return std::make_shared<const Heightfield>(makeSyntheticTerrain(s));
+}
+
+Scene sceneWithRadius(double r) {
+    Scene sc;
+    sc.fluid.particleRadius = r;
+    return sc;
+}
+
+/// A tank 0.8 x 1 x 0.8 m holding a 0.8 x 0.4 x 0.8 m block of water at rest spacing.
+Scene restingPoolScene(const std::string& method) {
+    Scene sc = sceneWithRadius(0.025);
+    sc.fluid.method = method;
+    sc.box.enabled = true;
+    sc.box.min[0] = sc.box.min[1] = sc.box.min[2] = 0.0;
+    sc.box.max[0] = 0.4;
+    sc.box.max[1] = 1.0;
+    sc.box.max[2] = 0.4;
+    BlockSpec b;
+    b.max[0] = 0.4;
+    b.max[1] = 0.3;
+    b.max[2] = 0.4;
+    sc.blocks.push_back(b);
+    return sc;
+}
+
+}  // namespace
+
+TEST(Simulation, ParticleDroppedOnA45DegreeSlopeNeverEndsBelowIt) {
+    auto terrain = slope(45.0);
+    SimulationConfig cfg = resolveConfig(sceneWithRadius(0.25), terrain.get());
+    Simulation sim(cfg, terrain);
+    BlockSpec drop;  // one particle, 1 m above the slope at x = 10
+    drop.min[0] = 10.0 - 0.25;
+    drop.max[0] = 10.0 + 0.25;
+    float g;
+    ASSERT_TRUE(terrain->sample(10.f, 20.f, g));
+    drop.min[1] = g + 1.0;
+    drop.max[1] = g + 1.5;
+    drop.min[2] = 20.0 - 0.25;
+    drop.max[2] = 20.0 + 0.25;
+    ASSERT_EQ(sim.addBlock(drop), 1u);
+    int steps = 0;
+    while (sim.time() < 3.0 && !sim.particles().empty()) {
+        sim.step(1.0 / 60.0);
+        ++steps;
+        const Particles& p = sim.particles();
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            float ground;
+            if (!terrain->sample(p.x[i], p.z[i], ground)) continue;
+            ASSERT_GE(p.y[i], ground) << "step " << steps << " x " << p.x[i];
+        }
+    }
+    EXPECT_EQ(sim.counters().belowTerrain, 0u);
+    EXPECT_EQ(sim.counters().nanParticles, 0u);
+    // It slid down the slope (+x), not stuck or bounced back uphill.
+    if (!sim.particles().empty()) EXPECT_GT(sim.particles().x[0], 10.5f);
+    EXPECT_GT(steps, 50);
+}
+
+TEST(Simulation, ABlockPouredOnASteepSlopeStaysAboveItEveryStep) {
+    auto terrain = slope(60.0, 30.0, 0.5);
+    SimulationConfig cfg = resolveConfig(sceneWithRadius(0.1), terrain.get());
+    Simulation sim(cfg, terrain);
+    BlockSpec b;
+    b.min[0] = 5;
+    b.max[0] = 6;
+    b.min[2] = 10;
+    b.max[2] = 11;
+    float g;
+    ASSERT_TRUE(terrain->sample(5.f, 10.f, g));
+    b.min[1] = g + 0.5;
+    b.max[1] = g + 1.5;
+    b.velocity[1] = -5.0;  // thrown at the ground
+    const std::size_t n = sim.addBlock(b);
+    EXPECT_GT(n, 100u);
+    for (int s = 0; s < 60; ++s) {
+        sim.advance(1.0 / 60.0);
+        const TerrainContact contact(cfg.contact);
+        ASSERT_EQ(contact.countBelow(terrain.get(), cfg.box, sim.particles()), 0u) << "frame " << s;
+    }
+    EXPECT_EQ(sim.counters().belowTerrain, 0u);
+    EXPECT_EQ(sim.counters().nanParticles, 0u);
+}
+
+TEST(Simulation, RestingPoolKeepsDensityWithinThreePercentAndConservesMass) {
+    Scene sc = restingPoolScene("wcsph");
+    SimulationConfig cfg = resolveConfig(sc, nullptr);
+    Simulation sim(cfg, nullptr);
+    const std::size_t n = sim.addBlock(sc.blocks[0]);
+    ASSERT_EQ(n, 8u * 6u * 8u);
+    const double mass0 = double(n) * cfg.solver.particleMass;
+    for (int f = 0; f < 30; ++f) sim.advance(1.0 / 30.0);  // 1 s
+    const Particles& p = sim.particles();
+    ASSERT_EQ(p.size(), n);
+    EXPECT_DOUBLE_EQ(double(p.size()) * cfg.solver.particleMass, mass0);
+    // Weak compressibility: |rho / rho_0 - 1| stays within the ~1% Becker & Teschner aim plus
+    // the hydrostatic compression g H / c^2 (0.3 m / 900 m^2/s^2 ~ 0.3%): a 3% bound.
+    EXPECT_LT(sim.counters().maxDensityRatio, 1.03);
+    double vmax = 0.0, ymax = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        vmax = std::max(vmax, double(std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i])));
+        ymax = std::max(ymax, double(p.y[i]));
+    }
+    // At rest: no particle is thrown up, the pool does not boil.
+    EXPECT_LT(vmax, 0.3);
+    EXPECT_LT(ymax, 0.3 + 0.05);
+    EXPECT_EQ(sim.counters().belowTerrain, 0u);
+    EXPECT_EQ(sim.counters().nanParticles, 0u);
+}
+
+TEST(Simulation, RestingPoolWithThePaperMethodStaysBoundedAndKeepsEveryParticle) {
+    Scene sc = restingPoolScene("paper");
+    SimulationConfig cfg = resolveConfig(sc, nullptr);
+    Simulation sim(cfg, nullptr);
+    const std::size_t n = sim.addBlock(sc.blocks[0]);
+    for (int f = 0; f < 30; ++f) sim.advance(1.0 / 30.0);
+    EXPECT_EQ(sim.particles().size(), n);
+    // p = k (rho - rho_0) with k = c^2 has the same compressibility at rho_0 as Tait; poly6's
+    // rest sum on the lattice is not exactly rho_0, so the bound is looser: 10%.
+    EXPECT_LT(sim.counters().maxDensityRatio, 1.10);
+    EXPECT_EQ(sim.counters().nanParticles, 0u);
+    EXPECT_EQ(sim.counters().belowTerrain, 0u);
+}
+
+TEST(Simulation, EmittedVolumeMatchesDischargeTimesTime) {
+    auto terrain = flat(40.0, 1.0);
+    SimulationConfig cfg = resolveConfig(sceneWithRadius(0.1), terrain.get());
+    Simulation sim(cfg, terrain);
+    const double q = 0.05;  // m^3/s
+    sim.addSourceLocal(20.f, 20.f, q, 0.5, 3.5);
+    for (int f = 0; f < 150; ++f) sim.advance(1.0 / 30.0);  // 5 s; the source runs 3 s of them
+    const Emitter& e = sim.sources()[0];
+    const double layer = double(e.nozzle) * e.nozzle * std::pow(2.0 * 0.1, 3.0);
+    const double expected = q * 3.0;
+    EXPECT_NEAR(sim.counters().scheduledVolume, expected, 1e-9);
+    // Whole layers leave the nozzle: the emitted volume lags Q t by less than one layer.
+    EXPECT_LE(e.emittedVolume, expected + 1e-9);
+    EXPECT_GT(e.emittedVolume, expected - layer - 1e-9);
+    EXPECT_NEAR(e.emittedVolume, double(e.emittedParticles) * std::pow(0.2, 3.0), 1e-6 * e.emittedVolume);  // float r
+    EXPECT_EQ(sim.counters().emitted, e.emittedParticles);
+    EXPECT_EQ(sim.counters().belowTerrain, 0u);
+}
+
+TEST(Simulation, EmissionFollowsALargeDischargeWithAWiderNozzleAndStillMatchesVolume) {
+    auto terrain = flat(60.0, 2.0);
+    SimulationConfig cfg = resolveConfig(sceneWithRadius(0.1), terrain.get());
+    Simulation sim(cfg, terrain);
+    const double q = 0.8;
+    sim.addSourceLocal(30.f, 30.f, q);
+    for (int f = 0; f < 30; ++f) sim.advance(1.0 / 30.0);
+    const Emitter& e = sim.sources()[0];
+    EXPECT_GT(e.nozzle, 1);
+    // The exit speed is close to the requested 2 m/s (n is an integer: within a factor 2).
+    EXPECT_GT(e.exitSpeed, 1.0f);
+    EXPECT_LT(e.exitSpeed, 4.0f);
+    const double layer = double(e.nozzle) * e.nozzle * std::pow(0.2, 3.0);
+    EXPECT_NEAR(e.emittedVolume, q * 1.0, layer + 1e-9);
+    EXPECT_EQ(sim.counters().nanParticles, 0u);
+}
+
+TEST(Simulation, SourceOutsideTheDemIsRejectedNamingItsPositionAndTheExtent) {
+    auto terrain = flat();
+    Simulation sim(resolveConfig(Scene{}, terrain.get()), terrain);
+    SourceSpec s;
+    s.x = 500.0;
+    s.y = 3.0;
+    try {
+        sim.addSource(s);
+        FAIL() << "no error";
+    } catch (const InputError& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find("500"), std::string::npos) << m;
+        EXPECT_NE(m.find("outside"), std::string::npos) << m;
+    }
+    EXPECT_TRUE(sim.sources().empty());
+}
+
+TEST(Simulation, SourceInsideTheTerrainIsRejectedNamingTheGround) {
+    auto terrain = flat();
+    Simulation sim(resolveConfig(Scene{}, terrain.get()), terrain);
+    SourceSpec s;
+    s.x = 10.0;
+    s.y = 10.0;
+    s.elevation = 1.0;  // the ground is at 5 m
+    try {
+        sim.addSource(s);
+        FAIL() << "no error";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("inside the terrain"), std::string::npos) << e.what();
+    }
+    s.elevation = 8.0;
+    EXPECT_NO_THROW(sim.addSource(s));
+}
+
+TEST(Simulation, SourceOverNodataIsRejectedAndWaterOverAHoleDrainsAndIsCounted) {
+    const int n = 21;
+    std::vector<float> h(std::size_t(n) * n, 0.f);
+    std::vector<std::uint8_t> valid(h.size(), 1);
+    for (int r = 8; r <= 12; ++r)
+        for (int c = 8; c <= 12; ++c) valid[std::size_t(r) * n + c] = 0;
+    auto terrain = std::make_shared<const Heightfield>(n, n, 1.f, 1.f, h, valid);
+    SimulationConfig cfg = resolveConfig(sceneWithRadius(0.1), terrain.get());
+    Simulation sim(cfg, terrain);
+    EXPECT_THROW(sim.addSourceLocal(10.f, 10.f, 0.01), InputError);
+    BlockSpec b;  // a block over the hole and beside it
+    b.min[0] = 6;
+    b.max[0] = 11;
+    b.min[1] = 0.2;
+    b.max[1] = 0.6;
+    b.min[2] = 9;
+    b.max[2] = 11;
+    const std::size_t added = sim.addBlock(b);
+    EXPECT_GT(added, 0u);
+    for (int f = 0; f < 30; ++f) sim.advance(1.0 / 30.0);
+    EXPECT_GT(sim.counters().removedNodata, 0u);
+    EXPECT_EQ(sim.counters().nanParticles, 0u);
+    EXPECT_EQ(sim.particles().size() + sim.counters().removedNodata + sim.counters().removedOutside, added);
+}
+
+TEST(Simulation, ParticlesThatLeaveTheDemAreRemovedAndCounted) {
+    auto terrain = slope(30.0, 10.0, 0.5);
+    SimulationConfig cfg = resolveConfig(sceneWithRadius(0.1), terrain.get());
+    Simulation sim(cfg, terrain);
+    BlockSpec b;
+    b.min[0] = 8.5;
+    b.max[0] = 9.5;
+    b.min[2] = 4;
+    b.max[2] = 5;
+    float g;
+    ASSERT_TRUE(terrain->sample(9.5f, 4.f, g));
+    b.min[1] = g + 0.3;
+    b.max[1] = g + 0.8;
+    b.velocity[0] = 3.0;
+    const std::size_t added = sim.addBlock(b);
+    for (int f = 0; f < 60; ++f) sim.advance(1.0 / 30.0);
+    EXPECT_GT(sim.counters().removedOutside, added / 2);
+    EXPECT_EQ(sim.particles().size() + sim.counters().removedOutside, added);
+}
+
+TEST(Simulation, AStiffSettingShortensTheStepInsteadOfExploding) {
+    Scene soft = restingPoolScene("paper");
+    Scene stiff = soft;
+    stiff.fluid.stiffness = 1.0e6;  // c = sqrt(k) = 1000 m/s instead of 30
+    Simulation a(resolveConfig(soft, nullptr), nullptr), b(resolveConfig(stiff, nullptr), nullptr);
+    a.addBlock(soft.blocks[0]);
+    b.addBlock(stiff.blocks[0]);
+    a.advance(1.0 / 30.0);
+    b.advance(1.0 / 30.0);
+    EXPECT_LT(b.counters().dtMax, a.counters().dtMin);
+    EXPECT_GT(b.counters().stepLimits[int(StepLimit::Cfl)], 0u);
+    EXPECT_EQ(b.counters().nanParticles, 0u);
+    EXPECT_LT(b.counters().maxDensityRatio, 1.05);
+    EXPECT_NEAR(b.time(), 1.0 / 30.0, 1e-9);
+}
+
+TEST(Simulation, MaxDtIsAnUpperBoundNeverForced) {
+    Scene sc = restingPoolScene("wcsph");
+    sc.time.maxDt = 1.0e-4;
+    Simulation sim(resolveConfig(sc, nullptr), nullptr);
+    sim.addBlock(sc.blocks[0]);
+    sim.advance(1.0 / 30.0);
+    EXPECT_LE(sim.counters().dtMax, 1.0e-4 + 1e-12);
+    sc.time.maxDt = 10.0;  // larger than stable: the CFL limit wins
+    Simulation loose(resolveConfig(sc, nullptr), nullptr);
+    loose.addBlock(sc.blocks[0]);
+    loose.advance(1.0 / 30.0);
+    const double cflDt = 0.4 * 0.05 / 30.0;
+    EXPECT_LE(loose.counters().dtMax, cflDt * 1.0001);
+    EXPECT_EQ(loose.counters().nanParticles, 0u);
+}
+
+TEST(Simulation, TheNeighbourGridCoversTheFluidNotTheWholeDem) {
+    auto terrain = flat(2000.0, 10.0);  // 2 km DEM
+    SimulationConfig cfg = resolveConfig(sceneWithRadius(0.5), terrain.get());
+    Simulation sim(cfg, terrain);
+    BlockSpec b;
+    b.min[0] = 100;
+    b.max[0] = 104;
+    b.min[1] = 5.5;
+    b.max[1] = 7.5;
+    b.min[2] = 100;
+    b.max[2] = 104;
+    sim.addBlock(b);
+    sim.step(1e-3);
+    const GridGeometry& g = sim.neighborSearch().geometry();
+    const double h = cfg.solver.supportRadius;
+    EXPECT_LE(double(g.dimX), 4.0 / h + 2.0);
+    EXPECT_LE(double(g.dimZ), 4.0 / h + 2.0);
+    EXPECT_LE(double(g.dimY), 2.0 / h + 2.0);
+}
+
+TEST(Simulation, ReorderingParticleArraysDoesNotChangeTheFlow) {
+    Scene sc = restingPoolScene("wcsph");
+    sc.blocks[0].velocity[0] = 0.5;
+    Scene never = sc;
+    sc.neighbors.reorderEvery = 1;
+    never.neighbors.reorderEvery = 0;
+    Simulation a(resolveConfig(sc, nullptr), nullptr), b(resolveConfig(never, nullptr), nullptr);
+    a.addBlock(sc.blocks[0]);
+    b.addBlock(never.blocks[0]);
+    for (int s = 0; s < 20; ++s) {
+        a.step(1e-3);
+        b.step(1e-3);
+    }
+    std::map<std::uint32_t, std::size_t> where;
+    for (std::size_t i = 0; i < b.particles().size(); ++i) where[b.particles().id[i]] = i;
+    ASSERT_EQ(a.particles().size(), b.particles().size());
+    bool permuted = false;
+    double worst = 0.0;
+    for (std::size_t i = 0; i < a.particles().size(); ++i) {
+        const std::size_t j = where.at(a.particles().id[i]);
+        permuted |= (j != i);
+        worst = std::max(worst, double(std::abs(a.particles().x[i] - b.particles().x[j])));
+        worst = std::max(worst, double(std::abs(a.particles().y[i] - b.particles().y[j])));
+    }
+    EXPECT_TRUE(permuted);
+    // Only the summation order differs: float round-off, far below a particle radius.
+    EXPECT_LT(worst, 1e-4);
+}
+
+TEST(Simulation, PaperCellListsAndCountingSortGiveTheSameDensities) {
+    Scene sc = restingPoolScene("wcsph");
+    Scene lists = sc;
+    lists.neighbors.method = "paper";
+    sc.neighbors.reorderEvery = 0;
+    Simulation a(resolveConfig(sc, nullptr), nullptr), b(resolveConfig(lists, nullptr), nullptr);
+    a.addBlock(sc.blocks[0]);
+    b.addBlock(lists.blocks[0]);
+    a.step(1e-3);
+    b.step(1e-3);
+    ASSERT_EQ(a.particles().size(), b.particles().size());
+    for (std::size_t i = 0; i < a.particles().size(); ++i)
+        ASSERT_NEAR(a.particles().density[i], b.particles().density[i], 1e-3f * 1000.f) << i;
+}
+
+TEST(Simulation, BothMethodsSurviveADamBreakWithoutNanOrEscape) {
+    for (const char* method : {"paper", "wcsph"}) {
+        Scene sc = restingPoolScene(method);
+        sc.box.max[0] = 1.2;
+        sc.blocks[0].max[1] = 0.5;
+        Simulation sim(resolveConfig(sc, nullptr), nullptr);
+        const std::size_t n = sim.addBlock(sc.blocks[0]);
+        for (int f = 0; f < 12; ++f) sim.advance(1.0 / 30.0);  // 0.4 s: the front runs ~2 sqrt(g H) t
+        EXPECT_EQ(sim.particles().size(), n) << method;
+        EXPECT_EQ(sim.counters().nanParticles, 0u) << method;
+        EXPECT_EQ(sim.counters().belowTerrain, 0u) << method;
+        double xmax = 0;
+        for (float x : sim.particles().x) xmax = std::max(xmax, double(x));
+        EXPECT_GT(xmax, 0.6) << method << ": the column did not collapse";
+    }
+}
+
+TEST(Simulation, ResolveConfigDerivesRadiusMassAndStiffnessFromTheDemAndSoundSpeed) {
+    auto terrain = flat(100.0, 10.0);
+    Scene sc;
+    SimulationConfig c = resolveConfig(sc, terrain.get());
+    EXPECT_FLOAT_EQ(c.particleRadius, 0.5f);
+    EXPECT_FLOAT_EQ(c.solver.supportRadius, 2.0f);
+    EXPECT_FLOAT_EQ(c.solver.particleMass, 1000.f);
+    EXPECT_NEAR(c.soundSpeed, 30.f, 0.01f);
+    sc.fluid.method = "paper";
+    EXPECT_NEAR(resolveConfig(sc, terrain.get()).solver.stiffness, 900.f, 1e-3f);
+    EXPECT_GT(c.contact.kStiff, 0.f);
+    // The contact never limits the step below the CFL step.
+    const TerrainContact contact(c.contact);
+    EXPECT_GE(contact.stableDt(), c.cfl * 2.f * c.particleRadius / c.soundSpeed);
+}

@@ -1,0 +1,293 @@
+// Tests of the particle-terrain interaction (TerrainContact.h): the rebound of eq. (4.2) in both
+// models, the non-penetration guard, box walls and the stable step.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "gisfluid/core/Heightfield.h"
+#include "gisfluid/core/Particles.h"
+#include "gisfluid/core/TerrainContact.h"
+
+using namespace gisfluid;
+
+namespace {
+
+/// y = a x + b z + c over [0, 40] x [0, 30], 1 m cells.
+Heightfield planeTerrain(float a, float b, float c) {
+    const int cols = 41, rows = 31;
+    std::vector<float> h(std::size_t(cols) * rows);
+    for (int r = 0; r < rows; ++r)
+        for (int col = 0; col < cols; ++col) h[std::size_t(r) * cols + col] = a * col + b * r + c;
+    return Heightfield(cols, rows, 1.f, 1.f, std::move(h));
+}
+
+ContactParams params(ContactParams::Model model) {
+    ContactParams cp;
+    cp.model = model;
+    cp.radius = 0.5f;
+    cp.kStiff = 1.0e4f;
+    cp.kDamp = 100.f;
+    cp.restitution = 0.3f;
+    return cp;
+}
+
+const ContactParams::Model kModels[] = {ContactParams::Model::Paper, ContactParams::Model::Penalty};
+
+}  // namespace
+
+TEST(TerrainContact, ReboundOnFlatGroundFollowsEq42InBothModels) {
+    const Heightfield flat = planeTerrain(0.f, 0.f, 2.f);
+    const WallBox noBox;
+    for (auto model : kModels) {
+        const ContactParams cp = params(model);
+        const TerrainContact tc(cp);
+        const float R = cp.radius;
+        const float ds[] = {-0.2f, 0.f, 0.1f, 0.25f, 0.49f};
+        for (float d : ds) {
+            Particles p;
+            p.push(10.3f, 2.f + d, 7.7f, 0, 0, 0, 0, 0);
+            p.push(10.3f, 2.f + d, 7.7f, 0.7f, -1.5f, 0.2f, 0, 1);  // falling
+            tc.applyRebound(&flat, noBox, p);
+            const float spring = model == ContactParams::Model::Paper ? cp.kStiff * (2 * R - d)
+                                                                       : cp.kStiff * (R - d);
+            EXPECT_NEAR(p.ay[0], spring, 1e-3f * spring) << "d=" << d;
+            // damping opposes the normal (vertical) velocity only: f = spring - K_damp (u . n)
+            EXPECT_NEAR(p.ay[1], spring + cp.kDamp * 1.5f, 1e-3f * spring) << "d=" << d;
+            for (int i = 0; i < 2; ++i) {
+                EXPECT_EQ(p.ax[i], 0.f);
+                EXPECT_EQ(p.az[i], 0.f);
+            }
+        }
+    }
+}
+
+TEST(TerrainContact, NoReboundAtOrBeyondTheContactRadius) {
+    const Heightfield flat = planeTerrain(0.f, 0.f, -3.f);
+    for (auto model : kModels) {
+        const ContactParams cp = params(model);
+        const TerrainContact tc(cp);
+        Particles p;
+        // d = R exactly (0.5 is exact in binary), 2R and far above, some falling fast
+        p.push(5.f, -3.f + cp.radius, 5.f, 0, -10.f, 0, 0, 0);
+        p.push(5.f, -3.f + 2 * cp.radius, 5.f, 0, 0, 0, 0, 1);
+        p.push(5.f, 100.f, 5.f, 0, -50.f, 0, 0, 2);
+        // over the DEM's edge (no ground): nothing either
+        p.push(-1.f, -4.f, 5.f, 0, -1.f, 0, 0, 3);
+        p.push(5.f, -4.f, 31.f, 0, -1.f, 0, 0, 4);
+        tc.applyRebound(&flat, WallBox{}, p);
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            EXPECT_EQ(p.ax[i], 0.f) << i;
+            EXPECT_EQ(p.ay[i], 0.f) << i;
+            EXPECT_EQ(p.az[i], 0.f) << i;
+        }
+    }
+}
+
+TEST(TerrainContact, PenaltySpringStartsAtZeroPaperSpringJumps) {
+    const Heightfield flat = planeTerrain(0.f, 0.f, 0.f);
+    const float R = 0.5f;
+    auto force = [&](ContactParams::Model model, float d) {
+        const TerrainContact tc(params(model));
+        Particles p;
+        p.push(3.f, d, 3.f, 0, 0, 0, 0, 0);
+        tc.applyRebound(&flat, WallBox{}, p);
+        return p.ay[0];
+    };
+    const float justInside = R - 1e-4f;
+    // penalty: continuous at d = R, f = K (R - d) -> 0
+    EXPECT_NEAR(force(ContactParams::Model::Penalty, justInside), 1.0e4f * 1e-4f, 0.05f);
+    EXPECT_EQ(force(ContactParams::Model::Penalty, R), 0.f);
+    // paper (eq. 4.2 as printed): K (2R - d) -> K R just inside, 0 at d = R
+    EXPECT_NEAR(force(ContactParams::Model::Paper, justInside), 1.0e4f * R, 2.f);
+    EXPECT_EQ(force(ContactParams::Model::Paper, R), 0.f);
+    // the penalty spring grows linearly with the penetration
+    const float f1 = force(ContactParams::Model::Penalty, 0.4f), f2 = force(ContactParams::Model::Penalty, 0.3f);
+    EXPECT_NEAR(f2, 2.f * f1, 1e-3f * f2);
+}
+
+TEST(TerrainContact, ReboundNeverPullsTowardsTheSurfaceAndActsAlongTheNormal) {
+    const Heightfield slope = planeTerrain(-0.4f, 0.25f, 50.f);
+    const Eigen::Vector3f nrm = Eigen::Vector3f(0.4f, 1.f, -0.25f).normalized();
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<float> ux(1.f, 39.f), uz(1.f, 29.f), ud(-0.3f, 0.6f), uv(-100.f, 100.f);
+    for (auto model : kModels) {
+        const ContactParams cp = params(model);
+        const TerrainContact tc(cp);
+        Particles p;
+        for (int i = 0; i < 2000; ++i) {
+            const float x = ux(rng), z = uz(rng);
+            p.push(x, -0.4f * x + 0.25f * z + 50.f + ud(rng), z, uv(rng), uv(rng), uv(rng), 0, i);
+            p.ax.back() = 1.f;  // the rebound adds to what is there
+            p.ay.back() = -9.81f;
+            p.az.back() = -2.f;
+        }
+        tc.applyRebound(&slope, WallBox{}, p);
+        int pushed = 0, cut = 0;
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            const Eigen::Vector3f da(p.ax[i] - 1.f, p.ay[i] + 9.81f, p.az[i] + 2.f);
+            const float f = da.dot(nrm);
+            const float d = p.y[i] - (-0.4f * p.x[i] + 0.25f * p.z[i] + 50.f);
+            EXPECT_GE(f, 0.f) << i;                                         // never pulls down
+            EXPECT_LE((da - f * nrm).norm(), 1e-3f * (1.f + std::abs(f))) << i;  // along n only
+            const float un = Eigen::Vector3f(p.vx[i], p.vy[i], p.vz[i]).dot(nrm);
+            const float spring = model == ContactParams::Model::Paper ? cp.kStiff * (2 * cp.radius - d)
+                                                                       : cp.kStiff * (cp.radius - d);
+            if (d >= cp.radius + 1e-4f) {
+                EXPECT_EQ(da.norm(), 0.f) << i;
+            } else if (d < cp.radius - 1e-4f) {
+                const float expect = std::max(0.f, spring - cp.kDamp * un);
+                EXPECT_NEAR(f, expect, 2e-3f * (std::abs(spring) + cp.kDamp * std::abs(un)) + 0.05f) << i;
+                if (expect > 0.f) ++pushed; else ++cut;
+            }
+        }
+        EXPECT_GT(pushed, 100);  // both regimes were exercised
+        EXPECT_GT(cut, 20);
+    }
+}
+
+TEST(TerrainContact, GuardLiftsParticlesBelowASlopeAndReflectsTheirNormalVelocity) {
+    const Heightfield slope = planeTerrain(0.3f, -0.2f, 1200.f);  // high elevation: float rounding
+    const Eigen::Vector3f nrm = Eigen::Vector3f(-0.3f, 1.f, 0.2f).normalized();
+    const ContactParams cp = params(ContactParams::Model::Penalty);
+    const TerrainContact tc(cp);
+    std::mt19937 rng(2);
+    std::uniform_real_distribution<float> ux(0.5f, 39.5f), uz(0.5f, 29.5f), depth(0.001f, 2.f), uv(-5.f, 5.f);
+    Particles p;
+    std::size_t belowCount = 0;
+    for (int i = 0; i < 1000; ++i) {
+        const float x = ux(rng), z = uz(rng);
+        const bool below = i % 3 != 0;
+        const float ground = 0.3f * x - 0.2f * z + 1200.f;
+        p.push(x, below ? ground - depth(rng) : ground + 0.1f + depth(rng), z, uv(rng), uv(rng) - 3.f,
+               uv(rng), 0, i);
+        belowCount += below ? 1 : 0;
+    }
+    EXPECT_EQ(tc.countBelow(&slope, WallBox{}, p), belowCount);
+    const Particles before = p;
+    EXPECT_EQ(tc.guard(&slope, WallBox{}, p), belowCount);
+    EXPECT_EQ(tc.countBelow(&slope, WallBox{}, p), 0u);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        float ground;
+        Eigen::Vector3f n;  // the triangle's own normal (node heights are rounded at 1200 m)
+        ASSERT_TRUE(slope.sample(p.x[i], p.z[i], ground, &n));
+        EXPECT_LE((n - nrm).norm(), 1e-3f);
+        EXPECT_GE(p.y[i], ground) << i;
+        EXPECT_EQ(p.x[i], before.x[i]);  // moved vertically only
+        EXPECT_EQ(p.z[i], before.z[i]);
+        const Eigen::Vector3f v0(before.vx[i], before.vy[i], before.vz[i]), v1(p.vx[i], p.vy[i], p.vz[i]);
+        if (i % 3 == 0) {  // above the ground: untouched
+            EXPECT_EQ(p.y[i], before.y[i]);
+            EXPECT_EQ(v1, v0);
+            continue;
+        }
+        EXPECT_LE(p.y[i] - ground, 0.01f * cp.radius) << i;  // put back on, not thrown up
+        const float un0 = v0.dot(n), un1 = v1.dot(n);
+        const Eigen::Vector3f t0 = v0 - un0 * n, t1 = v1 - un1 * n;
+        EXPECT_NEAR((t1 - t0).norm(), 0.f, 1e-4f) << i;  // tangential velocity kept
+        if (un0 < 0.f)
+            EXPECT_NEAR(un1, -cp.restitution * un0, 1e-4f) << i;  // reflected and damped
+        else
+            EXPECT_EQ(v1, v0) << i;  // already leaving the surface: not reflected
+    }
+    // a second guard has nothing to do
+    EXPECT_EQ(tc.guard(&slope, WallBox{}, p), 0u);
+}
+
+TEST(TerrainContact, GuardIgnoresHolesAndTheOutsideOfTheDem) {
+    std::vector<float> h(9, 0.f);
+    std::vector<std::uint8_t> valid = {1, 1, 1, 1, 0, 1, 1, 1, 1};
+    const Heightfield holed(3, 3, 1.f, 1.f, h, valid);
+    const TerrainContact tc(params(ContactParams::Model::Penalty));
+    Particles p;
+    p.push(0.5f, -1.f, 0.5f, 0, -1, 0, 0, 0);   // over the hole: drains, no ground to guard
+    p.push(5.f, -1.f, 0.5f, 0, -1, 0, 0, 1);    // outside the extent
+    p.push(1.8f, -1.f, 0.2f, 0, -1, 0, 0, 2);   // over a valid triangle: guarded
+    EXPECT_EQ(tc.countBelow(&holed, WallBox{}, p), 1u);
+    EXPECT_EQ(tc.guard(&holed, WallBox{}, p), 1u);
+    EXPECT_EQ(p.y[0], -1.f);
+    EXPECT_EQ(p.y[1], -1.f);
+    EXPECT_GE(p.y[2], 0.f);
+    tc.applyRebound(&holed, WallBox{}, p);
+    EXPECT_EQ(p.ay[0], 0.f);
+    EXPECT_EQ(p.ay[1], 0.f);
+    EXPECT_GT(p.ay[2], 0.f);
+}
+
+TEST(TerrainContact, BoxWallsPushInwardAndGuardKeepsParticlesInside) {
+    WallBox box;
+    box.enabled = true;
+    box.min[0] = -2.f; box.min[1] = 0.f; box.min[2] = 1.f;
+    box.max[0] = 3.f;  box.max[1] = 4.f; box.max[2] = 5.f;
+    for (auto model : kModels) {
+        const ContactParams cp = params(model);
+        const TerrainContact tc(cp);
+        // rebound: 0.25 from each wall in turn, at rest
+        const float c[3] = {0.5f, 2.f, 3.f};
+        for (int a = 0; a < 3; ++a)
+            for (int side = 0; side < 2; ++side) {
+                Particles p;
+                float pos[3] = {c[0], c[1], c[2]};
+                pos[a] = side == 0 ? box.min[a] + 0.25f : box.max[a] - 0.25f;
+                p.push(pos[0], pos[1], pos[2], 0, 0, 0, 0, 0);
+                tc.applyRebound(nullptr, box, p);
+                const float acc[3] = {p.ax[0], p.ay[0], p.az[0]};
+                const float spring = model == ContactParams::Model::Paper ? cp.kStiff * (2 * cp.radius - 0.25f)
+                                                                           : cp.kStiff * (cp.radius - 0.25f);
+                for (int b = 0; b < 3; ++b) {
+                    if (b != a) EXPECT_EQ(acc[b], 0.f);
+                    else EXPECT_NEAR(acc[b], side == 0 ? spring : -spring, 1e-3f * spring);
+                }
+            }
+        // the centre is free
+        Particles centre;
+        centre.push(c[0], c[1], c[2], 1, 1, 1, 0, 0);
+        tc.applyRebound(nullptr, box, centre);
+        EXPECT_EQ(centre.ax[0], 0.f); EXPECT_EQ(centre.ay[0], 0.f); EXPECT_EQ(centre.az[0], 0.f);
+
+        // guard: outside on one axis, on two axes (counted once), inside
+        Particles p;
+        p.push(-2.5f, 2.f, 3.f, -4.f, 1.f, 0.5f, 0, 0);  // beyond x min, moving out
+        p.push(3.2f, 4.5f, 3.f, 2.f, 3.f, 0.f, 0, 1);    // beyond x max and y max
+        p.push(0.f, -0.1f, 6.f, 0.f, 1.f, 1.f, 0, 2);    // below y min (moving in) and beyond z max
+        p.push(0.f, 1.f, 2.f, 9.f, 9.f, 9.f, 0, 3);      // inside
+        EXPECT_EQ(tc.countBelow(nullptr, box, p), 3u);
+        EXPECT_EQ(tc.guard(nullptr, box, p), 3u);
+        EXPECT_EQ(tc.countBelow(nullptr, box, p), 0u);
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            EXPECT_GE(p.x[i], box.min[0]); EXPECT_LE(p.x[i], box.max[0]);
+            EXPECT_GE(p.y[i], box.min[1]); EXPECT_LE(p.y[i], box.max[1]);
+            EXPECT_GE(p.z[i], box.min[2]); EXPECT_LE(p.z[i], box.max[2]);
+        }
+        const float e = cp.restitution;
+        EXPECT_NEAR(p.vx[0], 4.f * e, 1e-6f);  EXPECT_EQ(p.vy[0], 1.f); EXPECT_EQ(p.vz[0], 0.5f);
+        EXPECT_NEAR(p.vx[1], -2.f * e, 1e-6f); EXPECT_NEAR(p.vy[1], -3.f * e, 1e-6f); EXPECT_EQ(p.vz[1], 0.f);
+        EXPECT_EQ(p.vy[2], 1.f);  // already moving inward through y: not reflected
+        EXPECT_NEAR(p.vz[2], -1.f * e, 1e-6f);
+        EXPECT_EQ(p.x[3], 0.f); EXPECT_EQ(p.y[3], 1.f); EXPECT_EQ(p.z[3], 2.f);
+        EXPECT_EQ(p.vx[3], 9.f); EXPECT_EQ(p.vy[3], 9.f); EXPECT_EQ(p.vz[3], 9.f);
+    }
+}
+
+TEST(TerrainContact, StableDtIsPositiveFiniteAndBoundedBySpringAndDamper) {
+    for (auto model : kModels) {
+        ContactParams cp = params(model);
+        const float dt = TerrainContact(cp).stableDt();
+        EXPECT_TRUE(std::isfinite(dt));
+        EXPECT_GT(dt, 0.f);
+        // symplectic Euler: dt < 2 / sqrt(K_stiff) and dt K_damp < 2, with a factor 2 margin
+        EXPECT_LE(dt, 1.f / std::sqrt(cp.kStiff) * (1 + 1e-6f));
+        EXPECT_LE(dt * cp.kDamp, 1.f + 1e-6f);
+        EXPECT_FLOAT_EQ(dt, 0.01f);  // both limits are 0.01 s for 1e4 / s^2 and 100 / s
+        cp.kStiff = 4.0e6f;
+        cp.kDamp = 10.f;
+        EXPECT_FLOAT_EQ(TerrainContact(cp).stableDt(), 5e-4f);  // spring-limited
+        cp.kStiff = 1.f;
+        cp.kDamp = 1000.f;
+        EXPECT_FLOAT_EQ(TerrainContact(cp).stableDt(), 1e-3f);  // damper-limited
+        cp.kDamp = 0.f;
+        EXPECT_FLOAT_EQ(TerrainContact(cp).stableDt(), 1.f);
+    }
+}
