@@ -14,11 +14,24 @@ foreach(test_src ${GISFLUID_UNIT_TESTS})
   gtest_discover_tests(${test_name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endforeach()
 
-# Command-line tests: the built executable against bundled data and broken inputs.
-file(GLOB GISFLUID_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
-foreach(test_script ${GISFLUID_CLI_TESTS})
-  get_filename_component(test_name ${test_script} NAME_WE)
-  add_test(NAME cli.${test_name}
-           COMMAND bash ${test_script} $<TARGET_FILE:gisfluid> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
-  set_tests_properties(cli.${test_name} PROPERTIES LABELS cli TIMEOUT 300)
+# Command-line tests: the built executable against bundled data and broken inputs. Each case of
+# a script is its own CTest test (label "cli").
+set(GISFLUID_BAD_INPUT_CASES
+  missing_file empty_file truncated not_a_raster all_nodata multi_band no_georeference two_by_two
+  one_by_five malformed_scene empty_scene unknown_key wrong_type out_of_range nan_value
+  unknown_method scene_dem_missing source_outside source_in_terrain source_syntax
+  source_negative_q bad_frames unknown_option no_input stats_unwritable)
+foreach(case ${GISFLUID_BAD_INPUT_CASES})
+  add_test(NAME cli.bad_input.${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${case} $<TARGET_FILE:gisfluid>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  set_tests_properties(cli.bad_input.${case} PROPERTIES LABELS cli TIMEOUT 150)
+endforeach()
+set(GISFLUID_HEADLESS_CASES
+  geographic_dem_300_frames utm_scene wgs84_scene volcano_scene ascii_grid_bare paper_method seconds)
+foreach(case ${GISFLUID_HEADLESS_CASES})
+  add_test(NAME cli.headless.${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/headless_runs.sh ${case} $<TARGET_FILE:gisfluid>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  set_tests_properties(cli.headless.${case} PROPERTIES LABELS cli TIMEOUT 300)
 endforeach()

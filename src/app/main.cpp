@@ -145,7 +145,7 @@ int run(const Options& opt) {
         sim.addBlock(scene.blocks[i], (scene.path.empty() ? std::string() : scene.path + ": ") + "blocks[" +
                                           std::to_string(i) + "]");
 
-    Progress progress(frames, !opt.quiet && app::stderrIsTerminal());
+    app::Progress progress(frames, !opt.quiet && app::stderrIsTerminal());
     std::vector<std::string> notes;
     auto note = [&](const std::string& text) {
         notes.push_back(text);

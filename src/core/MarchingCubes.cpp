@@ -306,67 +306,57 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
     // A particle's support spans at most ceil(h / c) vertices either side of its cell, so the
     // bins that reach a block lie within `reach` blocks of it.
     const int reach = std::max(1, (int(std::ceil(double(h) * invC)) + 1 + kBlock - 1) / kBlock);
-    const float cf = float(c), invCf = float(invC);
+    const float cf = float(c);
     const float mc = mass * kernel.coef;  // m * 315 / (64 pi h^9)
     im.density.resize(nBlocks * kBlockVerts);
     im.sampledCount.assign(nBlocks, 0);
-#pragma omp parallel
-    {
-        std::uint8_t hit[kBlockVerts];
-#pragma omp for schedule(dynamic, 4)
-        for (std::int64_t b = 0; b < nb64; ++b) {
-            const Key4 key = im.blockKeys[std::size_t(b)];
-            float* dens = im.density.data() + std::size_t(b) * kBlockVerts;
-            std::fill(dens, dens + kBlockVerts, 0.f);
-            std::fill(hit, hit + kBlockVerts, std::uint8_t(0));
-            const int g0[3] = {key.x * kBlock, key.y * kBlock, key.z * kBlock};
-            for (int oz = -reach; oz <= reach; ++oz)
-                for (int oy = -reach; oy <= reach; ++oy)
-                    for (int ox = -reach; ox <= reach; ++ox) {
-                        const std::uint32_t bin = im.binMap.find(Key4{key.x + ox, key.y + oy, key.z + oz, 0});
-                        if (bin == kEmpty) continue;
-                        for (std::uint32_t q = im.binStart[bin]; q < im.binStart[bin + 1]; ++q) {
-                            const Impl::Sorted& s = im.sorted[q];
-                            const int i0 = std::max(s.lo[0], g0[0]), i1 = std::min(s.hi[0], g0[0] + kBlock - 1);
-                            const int j0 = std::max(s.lo[1], g0[1]), j1 = std::min(s.hi[1], g0[1] + kBlock - 1);
-                            const int k0 = std::max(s.lo[2], g0[2]), k1 = std::min(s.hi[2], g0[2] + kBlock - 1);
-                            if (i0 > i1 || j0 > j1 || k0 > k1) continue;
-                            // the particle relative to the block's first vertex (small numbers,
-                            // so float keeps its precision far from the origin too)
-                            const float qx = float(double(s.x) - g0[0] * c);
-                            const float qy = float(double(s.y) - g0[1] * c);
-                            const float qz = float(double(s.z) - g0[2] * c);
-                            for (int k = k0; k <= k1; ++k) {
-                                const float dz = float(k - g0[2]) * cf - qz;
-                                const float remZ = h2 - dz * dz;
-                                if (remZ <= 0.f) continue;
-                                for (int j = j0; j <= j1; ++j) {
-                                    const float dy = float(j - g0[1]) * cf - qy;
-                                    const float rem = remZ - dy * dy;  // h^2 - dy^2 - dz^2
-                                    if (rem <= 0.f) continue;
-                                    // the row's vertices with dx^2 < rem, one vertex of slack
-                                    // either side (the test below is the exact one)
-                                    const float sr = std::sqrt(rem);
-                                    const int a0 = std::max(i0 - g0[0], int(std::floor((qx - sr) * invCf)));
-                                    const int a1 = std::min(i1 - g0[0], int(std::ceil((qx + sr) * invCf)));
-                                    const int row = ((k - g0[2]) * kBlock + (j - g0[1])) * kBlock;
-                                    float* dr = dens + row;
-                                    std::uint8_t* hr = hit + row;
-                                    for (int i = a0; i <= a1; ++i) {
-                                        const float dx = float(i) * cf - qx;
-                                        const float d = rem - dx * dx;  // h^2 - r^2
-                                        const bool in = d > 0.f;
-                                        dr[i] += in ? mc * (d * d * d) : 0.f;
-                                        hr[i] |= std::uint8_t(in);
-                                    }
+#pragma omp parallel for schedule(dynamic, 4)
+    for (std::int64_t b = 0; b < nb64; ++b) {
+        const Key4 key = im.blockKeys[std::size_t(b)];
+        float* dens = im.density.data() + std::size_t(b) * kBlockVerts;
+        std::fill(dens, dens + kBlockVerts, 0.f);
+        const int g0[3] = {key.x * kBlock, key.y * kBlock, key.z * kBlock};
+        for (int oz = -reach; oz <= reach; ++oz)
+            for (int oy = -reach; oy <= reach; ++oy)
+                for (int ox = -reach; ox <= reach; ++ox) {
+                    const std::uint32_t bin = im.binMap.find(Key4{key.x + ox, key.y + oy, key.z + oz, 0});
+                    if (bin == kEmpty) continue;
+                    for (std::uint32_t q = im.binStart[bin]; q < im.binStart[bin + 1]; ++q) {
+                        const Impl::Sorted& s = im.sorted[q];
+                        const int i0 = std::max(s.lo[0], g0[0]), i1 = std::min(s.hi[0], g0[0] + kBlock - 1);
+                        const int j0 = std::max(s.lo[1], g0[1]), j1 = std::min(s.hi[1], g0[1] + kBlock - 1);
+                        const int k0 = std::max(s.lo[2], g0[2]), k1 = std::min(s.hi[2], g0[2] + kBlock - 1);
+                        if (i0 > i1 || j0 > j1 || k0 > k1) continue;
+                        // the particle relative to the block's first vertex (small numbers,
+                        // so float keeps its precision far from the origin too)
+                        const float qx = float(double(s.x) - g0[0] * c);
+                        const float qy = float(double(s.y) - g0[1] * c);
+                        const float qz = float(double(s.z) - g0[2] * c);
+                        const int ia = i0 - g0[0], ib = i1 - g0[0];
+                        for (int k = k0; k <= k1; ++k) {
+                            const float dz = float(k - g0[2]) * cf - qz;
+                            const float remZ = h2 - dz * dz;
+                            if (remZ <= 0.f) continue;
+                            for (int j = j0; j <= j1; ++j) {
+                                const float dy = float(j - g0[1]) * cf - qy;
+                                const float rem = remZ - dy * dy;  // h^2 - dy^2 - dz^2
+                                if (rem <= 0.f) continue;
+                                // all 8 vertices of the row at once (vectorised), masked
+                                // to the support: the vertices with dx^2 < rem
+                                float* dr = dens + ((k - g0[2]) * kBlock + (j - g0[1])) * kBlock;
+                                for (int i = 0; i < kBlock; ++i) {
+                                    const float dx = float(i) * cf - qx;
+                                    const float d = rem - dx * dx;  // h^2 - r^2
+                                    const bool in = d > 0.f && i >= ia && i <= ib;
+                                    dr[i] += in ? mc * (d * d * d) : 0.f;
                                 }
                             }
                         }
                     }
-            std::uint32_t cnt = 0;
-            for (int v = 0; v < kBlockVerts; ++v) cnt += hit[v];
-            im.sampledCount[std::size_t(b)] = cnt;
-        }
+                }
+        std::uint32_t cnt = 0;  // vertices within h of some particle
+        for (int v = 0; v < kBlockVerts; ++v) cnt += dens[v] > 0.f;
+        im.sampledCount[std::size_t(b)] = cnt;
     }
     for (std::uint32_t cnt : im.sampledCount) m_stats.verticesSampled += cnt;
 

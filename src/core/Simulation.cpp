@@ -66,7 +66,11 @@ SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain) {
     s.particleMass = float(f.restDensity) * spacing * spacing * spacing;  // m = rho_0 (2r)^3
     s.viscosity = float(f.viscosity);
     s.gravity = float(f.gravity);
-    const double c0 = f.soundSpeed;
+    // Monaghan's rule c >= 10 v_max keeps density errors near 1%. Without a user value we take
+    // v_max as the speed of water that fell 20 spacings, sqrt(2 g 20 (2r)): flows over real
+    // terrain are fast, and a bigger particle means a coarser, larger scene.
+    const double c0 = f.soundSpeed > 0.0 ? f.soundSpeed
+                                         : std::max(30.0, 10.0 * std::sqrt(std::max(0.0, f.gravity) * 40.0 * r));
     if (f.stiffness > 0.0)
         s.stiffness = float(f.stiffness);
     else if (f.method == "paper")

@@ -29,6 +29,7 @@
 #include <iostream>
 #include <limits>
 #include <memory>
+#include <new>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -41,6 +42,7 @@ namespace gisfluid::io {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr int kMinNodes = 3;  ///< the smallest DEM accepted is kMinNodes x kMinNodes nodes
 
 void registerGdalOnce() {
     static std::once_flag once;
@@ -152,9 +154,12 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
 
     const int cols = ds->GetRasterXSize();
     const int rows = ds->GetRasterYSize();
-    if (cols < 2 || rows < 2)
+    // Nodes are pixel centres; fewer than 3 x 3 of them make no terrain to flow over (and a
+    // 2-wide grid has no interior node for the terrain normal's central differences).
+    if (cols < kMinNodes || rows < kMinNodes)
         throw InputError("DEM " + q + " is " + std::to_string(cols) + " x " +
-                         std::to_string(rows) + " cells; a DEM needs at least 2 x 2");
+                         std::to_string(rows) + " nodes; a DEM needs at least " +
+                         std::to_string(kMinNodes) + " x " + std::to_string(kMinNodes));
 
     // ---- CRS ----
     const OGRSpatialReference* srs = ds->GetSpatialRef();
@@ -230,14 +235,18 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
     }
 
     // ---- output grid (downsampled when over the cell budget) ----
-    const std::size_t budget = std::max<std::size_t>(options.maxCells, 4);
+    // The budget cannot go below the smallest DEM; the factor f is the smallest integer that
+    // fits (each output node averages f x f source pixels, fewer along an axis kept at the
+    // minimum), so neither the output nor any temporary ever holds cols * rows values.
+    const std::size_t budget =
+        std::max<std::size_t>(options.maxCells, std::size_t(kMinNodes) * kMinNodes);
     const std::size_t fullCells = std::size_t(cols) * std::size_t(rows);
     int outCols = cols, outRows = rows;
     if (fullCells > budget) {
-        auto dimFor = [](int n, int f) { return std::max(std::min(n, 2), (n + f - 1) / f); };
+        auto dimFor = [](int n, int f) { return std::max(std::min(n, kMinNodes), (n + f - 1) / f); };
         int f = std::max(2, int(std::floor(std::sqrt(double(fullCells) / double(budget)))));
         while (std::size_t(dimFor(cols, f)) * std::size_t(dimFor(rows, f)) > budget &&
-               (dimFor(cols, f) > 2 || dimFor(rows, f) > 2))
+               (dimFor(cols, f) > kMinNodes || dimFor(rows, f) > kMinNodes))
             ++f;
         outCols = dimFor(cols, f);
         outRows = dimFor(rows, f);
@@ -258,7 +267,16 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
 
     // ---- read, in strips of rows, into the final buffer ----
     const std::size_t outCells = std::size_t(outCols) * std::size_t(outRows);
-    std::vector<float> heights(outCells);
+    std::vector<float> heights;
+    std::vector<std::uint8_t> valid;
+    try {
+        heights.resize(outCells);
+        valid.assign(outCells, 1);
+    } catch (const std::bad_alloc&) {
+        throw InputError("DEM " + q + ": " + std::to_string(outCols) + " x " +
+                         std::to_string(outRows) +
+                         " nodes do not fit in memory; lower the cell budget (maxCells)");
+    }
     const bool resample = (outCols != cols || outRows != rows);
     int blockX = 0, blockY = 0;
     band->GetBlockSize(&blockX, &blockY);
@@ -307,7 +325,6 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
     const double scale = band->GetScale(&hasScale);
     const double offset = band->GetOffset(&hasOffset);
     const bool scaled = (hasScale && scale != 1.0) || (hasOffset && offset != 0.0);
-    std::vector<std::uint8_t> valid(outCells, 1);
     std::size_t validCount = 0;
     for (std::size_t i = 0; i < outCells; ++i) {
         float& h = heights[i];

@@ -98,14 +98,14 @@ const std::vector<Section>& sections() {
     static const std::vector<Section> s = {
         {"", {"$schema", "comment", "description", "terrain", "fluid", "neighbors", "emission",
               "sources", "blocks", "box", "time", "render"}},
-        {"terrain", {"dem", "synthetic", "band", "cell_size_if_no_georef", "vertical_scale",
+        {"terrain", {"dem", "synthetic", "band", "nodata", "cell_size_if_no_georef", "vertical_scale",
                      "k_stiff", "k_damp", "contact"}},
         {"terrain.synthetic", {"type", "size_x", "size_z", "spacing", "elevation", "slope_deg", "depth"}},
         {"fluid", {"method", "particle_radius", "rest_density", "stiffness", "sound_speed",
                    "viscosity", "gravity"}},
         {"neighbors", {"method", "reorder_every"}},
         {"emission", {"default_discharge", "speed"}},
-        {"sources[]", {"x", "y", "discharge", "start", "end"}},
+        {"sources[]", {"x", "y", "elevation", "discharge", "start", "end"}},
         {"blocks[]", {"min", "max", "velocity"}},
         {"box", {"min", "max"}},
         {"time", {"max_dt", "cfl", "frame_dt", "frames", "seconds"}},
@@ -344,6 +344,7 @@ void readTerrain(const Validator& V, const json& t, TerrainSpec& out, bool& hasD
         out.synthetic = true;
     }
     V.integer(t, P, "band", out.band, 1, INT_MAX);
+    V.number(t, P, "nodata", out.nodata, anyValue());
     V.number(t, P, "cell_size_if_no_georef", out.cellSizeIfNoGeoref, gt(0));
     V.number(t, P, "vertical_scale", out.verticalScale, gt(0));
     V.number(t, P, "k_stiff", out.kStiff, gt(0));
@@ -415,6 +416,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
             SourceSpec src;
             V.number(s, P, "x", src.x, anyValue());
             V.number(s, P, "y", src.y, anyValue());
+            V.number(s, P, "elevation", src.elevation, anyValue());
             V.number(s, P, "discharge", src.discharge, gt(0));
             V.number(s, P, "start", src.start, ge(0));
             if (V.number(s, P, "end", src.end, anyValue()) && !(src.end > src.start))

@@ -269,8 +269,8 @@ TEST_F(SceneJsonTest, WrongTypeNamesTheKeyPathAndTheValue) {
     doc["fluid"] = {{"method", 7}};
     EXPECT_ERROR_HAS(errorForScene(doc), "fluid.method: expected a string (got 7)");
     doc = minimal();
-    doc["fluid"] = {{"method", "sph"}};
-    EXPECT_ERROR_HAS(errorForScene(doc), "fluid.method: unknown method 'sph' (expected one of: paper, wcsph)");
+    doc["fluid"] = {{"method", "lbm"}};
+    EXPECT_ERROR_HAS(errorForScene(doc), "fluid.method: unknown method 'lbm' (expected one of: paper, wcsph)");
     doc["fluid"] = {{"method", "papr"}};
     EXPECT_ERROR_HAS(errorForScene(doc), "fluid.method: unknown method 'papr' (did you mean 'paper'? expected one of: paper, wcsph)");
     doc = minimal();
@@ -635,6 +635,34 @@ TEST_F(SceneJsonTest, SyntheticSceneBuildsItsTerrain) {
     EXPECT_EQ(hf.cols(), 41);
     EXPECT_EQ(hf.rows(), 21);
     EXPECT_NEAR(hf.node(40, 0), 3.0 - 20.0 * std::tan(10.0 * kPi / 180.0), 1e-4);
+}
+
+}  // namespace
+
+namespace {
+
+// Every ```json example in docs/scene-format.md must be a valid scene.
+TEST(SceneFormatDoc, ExamplesAreValidScenes) {
+    const std::string docPath = std::string(GISFLUID_SOURCE_DIR) + "/docs/scene-format.md";
+    std::ifstream in(docPath);
+    ASSERT_TRUE(in) << docPath;
+    std::string line, block;
+    bool inJson = false;
+    int examples = 0;
+    while (std::getline(in, line)) {
+        if (!inJson && line.rfind("```json", 0) == 0) {
+            inJson = true;
+            block.clear();
+        } else if (inJson && line.rfind("```", 0) == 0) {
+            inJson = false;
+            ++examples;
+            SCOPED_TRACE(block);
+            EXPECT_NO_THROW(gio::sceneFromJson(json::parse(block, nullptr, true, true), docPath));
+        } else if (inJson) {
+            block += line + "\n";
+        }
+    }
+    EXPECT_GE(examples, 3);
 }
 
 }  // namespace

@@ -88,7 +88,9 @@ TEST(Simulation, ParticleDroppedOnA45DegreeSlopeNeverEndsBelowIt) {
     EXPECT_EQ(sim.counters().belowTerrain, 0u);
     EXPECT_EQ(sim.counters().nanParticles, 0u);
     // It slid down the slope (+x), not stuck or bounced back uphill.
-    if (!sim.particles().empty()) EXPECT_GT(sim.particles().x[0], 10.5f);
+    if (!sim.particles().empty()) {
+        EXPECT_GT(sim.particles().x[0], 10.5f);
+    }
     EXPECT_GT(steps, 50);
 }
 
@@ -195,7 +197,8 @@ TEST(Simulation, EmissionFollowsALargeDischargeWithAWiderNozzleAndStillMatchesVo
 
 TEST(Simulation, SourceOutsideTheDemIsRejectedNamingItsPositionAndTheExtent) {
     auto terrain = flat();
-    Simulation sim(resolveConfig(Scene{}, terrain.get()), terrain);
+    const Scene defaults;
+    Simulation sim(resolveConfig(defaults, terrain.get()), terrain);
     SourceSpec s;
     s.x = 500.0;
     s.y = 3.0;
@@ -212,7 +215,8 @@ TEST(Simulation, SourceOutsideTheDemIsRejectedNamingItsPositionAndTheExtent) {
 
 TEST(Simulation, SourceInsideTheTerrainIsRejectedNamingTheGround) {
     auto terrain = flat();
-    Simulation sim(resolveConfig(Scene{}, terrain.get()), terrain);
+    const Scene defaults;
+    Simulation sim(resolveConfig(defaults, terrain.get()), terrain);
     SourceSpec s;
     s.x = 10.0;
     s.y = 10.0;
@@ -392,9 +396,14 @@ TEST(Simulation, ResolveConfigDerivesRadiusMassAndStiffnessFromTheDemAndSoundSpe
     EXPECT_FLOAT_EQ(c.particleRadius, 0.5f);
     EXPECT_FLOAT_EQ(c.solver.supportRadius, 2.0f);
     EXPECT_FLOAT_EQ(c.solver.particleMass, 1000.f);
-    EXPECT_NEAR(c.soundSpeed, 30.f, 0.01f);
+    // c = 10 sqrt(g 40 r) = 10 sqrt(9.81 * 20) for r = 0.5 m
+    EXPECT_NEAR(c.soundSpeed, 10.0 * std::sqrt(9.81 * 20.0), 0.01);
     sc.fluid.method = "paper";
+    sc.fluid.soundSpeed = 30.0;
     EXPECT_NEAR(resolveConfig(sc, terrain.get()).solver.stiffness, 900.f, 1e-3f);
+    EXPECT_NEAR(resolveConfig(sc, terrain.get()).soundSpeed, 30.f, 1e-3f);
+    sc.fluid.particleRadius = 0.01;  // a small tank keeps the 30 m/s floor
+    EXPECT_NEAR(resolveConfig(sc, terrain.get()).soundSpeed, 30.f, 1e-3f);
     EXPECT_GT(c.contact.kStiff, 0.f);
     // The contact never limits the step below the CFL step.
     const TerrainContact contact(c.contact);

@@ -5,7 +5,8 @@
 /// grid vertices within h of some particle (sparse blocks, never the whole bounding box); cells
 /// are triangulated with the 256-case tables, edge crossings by linear interpolation, vertex
 /// normals from central differences of the sampled density, and every edge vertex is shared by
-/// the triangles around it (an indexed mesh, no duplicates).
+/// the triangles around it (an indexed mesh, no duplicates). The density gather and the
+/// triangulation run block-parallel with OpenMP; the result does not depend on the thread count.
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -36,8 +37,9 @@ struct MarchingCubesSettings {
 class MarchingCubes {
 public:
     struct Stats {
-        std::size_t verticesSampled = 0;  ///< grid vertices whose density was evaluated
+        std::size_t verticesSampled = 0;  ///< grid vertices within h of some particle (density > 0)
         std::size_t cellsVisited = 0;     ///< cells classified against the 256-case table
+                                          ///< (those of the 8^3 blocks that the surface crosses)
         std::size_t triangles = 0;
     };
 
@@ -45,6 +47,8 @@ public:
     const MarchingCubesSettings& settings() const { return m_settings; }
 
     /// Extracts the iso-surface of n particles at (x[i], y[i], z[i]) into `out` (cleared first).
+    /// Non-finite positions are skipped; invalid settings (cellSize, supportRadius,
+    /// particleMass or isoDensity not positive and finite) give an empty mesh.
     void extract(const float* x, const float* y, const float* z, std::size_t n, SurfaceMesh& out);
 
     const Stats& lastStats() const { return m_stats; }

@@ -26,6 +26,8 @@ struct TerrainSpec {
     bool synthetic = false;     ///< use `syntheticSpec` instead of a DEM
     SyntheticTerrain syntheticSpec;
     int band = 0;               ///< 1-based raster band; 0 = the only one
+    double nodata = std::numeric_limits<double>::quiet_NaN();  ///< extra nodata value (e.g. a
+                                ///< reprojection's 0 fill); NaN: only the raster's own
     double cellSizeIfNoGeoref = 0.0;
     double verticalScale = 1.0; ///< display exaggeration only; physics uses true heights
     double kStiff = -1.0;       ///< rebound stiffness (1/s^2, per unit mass); <0: from the sound speed
@@ -39,7 +41,8 @@ struct FluidSpec {
     double restDensity = 1000.0;      ///< rho_0 (kg/m^3)
     double stiffness = -1.0;          ///< EOS constant; <0: from soundSpeed (paper: k = c^2 [m^2/s^2];
                                       ///< wcsph: Tait B = rho_0 c^2 / 7 [Pa])
-    double soundSpeed = 30.0;         ///< numerical sound speed c (m/s), used when stiffness < 0
+    double soundSpeed = -1.0;         ///< numerical sound speed c (m/s), used when stiffness < 0;
+                                      ///< <0: max(30, 10 sqrt(g 40 r)), see resolveConfig()
     double viscosity = 0.05;          ///< kinematic viscosity nu (m^2/s)
     double gravity = 9.81;            ///< m/s^2, pointing -y
 };

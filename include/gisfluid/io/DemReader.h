@@ -12,13 +12,17 @@ namespace gisfluid::io {
 struct DemReadOptions {
     int band = 0;                     ///< 1-based band; 0 = the only band (error if several)
     double cellSizeIfNoGeoref = 0.0;  ///< >0: accept a raster without geotransform, in these units
-    std::size_t maxCells = 64u << 20; ///< larger grids are downsampled (a message says so)
+    std::size_t maxCells = 64u << 20; ///< larger grids are downsampled (a message says so);
+                                      ///< values below 9 act as 9 (the 3 x 3 minimum)
 };
 
-/// Throws gisfluid::InputError naming the file for: a missing/unreadable/non-raster file, a
-/// truncated or corrupt raster, several bands with no band chosen, an all-nodata raster,
-/// fewer than 2x2 nodes, a raster without georeference (unless cellSizeIfNoGeoref > 0),
-/// a rotated geotransform. Prints one warning line to stderr for a DEM without a CRS.
+/// Throws gisfluid::InputError naming the file for: a missing/empty/unreadable/non-raster
+/// file, a truncated or corrupt raster, several bands with no band chosen, an all-nodata
+/// raster, fewer than 3 x 3 nodes, a raster without georeference (unless
+/// cellSizeIfNoGeoref > 0), a rotated geotransform. GDAL's own error output is silenced
+/// during the read; its last message goes into the exception. A grid over maxCells nodes is
+/// read averaged down to fit (never at full size; at least 3 x 3). Prints one warning line to
+/// stderr for a DEM without a CRS, one note line when it downsamples.
 Heightfield readDem(const std::string& path, const DemReadOptions& options = {});
 
 }  // namespace gisfluid::io

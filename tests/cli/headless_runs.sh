@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Headless runs on the bundled real DEMs: they finish with exit 0, and their --stats hold
+# particles > 0, below_terrain 0 and nan_particles 0 (the issue's acceptance run).
+# usage: headless_runs.sh CASE GISFLUID SOURCE_DIR BINARY_DIR
+set -uo pipefail
+CASE="$1"; EXE="$2"; SRC="$3"; BIN="$4"
+TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
+cd "$SRC"
+check='import json,sys
+s=json.load(open(sys.argv[1])); want=sys.argv[2:]
+for k in ["particles","emitted","removed_outside","guard_corrections","below_terrain","nan_particles",
+          "max_density_ratio","steps","sim_time_s","wall_s","stage_ms"]:
+    assert k in s, "missing key "+k
+for k in ["neighbors","density","pressure","forces","terrain","integrate","surface","render"]:
+    assert k in s["stage_ms"], "missing stage_ms."+k
+assert s["particles"] > 0, "no particles"
+assert s["below_terrain"] == 0, "below_terrain %d" % s["below_terrain"]
+assert s["nan_particles"] == 0, "nan_particles %d" % s["nan_particles"]
+assert s["stage_ms"]["surface"] == 0, "a headless run without outputs built a surface"
+for w in want:
+    k, v = w.split("=")
+    got = s[k]
+    if isinstance(got, (int, float)) and not isinstance(got, bool):
+        assert abs(got - float(v)) <= 1e-6 * max(1.0, abs(float(v))), "%s = %s, expected %s" % (k, got, v)
+    else:
+        assert str(got) == v, "%s = %s, expected %s" % (k, got, v)
+print("stats ok:", {k: s[k] for k in ["particles","emitted","steps","sim_time_s","below_terrain","guard_corrections"]})'
+want=()
+case "$CASE" in
+  geographic_dem_300_frames)
+    # The acceptance run: a bare DEM (degrees), one --source, 300 frames, defaults for the rest.
+    args=(data/jacksboro_fault_dem_wgs84.tif --source=-84.2526,36.5745 --frames 300); want=(frames=300) ;;
+  utm_scene)        args=(data/scenes/jacksboro_utm.json --frames 60) ;;
+  wgs84_scene)      args=(data/scenes/jacksboro_wgs84.json --frames 60) ;;
+  volcano_scene)    args=(data/scenes/volcano_crater.json --frames 90) ;;
+  ascii_grid_bare)  args=(data/volcano_maungawhau_10m.asc --frames 60 --source 430,300,5) ;;
+  paper_method)     args=(data/scenes/volcano_crater.json --frames 30 --set fluid.method=paper --set neighbors.method=paper); want=(method=paper neighbor_search=paper) ;;
+  seconds)          args=(data/scenes/volcano_crater.json --seconds 2 --set time.frame_dt=0.1); want=(sim_time_s=2 frames=20) ;;
+  *) echo "unknown case $CASE"; exit 1 ;;
+esac
+timeout 280 "$EXE" "${args[@]}" --headless --stats "$TMP/stats.json" >"$TMP/out" 2>"$TMP/err" </dev/null
+rc=$?
+cat "$TMP/out"; cat "$TMP/err"
+[ "$rc" -eq 0 ] || { echo "FAIL: exit $rc"; exit 1; }
+if grep -q $'\r' "$TMP/err"; then echo "FAIL: progress line drawn into a pipe"; exit 1; fi
+grep -q "particles" "$TMP/out" || { echo "FAIL: no summary"; exit 1; }
+python3 -c "$check" "$TMP/stats.json" "${want[@]}" || { echo "FAIL: stats"; cat "$TMP/stats.json"; exit 1; }
