@@ -81,6 +81,7 @@ std::shared_ptr<const Heightfield> loadTerrain(const Scene& scene) {
     io::DemReadOptions opt;
     opt.band = scene.terrain.band;
     opt.cellSizeIfNoGeoref = scene.terrain.cellSizeIfNoGeoref;
+    opt.extraNodata = scene.terrain.nodata;
     return std::make_shared<const Heightfield>(io::readDem(scene.terrain.dem, opt));
 }
 

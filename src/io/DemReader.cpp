@@ -154,8 +154,8 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
 
     const int cols = ds->GetRasterXSize();
     const int rows = ds->GetRasterYSize();
-    // Nodes are pixel centres; fewer than 3 x 3 of them make no terrain to flow over (and a
-    // 2-wide grid has no interior node for the terrain normal's central differences).
+    // Nodes are pixel centres; 3 x 3 is the smallest grid with an interior node, anything
+    // smaller is a strip or a point rather than terrain.
     if (cols < kMinNodes || rows < kMinNodes)
         throw InputError("DEM " + q + " is " + std::to_string(cols) + " x " +
                          std::to_string(rows) + " nodes; a DEM needs at least " +

@@ -77,19 +77,29 @@ private:
     fs::path path_;
 };
 
-/// Runs @p f, expects an InputError whose message holds every one of @p words.
+/// Runs @p f, expects an InputError whose message holds every one of @p words, and nothing
+/// printed to stderr on the way (GDAL's own error lines are silenced; the message says it all).
 void expectInputError(const std::function<void()>& f,
                       std::initializer_list<std::string> words) {
+    testing::internal::CaptureStderr();
+    std::string msg;
+    bool inputError = false;
     try {
         f();
-        ADD_FAILURE() << "no InputError was thrown";
     } catch (const InputError& e) {
-        const std::string msg = e.what();
-        for (const auto& w : words)
-            EXPECT_NE(msg.find(w), std::string::npos) << "'" << w << "' not in: " << msg;
+        inputError = true;
+        msg = e.what();
     } catch (const std::exception& e) {
-        ADD_FAILURE() << "not an InputError: " << e.what();
+        msg = std::string("not an InputError: ") + e.what();
     }
+    const std::string err = testing::internal::GetCapturedStderr();
+    if (!inputError) {
+        ADD_FAILURE() << (msg.empty() ? std::string("no InputError was thrown") : msg);
+        return;
+    }
+    for (const auto& w : words)
+        EXPECT_NE(msg.find(w), std::string::npos) << "'" << w << "' not in: " << msg;
+    EXPECT_EQ(err, "") << "stderr noise while rejecting: " << msg;
 }
 
 std::string epsgWkt(int epsg) {
@@ -374,21 +384,21 @@ TEST(DemReader, KeepsASouthUpRasterRowsAlongPlusZWithAPositiveYFactor) {
     EXPECT_DOUBLE_EQ(hf.frame.mapY(hf.extentZ()), 4000035.0);
 }
 
-TEST(DemReader, AcceptsATwoByTwoRaster) {
+TEST(DemReader, AcceptsAThreeByThreeRaster) {
     TempDir tmp;
-    const std::string path = tmp.file("two.tif");
-    const double gt[6] = {0.0, 1.0, 0.0, 2.0, 0.0, -1.0};
+    const std::string path = tmp.file("three.tif");
+    const double gt[6] = {0.0, 1.0, 0.0, 3.0, 0.0, -1.0};
     TiffSpec s;
-    s.cols = 2;
-    s.rows = 2;
+    s.cols = 3;
+    s.rows = 3;
     s.gt = gt;
     s.epsg = 32616;
-    s.values = {1.f, 2.f, 3.f, 4.f};
+    s.values = ramp(3, 3);
     writeRaster(path, s);
     const Heightfield hf = readDem(path);
-    EXPECT_EQ(hf.cols(), 2);
-    EXPECT_EQ(hf.rows(), 2);
-    EXPECT_FLOAT_EQ(hf.node(1, 1), 4.f);
+    EXPECT_EQ(hf.cols(), 3);
+    EXPECT_EQ(hf.rows(), 3);
+    EXPECT_FLOAT_EQ(hf.node(2, 2), 8.f);
 }
 
 // ---------------------------------------------------------------- bad inputs
@@ -494,21 +504,55 @@ TEST(DemReader, RejectsARotatedGeotransform) {
     expectInputError([&] { readDem(path); }, {path, "rotated"});
 }
 
-TEST(DemReader, RejectsRastersSmallerThanTwoByTwoNamingTheSize) {
-    const std::string path = fixture("one_by_five.tif");
-    expectInputError([&] { readDem(path); }, {path, "1 x 5"});
-
+TEST(DemReader, RejectsATwoByTwoRasterNamingTheSize) {
     TempDir tmp;
-    const std::string one = tmp.file("one.tif");
-    const double gt[6] = {0.0, 1.0, 0.0, 1.0, 0.0, -1.0};
+    const std::string path = tmp.file("two.tif");
+    const double gt[6] = {0.0, 1.0, 0.0, 2.0, 0.0, -1.0};
     TiffSpec s;
-    s.cols = 1;
-    s.rows = 1;
+    s.cols = 2;
+    s.rows = 2;
     s.gt = gt;
     s.epsg = 32616;
+    s.values = {1.f, 2.f, 3.f, 4.f};
+    writeRaster(path, s);
+    expectInputError([&] { readDem(path); }, {path, "is 2 x 2 nodes", "at least 3 x 3"});
+}
+
+TEST(DemReader, RejectsRastersSmallerThanThreeByThreeNamingTheSize) {
+    const std::string path = fixture("one_by_five.tif");
+    expectInputError([&] { readDem(path); }, {path, "is 1 x 5 nodes", "at least 3 x 3"});
+
+    TempDir tmp;
+    const double gt[6] = {0.0, 1.0, 0.0, 1.0, 0.0, -1.0};
+    TiffSpec s;
+    s.gt = gt;
+    s.epsg = 32616;
+    const std::string one = tmp.file("one.tif");
+    s.cols = s.rows = 1;
     s.values = {7.f};
     writeRaster(one, s);
-    expectInputError([&] { readDem(one); }, {one, "1 x 1"});
+    expectInputError([&] { readDem(one); }, {one, "is 1 x 1 nodes"});
+    const std::string wide = tmp.file("wide.tif");  // long enough, but only 2 rows
+    s.cols = 50;
+    s.rows = 2;
+    s.values = ramp(50, 2);
+    writeRaster(wide, s);
+    expectInputError([&] { readDem(wide); }, {wide, "is 50 x 2 nodes", "at least 3 x 3"});
+}
+
+TEST(DemReader, RejectsADirectoryAndAGarbageTiffWithoutCrashing) {
+    TempDir tmp;
+    expectInputError([&] { readDem(tmp.file("")); }, {tmp.file(""), "DEM"});
+    // A TIFF header followed by junk: GDAL recognises the magic and then fails.
+    const std::string junk = tmp.file("junk.tif");
+    {
+        std::ofstream f(junk, std::ios::binary);
+        const unsigned char hdr[8] = {'I', 'I', 42, 0, 8, 0, 0, 0};
+        f.write(reinterpret_cast<const char*>(hdr), 8);
+        std::mt19937 rng(5);
+        for (int i = 0; i < 4000; ++i) f.put(char(rng() & 0xff));
+    }
+    expectInputError([&] { readDem(junk); }, {junk, "DEM"});
 }
 
 // ---------------------------------------------------------------- downsampling
@@ -549,10 +593,45 @@ TEST(DemReader, DownsamplesByAveragingAndKeepsNodataOutOfTheAverage) {
     EXPECT_DOUBLE_EQ(hf.frame.mapX(hf.extentX()), 500007.0);
 }
 
-TEST(DemReader, OpensAForty000SquareSparseGeoTiffDownsampledWithinTheCellBudget) {
+TEST(DemReader, DownsamplesNoFurtherThanThreeByThreeForATinyBudget) {
+    TempDir tmp;
+    const std::string path = tmp.file("budget.tif");
+    const double gt[6] = {500000.0, 1.0, 0.0, 4000000.0, 0.0, -1.0};
+    TiffSpec s;
+    s.cols = 9;
+    s.rows = 12;
+    s.gt = gt;
+    s.epsg = 32616;
+    s.values = std::vector<float>(9 * 12, 5.f);
+    writeRaster(path, s);
+    for (std::size_t budget : {std::size_t(0), std::size_t(1), std::size_t(9), std::size_t(20)}) {
+        DemReadOptions opt;
+        opt.maxCells = budget;
+        testing::internal::CaptureStderr();
+        const Heightfield hf = readDem(path, opt);
+        testing::internal::GetCapturedStderr();
+        EXPECT_GE(hf.cols(), 3) << "budget " << budget;
+        EXPECT_GE(hf.rows(), 3) << "budget " << budget;
+        EXPECT_LE(std::size_t(hf.cols()) * std::size_t(hf.rows()), std::max<std::size_t>(budget, 9));
+        EXPECT_FLOAT_EQ(hf.node(1, 1), 5.f);
+    }
+}
+
+TEST(DemReader, BundledFixturesAreSmall) {
+    // They are regenerated, byte for byte, by tests/fixtures/make_fixtures.sh.
+    std::size_t count = 0;
+    for (const auto& entry : fs::directory_iterator(fixture(""))) {
+        if (!entry.is_regular_file()) continue;
+        ++count;
+        EXPECT_LT(entry.file_size(), 200u * 1024) << entry.path();
+    }
+    EXPECT_GE(count, 7u);
+}
+
+TEST(DemReader, OpensAHugeSparseGeoTiffDownsampledWithinTheCellBudget) {
     TempDir tmp;
     const std::string path = tmp.file("huge_sparse.tif");
-    const int n = 40000;
+    const int n = 24000;  // 576e6 cells, 9 x the default budget; sparse, so tiny on disk
     const double gt[6] = {500000.0, 1.0, 0.0, 4100000.0, 0.0, -1.0};
     TiffSpec s;
     s.cols = s.rows = n;
@@ -589,18 +668,18 @@ TEST(DemReader, OpensAForty000SquareSparseGeoTiffDownsampledWithinTheCellBudget)
     const long hwmAfter = procStatusKb("VmHWM");
 
     EXPECT_LE(std::size_t(hf.cols()) * std::size_t(hf.rows()), opt.maxCells);
-    EXPECT_EQ(hf.cols(), 8000);  // factor 5: 8000^2 = 64e6 <= 64 Mi cells
+    EXPECT_EQ(hf.cols(), 8000);  // factor 3: 8000^2 = 64e6 <= 64 Mi cells (factor 2 is too big)
     EXPECT_EQ(hf.rows(), 8000);
-    EXPECT_FLOAT_EQ(hf.dx(), 5.f);
-    EXPECT_FLOAT_EQ(hf.dz(), 5.f);
+    EXPECT_FLOAT_EQ(hf.dx(), 3.f);
+    EXPECT_FLOAT_EQ(hf.dz(), 3.f);
     EXPECT_FLOAT_EQ(hf.node(10, 10), 100.f);
     EXPECT_FLOAT_EQ(hf.node(4000, 4000), 0.f);
-    EXPECT_NEAR(hf.frame.mapX(hf.extentX()), 500000.0 + n - 2.5, 1e-3);
+    EXPECT_NEAR(hf.frame.mapX(hf.extentX()), 500000.0 + n - 1.5, 1e-3);
     EXPECT_NEAR(hf.frame.mapY(hf.extentZ()), 4100000.0 - n + 2.5, 1e-3);
-    EXPECT_NE(err.find("40000 x 40000"), std::string::npos) << err;
+    EXPECT_NE(err.find("24000 x 24000"), std::string::npos) << err;
     EXPECT_NE(err.find("8000 x 8000"), std::string::npos) << err;
     EXPECT_LT(seconds, 60.0);
-    std::printf("[ info ] 40000^2 sparse read: %.1f s, peak RSS %ld MB over %ld MB before%s\n",
+    std::printf("[ info ] 24000^2 sparse read: %.1f s, peak RSS %ld MB over %ld MB before%s\n",
                 seconds, hwmAfter / 1024, rssBefore / 1024, hwmReset ? "" : " (HWM not reset)");
     if (rssBefore > 0 && hwmAfter > 0) {
         EXPECT_LT(hwmAfter - rssBefore, 600L * 1024);
