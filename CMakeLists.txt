@@ -64,3 +64,10 @@ if(GISFLUID_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Benchmarks (Google Benchmark) and the validation runner live in their own folders.
+foreach(sub bench validation)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()

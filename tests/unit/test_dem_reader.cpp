@@ -675,7 +675,7 @@ TEST(DemReader, OpensAHugeSparseGeoTiffDownsampledWithinTheCellBudget) {
     EXPECT_FLOAT_EQ(hf.node(10, 10), 100.f);
     EXPECT_FLOAT_EQ(hf.node(4000, 4000), 0.f);
     EXPECT_NEAR(hf.frame.mapX(hf.extentX()), 500000.0 + n - 1.5, 1e-3);
-    EXPECT_NEAR(hf.frame.mapY(hf.extentZ()), 4100000.0 - n + 2.5, 1e-3);
+    EXPECT_NEAR(hf.frame.mapY(hf.extentZ()), 4100000.0 - n + 1.5, 1e-3);
     EXPECT_NE(err.find("24000 x 24000"), std::string::npos) << err;
     EXPECT_NE(err.find("8000 x 8000"), std::string::npos) << err;
     EXPECT_LT(seconds, 60.0);
