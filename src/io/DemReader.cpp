@@ -121,6 +121,13 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
         GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
     if (!ds) {
         if (!pathExists(path)) throw InputError("cannot open DEM " + q + ": no such file");
+        VSIStatBufL st;
+        if (VSIStatL(path.c_str(), &st) == 0) {
+            if (VSI_ISDIR(st.st_mode))
+                throw InputError("cannot read DEM " + q + ": it is a directory, not a raster file");
+            if (VSI_ISREG(st.st_mode) && st.st_size == 0)
+                throw InputError("cannot read DEM " + q + ": the file is empty");
+        }
         throw InputError("cannot read DEM " + q + ": " +
                          gdalMessage("not a raster in any format GDAL knows"));
     }

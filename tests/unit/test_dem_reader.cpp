@@ -410,7 +410,7 @@ TEST(DemReader, RejectsAMissingFileSayingNoSuchFile) {
 
 TEST(DemReader, RejectsAnEmptyFileNamingIt) {
     const std::string path = fixture("empty.tif");
-    expectInputError([&] { readDem(path); }, {path, "cannot read DEM"});
+    expectInputError([&] { readDem(path); }, {path, "cannot read DEM", "empty"});
 }
 
 TEST(DemReader, RejectsATextFileThatIsNotARaster) {
@@ -542,7 +542,7 @@ TEST(DemReader, RejectsRastersSmallerThanThreeByThreeNamingTheSize) {
 
 TEST(DemReader, RejectsADirectoryAndAGarbageTiffWithoutCrashing) {
     TempDir tmp;
-    expectInputError([&] { readDem(tmp.file("")); }, {tmp.file(""), "DEM"});
+    expectInputError([&] { readDem(tmp.file("")); }, {tmp.file(""), "directory"});
     // A TIFF header followed by junk: GDAL recognises the magic and then fails.
     const std::string junk = tmp.file("junk.tif");
     {
