@@ -66,8 +66,11 @@ if(GISFLUID_BUILD_TESTS)
 endif()
 
 # Benchmarks (Google Benchmark) and the validation runner live in their own folders.
+option(GISFLUID_BUILD_BENCH "Build gisfluid-bench (Google Benchmark)" ON)
+option(GISFLUID_BUILD_VALIDATION "Build gisfluid-validate" ON)
 foreach(sub bench validation)
-  if(EXISTS ${CMAKE_SOURCE_DIR}/${sub}/CMakeLists.txt)
+  string(TOUPPER ${sub} SUB)
+  if(GISFLUID_BUILD_${SUB} AND EXISTS ${CMAKE_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()
 endforeach()

@@ -47,8 +47,11 @@ constexpr int kBlockVerts = kBlock * kBlock * kBlock;
 constexpr int kPad = kBlock + 3;  // scratch covers local coordinates -1 .. kBlock + 1
 constexpr std::uint32_t kEmpty = std::numeric_limits<std::uint32_t>::max();
 /// Lattice indices are kept in int32; a particle further than this many cells from the origin
-/// (or a support this many cells wide) cannot be indexed and is skipped.
+/// cannot be indexed and is skipped.
 constexpr double kMaxIndex = 1 << 29;
+/// A support wider than this many cells (h / cellSize) is a misconfiguration that would sample
+/// (2 h / cellSize)^3 vertices a particle; it gives an empty mesh instead of exhausting memory.
+constexpr double kMaxSupportCells = 64;
 
 inline int floorDiv(int a, int b) {
     const int q = a / b;
@@ -199,10 +202,11 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
     if (n == 0 || x == nullptr || y == nullptr || z == nullptr) return;
     // A non-positive iso level would put the whole (unbounded) space inside the fluid.
     if (!(c > 0.0) || !std::isfinite(c) || !(h > 0.f) || !std::isfinite(h) || !(mass > 0.f) ||
-        !std::isfinite(mass) || !(iso > 0.f) || !std::isfinite(iso) || h / c > kMaxIndex ||
+        !std::isfinite(mass) || !(iso > 0.f) || !std::isfinite(iso) || h / c > kMaxSupportCells ||
         n >= std::size_t(kEmpty))
         return;
     const Poly6Kernel kernel(h);
+    if (!(kernel.coef > 0.f) || !std::isfinite(kernel.coef * mass)) return;  // h^9 out of float range
     const float h2 = kernel.h2;
     const double invC = 1.0 / c;
     const std::int64_t np = std::int64_t(n);

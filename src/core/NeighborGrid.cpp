@@ -108,6 +108,19 @@ void CountingSortGrid::build(const float* x, const float* y, const float* z, std
     for (std::size_t i = n; i-- > 0;) m_sorted[--m_cellStart[m_keys[i] + 1]] = std::uint32_t(i);
     for (std::size_t c = 0; c < geo.tableSize; ++c) m_cellStart[c] = m_cellStart[c + 1];
     m_cellStart[geo.tableSize] = std::uint32_t(n);
+    // positions in sort order, for the slot-order passes (contiguous stencil rows)
+    m_sx.resize(n);
+    m_sy.resize(n);
+    m_sz.resize(n);
+    const std::uint32_t* order = m_sorted.data();
+    float *sx = m_sx.data(), *sy = m_sy.data(), *sz = m_sz.data();
+#pragma omp parallel for schedule(static) if (n >= 4096)
+    for (std::ptrdiff_t k = 0; k < std::ptrdiff_t(n); ++k) {
+        const std::uint32_t i = order[k];
+        sx[k] = x[i];
+        sy[k] = y[i];
+        sz[k] = z[i];
+    }
 }
 
 void CountingSortGrid::markReordered(const float* x, const float* y, const float* z) {

@@ -328,6 +328,8 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
     const double noData = band->GetNoDataValue(&hasNoData);
     const float noDataF = float(noData);
     const bool noDataIsNan = hasNoData && std::isnan(noData);
+    const bool hasExtraNodata = !std::isnan(options.extraNodata);
+    const float extraNodataF = float(options.extraNodata);
     int hasScale = 0, hasOffset = 0;
     const double scale = band->GetScale(&hasScale);
     const double offset = band->GetOffset(&hasOffset);
@@ -335,7 +337,8 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
     std::size_t validCount = 0;
     for (std::size_t i = 0; i < outCells; ++i) {
         float& h = heights[i];
-        if (std::isnan(h) || (hasNoData && !noDataIsNan && h == noDataF) || !std::isfinite(h)) {
+        if (std::isnan(h) || (hasNoData && !noDataIsNan && h == noDataF) || !std::isfinite(h) ||
+            (hasExtraNodata && h == extraNodataF)) {
             valid[i] = 0;
             continue;
         }

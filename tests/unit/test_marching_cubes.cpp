@@ -202,6 +202,22 @@ TEST(MarchingCubes, EmptyInputGivesEmptyMesh) {
     Cloud c;
     c.add(0, 0, 0);
     EXPECT_EQ(extract(light, c).triangleCount(), 0u);
+
+    // Particles at non-finite positions are skipped; invalid settings give an empty mesh.
+    Cloud bad;
+    bad.add(std::nan(""), 0, 0);
+    bad.add(0, INFINITY, 0);
+    MarchingCubes ok(fluidSettings());
+    EXPECT_EQ(extract(ok, bad).vertexCount(), 0u);
+    for (int k = 0; k < 4; ++k) {
+        MarchingCubesSettings w = fluidSettings();
+        if (k == 0) w.isoDensity = 0.f;
+        if (k == 1) w.cellSize = 0.f;
+        if (k == 2) w.supportRadius = 1000.f * w.cellSize;
+        if (k == 3) w.particleMass = std::nanf("");
+        MarchingCubes invalid(w);
+        EXPECT_EQ(extract(invalid, c).vertexCount(), 0u) << "settings case " << k;
+    }
 }
 
 TEST(MarchingCubes, OneParticleGivesClosedSphere) {

@@ -24,6 +24,10 @@ struct MapFrame {
     double unitsPerMetreY = -1.0;   ///< map units per local metre along +z
     bool geographic = false;        ///< the DEM's CRS is in degrees
     std::string crsWkt;             ///< the DEM's CRS as WKT ("" when it has none)
+    /// The GDAL geotransform of the grid's pixels (DEM CRS; node (c, r) is the centre of pixel
+    /// (c, r)), as the DEM reader read it (after a crop or a downsampling: of the grid read).
+    /// All zero when unknown (a synthetic terrain); outputs then rebuild it from the factors.
+    double geoTransform[6] = {0, 0, 0, 0, 0, 0};
 
     double mapX(double x) const { return originX + x * unitsPerMetreX; }
     double mapY(double z) const { return originY + z * unitsPerMetreY; }

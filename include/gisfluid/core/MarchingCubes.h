@@ -48,7 +48,8 @@ public:
 
     /// Extracts the iso-surface of n particles at (x[i], y[i], z[i]) into `out` (cleared first).
     /// Non-finite positions are skipped; invalid settings (cellSize, supportRadius,
-    /// particleMass or isoDensity not positive and finite) give an empty mesh.
+    /// particleMass or isoDensity not positive and finite, or supportRadius over 64 cells)
+    /// give an empty mesh.
     void extract(const float* x, const float* y, const float* z, std::size_t n, SurfaceMesh& out);
 
     const Stats& lastStats() const { return m_stats; }

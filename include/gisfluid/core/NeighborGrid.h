@@ -139,12 +139,70 @@ public:
         }
     }
 
+    // ---- cell-order access: the fast path of the solver passes ----
+    // build() also keeps a copy of the positions in sort order ("slots" k = 0..n-1), so a pass
+    // that walks the slots in order reads each stencil row as three contiguous float arrays,
+    // whether or not the particle arrays themselves were permuted, and the stencil ranges are
+    // computed once per cell instead of once per particle.
+
+    /// Positions of sort slot k (sortedX()[k] == x[particleOf(k)]).
+    const float* sortedX() const { return m_sx.data(); }
+    const float* sortedY() const { return m_sy.data(); }
+    const float* sortedZ() const { return m_sz.data(); }
+    /// The particle index (into the arrays given to build() or markReordered()) of slot k.
+    std::uint32_t particleOf(std::uint32_t k) const { return m_identity ? k : m_sorted[k]; }
+
+    /// The slot ranges [ranges[r][0], ranges[r][1]) holding the particles of the 27-cell stencil
+    /// around cell (ix, iy, iz): one range per (y, z) row in a dense grid (at most 9), one per
+    /// distinct bucket in a hashed one (at most 27). Empty ranges are left out. @return count
+    int stencilRanges(int ix, int iy, int iz, std::uint32_t ranges[27][2]) const {
+        int nr = 0;
+        if (!m_geo.hashed) {
+            const int x0 = ix > 0 ? ix - 1 : 0;
+            const int x1 = ix + 1 < m_geo.dimX ? ix + 1 : int(m_geo.dimX - 1);
+            const int y0 = iy > 0 ? iy - 1 : 0, y1 = iy + 1 < m_geo.dimY ? iy + 1 : int(m_geo.dimY - 1);
+            const int z0 = iz > 0 ? iz - 1 : 0, z1 = iz + 1 < m_geo.dimZ ? iz + 1 : int(m_geo.dimZ - 1);
+            for (int cy = y0; cy <= y1; ++cy)
+                for (int cz = z0; cz <= z1; ++cz) {
+                    const std::uint32_t b = m_cellStart[m_geo.key(x0, cy, cz)];
+                    const std::uint32_t e = m_cellStart[m_geo.key(x1, cy, cz) + 1];
+                    if (b < e) { ranges[nr][0] = b; ranges[nr][1] = e; ++nr; }
+                }
+        } else {
+            std::uint32_t keys[27];
+            const int nk = m_geo.stencilKeys(ix, iy, iz, keys);
+            for (int k = 0; k < nk; ++k) {
+                const std::uint32_t b = m_cellStart[keys[k]], e = m_cellStart[keys[k] + 1];
+                if (b < e) { ranges[nr][0] = b; ranges[nr][1] = e; ++nr; }
+            }
+        }
+        return nr;
+    }
+
+    /// Walks slots kb..ke-1 in order and calls f(k, ranges, nRanges) with the stencil ranges of
+    /// slot k's cell, recomputed only when the cell changes (slots of one cell are consecutive).
+    template <class F>
+    void forEachSlotWithStencil(std::size_t kb, std::size_t ke, F&& f) const {
+        int lx = -1, ly = -1, lz = -1, nr = 0;
+        std::uint32_t ranges[27][2];
+        for (std::size_t k = kb; k < ke; ++k) {
+            int ix, iy, iz;
+            m_geo.cellOf(m_sx[k], m_sy[k], m_sz[k], ix, iy, iz);
+            if (ix != lx || iy != ly || iz != lz) {
+                nr = stencilRanges(ix, iy, iz, ranges);
+                lx = ix; ly = iy; lz = iz;
+            }
+            f(std::uint32_t(k), static_cast<const std::uint32_t(*)[2]>(ranges), nr);
+        }
+    }
+
     const GridGeometry& geometry() const { return m_geo; }
     float supportRadius() const { return m_h; }
     std::size_t size() const { return m_n; }
     std::size_t memoryBytes() const {
         return (m_cellStart.capacity() + m_sorted.capacity() + m_keys.capacity()) *
-               sizeof(std::uint32_t);
+                   sizeof(std::uint32_t) +
+               (m_sx.capacity() + m_sy.capacity() + m_sz.capacity()) * sizeof(float);
     }
 
 private:
@@ -174,6 +232,7 @@ private:
     std::vector<std::uint32_t> m_cellStart;  ///< tableSize + 1 offsets into the sorted order
     std::vector<std::uint32_t> m_sorted;     ///< particle index of each sorted slot
     std::vector<std::uint32_t> m_keys;       ///< cell key of each particle (scratch)
+    std::vector<float> m_sx, m_sy, m_sz;     ///< positions in sort order (slot k)
 };
 
 /// O(n^2) reference for tests only.

@@ -3,6 +3,7 @@
 /// Reads a single-band GDAL raster (GeoTIFF, Esri ASCII grid, SRTM .hgt, VRT, ...) into a
 /// Heightfield in local metres, with its geotransform, nodata mask and CRS.
 #include <cstddef>
+#include <limits>
 #include <string>
 
 #include "gisfluid/core/Heightfield.h"
@@ -12,6 +13,8 @@ namespace gisfluid::io {
 struct DemReadOptions {
     int band = 0;                     ///< 1-based band; 0 = the only band (error if several)
     double cellSizeIfNoGeoref = 0.0;  ///< >0: accept a raster without geotransform, in these units
+    double extraNodata = std::numeric_limits<double>::quiet_NaN();  ///< one more value read as
+                                      ///< nodata (terrain.nodata); NaN: only the raster's own
     std::size_t maxCells = 64u << 20; ///< larger grids are downsampled (a message says so);
                                       ///< values below 9 act as 9 (the 3 x 3 minimum)
 };

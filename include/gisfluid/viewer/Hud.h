@@ -1,0 +1,39 @@
+#pragma once
+/// @file Hud.h
+/// The head-up display: an orthographic post-render camera with text. Top left: FPS, particles,
+/// simulated time, milliseconds per stage of the last frame (neighbours, density, forces,
+/// terrain, surface, render), sources, the cursor's map coordinates and elevation. Bottom: a
+/// one-line key hint, and the help overlay (toggled with h).
+#include <osg/Camera>
+#include <osgText/Text>
+
+#include "gisfluid/core/Simulation.h"
+
+namespace gisfluid::viewer {
+
+class PickHandler;
+
+class Hud : public osg::Camera {
+public:
+    Hud(const Simulation& sim, const PickHandler* picker, int width, int height);
+
+    void resize(int width, int height);
+    void toggleHelp();
+    bool helpShown() const { return m_helpShown; }
+    /// Refreshes the text; fps < 0 when unknown.
+    void refresh(double fps, const char* surfaceShown, bool paused, double verticalScale);
+
+private:
+    const Simulation& m_sim;
+    const PickHandler* m_picker;
+    osg::ref_ptr<osgText::Text> m_stats, m_hint, m_help;
+    osg::ref_ptr<osg::Geode> m_helpGeode;
+    bool m_helpShown = false;
+    StageTimes m_lastMs;
+    int m_height;
+};
+
+/// The help text (keys and mouse).
+const char* helpText();
+
+}  // namespace gisfluid::viewer

@@ -1,0 +1,35 @@
+#pragma once
+/// @file TerrainNode.h
+/// The DEM as drawn: one indexed triangle mesh over the Heightfield's nodes, split exactly like
+/// Heightfield::sample() (eq. 4.1): cell (m, n) is cut along its diagonal from node (m, n) to
+/// node (m+1, n+1) into triangle 1 {(m,n), (m,n+1), (m+1,n+1)} and triangle 2
+/// {(m,n), (m+1,n), (m+1,n+1)}, so what is seen is what the fluid touches. A triangle that
+/// touches a nodata node is not drawn (a hole, as in the solver). Node (c, r) is the vertex
+/// (c dx, h, r dz) in the world frame (see SceneFrame.h); normals come from central differences.
+/// Shaded by shaders/terrain.*: a hillshade (sun from the north-west, 45 degrees up) times an
+/// elevation colour ramp. A k-d tree is built so that picking stays fast on large DEMs.
+#include <osg/Geode>
+#include <osg/Geometry>
+#include <osg/Uniform>
+
+#include "gisfluid/core/Heightfield.h"
+
+namespace gisfluid::viewer {
+
+class TerrainNode : public osg::Geode {
+public:
+    explicit TerrainNode(const Heightfield& terrain);
+
+    /// Display exaggeration of heights (the hillshade follows it; the geometry is scaled by the
+    /// scene transform, not here).
+    void setVerticalScale(float s);
+    std::size_t triangleCount() const { return m_triangles; }
+    osg::Geometry* geometry() { return m_geometry.get(); }
+
+private:
+    osg::ref_ptr<osg::Geometry> m_geometry;
+    osg::ref_ptr<osg::Uniform> m_verticalScale;
+    std::size_t m_triangles = 0;
+};
+
+}  // namespace gisfluid::viewer

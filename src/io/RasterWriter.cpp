@@ -1,0 +1,130 @@
+/// @file RasterWriter.cpp
+/// GeoTIFF output on the DEM's grid (see RasterWriter.h).
+#include "gisfluid/io/RasterWriter.h"
+
+#include <gdal.h>
+#include <gdal_priv.h>
+#include <cpl_error.h>
+#include <cpl_string.h>
+#include <cpl_vsi.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+
+#include "gisfluid/core/Error.h"
+
+namespace gisfluid::io {
+
+namespace {
+
+void registerGdalOnce() {
+    static std::once_flag once;
+    std::call_once(once, [] { GDALAllRegister(); });
+}
+
+class QuietGdalErrors {
+public:
+    QuietGdalErrors() {
+        CPLPushErrorHandler(CPLQuietErrorHandler);
+        CPLErrorReset();
+    }
+    ~QuietGdalErrors() { CPLPopErrorHandler(); }
+    QuietGdalErrors(const QuietGdalErrors&) = delete;
+    QuietGdalErrors& operator=(const QuietGdalErrors&) = delete;
+};
+
+std::string gdalMessage(const char* fallback) {
+    const char* msg = CPLGetLastErrorMsg();
+    std::string s = (msg && *msg) ? std::string(msg) : std::string(fallback);
+    while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
+    return s;
+}
+
+bool geoTransformSet(const double* gt) {
+    return gt[1] != 0.0 && gt[5] != 0.0 && std::isfinite(gt[0]) && std::isfinite(gt[1]) &&
+           std::isfinite(gt[3]) && std::isfinite(gt[5]);
+}
+
+}  // namespace
+
+RasterGeoref georefOf(const Heightfield& t) {
+    RasterGeoref g;
+    g.cols = t.cols();
+    g.rows = t.rows();
+    g.crsWkt = t.frame.crsWkt;
+    if (geoTransformSet(t.frame.geoTransform)) {
+        for (int i = 0; i < 6; ++i) g.geoTransform[i] = t.frame.geoTransform[i];
+        return g;
+    }
+    // Nodes are pixel centres: the pixel corner lies half a pixel before node (0, 0).
+    const double px = double(t.dx()) * t.frame.unitsPerMetreX;
+    const double py = double(t.dz()) * t.frame.unitsPerMetreY;
+    g.geoTransform[0] = t.frame.originX - 0.5 * px;
+    g.geoTransform[1] = px;
+    g.geoTransform[2] = 0.0;
+    g.geoTransform[3] = t.frame.originY - 0.5 * py;
+    g.geoTransform[4] = 0.0;
+    g.geoTransform[5] = py;
+    return g;
+}
+
+void writeGeoTiff(const std::string& path, const RasterGeoref& georef,
+                  const std::vector<float>& values, double nodata, const std::string& description) {
+    if (georef.cols <= 0 || georef.rows <= 0 ||
+        values.size() != std::size_t(georef.cols) * std::size_t(georef.rows))
+        throw InputError(path + ": cannot write: " + std::to_string(values.size()) +
+                         " values for a " + std::to_string(georef.cols) + " x " +
+                         std::to_string(georef.rows) + " grid");
+    registerGdalOnce();
+    QuietGdalErrors quiet;
+    const std::string partial = path + ".partial";
+    GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
+    if (!drv) throw InputError(path + ": cannot write: GDAL has no GTiff driver");
+
+    auto fail = [&](const std::string& why) {
+        VSIUnlink(partial.c_str());
+        throw InputError(path + ": cannot write GeoTIFF (" + why + ")");
+    };
+
+    CPLStringList opts;
+    opts.AddNameValue("COMPRESS", "DEFLATE");
+    opts.AddNameValue("PREDICTOR", "3");
+    opts.AddNameValue("TILED", "YES");
+    opts.AddNameValue("BIGTIFF", "IF_SAFER");
+    GDALDataset* ds = drv->Create(partial.c_str(), georef.cols, georef.rows, 1, GDT_Float32,
+                                  opts.List());
+    if (!ds) {
+        const int e = errno;
+        std::string why = gdalMessage("GDAL could not create it");
+        if (e != 0 && why.find(std::strerror(e)) == std::string::npos) why += ": " + std::string(std::strerror(e));
+        fail(why);
+    }
+    double gt[6];
+    for (int i = 0; i < 6; ++i) gt[i] = georef.geoTransform[i];
+    bool ok = ds->SetGeoTransform(gt) == CE_None;
+    if (ok && !georef.crsWkt.empty()) ok = ds->SetProjection(georef.crsWkt.c_str()) == CE_None;
+    GDALRasterBand* band = ds->GetRasterBand(1);
+    if (ok) ok = band->SetNoDataValue(nodata) == CE_None;
+    if (ok && !description.empty()) band->SetDescription(description.c_str());
+    if (ok)
+        ok = band->RasterIO(GF_Write, 0, 0, georef.cols, georef.rows,
+                            const_cast<float*>(values.data()), georef.cols, georef.rows,
+                            GDT_Float32, 0, 0, nullptr) == CE_None;
+    if (ok) {
+        CPLErrorReset();
+        ds->FlushCache(false);
+        ok = CPLGetLastErrorType() != CE_Failure && CPLGetLastErrorType() != CE_Fatal;
+    }
+    const std::string msg = ok ? std::string() : gdalMessage("write error");
+    CPLErrorReset();
+    GDALClose(GDALDataset::ToHandle(ds));
+    if (!ok) fail(msg);
+    if (CPLGetLastErrorType() == CE_Failure || CPLGetLastErrorType() == CE_Fatal)
+        fail(gdalMessage("write error on close; the disk may be full"));
+    if (std::rename(partial.c_str(), path.c_str()) != 0) fail(std::strerror(errno));
+}
+
+}  // namespace gisfluid::io

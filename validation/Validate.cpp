@@ -1,0 +1,377 @@
+// gisfluid-validate: every fluid method against reference data, at several resolutions, with the
+// wall time each run cost (the work-precision diagram). Cases:
+//   hydrostatic   fluid at rest in a tank: SPH pressure at probes against rho_0 g (H - y)
+//   dam_break     a column of width a and height 2a collapses: front Z/a against T = t sqrt(2g/a),
+//                 Martin & Moyce (1952) n^2 = 2 and Koshizuka & Oka (1996)
+//   volume        emitted volume against the integral of Q dt, and what is left in the domain
+//   slope_slide   a block on a smooth 30 degree DEM plane: acceleration against g sin(theta)
+// Writes DIR/validation.json (one row per case, method and resolution), DIR/*.csv (the curves),
+// and the plots through validation/plot_validation.py when python3-matplotlib is there.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "gisfluid/core/Error.h"
+#include "gisfluid/core/Kernels.h"
+#include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/SyntheticTerrain.h"
+#include "gisfluid/io/OutputFile.h"
+
+namespace {
+
+using namespace gisfluid;
+using json = nlohmann::json;
+
+constexpr double kG = 9.81;
+
+double now() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+struct Row {
+    std::string caseName, method, metric;
+    double radius = 0, error = 0, wall = 0;
+    std::size_t particles = 0;
+    std::uint64_t steps = 0;
+    json extra = json::object();
+};
+
+json toJson(const Row& r) {
+    json j = {{"case", r.caseName},   {"method", r.method}, {"particle_radius", r.radius},
+              {"particles", r.particles}, {"error", r.error}, {"error_metric", r.metric},
+              {"wall_s", r.wall},     {"steps", r.steps}};
+    for (auto it = r.extra.begin(); it != r.extra.end(); ++it) j[it.key()] = it.value();
+    return j;
+}
+
+void writeCsv(const std::string& path, const std::string& header, const std::vector<std::vector<double>>& rows) {
+    std::string s = header + "\n";
+    char buf[64];
+    for (const auto& row : rows) {
+        for (std::size_t i = 0; i < row.size(); ++i) {
+            std::snprintf(buf, sizeof buf, "%s%.6g", i ? "," : "", row[i]);
+            s += buf;
+        }
+        s += "\n";
+    }
+    io::writeFileAtomically(path, s);
+}
+
+Scene tankScene(const std::string& method, double r, double lx, double ly, double lz) {
+    Scene sc;
+    sc.fluid.method = method;
+    sc.fluid.particleRadius = r;
+    sc.box.enabled = true;
+    sc.box.max[0] = lx;
+    sc.box.max[1] = ly;
+    sc.box.max[2] = lz;
+    return sc;
+}
+
+// ---- 1. hydrostatic column ----
+Row hydrostatic(const std::string& method, int layers, const std::string& dir) {
+    const double H = 0.2, L = 0.1;
+    const double s = H / layers, r = 0.5 * s;
+    Scene sc = tankScene(method, r, L, 2 * H, L);
+    sc.fluid.viscosity = 0.01;  // settling: damps the start-up waves within the second
+    BlockSpec b;
+    b.max[0] = L;
+    b.max[1] = H;
+    b.max[2] = L;
+    const SimulationConfig cfg = resolveConfig(sc, nullptr);
+    Simulation sim(cfg, nullptr);
+    const std::size_t n = sim.addBlock(b);
+    const double t0 = now();
+    const double settle = 1.0;
+    for (int f = 0; f < 50; ++f) sim.advance(settle / 50);
+    const double wall = now() - t0;
+    // Shepard-interpolated pressure at probes on the tank's vertical axis, away from the walls
+    // by one kernel support (the kernel is truncated there: no boundary particles).
+    const Particles& p = sim.particles();
+    const float h = cfg.solver.supportRadius;
+    const CubicSplineKernel W(h);
+    std::vector<std::vector<double>> curve;
+    double num = 0, den = 0, vmax = 0, rhoErr = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        vmax = std::max(vmax, double(std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i])));
+    }
+    double top = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, double(p.y[i]));
+    const double surface = top + r;  // the settled free surface
+    for (double y = std::max(double(h), 0.1 * H); y <= surface - 1.5 * h + 1e-9; y += 0.05 * H) {
+        double sw = 0, sp = 0, srho = 0;
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            const double dx = p.x[i] - 0.5 * L, dy = p.y[i] - y, dz = p.z[i] - 0.5 * L;
+            const double w = W.W(float(std::sqrt(dx * dx + dy * dy + dz * dz)));
+            if (w <= 0) continue;
+            const double v = cfg.solver.particleMass / p.density[i];
+            sw += v * w;
+            sp += v * w * p.pressure[i];
+            srho += v * w * p.density[i];
+        }
+        if (sw <= 0) continue;
+        const double pr = sp / sw, ref = cfg.solver.restDensity * kG * (surface - y);
+        num += (pr - ref) * (pr - ref);
+        den += ref * ref;
+        rhoErr = std::max(rhoErr, std::abs(srho / sw / cfg.solver.restDensity - 1.0));
+        curve.push_back({y, pr, ref});
+    }
+    Row row;
+    row.caseName = "hydrostatic";
+    row.method = method;
+    row.radius = r;
+    row.particles = n;
+    row.error = den > 0 ? std::sqrt(num / den) : 1.0;
+    row.metric = "relative L2 of pressure on the axis vs rho0 g (H - y)";
+    row.wall = wall;
+    row.steps = sim.counters().steps;
+    row.extra = {{"max_speed_after_settling", vmax}, {"max_density_error", rhoErr},
+                 {"surface_m", surface}, {"lost", n - p.size()}};
+    writeCsv(dir + "/hydrostatic_" + method + "_" + std::to_string(layers) + ".csv", "y_m,p_sph_pa,p_ref_pa",
+             curve);
+    return row;
+}
+
+// ---- 2. dam break ----
+const double kMartinT[] = {0.41, 0.84, 1.19, 1.43, 1.63, 1.83, 1.98, 2.20, 2.32, 2.51, 2.65, 2.83, 2.98, 3.11, 3.33};
+const double kMartinZ[] = {1.11, 1.22, 1.44, 1.67, 1.89, 2.11, 2.33, 2.56, 2.78, 3.00, 3.22, 3.44, 3.67, 3.89, 4.11};
+const double kKoshT[] = {0.0, 0.381, 0.769, 1.153, 1.537, 1.935, 2.323, 2.719, 3.096};
+const double kKoshZ[] = {1.000, 1.111, 1.252, 1.505, 1.892, 2.241, 2.615, 3.003, 3.624};
+
+Row damBreak(const std::string& method, int across, const std::string& dir) {
+    const double a = 0.05, tank = 6.0 * a;
+    const double s = a / across, r = 0.5 * s;
+    const double depth = 4 * s;  // a slab four particles deep between walls: quasi-2-D
+    Scene sc = tankScene(method, r, tank, 3 * a, depth);
+    sc.fluid.viscosity = 1e-5;
+    BlockSpec b;
+    b.max[0] = a;
+    b.max[1] = 2 * a;
+    b.max[2] = depth;
+    const SimulationConfig cfg = resolveConfig(sc, nullptr);
+    Simulation sim(cfg, nullptr);
+    const std::size_t n = sim.addBlock(b);
+    const double tScale = std::sqrt(a / (2 * kG));  // t = T sqrt(a / 2g)
+    // sample times: both references' T, merged
+    std::vector<double> T(std::begin(kMartinT), std::end(kMartinT));
+    T.insert(T.end(), std::begin(kKoshT) + 1, std::end(kKoshT));
+    std::sort(T.begin(), T.end());
+    std::vector<std::vector<double>> curve;
+    const double t0 = now();
+    auto front = [&]() {
+        double xm = 0;
+        for (float x : sim.particles().x) xm = std::max(xm, double(x));
+        return (xm + r) / a;
+    };
+    std::vector<std::pair<double, double>> simZ;  // (T, Z/a)
+    curve.push_back({0.0, front()});
+    simZ.push_back({0.0, front()});
+    for (double Ti : T) {
+        const double target = Ti * tScale;
+        while (sim.time() < target - 1e-12) sim.advance(std::min(target - sim.time(), 0.005));
+        const double z = front();
+        curve.push_back({Ti, z});
+        simZ.push_back({Ti, z});
+    }
+    const double wall = now() - t0;
+    auto interp = [&](double Ti) {
+        for (std::size_t k = 1; k < simZ.size(); ++k)
+            if (simZ[k].first >= Ti - 1e-12) {
+                const auto [ta, za] = simZ[k - 1];
+                const auto [tb, zb] = simZ[k];
+                return tb > ta ? za + (zb - za) * (Ti - ta) / (tb - ta) : zb;
+            }
+        return simZ.back().second;
+    };
+    auto rms = [&](const double* rt, const double* rz, std::size_t m) {
+        double sum = 0;
+        int k = 0;
+        for (std::size_t i = 0; i < m; ++i) {
+            if (rz[i] * a >= tank - 2 * s) break;  // before the front reaches the far wall
+            const double e = (interp(rt[i]) - rz[i]) / rz[i];
+            sum += e * e;
+            ++k;
+        }
+        return k ? std::sqrt(sum / k) : 1.0;
+    };
+    Row row;
+    row.caseName = "dam_break";
+    row.method = method;
+    row.radius = r;
+    row.particles = n;
+    row.error = rms(kMartinT, kMartinZ, std::size(kMartinT));
+    row.metric = "RMS relative front error vs Martin & Moyce 1952";
+    row.wall = wall;
+    row.steps = sim.counters().steps;
+    row.extra = {{"error_koshizuka_oka", rms(kKoshT, kKoshZ, std::size(kKoshT))},
+                 {"max_density_ratio", sim.counters().maxDensityRatio},
+                 {"nan_particles", sim.counters().nanParticles}};
+    writeCsv(dir + "/dam_break_" + method + "_" + std::to_string(across) + ".csv", "T,Z_over_a", curve);
+    return row;
+}
+
+// ---- 4. volume balance ----
+Row volumeBalance(const std::string& method, double r) {
+    SyntheticTerrain st;
+    st.type = "bowl";
+    st.sizeX = st.sizeZ = 20.0;
+    st.spacing = 0.5;
+    st.elevation = 5.0;
+    st.depth = 3.0;
+    auto terrain = std::make_shared<const Heightfield>(makeSyntheticTerrain(st));
+    Scene sc;
+    sc.fluid.method = method;
+    sc.fluid.particleRadius = r;
+    const SimulationConfig cfg = resolveConfig(sc, terrain.get());
+    Simulation sim(cfg, terrain);
+    const double q = 0.4;
+    sim.addSourceLocal(10.f, 10.f, q, 0.0, 2.0);
+    const double t0 = now();
+    for (int f = 0; f < 90; ++f) sim.advance(1.0 / 30.0);
+    const double wall = now() - t0;
+    const SimulationCounters& c = sim.counters();
+    const double v = sim.particleVolume();
+    const double inDomain = double(sim.particles().size()) * v;
+    const double left = double(c.removedOutside + c.removedNodata + c.nanParticles) * v;
+    Row row;
+    row.caseName = "volume";
+    row.method = method;
+    row.radius = r;
+    row.particles = sim.particles().size();
+    // exact to the particle: what is in the domain plus what left equals what was emitted
+    row.error = std::abs(inDomain + left - c.emittedVolume) / std::max(1e-12, c.emittedVolume);
+    row.metric = "relative (in domain + removed - emitted) volume";
+    row.wall = wall;
+    row.steps = c.steps;
+    row.extra = {{"scheduled_m3", c.scheduledVolume}, {"emitted_m3", c.emittedVolume},
+                 {"in_domain_m3", inDomain}, {"removed_m3", left},
+                 {"emission_lag_layers", (c.scheduledVolume - c.emittedVolume) /
+                                             (double(sim.sources()[0].nozzle) * sim.sources()[0].nozzle * v)}};
+    return row;
+}
+
+// ---- 5. block sliding on a smooth 30 degree plane ----
+Row slopeSlide(const std::string& method, double r) {
+    const double theta = 30.0;
+    SyntheticTerrain st;
+    st.type = "slope";
+    st.sizeX = 30.0;
+    st.sizeZ = 6.0;
+    st.spacing = 0.5;
+    st.elevation = 30.0;
+    st.slopeDeg = theta;
+    auto terrain = std::make_shared<const Heightfield>(makeSyntheticTerrain(st));
+    Scene sc;
+    sc.fluid.method = method;
+    sc.fluid.particleRadius = r;
+    sc.fluid.viscosity = 1e-4;
+    const SimulationConfig cfg = resolveConfig(sc, terrain.get());
+    Simulation sim(cfg, terrain);
+    // a thin block laid on the slope, one particle radius above it
+    const double x0 = 3.0, len = 1.0;
+    BlockSpec b;
+    b.min[0] = x0;
+    b.max[0] = x0 + len;
+    b.min[2] = 2.0;
+    b.max[2] = 4.0;
+    b.min[1] = 30.0 - (x0 + len) * std::tan(theta * M_PI / 180.0);
+    b.max[1] = 30.0 - x0 * std::tan(theta * M_PI / 180.0) + 4 * r;
+    sim.addBlock(b);
+    // let it touch down, then time the centre of mass along the slope
+    for (int f = 0; f < 6; ++f) sim.advance(0.02);
+    auto along = [&](double& penetration) {
+        const Particles& p = sim.particles();
+        double sx = 0, sv = 0;
+        penetration = 0;
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            sx += p.x[i];
+            sv += p.vx[i] / std::cos(theta * M_PI / 180.0) ;
+            float g;
+            if (terrain->sample(p.x[i], p.z[i], g))
+                penetration = std::max(penetration, double(g + cfg.particleRadius - p.y[i]));
+        }
+        return sv / double(std::max<std::size_t>(1, p.size()));
+    };
+    double pen0, pen1;
+    const double v0 = along(pen0), t0 = sim.time(), w0 = now();
+    for (int f = 0; f < 20; ++f) sim.advance(0.02);
+    const double v1 = along(pen1), t1 = sim.time(), wall = now() - w0;
+    const double accel = (v1 - v0) / (t1 - t0), ref = kG * std::sin(theta * M_PI / 180.0);
+    Row row;
+    row.caseName = "slope_slide";
+    row.method = method;
+    row.radius = r;
+    row.particles = sim.particles().size();
+    row.error = std::abs(accel - ref) / ref;
+    row.metric = "relative error of the along-slope acceleration vs g sin(theta)";
+    row.wall = wall;
+    row.steps = sim.counters().steps;
+    row.extra = {{"acceleration", accel}, {"g_sin_theta", ref},
+                 {"max_penetration_over_radius", std::max(pen0, pen1) / r}};
+    return row;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"gisfluid-validate: accuracy of every method against reference data, and its cost"};
+    bool quick = false;
+    std::string out = "out/validation";
+    std::vector<std::string> methods;
+    app.add_flag("--quick", quick, "the small subset that CTest runs");
+    app.add_option("--out", out, "output folder");
+    app.add_option("--methods", methods, "methods (default: all)");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        std::fprintf(stderr, "gisfluid-validate: %s\n", e.what());
+        return 2;
+    }
+    if (methods.empty()) methods = solverMethods();
+    try {
+        std::error_code ec;
+        std::filesystem::create_directories(out, ec);
+        if (ec) throw InputError(out + ": cannot create (" + ec.message() + ")");
+        std::vector<Row> rows;
+        auto add = [&](Row r) {
+            std::printf("%-12s %-6s r=%-8.4g n=%-6zu error=%-9.4g (%s) %.2fs %llu steps\n", r.caseName.c_str(),
+                        r.method.c_str(), r.radius, r.particles, r.error, r.metric.c_str(), r.wall,
+                        static_cast<unsigned long long>(r.steps));
+            std::fflush(stdout);
+            rows.push_back(std::move(r));
+        };
+        const std::vector<int> hydroLayers = quick ? std::vector<int>{10} : std::vector<int>{10, 16, 24};
+        const std::vector<int> damAcross = quick ? std::vector<int>{10} : std::vector<int>{10, 16, 24};
+        for (const std::string& m : methods) {
+            for (int l : hydroLayers) add(hydrostatic(m, l, out));
+            for (int a : damAcross) add(damBreak(m, a, out));
+            add(volumeBalance(m, 0.1));
+            add(slopeSlide(m, quick ? 0.1 : 0.05));
+        }
+        json j = json::array();
+        for (const Row& r : rows) j.push_back(toJson(r));
+        io::writeFileAtomically(out + "/validation.json", j.dump(2) + "\n");
+        std::printf("wrote %s/validation.json\n", out.c_str());
+        if (!quick) {
+            const std::string plot = std::string(GISFLUID_SOURCE_DIR) + "/validation/plot_validation.py";
+            const std::string cmd = "python3 '" + plot + "' '" + out + "'";
+            if (std::system(cmd.c_str()) != 0)
+                std::fprintf(stderr, "gisfluid-validate: plots not drawn (python3-matplotlib missing?)\n");
+        }
+    } catch (const InputError& e) {
+        std::fprintf(stderr, "gisfluid-validate: %s\n", e.what());
+        return 2;
+    }
+    return 0;
+}
