@@ -60,10 +60,6 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(gisfluid PRIVATE CLI11::CLI11)
 endif()
 
-if(GISFLUID_BUILD_TESTS)
-  enable_testing()
-  add_subdirectory(tests)
-endif()
 
 # Benchmarks (Google Benchmark) and the validation runner live in their own folders.
 option(GISFLUID_BUILD_BENCH "Build gisfluid-bench (Google Benchmark)" ON)
@@ -74,3 +70,8 @@ foreach(sub bench validation)
     add_subdirectory(${sub})
   endif()
 endforeach()
+
+if(GISFLUID_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

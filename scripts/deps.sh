@@ -8,7 +8,7 @@ GISFLUID_PACKAGES=(
   libopenscenegraph-dev openscenegraph libosmesa6-dev
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  xvfb xdotool imagemagick python3 python3-numpy
+  xvfb xdotool imagemagick python3 python3-numpy python3-matplotlib
 )
 missing=()
 for p in "${GISFLUID_PACKAGES[@]}"; do

@@ -35,3 +35,10 @@ foreach(case ${GISFLUID_HEADLESS_CASES})
                    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
   set_tests_properties(cli.headless.${case} PROPERTIES LABELS cli TIMEOUT 300)
 endforeach()
+
+# The quick validation subset with its asserted accuracy bounds (label "validation").
+if(TARGET gisfluid-validate)
+  add_test(NAME validation.quick
+           COMMAND gisfluid-validate --quick --check --out ${CMAKE_BINARY_DIR}/validation-quick)
+  set_tests_properties(validation.quick PROPERTIES LABELS validation TIMEOUT 300)
+endif()

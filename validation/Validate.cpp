@@ -276,25 +276,31 @@ Row slopeSlide(const std::string& method, double r) {
     sc.fluid.viscosity = 1e-4;
     const SimulationConfig cfg = resolveConfig(sc, terrain.get());
     Simulation sim(cfg, terrain);
-    // a thin block laid on the slope, one particle radius above it
-    const double x0 = 3.0, len = 1.0;
-    BlockSpec b;
-    b.min[0] = x0;
-    b.max[0] = x0 + len;
-    b.min[2] = 2.0;
-    b.max[2] = 4.0;
-    b.min[1] = 30.0 - (x0 + len) * std::tan(theta * M_PI / 180.0);
-    b.max[1] = 30.0 - x0 * std::tan(theta * M_PI / 180.0) + 4 * r;
-    sim.addBlock(b);
+    // a sheet four particles thick laid on the slope, column by column, its lowest particle one
+    // radius above the ground: nothing falls, so what is measured is the slide alone
+    const double x0 = 3.0, len = 1.0, sp = 2.0 * r;
+    for (double x = x0; x < x0 + len; x += sp)
+        for (double z = 2.0; z < 4.0; z += sp) {
+            float g;
+            terrain->sample(float(x + r), float(z + r), g);
+            BlockSpec b;
+            b.min[0] = x;
+            b.max[0] = x + sp;
+            b.min[2] = z;
+            b.max[2] = z + sp;
+            b.min[1] = g + r - r;  // centres at g + r + k 2r
+            b.max[1] = g + 4 * sp;
+            sim.addBlock(b);
+        }
     // let it touch down, then time the centre of mass along the slope
-    for (int f = 0; f < 6; ++f) sim.advance(0.02);
+    for (int f = 0; f < 5; ++f) sim.advance(0.02);
     auto along = [&](double& penetration) {
         const Particles& p = sim.particles();
-        double sx = 0, sv = 0;
+        double sv = 0;
         penetration = 0;
         for (std::size_t i = 0; i < p.size(); ++i) {
-            sx += p.x[i];
-            sv += p.vx[i] / std::cos(theta * M_PI / 180.0) ;
+            // velocity along the slope's downhill tangent t = (cos theta, -sin theta, 0)
+            sv += p.vx[i] * std::cos(theta * M_PI / 180.0) - p.vy[i] * std::sin(theta * M_PI / 180.0);
             float g;
             if (terrain->sample(p.x[i], p.z[i], g))
                 penetration = std::max(penetration, double(g + cfg.particleRadius - p.y[i]));
@@ -327,7 +333,9 @@ int main(int argc, char** argv) {
     bool quick = false;
     std::string out = "out/validation";
     std::vector<std::string> methods;
+    bool check = false;
     app.add_flag("--quick", quick, "the small subset that CTest runs");
+    app.add_flag("--check", check, "exit 1 when a case misses its bound (the CTest bounds)");
     app.add_option("--out", out, "output folder");
     app.add_option("--methods", methods, "methods (default: all)");
     try {
@@ -363,6 +371,26 @@ int main(int argc, char** argv) {
         for (const Row& r : rows) j.push_back(toJson(r));
         io::writeFileAtomically(out + "/validation.json", j.dump(2) + "\n");
         std::printf("wrote %s/validation.json\n", out.c_str());
+        if (check) {
+            // Bounds at the coarsest resolution (a/2r = 10): what CTest holds the methods to.
+            int failed = 0;
+            for (const Row& r : rows) {
+                double bound = 0;
+                if (r.caseName == "volume") bound = 1e-9;  // exact to the particle
+                else if (r.caseName == "hydrostatic") bound = r.method == "wcsph" ? 0.05 : 1.5;
+                else if (r.caseName == "dam_break") bound = r.method == "wcsph" ? 0.10 : 0.6;
+                else if (r.caseName == "slope_slide") bound = 0.15;
+                const bool ok = r.error <= bound && std::isfinite(r.error) &&
+                                r.extra.value("nan_particles", 0) == 0 && r.extra.value("lost", 0) == 0;
+                if (!ok) {
+                    std::printf("FAIL %s %s: error %.4g > bound %.4g\n", r.caseName.c_str(), r.method.c_str(),
+                                r.error, bound);
+                    ++failed;
+                }
+            }
+            std::printf("%zu passed, %d failed\n", rows.size() - std::size_t(failed), failed);
+            if (failed) return 1;
+        }
         if (!quick) {
             const std::string plot = std::string(GISFLUID_SOURCE_DIR) + "/validation/plot_validation.py";
             const std::string cmd = "python3 '" + plot + "' '" + out + "'";

@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""Plots of gisfluid-validate's output folder: each case against its reference, and the
+work-precision diagram (error against wall time, log-log, one line per method)."""
+import csv
+import glob
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+MARTIN = ([0.41, 0.84, 1.19, 1.43, 1.63, 1.83, 1.98, 2.20, 2.32, 2.51, 2.65, 2.83, 2.98, 3.11, 3.33],
+          [1.11, 1.22, 1.44, 1.67, 1.89, 2.11, 2.33, 2.56, 2.78, 3.00, 3.22, 3.44, 3.67, 3.89, 4.11])
+KOSHIZUKA = ([0, 0.381, 0.769, 1.153, 1.537, 1.935, 2.323, 2.719, 3.096],
+             [1.000, 1.111, 1.252, 1.505, 1.892, 2.241, 2.615, 3.003, 3.624])
+
+
+def read(path):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    return rows[0], [[float(v) for v in r] for r in rows[1:]]
+
+
+def main(out):
+    rows = json.load(open(os.path.join(out, "validation.json")))
+    # dam break
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ax.plot(*MARTIN, "ko", label="Martin & Moyce 1952")
+    ax.plot(*KOSHIZUKA, "ks", mfc="none", label="Koshizuka & Oka 1996")
+    for path in sorted(glob.glob(os.path.join(out, "dam_break_*.csv"))):
+        _, data = read(path)
+        name = os.path.basename(path)[len("dam_break_"):-4]
+        ax.plot([d[0] for d in data], [d[1] for d in data], "-", label=name.replace("_", ", a/2r = "))
+    ax.set_xlabel("T = t sqrt(2g/a)")
+    ax.set_ylabel("front Z / a")
+    ax.set_xlim(0, 3.4)
+    ax.set_ylim(1, 6)
+    ax.legend(fontsize=7)
+    ax.set_title("Dam break: surge front")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "dam_break.png"), dpi=110)
+    # hydrostatic
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ref_drawn = False
+    for path in sorted(glob.glob(os.path.join(out, "hydrostatic_*.csv"))):
+        _, data = read(path)
+        name = os.path.basename(path)[len("hydrostatic_"):-4]
+        ax.plot([d[1] for d in data], [d[0] for d in data], ".-", label=name.replace("_", ", H/2r = "))
+        if not ref_drawn:
+            ax.plot([d[2] for d in data], [d[0] for d in data], "k--", label="rho0 g (H - y)")
+            ref_drawn = True
+    ax.set_xlabel("pressure (Pa)")
+    ax.set_ylabel("height y (m)")
+    ax.legend(fontsize=7)
+    ax.set_title("Hydrostatic column: pressure on the axis")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "hydrostatic.png"), dpi=110)
+    # work-precision
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+    for ax, case in zip(axes, ["dam_break", "hydrostatic"]):
+        for method in sorted({r["method"] for r in rows}):
+            pts = sorted((r["wall_s"], r["error"]) for r in rows if r["case"] == case and r["method"] == method)
+            if pts:
+                ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-", label=method)
+        ax.set_xlabel("wall time (s)")
+        ax.set_ylabel("error (" + ("RMS front" if case == "dam_break" else "L2 pressure") + ")")
+        ax.set_title(case.replace("_", " "))
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+    fig.suptitle("Work-precision: error against run time")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "work_precision.png"), dpi=110)
+    print("plots in", out)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else "out/validation")
