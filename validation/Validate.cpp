@@ -379,7 +379,7 @@ int main(int argc, char** argv) {
                 if (r.caseName == "volume") bound = 1e-9;  // exact to the particle
                 else if (r.caseName == "hydrostatic") bound = r.method == "wcsph" ? 0.05 : 1.5;
                 else if (r.caseName == "dam_break") bound = r.method == "wcsph" ? 0.10 : 0.6;
-                else if (r.caseName == "slope_slide") bound = 0.15;
+                else if (r.caseName == "slope_slide") bound = 0.01;
                 const bool ok = r.error <= bound && std::isfinite(r.error) &&
                                 r.extra.value("nan_particles", 0) == 0 && r.extra.value("lost", 0) == 0;
                 if (!ok) {
