@@ -42,3 +42,11 @@ if(TARGET gisfluid-validate)
            COMMAND gisfluid-validate --quick --check --out ${CMAKE_BINARY_DIR}/validation-quick)
   set_tests_properties(validation.quick PROPERTIES LABELS validation TIMEOUT 300)
 endif()
+
+# The fast rows of the stability matrix (docs/stability.md): no NaN, nothing below the terrain.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_FOUND)
+  add_test(NAME validation.stability_fast
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/validation/stability.py $<TARGET_FILE:gisfluid> --fast)
+  set_tests_properties(validation.stability_fast PROPERTIES LABELS validation TIMEOUT 300)
+endif()

@@ -36,7 +36,7 @@ def build_cases(tmp):
     dem = os.path.join(tmp, "valley.asc")
     ascii_grid(dem, valley())
     # source near the top of the valley, in the grid's map units (y up from the lower-left corner)
-    src = {"x": 55.0, "y": 195.0, "discharge": 20.0}
+    src = {"x": 155.0, "y": 195.0, "discharge": 200.0}
 
     def dem_scene(**over):
         s = {"terrain": {"dem": dem}, "fluid": {"particle_radius": 0.5}, "sources": [dict(src)],
@@ -52,27 +52,27 @@ def build_cases(tmp):
                           dem_scene(fluid__stiffness=k, fluid__method=m), [], 200.0))
     for ks in [1e2, 1e5, 1e9]:
         for kd in [0.0, 1e4]:
-            cases.append((f"terrain.k_stiff={ks:g} k_damp={kd:g}", ks == 1e9 and kd == 0.0,
+            cases.append((f"terrain.k_stiff={ks:g} k_damp={kd:g}", ks == 1e5 and kd == 1e4,
                           dem_scene(terrain__k_stiff=ks, terrain__k_damp=kd), [], 200.0))
     for dt in [1e-4, 1e-2, 0.1]:
         cases.append((f"time.max_dt={dt:g}", dt == 0.1, dem_scene(time__max_dt=dt), [], 200.0))
     for nu in [0.0, 1.0, 100.0]:
         cases.append((f"fluid.viscosity={nu:g}", nu == 100.0, dem_scene(fluid__viscosity=nu), [], 200.0))
-    # a vertical cliff: the valley drops 100 m in one cell at x = 20 cells
-    cliff = [[h - (100.0 if j >= 20 else 0.0) for j, h in enumerate(row)] for row in valley()]
+    # a vertical cliff: the valley drops 100 m in one cell at x = 18 cells, just below the source
+    cliff = [[h - (100.0 if j >= 18 else 0.0) for j, h in enumerate(row)] for row in valley()]
     ascii_grid(os.path.join(tmp, "cliff.asc"), cliff)
     cases.append(("vertical cliff (100 m in one cell)", True,
                   dict(dem_scene(), terrain={"dem": os.path.join(tmp, "cliff.asc")}), [], 300.0))
     # a single-cell 300 m spike in the valley floor, under the flow
     spike = valley()
-    spike[20][10] += 300.0
+    spike[20][17] += 300.0
     ascii_grid(os.path.join(tmp, "spike.asc"), spike)
     cases.append(("single-cell 300 m spike", True,
                   dict(dem_scene(), terrain={"dem": os.path.join(tmp, "spike.asc")}), [], 200.0))
     # nodata holes in the valley floor
     holes = valley()
     for i in range(18, 22):
-        for j in range(12, 16):
+        for j in range(17, 21):
             holes[i][j] = -9999
     ascii_grid(os.path.join(tmp, "holes.asc"), holes)
     cases.append(("nodata holes in the valley", True,
@@ -86,10 +86,10 @@ def build_cases(tmp):
                                    "max": [2.2, 251 - 2 * math.tan(math.radians(deg)), 9]}],
                        "time": {"frame_dt": 0.05}},
                       [], 40 * math.tan(math.radians(deg))))
-    cases.append(("1000 m^3/s source", False, dem_scene(sources=[]) | {"sources": [dict(src, discharge=1000.0)]},
+    cases.append(("1000 m^3/s source", False, dem_scene() | {"sources": [dict(src, discharge=1000.0)]},
                   [], 200.0))
     cases.append(("source on the DEM's edge", True,
-                  dem_scene() | {"sources": [{"x": 0.0, "y": 200.0, "discharge": 20.0}]}, [], 200.0))
+                  dem_scene() | {"sources": [{"x": 0.0, "y": 200.0, "discharge": 200.0}]}, [], 200.0))
     cases.append(("block dropped from 100 m", True,
                   {"terrain": {"synthetic": {"type": "bowl", "size_x": 60, "size_z": 60, "spacing": 1,
                                              "elevation": 20, "depth": 10}},

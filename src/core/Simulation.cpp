@@ -148,9 +148,16 @@ std::size_t Simulation::addSource(const SourceSpec& spec, float elevation) {
         const MapFrame& fr = m_terrain->frame;
         lx = fr.localX(spec.x);
         lz = fr.localZ(spec.y);
+        // Nodes are pixel centres: the raster's footprint reaches half a cell beyond them. A
+        // source in that outer half cell (a click on the DEM's very edge) moves onto the edge node.
+        const double hx = 0.5 * m_terrain->dx(), hz = 0.5 * m_terrain->dz();
+        if (lx >= -hx && lx < 0.0) lx = 0.0;
+        if (lx > m_terrain->extentX() && lx <= m_terrain->extentX() + hx) lx = m_terrain->extentX();
+        if (lz >= -hz && lz < 0.0) lz = 0.0;
+        if (lz > m_terrain->extentZ() && lz <= m_terrain->extentZ() + hz) lz = m_terrain->extentZ();
         if (!m_terrain->inside(float(lx), float(lz))) {
-            const double x0 = fr.mapX(0.0), x1 = fr.mapX(m_terrain->extentX());
-            const double y0 = fr.mapY(0.0), y1 = fr.mapY(m_terrain->extentZ());
+            const double x0 = fr.mapX(-hx), x1 = fr.mapX(m_terrain->extentX() + hx);
+            const double y0 = fr.mapY(-hz), y1 = fr.mapY(m_terrain->extentZ() + hz);
             throw InputError(where + " lies outside the DEM " + m_terrain->sourceName + ", which spans x " +
                              fmt(std::min(x0, x1)) + " .. " + fmt(std::max(x0, x1)) + ", y " +
                              fmt(std::min(y0, y1)) + " .. " + fmt(std::max(y0, y1)) +

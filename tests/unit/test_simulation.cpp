@@ -409,3 +409,17 @@ TEST(Simulation, ResolveConfigDerivesRadiusMassAndStiffnessFromTheDemAndSoundSpe
     const TerrainContact contact(c.contact);
     EXPECT_GE(contact.stableDt(), c.cfl * 2.f * c.particleRadius / c.soundSpeed);
 }
+
+TEST(Simulation, ASourceInTheRastersOuterHalfCellMovesOntoTheEdgeNode) {
+    auto terrain = flat(20.0, 1.0);  // nodes at 0..20 m, the raster's pixels reach -0.5..20.5 m
+    const Scene defaults;
+    Simulation sim(resolveConfig(defaults, terrain.get()), terrain);
+    SourceSpec s;
+    s.x = -0.4;
+    s.y = 20.3;
+    ASSERT_NO_THROW(sim.addSource(s));
+    EXPECT_FLOAT_EQ(sim.sources()[0].x, 0.f);
+    EXPECT_FLOAT_EQ(sim.sources()[0].z, 20.f);
+    s.x = -0.6;  // beyond the pixel's edge
+    EXPECT_THROW(sim.addSource(s), InputError);
+}
