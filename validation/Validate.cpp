@@ -167,9 +167,13 @@ Row damBreak(const std::string& method, int across, const std::string& dir) {
     std::sort(T.begin(), T.end());
     std::vector<std::vector<double>> curve;
     const double t0 = now();
+    // The surge front is the leading edge of the water body: the furthest particle that still has
+    // water around it (density >= 0.3 rho_0; a lone splash droplet reads only its own kernel).
     auto front = [&]() {
+        const Particles& p = sim.particles();
         double xm = 0;
-        for (float x : sim.particles().x) xm = std::max(xm, double(x));
+        for (std::size_t i = 0; i < p.size(); ++i)
+            if (p.density[i] >= 0.3f * cfg.solver.restDensity || p.density[i] == 0.f) xm = std::max(xm, double(p.x[i]));
         return (xm + r) / a;
     };
     std::vector<std::pair<double, double>> simZ;  // (T, Z/a)

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "gisfluid/core/Error.h"
+#include "gisfluid/core/Kernels.h"
 #include "gisfluid/core/Timer.h"
 
 namespace gisfluid {
@@ -44,6 +45,20 @@ const char* stepLimitName(StepLimit limit) {
     }
 }
 
+double restLatticeKernelSum(const std::string& method, float h, float spacing) {
+    const int n = int(std::ceil(h / spacing));
+    const Poly6Kernel poly6(h);
+    const CubicSplineKernel spline(h);
+    double sum = 0.0;
+    for (int i = -n; i <= n; ++i)
+        for (int j = -n; j <= n; ++j)
+            for (int k = -n; k <= n; ++k) {
+                const float r2 = float(i * i + j * j + k * k) * spacing * spacing;
+                sum += method == "paper" ? poly6.W(r2) : spline.W(std::sqrt(r2));
+            }
+    return sum;
+}
+
 SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain) {
     SimulationConfig c;
     const FluidSpec& f = scene.fluid;
@@ -63,7 +78,11 @@ SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain) {
     s.method = f.method;
     s.supportRadius = 4.f * r;  // h = 2 spacings: about 33 neighbours on the rest lattice
     s.restDensity = float(f.restDensity);
-    s.particleMass = float(f.restDensity) * spacing * spacing * spacing;  // m = rho_0 (2r)^3
+    // m = rho_0 / sum_lattice W: the rest lattice at spacing 2r then has exactly rho_0 under the
+    // method's own density kernel. With m = rho_0 (2r)^3 poly6 reads 1.0098 rho_0 there, and the
+    // paper's p = k (rho - rho_0) turns that 1% into a rest pressure several times the
+    // hydrostatic one (the column bursts; docs/validation.md). The cubic spline sums to 0.99997.
+    s.particleMass = float(f.restDensity / restLatticeKernelSum(f.method, s.supportRadius, spacing));
     s.viscosity = float(f.viscosity);
     s.gravity = float(f.gravity);
     // Monaghan's rule c >= 10 v_max keeps density errors near 1%. Without a user value we take

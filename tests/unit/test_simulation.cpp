@@ -395,12 +395,16 @@ TEST(Simulation, ResolveConfigDerivesRadiusMassAndStiffnessFromTheDemAndSoundSpe
     SimulationConfig c = resolveConfig(sc, terrain.get());
     EXPECT_FLOAT_EQ(c.particleRadius, 0.5f);
     EXPECT_FLOAT_EQ(c.solver.supportRadius, 2.0f);
-    EXPECT_FLOAT_EQ(c.solver.particleMass, 1000.f);
+    // m = rho_0 / sum W on the rest lattice: within 0.01% of rho_0 (2r)^3 for the cubic spline
+    EXPECT_NEAR(c.solver.particleMass, 1000.f, 0.1f);
+    EXPECT_NEAR(restLatticeKernelSum("wcsph", 2.f, 1.f) * c.solver.particleMass, 1000.0, 1e-3);
     // c = 10 sqrt(g 40 r) = 10 sqrt(9.81 * 20) for r = 0.5 m
     EXPECT_NEAR(c.soundSpeed, 10.0 * std::sqrt(9.81 * 20.0), 0.01);
     sc.fluid.method = "paper";
     sc.fluid.soundSpeed = 30.0;
     EXPECT_NEAR(resolveConfig(sc, terrain.get()).solver.stiffness, 900.f, 1e-3f);
+    // poly6 over-reads the lattice by ~1%: the paper method's particle is lighter by as much
+    EXPECT_NEAR(resolveConfig(sc, terrain.get()).solver.particleMass, 1000.f / 1.0098f, 1.0f);
     EXPECT_NEAR(resolveConfig(sc, terrain.get()).soundSpeed, 30.f, 1e-3f);
     sc.fluid.particleRadius = 0.01;  // a small tank keeps the 30 m/s floor
     EXPECT_NEAR(resolveConfig(sc, terrain.get()).soundSpeed, 30.f, 1e-3f);

@@ -45,6 +45,11 @@ struct SimulationConfig {
 /// stiffness so that its natural frequency equals the fluid's (K = (c / 2r)^2, K_damp = c / 2r).
 SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain);
 
+/// sum_j W(x_j) over the rest lattice of spacing `spacing` around a particle, with the density
+/// kernel of `method` (poly6 for "paper", cubic spline otherwise) and support h, in 1/m^3 (so
+/// rho_0 / sum is the particle mass that gives the lattice rho_0).
+double restLatticeKernelSum(const std::string& method, float h, float spacing);
+
 /// Why a step had the length it had.
 enum class StepLimit { MaxDt, Frame, Cfl, Force, Viscosity, Contact, Floor, Count };
 const char* stepLimitName(StepLimit limit);
