@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,7 @@
 #include "gisfluid/core/Kernels.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
+#include "gisfluid/io/DemReader.h"
 #include "gisfluid/io/OutputFile.h"
 
 namespace {
@@ -93,37 +95,50 @@ Row hydrostatic(const std::string& method, int layers, const std::string& dir) {
     const double t0 = now();
     const double settle = 1.0;
     for (int f = 0; f < 50; ++f) sim.advance(settle / 50);
-    const double wall = now() - t0;
     // Shepard-interpolated pressure at probes on the tank's vertical axis, away from the walls
-    // by one kernel support (the kernel is truncated there: no boundary particles).
+    // by one kernel support (the kernel is truncated there: no boundary particles), averaged
+    // over 0.25 s so that the last sloshing does not decide the number.
     const Particles& p = sim.particles();
     const float h = cfg.solver.supportRadius;
     const CubicSplineKernel W(h);
-    std::vector<std::vector<double>> curve;
-    double num = 0, den = 0, vmax = 0, rhoErr = 0;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-        vmax = std::max(vmax, double(std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i])));
-    }
     double top = 0;
     for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, double(p.y[i]));
     const double surface = top + r;  // the settled free surface
-    for (double y = std::max(double(h), 0.1 * H); y <= surface - 1.5 * h + 1e-9; y += 0.05 * H) {
-        double sw = 0, sp = 0, srho = 0;
-        for (std::size_t i = 0; i < p.size(); ++i) {
-            const double dx = p.x[i] - 0.5 * L, dy = p.y[i] - y, dz = p.z[i] - 0.5 * L;
-            const double w = W.W(float(std::sqrt(dx * dx + dy * dy + dz * dz)));
-            if (w <= 0) continue;
-            const double v = cfg.solver.particleMass / p.density[i];
-            sw += v * w;
-            sp += v * w * p.pressure[i];
-            srho += v * w * p.density[i];
+    std::vector<double> probes;
+    for (double y = std::max(double(h), 0.1 * H); y <= surface - 1.5 * h + 1e-9; y += 0.05 * H) probes.push_back(y);
+    std::vector<double> pSum(probes.size(), 0.0), rhoSum(probes.size(), 0.0);
+    const int samples = 10;
+    double vmax = 0;
+    for (int sIdx = 0; sIdx < samples; ++sIdx) {
+        sim.advance(0.025);
+        for (std::size_t k = 0; k < probes.size(); ++k) {
+            double sw = 0, sp = 0, srho = 0;
+            for (std::size_t i = 0; i < p.size(); ++i) {
+                const double dx = p.x[i] - 0.5 * L, dy = p.y[i] - probes[k], dz = p.z[i] - 0.5 * L;
+                const double w = W.W(float(std::sqrt(dx * dx + dy * dy + dz * dz)));
+                if (w <= 0) continue;
+                const double v = cfg.solver.particleMass / p.density[i];
+                sw += v * w;
+                sp += v * w * p.pressure[i];
+                srho += v * w * p.density[i];
+            }
+            if (sw > 0) {
+                pSum[k] += sp / sw / samples;
+                rhoSum[k] += srho / sw / samples;
+            }
         }
-        if (sw <= 0) continue;
-        const double pr = sp / sw, ref = cfg.solver.restDensity * kG * (surface - y);
+    }
+    for (std::size_t i = 0; i < p.size(); ++i)
+        vmax = std::max(vmax, double(std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i])));
+    const double wall = now() - t0;
+    std::vector<std::vector<double>> curve;
+    double num = 0, den = 0, rhoErr = 0;
+    for (std::size_t k = 0; k < probes.size(); ++k) {
+        const double pr = pSum[k], ref = cfg.solver.restDensity * kG * (surface - probes[k]);
         num += (pr - ref) * (pr - ref);
         den += ref * ref;
-        rhoErr = std::max(rhoErr, std::abs(srho / sw / cfg.solver.restDensity - 1.0));
-        curve.push_back({y, pr, ref});
+        rhoErr = std::max(rhoErr, std::abs(rhoSum[k] / cfg.solver.restDensity - 1.0));
+        curve.push_back({probes[k], pr, ref});
     }
     Row row;
     row.caseName = "hydrostatic";
@@ -263,6 +278,118 @@ Row volumeBalance(const std::string& method, double r) {
     return row;
 }
 
+// ---- 3. lake at rest in the volcano's crater ----
+/// The water level L at which the crater basin (the cells connected to `seed` that lie below L)
+/// holds `volume`, from the DEM's own triangulated surface sampled on a fine grid: the
+/// volume-elevation curve of the basin, inverted by bisection.
+double basinLevel(const Heightfield& t, float seedX, float seedZ, double volume, double& area) {
+    const float step = 0.25f * std::min(t.dx(), t.dz());
+    const int nx = int(t.extentX() / step), nz = int(t.extentZ() / step);
+    std::vector<float> g(std::size_t(nx) * nz, std::numeric_limits<float>::quiet_NaN());
+    for (int k = 0; k < nz; ++k)
+        for (int i = 0; i < nx; ++i) {
+            float h;
+            if (t.sample((float(i) + 0.5f) * step, (float(k) + 0.5f) * step, h)) g[std::size_t(k) * nx + i] = h;
+        }
+    const int si = int(seedX / step), sk = int(seedZ / step);
+    auto volumeBelow = [&](double level, double& wetArea) {
+        std::vector<std::uint8_t> seen(g.size(), 0);
+        std::vector<int> stack = {sk * nx + si};
+        double v = 0;
+        wetArea = 0;
+        seen[std::size_t(stack[0])] = 1;
+        while (!stack.empty()) {
+            const int c = stack.back();
+            stack.pop_back();
+            const float h = g[std::size_t(c)];
+            if (!(h < level)) continue;
+            v += (level - h) * step * step;
+            wetArea += step * step;
+            const int i = c % nx, k = c / nx;
+            const int nb[4][2] = {{i - 1, k}, {i + 1, k}, {i, k - 1}, {i, k + 1}};
+            for (const auto& q : nb) {
+                if (q[0] < 0 || q[1] < 0 || q[0] >= nx || q[1] >= nz) continue;
+                const int j = q[1] * nx + q[0];
+                if (!seen[std::size_t(j)]) {
+                    seen[std::size_t(j)] = 1;
+                    stack.push_back(j);
+                }
+            }
+        }
+        return v;
+    };
+    double lo = g[std::size_t(sk) * nx + si], hi = t.maxHeight();
+    for (int it = 0; it < 60; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        double a;
+        (volumeBelow(mid, a) < volume ? lo : hi) = mid;
+    }
+    volumeBelow(lo, area);
+    return lo;
+}
+
+Row lakeAtRest(const std::string& method, double r, const std::string& dir) {
+    auto terrain = std::make_shared<const Heightfield>(
+        io::readDem(std::string(GISFLUID_SOURCE_DIR) + "/data/volcano_maungawhau_10m.asc"));
+    const MapFrame& fr = terrain->frame;
+    const float cx = float(fr.localX(295.0)), cz = float(fr.localZ(325.0));  // the crater floor
+    Scene sc;
+    sc.fluid.method = method;
+    sc.fluid.particleRadius = r;
+    sc.fluid.viscosity = 0.05;
+    const SimulationConfig cfg = resolveConfig(sc, terrain.get());
+    Simulation sim(cfg, terrain);
+    float floor;
+    terrain->sample(cx, cz, floor);
+    BlockSpec b;  // a slab over the crater floor; points inside the terrain are skipped
+    b.min[0] = cx - 18;
+    b.max[0] = cx + 18;
+    b.min[2] = cz - 18;
+    b.max[2] = cz + 18;
+    b.min[1] = floor;
+    b.max[1] = floor + 2.5;
+    const std::size_t n = sim.addBlock(b);
+    const double volume = double(n) * sim.particleVolume();
+    const double t0 = now();
+    for (int f = 0; f < 150; ++f) sim.advance(0.1);  // 15 s to settle
+    const double wall = now() - t0;
+    double area = 0;
+    const double level = basinLevel(*terrain, cx, cz, volume, area);
+    // the free surface: in each DEM cell the highest particle plus one radius
+    std::vector<double> top(std::size_t(terrain->cols()) * terrain->rows(), -1e30);
+    const Particles& p = sim.particles();
+    double vmax = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const int c = int(p.x[i] / terrain->dx()), k = int(p.z[i] / terrain->dz());
+        double& t = top[std::size_t(k) * terrain->cols() + c];
+        t = std::max(t, double(p.y[i]) + r);
+        vmax = std::max(vmax, double(std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i])));
+    }
+    std::vector<double> levels;
+    for (double t : top)
+        if (t > -1e29) levels.push_back(t);
+    std::sort(levels.begin(), levels.end());
+    const double median = levels.empty() ? 0 : levels[levels.size() / 2];
+    const double spread = levels.empty() ? 0 : levels[levels.size() * 9 / 10] - levels[levels.size() / 10];
+    std::vector<std::vector<double>> curve;
+    for (double v : levels) curve.push_back({v});
+    writeCsv(dir + "/lake_" + method + ".csv", "surface_m", curve);
+    Row row;
+    row.caseName = "lake_at_rest";
+    row.method = method;
+    row.radius = r;
+    row.particles = n;
+    // depth-relative error of the level: |L_sim - L_dem| / (L_dem - floor)
+    row.error = std::abs(median - level) / std::max(1e-6, level - floor);
+    row.metric = "relative error of the settled level vs the DEM volume-elevation curve (of the depth)";
+    row.wall = wall;
+    row.steps = sim.counters().steps;
+    row.extra = {{"level_sim_m", median}, {"level_dem_m", level}, {"floor_m", floor},
+                 {"surface_spread_p10_p90_m", spread}, {"max_speed", vmax}, {"volume_m3", volume},
+                 {"wet_area_dem_m2", area}, {"lost", n - p.size()}};
+    return row;
+}
+
 // ---- 5. block sliding on a smooth 30 degree plane ----
 Row slopeSlide(const std::string& method, double r) {
     const double theta = 30.0;
@@ -342,6 +469,8 @@ int main(int argc, char** argv) {
     app.add_flag("--check", check, "exit 1 when a case misses its bound (the CTest bounds)");
     app.add_option("--out", out, "output folder");
     app.add_option("--methods", methods, "methods (default: all)");
+    std::vector<std::string> cases;
+    app.add_option("--cases", cases, "cases (default: all): hydrostatic dam_break volume slope_slide lake_at_rest");
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -366,10 +495,16 @@ int main(int argc, char** argv) {
         const std::vector<int> hydroLayers = quick ? std::vector<int>{10} : std::vector<int>{10, 16, 24};
         const std::vector<int> damAcross = quick ? std::vector<int>{10} : std::vector<int>{10, 16, 24};
         for (const std::string& m : methods) {
-            for (int l : hydroLayers) add(hydrostatic(m, l, out));
-            for (int a : damAcross) add(damBreak(m, a, out));
-            add(volumeBalance(m, 0.1));
-            add(slopeSlide(m, quick ? 0.1 : 0.05));
+            auto want = [&](const char* c) {
+                return cases.empty() || std::find(cases.begin(), cases.end(), c) != cases.end();
+            };
+            if (want("hydrostatic"))
+                for (int l : hydroLayers) add(hydrostatic(m, l, out));
+            if (want("dam_break"))
+                for (int a : damAcross) add(damBreak(m, a, out));
+            if (want("volume")) add(volumeBalance(m, 0.1));
+            if (want("slope_slide")) add(slopeSlide(m, quick ? 0.1 : 0.05));
+            if (want("lake_at_rest") && (!quick || !cases.empty())) add(lakeAtRest(m, 0.25, out));
         }
         json j = json::array();
         for (const Row& r : rows) j.push_back(toJson(r));
