@@ -16,7 +16,7 @@ using Index = std::ptrdiff_t;
 
 std::string fmt(double v) {
     std::ostringstream s;
-    s.precision(6);
+    s.precision(10);
     s << v;
     return s.str();
 }

@@ -3,6 +3,9 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+
+#include <unistd.h>
 
 #include "gisfluid/core/Error.h"
 
@@ -24,6 +27,19 @@ void writeFileAtomically(const std::string& path, const std::string& contents) {
         std::remove(partial.c_str());
         throw InputError(path + ": cannot write (" + std::strerror(e) + ")");
     }
+}
+
+void checkOutputPath(const std::string& path) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    if (path.empty()) throw InputError("an output path is empty");
+    const fs::path p(path);
+    if (fs::is_directory(p, ec)) throw InputError(path + ": is a folder, not a file name");
+    const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+    if (!fs::exists(dir, ec)) throw InputError(path + ": cannot write (folder " + dir.string() + " does not exist)");
+    if (!fs::is_directory(dir, ec)) throw InputError(path + ": cannot write (" + dir.string() + " is not a folder)");
+    if (::access(dir.c_str(), W_OK) != 0)
+        throw InputError(path + ": cannot write (folder " + dir.string() + " is not writable)");
 }
 
 }  // namespace gisfluid::io

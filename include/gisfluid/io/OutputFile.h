@@ -10,4 +10,8 @@ namespace gisfluid::io {
 /// Throws InputError naming the path when the folder does not exist or cannot be written.
 void writeFileAtomically(const std::string& path, const std::string& contents);
 
+/// Checks before a run that `path` can be written: its folder exists, is a folder and is
+/// writable, and the path itself is not a folder. Throws InputError naming the path.
+void checkOutputPath(const std::string& path);
+
 }  // namespace gisfluid::io
