@@ -51,11 +51,27 @@ endif()
 target_link_libraries(gisfluid_io PUBLIC gisfluid_core nlohmann_json::nlohmann_json
                       PRIVATE ${GISFLUID_GDAL_TARGET} gisfluid_warnings gisfluid_tuning)
 
+# ---- viewer: the OpenSceneGraph scene (terrain, water, picking, Hud), in a window or off-screen
+# through OSMesa. -lOSMesa goes ahead of the OSG libraries so that an OSMesa context gets the GL
+# entry points (shared/DESIGN.md, "Known to work here").
+find_package(OpenSceneGraph REQUIRED COMPONENTS osgViewer osgGA osgUtil osgText osgDB)
+find_package(X11 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_library(GISFLUID_OSMESA_LIBRARY OSMesa REQUIRED)
+file(GLOB GISFLUID_VIEWER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/viewer/*.cpp)
+add_library(gisfluid_viewer STATIC ${GISFLUID_VIEWER_SOURCES})
+target_include_directories(gisfluid_viewer PUBLIC ${CMAKE_SOURCE_DIR}/include ${OPENSCENEGRAPH_INCLUDE_DIRS}
+                           PRIVATE ${X11_INCLUDE_DIR})
+target_compile_definitions(gisfluid_viewer PRIVATE GISFLUID_SHADER_DIR="${CMAKE_SOURCE_DIR}/shaders")
+target_link_libraries(gisfluid_viewer PUBLIC gisfluid_io gisfluid_core ${GISFLUID_OSMESA_LIBRARY}
+                      ${OPENSCENEGRAPH_LIBRARIES} ${X11_LIBRARIES} ZLIB::ZLIB
+                      PRIVATE gisfluid_warnings gisfluid_tuning)
+
 # ---- the command-line application ----
 file(GLOB GISFLUID_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(gisfluid ${GISFLUID_APP_SOURCES})
 target_include_directories(gisfluid PRIVATE ${CMAKE_SOURCE_DIR}/src/app)
-target_link_libraries(gisfluid PRIVATE gisfluid_io gisfluid_core gisfluid_warnings)
+target_link_libraries(gisfluid PRIVATE gisfluid_viewer gisfluid_io gisfluid_core gisfluid_warnings)
 if(TARGET CLI11::CLI11)
   target_link_libraries(gisfluid PRIVATE CLI11::CLI11)
 endif()

@@ -7,14 +7,28 @@ target_link_libraries(gisfluid-bench PRIVATE gisfluid_core benchmark::benchmark
                       nlohmann_json::nlohmann_json gisfluid_warnings gisfluid_tuning)
 # Build against a core without the slot-order API (used once to measure the baseline).
 option(GISFLUID_BENCH_BASELINE "gisfluid-bench: core without CountingSortGrid slot access" OFF)
+# The real-time factor of the bundled Jacksboro flood needs the DEM reader and scene loader.
+if(TARGET gisfluid_io AND NOT GISFLUID_BENCH_BASELINE)
+  target_link_libraries(gisfluid-bench PRIVATE gisfluid_io)
+  target_compile_definitions(gisfluid-bench PRIVATE GISFLUID_BENCH_HAVE_IO=1
+                             GISFLUID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endif()
 if(GISFLUID_BENCH_BASELINE)
   target_compile_definitions(gisfluid-bench PRIVATE GISFLUID_BENCH_BASELINE=1)
 endif()
 
 # One tiny smoke run (never asserts a time): the binary starts, builds a grid, visits pairs.
 if(GISFLUID_BUILD_TESTS)
+  enable_testing()  # the top CMakeLists may add this folder before its own enable_testing()
   add_test(NAME bench.smoke
-           COMMAND gisfluid-bench --benchmark_filter=^neighbors/grid/n:2000/threads:1$
+           COMMAND gisfluid-bench --benchmark_filter=^neighbors/grid/n:2000/threads:1/
                    --benchmark_min_time=0.01)
   set_tests_properties(bench.smoke PROPERTIES LABELS bench TIMEOUT 20)
+endif()
+
+# The solver's slot loops take sqrt(r^2) and never read errno; GCC vectorises sqrt only without
+# errno handling. This belongs with gisfluid_core's options in the top CMakeLists.txt (the lead
+# may move it there); set here so that a tree with bench/ gets the vectorised build.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(gisfluid_core PRIVATE -fno-math-errno)
 endif()

@@ -50,3 +50,27 @@ if(Python3_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/validation/stability.py $<TARGET_FILE:gisfluid> --fast)
   set_tests_properties(validation.stability_fast PROPERTIES LABELS validation TIMEOUT 300)
 endif()
+
+# Render tests (label "render"): the viewer's scene graph (a gtest linking gisfluid_viewer) and
+# real images, off-screen through OSMesa and in a real window under Xvfb (tests/render/).
+add_executable(test_viewer_nodes ${CMAKE_CURRENT_SOURCE_DIR}/render/test_viewer_nodes.cpp)
+target_link_libraries(test_viewer_nodes PRIVATE gisfluid_viewer gisfluid_io gisfluid_core GTest::gtest_main
+                      gisfluid_warnings)
+gtest_discover_tests(test_viewer_nodes TEST_PREFIX render. PROPERTIES LABELS render DISCOVERY_TIMEOUT 60)
+set(GISFLUID_RENDER_CASES not_blank source_differs click bad_options xvfb_window)
+foreach(case ${GISFLUID_RENDER_CASES})
+  add_test(NAME render.${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  set_tests_properties(render.${case} PROPERTIES LABELS render TIMEOUT 120)
+endforeach()
+set_tests_properties(render.xvfb_window PROPERTIES PROCESSORS 2)
+
+# GIS outputs: rasters in the DEM's CRS, exports, region crop, lon/lat sources (label "cli").
+set(GISFLUID_GIS_OUTPUT_CASES utm_rasters geographic_lonlat region_crop exports_every
+    degrees_vs_metres bad_output_folder bad_output_extension region_outside lonlat_bad)
+foreach(case ${GISFLUID_GIS_OUTPUT_CASES})
+  add_test(NAME cli.gis_outputs.${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gis_outputs.sh
+           ${case} $<TARGET_FILE:gisfluid> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  set_tests_properties(cli.gis_outputs.${case} PROPERTIES LABELS cli TIMEOUT 300)
+endforeach()

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <functional>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -13,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "GisOutputs.h"
 #include "Progress.h"
 #include "gisfluid/core/Error.h"
 #include "gisfluid/core/Simulation.h"
@@ -21,6 +23,10 @@
 #include "gisfluid/io/OutputFile.h"
 #include "gisfluid/io/SceneJson.h"
 #include "gisfluid/io/StatsJson.h"
+#include "gisfluid/viewer/FluidNode.h"
+#include "gisfluid/viewer/PngWriter.h"
+#include "gisfluid/viewer/SimulationCallback.h"
+#include "gisfluid/viewer/ViewerApp.h"
 
 namespace {
 
@@ -28,6 +34,7 @@ using namespace gisfluid;
 
 struct Options {
     std::string input;
+    app::GisOutputOptions gis;  ///< --max-depth, --arrival, ..., --region, --source-lonlat
     bool headless = false;
     long frames = -1;
     double seconds = -1.0;
@@ -35,7 +42,39 @@ struct Options {
     std::vector<std::string> sets;
     std::string statsPath;
     bool quiet = false;
+    std::string screenshotPath;
+    std::string click;  ///< "PX,PY" ("" = none)
+    int width = 1280, height = 720;
+    bool noSource = false;
+    std::string view = "auto";
 };
+
+/// "--click PX,PY": two integers inside the image.
+bool parseClickOption(const std::string& text, int width, int height, int& px, int& py) {
+    if (text.empty()) return false;
+    const std::size_t comma = text.find(',');
+    auto toInt = [&](const std::string& item) {
+        std::size_t used = 0;
+        long v = -1;
+        try {
+            v = std::stol(item, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (item.empty() || used != item.size())
+            throw InputError("--click " + text + ": '" + item + "' is not a whole number (expected PX,PY)");
+        return v;
+    };
+    if (comma == std::string::npos || text.find(',', comma + 1) != std::string::npos)
+        throw InputError("--click " + text + ": expected PX,PY (a window pixel, origin top left)");
+    const long x = toInt(text.substr(0, comma)), y = toInt(text.substr(comma + 1));
+    if (x < 0 || y < 0 || x >= width || y >= height)
+        throw InputError("--click " + text + ": outside the " + std::to_string(width) + " x " +
+                         std::to_string(height) + " image");
+    px = int(x);
+    py = int(y);
+    return true;
+}
 
 bool endsWithJson(const std::string& path) {
     if (path.size() < 5) return false;
@@ -74,7 +113,7 @@ SourceSpec parseSourceOption(const std::string& text) {
     return s;
 }
 
-std::shared_ptr<const Heightfield> loadTerrain(const Scene& scene) {
+std::shared_ptr<const Heightfield> loadTerrain(const Scene& scene, const app::GisOutputOptions& gis) {
     if (scene.terrain.synthetic)
         return std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
     if (scene.terrain.dem.empty()) return nullptr;
@@ -82,6 +121,7 @@ std::shared_ptr<const Heightfield> loadTerrain(const Scene& scene) {
     opt.band = scene.terrain.band;
     opt.cellSizeIfNoGeoref = scene.terrain.cellSizeIfNoGeoref;
     opt.extraNodata = scene.terrain.nodata;
+    app::applyRegion(gis, opt);  // --region: crop before reading
     return std::make_shared<const Heightfield>(io::readDem(scene.terrain.dem, opt));
 }
 
@@ -122,7 +162,16 @@ int run(const Options& opt) {
         throw InputError("--seconds " + std::to_string(scene.time.seconds) + ": more than 10^7 frames of " +
                          std::to_string(frameDt) + " s");
 
-    std::shared_ptr<const Heightfield> terrain = loadTerrain(scene);
+    int clickX = 0, clickY = 0;
+    const bool clickGiven = parseClickOption(opt.click, opt.width, opt.height, clickX, clickY);
+    if (!opt.screenshotPath.empty()) viewer::checkWritable("--screenshot", opt.screenshotPath);
+    if (!opt.statsPath.empty()) io::checkOutputPath(opt.statsPath);  // before the run, not after it
+    if (opt.noSource) scene.sources.clear();
+    // A window when a display is present (unless --headless); off-screen rendering only when an
+    // image is asked for (--screenshot) or a click needs a camera (--click); else no rendering at all.
+    bool window = !opt.headless && viewer::displayAvailable();
+
+    std::shared_ptr<const Heightfield> terrain = loadTerrain(scene, opt.gis);
     const SimulationConfig config = resolveConfig(scene, terrain.get());
     Simulation sim(config, terrain);
 
@@ -142,6 +191,10 @@ int run(const Options& opt) {
             throw InputError(what.rfind("--source", 0) == 0 ? what : "--source " + s + ": " + what);
         }
     }
+    app::addLonLatSources(opt.gis, sim);  // --source-lonlat, before the default centre source
+    // GIS outputs: every output path checked now, before anything runs or is printed.
+    app::GisRecorder gisRecorder(opt.gis, sim, terrain.get(), nullptr);
+    gisRecorder.validatePaths();
     for (std::size_t i = 0; i < scene.blocks.size(); ++i)
         sim.addBlock(scene.blocks[i], (scene.path.empty() ? std::string() : scene.path + ": ") + "blocks[" +
                                           std::to_string(i) + "]");
@@ -154,7 +207,9 @@ int run(const Options& opt) {
     };
     if (terrain && terrain->frame.crsWkt.empty() && !terrain->frame.geographic && !scene.terrain.synthetic)
         notes.push_back(terrain->sourceName + " has no CRS: its units are taken as metres");
-    if (sim.sources().empty() && scene.blocks.empty() && terrain) {
+    // The default source at the DEM's centre, for a run nobody clicks in (no window, no --click).
+    auto defaultSource = [&]() {
+        if (!sim.sources().empty() || !scene.blocks.empty() || !terrain || clickGiven || opt.noSource) return;
         float x, z;
         if (centreSource(*terrain, x, z)) {
             sim.addSourceLocal(x, z, config.defaultDischarge);
@@ -162,7 +217,10 @@ int run(const Options& opt) {
             note("no source given: one at the DEM's centre, " + std::to_string(e.mapX) + "," +
                  std::to_string(e.mapY) + " (use --source X,Y[,Q] to place one)");
         }
-    }
+    };
+    if (!window) defaultSource();
+
+    if (opt.gis.any()) gisRecorder.onFrame(0, sim);  // the initial state (blocks at t = 0)
 
     // ---- run ----
     if (!opt.quiet) {
@@ -170,18 +228,80 @@ int run(const Options& opt) {
                      terrain ? terrain->sourceName.c_str() : "box", frames, frameDt, sim.solver().name(),
                      double(config.particleRadius), sim.sources().size());
     }
-    for (long f = 1; f <= frames; ++f) {
-        sim.advance(frameDt);
+    // What runs after every simulated frame, whichever loop drives the frames (the plain loop,
+    // the off-screen viewer or the window): progress and notes now; outputs that sample the run
+    // (GIS rasters, exports) add theirs here.
+    std::vector<viewer::SimulationCallback::FrameHook> frameHooks;
+    frameHooks.push_back([&](long f) {
         for (const std::string& n : sim.takeNotes()) note(n);
         progress.update(f, sim.time(), sim.particles().size(), f == frames);
+    });
+    if (opt.gis.any()) frameHooks.push_back([&](long f) { gisRecorder.onFrame(f, sim); });
+    auto runHooks = [&](long f) {
+        for (const auto& hook : frameHooks) hook(f);
+    };
+
+    viewer::ViewerSettings vs;
+    vs.width = opt.width;
+    vs.height = opt.height;
+    vs.surface = viewer::surfaceModeFromName(scene.render.surface);
+    vs.isoFraction = scene.render.iso;
+    vs.cellSize = scene.render.cellSize;
+    vs.verticalScale = scene.terrain.verticalScale;
+    vs.frameDt = frameDt;
+    vs.defaultDischarge = config.defaultDischarge;
+    vs.view = opt.view == "dem" ? viewer::HomeView::Dem
+              : opt.view == "sources" ? viewer::HomeView::Sources : viewer::HomeView::Auto;
+    vs.title = "gisfluid: " + (scene.path.empty() ? opt.input : scene.path);
+    std::unique_ptr<viewer::ViewerApp> app;
+    if (window) {
+        try {
+            app = std::make_unique<viewer::ViewerApp>(sim, vs);
+        } catch (const std::exception& e) {
+            note(std::string("no window (") + e.what() + "): running headless");
+            window = false;
+            defaultSource();
+        }
+    }
+    long framesRun = frames;
+    if (window) {
+        // Until the window is closed, unless --frames or --seconds bound the run.
+        for (const auto& hook : frameHooks) app->simulation().addFrameHook(hook);
+        if (clickGiven) app->queueClick(clickX, clickY);
+        const long maxFrames = opt.frames >= 0 ? frames : -1;
+        const double maxSeconds = opt.seconds > 0.0 ? scene.time.seconds : -1.0;
+        app->runWindow(maxFrames, maxSeconds, opt.screenshotPath);
+        framesRun = app->simulation().framesAdvanced();
+    } else if (!opt.screenshotPath.empty() || clickGiven) {
+        // Off-screen: draw the first frame only when a click needs the camera, the last only for
+        // the screenshot; the frames between are simulated without drawing (no surface built).
+        vs.offscreen = true;
+        app = std::make_unique<viewer::ViewerApp>(sim, vs);
+        viewer::SimulationCallback& driver = app->simulation();
+        driver.setAutoAdvance(false);
+        for (const auto& hook : frameHooks) driver.addFrameHook(hook);
+        if (clickGiven) app->click(clickX, clickY);
+        for (long f = 1; f <= frames; ++f) driver.advanceFrame();
+        if (!opt.screenshotPath.empty()) {
+            if (vs.view == viewer::HomeView::Auto) app->focusOnWater();
+            app->renderFrame();
+            app->writeScreenshot(opt.screenshotPath);
+        }
+    } else {
+        for (long f = 1; f <= frames; ++f) {
+            sim.advance(frameDt);
+            runHooks(f);
+        }
     }
     progress.finish();
+    if (opt.gis.any()) gisRecorder.finish(sim);
     const double wall = progress.elapsedSeconds();
     const SimulationCounters& c = sim.counters();
 
     if (!opt.statsPath.empty()) {
         io::RunInfo info;
-        info.frames = frames;
+        info.frames = framesRun;
+        if (app && app->fluid()) info.surfaceTriangles = app->fluid()->triangles();
         info.wallSeconds = wall;
         info.scenePath = scene.path;
         info.description = scene.description;
@@ -190,7 +310,7 @@ int run(const Options& opt) {
     }
     if (!opt.quiet) {
         std::printf("gisfluid: %ld frames, %.3g s simulated in %.3g s wall, %llu steps (dt %.3g .. %.3g s)\n",
-                    frames, c.simTime, wall, static_cast<unsigned long long>(c.steps),
+                    framesRun, c.simTime, wall, static_cast<unsigned long long>(c.steps),
                     std::isfinite(c.dtMin) ? c.dtMin : 0.0, c.dtMax);
         std::printf("  particles %zu (emitted %llu, left the DEM %llu, drained into nodata %llu)\n",
                     sim.particles().size(), static_cast<unsigned long long>(c.emitted),
@@ -203,6 +323,7 @@ int run(const Options& opt) {
                     static_cast<unsigned long long>(c.guardCorrections),
                     static_cast<unsigned long long>(c.nanParticles));
         if (!opt.statsPath.empty()) std::printf("  stats: %s\n", opt.statsPath.c_str());
+        if (!opt.screenshotPath.empty()) std::printf("  screenshot: %s\n", opt.screenshotPath.c_str());
     }
     return 0;
 }
@@ -227,6 +348,19 @@ int main(int argc, char** argv) {
         ->allow_extra_args(false);
     cli.add_option("--stats", opt.statsPath, "write a JSON run summary here")->type_name("FILE.json");
     cli.add_flag("-q,--quiet", opt.quiet, "no progress, notes or summary");
+    app::addGisOutputOptions(cli, opt.gis);
+    cli.add_option("--screenshot", opt.screenshotPath, "write the last frame here (off-screen when headless)")
+        ->type_name("FILE.png");
+    cli.add_option("--click", opt.click, "a left click at window pixel PX,PY (origin top left), after the first frame")
+        ->type_name("PX,PY");
+    cli.add_option("--width", opt.width, "window / image width in pixels (default 1280)")
+        ->check(CLI::Range(16, 8192));
+    cli.add_option("--height", opt.height, "window / image height in pixels (default 720)")
+        ->check(CLI::Range(16, 8192));
+    cli.add_option("--view", opt.view, "where the camera starts: auto (the sources if any, else the DEM), dem, sources")
+        ->check(CLI::IsMember({"auto", "dem", "sources"}));
+    cli.add_flag("--no-source", opt.noSource,
+                 "no fluid source from the scene and none at the DEM's centre (click to place one); --source still adds");
     try {
         cli.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

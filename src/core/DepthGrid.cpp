@@ -9,14 +9,7 @@ namespace gisfluid {
 
 DepthGrid::DepthGrid(const Heightfield& terrain)
     : m_cols(terrain.cols()), m_rows(terrain.rows()), m_dx(terrain.dx()), m_dz(terrain.dz()) {
-    const std::size_t n = std::size_t(m_cols) * std::size_t(m_rows);
-    m_depth.assign(n, 0.f);
-    m_speed.assign(n, 0.f);
-    m_vol.assign(n, 0.0);
-    m_mx.assign(n, 0.0);
-    m_my.assign(n, 0.0);
-    m_mz.assign(n, 0.0);
-    m_isTouched.assign(n, 0);
+    m_slot.assign(std::size_t(m_cols) * std::size_t(m_rows), kDry);
 }
 
 double DepthGrid::cellArea(int col, int row) const {
@@ -46,13 +39,9 @@ void overlaps(double a, double b, double d, int n, F&& f) {
 }  // namespace
 
 void DepthGrid::compute(const Particles& p, float particleRadius, double particleVolume) {
-    for (std::uint32_t i : m_touched) {
-        m_depth[i] = 0.f;
-        m_speed[i] = 0.f;
-        m_vol[i] = m_mx[i] = m_my[i] = m_mz[i] = 0.0;
-        m_isTouched[i] = 0;
-    }
+    for (std::uint32_t c : m_touched) m_slot[c] = kDry;
     m_touched.clear();
+    m_acc.clear();
     if (m_cols <= 0 || m_rows <= 0) return;
     const double r = std::max(1e-9, double(particleRadius));
     const double footprint = 4.0 * r * r;
@@ -67,41 +56,61 @@ void DepthGrid::compute(const Particles& p, float particleRadius, double particl
             overlaps(x - r, x + r, m_dx, m_cols, [&](int col, double lx) {
                 const std::size_t c = index(col, row);
                 const double v = particleVolume * (lx * lz / footprint);
-                if (!m_isTouched[c]) {
-                    m_isTouched[c] = 1;
+                std::uint32_t k = m_slot[c];
+                if (k == kDry) {
+                    k = m_slot[c] = std::uint32_t(m_touched.size());
                     m_touched.push_back(std::uint32_t(c));
+                    m_acc.emplace_back();
                 }
-                m_vol[c] += v;
-                m_mx[c] += v * vx;
-                m_my[c] += v * vy;
-                m_mz[c] += v * vz;
+                Acc& a = m_acc[k];
+                a.vol += v;
+                a.mx += v * vx;
+                a.my += v * vy;
+                a.mz += v * vz;
             });
         });
     }
-    std::sort(m_touched.begin(), m_touched.end());
-    for (std::uint32_t c : m_touched) {
+    // Ascending cell order (deterministic output, cache-friendly consumers); slots follow.
+    std::vector<std::uint32_t> order(m_touched.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = std::uint32_t(k);
+    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return m_touched[a] < m_touched[b]; });
+    std::vector<std::uint32_t> cells(order.size());
+    std::vector<Acc> acc(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) {
+        cells[k] = m_touched[order[k]];
+        acc[k] = m_acc[order[k]];
+        m_slot[cells[k]] = std::uint32_t(k);
+    }
+    m_touched.swap(cells);
+    m_acc.swap(acc);
+    m_depthT.resize(m_touched.size());
+    m_speedT.resize(m_touched.size());
+    for (std::size_t k = 0; k < m_touched.size(); ++k) {
+        const std::uint32_t c = m_touched[k];
         const int col = int(c % std::uint32_t(m_cols)), row = int(c / std::uint32_t(m_cols));
-        const double vol = m_vol[c];
-        m_depth[c] = float(vol / cellArea(col, row));
-        if (vol > 0) {
-            const double ux = m_mx[c] / vol, uy = m_my[c] / vol, uz = m_mz[c] / vol;
-            m_speed[c] = float(std::sqrt(ux * ux + uy * uy + uz * uz));
+        const Acc& a = m_acc[k];
+        m_depthT[k] = float(a.vol / cellArea(col, row));
+        m_speedT[k] = 0.f;
+        if (a.vol > 0) {
+            const double ux = a.mx / a.vol, uy = a.my / a.vol, uz = a.mz / a.vol;
+            m_speedT[k] = float(std::sqrt(ux * ux + uy * uy + uz * uz));
         }
     }
 }
 
 double DepthGrid::totalVolume() const {
     double v = 0.0;
-    for (std::uint32_t c : m_touched) v += m_vol[c];
+    for (const Acc& a : m_acc) v += a.vol;
     return v;
 }
 
 std::size_t DepthGrid::wetCells(float wetDepth, double* area) const {
     std::size_t n = 0;
     double a = 0.0;
-    for (std::uint32_t c : m_touched) {
-        if (m_depth[c] >= wetDepth && m_depth[c] > 0.f) {
+    for (std::size_t k = 0; k < m_touched.size(); ++k) {
+        if (m_depthT[k] >= wetDepth && m_depthT[k] > 0.f) {
             ++n;
+            const std::uint32_t c = m_touched[k];
             a += cellArea(int(c % std::uint32_t(m_cols)), int(c / std::uint32_t(m_cols)));
         }
     }

@@ -109,9 +109,10 @@ void CountingSortGrid::build(const float* x, const float* y, const float* z, std
     for (std::size_t c = 0; c < geo.tableSize; ++c) m_cellStart[c] = m_cellStart[c + 1];
     m_cellStart[geo.tableSize] = std::uint32_t(n);
     // positions in sort order, for the slot-order passes (contiguous stencil rows)
-    m_sx.resize(n);
-    m_sy.resize(n);
-    m_sz.resize(n);
+    // kSlotPad slots of padding: a pass may read a full vector past the end of a range.
+    m_sx.resize(n + kSlotPad, 0.f);
+    m_sy.resize(n + kSlotPad, 0.f);
+    m_sz.resize(n + kSlotPad, 0.f);
     const std::uint32_t* order = m_sorted.data();
     float *sx = m_sx.data(), *sy = m_sy.data(), *sz = m_sz.data();
 #pragma omp parallel for schedule(static) if (n >= 4096)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "gisfluid/core/Error.h"
 #include "gisfluid/core/Kernels.h"
@@ -11,6 +12,59 @@ namespace gisfluid {
 namespace {
 
 using Index = std::ptrdiff_t;
+
+/// The slot-order fast path (CountingSortGrid): particles are visited in the grid's sort order,
+/// the stencil rows are computed once per cell and pruned per particle
+/// (CountingSortGrid::forEachSlotWithStencil), and every row is a contiguous range of the
+/// grid's sorted positions and of the per-slot scratch below, so the inner loops are
+/// branch-free and vectorise (omp simd; AVX-512 with -march=native). The paper's per-cell lists
+/// keep the generic forEachNeighbor passes: they are the reference.
+template <class G>
+constexpr bool kSlotOrder = std::is_same_v<std::decay_t<G>, CountingSortGrid>;
+
+/// Per-slot values of the force pass, gathered in the density pass (kept between steps, so a
+/// steady particle count allocates nothing).
+struct SlotScratch {
+    std::vector<float> vx, vy, vz, a, b;
+    void resize(std::size_t n) {  // padded like the grid's sorted positions
+        const std::size_t m = n + CountingSortGrid::kSlotPad;
+        vx.resize(m, 0.f); vy.resize(m, 0.f); vz.resize(m, 0.f); a.resize(m, 0.f); b.resize(m, 0.f);
+    }
+};
+
+constexpr std::size_t kSlotBlock = 256;
+/// Both passes prune the stencil rows per particle. Pruning pays most in the force pass; in the
+/// cheap density pass, full cell rows (the same trip counts for every slot of a cell, so
+/// better branch prediction) measured the same within noise: false is the alternative.
+constexpr bool kPruneDensity = true;
+
+/// sqrt of r^2 >= 0 in the slot loops. GCC vectorises it only when built with -fno-math-errno
+/// (errno is never read here); otherwise the loops stay scalar but correct.
+inline float slotSqrt(float x) { return std::sqrt(x); }
+/// Lanes of the inner loops: one AVX-512 vector of floats (two AVX2 ones). A range is walked
+/// in whole vectors from its start; lanes at or past its end are masked (the arrays are padded).
+constexpr int kLanes = int(CountingSortGrid::kSlotPad);
+static_assert(kLanes == 16, "hsum16 sums 16 lanes");
+
+/// Sum of 16 lane accumulators as a tree (depth 4, not a chain of 15 dependent adds).
+inline float hsum16(const float* L) {
+    float a[8], b[4];
+    for (int l = 0; l < 8; ++l) a[l] = L[l] + L[l + 8];
+    for (int l = 0; l < 4; ++l) b[l] = a[l] + a[l + 4];
+    return (b[0] + b[2]) + (b[1] + b[3]);
+}
+
+/// f(k, ranges, nRanges) for every slot, blocks of kSlotBlock slots shared out dynamically (a
+/// descheduled thread on a busy machine does not hold the other one back). Below 4096
+/// particles a pass takes well under a millisecond and runs on one thread: a fork/join there
+/// costs more than it saves, and on a shared machine it can cost a whole time slice.
+template <class F>
+void forEachSlotParallel(const CountingSortGrid& g, std::size_t n, F&& f, bool prune) {
+    const Index blocks = Index((n + kSlotBlock - 1) / kSlotBlock);
+#pragma omp parallel for schedule(dynamic, 2) if (n >= 4096)
+    for (Index b = 0; b < blocks; ++b)
+        g.forEachSlotWithStencil(std::size_t(b) * kSlotBlock, std::min(n, std::size_t(b + 1) * kSlotBlock), f, prune);
+}
 
 /// Method "paper": Müller et al. 2003 kernels and EOS, as in Wang et al. 2012 §2.
 class PaperSolver final : public Solver {
@@ -22,6 +76,12 @@ public:
     float soundSpeed() const override { return std::sqrt(m_params.stiffness); }
 
     void computeAccelerations(Particles& p, const NeighborSearch& ns, StageTimes& ms) override {
+        if (ns.kind() == NeighborSearch::Kind::CountingSort) {
+            ns.dispatch([&](const auto& grid) {
+                if constexpr (kSlotOrder<decltype(grid)>) slotOrder(p, grid, ms);
+            });
+            return;
+        }
         const Index n = Index(p.size());
         const float m = m_params.particleMass, rho0 = m_params.restDensity;
         {  // density, eq. (2.1) with A = rho: rho_i = sum_j m W_poly6(x_i - x_j, h)
@@ -74,9 +134,115 @@ public:
     }
 
 private:
+    /// The same three passes in slot order; density and EOS fused into one pass.
+    void slotOrder(Particles& p, const CountingSortGrid& grid, StageTimes& ms) {
+        const std::size_t n = p.size();
+        const float m = m_params.particleMass, rho0 = m_params.restDensity, k = m_params.stiffness;
+        const float h = m_params.supportRadius, h2 = h * h, tiny2 = 1e-18f * h2, tinyR = 1e-9f * h;
+        const float poly6 = m_poly6.coef, spiky3 = -3.f * m_spiky.coef;
+        const float lap = 45.f / (kPi * std::pow(h, 6.f));
+        const float *X = grid.sortedX(), *Y = grid.sortedY(), *Z = grid.sortedZ();
+        m_slots.resize(n);
+        float *SVX = m_slots.vx.data(), *SVY = m_slots.vy.data(), *SVZ = m_slots.vz.data();
+        float *SP = m_slots.a.data(), *SIR = m_slots.b.data();
+        {  // density (2.1) with poly6, EOS p = k (rho - rho_0) without tension, and the gathers
+            ScopedTimer t(ms.density);
+            forEachSlotParallel(grid, n, [&](std::uint32_t s, const std::uint32_t (*rng)[2], int nr) {
+                // captured constants as locals: invariant registers, not loads in the loop
+                const float h2_ = h2;
+                const float xi = X[s], yi = Y[s], zi = Z[s];
+                alignas(64) float Lw[kLanes] = {};
+                for (int r = 0; r < nr; ++r) {
+                    const std::uint32_t jb = rng[r][0], je = rng[r][1];
+                    for (std::uint32_t j0 = jb; j0 < je; j0 += kLanes) {
+                        // contiguous rows: pointer + lane, so the loads are plain vector loads
+                        const int cnt = int(je - j0);
+                        const float* Xr = X + j0;
+                        const float* Yr = Y + j0;
+                        const float* Zr = Z + j0;
+#pragma omp simd
+                        for (int l = 0; l < kLanes; ++l) {
+                            const bool valid = l < cnt;
+                            const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
+                            const float r2 = dx * dx + dy * dy + dz * dz;
+                            const float d = h2_ - r2;
+                            Lw[l] += (valid && r2 < h2_) ? d * d * d : 0.f;
+                        }
+                    }
+                }
+                const float w = hsum16(Lw);
+                const std::uint32_t i = grid.particleOf(s);
+                const float rho = m * (poly6 * w);
+                const float pr = std::max(0.f, k * (rho - rho0));
+                p.density[i] = rho;
+                p.pressure[i] = pr;
+                SP[s] = pr;
+                SIR[s] = 1.f / rho;
+                SVX[s] = p.vx[i];
+                SVY[s] = p.vy[i];
+                SVZ[s] = p.vz[i];
+            }, kPruneDensity);
+        }
+        {  // forces (2.2): symmetric spiky pressure gradient, viscosity Laplacian, gravity
+            ScopedTimer t(ms.forces);
+            const float nu = m_params.viscosity, g = m_params.gravity;
+            forEachSlotParallel(grid, n, [&](std::uint32_t s, const std::uint32_t (*rng)[2], int nr) {
+                const float xi = X[s], yi = Y[s], zi = Z[s];
+                const float vxi = SVX[s], vyi = SVY[s], vzi = SVZ[s];
+                const float pi = SP[s], cp = -0.5f * m * SIR[s], cv = nu * m * lap;
+                const float hl = h, h2l = h2, tiny2l = tiny2, tinyRl = tinyR, sp3 = spiky3;
+                alignas(64) float Lax[kLanes] = {}, Lay[kLanes] = {}, Laz[kLanes] = {};
+                for (int r = 0; r < nr; ++r) {
+                    const std::uint32_t jb = rng[r][0], je = rng[r][1];
+                    for (std::uint32_t j0 = jb; j0 < je; j0 += kLanes) {
+                        // contiguous rows: pointer + lane, so the loads are plain vector loads
+                        const int cnt = int(je - j0);
+                        const float* SIRr = SIR + j0;
+                        const float* SPr = SP + j0;
+                        const float* SVXr = SVX + j0;
+                        const float* SVYr = SVY + j0;
+                        const float* SVZr = SVZ + j0;
+                        const float* Xr = X + j0;
+                        const float* Yr = Y + j0;
+                        const float* Zr = Z + j0;
+#pragma omp simd
+                        for (int l = 0; l < kLanes; ++l) {
+                            const bool valid = l < cnt;
+                            const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
+                            const float r2 = dx * dx + dy * dy + dz * dz;
+                            const bool in = valid & (r2 < h2l);
+                            const float rr = slotSqrt(r2);
+                            const float d = hl - rr;
+                            // spiky gradient factor -3 coef (h - r)^2 / r, 0 at r = 0 and outside h
+                            // every load and division unconditional, then selects: no branch
+                            const float pj = SPr[l], irj = SIRr[l];
+                            const float vxj = SVXr[l], vyj = SVYr[l], vzj = SVZr[l];
+                            const float invR = 1.f / (rr > tinyRl ? rr : tinyRl);
+                            const float mIn = in ? 1.f : 0.f, mGrad = (in & (r2 > tiny2l)) ? 1.f : 0.f;
+                            const float gs = mGrad * (sp3 * d * d * invR);
+                            const float fp = cp * (pi + pj) * irj * gs;
+                            const float fv = mIn * (cv * irj * d);
+                            Lax[l] += fp * dx + fv * (vxj - vxi);
+                            Lay[l] += fp * dy + fv * (vyj - vyi);
+                            Laz[l] += fp * dz + fv * (vzj - vzi);
+                        }
+                    }
+                }
+                const float ax = hsum16(Lax);
+                const float ay = hsum16(Lay);
+                const float az = hsum16(Laz);
+                const std::uint32_t i = grid.particleOf(s);
+                p.ax[i] = ax;
+                p.ay[i] = ay - g;
+                p.az[i] = az;
+            }, true);
+        }
+    }
+
     Poly6Kernel m_poly6;
     SpikyKernel m_spiky;
     ViscosityKernel m_visc;
+    SlotScratch m_slots;
 };
 
 /// Method "wcsph": Becker & Teschner 2007.
@@ -90,6 +256,12 @@ public:
     }
 
     void computeAccelerations(Particles& p, const NeighborSearch& ns, StageTimes& ms) override {
+        if (ns.kind() == NeighborSearch::Kind::CountingSort) {
+            ns.dispatch([&](const auto& grid) {
+                if constexpr (kSlotOrder<decltype(grid)>) slotOrder(p, grid, ms);
+            });
+            return;
+        }
         const Index n = Index(p.size());
         const float m = m_params.particleMass, rho0 = m_params.restDensity;
         {  // density, eq. (2.1) with the cubic spline
@@ -153,7 +325,124 @@ public:
     }
 
 private:
+    /// The same passes in slot order; density and the Tait EOS fused into one pass.
+    void slotOrder(Particles& p, const CountingSortGrid& grid, StageTimes& ms) {
+        const std::size_t n = p.size();
+        const float m = m_params.particleMass, rho0 = m_params.restDensity, B = m_params.stiffness;
+        const float h = m_params.supportRadius, h2 = h * h, tiny2 = 1e-18f * h2, tinyR = 1e-9f * h;
+        const float invH = m_kernel.invH, kk = m_kernel.k, lk = m_kernel.l;
+        const float *X = grid.sortedX(), *Y = grid.sortedY(), *Z = grid.sortedZ();
+        m_slots.resize(n);
+        float *SVX = m_slots.vx.data(), *SVY = m_slots.vy.data(), *SVZ = m_slots.vz.data();
+        float *SPR = m_slots.a.data(), *SVR = m_slots.b.data();
+        const float nu = m_params.viscosity, g = m_params.gravity, eps = 0.01f * h * h;
+        const float viscCoef = 10.f * nu;  // Morris: 2 (d + 2) nu
+        {  // density (2.1) with the cubic spline, Tait EOS (no tension), and the gathers
+            ScopedTimer t(ms.density);
+            forEachSlotParallel(grid, n, [&](std::uint32_t s, const std::uint32_t (*rng)[2], int nr) {
+                // captured constants as locals: invariant registers, not loads in the loop
+                const float h2_ = h2, invH_ = invH, kk_ = kk;
+                const float xi = X[s], yi = Y[s], zi = Z[s];
+                alignas(64) float Lw[kLanes] = {};
+                for (int r = 0; r < nr; ++r) {
+                    const std::uint32_t jb = rng[r][0], je = rng[r][1];
+                    for (std::uint32_t j0 = jb; j0 < je; j0 += kLanes) {
+                        // contiguous rows: pointer + lane, so the loads are plain vector loads
+                        const int cnt = int(je - j0);
+                        const float* Xr = X + j0;
+                        const float* Yr = Y + j0;
+                        const float* Zr = Z + j0;
+#pragma omp simd
+                        for (int l = 0; l < kLanes; ++l) {
+                            const bool valid = l < cnt;
+                            const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
+                            const float r2 = dx * dx + dy * dy + dz * dz;
+                            const float q = slotSqrt(r2) * invH_;
+                            const float d = 1.f - q;
+                            const float wn = q <= 0.5f ? kk_ * (6.f * q * q * q - 6.f * q * q + 1.f) : kk_ * 2.f * d * d * d;
+                            Lw[l] += (valid && r2 < h2_) ? wn : 0.f;
+                        }
+                    }
+                }
+                const float w = hsum16(Lw);
+                const std::uint32_t i = grid.particleOf(s);
+                const float rho = m * w;
+                const float ratio = rho / rho0;
+                const float q2 = ratio * ratio, r7 = q2 * q2 * q2 * ratio;
+                const float pr = std::max(0.f, B * (r7 - 1.f));
+                p.density[i] = rho;
+                p.pressure[i] = pr;
+                SPR[s] = pr / (rho * rho);
+                SVR[s] = viscCoef * (m / rho);
+                SVX[s] = p.vx[i];
+                SVY[s] = p.vy[i];
+                SVZ[s] = p.vz[i];
+            }, kPruneDensity);
+        }
+        {  // forces: pressure (B&T eq. 6), laminar viscosity (Morris 1997), gravity
+            ScopedTimer t(ms.forces);
+            const float gl = lk * invH;
+            forEachSlotParallel(grid, n, [&](std::uint32_t s, const std::uint32_t (*rng)[2], int nr) {
+                // captured constants as locals: invariant registers, not loads in the loop
+                const float h2_ = h2, tiny2_ = tiny2, tinyR_ = tinyR, invH_ = invH, gl_ = gl, eps_ = eps, m_ = m;
+                const float xi = X[s], yi = Y[s], zi = Z[s];
+                const float vxi = SVX[s], vyi = SVY[s], vzi = SVZ[s];
+                const float pri = SPR[s];
+                alignas(64) float Lax[kLanes] = {}, Lay[kLanes] = {}, Laz[kLanes] = {};
+                for (int r = 0; r < nr; ++r) {
+                    const std::uint32_t jb = rng[r][0], je = rng[r][1];
+                    for (std::uint32_t j0 = jb; j0 < je; j0 += kLanes) {
+                        // contiguous rows: pointer + lane, so the loads are plain vector loads
+                        const int cnt = int(je - j0);
+                        const float* SPRr = SPR + j0;
+                        const float* SVRr = SVR + j0;
+                        const float* SVXr = SVX + j0;
+                        const float* SVYr = SVY + j0;
+                        const float* SVZr = SVZ + j0;
+                        const float* Xr = X + j0;
+                        const float* Yr = Y + j0;
+                        const float* Zr = Z + j0;
+#pragma omp simd
+                        for (int l = 0; l < kLanes; ++l) {
+                            const bool valid = l < cnt;
+                            const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
+                            const float r2 = dx * dx + dy * dy + dz * dz;
+                            const float rr = slotSqrt(r2);
+                            const float q = rr * invH_;
+                            const float d = 1.f - q;
+                            // cubic spline gradient factor (grad W = gw x), 0 at r = 0 and outside h
+                            const float gq = q <= 0.5f ? q * (3.f * q - 2.f) : -d * d;
+                            const bool in = valid & (r2 < h2_);
+                            // every load and division unconditional, then selects: no branch
+                            const float prj = SPRr[l], vrj = SVRr[l];
+                            const float vxj = SVXr[l], vyj = SVYr[l], vzj = SVZr[l];
+                            // f = (vr v.x / (r^2 + eps) - m (pr_i + pr_j)) gl gq / r with one
+                            // division: 1 / (r (r^2 + eps))
+                            const float re = r2 + eps_;
+                            const float inv = 1.f / ((rr > tinyR_ ? rr : tinyR_) * re);
+                            const float mGrad = (in & (r2 > tiny2_)) ? 1.f : 0.f;
+                            const float vdx = vxi - vxj, vdy = vyi - vyj, vdz = vzi - vzj;
+                            const float vDotX = vdx * dx + vdy * dy + vdz * dz;
+                            const float f = mGrad * (gl_ * gq * inv) * (vrj * vDotX - m_ * (pri + prj) * re);
+                            Lax[l] += f * dx;
+                            Lay[l] += f * dy;
+                            Laz[l] += f * dz;
+                        }
+                    }
+                }
+                const float ax = hsum16(Lax);
+                const float ay = hsum16(Lay);
+                const float az = hsum16(Laz);
+                const std::uint32_t i = grid.particleOf(s);
+                p.ax[i] = ax;
+                p.ay[i] = ay - g;
+                p.az[i] = az;
+            }, true);
+        }
+    }
+
     CubicSplineKernel m_kernel;
+    SlotScratch m_slots;
 };
 
 }  // namespace

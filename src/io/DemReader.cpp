@@ -159,8 +159,9 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
     GDALRasterBand* band = ds->GetRasterBand(bandIndex);
     if (!band) throw InputError("cannot read DEM " + q + ": " + gdalMessage("no such band"));
 
-    const int cols = ds->GetRasterXSize();
-    const int rows = ds->GetRasterYSize();
+    int cols = ds->GetRasterXSize();  // of the window read: the whole raster or the region
+    int rows = ds->GetRasterYSize();
+    int winX0 = 0, winY0 = 0;         // the window's first pixel (column, row) in the raster
     // Nodes are pixel centres; 3 x 3 is the smallest grid with an interior node, anything
     // smaller is a strip or a point rather than terrain.
     if (cols < kMinNodes || rows < kMinNodes)
@@ -215,6 +216,40 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
         !std::isfinite(gt[0]) || !std::isfinite(gt[3]))
         throw InputError("DEM " + q + " has an invalid geotransform (pixel size " + fmt(gt[1]) +
                          " x " + fmt(gt[5]) + ")");
+
+    // ---- region (a crop before reading): the pixels the box touches ----
+    if (options.hasRegion) {
+        const double* b = options.region;
+        auto span = [](double lo, double hi, double o, double d, int n, int& i0, int& i1) {
+            const double a = (lo - o) / d, c = (hi - o) / d;
+            i0 = std::max(0, int(std::floor(std::min(a, c) + 1e-9)));
+            i1 = std::min(n, int(std::ceil(std::max(a, c) - 1e-9)));
+        };
+        int c0, c1, r0, r1;
+        span(b[0], b[2], gt[0], gt[1], cols, c0, c1);
+        span(b[1], b[3], gt[3], gt[5], rows, r0, r1);
+        const double ex0 = std::min(gt[0], gt[0] + cols * gt[1]), ex1 = std::max(gt[0], gt[0] + cols * gt[1]);
+        const double ey0 = std::min(gt[3], gt[3] + rows * gt[5]), ey1 = std::max(gt[3], gt[3] + rows * gt[5]);
+        auto coord = [](double v) {
+            char buf[40];
+            std::snprintf(buf, sizeof buf, "%.10g", v);
+            return std::string(buf);
+        };
+        const std::string extent = "the DEM covers X " + coord(ex0) + " .. " + coord(ex1) + ", Y " +
+                                   coord(ey0) + " .. " + coord(ey1);
+        if (!(b[0] < b[2]) || !(b[1] < b[3]) || c1 <= c0 || r1 <= r0)
+            throw InputError(options.regionName + " lies outside DEM " + q + " (" + extent + ")");
+        if (c1 - c0 < kMinNodes || r1 - r0 < kMinNodes)
+            throw InputError(options.regionName + " covers only " + std::to_string(c1 - c0) + " x " +
+                             std::to_string(r1 - r0) + " pixels of DEM " + q + "; a DEM needs at least " +
+                             std::to_string(kMinNodes) + " x " + std::to_string(kMinNodes) + " (" + extent + ")");
+        winX0 = c0;
+        winY0 = r0;
+        cols = c1 - c0;
+        rows = r1 - r0;
+        gt[0] += c0 * gt[1];
+        gt[3] += r0 * gt[5];
+    }
 
     Axes axes;
     if (srs && srs->IsGeographic()) {
@@ -303,17 +338,18 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
         if (resample) {
             extra.eResampleAlg = GRIORA_Average;
             extra.bFloatingPointWindowValidity = TRUE;
-            extra.dfXOff = 0.0;
+            extra.dfXOff = double(winX0);
             extra.dfXSize = double(cols);
             extra.dfYOff = double(r0) * ratioY;
             extra.dfYSize = std::min(double(rows), double(r1) * ratioY) - extra.dfYOff;
             yOff = std::max(0, int(std::floor(extra.dfYOff)));
             const int yEnd = std::min(rows, int(std::ceil(extra.dfYOff + extra.dfYSize - 1e-9)));
             ySize = std::max(1, yEnd - yOff);
+            extra.dfYOff += double(winY0);
         }
         CPLErrorReset();
         const CPLErr err = band->RasterIO(
-            GF_Read, 0, yOff, cols, ySize, heights.data() + std::size_t(r0) * outCols, outCols,
+            GF_Read, winX0, winY0 + yOff, cols, ySize, heights.data() + std::size_t(r0) * outCols, outCols,
             r1 - r0, GDT_Float32, sizeof(float), GSpacing(sizeof(float)) * outCols, &extra);
         if (err != CE_None || CPLGetLastErrorType() == CE_Failure ||
             CPLGetLastErrorType() == CE_Fatal)
@@ -356,6 +392,8 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
     hf.frame.unitsPerMetreY = (py < 0 ? -1.0 : 1.0) / axes.metresPerUnitY;
     hf.frame.geographic = axes.geographic;
     hf.frame.crsWkt = crsWkt;
+    const double gtOut[6] = {gt[0], px, 0.0, gt[3], 0.0, py};  // the grid read (crop, downsampling)
+    for (int i = 0; i < 6; ++i) hf.frame.geoTransform[i] = gtOut[i];
     return hf;
 }
 

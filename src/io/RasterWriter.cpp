@@ -96,12 +96,7 @@ void writeGeoTiff(const std::string& path, const RasterGeoref& georef,
     opts.AddNameValue("BIGTIFF", "IF_SAFER");
     GDALDataset* ds = drv->Create(partial.c_str(), georef.cols, georef.rows, 1, GDT_Float32,
                                   opts.List());
-    if (!ds) {
-        const int e = errno;
-        std::string why = gdalMessage("GDAL could not create it");
-        if (e != 0 && why.find(std::strerror(e)) == std::string::npos) why += ": " + std::string(std::strerror(e));
-        fail(why);
-    }
+    if (!ds) fail(gdalMessage("GDAL could not create it"));
     double gt[6];
     for (int i = 0; i < 6; ++i) gt[i] = georef.geoTransform[i];
     bool ok = ds->SetGeoTransform(gt) == CE_None;

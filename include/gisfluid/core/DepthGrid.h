@@ -42,7 +42,7 @@ public:
     /// Recomputes depth and velocity from the particles (positions in local metres).
     /// @param particleRadius r: footprint half-width (m)
     /// @param particleVolume the volume a particle stands for (m^3), normally (2r)^3
-    /// Cost O(particles + cells touched last time); the grid is never swept in full.
+    /// Cost O(particles + cells wet last time); the grid is never swept in full.
     void compute(const Particles& particles, float particleRadius, double particleVolume);
 
     int cols() const { return m_cols; }
@@ -50,13 +50,22 @@ public:
     std::size_t index(int col, int row) const { return std::size_t(row) * m_cols + col; }
 
     /// Depth of cell (col, row) in metres: water volume over the cell / the cell's area.
-    float depth(int col, int row) const { return m_depth[index(col, row)]; }
+    float depth(int col, int row) const { return depthOfCell(index(col, row)); }
     /// Magnitude of the volume-weighted mean velocity in the cell (m/s); 0 when dry.
-    float speed(int col, int row) const { return m_speed[index(col, row)]; }
-    const std::vector<float>& depths() const { return m_depth; }
-    const std::vector<float>& speeds() const { return m_speed; }
-    /// The cells that hold water after the last compute() (row-major indices, each once).
+    float speed(int col, int row) const { return speedOfCell(index(col, row)); }
+    float depthOfCell(std::size_t cell) const {
+        const std::uint32_t k = m_slot[cell];
+        return k == kDry ? 0.f : m_depthT[k];
+    }
+    float speedOfCell(std::size_t cell) const {
+        const std::uint32_t k = m_slot[cell];
+        return k == kDry ? 0.f : m_speedT[k];
+    }
+    /// The cells that hold water after the last compute() (row-major indices, ascending, each
+    /// once); wetDepthAt(k) / wetSpeedAt(k) are the depth and speed of the k-th of them.
     const std::vector<std::uint32_t>& wetIndices() const { return m_touched; }
+    float wetDepthAt(std::size_t k) const { return m_depthT[k]; }
+    float wetSpeedAt(std::size_t k) const { return m_speedT[k]; }
 
     /// Area of the part of pixel (col, row) inside the grid's extent (m^2).
     double cellArea(int col, int row) const;
@@ -66,12 +75,17 @@ public:
     std::size_t wetCells(float wetDepth, double* area = nullptr) const;
 
 private:
+    static constexpr std::uint32_t kDry = 0xffffffffu;
+    struct Acc {
+        double vol = 0, mx = 0, my = 0, mz = 0;  // volume, volume x velocity
+    };
     int m_cols = 0, m_rows = 0;
     float m_dx = 1.f, m_dz = 1.f;
-    std::vector<float> m_depth, m_speed;
-    std::vector<double> m_vol, m_mx, m_mz, m_my;  // accumulators (volume, momentum x vol)
-    std::vector<std::uint32_t> m_touched;
-    std::vector<std::uint8_t> m_isTouched;
+    // Memory: 4 bytes a DEM cell (the slot), the rest per wet cell only.
+    std::vector<std::uint32_t> m_slot;     // per cell: index into the per-wet-cell arrays, or kDry
+    std::vector<std::uint32_t> m_touched;  // per wet cell: its cell index
+    std::vector<Acc> m_acc;
+    std::vector<float> m_depthT, m_speedT;
 };
 
 }  // namespace gisfluid

@@ -145,6 +145,9 @@ public:
     // whether or not the particle arrays themselves were permuted, and the stencil ranges are
     // computed once per cell instead of once per particle.
 
+    /// The sorted position arrays hold kSlotPad extra slots past n, so that a vectorised pass
+    /// may read whole vectors of kSlotPad lanes from any range start (masking lanes >= end).
+    static constexpr std::size_t kSlotPad = 16;
     /// Positions of sort slot k (sortedX()[k] == x[particleOf(k)]).
     const float* sortedX() const { return m_sx.data(); }
     const float* sortedY() const { return m_sy.data(); }
@@ -179,18 +182,85 @@ public:
         return nr;
     }
 
-    /// Walks slots kb..ke-1 in order and calls f(k, ranges, nRanges) with the stencil ranges of
-    /// slot k's cell, recomputed only when the cell changes (slots of one cell are consecutive).
+    /// Walks slots kb..ke-1 in order and calls f(k, ranges, nRanges) with slot ranges that hold
+    /// every particle within h of slot k. In a dense grid the stencil rows are computed once
+    /// per cell (slots of one cell are consecutive) and then pruned for the particle itself: a
+    /// row whose (y, z) slab lies h or more away is dropped, and so are the row's first or last
+    /// cell when the particle is h or more from that cell's face (a cell has edge h, so this
+    /// needs no sort inside cells). A hashed grid gives its 27 bucket ranges unpruned. With
+    /// prune = false every slot of a cell gets the cell's full rows: more candidates, but the
+    /// same loop trip counts for the whole cell (better branch prediction for a cheap pass).
     template <class F>
-    void forEachSlotWithStencil(std::size_t kb, std::size_t ke, F&& f) const {
-        int lx = -1, ly = -1, lz = -1, nr = 0;
+    void forEachSlotWithStencil(std::size_t kb, std::size_t ke, F&& f, bool prune = true) const {
+        struct Row {
+            int oy, oz;                  ///< row offset in y and z, 0..2 (stencil -1..+1)
+            std::uint32_t b0, b1, b2, b3;  ///< starts of x-1, x, x+1 cells, end of the row
+        };
+        int lx = -1, ly = -1, lz = -1, nrows = 0, nr = 0;
+        Row rows[9];
         std::uint32_t ranges[27][2];
+        float cx0 = 0.f, cy0 = 0.f, cz0 = 0.f;  // lower corner of the current cell
+        const float hc = m_geo.cellSize, h2 = m_h2;
+        // Distances to cell faces are shortened by this much, so that float rounding (cellOf(),
+        // the face positions) can never prune a particle that is within h: 0.1 % of a cell
+        // plus 8 float ulps of the largest coordinate of the lattice.
+        const float mag = std::max(std::max(std::fabs(m_geo.minX), std::fabs(m_geo.minY)), std::fabs(m_geo.minZ)) +
+                          float(std::max(std::max(m_geo.dimX, m_geo.dimY), m_geo.dimZ)) * hc;
+        const float pad = 1e-3f * hc + 8.f * mag * 1.1920929e-7f;
         for (std::size_t k = kb; k < ke; ++k) {
+            const float xi = m_sx[k], yi = m_sy[k], zi = m_sz[k];
             int ix, iy, iz;
-            m_geo.cellOf(m_sx[k], m_sy[k], m_sz[k], ix, iy, iz);
+            m_geo.cellOf(xi, yi, zi, ix, iy, iz);
             if (ix != lx || iy != ly || iz != lz) {
-                nr = stencilRanges(ix, iy, iz, ranges);
                 lx = ix; ly = iy; lz = iz;
+                if (m_geo.hashed) {
+                    nr = stencilRanges(ix, iy, iz, ranges);
+                } else {
+                    nrows = 0;
+                    const int x0 = ix > 0 ? ix - 1 : 0;
+                    const int x1 = ix + 1 < m_geo.dimX ? ix + 1 : int(m_geo.dimX - 1);
+                    const int y0 = iy > 0 ? iy - 1 : 0, y1 = iy + 1 < m_geo.dimY ? iy + 1 : int(m_geo.dimY - 1);
+                    const int z0 = iz > 0 ? iz - 1 : 0, z1 = iz + 1 < m_geo.dimZ ? iz + 1 : int(m_geo.dimZ - 1);
+                    for (int cy = y0; cy <= y1; ++cy)
+                        for (int cz = z0; cz <= z1; ++cz) {
+                            Row& r = rows[nrows];
+                            r.oy = cy - iy + 1;
+                            r.oz = cz - iz + 1;
+                            r.b0 = m_cellStart[m_geo.key(x0, cy, cz)];
+                            r.b1 = m_cellStart[m_geo.key(ix, cy, cz)];
+                            r.b2 = m_cellStart[m_geo.key(ix, cy, cz) + 1];
+                            r.b3 = m_cellStart[m_geo.key(x1, cy, cz) + 1];
+                            if (r.b0 < r.b3) ++nrows;
+                        }
+                    if (!prune) {
+                        nr = 0;
+                        for (int q = 0; q < nrows; ++q) {
+                            ranges[nr][0] = rows[q].b0;
+                            ranges[nr][1] = rows[q].b3;
+                            ++nr;
+                        }
+                    }
+                    cx0 = m_geo.minX + float(ix) * hc;
+                    cy0 = m_geo.minY + float(iy) * hc;
+                    cz0 = m_geo.minZ + float(iz) * hc;
+                }
+            }
+            if (!m_geo.hashed && prune) {
+                auto sq0 = [](float d) { return d > 0.f ? d * d : 0.f; };  // NaN -> 0: no pruning
+                const float dy2[3] = {sq0(yi - cy0 - pad), 0.f, sq0(cy0 + hc - yi - pad)};
+                const float dz2[3] = {sq0(zi - cz0 - pad), 0.f, sq0(cz0 + hc - zi - pad)};
+                const float ul2 = sq0(xi - cx0 - pad), ur2 = sq0(cx0 + hc - xi - pad);
+                nr = 0;
+                for (int q = 0; q < nrows; ++q) {  // branch-free: selects, not jumps
+                    const Row& r = rows[q];
+                    const float d2 = dy2[r.oy] + dz2[r.oz];
+                    const std::uint32_t b = ul2 + d2 < h2 ? r.b0 : r.b1;
+                    std::uint32_t e = ur2 + d2 < h2 ? r.b3 : r.b2;
+                    e = d2 < h2 ? e : b;  // the whole row out of reach: empty
+                    ranges[nr][0] = b;
+                    ranges[nr][1] = e;
+                    nr += b < e ? 1 : 0;
+                }
             }
             f(std::uint32_t(k), static_cast<const std::uint32_t(*)[2]>(ranges), nr);
         }

@@ -17,6 +17,9 @@ struct DemReadOptions {
                                       ///< nodata (terrain.nodata); NaN: only the raster's own
     std::size_t maxCells = 64u << 20; ///< larger grids are downsampled (a message says so);
                                       ///< values below 9 act as 9 (the 3 x 3 minimum)
+    bool hasRegion = false;           ///< read only the pixels that `region` touches (--region)
+    double region[4] = {0, 0, 0, 0};  ///< minX, minY, maxX, maxY in the DEM's CRS
+    std::string regionName = "region";  ///< how messages name the region (e.g. "--region ...")
 };
 
 /// Throws gisfluid::InputError naming the file for: a missing/empty/unreadable/non-raster
@@ -26,6 +29,10 @@ struct DemReadOptions {
 /// during the read; its last message goes into the exception. A grid over maxCells nodes is
 /// read averaged down to fit (never at full size; at least 3 x 3). Prints one warning line to
 /// stderr for a DEM without a CRS, one note line when it downsamples.
+/// With a region, only the pixels the box touches are read (a box edge inside a pixel takes
+/// the whole pixel), before any downsampling; InputError naming the region and the DEM's
+/// extent when the box misses the DEM or covers fewer than 3 x 3 of its pixels. The result's
+/// MapFrame::geoTransform is the geotransform of the grid read (cropped, downsampled).
 Heightfield readDem(const std::string& path, const DemReadOptions& options = {});
 
 }  // namespace gisfluid::io

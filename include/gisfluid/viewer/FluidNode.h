@@ -38,6 +38,8 @@ public:
     /// Mesh <-> particles. @return the mode now shown
     SurfaceMode toggle();
     SurfaceMode shown() const { return m_shown; }
+    /// The viewport height in pixels (sizes the particle sprites).
+    void setViewportHeight(float px) { if (m_viewportHeight) m_viewportHeight->set(px); m_viewportPx = px; }
     std::size_t triangles() const { return m_mesh.triangleCount(); }
     /// Geometry objects created so far (tests: stays constant across frames).
     int geometriesCreated() const { return m_geometriesCreated; }
@@ -57,10 +59,11 @@ private:
     osg::ref_ptr<osg::Vec3Array> m_meshVerts, m_meshNormals, m_pointVerts;
     osg::ref_ptr<osg::DrawElementsUInt> m_meshIndices;
     osg::ref_ptr<osg::DrawArrays> m_pointPrims;
-    osg::ref_ptr<osg::Uniform> m_pointRadius;
+    osg::ref_ptr<osg::Uniform> m_viewportHeight;
     std::uint64_t m_lastSteps = ~0ull;
     std::size_t m_lastCount = ~std::size_t(0);
     int m_geometriesCreated = 0;
+    float m_viewportPx = 720.f;
 };
 
 }  // namespace gisfluid::viewer

@@ -20,8 +20,10 @@ public:
     void resize(int width, int height);
     void toggleHelp();
     bool helpShown() const { return m_helpShown; }
-    /// Refreshes the text; fps < 0 when unknown.
-    void refresh(double fps, const char* surfaceShown, bool paused, double verticalScale);
+    /// Refreshes the text; fps < 0 when unknown. Stage times are shown per simulated frame since
+    /// the last refresh; renderMs is the last frame's draw time.
+    void refresh(double fps, double renderMs, long framesAdvanced, const char* surfaceShown, bool paused,
+                 double verticalScale);
 
 private:
     const Simulation& m_sim;
@@ -30,6 +32,7 @@ private:
     osg::ref_ptr<osg::Geode> m_helpGeode;
     bool m_helpShown = false;
     StageTimes m_lastMs;
+    long m_lastFrames = 0;
     int m_height;
 };
 

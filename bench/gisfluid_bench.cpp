@@ -1,0 +1,802 @@
+// gisfluid-bench: how fast gisfluid is (issue 5).
+//
+//   gisfluid-bench                      all Google Benchmark cases (~3-5 min on 2 cores)
+//   gisfluid-bench --benchmark_filter=neighbors/grid_ranges   one family
+//   gisfluid-bench --summary FILE.json  a short run of everything, headline figures as JSON
+//
+// Setup shared by every case: particle radius r = 0.05 m, rest spacing s = 2r, support h = 4r
+// = 2s (about 33 neighbours on the lattice, self included), rest density 1000 kg/m^3, mass
+// rho_0 s^3. Neighbour search and surface use a cube-ish lattice block of exactly N points,
+// jittered by +-5% of s; steps and frames use a Simulation holding the same block (addBlock, at
+// rest) in a tank whose walls are the box pass. Times are wall-clock (OpenMP threads).
+#include <benchmark/benchmark.h>
+#if defined(__GNUC__) && !defined(__clang__)
+// operator new and delete are both replaced below (malloc/free): not a mismatch
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
+#include <malloc.h>
+#include <omp.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <new>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "gisfluid/core/MarchingCubes.h"
+#include "gisfluid/core/NeighborGrid.h"
+#include "gisfluid/core/Particles.h"
+#include "gisfluid/core/Scene.h"
+#include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/Solver.h"
+#ifdef GISFLUID_BENCH_HAVE_IO
+#include "gisfluid/core/Heightfield.h"
+#include "gisfluid/io/DemReader.h"
+#include "gisfluid/io/SceneJson.h"
+#endif
+
+using namespace gisfluid;
+
+// Every operator new is counted, so that the benchmarks can show that a steady step allocates
+// nothing (malloc calls of the OpenMP runtime itself are not counted).
+namespace {
+std::atomic<std::uint64_t> g_allocations{0};
+}
+void* operator new(std::size_t size) {
+    g_allocations.fetch_add(1, std::memory_order_relaxed);
+    if (void* p = std::malloc(size ? size : 1)) return p;
+    throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+constexpr float kRadius = 0.05f;
+constexpr float kSpacing = 2.f * kRadius;
+constexpr float kH = 4.f * kRadius;
+constexpr float kRho0 = 1000.f;
+const float kMass = kRho0 * kSpacing * kSpacing * kSpacing;
+
+const std::vector<long> kSizes = {2000, 4000, 8000, 16000, 32000, 64000, 128000, 256000, 512000, 1000000};
+const std::vector<long> kTable1 = {2000, 4000, 8000, 16000, 32000, 64000, 128000};
+const double kPaperFps[] = {153.4, 94.3, 45.2, 26.4, 14.5, 8.2, 3.8};
+const std::vector<long> kBruteSizes = {2000, 4000, 8000};
+constexpr long kThreadN = 128000;
+
+double nowS() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// ---------------------------------------------------------------- scenes
+
+struct Dims {
+    long nx, ny, nz;
+};
+/// nx = nz = round(cbrt n), ny layers (the last one may be partial for an exact count).
+Dims blockDims(long n) {
+    const long a = std::max(1L, std::lround(std::cbrt(double(n))));
+    return {a, (n + a * a - 1) / (a * a), a};
+}
+
+/// Exactly n points on the s-lattice, x fastest then z then y, jittered by +-5% of s.
+void lattice(long n, std::vector<float>& x, std::vector<float>& y, std::vector<float>& z) {
+    const Dims d = blockDims(n);
+    x.resize(std::size_t(n));
+    y.resize(std::size_t(n));
+    z.resize(std::size_t(n));
+    auto jit = [](std::uint32_t i, std::uint32_t axis) {
+        std::uint32_t hsh = i * 2654435761u ^ (axis + 1) * 0x9e3779b9u;
+        hsh ^= hsh >> 15;
+        hsh *= 0x2c1b3c6du;
+        hsh ^= hsh >> 12;
+        return (float(hsh >> 8) / 16777216.f - 0.5f) * 0.1f * kSpacing;
+    };
+    for (long i = 0; i < n; ++i) {
+        const long ix = i % d.nx, iz = (i / d.nx) % d.nz, iy = i / (d.nx * d.nz);
+        x[i] = (float(ix) + 0.5f) * kSpacing + jit(std::uint32_t(i), 0);
+        y[i] = (float(iy) + 0.5f) * kSpacing + jit(std::uint32_t(i), 1);
+        z[i] = (float(iz) + 0.5f) * kSpacing + jit(std::uint32_t(i), 2);
+    }
+}
+
+/// A tank holding a block of about n particles at rest spacing (addBlock), method `method`.
+std::unique_ptr<Simulation> makeTank(long n, const std::string& method) {
+    const long a = std::max(1L, std::lround(std::cbrt(double(n))));
+    const long ny = std::max(1L, std::lround(double(n) / double(a * a)));
+    Scene sc;
+    sc.fluid.particleRadius = kRadius;
+    sc.fluid.method = method;
+    sc.box.enabled = true;
+    for (int k = 0; k < 3; ++k) sc.box.min[k] = 0.0;
+    sc.box.max[0] = sc.box.max[2] = double(a) * kSpacing;
+    sc.box.max[1] = double(ny) * kSpacing * 2.0;
+    BlockSpec b;
+    b.max[0] = b.max[2] = double(a) * kSpacing;
+    b.max[1] = double(ny) * kSpacing;
+    SimulationConfig cfg = resolveConfig(sc, nullptr);
+    auto sim = std::make_unique<Simulation>(cfg, nullptr);
+    sim->addBlock(b);
+    return sim;
+}
+
+MarchingCubesSettings surfaceSettings() {
+    MarchingCubesSettings s;
+    s.cellSize = kRadius;  // about one particle radius, as the issue asks
+    s.supportRadius = kH;
+    s.particleMass = kMass;
+    s.isoDensity = 0.5f * kRho0;
+    return s;
+}
+
+struct ThreadScope {  // sets the OpenMP thread count for a case, restores it after
+    int saved;
+    explicit ThreadScope(int t) : saved(omp_get_max_threads()) { omp_set_num_threads(t); }
+    ~ThreadScope() { omp_set_num_threads(saved); }
+};
+
+// ---------------------------------------------------------------- neighbour search
+
+enum class Impl { PaperLists, Grid, GridRanges, Brute };
+const char* implName(Impl i) {
+    switch (i) {
+        case Impl::PaperLists: return "paper_lists";
+        case Impl::Grid: return "grid";
+        case Impl::GridRanges: return "grid_ranges";
+        default: return "brute_force";
+    }
+}
+
+/// Visits every neighbour pair through forEachNeighbor (any grid): sum of r^2 and pair count.
+template <class G>
+double visitAll(const G& g, long n, std::uint64_t& pairs) {
+    double sum = 0.0;
+    std::uint64_t cnt = 0;
+#pragma omp parallel for schedule(dynamic, 256) reduction(+ : sum, cnt) if (n >= 4096)
+    for (long i = 0; i < n; ++i) {
+        float s = 0.f;
+        std::uint32_t c = 0;
+        g.forEachNeighbor(std::uint32_t(i), [&](std::uint32_t, float, float, float, float r2) {
+            s += r2;
+            ++c;
+        });
+        sum += s;
+        cnt += c;
+    }
+    pairs = cnt;
+    return sum;
+}
+
+#ifndef GISFLUID_BENCH_BASELINE
+/// The same through the slot-order API the solver passes use (ranges once per cell, rows as
+/// contiguous 16-lane vectors), in the solver's shape: per-slot results, summed afterwards.
+struct RangeVisitor {
+    std::vector<float> sumR2, count;
+    double run(const CountingSortGrid& g, long n, std::uint64_t& pairs) {
+        sumR2.resize(std::size_t(n));
+        count.resize(std::size_t(n));
+        const float *X = g.sortedX(), *Y = g.sortedY(), *Z = g.sortedZ();
+        const float h2 = g.supportRadius() * g.supportRadius();
+        float *S = sumR2.data(), *C = count.data();
+        const long blocks = (n + 255) / 256;
+        // the lambda is built outside the parallel region (inside it, GCC does not vectorise)
+        auto visit = [&](std::uint32_t k, const std::uint32_t (*rng)[2], int nr) {
+                    const float xi = X[k], yi = Y[k], zi = Z[k];
+                    const float h2l = h2, one = h2 / h2;  // a runtime 1: keeps the select a float blend
+                    alignas(64) float ls[16] = {}, lc[16] = {};
+                    for (int r = 0; r < nr; ++r) {
+                        const std::uint32_t jb = rng[r][0], je = rng[r][1];
+                        for (std::uint32_t j0 = jb; j0 < je; j0 += 16) {
+                            const int cnt = int(je - j0);
+                            const float* xr = X + j0;
+                            const float* yr = Y + j0;
+                            const float* zr = Z + j0;
+#pragma omp simd
+                            for (int l = 0; l < 16; ++l) {
+                                const bool valid = l < cnt;
+                                const float dx = xi - xr[l], dy = yi - yr[l], dz = zi - zr[l];
+                                const float r2 = dx * dx + dy * dy + dz * dz;
+                                const float keep = (valid && r2 < h2l) ? one : 0.f;
+                                ls[l] += keep * r2;
+                                lc[l] += keep;
+                            }
+                        }
+                    }
+                    float s = 0.f, c = 0.f;
+                    for (int l = 0; l < 16; ++l) {
+                        s += ls[l];
+                        c += lc[l];
+                    }
+                    S[k] = s;
+                    C[k] = c;
+                };
+#pragma omp parallel for schedule(dynamic, 4) if (n >= 4096)
+        for (long b = 0; b < blocks; ++b)
+            g.forEachSlotWithStencil(std::size_t(b) * 256,
+                                     std::min<std::size_t>(std::size_t(n), std::size_t(b + 1) * 256), visit);
+        double sum = 0.0, cnt = 0.0;
+        for (long k = 0; k < n; ++k) {
+            sum += S[k];
+            cnt += C[k];
+        }
+        pairs = std::uint64_t(cnt);
+        return sum;
+    }
+};
+#endif
+
+/// Holds the points and grids of one neighbour case; run() = build + visit all pairs.
+struct NeighborCase {
+    Impl impl;
+    long n;
+    std::vector<float> x, y, z;
+    LinkedCellGrid lists;
+    CountingSortGrid grid;
+    BruteForceNeighbors brute;
+#ifndef GISFLUID_BENCH_BASELINE
+    RangeVisitor ranges;
+#endif
+    std::uint64_t pairs = 0;
+    NeighborCase(Impl i, long count) : impl(i), n(count) { lattice(n, x, y, z); }
+    double run() {
+        switch (impl) {
+            case Impl::PaperLists:
+                lists.build(x.data(), y.data(), z.data(), std::size_t(n), kH);
+                return visitAll(lists, n, pairs);
+            case Impl::Grid:
+                grid.build(x.data(), y.data(), z.data(), std::size_t(n), kH);
+                return visitAll(grid, n, pairs);
+            case Impl::GridRanges:
+#ifndef GISFLUID_BENCH_BASELINE
+                grid.build(x.data(), y.data(), z.data(), std::size_t(n), kH);
+                return ranges.run(grid, n, pairs);
+#else
+                return 0.0;
+#endif
+            default:
+                brute.build(x.data(), y.data(), z.data(), std::size_t(n), kH);
+                return visitAll(brute, n, pairs);
+        }
+    }
+    std::size_t bytes() const {
+        return impl == Impl::PaperLists ? lists.memoryBytes() : impl == Impl::Brute ? 0 : grid.memoryBytes();
+    }
+};
+
+// ---------------------------------------------------------------- step / frame
+
+double sumStages(const StageTimes& t) {
+    return t.neighbors + t.density + t.pressure + t.forces + t.terrain + t.integrate + t.emit;
+}
+
+struct StepCase {
+    std::unique_ptr<Simulation> sim;
+    long n = 0;
+    StepCase(long count, const std::string& method, int warm = 3) {
+        sim = makeTank(count, method);
+        n = long(sim->particles().size());
+        for (int i = 0; i < warm; ++i) sim->step(1.0 / 30.0);
+    }
+    void run() { sim->step(1.0 / 30.0); }
+};
+
+struct FrameCase {
+    StepCase step;
+    MarchingCubes mc{surfaceSettings()};
+    SurfaceMesh mesh;
+    explicit FrameCase(long count) : step(count, "wcsph") {}
+    void surface() {
+        const Particles& p = step.sim->particles();
+        mc.extract(p.x.data(), p.y.data(), p.z.data(), p.size(), mesh);
+    }
+    void run() {
+        step.run();
+        surface();
+    }
+};
+
+struct SurfaceCase {
+    std::vector<float> x, y, z;
+    MarchingCubes mc{surfaceSettings()};
+    SurfaceMesh mesh;
+    explicit SurfaceCase(long n) { lattice(n, x, y, z); }
+    void run() { mc.extract(x.data(), y.data(), z.data(), x.size(), mesh); }
+};
+
+#ifdef GISFLUID_BENCH_HAVE_IO
+/// The bundled Jacksboro flood (data/scenes/jacksboro_utm.json: its DEM, source and defaults)
+/// holding about n particles: a lake at rest within 1 km of the source (addBlock skips the
+/// points inside the terrain), its level bisected until it holds about n particles; the source
+/// keeps emitting. run() is one step; the real-time factor is simulated seconds per wall
+/// second.
+struct FloodCase {
+    std::unique_ptr<Simulation> sim;
+    long n = 0;
+    explicit FloodCase(long target) {
+        const Scene sc = io::loadScene(std::string(GISFLUID_SOURCE_DIR) + "/data/scenes/jacksboro_utm.json");
+        io::DemReadOptions opt;
+        opt.band = sc.terrain.band;
+        opt.cellSizeIfNoGeoref = sc.terrain.cellSizeIfNoGeoref;
+        opt.extraNodata = sc.terrain.nodata;
+        auto terrain = std::make_shared<const Heightfield>(io::readDem(sc.terrain.dem, opt));
+        const SimulationConfig cfg = resolveConfig(sc, terrain.get());
+        sim = std::make_unique<Simulation>(cfg, terrain);
+        const float lx = float(terrain->frame.localX(sc.sources.at(0).x));
+        const float lz = float(terrain->frame.localZ(sc.sources.at(0).y));
+        float ground = 0.f;
+        terrain->sample(lx, lz, ground);
+        // bisect the lake level (the count grows with it) within +-1 km of the source
+        double lo = ground - 100.0, hi = ground + 250.0;
+        for (int it = 0; it < 12; ++it) {
+            const double level = 0.5 * (lo + hi);
+            sim->reset();
+            BlockSpec b;
+            b.min[0] = lx - 1000.0; b.max[0] = lx + 1000.0;
+            b.min[2] = lz - 1000.0; b.max[2] = lz + 1000.0;
+            b.min[1] = ground - 100.0;
+            b.max[1] = level;
+            double got = 0.0;
+            try {
+                got = double(sim->addBlock(b));
+            } catch (const std::exception&) {  // too many points for one block: lower the level
+                got = 1e30;
+            }
+            if (std::abs(got / double(target) - 1.0) < 0.03) break;
+            (got < double(target) ? lo : hi) = level;
+        }
+        for (const SourceSpec& s : sc.sources) sim->addSource(s);
+        n = long(sim->particles().size());
+        for (int i = 0; i < 3; ++i) sim->step(1.0 / 4.0);
+    }
+    double run() { return sim->step(1.0 / 4.0); }
+};
+#endif
+
+// ---------------------------------------------------------------- memory
+
+std::size_t heapInUse() {
+    const struct mallinfo2 mi = mallinfo2();
+    return mi.uordblks + mi.hblkhd;
+}
+
+struct MemoryReport {
+    long n = 0;
+    double simulationBytes = 0, surfaceBytes = 0, particleArrays = 0, gridBytes = 0;
+};
+
+/// Heap bytes held by a steady simulation of about n particles (after warm-up steps, including
+/// the permute scratch, grid and solver buffers), and by the surface extractor and its mesh.
+MemoryReport measureMemory(long n) {
+    MemoryReport r;
+    const std::size_t h0 = heapInUse();
+    {
+        StepCase sc(n, "wcsph", 17);  // past one reorder (every 16 steps)
+        const std::size_t h1 = heapInUse();
+        r.n = sc.n;
+        r.simulationBytes = double(h1 - h0) / double(sc.n);
+        const Particles& p = sc.sim->particles();
+        r.particleArrays = double(13 * 4 * p.x.capacity()) / double(sc.n);
+        r.gridBytes = double(sc.sim->neighborSearch().memoryBytes()) / double(sc.n);
+        MarchingCubes mc(surfaceSettings());
+        SurfaceMesh mesh;
+        mc.extract(p.x.data(), p.y.data(), p.z.data(), p.size(), mesh);
+        const std::size_t h2 = heapInUse();
+        r.surfaceBytes = double(h2 - h1) / double(sc.n);
+    }
+    return r;
+}
+
+// ---------------------------------------------------------------- Google Benchmark cases
+
+void setThreadsLabel(benchmark::State& st, int threads) {
+    st.counters["threads"] = threads;
+}
+
+void registerAll() {
+    const int maxT = std::max(1, omp_get_max_threads());
+    auto neighbors = [](Impl impl, long n, int threads) {
+        const std::string name = std::string("neighbors/") + implName(impl) + "/n:" + std::to_string(n) +
+                                 "/threads:" + std::to_string(threads);
+        benchmark::RegisterBenchmark(name.c_str(), [impl, n, threads](benchmark::State& st) {
+            ThreadScope ts(threads);
+            NeighborCase c(impl, n);
+            c.run();
+            double t = 0.0;
+            for (auto _ : st) {
+                const double t0 = nowS();
+                benchmark::DoNotOptimize(c.run());
+                t += nowS() - t0;
+            }
+            st.counters["ns_per_particle"] = t * 1e9 / double(st.iterations()) / double(n);
+            st.counters["neighbors_per_particle"] = double(c.pairs) / double(n);
+            st.counters["bytes_per_particle"] = double(c.bytes()) / double(n);
+            setThreadsLabel(st, threads);
+        })->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.2);
+    };
+    for (long n : kSizes) {
+        neighbors(Impl::PaperLists, n, maxT);
+        neighbors(Impl::Grid, n, maxT);
+#ifndef GISFLUID_BENCH_BASELINE
+        neighbors(Impl::GridRanges, n, maxT);
+#endif
+    }
+    for (long n : kBruteSizes) neighbors(Impl::Brute, n, maxT);
+    neighbors(Impl::Grid, 2000, 1);  // the smoke test's case
+    for (int t : {1, 2}) {
+        if (t == maxT) continue;
+        neighbors(Impl::PaperLists, kThreadN, t);
+        neighbors(Impl::Grid, kThreadN, t);
+#ifndef GISFLUID_BENCH_BASELINE
+        neighbors(Impl::GridRanges, kThreadN, t);
+#endif
+    }
+
+    auto step = [](const std::string& method, long n, int threads) {
+        const std::string name = "step/" + method + "/n:" + std::to_string(n) + "/threads:" + std::to_string(threads);
+        benchmark::RegisterBenchmark(name.c_str(), [method, n, threads](benchmark::State& st) {
+            ThreadScope ts(threads);
+            StepCase c(n, method);
+            const StageTimes before = c.sim->stageMs();
+            const std::uint64_t alloc0 = g_allocations.load();
+            double t = 0.0;
+            for (auto _ : st) {
+                const double t0 = nowS();
+                c.run();
+                t += nowS() - t0;
+            }
+            st.counters["allocations_per_step"] =
+                double(g_allocations.load() - alloc0) / double(st.iterations());
+            const StageTimes& a = c.sim->stageMs();
+            const double per = 1e6 / double(st.iterations()) / double(c.n);  // ms -> ns per particle-step
+            st.counters["particles"] = double(c.n);
+            st.counters["ns_per_particle_step"] = t * 1e9 / double(st.iterations()) / double(c.n);
+            st.counters["neighbors_ns"] = (a.neighbors - before.neighbors) * per;
+            st.counters["density_ns"] = (a.density - before.density) * per;
+            st.counters["pressure_ns"] = (a.pressure - before.pressure) * per;
+            st.counters["forces_ns"] = (a.forces - before.forces) * per;
+            st.counters["walls_ns"] = (a.terrain - before.terrain) * per;
+            st.counters["integrate_ns"] = (a.integrate - before.integrate) * per;
+            setThreadsLabel(st, threads);
+        })->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.3);
+    };
+    for (const char* m : {"paper", "wcsph"})
+        for (long n : kSizes) step(m, n, maxT);
+    for (int t : {1, 2})
+        if (t != maxT) step("wcsph", kThreadN, t);
+
+    for (long n : kSizes) {
+        const std::string name = "surface/n:" + std::to_string(n);
+        benchmark::RegisterBenchmark(name.c_str(), [n](benchmark::State& st) {
+            SurfaceCase c(n);
+            c.run();
+            double t = 0.0;
+            for (auto _ : st) {
+                const double t0 = nowS();
+                c.run();
+                t += nowS() - t0;
+            }
+            st.counters["surface_ms"] = t * 1e3 / double(st.iterations());
+            st.counters["triangles"] = double(c.mc.lastStats().triangles);
+            st.counters["cells_visited"] = double(c.mc.lastStats().cellsVisited);
+            st.counters["vertices_sampled"] = double(c.mc.lastStats().verticesSampled);
+        })->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.2);
+    }
+
+    for (std::size_t k = 0; k < kTable1.size(); ++k) {
+        const long n = kTable1[k];
+        const double paper = kPaperFps[k];
+        const std::string name = "frame/n:" + std::to_string(n);
+        benchmark::RegisterBenchmark(name.c_str(), [n, paper](benchmark::State& st) {
+            FrameCase c(n);
+            c.surface();
+            double t = 0.0;
+            for (auto _ : st) {
+                const double t0 = nowS();
+                c.run();
+                t += nowS() - t0;
+            }
+            const double fps = double(st.iterations()) / t;
+            st.counters["particles"] = double(c.step.n);
+            st.counters["fps"] = fps;
+            st.counters["paper_fps"] = paper;
+            st.counters["x_paper"] = fps / paper;
+        })->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.3);
+    }
+
+#ifdef GISFLUID_BENCH_HAVE_IO
+    for (long n : {30000L, 100000L, 300000L}) {
+        const std::string name = "flood_jacksboro/n:" + std::to_string(n);
+        benchmark::RegisterBenchmark(name.c_str(), [n](benchmark::State& st) {
+            FloodCase c(n);
+            double t = 0.0, simulated = 0.0;
+            for (auto _ : st) {
+                const double t0 = nowS();
+                simulated += c.run();
+                t += nowS() - t0;
+            }
+            st.counters["particles"] = double(c.n);
+            st.counters["realtime_factor"] = simulated / t;
+            st.counters["dt_ms"] = simulated * 1e3 / double(st.iterations());
+        })->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.3);
+    }
+#endif
+
+    benchmark::RegisterBenchmark("memory/n:1000000", [](benchmark::State& st) {
+        MemoryReport r;
+        for (auto _ : st) r = measureMemory(1000000);
+        st.counters["simulation_bytes_per_particle"] = r.simulationBytes;
+        st.counters["surface_bytes_per_particle"] = r.surfaceBytes;
+        st.counters["particle_arrays_bytes"] = r.particleArrays;
+        st.counters["grid_bytes"] = r.gridBytes;
+    })->Iterations(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+}
+
+// ---------------------------------------------------------------- --summary
+
+/// Best (minimum) seconds of f over reps, after one warm-up call: at least minReps and until
+/// minTime. On a shared machine the minimum is the run that no other process interrupted; the
+/// median is kept in `median` for the record.
+double bestTime(const std::function<void()>& f, int minReps = 5, double minTime = 0.2, int maxReps = 60,
+                double* median = nullptr) {
+    f();
+    std::vector<double> ts;
+    const double start = nowS();
+    while (int(ts.size()) < minReps || (nowS() - start < minTime && int(ts.size()) < maxReps)) {
+        const double t0 = nowS();
+        f();
+        ts.push_back(nowS() - t0);
+    }
+    std::sort(ts.begin(), ts.end());
+    if (median) *median = ts[ts.size() / 2];
+    return ts.front();
+}
+
+/// Least-squares slope of log t over log n.
+double logLogSlope(const std::vector<double>& n, const std::vector<double>& t) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    const double k = double(n.size());
+    for (std::size_t i = 0; i < n.size(); ++i) {
+        const double a = std::log(n[i]), b = std::log(t[i]);
+        sx += a; sy += b; sxx += a * a; sxy += a * b;
+    }
+    return (k * sxy - sx * sy) / (k * sxx - sx * sx);
+}
+
+std::string cpuModel() {
+    std::ifstream f("/proc/cpuinfo");
+    std::string line;
+    while (std::getline(f, line))
+        if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+    return "unknown";
+}
+
+double load1() {
+    double l[3] = {0, 0, 0};
+    return getloadavg(l, 3) > 0 ? l[0] : -1.0;
+}
+
+int runSummary(const std::string& path) {
+    using nlohmann::json;
+    const int maxT = std::max(1, omp_get_max_threads());
+    const double tStart = nowS();
+    json out;
+    const char* policy = std::getenv("OMP_WAIT_POLICY");
+    out["machine"] = {{"cpu", cpuModel()}, {"threads", maxT}, {"load1_start", load1()},
+                      {"omp_wait_policy", policy ? policy : "default"}};
+    out["setup"] = {{"particle_radius_m", kRadius}, {"support_radius_m", kH},
+                    {"surface_cell_m", kRadius}, {"timing", "best (minimum) of >= 5 runs after one warm-up (3 for steps at >= 512k); medians in *_median"}};
+    auto key = [](long n) { return std::to_string(n); };
+
+    // neighbour search
+    json nb;
+    for (Impl impl : {Impl::PaperLists, Impl::Grid, Impl::GridRanges, Impl::Brute}) {
+#ifdef GISFLUID_BENCH_BASELINE
+        if (impl == Impl::GridRanges) continue;
+#endif
+        const auto& sizes = impl == Impl::Brute ? kBruteSizes : kSizes;
+        for (long n : sizes) {
+            NeighborCase c(impl, n);
+            const double t = bestTime([&] { benchmark::DoNotOptimize(c.run()); }, 5, 0.1);
+            nb[implName(impl)][key(n)] = t * 1e9 / double(n);
+            if (n == 128000) out["neighbors_per_particle"] = double(c.pairs) / double(n);
+        }
+        std::fprintf(stderr, "summary: neighbours %s done (%.0f s)\n", implName(impl), nowS() - tStart);
+    }
+    out["neighbors_ns_per_particle"] = nb;
+
+    // steps, per method, with the stage split at 128k
+    json st, stMed, stages;
+    std::vector<double> gN, gT;
+    for (const char* m : {"paper", "wcsph"}) {
+        for (long n : kSizes) {
+            StepCase c(n, m);
+            const StageTimes before = c.sim->stageMs();
+            int calls = 0;
+            double med = 0.0;
+            double total = 0.0;  // every call, warm-up included, as the stage timers see them
+            const double t = bestTime(
+                [&] {
+                    const double t0 = nowS();
+                    c.run();
+                    total += nowS() - t0;
+                    ++calls;
+                },
+                n >= 512000 ? 3 : 5, 0.15, 60, &med);
+            st[m][key(n)] = t * 1e9 / double(c.n);
+            stMed[m][key(n)] = med * 1e9 / double(c.n);
+            if (std::string(m) == "wcsph" && n >= 16000) {
+                gN.push_back(double(c.n));
+                gT.push_back(t);
+            }
+            if (n == 128000) {
+                const StageTimes& a = c.sim->stageMs();
+                const double per = 1e6 / double(calls) / double(c.n);
+                stages[m] = {{"neighbors", (a.neighbors - before.neighbors) * per},
+                             {"density", (a.density - before.density) * per},
+                             {"pressure", (a.pressure - before.pressure) * per},
+                             {"forces", (a.forces - before.forces) * per},
+                             {"walls", (a.terrain - before.terrain) * per},
+                             {"integrate", (a.integrate - before.integrate) * per},
+                             {"other", (total * 1e3 - (sumStages(a) - sumStages(before))) * per},
+                             {"step_mean", total * 1e3 * per}};
+            }
+        }
+        std::fprintf(stderr, "summary: step %s done (%.0f s)\n", m, nowS() - tStart);
+    }
+    out["step_ns_per_particle"] = st;
+    out["step_ns_per_particle_median"] = stMed;
+    {  // allocations in steady steps (past a reorder), wcsph at 128k
+        StepCase c(128000, "wcsph", 17);
+        const std::uint64_t a0 = g_allocations.load();
+        for (int i = 0; i < 16; ++i) c.run();
+        out["allocations_per_step"] = double(g_allocations.load() - a0) / 16.0;
+    }
+    out["step_stages_ns_per_particle_128000"] = stages;
+    {
+        const double slope = logLogSlope(gN, gT);
+        double worst = 0.0;
+        for (std::size_t i = 1; i < gN.size(); ++i)
+            worst = std::max(worst, std::pow(gT[i] / gT[i - 1], std::log(2.0) / std::log(gN[i] / gN[i - 1])));
+        out["growth_slope"] = slope;
+        out["growth"] = {{"what", "wcsph step time vs particle count, 16k..1M, log-log least squares"},
+                         {"cost_of_doubling_from_slope", std::pow(2.0, slope)},
+                         {"worst_doubling", worst}};
+    }
+
+    // surface
+    json surf, tris;
+    for (long n : kSizes) {
+        SurfaceCase c(n);
+        const double t = bestTime([&] { c.run(); }, n >= 512000 ? 3 : 5, 0.1);
+        surf[key(n)] = t * 1e3;
+        tris[key(n)] = {{"triangles", c.mc.lastStats().triangles}, {"cells_visited", c.mc.lastStats().cellsVisited}};
+    }
+    out["surface_ms"] = surf;
+    out["surface_stats"] = tris;
+    std::fprintf(stderr, "summary: surface done (%.0f s)\n", nowS() - tStart);
+
+    // frames next to Table 1
+    json fps, paper;
+    for (std::size_t k = 0; k < kTable1.size(); ++k) {
+        FrameCase c(kTable1[k]);
+        const double t = bestTime([&] { c.run(); }, 5, 0.15);
+        fps[key(kTable1[k])] = 1.0 / t;
+        paper[key(kTable1[k])] = kPaperFps[k];
+    }
+    out["frame_fps"] = fps;
+    out["paper_table1_fps"] = paper;
+    std::fprintf(stderr, "summary: frames done (%.0f s)\n", nowS() - tStart);
+
+#ifdef GISFLUID_BENCH_HAVE_IO
+    {  // real-time factor of the bundled Jacksboro flood (a lake at rest around its source)
+        json rtf, detail;
+        try {
+            for (long n : {30000L, 100000L, 300000L}) {
+                FloodCase c(n);
+                double simulated = 0.0, wall = 0.0;
+                for (int i = 0; i < 5; ++i) {
+                    const double t0 = nowS();
+                    simulated += c.run();
+                    wall += nowS() - t0;
+                }
+                rtf[key(n)] = simulated / wall;
+                detail[key(n)] = {{"particles", c.n}, {"dt_ms", simulated * 1e3 / 5.0},
+                                  {"step_ms", wall * 1e3 / 5.0}};
+            }
+            out["realtime_factor"] = rtf;
+            out["realtime_detail"] = detail;
+        } catch (const std::exception& e) {
+            out["realtime_factor"] = std::string("not measured: ") + e.what();
+        }
+        std::fprintf(stderr, "summary: flood done (%.0f s)\n", nowS() - tStart);
+    }
+#endif
+
+    // threads: 2 over 1 at 128k
+    {
+        double t1, t2, n1, n2;
+        {
+            ThreadScope ts(1);
+            StepCase c(kThreadN, "wcsph");
+            t1 = bestTime([&] { c.run(); }, 5, 0.3);
+            NeighborCase g(Impl::Grid, kThreadN);
+            n1 = bestTime([&] { benchmark::DoNotOptimize(g.run()); }, 5, 0.1);
+        }
+        {
+            ThreadScope ts(2);
+            StepCase c(kThreadN, "wcsph");
+            t2 = bestTime([&] { c.run(); }, 5, 0.3);
+            NeighborCase g(Impl::Grid, kThreadN);
+            n2 = bestTime([&] { benchmark::DoNotOptimize(g.run()); }, 5, 0.1);
+        }
+        out["thread_speedup"] = t1 / t2;
+        out["thread_detail"] = {{"what", "wcsph step at 128k, 2 threads over 1"},
+                                {"step_ms_1_thread", t1 * 1e3}, {"step_ms_2_threads", t2 * 1e3},
+                                {"neighbors_grid_speedup", n1 / n2}};
+    }
+
+    // memory
+    {
+        const MemoryReport r = measureMemory(1000000);
+        out["bytes_per_particle"] = r.simulationBytes;
+        out["memory"] = {{"particles", r.n},
+                         {"simulation_heap_bytes_per_particle", r.simulationBytes},
+                         {"particle_arrays_bytes_per_particle", r.particleArrays},
+                         {"grid_bytes_per_particle", r.gridBytes},
+                         {"surface_extractor_bytes_per_particle", r.surfaceBytes}};
+    }
+    out["machine"]["load1_end"] = load1();
+    out["machine"]["summary_seconds"] = nowS() - tStart;
+
+    std::ofstream f(path);
+    if (!f) {
+        std::fprintf(stderr, "gisfluid-bench: cannot write %s\n", path.c_str());
+        return 1;
+    }
+    f << out.dump(2) << "\n";
+    std::fprintf(stderr, "summary: wrote %s (%.0f s)\n", path.c_str(), nowS() - tStart);
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    // libgomp's default wait policy spins, then sleeps; on a machine whose cores are also busy
+    // with other work, a spinning thread burns the time slice its partner needs, and one step
+    // at 8k particles measured 97 ms instead of 4 ms (load 5 on 2 cores). Passive waiting
+    // is what an application on a shared desktop gets from this policy, so the benchmarks run
+    // under it unless OMP_WAIT_POLICY is set. libgomp reads the variable when it is loaded,
+    // hence the re-exec.
+    if (!std::getenv("OMP_WAIT_POLICY")) {
+        setenv("OMP_WAIT_POLICY", "passive", 1);
+        execv("/proc/self/exe", argv);  // on failure, go on with the default policy
+        unsetenv("OMP_WAIT_POLICY");
+    }
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--summary") {
+            if (i + 1 >= argc) {
+                std::fprintf(stderr, "gisfluid-bench: --summary needs a file name\n");
+                return 2;
+            }
+            return runSummary(argv[i + 1]);
+        }
+        if (a.rfind("--summary=", 0) == 0) return runSummary(a.substr(10));
+    }
+    registerAll();
+    benchmark::Initialize(&argc, argv);
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}

@@ -1,0 +1,109 @@
+#pragma once
+/// @file GisRecorder.h
+/// The GIS side of the command line (issue 6): result rasters on the DEM's grid, a time series,
+/// particle and mesh exports, a DEM crop and sources in lon/lat. See docs/gis-outputs.md.
+///
+/// The options are set by the command line (src/app/GisOutputs.h: addGisOutputOptions).
+/// Wiring in main():
+///   GisOutputOptions gis;            addGisOutputOptions(cli, gis);        // before parse
+///   applyRegion(gis, demReadOptions);                                      // before readDem
+///   addLonLatSources(gis, sim);                                            // with the sources
+///   GisRecorder rec(gis, sim, terrain.get(), &mcSettings /* or nullptr */);
+///   rec.validatePaths();                                                   // before the run
+///   rec.onFrame(0, sim);                                                   // initial state (optional)
+///   for (f = 1..frames) { sim.advance(dt); rec.onFrame(f, sim, surfaceOrNull); }
+///   rec.finish(sim);                                                       // after the run
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gisfluid/core/DepthGrid.h"
+#include "gisfluid/core/Heightfield.h"
+#include "gisfluid/core/MarchingCubes.h"
+#include "gisfluid/core/Simulation.h"
+#include "gisfluid/io/DemReader.h"
+
+namespace gisfluid::io {
+
+struct GisOutputOptions {
+    std::string maxDepth;         ///< --max-depth FILE.tif
+    std::string arrival;          ///< --arrival FILE.tif
+    std::string maxSpeed;         ///< --max-speed FILE.tif
+    std::string timeseries;       ///< --timeseries FILE.csv
+    std::string exportParticles;  ///< --export-particles FILE.{vtk,ply}
+    std::string exportMesh;       ///< --export-mesh FILE.{obj,ply}
+    int every = 0;                ///< --every N: exports every N frames, numbered; 0 = at the end
+    double wetDepth = -1.0;       ///< --wet-depth M: a cell is wet from this depth (m);
+                                  ///< <= 0: half a particle radius (see docs/gis-outputs.md)
+    std::string region;           ///< --region minx,miny,maxx,maxy (DEM CRS)
+    std::vector<std::string> sourceLonLat;  ///< --source-lonlat LON,LAT[,Q]
+
+    bool anyGrid() const { return !maxDepth.empty() || !arrival.empty() || !maxSpeed.empty(); }
+    bool any() const {
+        return anyGrid() || !timeseries.empty() || !exportParticles.empty() || !exportMesh.empty();
+    }
+};
+
+/// Parses "minx,miny,maxx,maxy" (DEM CRS); throws InputError naming --region on bad syntax or
+/// an empty box. @param out minX, minY, maxX, maxY
+void parseRegion(const std::string& text, double out[4]);
+
+/// Sets options.region from --region (nothing when it was not given).
+void applyRegion(const GisOutputOptions& opt, DemReadOptions& options);
+
+/// Adds every --source-lonlat source (transformed into the DEM's CRS) to the simulation.
+/// Throws InputError naming the option for bad syntax, a DEM without CRS or terrain, or a place
+/// outside the DEM / over nodata (Simulation::addSource's checks).
+void addLonLatSources(const GisOutputOptions& opt, Simulation& sim);
+
+/// Accumulates the per-cell results over the run and writes them at the end.
+class GisRecorder {
+public:
+    /// @param terrain the DEM (null for a box-only scene: no rasters then)
+    /// @param surface marching-cubes settings for --export-mesh; null: cell = r, iso = rho0 / 2
+    GisRecorder(const GisOutputOptions& opt, const Simulation& sim, const Heightfield* terrain,
+                const MarchingCubesSettings* surface = nullptr);
+    ~GisRecorder();
+
+    /// Throws InputError before the run for: an output in a missing or read-only folder (named),
+    /// a wrong extension, an output that is a folder, the same file given twice, a raster asked
+    /// for without a DEM, --every < 0. Creates nothing (the probe file is removed).
+    void validatePaths() const;
+
+    /// Records the state after frame @p frame (0 = the initial state, optional): per-cell
+    /// maximum depth, first wet time, maximum speed; one time-series row; the numbered exports
+    /// every N frames. @param surface the frame's surface when the caller built one (else the
+    /// recorder extracts its own when an export is due).
+    void onFrame(long frame, const Simulation& sim, const SurfaceMesh* surface = nullptr);
+
+    /// Writes every requested output, each atomically. @param surface as in onFrame().
+    void finish(const Simulation& sim, const SurfaceMesh* surface = nullptr);
+
+    /// True when --export-mesh asks for a surface (the caller may pass its own to onFrame()).
+    bool needsSurface() const { return !m_opt.exportMesh.empty(); }
+    /// The wet threshold in use (m).
+    float wetDepth() const { return m_wetDepth; }
+    /// The per-cell accumulators (row-major, DEM grid; for tests). Arrival < 0: never wet.
+    const std::vector<float>& maxDepth() const { return m_maxDepth; }
+    const std::vector<float>& arrival() const { return m_arrival; }
+    const std::vector<float>& maxSpeed() const { return m_maxSpeed; }
+    const DepthGrid* depthGrid() const { return m_grid.get(); }
+
+private:
+    void exportFrame(long frame, const Simulation& sim, const SurfaceMesh* surface, bool numbered);
+    std::string comment(const Simulation& sim) const;
+
+    GisOutputOptions m_opt;
+    const Heightfield* m_terrain = nullptr;
+    MarchingCubesSettings m_mcSettings;
+    std::unique_ptr<MarchingCubes> m_mc;
+    SurfaceMesh m_mesh;
+    std::unique_ptr<DepthGrid> m_grid;
+    std::vector<float> m_maxDepth, m_arrival, m_maxSpeed;
+    std::string m_csv;
+    float m_wetDepth = 0.f;
+    long m_lastFrame = -1;
+    long m_lastExported = -1;
+};
+
+}  // namespace gisfluid::io

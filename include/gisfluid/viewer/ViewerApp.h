@@ -1,0 +1,129 @@
+#pragma once
+/// @file ViewerApp.h
+/// The viewer put together: the scene graph (terrain, fluid, source marks under the
+/// world-to-OSG transform, see SceneFrame.h; the Hud beside it), the simulation callback, the
+/// pick and key handlers, and a camera (osgGA::TerrainManipulator) homed on the DEM. The same
+/// graph is drawn in a window (runWindow) or off-screen through OSMesa (the offscreen flag:
+/// renderFrame / click / screenshot).
+///
+/// Keys: p pause/resume, n single step (while paused), r reset, m mesh/particles, c screenshot,
+/// h help, + / - vertical exaggeration, f look at the water, d back to the start view, Esc quit.
+#include <osg/MatrixTransform>
+#include <osgViewer/Viewer>
+#include <memory>
+#include <string>
+
+#include "gisfluid/core/Simulation.h"
+#include "gisfluid/viewer/FluidNode.h"
+
+namespace gisfluid::viewer {
+
+class TerrainNode;
+class SourceMarkers;
+class SimulationCallback;
+class PickHandler;
+class Hud;
+class OffscreenContext;
+class CaptureCallback;
+
+/// Where the camera starts (and returns with the manipulator's home key, space):
+/// Dem the whole DEM from the south; Sources centred on the fluid sources, about a third of the
+/// DEM across; Auto: Sources when the run starts with sources, else Dem, and a headless
+/// screenshot with water in it looks at the water (ViewerApp::focusOnWater).
+enum class HomeView { Auto, Dem, Sources };
+
+struct ViewerSettings {
+    int width = 1280, height = 720;
+    bool offscreen = false;
+    SurfaceMode surface = SurfaceMode::Mesh;
+    double isoFraction = 0.5;       ///< render.iso
+    double cellSize = -1.0;         ///< render.cell_size
+    double verticalScale = 1.0;     ///< terrain.vertical_scale (display only)
+    double frameDt = 1.0 / 30.0;    ///< time.frame_dt
+    double defaultDischarge = 1.0;  ///< for clicked sources (m^3/s)
+    std::string title = "gisfluid";
+    HomeView view = HomeView::Auto;
+};
+
+/// True when $DISPLAY is set and an X server answers there.
+bool displayAvailable();
+
+class ViewerApp {
+public:
+    /// Builds the graph; offscreen also creates the OSMesa context (std::runtime_error if not).
+    ViewerApp(Simulation& sim, const ViewerSettings& settings);
+    ~ViewerApp();
+
+    osgViewer::Viewer& viewer() { return *m_viewer; }
+    SimulationCallback& simulation() { return *m_simCallback; }
+    PickHandler& picker() { return *m_picker; }
+    FluidNode* fluid() { return m_fluid.get(); }
+    const ViewerSettings& settings() const { return m_settings; }
+
+    // ---- off-screen ----
+    /// One viewer.frame() (event, update, draw) then glFinish(). The render time goes to
+    /// stageMs().render (the simulation's own time inside the update is not counted there).
+    void renderFrame();
+    /// A left click (press + release) at window pixel (px, py), origin top left like X11,
+    /// pushed into the viewer's event queue and handled by an event traversal (PickHandler).
+    void click(int px, int py);
+    /// Writes the last rendered frame as PNG (atomically). Throws InputError naming the path.
+    void writeScreenshot(const std::string& path);
+
+    // ---- window ----
+    /// A click (as click()) to be pushed into the event queue after the window's first frame.
+    void queueClick(int px, int py) { m_pendingClick = true; m_clickX = px; m_clickY = py; }
+    /// Opens the window and runs until it is closed (Esc) or, when maxFrames >= 0, for that many
+    /// frames, or until the simulation reaches maxSimSeconds (> 0). screenshotPath (non-empty):
+    /// the last frame is written there. @return frames drawn
+    long runWindow(long maxFrames, double maxSimSeconds, const std::string& screenshotPath);
+
+    /// Display exaggeration (the scene transform and the hillshade).
+    void setVerticalScale(double s);
+    double verticalScale() const { return m_verticalScale; }
+
+    /// Points the camera at the water (the bulk of the particles, a little around it) and makes
+    /// that the home view. @return false when there is no water
+    bool focusOnWater();
+    /// Back to the start view (HomeView).
+    void homeCamera();
+
+    /// The key handler's actions.
+    void toggleSurface();
+    void toggleHelp();
+    void requestScreenshot(const std::string& path);
+
+private:
+    void buildGraph();
+    void setUpCamera();
+    void refreshHud();
+    void pushClick(int px, int py);
+    double timedFrame();
+
+    Simulation& m_sim;
+    ViewerSettings m_settings;
+    double m_verticalScale;
+    std::unique_ptr<OffscreenContext> m_offscreen;
+    osg::ref_ptr<osgViewer::Viewer> m_viewer;
+    osg::ref_ptr<osg::Group> m_root;
+    osg::ref_ptr<osg::MatrixTransform> m_world;
+    osg::ref_ptr<TerrainNode> m_terrain;
+    osg::ref_ptr<FluidNode> m_fluid;
+    osg::ref_ptr<SourceMarkers> m_markers;
+    osg::ref_ptr<SimulationCallback> m_simCallback;
+    osg::ref_ptr<PickHandler> m_picker;
+    osg::ref_ptr<Hud> m_hud;
+    osg::ref_ptr<CaptureCallback> m_capture;
+    double m_fps = -1.0;
+    double m_lastRenderMs = 0.0;
+    long m_framesDrawn = 0;
+    double m_lastFrameTime = -1.0;
+    int m_screenshotCount = 0;
+    bool m_pendingClick = false;
+    int m_clickX = 0, m_clickY = 0;
+
+    friend class KeyHandler;
+    friend class HudUpdater;
+};
+
+}  // namespace gisfluid::viewer

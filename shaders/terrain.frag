@@ -1,0 +1,31 @@
+#version 120
+// Hillshade (sun from the north-west, 45 degrees above the horizon, as in GIS hillshades) times
+// an elevation colour ramp from u_minHeight (green lowland) to u_maxHeight (pale summit). The ramp
+// holds no blue, so water is the only blue in the image.
+uniform float u_minHeight;
+uniform float u_maxHeight;
+varying vec3 v_normal;
+varying float v_height;
+
+vec3 ramp(float t) {
+    const vec3 c0 = vec3(0.16, 0.40, 0.18);
+    const vec3 c1 = vec3(0.46, 0.60, 0.26);
+    const vec3 c2 = vec3(0.80, 0.74, 0.42);
+    const vec3 c3 = vec3(0.62, 0.44, 0.28);
+    const vec3 c4 = vec3(0.93, 0.91, 0.88);
+    t = clamp(t, 0.0, 1.0);
+    if (t < 0.25) return mix(c0, c1, t / 0.25);
+    if (t < 0.50) return mix(c1, c2, (t - 0.25) / 0.25);
+    if (t < 0.80) return mix(c2, c3, (t - 0.50) / 0.30);
+    return mix(c3, c4, (t - 0.80) / 0.20);
+}
+
+void main() {
+    vec3 n = normalize(v_normal);
+    // World frame: west is -x, north is -z (rows run south), up is +y.
+    vec3 sun = normalize(vec3(-0.5, 0.70711, -0.5));
+    float shade = max(dot(n, sun), 0.0);
+    float t = (v_height - u_minHeight) / (u_maxHeight - u_minHeight);
+    vec3 colour = ramp(t) * (0.22 + 1.05 * shade);
+    gl_FragColor = vec4(clamp(colour, 0.0, 1.0), 1.0);
+}

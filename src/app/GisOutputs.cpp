@@ -1,0 +1,53 @@
+/// @file GisOutputs.cpp
+/// The GIS flags of the command line (see GisOutputs.h, docs/gis-outputs.md).
+#include "GisOutputs.h"
+
+#include <CLI/CLI.hpp>
+
+namespace gisfluid::app {
+
+void addGisOutputOptions(CLI::App& cli, GisOutputOptions& opt) {
+    const char* group = "GIS outputs";
+    cli.add_option("--max-depth", opt.maxDepth,
+                   "write the maximum water depth per DEM cell (m) as a GeoTIFF on the DEM's grid")
+        ->type_name("FILE.tif")
+        ->group(group);
+    cli.add_option("--arrival", opt.arrival,
+                   "write the first time (s) each cell got wet as a GeoTIFF (nodata: never wet)")
+        ->type_name("FILE.tif")
+        ->group(group);
+    cli.add_option("--max-speed", opt.maxSpeed, "write the maximum cell speed (m/s) as a GeoTIFF")
+        ->type_name("FILE.tif")
+        ->group(group);
+    cli.add_option("--timeseries", opt.timeseries,
+                   "write time, particles, water volume, wetted area, inflow and outflow volume per frame")
+        ->type_name("FILE.csv")
+        ->group(group);
+    cli.add_option("--export-particles", opt.exportParticles,
+                   "write the particles (VTK legacy or PLY) at the end, or every N frames with --every")
+        ->type_name("FILE.{vtk,ply}")
+        ->group(group);
+    cli.add_option("--export-mesh", opt.exportMesh,
+                   "write the water surface mesh (OBJ or PLY) at the end, or every N frames with --every")
+        ->type_name("FILE.{obj,ply}")
+        ->group(group);
+    cli.add_option("--every", opt.every, "export particles/mesh every N frames, numbered FILE_000N.ext")
+        ->type_name("N")
+        ->check(CLI::Range(0, 100000000))
+        ->group(group);
+    cli.add_option("--wet-depth", opt.wetDepth,
+                   "depth (m) from which a cell counts as wet (default: half a particle radius)")
+        ->type_name("M")
+        ->check(CLI::PositiveNumber)
+        ->group(group);
+    cli.add_option("--region", opt.region, "read only this box of the DEM (DEM CRS)")
+        ->type_name("MINX,MINY,MAXX,MAXY")
+        ->group("GIS input");
+    cli.add_option("--source-lonlat", opt.sourceLonLat,
+                   "a fluid source at WGS84 longitude, latitude (degrees) with discharge Q m^3/s")
+        ->type_name("LON,LAT[,Q]")
+        ->allow_extra_args(false)
+        ->group("GIS input");
+}
+
+}  // namespace gisfluid::app

@@ -1,0 +1,274 @@
+/// @file GisRecorder.cpp
+/// Per-cell results over a run, the time series and the exports (see GisRecorder.h).
+#include "gisfluid/io/GisRecorder.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <sstream>
+
+#include "gisfluid/core/Error.h"
+#include "gisfluid/io/LonLat.h"
+#include "gisfluid/io/MeshExport.h"
+#include "gisfluid/io/OutputFile.h"
+#include "gisfluid/io/RasterWriter.h"
+
+namespace gisfluid::io {
+
+namespace {
+
+std::string folderOf(const std::string& path) {
+    const std::size_t slash = path.find_last_of('/');
+    if (slash == std::string::npos) return ".";
+    if (slash == 0) return "/";
+    return path.substr(0, slash);
+}
+
+/// Throws InputError naming @p path when it cannot be written: a missing folder, a folder that
+/// is not one, a read-only folder, or a path that is itself a folder. Probes by creating and
+/// removing "<path>.partial" (the name the atomic writers use), so it holds for root and for
+/// read-only mounts too.
+void checkWritable(const std::string& option, const std::string& path) {
+    const std::string dir = folderOf(path);
+    struct stat st;
+    if (path.empty() || path.back() == '/')
+        throw InputError(option + " " + path + ": not a file name");
+    if (::stat(dir.c_str(), &st) != 0)
+        throw InputError(option + " " + path + ": the folder '" + dir + "' does not exist");
+    if (!S_ISDIR(st.st_mode))
+        throw InputError(option + " " + path + ": '" + dir + "' is not a folder");
+    if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+        throw InputError(option + " " + path + ": it is a folder, not a file");
+    const std::string probe = path + ".partial";
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0) {
+        const int e = errno;
+        throw InputError(option + " " + path + ": cannot write in the folder '" + dir + "' (" +
+                         std::strerror(e) + ")");
+    }
+    ::close(fd);
+    ::unlink(probe.c_str());
+}
+
+void checkExtension(const std::string& option, const std::string& path,
+                    std::initializer_list<const char*> allowed) {
+    const std::string ext = extensionOf(path);
+    std::string list;
+    for (const char* a : allowed) {
+        if (ext == a) return;
+        list += (list.empty() ? "" : ", ") + std::string(a);
+    }
+    throw InputError(option + " " + path + ": the file name must end in " + list);
+}
+
+std::string fmt(double v, int precision = 9) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*g", precision, v);
+    return buf;
+}
+
+}  // namespace
+
+void parseRegion(const std::string& text, double out[4]) {
+    const std::string what = "--region " + text;
+    std::vector<double> v;
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+        std::size_t used = 0;
+        double d = 0.0;
+        try {
+            d = std::stod(item, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        while (used < item.size() && std::isspace(static_cast<unsigned char>(item[used]))) ++used;
+        if (item.empty() || used != item.size() || !std::isfinite(d))
+            throw InputError(what + ": '" + item + "' is not a number (expected MINX,MINY,MAXX,MAXY in the DEM's CRS)");
+        v.push_back(d);
+    }
+    if (v.size() != 4 || (!text.empty() && text.back() == ','))
+        throw InputError(what + ": expected four numbers MINX,MINY,MAXX,MAXY in the DEM's CRS");
+    if (!(v[0] < v[2]) || !(v[1] < v[3]))
+        throw InputError(what + ": empty box (need MINX < MAXX and MINY < MAXY)");
+    for (int i = 0; i < 4; ++i) out[i] = v[std::size_t(i)];
+}
+
+void applyRegion(const GisOutputOptions& opt, DemReadOptions& options) {
+    if (opt.region.empty()) return;
+    parseRegion(opt.region, options.region);
+    options.hasRegion = true;
+    options.regionName = "--region " + opt.region;
+}
+
+void addLonLatSources(const GisOutputOptions& opt, Simulation& sim) {
+    for (const std::string& text : opt.sourceLonLat) {
+        const std::string what = "--source-lonlat " + text;
+        if (!sim.terrain())
+            throw InputError(what + ": a lon/lat source needs a DEM (the scene has no terrain)");
+        const SourceSpec s = sourceFromLonLat(text, *sim.terrain());
+        try {
+            sim.addSource(s);
+        } catch (const InputError& e) {
+            throw InputError(what + " (" + fmt(s.x, 10) + "," + fmt(s.y, 10) + " in the DEM's CRS): " + e.what());
+        }
+    }
+}
+
+GisRecorder::GisRecorder(const GisOutputOptions& opt, const Simulation& sim,
+                         const Heightfield* terrain, const MarchingCubesSettings* surface)
+    : m_opt(opt), m_terrain(terrain) {
+    const float r = sim.particleRadius();
+    m_wetDepth = opt.wetDepth > 0.0 ? float(opt.wetDepth) : 0.5f * r;
+    if (surface) {
+        m_mcSettings = *surface;
+    } else {
+        m_mcSettings.cellSize = r;
+        m_mcSettings.supportRadius = sim.supportRadius();
+        m_mcSettings.particleMass = sim.particleMass();
+        m_mcSettings.isoDensity = 0.5f * sim.restDensity();
+    }
+    if (m_terrain && (opt.anyGrid() || !opt.timeseries.empty())) {
+        m_grid = std::make_unique<DepthGrid>(*m_terrain);
+        const std::size_t n = std::size_t(m_terrain->cols()) * std::size_t(m_terrain->rows());
+        if (!opt.maxDepth.empty()) m_maxDepth.assign(n, 0.f);
+        if (!opt.arrival.empty()) m_arrival.assign(n, -1.f);
+        if (!opt.maxSpeed.empty()) m_maxSpeed.assign(n, 0.f);
+    }
+    if (!opt.timeseries.empty())
+        m_csv = "time_s,particles,water_volume_m3,wetted_area_m2,inflow_volume_m3,outflow_volume_m3\n";
+}
+
+GisRecorder::~GisRecorder() = default;
+
+void GisRecorder::validatePaths() const {
+    struct Out {
+        const char* option;
+        const std::string* path;
+        std::initializer_list<const char*> ext;
+        bool raster;
+    };
+    const Out outs[] = {
+        {"--max-depth", &m_opt.maxDepth, {".tif", ".tiff"}, true},
+        {"--arrival", &m_opt.arrival, {".tif", ".tiff"}, true},
+        {"--max-speed", &m_opt.maxSpeed, {".tif", ".tiff"}, true},
+        {"--timeseries", &m_opt.timeseries, {".csv"}, false},
+        {"--export-particles", &m_opt.exportParticles, {".vtk", ".ply"}, false},
+        {"--export-mesh", &m_opt.exportMesh, {".obj", ".ply"}, false},
+    };
+    if (m_opt.every < 0) throw InputError("--every " + std::to_string(m_opt.every) + ": must be >= 0");
+    std::map<std::string, std::string> seen;
+    for (const Out& o : outs) {
+        const std::string& p = *o.path;
+        if (p.empty()) continue;
+        checkExtension(o.option, p, o.ext);
+        if (o.raster && !m_terrain)
+            throw InputError(std::string(o.option) + " " + p + ": a raster result needs a DEM (the scene has no terrain)");
+        if (auto it = seen.find(p); it != seen.end())
+            throw InputError(std::string(o.option) + " " + p + ": the same file as " + it->second);
+        seen[p] = o.option;
+        checkWritable(o.option, p);
+    }
+}
+
+std::string GisRecorder::comment(const Simulation& sim) const {
+    std::string c = "t=" + fmt(sim.time(), 6) + " s; local metres: x east, y up, z along DEM rows";
+    if (m_terrain) {
+        const MapFrame& f = m_terrain->frame;
+        c += "; node (0,0) at map " + fmt(f.originX, 12) + "," + fmt(f.originY, 12) +
+             "; map units per metre " + fmt(f.unitsPerMetreX, 9) + "," + fmt(f.unitsPerMetreY, 9);
+    }
+    return c;
+}
+
+void GisRecorder::exportFrame(long frame, const Simulation& sim, const SurfaceMesh* surface,
+                              bool numbered) {
+    const std::string c = comment(sim);
+    if (!m_opt.exportParticles.empty())
+        writeParticles(numbered ? numberedPath(m_opt.exportParticles, frame) : m_opt.exportParticles,
+                       sim.particles(), c);
+    if (!m_opt.exportMesh.empty()) {
+        const SurfaceMesh* mesh = surface;
+        if (!mesh) {
+            if (!m_mc) m_mc = std::make_unique<MarchingCubes>(m_mcSettings);
+            const Particles& p = sim.particles();
+            m_mc->extract(p.x.data(), p.y.data(), p.z.data(), p.size(), m_mesh);
+            mesh = &m_mesh;
+        }
+        writeMesh(numbered ? numberedPath(m_opt.exportMesh, frame) : m_opt.exportMesh, *mesh, c);
+    }
+    m_lastExported = frame;
+}
+
+void GisRecorder::onFrame(long frame, const Simulation& sim, const SurfaceMesh* surface) {
+    m_lastFrame = frame;
+    const double t = sim.time();
+    double wetArea = 0.0;
+    if (m_grid) {
+        m_grid->compute(sim.particles(), sim.particleRadius(), double(sim.particleVolume()));
+        const std::vector<std::uint8_t>& valid = m_terrain->validMask();
+        const std::vector<std::uint32_t>& wet = m_grid->wetIndices();
+        for (std::size_t k = 0; k < wet.size(); ++k) {
+            const std::uint32_t i = wet[k];
+            if (!valid[i]) continue;
+            const float d = m_grid->wetDepthAt(k);
+            if (!m_maxDepth.empty()) m_maxDepth[i] = std::max(m_maxDepth[i], d);
+            if (d < m_wetDepth || !(d > 0.f)) continue;
+            const int cols = m_grid->cols();
+            wetArea += m_grid->cellArea(int(i % std::uint32_t(cols)), int(i / std::uint32_t(cols)));
+            if (!m_arrival.empty() && m_arrival[i] < 0.f) m_arrival[i] = float(t);
+            if (!m_maxSpeed.empty()) m_maxSpeed[i] = std::max(m_maxSpeed[i], m_grid->wetSpeedAt(k));
+        }
+    }
+    if (!m_opt.timeseries.empty()) {
+        const SimulationCounters& c = sim.counters();
+        const double v = double(sim.particleVolume());
+        m_csv += fmt(t, 10) + "," + std::to_string(sim.particles().size()) + "," +
+                 fmt(double(sim.particles().size()) * v, 10) + "," +
+                 (m_grid ? fmt(wetArea, 10) : std::string("nan")) + "," + fmt(c.emittedVolume, 10) + "," +
+                 fmt(double(c.removedOutside + c.removedNodata) * v, 10) + "\n";
+    }
+    if (m_opt.every > 0 && frame % m_opt.every == 0 &&
+        (!m_opt.exportParticles.empty() || !m_opt.exportMesh.empty()))
+        exportFrame(frame, sim, surface, true);
+}
+
+void GisRecorder::finish(const Simulation& sim, const SurfaceMesh* surface) {
+    if (m_terrain && m_grid) {
+        const RasterGeoref g = georefOf(*m_terrain);
+        const std::vector<std::uint8_t>& valid = m_terrain->validMask();
+        const float nd = float(kRasterNodata);
+        auto masked = [&](const std::vector<float>& v, bool arrival) {
+            std::vector<float> out(v.size());
+            for (std::size_t i = 0; i < v.size(); ++i)
+                out[i] = !valid[i] ? nd : (arrival && v[i] < 0.f) ? nd : v[i];
+            return out;
+        };
+        if (!m_opt.maxDepth.empty())
+            writeGeoTiff(m_opt.maxDepth, g, masked(m_maxDepth, false), kRasterNodata,
+                         "maximum water depth (m)");
+        if (!m_opt.arrival.empty())
+            writeGeoTiff(m_opt.arrival, g, masked(m_arrival, true), kRasterNodata,
+                         "first time wet (s), depth >= " + fmt(m_wetDepth, 4) + " m");
+        if (!m_opt.maxSpeed.empty())
+            writeGeoTiff(m_opt.maxSpeed, g, masked(m_maxSpeed, false), kRasterNodata,
+                         "maximum cell speed (m/s)");
+    }
+    if (!m_opt.timeseries.empty()) writeFileAtomically(m_opt.timeseries, m_csv);
+    if (!m_opt.exportParticles.empty() || !m_opt.exportMesh.empty()) {
+        if (m_opt.every <= 0)
+            exportFrame(m_lastFrame, sim, surface, false);
+        else if (m_lastExported != m_lastFrame || m_lastFrame < 0)
+            exportFrame(std::max(0L, m_lastFrame), sim, surface, true);
+    }
+}
+
+}  // namespace gisfluid::io

@@ -1,0 +1,112 @@
+#include "gisfluid/viewer/PickHandler.h"
+
+#include <osgUtil/IntersectionVisitor>
+#include <osgUtil/LineSegmentIntersector>
+#include <cmath>
+#include <cstdio>
+
+#include "gisfluid/core/Error.h"
+#include "gisfluid/viewer/SceneFrame.h"
+
+namespace gisfluid::viewer {
+
+PickHandler::PickHandler(Simulation& sim, double defaultDischarge) : m_sim(sim), m_discharge(defaultDischarge) {}
+
+bool PickHandler::terrainPoint(osgViewer::View& view, float xNorm, float yNorm, osg::Vec3d& world) {
+    osg::ref_ptr<osgUtil::LineSegmentIntersector> picker =
+        new osgUtil::LineSegmentIntersector(osgUtil::Intersector::PROJECTION, xNorm, yNorm);
+    picker->setIntersectionLimit(osgUtil::Intersector::LIMIT_NEAREST);
+    osgUtil::IntersectionVisitor iv(picker.get());
+    iv.setTraversalMask(kTerrainMask);
+    view.getCamera()->accept(iv);
+    if (!picker->containsIntersections()) return false;
+    // The terrain's local frame is the world frame (metres, unscaled): see SceneFrame.h.
+    world = picker->getFirstIntersection().getLocalIntersectPoint();
+    return true;
+}
+
+static std::string formatMap(const MapFrame& f, double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), f.geographic ? "%.7f" : "%.2f", v);
+    return buf;
+}
+
+void PickHandler::place(const osg::Vec3d& p) {
+    const Heightfield* t = m_sim.terrain();
+    if (!t) return;
+    float g = float(p.y());
+    if (!t->sample(float(p.x()), float(p.z()), g)) {
+        m_message = "no ground there (nodata)";
+        std::fprintf(stderr, "gisfluid: click: no ground under the cursor (nodata), no source placed\n");
+        return;
+    }
+    try {
+        m_sim.addSourceLocal(float(p.x()), float(p.z()), m_discharge);
+    } catch (const InputError& e) {
+        m_message = e.what();
+        std::fprintf(stderr, "gisfluid: click: %s\n", e.what());
+        return;
+    }
+    ++m_placed;
+    const MapFrame& f = t->frame;
+    const std::string x = formatMap(f, f.mapX(p.x())), y = formatMap(f, f.mapY(p.z()));
+    std::printf("source placed at %s %s %.2f\n", x.c_str(), y.c_str(), double(g));
+    std::fflush(stdout);
+    m_message = "source placed at " + x + " " + y;
+}
+
+void PickHandler::remove(const osg::Vec3d& p) {
+    if (m_sim.removeNearestSource(float(p.x()), float(p.z()))) {
+        m_message = "source removed";
+        std::fprintf(stderr, "gisfluid: source removed (%zu left)\n", m_sim.sources().size());
+    }
+}
+
+bool PickHandler::handle(const osgGA::GUIEventAdapter& ea, osgGA::GUIActionAdapter& aa) {
+    osgViewer::View* view = dynamic_cast<osgViewer::View*>(&aa);
+    if (!view) return false;
+    switch (ea.getEventType()) {
+        case osgGA::GUIEventAdapter::PUSH:
+            m_pushX = ea.getX();
+            m_pushY = ea.getY();
+            m_pushButton = ea.getButton();
+            return false;  // the manipulator still sees it (a drag orbits)
+        case osgGA::GUIEventAdapter::RELEASE: {
+            const int button = ea.getButton();
+            if (button != m_pushButton) return false;
+            m_pushButton = 0;
+            const float moved = std::hypot(ea.getX() - m_pushX, ea.getY() - m_pushY);
+            if (moved > 3.f) return false;  // a drag, not a click
+            osg::Vec3d p;
+            if (!terrainPoint(*view, ea.getXnormalized(), ea.getYnormalized(), p)) {
+                if (button == osgGA::GUIEventAdapter::LEFT_MOUSE_BUTTON) {
+                    m_message = "click missed the terrain";
+                    std::fprintf(stderr, "gisfluid: click at %.0f,%.0f missed the terrain, no source placed\n",
+                                 double(ea.getX()), double(ea.getY()));
+                }
+                return false;
+            }
+            if (button == osgGA::GUIEventAdapter::LEFT_MOUSE_BUTTON) place(p);
+            else if (button == osgGA::GUIEventAdapter::RIGHT_MOUSE_BUTTON) remove(p);
+            return false;
+        }
+        case osgGA::GUIEventAdapter::MOVE:
+        case osgGA::GUIEventAdapter::DRAG: {
+            osg::Vec3d p;
+            m_cursor.onTerrain = terrainPoint(*view, ea.getXnormalized(), ea.getYnormalized(), p);
+            if (m_cursor.onTerrain && m_sim.terrain()) {
+                const MapFrame& f = m_sim.terrain()->frame;
+                m_cursor.mapX = f.mapX(p.x());
+                m_cursor.mapY = f.mapY(p.z());
+                float g = float(p.y());
+                m_sim.terrain()->sample(float(p.x()), float(p.z()), g);
+                m_cursor.elevation = g;
+            }
+            return false;
+        }
+        default:
+            return false;
+    }
+}
+
+}  // namespace gisfluid::viewer

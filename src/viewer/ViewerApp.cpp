@@ -1,0 +1,345 @@
+#include "gisfluid/viewer/ViewerApp.h"
+
+#include <osg/GL>
+#include <osg/Viewport>
+#include <osgGA/TerrainManipulator>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+
+#include "gisfluid/core/Error.h"
+#include "gisfluid/viewer/Hud.h"
+#include "gisfluid/viewer/OffscreenContext.h"
+#include "gisfluid/viewer/PickHandler.h"
+#include "gisfluid/viewer/PngWriter.h"
+#include "gisfluid/viewer/SceneFrame.h"
+#include "gisfluid/viewer/SimulationCallback.h"
+#include "gisfluid/viewer/SourceMarkers.h"
+#include "gisfluid/viewer/TerrainNode.h"
+
+namespace gisfluid::viewer {
+
+/// Final draw callback of the main camera: reads the frame back (after the Hud is drawn) into
+/// memory, and writes it when a file was asked for (key c, or --screenshot at the end).
+class CaptureCallback : public osg::Camera::DrawCallback {
+public:
+    void operator()(osg::RenderInfo& ri) const override {
+        if (!keepLast && pendingPath.empty()) return;
+        const osg::Viewport* vp = ri.getCurrentCamera()->getViewport();
+        if (!vp) return;
+        width = int(vp->width());
+        height = int(vp->height());
+        pixels.resize(std::size_t(width) * std::size_t(height) * 4);
+        glPixelStorei(GL_PACK_ALIGNMENT, 1);
+        glReadPixels(GLint(vp->x()), GLint(vp->y()), width, height, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
+        haveFrame = true;
+        if (!pendingPath.empty()) {
+            try {
+                writePng(pendingPath, pixels.data(), width, height, true);
+                std::fprintf(stderr, "gisfluid: screenshot %s\n", pendingPath.c_str());
+            } catch (const std::exception& e) {
+                std::fprintf(stderr, "gisfluid: screenshot: %s\n", e.what());
+            }
+            pendingPath.clear();
+        }
+    }
+    mutable std::string pendingPath;
+    bool keepLast = false;
+    mutable std::vector<unsigned char> pixels;
+    mutable int width = 0, height = 0;
+    mutable bool haveFrame = false;
+};
+
+/// Keys (see ViewerApp.h) and window resizes.
+class KeyHandler : public osgGA::GUIEventHandler {
+public:
+    explicit KeyHandler(ViewerApp& app) : m_app(app) {}
+    bool handle(const osgGA::GUIEventAdapter& ea, osgGA::GUIActionAdapter&) override {
+        if (ea.getEventType() == osgGA::GUIEventAdapter::RESIZE) {
+            if (m_app.m_hud) m_app.m_hud->resize(ea.getWindowWidth(), ea.getWindowHeight());
+            if (m_app.m_fluid) m_app.m_fluid->setViewportHeight(float(ea.getWindowHeight()));
+            return false;
+        }
+        if (ea.getEventType() != osgGA::GUIEventAdapter::KEYDOWN) return false;
+        SimulationCallback& sim = *m_app.m_simCallback;
+        switch (ea.getKey()) {
+            case 'p': sim.setPaused(!sim.paused()); return true;
+            case 'n': sim.setPaused(true); sim.requestStep(); return true;
+            case 'r': sim.requestReset(); return true;
+            case 'm': m_app.toggleSurface(); return true;
+            case 'h': m_app.toggleHelp(); return true;
+            case 'f': m_app.focusOnWater(); return true;
+            case 'd': m_app.homeCamera(); return true;
+            case 'c': {
+                char name[64];
+                std::snprintf(name, sizeof(name), "gisfluid-screenshot-%03d.png", ++m_app.m_screenshotCount);
+                m_app.requestScreenshot(name);
+                return true;
+            }
+            case '+': case '=': case osgGA::GUIEventAdapter::KEY_KP_Add:
+                m_app.setVerticalScale(m_app.verticalScale() * 1.25); return true;
+            case '-': case '_': case osgGA::GUIEventAdapter::KEY_KP_Subtract:
+                m_app.setVerticalScale(m_app.verticalScale() / 1.25); return true;
+            default: return false;
+        }
+    }
+
+private:
+    ViewerApp& m_app;
+};
+
+ViewerApp::ViewerApp(Simulation& sim, const ViewerSettings& settings)
+    : m_sim(sim), m_settings(settings), m_verticalScale(settings.verticalScale > 0 ? settings.verticalScale : 1.0) {
+    if (m_settings.width < 16 || m_settings.height < 16) throw InputError("viewer: image too small");
+    m_viewer = new osgViewer::Viewer;
+    m_viewer->setThreadingModel(osgViewer::Viewer::SingleThreaded);
+    m_viewer->setKeyEventSetsDone(m_settings.offscreen ? 0 : osgGA::GUIEventAdapter::KEY_Escape);
+    const double aspect = double(m_settings.width) / double(m_settings.height);
+    if (m_settings.offscreen) {
+        m_offscreen = std::make_unique<OffscreenContext>(m_settings.width, m_settings.height);
+        m_viewer->setUpViewerAsEmbeddedInWindow(0, 0, m_settings.width, m_settings.height);
+    } else {
+        osg::ref_ptr<osg::GraphicsContext::Traits> traits = new osg::GraphicsContext::Traits;
+        traits->readDISPLAY();
+        traits->setUndefinedScreenDetailsToDefaultScreen();
+        traits->x = 0;
+        traits->y = 0;
+        traits->width = m_settings.width;
+        traits->height = m_settings.height;
+        traits->windowDecoration = true;
+        traits->doubleBuffer = true;
+        traits->windowName = m_settings.title;
+        traits->depth = 24;
+        osg::ref_ptr<osg::GraphicsContext> gc = osg::GraphicsContext::createGraphicsContext(traits.get());
+        if (!gc) throw std::runtime_error("cannot open a window on display " +
+                                          std::string(std::getenv("DISPLAY") ? std::getenv("DISPLAY") : "(none)"));
+        osg::Camera* cam = m_viewer->getCamera();
+        cam->setGraphicsContext(gc.get());
+        cam->setViewport(new osg::Viewport(0, 0, traits->width, traits->height));
+        cam->setDrawBuffer(GL_BACK);
+        cam->setReadBuffer(GL_BACK);
+    }
+    osg::Camera* cam = m_viewer->getCamera();
+    cam->setProjectionMatrixAsPerspective(30.0, aspect, 1.0, 10000.0);
+    cam->setClearColor(osg::Vec4(0.55f, 0.62f, 0.70f, 1.f));
+    m_capture = new CaptureCallback;
+    cam->setFinalDrawCallback(m_capture.get());
+    buildGraph();
+    m_viewer->setSceneData(m_root.get());
+    m_viewer->addEventHandler(m_picker.get());
+    m_viewer->addEventHandler(new KeyHandler(*this));
+    setUpCamera();
+}
+
+ViewerApp::~ViewerApp() {
+    if (m_viewer) {
+        m_viewer->setSceneData(nullptr);
+        m_viewer = nullptr;  // the viewer releases its GL objects while the OSMesa context lives
+    }
+    m_offscreen.reset();
+}
+
+void ViewerApp::buildGraph() {
+    m_root = new osg::Group;
+    m_root->setName("gisfluid");
+    m_world = new osg::MatrixTransform(worldToOsg(m_verticalScale));
+    m_world->setName("world frame -> OSG (x, -z, s y)");
+    m_root->addChild(m_world.get());
+    if (const Heightfield* t = m_sim.terrain()) {
+        m_terrain = new TerrainNode(*t);
+        m_terrain->setVerticalScale(float(m_verticalScale));
+        m_world->addChild(m_terrain.get());
+    }
+    if (m_settings.surface != SurfaceMode::None) {
+        m_fluid = new FluidNode(m_sim, m_settings.surface,
+                                surfaceSettings(m_sim, m_settings.isoFraction, m_settings.cellSize));
+        m_fluid->setViewportHeight(float(m_settings.height));
+        m_world->addChild(m_fluid.get());
+    }
+    m_markers = new SourceMarkers(m_sim);
+    m_world->addChild(m_markers.get());
+    m_simCallback = new SimulationCallback(m_sim, m_settings.frameDt, m_fluid.get(), m_markers.get());
+    m_root->setUpdateCallback(m_simCallback.get());
+    m_picker = new PickHandler(m_sim, m_settings.defaultDischarge);
+    m_hud = new Hud(m_sim, m_picker.get(), m_settings.width, m_settings.height);
+    m_root->addChild(m_hud.get());
+}
+
+void ViewerApp::setUpCamera() {
+    osg::ref_ptr<osgGA::TerrainManipulator> manip = new osgGA::TerrainManipulator;
+    manip->setAutoComputeHomePosition(false);
+    manip->setNode(m_world.get());
+    m_viewer->setCameraManipulator(manip.get(), false);
+    homeCamera();
+}
+
+void ViewerApp::homeCamera() {
+    osgGA::CameraManipulator* manip = m_viewer->getCameraManipulator();
+    osg::Vec3d centre(0, 0, 0);
+    double radius = 10.0;
+    const Heightfield* t = m_sim.terrain();
+    if (t) {
+        const double ex = t->extentX(), ez = t->extentZ();
+        const double mid = 0.5 * (double(t->minHeight()) + double(t->maxHeight())) * m_verticalScale;
+        centre.set(0.5 * ex, -0.5 * ez, mid);
+        radius = 0.5 * std::sqrt(ex * ex + ez * ez);
+        const auto& sources = m_sim.sources();
+        const bool toSources = m_settings.view == HomeView::Sources ||
+                               (m_settings.view == HomeView::Auto && !sources.empty());
+        if (toSources && !sources.empty()) {
+            // Centred on the sources, near enough that the water reads, far enough for context.
+            double sx = 0, sz = 0, sy = 0;
+            for (const Emitter& e : sources) {
+                float g = 0.5f * (t->minHeight() + t->maxHeight());
+                t->sample(e.x, e.z, g);
+                sx += e.x;
+                sz += e.z;
+                sy += g;
+            }
+            const double n = double(sources.size());
+            sx /= n; sz /= n; sy /= n;
+            double spread = 0.0;
+            for (const Emitter& e : sources) spread = std::max(spread, std::hypot(e.x - sx, e.z - sz));
+            centre.set(sx, -sz, sy * m_verticalScale);
+            radius = std::min(radius, std::max(0.3 * radius, 1.5 * spread));
+        }
+    } else {
+        const osg::BoundingSphere bs = m_world->getBound();
+        if (bs.valid()) { centre = bs.center(); radius = bs.radius(); }
+    }
+    // From the south, 50 degrees above the horizon, far enough to hold the circle of `radius`.
+    const double elev = osg::DegreesToRadians(50.0);
+    const double dist = 2.5 * radius;
+    const osg::Vec3d eye = centre + osg::Vec3d(0.0, -std::cos(elev), std::sin(elev)) * dist;
+    manip->setHomePosition(eye, centre, osg::Vec3d(0, 0, 1));
+    manip->home(0.0);
+}
+
+bool ViewerApp::focusOnWater() {
+    const Particles& p = m_sim.particles();
+    if (p.size() == 0) return false;
+    // Centred on the median particle; sized by the 10th..90th percentiles along x and z, so a
+    // few splashed or trickling particles do not move or widen the view.
+    auto pct = [](const std::vector<float>& v, double q) {
+        std::vector<float> c(v.begin(), v.end());
+        const std::size_t k = std::min(c.size() - 1, std::size_t(q * double(c.size())));
+        std::nth_element(c.begin(), c.begin() + std::ptrdiff_t(k), c.end());
+        return double(c[k]);
+    };
+    const osg::Vec3d centre(pct(p.x, 0.5), -pct(p.z, 0.5), pct(p.y, 0.5) * m_verticalScale);
+    double radius = 0.5 * std::hypot(pct(p.x, 0.9) - pct(p.x, 0.1), pct(p.z, 0.9) - pct(p.z, 0.1));
+    // At least 15 DEM cells (closer, the terrain is a blur) and never more than the whole DEM.
+    double minRadius = 60.0 * double(m_sim.particleRadius());
+    double maxRadius = 1e30;
+    if (const Heightfield* t = m_sim.terrain()) {
+        minRadius = std::max(minRadius, 15.0 * double(std::max(t->dx(), t->dz())));
+        maxRadius = 0.5 * std::hypot(t->extentX(), t->extentZ());
+    }
+    radius = std::min(std::max(1.5 * radius, minRadius), maxRadius);
+    const double elev = osg::DegreesToRadians(50.0);
+    const osg::Vec3d eye = centre + osg::Vec3d(0.0, -std::cos(elev), std::sin(elev)) * (2.5 * radius);
+    m_viewer->getCameraManipulator()->setHomePosition(eye, centre, osg::Vec3d(0, 0, 1));
+    m_viewer->getCameraManipulator()->home(0.0);
+    return true;
+}
+
+void ViewerApp::setVerticalScale(double s) {
+    m_verticalScale = std::clamp(s, 0.05, 100.0);
+    m_world->setMatrix(worldToOsg(m_verticalScale));
+    if (m_terrain) m_terrain->setVerticalScale(float(m_verticalScale));
+}
+
+void ViewerApp::toggleSurface() {
+    if (!m_fluid) {
+        std::fprintf(stderr, "gisfluid: render.surface is none: no water is drawn\n");
+        return;
+    }
+    m_fluid->toggle();
+}
+
+void ViewerApp::toggleHelp() { m_hud->toggleHelp(); }
+
+void ViewerApp::requestScreenshot(const std::string& path) { m_capture->pendingPath = path; }
+
+void ViewerApp::refreshHud() {
+    const char* shown = m_fluid ? surfaceModeName(m_fluid->shown()) : "none";
+    m_hud->refresh(m_fps, m_lastRenderMs, m_simCallback->framesAdvanced(), shown, m_simCallback->paused(),
+                   m_verticalScale);
+}
+
+double ViewerApp::timedFrame() {
+    const double cb0 = m_simCallback->callbackMs();
+    const auto t0 = std::chrono::steady_clock::now();
+    refreshHud();
+    m_viewer->frame();
+    if (m_offscreen) m_offscreen->finish();
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double renderMs = std::max(0.0, ms - (m_simCallback->callbackMs() - cb0));
+    m_sim.stageMs().render += renderMs;
+    m_lastRenderMs = renderMs;
+    ++m_framesDrawn;
+    const double now = m_viewer->getFrameStamp()->getReferenceTime();
+    if (m_lastFrameTime >= 0.0 && now > m_lastFrameTime) {
+        const double inst = 1.0 / (now - m_lastFrameTime);
+        m_fps = m_fps < 0 ? inst : 0.9 * m_fps + 0.1 * inst;
+    }
+    m_lastFrameTime = now;
+    return ms;
+}
+
+void ViewerApp::renderFrame() {
+    if (!m_offscreen) throw std::logic_error("renderFrame: not off-screen");
+    m_offscreen->makeCurrent();
+    timedFrame();
+}
+
+void ViewerApp::click(int px, int py) {
+    if (m_framesDrawn == 0) renderFrame();  // the camera is set by the first frame
+    pushClick(px, py);
+    m_viewer->eventTraversal();
+}
+
+void ViewerApp::pushClick(int px, int py) {
+    osgGA::EventQueue* q = m_viewer->getEventQueue();
+    q->getCurrentEventState()->setMouseYOrientation(osgGA::GUIEventAdapter::Y_INCREASING_DOWNWARDS);
+    q->setMouseInputRange(0.f, 0.f, float(m_settings.width), float(m_settings.height));
+    // Time-stamped at the last frame so that the next event traversal takes them.
+    const double t = m_viewer->getFrameStamp()->getReferenceTime();
+    q->mouseMotion(float(px), float(py), t);
+    q->mouseButtonPress(float(px), float(py), 1, t);
+    q->mouseButtonRelease(float(px), float(py), 1, t);
+}
+
+void ViewerApp::writeScreenshot(const std::string& path) {
+    if (m_offscreen) {
+        writePng(path, m_offscreen->pixels(), m_settings.width, m_settings.height, true);
+    } else {
+        if (!m_capture->haveFrame) throw InputError("--screenshot " + path + ": no frame was drawn");
+        writePng(path, m_capture->pixels.data(), m_capture->width, m_capture->height, true);
+    }
+}
+
+long ViewerApp::runWindow(long maxFrames, double maxSimSeconds, const std::string& screenshotPath) {
+    if (m_offscreen) throw std::logic_error("runWindow: off-screen");
+    m_capture->keepLast = !screenshotPath.empty();
+    m_viewer->realize();
+    if (!m_viewer->isRealized()) throw std::runtime_error("cannot open the viewer window");
+    long frames = 0;
+    while (!m_viewer->done()) {
+        if (maxFrames >= 0 && frames >= maxFrames) break;
+        if (maxSimSeconds > 0.0 && m_sim.time() >= maxSimSeconds - 1e-9) break;
+        timedFrame();
+        ++frames;
+        if (frames == 1 && m_pendingClick) {
+            m_pendingClick = false;
+            pushClick(m_clickX, m_clickY);  // handled by the next frame's event traversal
+        }
+    }
+    if (!screenshotPath.empty()) writeScreenshot(screenshotPath);
+    return frames;
+}
+
+}  // namespace gisfluid::viewer

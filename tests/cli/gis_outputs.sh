@@ -1,0 +1,143 @@
+#!/usr/bin/env bash
+# GIS outputs from the command line (issue 6): --max-depth / --arrival / --max-speed GeoTIFFs on
+# the DEM's grid (size, geotransform and CRS read back with gdalinfo -json), wet at the source and
+# dry far away, --timeseries, --export-particles / --export-mesh (--every N), --region,
+# --source-lonlat, and bad output paths (exit 2, the path named, nothing left behind).
+# usage: gis_outputs.sh CASE GISFLUID SOURCE_DIR BINARY_DIR      (CASE "all" runs every case)
+set -uo pipefail
+CASE="$1"; EXE="$2"; SRC="$3"; BIN="$4"
+CASES="utm_rasters geographic_lonlat region_crop exports_every degrees_vs_metres bad_output_folder
+       bad_output_extension region_outside lonlat_bad"
+if [ "$CASE" = all ]; then
+    fails=0
+    for c in $CASES; do
+        if bash "$0" "$c" "$EXE" "$SRC" "$BIN" >"/tmp/gis_outputs_$$.log" 2>&1; then echo "ok   $c"
+        else echo "FAIL $c"; cat "/tmp/gis_outputs_$$.log"; fails=$((fails + 1)); fi
+    done
+    rm -f "/tmp/gis_outputs_$$.log"
+    [ "$fails" -eq 0 ]; exit
+fi
+TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
+cd "$SRC"
+UTM=data/jacksboro_utm16n_90m.tif
+GEO=data/jacksboro_fault_dem_wgs84.tif
+fail() { echo "FAIL: $*"; exit 1; }
+run_ok() {  # run_ok ARGS...: exit 0 expected
+    timeout 280 "$EXE" "$@" --headless -q >"$TMP/out" 2>"$TMP/err" </dev/null
+    local rc=$?
+    cat "$TMP/err"
+    [ "$rc" -eq 0 ] || fail "exit $rc for: $*"
+}
+run_bad() {  # run_bad EXPECT ARGS...: exit 2 and EXPECT named on stderr
+    local expect="$1"; shift
+    timeout 120 "$EXE" "$@" --headless >"$TMP/out" 2>"$TMP/err" </dev/null
+    local rc=$?
+    echo "stderr:"; cat "$TMP/err"
+    [ "$rc" -eq 2 ] || fail "expected exit 2, got $rc"
+    grep -qF -- "$expect" "$TMP/err" || fail "message does not name '$expect'"
+    ! grep -qiE "terminate|abort|core dumped|segmentation" "$TMP/err" || fail "crash text"
+}
+# same_grid OUT.tif IN.tif [NX NY GT0 GT3]: same size, geotransform and CRS as the input (or the given crop)
+same_grid() {
+    gdalinfo -json "$1" >"$TMP/a.json" 2>/dev/null || fail "$1 does not open in GDAL"
+    gdalinfo -json "$2" >"$TMP/b.json" 2>/dev/null || fail "$2 does not open in GDAL"
+    python3 - "$TMP/a.json" "$TMP/b.json" "${@:3}" <<'PY' || fail "$1 is not on the grid of $2"
+import json, sys
+a = json.load(open(sys.argv[1])); b = json.load(open(sys.argv[2])); crop = sys.argv[3:]
+size = [int(crop[0]), int(crop[1])] if crop else b["size"]
+gt = list(b["geoTransform"])
+if crop: gt[0], gt[3] = float(crop[2]), float(crop[3])
+assert a["size"] == size, "size %s, expected %s" % (a["size"], size)
+for x, y in zip(a["geoTransform"], gt):
+    assert abs(x - y) <= 1e-9 * max(1.0, abs(y)), "geotransform %s, expected %s" % (a["geoTransform"], gt)
+wa = a.get("coordinateSystem", {}).get("wkt", ""); wb = b.get("coordinateSystem", {}).get("wkt", "")
+assert wa and wa == wb, "CRS differs:\n%s\n%s" % (wa[:200], wb[:200])
+band = a["bands"][0]
+assert band.get("noDataValue") == -9999, "nodata %s" % band.get("noDataValue")
+assert band["type"] == "Float32"
+print("grid ok:", a["size"], a["geoTransform"])
+PY
+}
+value_at() { gdallocationinfo -valonly -geoloc "$1" "$2" "$3" 2>/dev/null; }
+no_leftovers() { ! ls "$TMP" | grep -q '\.partial' || fail "a .partial file was left"; }
+
+case "$CASE" in
+  utm_rasters)
+    # A projected DEM with zero-filled (sea-like) corners read as nodata.
+    run_ok "$UTM" --set terrain.nodata=0 --source 745834,4051181,20000 --frames 60 --set time.frame_dt=0.25 \
+        --max-depth "$TMP/depth.tif" --arrival "$TMP/arrival.tif" --max-speed "$TMP/speed.tif" --timeseries "$TMP/ts.csv"
+    for f in depth arrival speed; do same_grid "$TMP/$f.tif" "$UTM"; done
+    d=$(value_at "$TMP/depth.tif" 745834 4051181); a=$(value_at "$TMP/arrival.tif" 745834 4051181)
+    echo "at the source: depth $d m, arrival $a s"
+    python3 -c "import sys; d,a=float(sys.argv[1]),float(sys.argv[2]); assert d>0 and 0<=a<=15, (d,a)" "$d" "$a" || fail "not wet at the source"
+    # A zero-filled corner of the reprojection (DEM nodata): nodata in every raster.
+    for f in depth arrival speed; do
+        v=$(gdallocationinfo -valonly "$TMP/$f.tif" 3 3); [ "$v" = "-9999" ] || fail "$f at the DEM's nodata corner is $v, expected -9999"
+    done
+    # Valid land 13 to 16 km from the source: dry (depth 0, speed 0) and never wet (arrival nodata).
+    for px in "172 20" "20 180"; do
+        fd=$(gdallocationinfo -valonly "$TMP/depth.tif" $px); fa=$(gdallocationinfo -valonly "$TMP/arrival.tif" $px)
+        fs=$(gdallocationinfo -valonly "$TMP/speed.tif" $px)
+        echo "pixel $px: depth $fd, arrival $fa, speed $fs"
+        [ "$fd" = "0" ] && [ "$fs" = "0" ] || fail "wet far from the source at pixel $px ($fd)"
+        [ "$fa" = "-9999" ] || fail "arrival far from the source is $fa, expected nodata"
+    done
+    head -1 "$TMP/ts.csv" | grep -qx "time_s,particles,water_volume_m3,wetted_area_m2,inflow_volume_m3,outflow_volume_m3" || fail "timeseries header"
+    [ "$(wc -l < "$TMP/ts.csv")" -ge 61 ] || fail "timeseries rows"
+    no_leftovers ;;
+  geographic_lonlat)
+    # A DEM in degrees, the source as lon,lat: the rasters are written back in degrees.
+    run_ok "$GEO" --source-lonlat=-84.2526,36.5745,20000 --frames 60 --set time.frame_dt=0.25 --max-depth "$TMP/depth.tif" --arrival "$TMP/arrival.tif"
+    same_grid "$TMP/depth.tif" "$GEO"; same_grid "$TMP/arrival.tif" "$GEO"
+    d=$(value_at "$TMP/depth.tif" -84.2526 36.5745); echo "depth at the source $d"
+    python3 -c "import sys; assert float(sys.argv[1]) > 0" "$d" || fail "dry at the source"
+    fa=$(value_at "$TMP/arrival.tif" -84.40 36.72); [ "$fa" = "-9999" ] || fail "arrival far away $fa" ;;
+  region_crop)
+    # 40 x 30 cells of the UTM DEM around the source.
+    gt=$(gdalinfo -json "$UTM" | python3 -c "import json,sys; g=json.load(sys.stdin)['geoTransform']; print(*g)")
+    read -r g0 g1 g2 g3 g4 g5 <<<"$gt"
+    read -r c0 r0 <<<"$(python3 -c "print(int((745834-$g0)/$g1)-20, int((4051181-$g3)/$g5)-15)")"
+    box=$(python3 -c "g0,g1,g3,g5=$g0,$g1,$g3,$g5; c0,r0=$c0,$r0; print('%.6f,%.6f,%.6f,%.6f'%(g0+(c0+0.01)*g1, g3+(r0+29.99)*g5, g0+(c0+39.99)*g1, g3+(r0+0.01)*g5))")
+    echo "region $box (pixels $c0.. x $r0..)"
+    run_ok "$UTM" --region "$box" --source 745834,4051181,5000 --frames 30 --max-depth "$TMP/depth.tif"
+    same_grid "$TMP/depth.tif" "$UTM" 40 30 "$(python3 -c "print($g0+$c0*$g1)")" "$(python3 -c "print($g3+$r0*$g5)")" ;;
+  exports_every)
+    run_ok "$UTM" --source 745834,4051181,20000 --frames 60 --set time.frame_dt=0.25 --every 30 \
+        --export-particles "$TMP/p.vtk" --export-mesh "$TMP/m.obj"
+    for f in p_000030.vtk p_000060.vtk m_000030.obj m_000060.obj; do [ -s "$TMP/$f" ] || fail "no $f"; done
+    head -1 "$TMP/p_000060.vtk" | grep -q "# vtk DataFile Version" || fail "not a VTK file"
+    n=$(grep -a -m1 "^POINTS " "$TMP/p_000060.vtk" | awk '{print $2}'); [ "${n:-0}" -gt 0 ] || fail "no points"
+    v=$(grep -c "^v " "$TMP/m_000060.obj"); f=$(grep -c "^f " "$TMP/m_000060.obj")
+    echo "particles $n, mesh $v vertices $f triangles"; [ "$f" -gt 0 ] || fail "empty mesh"
+    run_ok "$UTM" --source 745834,4051181,20000 --frames 20 --export-particles "$TMP/end.ply" --export-mesh "$TMP/end.ply.obj"
+    head -3 "$TMP/end.ply" | grep -q "format binary_little_endian 1.0" || fail "not a PLY" ;;
+  degrees_vs_metres)
+    # The same release from the DEM in degrees and from its UTM twin: wetted areas within 15 %
+    # after 50 s (measured: 0.90 to 0.95 as the solver changed; the first seconds, a jet over a few cells, are not comparable).
+    common=(--source-lonlat=-84.2526,36.5745,20000 --frames 200 --set time.frame_dt=0.25 --set fluid.particle_radius=4.5)
+    run_ok "$GEO" "${common[@]}" --timeseries "$TMP/geo.csv"
+    run_ok "$UTM" "${common[@]}" --set terrain.nodata=0 --timeseries "$TMP/utm.csv"
+    python3 - "$TMP/geo.csv" "$TMP/utm.csv" <<'PY' || fail "wetted areas differ by more than 15 %"
+import csv, sys
+a = [float(r["wetted_area_m2"]) for r in csv.DictReader(open(sys.argv[1]))][-1]
+b = [float(r["wetted_area_m2"]) for r in csv.DictReader(open(sys.argv[2]))][-1]
+print("wetted area: degrees %.0f m^2, metres %.0f m^2, ratio %.3f" % (a, b, a / b))
+assert a > 0 and b > 0 and abs(a - b) <= 0.15 * max(a, b)
+PY
+    ;;
+  bad_output_folder)
+    run_bad "$TMP/no/such/dir/depth.tif" "$UTM" --source 745834,4051181 --frames 1 --max-depth "$TMP/no/such/dir/depth.tif"
+    run_bad "/proc/gisfluid_ts.csv" "$UTM" --source 745834,4051181 --frames 1 --timeseries /proc/gisfluid_ts.csv
+    ls -A "$TMP" | grep -vqE '^(out|err)$' && fail "an output was left: $(ls -A "$TMP")"; true ;;
+  bad_output_extension)
+    run_bad "depth.png" "$UTM" --source 745834,4051181 --frames 1 --max-depth "$TMP/depth.png"
+    run_bad "p.obj" "$UTM" --source 745834,4051181 --frames 1 --export-particles "$TMP/p.obj" ;;
+  region_outside)
+    run_bad "--region" "$UTM" --region 0,0,100,100 --frames 1
+    run_bad "--region 1,2,3" "$UTM" --region 1,2,3 --frames 1 ;;
+  lonlat_bad)
+    run_bad "--source-lonlat -84.2526" "$UTM" --source-lonlat=-84.2526 --frames 1
+    run_bad "--source-lonlat 10,45" "$UTM" --source-lonlat 10,45 --frames 1 ;;
+  *) echo "unknown case $CASE"; exit 1 ;;
+esac
+echo ok

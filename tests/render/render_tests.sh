@@ -1,0 +1,151 @@
+#!/usr/bin/env bash
+# Render tests (CTest label "render"): real images from the viewer, off-screen through OSMesa
+# and in a real X window under Xvfb. Each case is its own CTest test.
+# usage: render_tests.sh CASE GISFLUID SOURCE_DIR BINARY_DIR
+set -uo pipefail
+CASE="$1"; EXE="$2"; SRC="$3"; BIN="$4"
+TMP="$(mktemp -d)"
+XPID=""; GPID=""
+cleanup() {
+  [ -n "$GPID" ] && kill "$GPID" 2>/dev/null
+  [ -n "$XPID" ] && kill "$XPID" 2>/dev/null
+  rm -rf "$TMP"
+}
+trap cleanup EXIT
+cd "$SRC"
+PNG="python3 $SRC/tests/render/pngstats.py"
+DEM=data/volcano_maungawhau_10m.asc
+fail() { echo "FAIL: $*"; exit 1; }
+keep() {  # GISFLUID_RENDER_KEEP=DIR keeps the images of a case there (to look at them)
+  [ -n "${GISFLUID_RENDER_KEEP:-}" ] || return 0
+  mkdir -p "$GISFLUID_RENDER_KEEP"
+  for f in "$@"; do cp "$TMP/$f" "$GISFLUID_RENDER_KEEP/$CASE-$f"; done
+}
+run() {  # run NAME ARGS...: gisfluid off-screen, stdout/stderr kept, exit status checked
+  local name="$1"; shift
+  timeout 50 "$EXE" "$@" >"$TMP/$name.out" 2>"$TMP/$name.err" </dev/null
+  local rc=$?
+  cat "$TMP/$name.out" "$TMP/$name.err" | sed "s/^/[$name] /"
+  [ "$rc" -eq 0 ] || fail "$name: exit $rc"
+}
+
+case "$CASE" in
+  not_blank)
+    # A bundled projected DEM, the whole of it in view: terrain colours vary across the image.
+    run shot data/jacksboro_utm16n_90m.tif --headless --frames 0 --view dem --screenshot "$TMP/dem.png"
+    [ -s "$TMP/dem.png" ] || fail "no screenshot written"
+    [ ! -e "$TMP/dem.png.partial" ] || fail "a partial file was left"
+    keep dem.png
+    $PNG info "$TMP/dem.png"
+    $PNG not_blank "$TMP/dem.png" || fail "blank image" ;;
+
+  source_differs)
+    # The same run (same camera: --view dem) with and without a source. The source goes where
+    # pixel (PX,PY) looks at: a first run with --click there reports that terrain point.
+    PX=505; PY=335
+    run probe "$DEM" --headless --no-source --frames 0 --view dem --click "$PX,$PY"
+    read -r X Y _ < <(sed -n 's/^source placed at //p' "$TMP/probe.out")
+    [ -n "${X:-}" ] || fail "the probe click placed no source"
+    run with "$DEM" --headless --no-source --source "$X,$Y,60" --frames 100 --set time.frame_dt=0.1 --view dem --screenshot "$TMP/with.png"
+    run without "$DEM" --headless --no-source --frames 100 --set time.frame_dt=0.1 --view dem --screenshot "$TMP/without.png"
+    $PNG info "$TMP/with.png"
+    keep with.png without.png
+    $PNG differ "$TMP/with.png" "$TMP/without.png" "$PX" "$PY" 60 || fail "no water drawn around the source" ;;
+
+  click)
+    # --click at the centre of the image places a source on the terrain through the PickHandler.
+    run click "$DEM" --headless --frames 30 --click 640,360 --stats "$TMP/stats.json"
+    n=$(grep -c '^source placed at ' "$TMP/click.out")
+    [ "$n" -eq 1 ] || fail "expected one 'source placed at' line, got $n"
+    python3 - "$TMP/stats.json" <<'PY' || fail "stats"
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s["particles"] > 0, "no particles"
+assert len(s["sources"]) == 1, "sources: %s" % s["sources"]
+assert s["stage_ms"]["surface"] == 0, "no image was asked for, yet a surface was built"
+assert s["stage_ms"]["render"] > 0, "no frame was drawn for the click"
+print("stats ok: particles", s["particles"], "source", s["sources"][0]["x"], s["sources"][0]["y"])
+PY
+    ;;
+
+  bad_options)
+    # Bad viewer options exit 2 with a message naming the value.
+    check() {  # check WANT_IN_STDERR ARGS...
+      local want="$1"; shift
+      timeout 30 "$EXE" "$DEM" --headless --frames 1 "$@" >"$TMP/o" 2>"$TMP/e" </dev/null
+      local rc=$?
+      [ "$rc" -eq 2 ] || { cat "$TMP/e"; fail "$* : exit $rc, expected 2"; }
+      grep -q -- "$want" "$TMP/e" || { cat "$TMP/e"; fail "$* : stderr does not name '$want'"; }
+      echo "ok: $* -> exit 2: $(head -1 "$TMP/e")"
+    }
+    check "--click" --click 12
+    check "--click" --click 10,abc
+    check "--click" --click 5000,10
+    check "/no/such/folder/x.png" --screenshot /no/such/folder/x.png
+    check "width" --width 0
+    check "height" --height 100000 ;;
+
+  xvfb_window)
+    # A real window under Xvfb: it opens, a synthetic click on the terrain places a source, and
+    # the window's screenshot then shows water (blue pixels that were not there before the click).
+    command -v Xvfb >/dev/null && command -v xdotool >/dev/null && command -v import >/dev/null ||
+      fail "Xvfb, xdotool or imagemagick missing (scripts/deps.sh installs them)"
+    N=""
+    for n in $(seq 90 140); do
+      if [ ! -e "/tmp/.X$n-lock" ] && [ ! -e "/tmp/.X11-unix/X$n" ]; then N=$n; break; fi
+    done
+    [ -n "$N" ] || fail "no free X display number"
+    Xvfb ":$N" -screen 0 1280x720x24 -nolisten tcp >"$TMP/xvfb.log" 2>&1 &
+    XPID=$!
+    export DISPLAY=":$N"
+    up=""
+    for _ in $(seq 100); do
+      if xdotool getdisplaygeometry >/dev/null 2>&1; then up=1; break; fi
+      sleep 0.1
+    done
+    [ -n "$up" ] || { cat "$TMP/xvfb.log"; fail "Xvfb :$N did not start"; }
+    # --frames bounds the window's life (it ends by itself), timeout guards it; the test closes
+    # it earlier with a real Esc key press once it has seen the water.
+    # (run from $TMP: the c key writes its screenshot into the working folder)
+    (cd "$TMP" && exec timeout 100 "$EXE" "$SRC/$DEM" --no-source --frames 3000 --view dem --width 960 --height 540 \
+      --set emission.default_discharge=300 >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
+    GPID=$!
+    wid=""
+    for _ in $(seq 150); do
+      wid=$(xdotool search --name gisfluid 2>/dev/null | head -1)
+      [ -n "$wid" ] && break
+      kill -0 "$GPID" 2>/dev/null || break
+      sleep 0.2
+    done
+    [ -n "$wid" ] || { cat "$TMP/win.err"; fail "no gisfluid window appeared"; }
+    sleep 2
+    import -window root -depth 8 "PNG24:$TMP/before.png" || fail "import (before) failed"
+    $PNG info "$TMP/before.png"
+    b=$($PNG water "$TMP/before.png" | sed 's/water pixels: \([0-9]*\).*/\1/')
+    [ "$b" -eq 0 ] || fail "water before the click ($b pixels)"
+    xdotool mousemove 480 270 click 1
+    for _ in $(seq 50); do grep -q '^source placed at ' "$TMP/win.out" && break; sleep 0.2; done
+    grep -q '^source placed at ' "$TMP/win.out" || { cat "$TMP/win.err"; fail "the click placed no source"; }
+    seen=""
+    for i in $(seq 30); do
+      sleep 1
+      import -window root -depth 8 "PNG24:$TMP/after.png" || fail "import (after) failed"
+      if $PNG water "$TMP/after.png" --min 100 >"$TMP/water.txt"; then seen=1; break; fi
+    done
+    cat "$TMP/water.txt"
+    keep before.png after.png
+    # Keys: the help overlay, particles view, a screenshot (c), then Esc closes the window.
+    for k in h m c; do xdotool key --window "$wid" "$k"; sleep 0.5; done
+    for _ in $(seq 50); do [ -s "$TMP/gisfluid-screenshot-001.png" ] && break; sleep 0.2; done
+    xdotool key --window "$wid" Escape
+    wait "$GPID"; rc=$?; GPID=""
+    cat "$TMP/win.out" "$TMP/win.err" | sed 's/^/[window] /'
+    [ -n "$seen" ] || fail "no water in the window after the click"
+    [ "$rc" -eq 0 ] || fail "the viewer exited $rc"
+    [ -s "$TMP/gisfluid-screenshot-001.png" ] || fail "the c key wrote no screenshot"
+    $PNG info "$TMP/gisfluid-screenshot-001.png" || fail "the c key's screenshot is not a PNG"
+    $PNG water "$TMP/gisfluid-screenshot-001.png" --min 50 || fail "no water in the c key's screenshot (particles view)" ;;
+
+  *) echo "unknown case $CASE"; exit 1 ;;
+esac
+echo "PASS: $CASE"

@@ -1,0 +1,144 @@
+// The viewer's scene graph without a GL context: the terrain mesh uses the solver's triangle
+// split (eq. 4.1) and skips nodata, the world-to-OSG map, and the fluid geometry updated in place
+// (the same osg::Geometry and arrays frame after frame).
+#include <gtest/gtest.h>
+
+#include <osgUtil/IntersectionVisitor>
+#include <osgUtil/LineSegmentIntersector>
+#include <cmath>
+#include <memory>
+#include <random>
+
+#include "gisfluid/core/Scene.h"
+#include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/SyntheticTerrain.h"
+#include "gisfluid/viewer/FluidNode.h"
+#include "gisfluid/viewer/SceneFrame.h"
+#include "gisfluid/viewer/TerrainNode.h"
+
+using namespace gisfluid;
+using namespace gisfluid::viewer;
+
+namespace {
+
+/// A bumpy 9 x 7 grid with non-square cells, and one nodata node.
+Heightfield bumpy(bool withHole) {
+    const int cols = 9, rows = 7;
+    std::vector<float> h(cols * rows);
+    std::vector<std::uint8_t> valid(cols * rows, 1);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(0.f, 5.f);
+    for (float& v : h) v = u(rng);
+    if (withHole) valid[3 * cols + 4] = 0;
+    return Heightfield(cols, rows, 2.f, 3.f, h, valid);
+}
+
+double heightUnder(TerrainNode& node, double x, double z, bool& hit) {
+    osg::ref_ptr<osgUtil::LineSegmentIntersector> li =
+        new osgUtil::LineSegmentIntersector(osg::Vec3d(x, 1000.0, z), osg::Vec3d(x, -1000.0, z));
+    osgUtil::IntersectionVisitor iv(li.get());
+    node.accept(iv);
+    hit = li->containsIntersections();
+    return hit ? li->getFirstIntersection().getLocalIntersectPoint().y() : 0.0;
+}
+
+}  // namespace
+
+TEST(TerrainNode, SameTriangleSplitAsHeightfieldSample) {
+    const Heightfield t = bumpy(false);
+    osg::ref_ptr<TerrainNode> node = new TerrainNode(t);
+    EXPECT_EQ(node->triangleCount(), std::size_t(2 * 8 * 6));
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> ux(0.01f, t.extentX() - 0.01f), uz(0.01f, t.extentZ() - 0.01f);
+    for (int i = 0; i < 500; ++i) {
+        const float x = ux(rng), z = uz(rng);
+        float h = 0.f;
+        ASSERT_TRUE(t.sample(x, z, h));
+        bool hit = false;
+        const double drawn = heightUnder(*node, x, z, hit);
+        ASSERT_TRUE(hit) << x << "," << z;
+        EXPECT_NEAR(drawn, h, 1e-3) << "at " << x << "," << z;  // the other diagonal would be off by metres
+    }
+}
+
+TEST(TerrainNode, NodataTrianglesAreNotDrawn) {
+    const Heightfield t = bumpy(true);
+    osg::ref_ptr<TerrainNode> node = new TerrainNode(t);
+    // Node (4,3) touches 6 triangles of the split.
+    EXPECT_EQ(node->triangleCount(), std::size_t(2 * 8 * 6 - 6));
+    bool hit = true;
+    heightUnder(*node, 4 * 2.0 + 0.2, 3 * 3.0 + 0.1, hit);
+    EXPECT_FALSE(hit);
+    float h;
+    EXPECT_FALSE(t.sample(4 * 2.f + 0.2f, 3 * 3.f + 0.1f, h));
+}
+
+TEST(SceneFrame, WorldToOsgIsZUpAndScalesOnlyHeight) {
+    const osg::Vec3d p = osg::Vec3d(1, 2, 3) * worldToOsg(2.0);
+    EXPECT_DOUBLE_EQ(p.x(), 1.0);
+    EXPECT_DOUBLE_EQ(p.y(), -3.0);  // rows run south: OSG y (north) = -z
+    EXPECT_DOUBLE_EQ(p.z(), 4.0);   // up, exaggerated
+    EXPECT_GT(worldToOsg(1.0).getRotate().length(), 0.0);
+}
+
+TEST(FluidNode, MeshIsUpdatedInPlace) {
+    Scene scene;
+    scene.terrain.synthetic = true;
+    scene.terrain.syntheticSpec.type = "bowl";
+    scene.terrain.syntheticSpec.sizeX = 20;
+    scene.terrain.syntheticSpec.sizeZ = 20;
+    scene.terrain.syntheticSpec.depth = 4;
+    scene.fluid.particleRadius = 0.25;
+    auto terrain = std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
+    Simulation sim(resolveConfig(scene, terrain.get()), terrain);
+    BlockSpec b;
+    b.min[0] = 8; b.min[1] = 1; b.min[2] = 8;
+    b.max[0] = 12; b.max[1] = 3; b.max[2] = 12;
+    sim.addBlock(b);
+    osg::ref_ptr<FluidNode> fluid = new FluidNode(sim, SurfaceMode::Mesh, surfaceSettings(sim, 0.5, -1.0));
+    fluid->update();
+    ASSERT_EQ(fluid->getNumDrawables(), 1u);
+    osg::Geometry* g = fluid->getDrawable(0)->asGeometry();
+    ASSERT_NE(g, nullptr);
+    const osg::Array* verts = g->getVertexArray();
+    const osg::PrimitiveSet* prims = g->getPrimitiveSet(0);
+    EXPECT_GT(fluid->triangles(), 0u);
+    EXPECT_EQ(std::size_t(prims->getNumIndices()), 3 * fluid->triangles());
+    const double surface0 = sim.stageMs().surface;
+    EXPECT_GT(surface0, 0.0);
+    for (int f = 0; f < 5; ++f) {
+        sim.advance(1.0 / 30.0);
+        fluid->update();
+        EXPECT_EQ(fluid->getNumDrawables(), 1u);
+        EXPECT_EQ(fluid->getDrawable(0), g);
+        EXPECT_EQ(g->getVertexArray(), verts);
+        EXPECT_EQ(g->getNumPrimitiveSets(), 1u);
+        EXPECT_EQ(g->getPrimitiveSet(0), prims);
+        EXPECT_EQ(std::size_t(prims->getNumIndices()), 3 * fluid->triangles());
+    }
+    EXPECT_EQ(fluid->geometriesCreated(), 1);
+    // The particles view is built once, on the first toggle, and reused after.
+    fluid->toggle();
+    fluid->toggle();
+    fluid->toggle();
+    EXPECT_EQ(fluid->geometriesCreated(), 2);
+    EXPECT_EQ(fluid->shown(), SurfaceMode::Particles);
+}
+
+TEST(FluidNode, ParticlesModeBuildsNoSurface) {
+    Scene scene;
+    scene.terrain.synthetic = true;
+    scene.fluid.particleRadius = 0.5;
+    auto terrain = std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
+    Simulation sim(resolveConfig(scene, terrain.get()), terrain);
+    BlockSpec b;
+    b.min[0] = 40; b.min[1] = 1; b.min[2] = 40;
+    b.max[0] = 44; b.max[1] = 3; b.max[2] = 44;
+    const std::size_t n = sim.addBlock(b);
+    osg::ref_ptr<FluidNode> fluid = new FluidNode(sim, SurfaceMode::Particles, surfaceSettings(sim, 0.5, -1.0));
+    fluid->update();
+    EXPECT_EQ(sim.stageMs().surface, 0.0);
+    EXPECT_EQ(fluid->triangles(), 0u);
+    const osg::Geometry* g = fluid->getDrawable(0)->asGeometry();
+    EXPECT_EQ(g->getVertexArray()->getNumElements(), n);
+}

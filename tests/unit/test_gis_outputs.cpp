@@ -1,0 +1,807 @@
+// GIS outputs (issue 6): result rasters on the DEM's grid (size, geotransform, CRS, nodata read
+// back with GDAL), wet exactly around the source, arrival nodata where never wet, atomic writes,
+// bad output folders, PLY/VTK/OBJ exports parsed back, --region crops, lon/lat sources.
+#include <gtest/gtest.h>
+
+#include <sys/stat.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <initializer_list>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#if __has_include(<gdal.h>)
+#include <cpl_conv.h>
+#include <cpl_string.h>
+#include <gdal.h>
+#include <ogr_srs_api.h>
+#else
+#include <gdal/cpl_conv.h>
+#include <gdal/cpl_string.h>
+#include <gdal/gdal.h>
+#include <gdal/ogr_srs_api.h>
+#endif
+
+#include "gisfluid/core/Error.h"
+#include "gisfluid/core/MarchingCubes.h"
+#include "gisfluid/core/Simulation.h"
+#include "gisfluid/io/DemReader.h"
+#include "gisfluid/io/GisRecorder.h"
+#include "gisfluid/io/LonLat.h"
+#include "gisfluid/io/MeshExport.h"
+#include "gisfluid/io/RasterWriter.h"
+
+namespace fs = std::filesystem;
+using namespace gisfluid;
+using namespace gisfluid::io;
+
+namespace {
+
+std::string dataFile(const std::string& name) { return std::string(GISFLUID_SOURCE_DIR) + "/data/" + name; }
+
+class TempDir {
+public:
+    TempDir() {
+        std::random_device rd;
+        path_ = fs::temp_directory_path() / ("gisfluid_gis_test_" + std::to_string(rd()) + "_" + std::to_string(rd()));
+        fs::create_directories(path_);
+    }
+    ~TempDir() {
+        std::error_code ec;
+        fs::remove_all(path_, ec);
+    }
+    std::string file(const std::string& name) const { return (path_ / name).string(); }
+    std::vector<std::string> list() const {
+        std::vector<std::string> out;
+        for (const auto& e : fs::directory_iterator(path_)) out.push_back(e.path().filename().string());
+        return out;
+    }
+
+private:
+    fs::path path_;
+};
+
+std::string epsgWkt(int epsg) {
+    OGRSpatialReferenceH srs = OSRNewSpatialReference(nullptr);
+    std::string out;
+    if (OSRImportFromEPSG(srs, epsg) == OGRERR_NONE) {
+        char* wkt = nullptr;
+        OSRExportToWkt(srs, &wkt);
+        if (wkt) out = wkt;
+        CPLFree(wkt);
+    }
+    OSRDestroySpatialReference(srs);
+    return out;
+}
+
+bool sameCrs(const std::string& a, const std::string& b) {
+    OGRSpatialReferenceH sa = OSRNewSpatialReference(a.c_str()), sb = OSRNewSpatialReference(b.c_str());
+    const bool same = sa && sb && OSRIsSame(sa, sb);
+    OSRDestroySpatialReference(sa);
+    OSRDestroySpatialReference(sb);
+    return same;
+}
+
+constexpr int kCols = 41, kRows = 31;
+const double kGt[6] = {600000.0, 10.0, 0.0, 4000000.0, 0.0, -10.0};
+// The same bowl in degrees (WGS84), about 9 x 11 m cells.
+const double kGtGeo[6] = {-84.3, 0.0001, 0.0, 36.6, 0.0, -0.0001};
+
+/// A bowl DEM (10 m cells, UTM 16N; or in degrees), lowest at pixel (20, 15), with a 5 x 5
+/// nodata corner.
+void writeBowlDem(const std::string& path, bool geographic = false) {
+    GDALAllRegister();
+    GDALDriverH drv = GDALGetDriverByName("GTiff");
+    ASSERT_NE(drv, nullptr);
+    GDALDatasetH ds = GDALCreate(drv, path.c_str(), kCols, kRows, 1, GDT_Float32, nullptr);
+    ASSERT_NE(ds, nullptr);
+    double gt[6];
+    std::memcpy(gt, geographic ? kGtGeo : kGt, sizeof gt);
+    GDALSetGeoTransform(ds, gt);
+    GDALSetProjection(ds, epsgWkt(geographic ? 4326 : 32616).c_str());
+    GDALRasterBandH band = GDALGetRasterBand(ds, 1);
+    GDALSetRasterNoDataValue(band, -9999.0);
+    std::vector<float> v(kCols * kRows);
+    for (int r = 0; r < kRows; ++r)
+        for (int c = 0; c < kCols; ++c) {
+            const double dx = (c - 20) * 10.0, dz = (r - 15) * 10.0;
+            v[r * kCols + c] = (c < 5 && r < 5) ? -9999.f : float(100.0 + (dx * dx + dz * dz) / 1000.0);
+        }
+    ASSERT_EQ(GDALRasterIO(band, GF_Write, 0, 0, kCols, kRows, v.data(), kCols, kRows, GDT_Float32, 0, 0), CE_None);
+    GDALClose(ds);
+}
+
+struct Raster {
+    int cols = 0, rows = 0;
+    double gt[6] = {};
+    std::string wkt;
+    int hasNodata = 0;
+    double nodata = 0;
+    std::vector<float> v;
+    float at(int c, int r) const { return v[std::size_t(r) * cols + c]; }
+};
+
+Raster readRaster(const std::string& path) {
+    Raster out;
+    GDALAllRegister();
+    GDALDatasetH ds = GDALOpen(path.c_str(), GA_ReadOnly);
+    EXPECT_NE(ds, nullptr) << path;
+    if (!ds) return out;
+    out.cols = GDALGetRasterXSize(ds);
+    out.rows = GDALGetRasterYSize(ds);
+    GDALGetGeoTransform(ds, out.gt);
+    out.wkt = GDALGetProjectionRef(ds) ? GDALGetProjectionRef(ds) : "";
+    GDALRasterBandH band = GDALGetRasterBand(ds, 1);
+    out.nodata = GDALGetRasterNoDataValue(band, &out.hasNodata);
+    out.v.resize(std::size_t(out.cols) * out.rows);
+    EXPECT_EQ(GDALRasterIO(band, GF_Read, 0, 0, out.cols, out.rows, out.v.data(), out.cols, out.rows, GDT_Float32, 0, 0),
+              CE_None);
+    GDALClose(ds);
+    return out;
+}
+
+void expectInputError(const std::function<void()>& f, std::initializer_list<std::string> words) {
+    try {
+        f();
+        ADD_FAILURE() << "no InputError was thrown";
+    } catch (const InputError& e) {
+        const std::string msg = e.what();
+        for (const auto& w : words) EXPECT_NE(msg.find(w), std::string::npos) << "'" << w << "' not in: " << msg;
+    } catch (const std::exception& e) {
+        ADD_FAILURE() << "not an InputError: " << e.what();
+    }
+}
+
+/// The bowl DEM, a source at its lowest point, 4 s of flow; outputs into @p dir.
+struct BowlRun {
+    std::shared_ptr<const Heightfield> terrain;
+    std::unique_ptr<Simulation> sim;
+    std::unique_ptr<GisRecorder> rec;
+    GisOutputOptions opt;
+    long frames = 0;
+};
+
+void runBowl(BowlRun& run, const TempDir& dir, GisOutputOptions opt, double seconds = 4.0,
+             bool geographic = false) {
+    const std::string dem = dir.file("bowl.tif");
+    writeBowlDem(dem, geographic);
+    run.terrain = std::make_shared<const Heightfield>(readDem(dem));
+    Scene sc;
+    sc.fluid.particleRadius = 0.5;
+    run.sim = std::make_unique<Simulation>(resolveConfig(sc, run.terrain.get()), run.terrain);
+    SourceSpec s;
+    const double* g = geographic ? kGtGeo : kGt;
+    s.x = g[0] + 20.5 * g[1];  // centre of pixel (20, 15)
+    s.y = g[3] + 15.5 * g[5];
+    s.discharge = 100.0;
+    s.end = 3.0;
+    run.sim->addSource(s);
+    run.opt = opt;
+    run.rec = std::make_unique<GisRecorder>(opt, *run.sim, run.terrain.get(), nullptr);
+    run.rec->validatePaths();
+    run.rec->onFrame(0, *run.sim);
+    run.frames = long(std::lround(seconds * 30));
+    for (long f = 1; f <= run.frames; ++f) {
+        run.sim->advance(1.0 / 30.0);
+        run.rec->onFrame(f, *run.sim);
+    }
+    run.rec->finish(*run.sim);
+}
+
+}  // namespace
+
+// ---- rasters on the DEM's grid ----
+
+TEST(GisOutputs, MaxDepthAndArrivalHaveTheDemsSizeGeotransformCrsAndNodataAndAreWetOnlyAroundTheSource) {
+    TempDir dir;
+    GisOutputOptions opt;
+    opt.maxDepth = dir.file("max_depth.tif");
+    opt.arrival = dir.file("arrival.tif");
+    opt.maxSpeed = dir.file("max_speed.tif");
+    BowlRun run;
+    runBowl(run, dir, opt);
+    ASSERT_GT(run.sim->particles().size(), 100u);
+
+    for (const std::string& path : {opt.maxDepth, opt.arrival, opt.maxSpeed}) {
+        const Raster r = readRaster(path);
+        EXPECT_EQ(r.cols, kCols);
+        EXPECT_EQ(r.rows, kRows);
+        for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(r.gt[i], kGt[i]) << path << " gt[" << i << "]";
+        EXPECT_TRUE(sameCrs(r.wkt, epsgWkt(32616))) << r.wkt;
+        ASSERT_TRUE(r.hasNodata);
+        EXPECT_EQ(r.nodata, kRasterNodata);
+        for (int row = 0; row < 5; ++row)
+            for (int col = 0; col < 5; ++col) EXPECT_EQ(r.at(col, row), float(kRasterNodata)) << path;
+    }
+    const Raster depth = readRaster(opt.maxDepth), arrival = readRaster(opt.arrival),
+                 speed = readRaster(opt.maxSpeed);
+    // Wet at the source, dry 60 m and more away from it (the bowl holds the water).
+    EXPECT_GT(depth.at(20, 15), 0.3f);
+    EXPECT_GE(arrival.at(20, 15), 0.f);
+    EXPECT_LT(arrival.at(20, 15), 1.0f);  // the source starts at t = 0
+    EXPECT_GT(speed.at(20, 15), 0.f);
+    int wet = 0;
+    double volume = 0;
+    for (int row = 0; row < kRows; ++row)
+        for (int col = 0; col < kCols; ++col) {
+            if (col < 5 && row < 5) continue;
+            const double d = std::hypot(col - 20, row - 15);
+            const float h = depth.at(col, row), a = arrival.at(col, row);
+            EXPECT_GE(h, 0.f);
+            if (a != float(kRasterNodata)) {
+                ++wet;
+                EXPECT_GE(h, run.rec->wetDepth()) << "arrival without reaching the wet depth";
+            }
+            if (d >= 6.0) {
+                EXPECT_EQ(h, 0.f) << col << "," << row;
+                EXPECT_EQ(a, float(kRasterNodata)) << "never wet: nodata, at " << col << "," << row;
+                EXPECT_EQ(speed.at(col, row), 0.f);
+            }
+            volume += h * 100.0;
+        }
+    EXPECT_GE(wet, 3);
+    // The final volume is spread over the cells; the maximum depths hold at least all of it.
+    EXPECT_GE(volume, 0.95 * double(run.sim->particles().size()) * run.sim->particleVolume());
+    // Nothing but the three rasters and the DEM is left in the folder (no .partial files).
+    EXPECT_EQ(dir.list().size(), 4u);
+}
+
+TEST(GisOutputs, AGeographicDemWithNodataGetsItsRastersBackInDegreesOnItsOwnGrid) {
+    TempDir dir;
+    GisOutputOptions opt;
+    opt.maxDepth = dir.file("max_depth.tif");
+    opt.arrival = dir.file("arrival.tif");
+    BowlRun run;
+    runBowl(run, dir, opt, 3.0, true);
+    ASSERT_TRUE(run.terrain->frame.geographic);
+    for (const std::string& path : {opt.maxDepth, opt.arrival}) {
+        const Raster r = readRaster(path);
+        EXPECT_EQ(r.cols, kCols);
+        EXPECT_EQ(r.rows, kRows);
+        for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(r.gt[i], kGtGeo[i]) << path << " gt[" << i << "]";
+        EXPECT_TRUE(sameCrs(r.wkt, epsgWkt(4326))) << r.wkt;
+        for (int row = 0; row < 5; ++row)
+            for (int col = 0; col < 5; ++col) EXPECT_EQ(r.at(col, row), float(kRasterNodata));
+    }
+    const Raster depth = readRaster(opt.maxDepth), arrival = readRaster(opt.arrival);
+    EXPECT_GT(depth.at(20, 15), 0.3f);
+    EXPECT_GE(arrival.at(20, 15), 0.f);
+    for (int row = 0; row < kRows; ++row)
+        for (int col = 0; col < kCols; ++col)
+            if (std::hypot(col - 20, row - 15) >= 7.0 && !(col < 5 && row < 5)) {
+                EXPECT_EQ(depth.at(col, row), 0.f) << col << "," << row;
+                EXPECT_EQ(arrival.at(col, row), float(kRasterNodata)) << col << "," << row;
+            }
+}
+
+TEST(GisOutputs, ArrivalIsTheFirstWetTimeAndGrowsAwayFromTheSource) {
+    TempDir dir;
+    GisOutputOptions opt;
+    opt.arrival = dir.file("arrival.tif");
+    BowlRun run;
+    runBowl(run, dir, opt, 3.0);
+    const Raster a = readRaster(opt.arrival);
+    const float centre = a.at(20, 15);
+    ASSERT_GE(centre, 0.f);
+    for (int row = 0; row < kRows; ++row)
+        for (int col = 0; col < kCols; ++col) {
+            const float t = a.at(col, row);
+            if (t == float(kRasterNodata)) continue;
+            EXPECT_GE(t, centre) << col << "," << row;
+            EXPECT_LE(t, 3.0f + 1e-4f);
+        }
+}
+
+TEST(GisOutputs, GeorefOfTheBundledDemsIsTheirGdalGeotransformAndCrsAndSurvivesAWrite) {
+    TempDir dir;
+    for (const char* name : {"jacksboro_utm16n_90m.tif", "volcano_maungawhau_10m.asc", "jacksboro_fault_dem_wgs84.tif"}) {
+        const std::string path = dataFile(name);
+        const Raster src = readRaster(path);
+        const Heightfield hf = readDem(path);
+        const RasterGeoref g = georefOf(hf);
+        EXPECT_EQ(g.cols, src.cols);
+        EXPECT_EQ(g.rows, src.rows);
+        for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(g.geoTransform[i], src.gt[i]) << name << " gt[" << i << "]";
+        std::vector<float> v(std::size_t(g.cols) * g.rows, 1.5f);
+        const std::string out = dir.file(std::string(name) + ".out.tif");
+        writeGeoTiff(out, g, v);
+        const Raster back = readRaster(out);
+        EXPECT_EQ(back.cols, src.cols);
+        EXPECT_EQ(back.rows, src.rows);
+        for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(back.gt[i], src.gt[i]) << name;
+        if (!src.wkt.empty()) {
+            EXPECT_TRUE(sameCrs(back.wkt, src.wkt)) << name;
+        }
+        EXPECT_EQ(back.at(3, 2), 1.5f);
+    }
+}
+
+// ---- atomic writes and bad paths ----
+
+TEST(GisOutputs, AFailedRasterWriteLeavesNoFileAndKeepsTheEarlierOne) {
+    TempDir dir;
+    RasterGeoref g;
+    g.cols = 4;
+    g.rows = 3;
+    const std::string path = dir.file("r.tif");
+    writeGeoTiff(path, g, std::vector<float>(12, 2.f));
+    // Wrong size: refused, the earlier file is intact, no partial file.
+    expectInputError([&] { writeGeoTiff(path, g, std::vector<float>(5, 9.f)); }, {path});
+    EXPECT_EQ(readRaster(path).at(1, 1), 2.f);
+    // The target is a folder: GDAL writes the partial file, the rename fails, it is removed.
+    const std::string folder = dir.file("folder.tif");
+    fs::create_directories(folder);
+    expectInputError([&] { writeGeoTiff(folder, g, std::vector<float>(12, 1.f)); }, {folder});
+    // A missing folder.
+    expectInputError([&] { writeGeoTiff(dir.file("no/such/r.tif"), g, std::vector<float>(12, 1.f)); }, {"no/such/r.tif"});
+    for (const std::string& f : dir.list()) EXPECT_EQ(f.find(".partial"), std::string::npos) << f;
+    EXPECT_EQ(dir.list().size(), 2u);
+}
+
+TEST(GisOutputs, ValidatePathsNamesAMissingOrReadOnlyFolderAWrongExtensionAndDuplicatesBeforeTheRun) {
+    TempDir dir;
+    const std::string dem = dir.file("bowl.tif");
+    writeBowlDem(dem);
+    auto terrain = std::make_shared<const Heightfield>(readDem(dem));
+    Scene sc;
+    sc.fluid.particleRadius = 0.5;
+    Simulation sim(resolveConfig(sc, terrain.get()), terrain);
+    auto check = [&](GisOutputOptions o, std::initializer_list<std::string> words) {
+        expectInputError([&] { GisRecorder(o, sim, terrain.get()).validatePaths(); }, words);
+    };
+    GisOutputOptions o;
+    o.maxDepth = dir.file("missing/depth.tif");
+    check(o, {"--max-depth", "missing/depth.tif", "does not exist"});
+    o = {};
+    o.arrival = "/proc/gisfluid_arrival.tif";  // a read-only folder, even for root
+    check(o, {"--arrival", "/proc/gisfluid_arrival.tif", "cannot write"});
+    if (::geteuid() != 0) {
+        const std::string ro = dir.file("ro");
+        fs::create_directories(ro);
+        ::chmod(ro.c_str(), 0555);
+        o = {};
+        o.timeseries = ro + "/ts.csv";
+        check(o, {"--timeseries", "ro/ts.csv"});
+        ::chmod(ro.c_str(), 0755);
+    }
+    o = {};
+    o.maxDepth = dir.file("depth.png");
+    check(o, {"--max-depth", "depth.png", ".tif"});
+    o = {};
+    o.exportParticles = dir.file("p.obj");
+    check(o, {"--export-particles", ".vtk", ".ply"});
+    o = {};
+    o.exportMesh = dir.file("m.vtk");
+    check(o, {"--export-mesh", ".obj"});
+    o = {};
+    o.timeseries = dir.file("t.txt");
+    check(o, {"--timeseries", ".csv"});
+    o = {};
+    o.exportParticles = dir.file("same.ply");
+    o.exportMesh = dir.file("same.ply");
+    check(o, {"same.ply", "--export-particles"});
+    o = {};
+    o.maxDepth = dir.file("file.tif/depth.tif");
+    std::ofstream(dir.file("file.tif")) << "x";
+    check(o, {"file.tif", "not a folder"});
+    // A box-only scene has no grid for rasters.
+    o = {};
+    o.maxDepth = dir.file("d.tif");
+    expectInputError([&] { GisRecorder(o, sim, nullptr).validatePaths(); }, {"--max-depth", "DEM"});
+    // Good paths: nothing is created by the check.
+    o = {};
+    o.maxDepth = dir.file("ok.tif");
+    o.exportParticles = dir.file("ok.vtk");
+    GisRecorder(o, sim, terrain.get()).validatePaths();
+    EXPECT_FALSE(fs::exists(dir.file("ok.tif")));
+    EXPECT_FALSE(fs::exists(dir.file("ok.tif.partial")));
+}
+
+// ---- exports parsed back ----
+
+namespace {
+
+std::string slurp(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+template <class T>
+T getLE(const std::string& s, std::size_t off) {
+    T v;
+    std::memcpy(&v, s.data() + off, 4);
+    return v;
+}
+template <class T>
+T getBE(const std::string& s, std::size_t off) {
+    unsigned char b[4];
+    std::memcpy(b, s.data() + off, 4);
+    std::swap(b[0], b[3]);
+    std::swap(b[1], b[2]);
+    T v;
+    std::memcpy(&v, b, 4);
+    return v;
+}
+
+/// A tiny PLY header reader: elements with their counts and property names; body offset.
+struct PlyHeader {
+    std::string format;
+    std::vector<std::pair<std::string, long>> elements;
+    std::vector<std::vector<std::string>> properties;
+    std::size_t bodyOffset = 0;
+};
+
+PlyHeader parsePly(const std::string& s) {
+    PlyHeader h;
+    std::size_t pos = 0;
+    bool first = true;
+    while (pos < s.size()) {
+        const std::size_t nl = s.find('\n', pos);
+        if (nl == std::string::npos) break;
+        const std::string line = s.substr(pos, nl - pos);
+        pos = nl + 1;
+        std::istringstream ls(line);
+        std::string word;
+        ls >> word;
+        if (first) {
+            EXPECT_EQ(word, "ply");
+            first = false;
+        } else if (word == "format") {
+            ls >> h.format;
+        } else if (word == "element") {
+            std::string name;
+            long n;
+            ls >> name >> n;
+            h.elements.push_back({name, n});
+            h.properties.emplace_back();
+        } else if (word == "property") {
+            std::string rest, last;
+            while (ls >> rest) last = rest;
+            h.properties.back().push_back(last);
+        } else if (word == "end_header") {
+            h.bodyOffset = pos;
+            break;
+        }
+    }
+    return h;
+}
+
+Particles someParticles(std::size_t n) {
+    Particles p;
+    for (std::uint32_t i = 0; i < n; ++i) {
+        p.push(1.f + i, 2.f * i, -0.5f * i, 0.1f * i, -1.f, 3.f, 0.f, 1000 + i);
+        p.density[i] = 990.f + i;
+        p.pressure[i] = 5.f * i;
+    }
+    return p;
+}
+
+}  // namespace
+
+TEST(GisOutputs, ParticlePlyParsesWithOneVertexPerParticleAndTheirValues) {
+    TempDir dir;
+    const Particles p = someParticles(37);
+    const std::string path = dir.file("p.ply");
+    writeParticles(path, p, "t=1 s");
+    const std::string s = slurp(path);
+    const PlyHeader h = parsePly(s);
+    EXPECT_EQ(h.format, "binary_little_endian");
+    ASSERT_EQ(h.elements.size(), 1u);
+    EXPECT_EQ(h.elements[0].first, "vertex");
+    EXPECT_EQ(h.elements[0].second, 37);
+    const std::vector<std::string> props = {"x", "y", "z", "vx", "vy", "vz", "density", "pressure", "id"};
+    EXPECT_EQ(h.properties[0], props);
+    ASSERT_EQ(s.size(), h.bodyOffset + 37 * 9 * 4);
+    for (std::size_t i = 0; i < 37; ++i) {
+        const std::size_t o = h.bodyOffset + i * 36;
+        EXPECT_EQ(getLE<float>(s, o), p.x[i]);
+        EXPECT_EQ(getLE<float>(s, o + 4), p.y[i]);
+        EXPECT_EQ(getLE<float>(s, o + 12), p.vx[i]);
+        EXPECT_EQ(getLE<float>(s, o + 24), p.density[i]);
+        EXPECT_EQ(getLE<std::uint32_t>(s, o + 32), p.id[i]);
+    }
+}
+
+TEST(GisOutputs, ParticleVtkParsesAsLegacyPolydataWithCountsMatchingTheParticles) {
+    TempDir dir;
+    const Particles p = someParticles(23);
+    const std::string path = dir.file("p.vtk");
+    writeParticles(path, p, "t=1 s\nsecond line folded");
+    const std::string s = slurp(path);
+    std::istringstream in(s);
+    std::string l1, l2, l3, l4;
+    std::getline(in, l1);
+    std::getline(in, l2);
+    std::getline(in, l3);
+    std::getline(in, l4);
+    EXPECT_EQ(l1, "# vtk DataFile Version 3.0");
+    EXPECT_LE(l2.size(), 256u);
+    EXPECT_EQ(l3, "BINARY");
+    EXPECT_EQ(l4, "DATASET POLYDATA");
+    // Walk the sections: each keyword line is followed by its binary block of known size.
+    std::size_t pos = std::size_t(in.tellg());
+    auto line = [&]() {
+        while (pos < s.size() && s[pos] == '\n') ++pos;
+        const std::size_t nl = s.find('\n', pos);
+        std::string l = s.substr(pos, nl - pos);
+        pos = nl + 1;
+        return l;
+    };
+    EXPECT_EQ(line(), "POINTS 23 float");
+    for (std::size_t i = 0; i < 23; ++i) {
+        EXPECT_EQ(getBE<float>(s, pos + 12 * i), p.x[i]);
+        EXPECT_EQ(getBE<float>(s, pos + 12 * i + 8), p.z[i]);
+    }
+    pos += 23 * 12;
+    EXPECT_EQ(line(), "VERTICES 23 46");
+    for (std::size_t i = 0; i < 23; ++i) {
+        EXPECT_EQ(getBE<std::int32_t>(s, pos + 8 * i), 1);
+        EXPECT_EQ(getBE<std::int32_t>(s, pos + 8 * i + 4), std::int32_t(i));
+    }
+    pos += 23 * 8;
+    EXPECT_EQ(line(), "POINT_DATA 23");
+    EXPECT_EQ(line(), "VECTORS velocity float");
+    EXPECT_EQ(getBE<float>(s, pos + 12 * 5), p.vx[5]);
+    pos += 23 * 12;
+    EXPECT_EQ(line(), "SCALARS density float 1");
+    EXPECT_EQ(line(), "LOOKUP_TABLE default");
+    EXPECT_EQ(getBE<float>(s, pos + 4 * 7), p.density[7]);
+    pos += 23 * 4;
+    EXPECT_EQ(line(), "SCALARS pressure float 1");
+    EXPECT_EQ(line(), "LOOKUP_TABLE default");
+    pos += 23 * 4;
+    EXPECT_EQ(line(), "SCALARS id int 1");
+    EXPECT_EQ(line(), "LOOKUP_TABLE default");
+    EXPECT_EQ(getBE<std::int32_t>(s, pos + 4 * 22), std::int32_t(p.id[22]));
+    pos += 23 * 4;
+    EXPECT_EQ(pos + 1, s.size());
+}
+
+TEST(GisOutputs, MeshObjAndPlyParseWithTheMeshesVertexAndTriangleCounts) {
+    // A real surface: marching cubes over a small block of particles.
+    Particles p;
+    std::uint32_t id = 0;
+    for (int i = 0; i < 6; ++i)
+        for (int j = 0; j < 6; ++j)
+            for (int k = 0; k < 6; ++k) p.push(0.5f * i, 0.5f * j, 0.5f * k, 0, 0, 0, 0, id++);
+    MarchingCubesSettings ms;
+    ms.cellSize = 0.25f;
+    ms.supportRadius = 1.0f;
+    ms.particleMass = 125.f;
+    ms.isoDensity = 500.f;
+    MarchingCubes mc(ms);
+    SurfaceMesh mesh;
+    mc.extract(p.x.data(), p.y.data(), p.z.data(), p.size(), mesh);
+    ASSERT_GT(mesh.triangleCount(), 10u);
+    TempDir dir;
+    writeMesh(dir.file("m.obj"), mesh, "test");
+    writeMesh(dir.file("m.ply"), mesh, "test");
+    {
+        std::ifstream f(dir.file("m.obj"));
+        std::string l;
+        std::size_t v = 0, vn = 0, faces = 0;
+        while (std::getline(f, l)) {
+            if (l.rfind("v ", 0) == 0) ++v;
+            if (l.rfind("vn ", 0) == 0) ++vn;
+            if (l.rfind("f ", 0) == 0) {
+                ++faces;
+                unsigned long a, b, c, d, e, g;
+                ASSERT_EQ(std::sscanf(l.c_str(), "f %lu//%lu %lu//%lu %lu//%lu", &a, &b, &c, &d, &e, &g), 6) << l;
+                EXPECT_GE(a, 1u);
+                EXPECT_LE(std::max({a, c, e}), mesh.vertexCount());
+            }
+        }
+        EXPECT_EQ(v, mesh.vertexCount());
+        EXPECT_EQ(vn, mesh.vertexCount());
+        EXPECT_EQ(faces, mesh.triangleCount());
+    }
+    {
+        const std::string s = slurp(dir.file("m.ply"));
+        const PlyHeader h = parsePly(s);
+        ASSERT_EQ(h.elements.size(), 2u);
+        EXPECT_EQ(h.elements[0].second, long(mesh.vertexCount()));
+        EXPECT_EQ(h.elements[1].first, "face");
+        EXPECT_EQ(h.elements[1].second, long(mesh.triangleCount()));
+        const std::size_t faceStart = h.bodyOffset + mesh.vertexCount() * 24;
+        ASSERT_EQ(s.size(), faceStart + mesh.triangleCount() * 13);
+        for (std::size_t t = 0; t < mesh.triangleCount(); ++t) {
+            ASSERT_EQ(s[faceStart + 13 * t], char(3));
+            for (int a = 0; a < 3; ++a)
+                EXPECT_EQ(getLE<std::int32_t>(s, faceStart + 13 * t + 1 + 4 * a), std::int32_t(mesh.indices[3 * t + a]));
+        }
+        EXPECT_EQ(getLE<float>(s, h.bodyOffset + 24 * 3 + 4), mesh.positions[3 * 3 + 1]);
+    }
+}
+
+TEST(GisOutputs, EveryNFramesWritesNumberedExportsAndTheTimeSeriesHasOneRowAFrame) {
+    TempDir dir;
+    GisOutputOptions opt;
+    opt.exportParticles = dir.file("flow.vtk");
+    opt.exportMesh = dir.file("surface.ply");
+    opt.timeseries = dir.file("ts.csv");
+    opt.every = 30;
+    BowlRun run;
+    runBowl(run, dir, opt, 2.0);  // frames 0..60: exports at 0, 30, 60
+    for (const char* f : {"flow_000000.vtk", "flow_000030.vtk", "flow_000060.vtk", "surface_000030.ply",
+                          "surface_000060.ply"})
+        EXPECT_TRUE(fs::exists(dir.file(f))) << f;
+    EXPECT_FALSE(fs::exists(dir.file("flow.vtk")));
+    EXPECT_FALSE(fs::exists(dir.file("flow_000031.vtk")));
+    const PlyHeader h = parsePly(slurp(dir.file("surface_000060.ply")));
+    EXPECT_GT(h.elements[1].second, 0);
+    // The time series: header, one row a frame (0..60), volumes that add up.
+    std::ifstream f(opt.timeseries);
+    std::string l;
+    std::getline(f, l);
+    EXPECT_EQ(l, "time_s,particles,water_volume_m3,wetted_area_m2,inflow_volume_m3,outflow_volume_m3");
+    int rows = 0;
+    double lastIn = -1, lastT = -1;
+    while (std::getline(f, l)) {
+        double t, n, vol, area, in, out;
+        ASSERT_EQ(std::sscanf(l.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", &t, &n, &vol, &area, &in, &out), 6) << l;
+        EXPECT_GT(t, lastT);
+        EXPECT_GE(in, lastIn);
+        EXPECT_NEAR(vol, n * run.sim->particleVolume(), 1e-6 * (1 + vol));
+        EXPECT_NEAR(in - out, vol, 1e-6 * (1 + in));  // nothing else leaves
+        if (n > 50) {
+            EXPECT_GT(area, 0.0);
+        }
+        lastT = t;
+        lastIn = in;
+        ++rows;
+    }
+    EXPECT_EQ(rows, 61);
+    EXPECT_NEAR(lastIn, 100.0 * 2.0, 4.0);  // 100 m^3/s for 2 s
+}
+
+// ---- --region and lon/lat sources ----
+
+TEST(GisOutputs, RegionCropsTheDemAndTheOutputsLieOnTheCrop) {
+    TempDir dir;
+    const std::string dem = dir.file("bowl.tif");
+    writeBowlDem(dem);
+    DemReadOptions ro;
+    GisOutputOptions opt;
+    // Pixels 10..29 x 5..24 (edges inside pixels snap outwards to whole pixels).
+    opt.region = "600101,3999751,600299,3999949";
+    applyRegion(opt, ro);
+    ASSERT_TRUE(ro.hasRegion);
+    const Heightfield hf = readDem(dem, ro);
+    EXPECT_EQ(hf.cols(), 20);
+    EXPECT_EQ(hf.rows(), 20);
+    const RasterGeoref g = georefOf(hf);
+    EXPECT_DOUBLE_EQ(g.geoTransform[0], 600100.0);
+    EXPECT_DOUBLE_EQ(g.geoTransform[3], 3999950.0);
+    EXPECT_DOUBLE_EQ(g.geoTransform[1], 10.0);
+    EXPECT_DOUBLE_EQ(g.geoTransform[5], -10.0);
+    // Node (10, 10) of the crop is pixel (20, 15) of the DEM: the bowl's lowest point, 100 m.
+    EXPECT_FLOAT_EQ(hf.node(10, 10), 100.f);
+    EXPECT_DOUBLE_EQ(hf.frame.mapX(10 * hf.dx()), 600205.0);
+}
+
+TEST(GisOutputs, RegionThenDownsamplingGivesTheGeotransformOfTheGridReadAndDegreesWork) {
+    TempDir dir;
+    const std::string dem = dir.file("bowl.tif");
+    writeBowlDem(dem);
+    DemReadOptions ro;
+    ro.hasRegion = true;
+    const double box[4] = {600100, 3999750, 600300, 3999950};  // exactly pixels 10..29 x 5..24
+    std::copy(box, box + 4, ro.region);
+    ro.maxCells = 100;  // 20 x 20 -> 10 x 10 at 20 m
+    testing::internal::CaptureStderr();
+    const Heightfield hf = readDem(dem, ro);
+    testing::internal::GetCapturedStderr();
+    EXPECT_EQ(hf.cols(), 10);
+    EXPECT_EQ(hf.rows(), 10);
+    const RasterGeoref g = georefOf(hf);
+    const double want[6] = {600100, 20, 0, 3999950, 0, -20};
+    for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(g.geoTransform[i], want[i]) << i;
+    // A box in degrees on the geographic DEM.
+    const std::string geo = dataFile("jacksboro_fault_dem_wgs84.tif");
+    const Raster full = readRaster(geo);
+    DemReadOptions rg;
+    GisOutputOptions opt;
+    opt.region = "-84.30,36.55,-84.20,36.60";
+    applyRegion(opt, rg);
+    const Heightfield crop = readDem(geo, rg);
+    const RasterGeoref cg = georefOf(crop);
+    EXPECT_NEAR(cg.geoTransform[0], -84.30, full.gt[1]);
+    EXPECT_NEAR(cg.geoTransform[3], 36.60, -full.gt[5]);
+    EXPECT_DOUBLE_EQ(cg.geoTransform[1], full.gt[1]);
+    EXPECT_NEAR(cg.cols, 0.10 / full.gt[1], 1.5);
+    EXPECT_NEAR(cg.rows, 0.05 / -full.gt[5], 1.5);
+    // Pixel-exact: the crop's origin is a pixel corner of the full DEM.
+    const double k = (cg.geoTransform[0] - full.gt[0]) / full.gt[1];
+    EXPECT_NEAR(k, std::round(k), 1e-6);
+}
+
+TEST(GisOutputs, RegionOutsideTheDemOrMalformedIsAnInputErrorNamingIt) {
+    TempDir dir;
+    const std::string dem = dir.file("bowl.tif");
+    writeBowlDem(dem);
+    DemReadOptions ro;
+    GisOutputOptions opt;
+    opt.region = "0,0,10,10";
+    applyRegion(opt, ro);
+    expectInputError([&] { readDem(dem, ro); }, {"region", "outside", "bowl.tif"});
+    double box[4];
+    expectInputError([&] { parseRegion("1,2,3", box); }, {"--region 1,2,3"});
+    expectInputError([&] { parseRegion("1,2,x,4", box); }, {"'x'"});
+    expectInputError([&] { parseRegion("5,2,3,4", box); }, {"empty"});
+    // A region covering less than 3 x 3 pixels.
+    opt.region = "600101,3999751,600115,3999765";
+    DemReadOptions tiny;
+    applyRegion(opt, tiny);
+    expectInputError([&] { readDem(dem, tiny); }, {"region", "3 x 3"});
+}
+
+TEST(GisOutputs, LonLatSourcesLandOnTheSamePlaceAsTheirUtmCoordinates) {
+    TempDir dir;
+    const std::string dem = dir.file("bowl.tif");
+    writeBowlDem(dem);
+    const Heightfield hf = readDem(dem);
+    // The lon/lat of UTM 16N (600205, 3999845) by GDAL/PROJ, back again through the source.
+    OGRSpatialReferenceH utm = OSRNewSpatialReference(epsgWkt(32616).c_str());
+    OGRSpatialReferenceH wgs = OSRNewSpatialReference(nullptr);
+    OSRSetWellKnownGeogCS(wgs, "WGS84");
+    OSRSetAxisMappingStrategy(utm, OAMS_TRADITIONAL_GIS_ORDER);
+    OSRSetAxisMappingStrategy(wgs, OAMS_TRADITIONAL_GIS_ORDER);
+    OGRCoordinateTransformationH ct = OCTNewCoordinateTransformation(utm, wgs);
+    double lon = 600205.0, lat = 3999845.0;
+    ASSERT_TRUE(OCTTransform(ct, 1, &lon, &lat, nullptr));
+    OCTDestroyCoordinateTransformation(ct);
+    OSRDestroySpatialReference(utm);
+    OSRDestroySpatialReference(wgs);
+    EXPECT_NEAR(lon, -85.9, 0.1);
+    EXPECT_NEAR(lat, 36.1, 0.1);
+    char text[128];
+    std::snprintf(text, sizeof text, "%.10f,%.10f,12.5", lon, lat);
+    const SourceSpec s = sourceFromLonLat(text, hf);
+    EXPECT_NEAR(s.x, 600205.0, 1e-3);
+    EXPECT_NEAR(s.y, 3999845.0, 1e-3);
+    EXPECT_EQ(s.discharge, 12.5);
+    // Into the simulation through the option.
+    auto terrain = std::make_shared<const Heightfield>(hf);
+    Scene sc;
+    sc.fluid.particleRadius = 0.5;
+    Simulation sim(resolveConfig(sc, terrain.get()), terrain);
+    GisOutputOptions opt;
+    opt.sourceLonLat.push_back(text);
+    addLonLatSources(opt, sim);
+    ASSERT_EQ(sim.sources().size(), 1u);
+    EXPECT_NEAR(sim.sources()[0].mapX, 600205.0, 0.01);
+    EXPECT_NEAR(sim.sources()[0].mapY, 3999845.0, 0.01);
+    // Bad ones.
+    expectInputError([&] { sourceFromLonLat("-85.9", hf); }, {"LON,LAT"});
+    expectInputError([&] { sourceFromLonLat("-85.9,abc", hf); }, {"'abc'"});
+    expectInputError([&] { sourceFromLonLat("-85.9,95", hf); }, {"latitude"});
+    expectInputError([&] { sourceFromLonLat("-85.9,36.1,0", hf); }, {"discharge"});
+    opt.sourceLonLat = {"-87,0"};  // on the equator: far outside this DEM
+    expectInputError([&] { addLonLatSources(opt, sim); }, {"--source-lonlat -87,0", "outside"});
+    opt.sourceLonLat = {"36.1,-85.9"};  // LAT,LON swapped
+    expectInputError([&] { addLonLatSources(opt, sim); }, {"--source-lonlat 36.1,-85.9"});
+    Heightfield noCrs = hf;
+    noCrs.frame.crsWkt.clear();
+    expectInputError([&] { sourceFromLonLat("-85.9,36.1", noCrs); }, {"no CRS"});
+}
+
+TEST(GisOutputs, LonLatOnAGeographicDemIsTheLonLatItself) {
+    const Heightfield hf = readDem(dataFile("jacksboro_fault_dem_wgs84.tif"));
+    ASSERT_TRUE(hf.frame.geographic);
+    const double lon = hf.frame.mapX(0.5 * hf.extentX()), lat = hf.frame.mapY(0.5 * hf.extentZ());
+    char text[128];
+    std::snprintf(text, sizeof text, "%.10f,%.10f", lon, lat);
+    const SourceSpec s = sourceFromLonLat(text, hf);
+    EXPECT_NEAR(s.x, lon, 1e-9);
+    EXPECT_NEAR(s.y, lat, 1e-9);
+}
