@@ -532,7 +532,9 @@ int main(int argc, char** argv) {
         }
         if (!quick) {
             const std::string plot = std::string(GISFLUID_SOURCE_DIR) + "/validation/plot_validation.py";
-            const std::string cmd = "python3 '" + plot + "' '" + out + "'";
+            // Debian's interpreter: python3-matplotlib is a Debian package (another python3 may come first on PATH)
+            const std::string py = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+            const std::string cmd = py + " '" + plot + "' '" + out + "'";
             if (std::system(cmd.c_str()) != 0)
                 std::fprintf(stderr, "gisfluid-validate: plots not drawn (python3-matplotlib missing?)\n");
         }
