@@ -20,6 +20,7 @@
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
 #include "gisfluid/io/DemReader.h"
+#include "gisfluid/io/NumberList.h"
 #include "gisfluid/io/OutputFile.h"
 #include "gisfluid/io/SceneJson.h"
 #include "gisfluid/io/StatsJson.h"
@@ -85,24 +86,8 @@ bool endsWithJson(const std::string& path) {
 
 /// "--source X,Y[,Q]": two or three numbers.
 SourceSpec parseSourceOption(const std::string& text) {
-    std::vector<double> v;
-    std::stringstream ss(text);
-    std::string item;
-    while (std::getline(ss, item, ',')) {
-        std::size_t used = 0;
-        double d = 0.0;
-        try {
-            d = std::stod(item, &used);
-        } catch (const std::exception&) {
-            used = 0;
-        }
-        while (used < item.size() && std::isspace(static_cast<unsigned char>(item[used]))) ++used;
-        if (item.empty() || used != item.size() || !std::isfinite(d))
-            throw InputError("--source " + text + ": '" + item + "' is not a number (expected X,Y or X,Y,Q)");
-        v.push_back(d);
-    }
-    if (v.size() < 2 || v.size() > 3)
-        throw InputError("--source " + text + ": expected X,Y or X,Y,Q (DEM CRS coordinates, discharge m^3/s)");
+    const std::vector<double> v = io::parseNumberList(
+        text, "--source " + text, "X,Y or X,Y,Q: DEM CRS coordinates, discharge m^3/s", 2, 3);
     SourceSpec s;
     s.x = v[0];
     s.y = v[1];

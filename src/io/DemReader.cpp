@@ -37,30 +37,17 @@
 
 #include "gisfluid/core/Error.h"
 
+#include "GdalSupport.h"
+
 namespace gisfluid::io {
+
+using detail::QuietGdalErrors;
+using detail::registerGdalOnce;
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kMinNodes = 3;  ///< the smallest DEM accepted is kMinNodes x kMinNodes nodes
-
-void registerGdalOnce() {
-    static std::once_flag once;
-    std::call_once(once, [] { GDALAllRegister(); });
-}
-
-/// Silences GDAL's own error printing for the lifetime of the guard (per thread); the last
-/// error message stays available through CPLGetLastErrorMsg() and goes into our messages.
-class QuietGdalErrors {
-public:
-    QuietGdalErrors() {
-        CPLPushErrorHandler(CPLQuietErrorHandler);
-        CPLErrorReset();
-    }
-    ~QuietGdalErrors() { CPLPopErrorHandler(); }
-    QuietGdalErrors(const QuietGdalErrors&) = delete;
-    QuietGdalErrors& operator=(const QuietGdalErrors&) = delete;
-};
 
 struct DatasetCloser {
     void operator()(GDALDataset* ds) const {

@@ -1,6 +1,7 @@
 /// @file GisRecorder.cpp
 /// Per-cell results over a run, the time series and the exports (see GisRecorder.h).
 #include "gisfluid/io/GisRecorder.h"
+#include "gisfluid/io/NumberList.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -79,24 +80,8 @@ std::string fmt(double v, int precision = 9) {
 
 void parseRegion(const std::string& text, double out[4]) {
     const std::string what = "--region " + text;
-    std::vector<double> v;
-    std::stringstream ss(text);
-    std::string item;
-    while (std::getline(ss, item, ',')) {
-        std::size_t used = 0;
-        double d = 0.0;
-        try {
-            d = std::stod(item, &used);
-        } catch (const std::exception&) {
-            used = 0;
-        }
-        while (used < item.size() && std::isspace(static_cast<unsigned char>(item[used]))) ++used;
-        if (item.empty() || used != item.size() || !std::isfinite(d))
-            throw InputError(what + ": '" + item + "' is not a number (expected MINX,MINY,MAXX,MAXY in the DEM's CRS)");
-        v.push_back(d);
-    }
-    if (v.size() != 4 || (!text.empty() && text.back() == ','))
-        throw InputError(what + ": expected four numbers MINX,MINY,MAXX,MAXY in the DEM's CRS");
+    const std::vector<double> v =
+        parseNumberList(text, what, "four numbers MINX,MINY,MAXX,MAXY in the DEM's CRS", 4, 4);
     if (!(v[0] < v[2]) || !(v[1] < v[3]))
         throw InputError(what + ": empty box (need MINX < MAXX and MINY < MAXY)");
     for (int i = 0; i < 4; ++i) out[i] = v[std::size_t(i)];

@@ -1,6 +1,7 @@
 /// @file LonLat.cpp
 /// lon/lat sources -> DEM CRS (see LonLat.h).
 #include "gisfluid/io/LonLat.h"
+#include "gisfluid/io/NumberList.h"
 
 #include <cpl_error.h>
 #include <ogr_spatialref.h>
@@ -13,20 +14,14 @@
 
 #include "gisfluid/core/Error.h"
 
+#include "GdalSupport.h"
+
 namespace gisfluid::io {
 
-namespace {
+using detail::QuietGdalErrors;
+using detail::registerGdalOnce;
 
-class QuietGdalErrors {
-public:
-    QuietGdalErrors() {
-        CPLPushErrorHandler(CPLQuietErrorHandler);
-        CPLErrorReset();
-    }
-    ~QuietGdalErrors() { CPLPopErrorHandler(); }
-    QuietGdalErrors(const QuietGdalErrors&) = delete;
-    QuietGdalErrors& operator=(const QuietGdalErrors&) = delete;
-};
+namespace {
 
 }  // namespace
 
@@ -57,26 +52,8 @@ void lonLatToCrs(double lon, double lat, const std::string& crsWkt, double& x, d
 
 SourceSpec sourceFromLonLat(const std::string& text, const Heightfield& dem) {
     const std::string what = "--source-lonlat " + text;
-    std::vector<double> v;
-    std::stringstream ss(text);
-    std::string item;
-    while (std::getline(ss, item, ',')) {
-        std::size_t used = 0;
-        double d = 0.0;
-        try {
-            d = std::stod(item, &used);
-        } catch (const std::exception&) {
-            used = 0;
-        }
-        while (used < item.size() && std::isspace(static_cast<unsigned char>(item[used]))) ++used;
-        if (item.empty() || used != item.size() || !std::isfinite(d))
-            throw InputError(what + ": '" + item + "' is not a number (expected LON,LAT or LON,LAT,Q)");
-        v.push_back(d);
-    }
-    if (!text.empty() && text.back() == ',')
-        throw InputError(what + ": trailing ',' (expected LON,LAT or LON,LAT,Q)");
-    if (v.size() < 2 || v.size() > 3)
-        throw InputError(what + ": expected LON,LAT or LON,LAT,Q (WGS84 degrees, discharge m^3/s)");
+    const std::vector<double> v =
+        parseNumberList(text, what, "LON,LAT or LON,LAT,Q: WGS84 degrees, discharge m^3/s", 2, 3);
     if (!(v[1] >= -90.0 && v[1] <= 90.0))
         throw InputError(what + ": latitude must lie in [-90, 90] (got " + std::to_string(v[1]) +
                          "); the order is LON,LAT");

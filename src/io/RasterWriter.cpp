@@ -16,25 +16,14 @@
 
 #include "gisfluid/core/Error.h"
 
+#include "GdalSupport.h"
+
 namespace gisfluid::io {
 
+using detail::QuietGdalErrors;
+using detail::registerGdalOnce;
+
 namespace {
-
-void registerGdalOnce() {
-    static std::once_flag once;
-    std::call_once(once, [] { GDALAllRegister(); });
-}
-
-class QuietGdalErrors {
-public:
-    QuietGdalErrors() {
-        CPLPushErrorHandler(CPLQuietErrorHandler);
-        CPLErrorReset();
-    }
-    ~QuietGdalErrors() { CPLPopErrorHandler(); }
-    QuietGdalErrors(const QuietGdalErrors&) = delete;
-    QuietGdalErrors& operator=(const QuietGdalErrors&) = delete;
-};
 
 std::string gdalMessage(const char* fallback) {
     const char* msg = CPLGetLastErrorMsg();
