@@ -183,12 +183,21 @@ std::size_t Simulation::addSource(const SourceSpec& spec, float elevation) {
                              " (in the DEM's CRS)");
         }
     }
-    const double q = spec.discharge > 0.0 ? spec.discharge : m_config.defaultDischarge;
+    double q = spec.discharge > 0.0 ? spec.discharge : m_config.defaultDischarge;
+    if (!spec.hydroTime.empty()) {
+        // The nozzle is sized for the hydrograph's peak; the schedule follows its rows.
+        q = *std::max_element(spec.hydroDischarge.begin(), spec.hydroDischarge.end());
+        if (!(q > 0.0)) throw InputError(where + ": hydrograph " + spec.hydrograph + " never has a discharge > 0");
+    }
+    std::size_t index;
     try {
-        return addSourceLocal(float(lx), float(lz), q, spec.start, spec.end, elevation);
+        index = addSourceLocal(float(lx), float(lz), q, spec.start, spec.end, elevation);
     } catch (const InputError& e) {
         throw InputError(where + ": " + e.what());
     }
+    m_sources[index].hydroTime = spec.hydroTime;
+    m_sources[index].hydroDischarge = spec.hydroDischarge;
+    return index;
 }
 
 std::size_t Simulation::addSourceLocal(float x, float z, double discharge, double start, double end,

@@ -1,4 +1,5 @@
 #include "gisfluid/io/SceneJson.h"
+#include "gisfluid/io/Hydrograph.h"
 
 #include <algorithm>
 #include <cctype>
@@ -105,7 +106,7 @@ const std::vector<Section>& sections() {
                    "viscosity", "gravity"}},
         {"neighbors", {"method", "reorder_every"}},
         {"emission", {"default_discharge", "speed"}},
-        {"sources[]", {"x", "y", "elevation", "discharge", "start", "end"}},
+        {"sources[]", {"x", "y", "elevation", "discharge", "start", "end", "hydrograph"}},
         {"blocks[]", {"min", "max", "velocity"}},
         {"box", {"min", "max"}},
         {"time", {"max_dt", "cfl", "frame_dt", "frames", "seconds"}},
@@ -418,6 +419,18 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
             V.number(s, P, "y", src.y, anyValue());
             V.number(s, P, "elevation", src.elevation, anyValue());
             V.number(s, P, "discharge", src.discharge, gt(0));
+            if (V.string(s, P, "hydrograph", src.hydrograph)) {
+                if (s.contains("discharge"))
+                    V.fail(P, "give either discharge or hydrograph, not both");
+                fs::path hp(src.hydrograph);
+                if (hp.is_relative() && !scenePath.empty()) hp = fs::path(scenePath).parent_path() / hp;
+                src.hydrograph = hp.lexically_normal().string();
+                try {
+                    readHydrograph(src.hydrograph, src.hydroTime, src.hydroDischarge);
+                } catch (const InputError& e) {
+                    V.fail(P + ".hydrograph", e.what());
+                }
+            }
             V.number(s, P, "start", src.start, ge(0));
             if (V.number(s, P, "end", src.end, anyValue()) && !(src.end > src.start))
                 V.fail(P + ".end", "must be > start (got end " + show(s.at("end")) + ", start " +

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <vector>
 
 namespace gisfluid {
 
@@ -24,10 +25,26 @@ struct Emitter {
     double emittedVolume = 0.0;      ///< released so far (m^3)
     std::uint64_t emittedParticles = 0;
 
-    /// The volume that should have left between t0 and t1 (s) by the discharge schedule.
+    /// A hydrograph: Q(t) linear between rows (time_s ascending), 0 before the first and after
+    /// the last row. Empty: the constant `discharge` between start and end.
+    std::vector<double> hydroTime, hydroDischarge;
+
+    /// The volume that should have left between t0 and t1 (s) by the discharge schedule: the
+    /// integral of Q dt, exact for the piecewise-linear hydrograph (trapezoids).
     double scheduledVolume(double t0, double t1) const {
-        const double a = t0 > start ? t0 : start, b = t1 < end ? t1 : end;
-        return b > a ? discharge * (b - a) : 0.0;
+        if (hydroTime.empty()) {
+            const double a = t0 > start ? t0 : start, b = t1 < end ? t1 : end;
+            return b > a ? discharge * (b - a) : 0.0;
+        }
+        double v = 0.0;
+        for (std::size_t k = 0; k + 1 < hydroTime.size(); ++k) {
+            const double ta = hydroTime[k], tb = hydroTime[k + 1];
+            const double a = t0 > ta ? t0 : ta, b = t1 < tb ? t1 : tb;
+            if (!(b > a) || !(tb > ta)) continue;
+            auto q = [&](double t) { return hydroDischarge[k] + (hydroDischarge[k + 1] - hydroDischarge[k]) * (t - ta) / (tb - ta); };
+            v += 0.5 * (q(a) + q(b)) * (b - a);
+        }
+        return v;
     }
 };
 

@@ -58,6 +58,8 @@ struct SourceSpec {
     double start = 0.0;               ///< s
     double end = std::numeric_limits<double>::infinity();  ///< s
     double elevation = std::numeric_limits<double>::quiet_NaN();  ///< nozzle height (m); NaN: just above the ground
+    std::string hydrograph;           ///< CSV file (time_s,discharge_m3s) instead of a constant Q ("" = none)
+    std::vector<double> hydroTime, hydroDischarge;  ///< its rows, read by gisfluid_io
 };
 
 struct EmissionSpec {
