@@ -7,4 +7,5 @@ bash "$ROOT/scripts/build.sh"
 cd "$ROOT/build"
 # Two test processes at once on two cores: each keeps to one OpenMP thread, so they do not
 # fight over the cores (the tests check results, never speed).
-OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}" ctest --output-on-failure -j"${GISFLUID_TEST_JOBS:-2}" "$@"
+# Passive waiting: a spinning OpenMP thread would burn the slice the other test needs.
+OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-passive}" OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}" ctest --output-on-failure -j"${GISFLUID_TEST_JOBS:-2}" "$@"
