@@ -37,6 +37,11 @@ add_library(gisfluid_core STATIC ${GISFLUID_CORE_SOURCES})
 target_include_directories(gisfluid_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_link_libraries(gisfluid_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
                       PRIVATE gisfluid_warnings gisfluid_tuning)
+# The solver's slot loops take sqrt(r^2) and never read errno; GCC vectorises sqrt only without
+# errno handling.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(gisfluid_core PRIVATE -fno-math-errno)
+endif()
 
 # ---- io: GDAL rasters, scene JSON, stats JSON, exporters. ----
 file(GLOB GISFLUID_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/io/*.cpp)

@@ -25,10 +25,3 @@ if(GISFLUID_BUILD_TESTS)
                    --benchmark_min_time=0.01)
   set_tests_properties(bench.smoke PROPERTIES LABELS bench TIMEOUT 20)
 endif()
-
-# The solver's slot loops take sqrt(r^2) and never read errno; GCC vectorises sqrt only without
-# errno handling. This belongs with gisfluid_core's options in the top CMakeLists.txt (the lead
-# may move it there); set here so that a tree with bench/ gets the vectorised build.
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  target_compile_options(gisfluid_core PRIVATE -fno-math-errno)
-endif()

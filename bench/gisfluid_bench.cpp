@@ -580,6 +580,31 @@ std::string cpuModel() {
     return "unknown";
 }
 
+/// How much parallelism the machine gives right now: a busy loop with no memory traffic and no
+/// synchronisation, the same work per thread, timed on 1 and on 2 threads; returns 2 t1 / t2
+/// (2.0 on two free cores, 1.0 when only one core's worth of time is available).
+double parallelControl() {
+    auto burn = [](int threads) {
+        ThreadScope ts(threads);
+        const double t0 = nowS();
+        double sum = 0.0;
+#pragma omp parallel num_threads(threads) reduction(+ : sum)
+        {
+            double x = 1.0;
+            for (long i = 0; i < 60000000L; ++i) x = x * 1.0000001 + 1e-9;
+            sum += x;
+        }
+        benchmark::DoNotOptimize(sum);
+        return nowS() - t0;
+    };
+    double t1 = 1e30, t2 = 1e30;
+    for (int rep = 0; rep < 3; ++rep) {
+        t1 = std::min(t1, burn(1));
+        t2 = std::min(t2, burn(2));
+    }
+    return 2.0 * t1 / t2;
+}
+
 double load1() {
     double l[3] = {0, 0, 0};
     return getloadavg(l, 3) > 0 ? l[0] : -1.0;
@@ -722,7 +747,9 @@ int runSummary(const std::string& path) {
     }
 #endif
 
-    // threads: 2 over 1 at 128k
+    // threads: 2 over 1 at 128k, next to what the machine allows at the moment
+    out["thread_control"] = {{"what", "busy loop, same work per thread: 2 t1 / t2 (2.0 = two free cores)"},
+                             {"before", parallelControl()}};
     {
         double t1, t2, n1, n2;
         {
@@ -739,6 +766,7 @@ int runSummary(const std::string& path) {
             NeighborCase g(Impl::Grid, kThreadN);
             n2 = bestTime([&] { benchmark::DoNotOptimize(g.run()); }, 5, 0.1);
         }
+        out["thread_control"]["after"] = parallelControl();
         out["thread_speedup"] = t1 / t2;
         out["thread_detail"] = {{"what", "wcsph step at 128k, 2 threads over 1"},
                                 {"step_ms_1_thread", t1 * 1e3}, {"step_ms_2_threads", t2 * 1e3},

@@ -143,6 +143,13 @@ def main():
     row("  step at 128k, 1 thread (ms)", "thread_detail", 1, "step_ms_1_thread")
     row("  step at 128k, 2 threads (ms)", "thread_detail", 1, "step_ms_2_threads")
     row("  neighbour search (grid) 2 threads / 1", "thread_detail", 2, "neighbors_grid_speedup")
+    if "thread_control" in now:
+        tc = now["thread_control"]
+        bc = before.get("thread_control", {}) if before else {}
+        for k in ("before", "after"):
+            b = bc.get(k) if before else None
+            print(f"|   control: busy loop 2 threads / 1, {k} the step timing | {f(tc.get(k), 2)} |"
+                  + (f" {f(b, 2)} |" if before else ""))
     row("growth_slope (wcsph step, 16k..1M, log-log)", "growth_slope")
     row("  cost of doubling N from the slope", "growth", 2, "cost_of_doubling_from_slope")
     row("  worst single doubling", "growth", 2, "worst_doubling")
