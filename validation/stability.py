@@ -48,14 +48,21 @@ def build_cases(tmp):
 
     for k in [1e2, 1e4, 1e6, 1e8]:
         for m in ["paper", "wcsph"]:
-            cases.append((f"fluid.stiffness={k:g} ({m})", k <= 1e6 and m == "wcsph",
-                          dem_scene(fluid__stiffness=k, fluid__method=m), [], 200.0))
+            sc = dem_scene(fluid__stiffness=k, fluid__method=m)
+            if k >= 1e8 and m == "paper":
+                sc["_seconds"] = 2.0  # c = 10^4 m/s: 50 000 steps a simulated second
+            cases.append((f"fluid.stiffness={k:g} ({m})", k <= 1e6 and m == "wcsph", sc, [], 200.0))
     for ks in [1e2, 1e5, 1e9]:
         for kd in [0.0, 1e4]:
-            cases.append((f"terrain.k_stiff={ks:g} k_damp={kd:g}", ks == 1e5 and kd == 1e4,
-                          dem_scene(terrain__k_stiff=ks, terrain__k_damp=kd), [], 200.0))
+            sc = dem_scene(terrain__k_stiff=ks, terrain__k_damp=kd)
+            if ks >= 1e9 or kd >= 1e4:
+                sc["_seconds"] = 2.0  # the contact's stable step is 3e-5 .. 1e-4 s
+            cases.append((f"terrain.k_stiff={ks:g} k_damp={kd:g}", ks == 1e5 and kd == 1e4, sc, [], 200.0))
     for dt in [1e-4, 1e-2, 0.1]:
-        cases.append((f"time.max_dt={dt:g}", dt == 0.1, dem_scene(time__max_dt=dt), [], 200.0))
+        sc = dem_scene(time__max_dt=dt)
+        if dt <= 1e-4:
+            sc["_seconds"] = 3.0
+        cases.append((f"time.max_dt={dt:g}", dt == 0.1, sc, [], 200.0))
     for nu in [0.0, 1.0, 100.0]:
         cases.append((f"fluid.viscosity={nu:g}", nu == 100.0, dem_scene(fluid__viscosity=nu), [], 200.0))
     # a vertical cliff: the valley drops 100 m in one cell at x = 18 cells, just below the source
@@ -105,8 +112,11 @@ def run(exe, name, scene, extra, seconds, tmp, idx):
     with open(path, "w") as f:
         json.dump(scene, f)
     t0 = time.time()
-    p = subprocess.run([exe, path, "--headless", "--seconds", str(seconds), "--stats", stats] + extra,
-                       capture_output=True, text=True, timeout=600)
+    try:
+        p = subprocess.run([exe, path, "--headless", "--seconds", str(seconds), "--stats", stats] + extra,
+                           capture_output=True, text=True, timeout=900)
+    except subprocess.TimeoutExpired:
+        return {"name": name, "ok": False, "why": "did not finish in 900 s", "wall": time.time() - t0}
     wall = time.time() - t0
     if p.returncode != 0:
         return {"name": name, "ok": False, "why": f"exit {p.returncode}: {p.stderr.strip()[:200]}", "wall": wall}
@@ -131,7 +141,9 @@ def main():
         for i, (name, fast, scene, extra, dh) in enumerate(cases):
             if a.fast and not fast:
                 continue
-            r = run(a.gisfluid, name, scene, extra, seconds, tmp, i)
+            secs = min(seconds, scene.pop("_seconds", seconds))
+            name = name + ("" if secs == seconds else f" [{secs:g} s]")
+            r = run(a.gisfluid, name, scene, extra, secs, tmp, i)
             if "stats" not in r:
                 print(f"FAIL {name}: {r['why']}")
                 failed += 1
