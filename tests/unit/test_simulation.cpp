@@ -35,6 +35,22 @@ std::shared_ptr<const Heightfield> flat(double size = 20.0, double spacing = 1.0
     return std::make_shared<const Heightfield>(makeSyntheticTerrain(s));
 }
 
+/// A box over [x0, x1] x [z0, z1] whose bottom and top lie `lo` and `hi` metres above the ground
+/// at (gx, gz).
+BlockSpec blockOverGround(const Heightfield& t, double x0, double x1, double z0, double z1, double gx,
+                          double gz, double lo, double hi) {
+    float g = 0.f;
+    EXPECT_TRUE(t.sample(float(gx), float(gz), g));
+    BlockSpec b;
+    b.min[0] = x0;
+    b.max[0] = x1;
+    b.min[2] = z0;
+    b.max[2] = z1;
+    b.min[1] = g + lo;
+    b.max[1] = g + hi;
+    return b;
+}
+
 Scene sceneWithRadius(double r) {
     Scene sc;
     sc.fluid.particleRadius = r;
@@ -98,15 +114,7 @@ TEST(Simulation, ABlockPouredOnASteepSlopeStaysAboveItEveryStep) {
     auto terrain = slope(60.0, 30.0, 0.5);
     SimulationConfig cfg = resolveConfig(sceneWithRadius(0.1), terrain.get());
     Simulation sim(cfg, terrain);
-    BlockSpec b;
-    b.min[0] = 5;
-    b.max[0] = 6;
-    b.min[2] = 10;
-    b.max[2] = 11;
-    float g;
-    ASSERT_TRUE(terrain->sample(5.f, 10.f, g));
-    b.min[1] = g + 0.5;
-    b.max[1] = g + 1.5;
+    BlockSpec b = blockOverGround(*terrain, 5, 6, 10, 11, 5, 10, 0.5, 1.5);
     b.velocity[1] = -5.0;  // thrown at the ground
     const std::size_t n = sim.addBlock(b);
     EXPECT_GT(n, 100u);
@@ -260,15 +268,7 @@ TEST(Simulation, ParticlesThatLeaveTheDemAreRemovedAndCounted) {
     auto terrain = slope(30.0, 10.0, 0.5);
     SimulationConfig cfg = resolveConfig(sceneWithRadius(0.1), terrain.get());
     Simulation sim(cfg, terrain);
-    BlockSpec b;
-    b.min[0] = 8.5;
-    b.max[0] = 9.5;
-    b.min[2] = 4;
-    b.max[2] = 5;
-    float g;
-    ASSERT_TRUE(terrain->sample(9.5f, 4.f, g));
-    b.min[1] = g + 0.3;
-    b.max[1] = g + 0.8;
+    BlockSpec b = blockOverGround(*terrain, 8.5, 9.5, 4, 5, 9.5, 4, 0.3, 0.8);
     b.velocity[0] = 3.0;
     const std::size_t added = sim.addBlock(b);
     for (int f = 0; f < 60; ++f) sim.advance(1.0 / 30.0);
