@@ -97,6 +97,13 @@ def build_cases(tmp):
                   [], 200.0))
     cases.append(("source on the DEM's edge", True,
                   dem_scene() | {"sources": [{"x": 0.0, "y": 200.0, "discharge": 200.0}]}, [], 200.0))
+    cases.append(("fluid started at half the rest spacing", True,
+                  {"terrain": {"synthetic": {"type": "bowl", "size_x": 40, "size_z": 40, "spacing": 1,
+                                             "elevation": 20, "depth": 10}},
+                   "fluid": {"particle_radius": 0.25},
+                   "blocks": [{"min": [18, 11, 18], "max": [22, 13, 22], "spacing": 0.25}],
+                   "time": {"frame_dt": 0.05}, "_speed_bound": False},
+                  [], 10.0))
     cases.append(("block dropped from 100 m", True,
                   {"terrain": {"synthetic": {"type": "bowl", "size_x": 60, "size_z": 60, "spacing": 1,
                                              "elevation": 20, "depth": 10}},
@@ -142,6 +149,7 @@ def main():
             if a.fast and not fast:
                 continue
             secs = min(seconds, scene.pop("_seconds", seconds))
+            speed_bound = scene.pop("_speed_bound", True)
             name = name + ("" if secs == seconds else f" [{secs:g} s]")
             r = run(a.gisfluid, name, scene, extra, secs, tmp, i)
             if "stats" not in r:
@@ -155,7 +163,8 @@ def main():
             ok = s["nan_particles"] == 0 and s["below_terrain"] == 0 and s["particles"] + s["removed_outside"] + \
                 s.get("removed_nodata", 0) == s["emitted"]
             # faster than free fall from the highest point means energy came from nowhere
-            ok = ok and s["max_speed_m_s"] <= 1.5 * bound
+            # (a compressed start releases the EOS's stored energy: its speed is reported, not bounded)
+            ok = ok and (not speed_bound or s["max_speed_m_s"] <= 1.5 * bound)
             status = "" if ok else "FAILED "
             if not ok:
                 failed += 1

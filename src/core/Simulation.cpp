@@ -28,6 +28,7 @@ enum NoteKey : int {
     kNoteFrameCut = 3,
     kNoteNan = 4,
     kNoteNozzle = 5,
+    kNoteSupersonic = 6,
 };
 
 }  // namespace
@@ -257,7 +258,8 @@ bool Simulation::removeNearestSource(float x, float z) {
 }
 
 std::size_t Simulation::addBlock(const BlockSpec& block, const std::string& name) {
-    const float s = 2.f * m_config.particleRadius;
+    // The rest spacing 2r unless the block asks for another (a compressed or rarefied start).
+    const float s = block.spacing > 0.0 ? float(block.spacing) : 2.f * m_config.particleRadius;
     std::size_t added = 0;
     const float lo[3] = {float(block.min[0]), float(block.min[1]), float(block.min[2])};
     const float hi[3] = {float(block.max[0]), float(block.max[1]), float(block.max[2])};
@@ -366,6 +368,12 @@ double Simulation::step(double dtLimit) {
         }
         const double vmax = std::sqrt(double(v2max)), amax = std::sqrt(double(a2max));
         m_counters.maxSpeed = std::max(m_counters.maxSpeed, vmax);
+        if (vmax > 2.0 * m_config.soundSpeed)
+            // Weak compressibility assumes |v| << c; a flow this fast is an explosion of stored
+            // pressure (a compressed start, an absurd EOS), not water: say so once.
+            noteOnce(kNoteSupersonic, "particles reached " + fmt(vmax) + " m/s, more than twice the sound speed " +
+                                          fmt(m_config.soundSpeed) + " m/s: the fluid is far from equilibrium "
+                                          "(a compressed start?); the flow is not physical");
         m_counters.maxDensityRatio =
             std::max(m_counters.maxDensityRatio, double(rhoMax) / m_config.solver.restDensity);
 

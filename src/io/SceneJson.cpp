@@ -107,7 +107,7 @@ const std::vector<Section>& sections() {
         {"neighbors", {"method", "reorder_every"}},
         {"emission", {"default_discharge", "speed"}},
         {"sources[]", {"x", "y", "elevation", "discharge", "start", "end", "hydrograph"}},
-        {"blocks[]", {"min", "max", "velocity"}},
+        {"blocks[]", {"min", "max", "velocity", "spacing"}},
         {"box", {"min", "max"}},
         {"time", {"max_dt", "cfl", "frame_dt", "frames", "seconds"}},
         {"render", {"surface", "iso", "cell_size"}},
@@ -450,6 +450,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
             BlockSpec blk;
             V.minMax(b, P, blk.min, blk.max);
             if (b.contains("velocity")) V.vec3(b.at("velocity"), P + ".velocity", blk.velocity);
+            V.number(b, P, "spacing", blk.spacing, within(0, true, 1000, false));
             sc.blocks.push_back(blk);
         }
     }

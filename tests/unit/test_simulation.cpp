@@ -427,3 +427,31 @@ TEST(Simulation, ASourceInTheRastersOuterHalfCellMovesOntoTheEdgeNode) {
     s.x = -0.6;  // beyond the pixel's edge
     EXPECT_THROW(sim.addSource(s), InputError);
 }
+
+TEST(Simulation, ABlockAtHalfTheRestSpacingStartsCompressedAndStaysFinite) {
+    Scene sc = restingPoolScene("wcsph");
+    Scene dense = sc;
+    dense.blocks[0].spacing = 0.025;  // half of 2r = 0.05
+    Simulation a(resolveConfig(sc, nullptr), nullptr), b(resolveConfig(dense, nullptr), nullptr);
+    const std::size_t na = a.addBlock(sc.blocks[0]), nb = b.addBlock(dense.blocks[0]);
+    EXPECT_EQ(nb, 8 * na);
+    b.step(1e-5);
+    EXPECT_GT(b.counters().maxDensityRatio, 5.0);  // eight particles where one rests
+    for (int f = 0; f < 6; ++f) b.advance(1.0 / 30.0);
+    EXPECT_EQ(b.counters().nanParticles, 0u);
+    EXPECT_EQ(b.counters().belowTerrain, 0u);
+    EXPECT_EQ(b.particles().size(), nb);  // the tank holds them all
+}
+
+TEST(Simulation, AFlowFasterThanTwiceTheSoundSpeedIsNotedOnce) {
+    Scene sc = restingPoolScene("wcsph");
+    sc.blocks[0].velocity[0] = 100.0;  // thrown at 100 m/s, c ~ 31 m/s
+    Simulation sim(resolveConfig(sc, nullptr), nullptr);
+    sim.addBlock(sc.blocks[0]);
+    sim.advance(1.0 / 30.0);
+    const std::vector<std::string> notes = sim.takeNotes();
+    ASSERT_EQ(notes.size(), 1u);
+    EXPECT_NE(notes[0].find("sound speed"), std::string::npos) << notes[0];
+    sim.advance(1.0 / 30.0);
+    EXPECT_TRUE(sim.takeNotes().empty());  // once
+}

@@ -71,6 +71,7 @@ struct BlockSpec {                    ///< an initial box of fluid at rest spaci
     double min[3] = {0, 0, 0};
     double max[3] = {1, 1, 1};
     double velocity[3] = {0, 0, 0};
+    double spacing = -1.0;            ///< lattice spacing (m); <0: the rest spacing 2r (a smaller one starts compressed)
 };
 
 struct BoxSpec {                      ///< axis-aligned walls (a tank), local metres
