@@ -54,6 +54,16 @@ inline float hsum16(const float* L) {
     return (b[0] + b[2]) + (b[1] + b[3]);
 }
 
+/// f(j0, cnt) for every block of kLanes slots of every stencil range: rows are walked in whole
+/// vectors from their start; lanes at or past the row's end (cnt) are masked by f.
+template <class F>
+inline void forEachLaneBlock(const std::uint32_t (*rng)[2], int nr, F&& f) {
+    for (int r = 0; r < nr; ++r) {
+        const std::uint32_t jb = rng[r][0], je = rng[r][1];
+        for (std::uint32_t j0 = jb; j0 < je; j0 += kLanes) f(j0, int(je - j0));
+    }
+}
+
 /// f(k, ranges, nRanges) for every slot, blocks of kSlotBlock slots shared out dynamically (a
 /// descheduled thread on a busy machine does not hold the other one back). Below 4096
 /// particles a pass takes well under a millisecond and runs on one thread: a fork/join there
@@ -152,24 +162,20 @@ private:
                 const float h2_ = h2;
                 const float xi = X[s], yi = Y[s], zi = Z[s];
                 alignas(64) float Lw[kLanes] = {};
-                for (int r = 0; r < nr; ++r) {
-                    const std::uint32_t jb = rng[r][0], je = rng[r][1];
-                    for (std::uint32_t j0 = jb; j0 < je; j0 += kLanes) {
-                        // contiguous rows: pointer + lane, so the loads are plain vector loads
-                        const int cnt = int(je - j0);
-                        const float* Xr = X + j0;
-                        const float* Yr = Y + j0;
-                        const float* Zr = Z + j0;
+                forEachLaneBlock(rng, nr, [&](std::uint32_t j0, int cnt) {
+                    // contiguous rows: pointer + lane, so the loads are plain vector loads
+                    const float* Xr = X + j0;
+                    const float* Yr = Y + j0;
+                    const float* Zr = Z + j0;
 #pragma omp simd
-                        for (int l = 0; l < kLanes; ++l) {
-                            const bool valid = l < cnt;
-                            const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
-                            const float r2 = dx * dx + dy * dy + dz * dz;
-                            const float d = h2_ - r2;
-                            Lw[l] += (valid && r2 < h2_) ? d * d * d : 0.f;
-                        }
+                    for (int l = 0; l < kLanes; ++l) {
+                        const bool valid = l < cnt;
+                        const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
+                        const float r2 = dx * dx + dy * dy + dz * dz;
+                        const float d = h2_ - r2;
+                        Lw[l] += (valid && r2 < h2_) ? d * d * d : 0.f;
                     }
-                }
+                });
                 const float w = hsum16(Lw);
                 const std::uint32_t i = grid.particleOf(s);
                 const float rho = m * (poly6 * w);
@@ -192,42 +198,38 @@ private:
                 const float pi = SP[s], cp = -0.5f * m * SIR[s], cv = nu * m * lap;
                 const float hl = h, h2l = h2, tiny2l = tiny2, tinyRl = tinyR, sp3 = spiky3;
                 alignas(64) float Lax[kLanes] = {}, Lay[kLanes] = {}, Laz[kLanes] = {};
-                for (int r = 0; r < nr; ++r) {
-                    const std::uint32_t jb = rng[r][0], je = rng[r][1];
-                    for (std::uint32_t j0 = jb; j0 < je; j0 += kLanes) {
-                        // contiguous rows: pointer + lane, so the loads are plain vector loads
-                        const int cnt = int(je - j0);
-                        const float* SIRr = SIR + j0;
-                        const float* SPr = SP + j0;
-                        const float* SVXr = SVX + j0;
-                        const float* SVYr = SVY + j0;
-                        const float* SVZr = SVZ + j0;
-                        const float* Xr = X + j0;
-                        const float* Yr = Y + j0;
-                        const float* Zr = Z + j0;
+                forEachLaneBlock(rng, nr, [&](std::uint32_t j0, int cnt) {
+                    // contiguous rows: pointer + lane, so the loads are plain vector loads
+                    const float* SIRr = SIR + j0;
+                    const float* SPr = SP + j0;
+                    const float* SVXr = SVX + j0;
+                    const float* SVYr = SVY + j0;
+                    const float* SVZr = SVZ + j0;
+                    const float* Xr = X + j0;
+                    const float* Yr = Y + j0;
+                    const float* Zr = Z + j0;
 #pragma omp simd
-                        for (int l = 0; l < kLanes; ++l) {
-                            const bool valid = l < cnt;
-                            const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
-                            const float r2 = dx * dx + dy * dy + dz * dz;
-                            const bool in = valid & (r2 < h2l);
-                            const float rr = slotSqrt(r2);
-                            const float d = hl - rr;
-                            // spiky gradient factor -3 coef (h - r)^2 / r, 0 at r = 0 and outside h
-                            // every load and division unconditional, then selects: no branch
-                            const float pj = SPr[l], irj = SIRr[l];
-                            const float vxj = SVXr[l], vyj = SVYr[l], vzj = SVZr[l];
-                            const float invR = 1.f / (rr > tinyRl ? rr : tinyRl);
-                            const float mIn = in ? 1.f : 0.f, mGrad = (in & (r2 > tiny2l)) ? 1.f : 0.f;
-                            const float gs = mGrad * (sp3 * d * d * invR);
-                            const float fp = cp * (pi + pj) * irj * gs;
-                            const float fv = mIn * (cv * irj * d);
-                            Lax[l] += fp * dx + fv * (vxj - vxi);
-                            Lay[l] += fp * dy + fv * (vyj - vyi);
-                            Laz[l] += fp * dz + fv * (vzj - vzi);
-                        }
+                    for (int l = 0; l < kLanes; ++l) {
+                        const bool valid = l < cnt;
+                        const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
+                        const float r2 = dx * dx + dy * dy + dz * dz;
+                        const bool in = valid & (r2 < h2l);
+                        const float rr = slotSqrt(r2);
+                        const float d = hl - rr;
+                        // spiky gradient factor -3 coef (h - r)^2 / r, 0 at r = 0 and outside h
+                        // every load and division unconditional, then selects: no branch
+                        const float pj = SPr[l], irj = SIRr[l];
+                        const float vxj = SVXr[l], vyj = SVYr[l], vzj = SVZr[l];
+                        const float invR = 1.f / (rr > tinyRl ? rr : tinyRl);
+                        const float mIn = in ? 1.f : 0.f, mGrad = (in & (r2 > tiny2l)) ? 1.f : 0.f;
+                        const float gs = mGrad * (sp3 * d * d * invR);
+                        const float fp = cp * (pi + pj) * irj * gs;
+                        const float fv = mIn * (cv * irj * d);
+                        Lax[l] += fp * dx + fv * (vxj - vxi);
+                        Lay[l] += fp * dy + fv * (vyj - vyi);
+                        Laz[l] += fp * dz + fv * (vzj - vzi);
                     }
-                }
+                });
                 const float ax = hsum16(Lax);
                 const float ay = hsum16(Lay);
                 const float az = hsum16(Laz);
@@ -344,26 +346,22 @@ private:
                 const float h2_ = h2, invH_ = invH, kk_ = kk;
                 const float xi = X[s], yi = Y[s], zi = Z[s];
                 alignas(64) float Lw[kLanes] = {};
-                for (int r = 0; r < nr; ++r) {
-                    const std::uint32_t jb = rng[r][0], je = rng[r][1];
-                    for (std::uint32_t j0 = jb; j0 < je; j0 += kLanes) {
-                        // contiguous rows: pointer + lane, so the loads are plain vector loads
-                        const int cnt = int(je - j0);
-                        const float* Xr = X + j0;
-                        const float* Yr = Y + j0;
-                        const float* Zr = Z + j0;
+                forEachLaneBlock(rng, nr, [&](std::uint32_t j0, int cnt) {
+                    // contiguous rows: pointer + lane, so the loads are plain vector loads
+                    const float* Xr = X + j0;
+                    const float* Yr = Y + j0;
+                    const float* Zr = Z + j0;
 #pragma omp simd
-                        for (int l = 0; l < kLanes; ++l) {
-                            const bool valid = l < cnt;
-                            const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
-                            const float r2 = dx * dx + dy * dy + dz * dz;
-                            const float q = slotSqrt(r2) * invH_;
-                            const float d = 1.f - q;
-                            const float wn = q <= 0.5f ? kk_ * (6.f * q * q * q - 6.f * q * q + 1.f) : kk_ * 2.f * d * d * d;
-                            Lw[l] += (valid && r2 < h2_) ? wn : 0.f;
-                        }
+                    for (int l = 0; l < kLanes; ++l) {
+                        const bool valid = l < cnt;
+                        const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
+                        const float r2 = dx * dx + dy * dy + dz * dz;
+                        const float q = slotSqrt(r2) * invH_;
+                        const float d = 1.f - q;
+                        const float wn = q <= 0.5f ? kk_ * (6.f * q * q * q - 6.f * q * q + 1.f) : kk_ * 2.f * d * d * d;
+                        Lw[l] += (valid && r2 < h2_) ? wn : 0.f;
                     }
-                }
+                });
                 const float w = hsum16(Lw);
                 const std::uint32_t i = grid.particleOf(s);
                 const float rho = m * w;
@@ -389,47 +387,43 @@ private:
                 const float vxi = SVX[s], vyi = SVY[s], vzi = SVZ[s];
                 const float pri = SPR[s];
                 alignas(64) float Lax[kLanes] = {}, Lay[kLanes] = {}, Laz[kLanes] = {};
-                for (int r = 0; r < nr; ++r) {
-                    const std::uint32_t jb = rng[r][0], je = rng[r][1];
-                    for (std::uint32_t j0 = jb; j0 < je; j0 += kLanes) {
-                        // contiguous rows: pointer + lane, so the loads are plain vector loads
-                        const int cnt = int(je - j0);
-                        const float* SPRr = SPR + j0;
-                        const float* SVRr = SVR + j0;
-                        const float* SVXr = SVX + j0;
-                        const float* SVYr = SVY + j0;
-                        const float* SVZr = SVZ + j0;
-                        const float* Xr = X + j0;
-                        const float* Yr = Y + j0;
-                        const float* Zr = Z + j0;
+                forEachLaneBlock(rng, nr, [&](std::uint32_t j0, int cnt) {
+                    // contiguous rows: pointer + lane, so the loads are plain vector loads
+                    const float* SPRr = SPR + j0;
+                    const float* SVRr = SVR + j0;
+                    const float* SVXr = SVX + j0;
+                    const float* SVYr = SVY + j0;
+                    const float* SVZr = SVZ + j0;
+                    const float* Xr = X + j0;
+                    const float* Yr = Y + j0;
+                    const float* Zr = Z + j0;
 #pragma omp simd
-                        for (int l = 0; l < kLanes; ++l) {
-                            const bool valid = l < cnt;
-                            const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
-                            const float r2 = dx * dx + dy * dy + dz * dz;
-                            const float rr = slotSqrt(r2);
-                            const float q = rr * invH_;
-                            const float d = 1.f - q;
-                            // cubic spline gradient factor (grad W = gw x), 0 at r = 0 and outside h
-                            const float gq = q <= 0.5f ? q * (3.f * q - 2.f) : -d * d;
-                            const bool in = valid & (r2 < h2_);
-                            // every load and division unconditional, then selects: no branch
-                            const float prj = SPRr[l], vrj = SVRr[l];
-                            const float vxj = SVXr[l], vyj = SVYr[l], vzj = SVZr[l];
-                            // f = (vr v.x / (r^2 + eps) - m (pr_i + pr_j)) gl gq / r with one
-                            // division: 1 / (r (r^2 + eps))
-                            const float re = r2 + eps_;
-                            const float inv = 1.f / ((rr > tinyR_ ? rr : tinyR_) * re);
-                            const float mGrad = (in & (r2 > tiny2_)) ? 1.f : 0.f;
-                            const float vdx = vxi - vxj, vdy = vyi - vyj, vdz = vzi - vzj;
-                            const float vDotX = vdx * dx + vdy * dy + vdz * dz;
-                            const float f = mGrad * (gl_ * gq * inv) * (vrj * vDotX - m_ * (pri + prj) * re);
-                            Lax[l] += f * dx;
-                            Lay[l] += f * dy;
-                            Laz[l] += f * dz;
-                        }
+                    for (int l = 0; l < kLanes; ++l) {
+                        const bool valid = l < cnt;
+                        const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
+                        const float r2 = dx * dx + dy * dy + dz * dz;
+                        const float rr = slotSqrt(r2);
+                        const float q = rr * invH_;
+                        const float d = 1.f - q;
+                        // cubic spline gradient factor (grad W = gw x), 0 at r = 0 and outside h
+                        const float gq = q <= 0.5f ? q * (3.f * q - 2.f) : -d * d;
+                        const bool in = valid & (r2 < h2_);
+                        // every load and division unconditional, then selects: no branch
+                        const float prj = SPRr[l], vrj = SVRr[l];
+                        const float vxj = SVXr[l], vyj = SVYr[l], vzj = SVZr[l];
+                        // f = (vr v.x / (r^2 + eps) - m (pr_i + pr_j)) gl gq / r with one
+                        // division: 1 / (r (r^2 + eps))
+                        const float re = r2 + eps_;
+                        const float inv = 1.f / ((rr > tinyR_ ? rr : tinyR_) * re);
+                        const float mGrad = (in & (r2 > tiny2_)) ? 1.f : 0.f;
+                        const float vdx = vxi - vxj, vdy = vyi - vyj, vdz = vzi - vzj;
+                        const float vDotX = vdx * dx + vdy * dy + vdz * dz;
+                        const float f = mGrad * (gl_ * gq * inv) * (vrj * vDotX - m_ * (pri + prj) * re);
+                        Lax[l] += f * dx;
+                        Lay[l] += f * dy;
+                        Laz[l] += f * dz;
                     }
-                }
+                });
                 const float ax = hsum16(Lax);
                 const float ay = hsum16(Lay);
                 const float az = hsum16(Laz);

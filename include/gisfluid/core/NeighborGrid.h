@@ -119,24 +119,11 @@ public:
         const float xi = m_x[i], yi = m_y[i], zi = m_z[i];
         int ix, iy, iz;
         m_geo.cellOf(xi, yi, zi, ix, iy, iz);
-        if (!m_geo.hashed) {
-            // x is the fastest index of eq. (3.2): cells x_i-1 .. x_i+1 of each (y, z) row of the
-            // stencil are consecutive, so their particles form one range in the sorted order.
-            const int x0 = ix > 0 ? ix - 1 : 0;
-            const int x1 = ix + 1 < m_geo.dimX ? ix + 1 : int(m_geo.dimX - 1);
-            const int y0 = iy > 0 ? iy - 1 : 0, y1 = iy + 1 < m_geo.dimY ? iy + 1 : int(m_geo.dimY - 1);
-            const int z0 = iz > 0 ? iz - 1 : 0, z1 = iz + 1 < m_geo.dimZ ? iz + 1 : int(m_geo.dimZ - 1);
-            for (int cy = y0; cy <= y1; ++cy)
-                for (int cz = z0; cz <= z1; ++cz) {
-                    const std::uint32_t kb = m_geo.key(x0, cy, cz), ke = m_geo.key(x1, cy, cz);
-                    visitRange(m_cellStart[kb], m_cellStart[ke + 1], xi, yi, zi, f);
-                }
-        } else {
-            std::uint32_t keys[27];
-            const int nk = m_geo.stencilKeys(ix, iy, iz, keys);
-            for (int k = 0; k < nk; ++k)
-                visitRange(m_cellStart[keys[k]], m_cellStart[keys[k] + 1], xi, yi, zi, f);
-        }
+        // x is the fastest index of eq. (3.2): cells x_i-1 .. x_i+1 of each (y, z) row of the
+        // stencil are consecutive, so their particles form one range in the sorted order.
+        std::uint32_t ranges[27][2];
+        const int nr = stencilRanges(ix, iy, iz, ranges);
+        for (int r = 0; r < nr; ++r) visitRange(ranges[r][0], ranges[r][1], xi, yi, zi, f);
     }
 
     // ---- cell-order access: the fast path of the solver passes ----
