@@ -17,6 +17,7 @@ std::size_t Particles::push(float px, float py, float pz, float pvx, float pvy, 
     vx.push_back(pvx); vy.push_back(pvy); vz.push_back(pvz);
     ax.push_back(0.f); ay.push_back(0.f); az.push_back(0.f);
     density.push_back(0.f); pressure.push_back(0.f); wetTime.push_back(time);
+    kappaV.push_back(0.f);
     id.push_back(pid);
     return i;
 }

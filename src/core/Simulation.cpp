@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+#include <type_traits>
 
+#include "gisfluid/core/Dfsph.h"
 #include "gisfluid/core/Error.h"
 #include "gisfluid/core/Kernels.h"
 #include "gisfluid/core/Timer.h"
@@ -29,6 +31,7 @@ enum NoteKey : int {
     kNoteNan = 4,
     kNoteNozzle = 5,
     kNoteSupersonic = 6,
+    kNoteIterations = 7,
 };
 
 }  // namespace
@@ -86,6 +89,9 @@ SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain) {
     s.particleMass = float(f.restDensity / restLatticeKernelSum(f.method, s.supportRadius, spacing));
     s.viscosity = float(f.viscosity);
     s.gravity = float(f.gravity);
+    s.maxDensityError = float(f.maxDensityErrorPercent / 100.0);
+    s.maxDivergenceError = float(f.maxDivergenceErrorPercent / 100.0);
+    s.maxIterations = f.maxIterations;
     // Monaghan's rule c >= 10 v_max keeps density errors near 1%. Without a user value we take
     // v_max as the speed of water that fell 20 spacings, sqrt(2 g 20 (2r)): flows over real
     // terrain are fast, and a bigger particle means a coarser, larger scene.
@@ -110,6 +116,15 @@ SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain) {
     const float omega = 2.f * c.soundSpeed / spacing;
     k.kStiff = scene.terrain.kStiff > 0.0 ? float(scene.terrain.kStiff) : omega * omega;
     k.kDamp = scene.terrain.kDamp >= 0.0 ? float(scene.terrain.kDamp) : omega;
+    if (f.method == "dfsph") {
+        // DFSPH has no sound speed: the terrain is held off by its density map in the pressure
+        // solve (Dfsph.h). The rebound is the last line of defence: it acts only within half a
+        // radius of the ground (the solve keeps water about one radius above it), and unless
+        // set in the scene its stiffness follows the step (omega = 1 / (2 dt)), so it never
+        // shortens the step DFSPH takes.
+        k.radius = 0.5f * r;
+        c.contactFollowsStep = !(scene.terrain.kStiff > 0.0) && !(scene.terrain.kDamp >= 0.0);
+    }
 
     c.box.enabled = scene.box.enabled;
     for (int a = 0; a < 3; ++a) {
@@ -134,6 +149,9 @@ Simulation::Simulation(const SimulationConfig& config, std::shared_ptr<const Hei
       m_solver(makeSolver(config.solver)),
       m_contact(config.contact),
       m_neighbors(config.neighbors) {
+    if (m_solver->asDfsph() && config.neighbors != NeighborSearch::Kind::CountingSort)
+        throw InputError("fluid.method 'dfsph' needs neighbors.method 'grid': its passes run in the "
+                         "counting-sort grid's cell order (the paper's per-cell lists have none)");
     // Whatever falls this far below the lowest ground (or the tank's floor) has left the domain.
     const float h = m_config.solver.supportRadius;
     if (m_terrain)
@@ -349,6 +367,9 @@ double Simulation::step(double dtLimit) {
                 m_neighbors.markReordered(p);
             }
         }
+        if (m_solver->asDfsph()) {
+            stepDfsph(dtLimit, dt, limit);
+        } else {
         m_solver->computeAccelerations(p, m_neighbors, m_ms);
         if (m_terrain || m_config.box.enabled) {
             ScopedTimer timer(m_ms.terrain);
@@ -422,6 +443,7 @@ double Simulation::step(double dtLimit) {
             p.z[i] += p.vz[i] * fdt;
         }
         m_counters.accelerationClamps += clamps;
+        }
     }
     if (p.empty()) {
         // Nothing moves: the step is only bounded by the frame and max_dt (sources still run).
@@ -443,7 +465,101 @@ double Simulation::step(double dtLimit) {
     ++m_counters.stepLimits[int(limit)];
     m_counters.dtMin = std::min(m_counters.dtMin, dt);
     m_counters.dtMax = std::max(m_counters.dtMax, dt);
+    m_lastDt = dt;
     return dt;
+}
+
+void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
+    Particles& p = m_particles;
+    DfsphSolver& df = *m_solver->asDfsph();
+    const float r = m_config.particleRadius, s = 2.f * r;
+    const double g = std::max(0.f, m_config.solver.gravity);
+    auto tighten = [&](double candidate, StepLimit why) {
+        if (candidate < dt) {
+            dt = candidate;
+            limit = why;
+        }
+    };
+    const CountingSortGrid* grid = nullptr;
+    m_neighbors.dispatch([&](const auto& gr) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(gr)>, CountingSortGrid>) grid = &gr;
+    });
+    const Heightfield* terrain = m_terrain.get();
+    df.prepare(p, *grid, terrain, m_config.box, m_ms);
+    m_counters.maxDensityRatio = std::max(m_counters.maxDensityRatio, double(df.maxDensityRatio()));
+
+    // From rest the CFL condition on velocity gives no bound: gravity does. A step moves a
+    // resting particle by g dt² at most (cfl / 4)² of a spacing (1 % at cfl 0.4), so the
+    // constant-density solve starts from a small compression. Measured on a 20-layer column
+    // at rest: at 4x this step it churns at 1-3 m/s, at this step it stays within 0.06 m/s.
+    const double dtGravity = g > 0.0 ? 0.25 * m_config.cfl * std::sqrt(s / g) : m_config.maxDt;
+    const double dtGuess = m_lastDt > 0.0 ? m_lastDt : std::min(dt, dtGravity);
+    const DfsphSolveStats div = df.solveDivergence(dtGuess, m_ms);
+
+    const double vmax = df.maxSpeed();
+    m_counters.maxSpeed = std::max(m_counters.maxSpeed, vmax);
+    // The time step: CFL on velocity only (Bender & Koschier 2017 §5; the viscosity is
+    // sub-cycled inside the step), and the contact spring only when the scene set its stiffness.
+    if (vmax > 0.0) tighten(m_config.cfl * s / vmax, StepLimit::Cfl);
+    tighten(dtGravity, StepLimit::Force);
+    // at most 64 viscosity sub-cycles a step (a very viscous setting shortens the step instead)
+    tighten(64.0 * df.viscousStableDt(), StepLimit::Viscosity);
+    const bool walls = terrain || m_config.box.enabled;
+    if (walls && !m_config.contactFollowsStep) tighten(m_contact.stableDt(), StepLimit::Contact);
+    if (dt < dtLimit && dt > 0.5 * dtLimit) dt = 0.5 * dtLimit;
+    if (dt < m_config.dtFloor) {
+        dt = m_config.dtFloor;
+        limit = StepLimit::Floor;
+        noteOnce(kNoteFloor, "the stable step fell below time floor " + fmt(m_config.dtFloor) + " s (speed " +
+                                 fmt(vmax) + " m/s)");
+    }
+
+    df.addNonPressure(dt, m_ms);
+    const DfsphSolveStats dens = df.solveDensity(dt, m_ms);
+    m_counters.densityIterations += std::uint64_t(dens.iterations);
+    m_counters.divergenceIterations += std::uint64_t(div.iterations);
+    m_counters.densityErrorSum += dens.error;
+    m_counters.densityErrorMax = std::max(m_counters.densityErrorMax, double(dens.error));
+    if (dens.capped || div.capped) {
+        ++m_counters.iterationCaps;
+        noteOnce(kNoteIterations, std::string("the DFSPH ") + (dens.capped ? "density" : "divergence") +
+                                      " solve stopped at fluid.max_iterations = " +
+                                      std::to_string(m_config.solver.maxIterations) + " with its average error " +
+                                      fmt(100.0 * (dens.capped ? dens.error : div.error)) + " % above the bound " +
+                                      fmt(100.0 * (dens.capped ? m_config.solver.maxDensityError
+                                                               : m_config.solver.maxDivergenceError)) +
+                                      " %; the step went on (raise fluid.max_iterations or lower time.cfl)");
+    }
+    df.finish(p);
+
+    // the rebound of eq. (4.2), as a last line of defence, then positions (symplectic Euler)
+    const Index n = Index(p.size());
+    const float fdt = float(dt);
+    if (walls) {
+        ScopedTimer timer(m_ms.terrain);
+        std::fill(p.ax.begin(), p.ax.end(), 0.f);
+        std::fill(p.ay.begin(), p.ay.end(), 0.f);
+        std::fill(p.az.begin(), p.az.end(), 0.f);
+        ContactParams cp = m_contact.params();
+        if (m_config.contactFollowsStep) {
+            const float omega = 0.5f / fdt;
+            cp.kStiff = omega * omega;
+            cp.kDamp = omega;
+        }
+        m_contact.applyRebound(terrain, m_config.box, p, cp);
+    }
+    ScopedTimer timer(m_ms.integrate);
+#pragma omp parallel for schedule(static) if (n >= 4096)
+    for (Index i = 0; i < n; ++i) {
+        if (walls) {
+            p.vx[i] += p.ax[i] * fdt;
+            p.vy[i] += p.ay[i] * fdt;
+            p.vz[i] += p.az[i] * fdt;
+        }
+        p.x[i] += p.vx[i] * fdt;
+        p.y[i] += p.vy[i] * fdt;
+        p.z[i] += p.vz[i] * fdt;
+    }
 }
 
 void Simulation::removeLost() {

@@ -4,14 +4,17 @@
 #include <cmath>
 #include <type_traits>
 
+#include "gisfluid/core/Dfsph.h"
 #include "gisfluid/core/Error.h"
 #include "gisfluid/core/Kernels.h"
 #include "gisfluid/core/Timer.h"
+#include "SlotPasses.h"
 
 namespace gisfluid {
 namespace {
 
 using Index = std::ptrdiff_t;
+using namespace slots;
 
 /// The slot-order fast path (CountingSortGrid): particles are visited in the grid's sort order,
 /// the stencil rows are computed once per cell and pruned per particle
@@ -21,60 +24,6 @@ using Index = std::ptrdiff_t;
 /// keep the generic forEachNeighbor passes: they are the reference.
 template <class G>
 constexpr bool kSlotOrder = std::is_same_v<std::decay_t<G>, CountingSortGrid>;
-
-/// Per-slot values of the force pass, gathered in the density pass (kept between steps, so a
-/// steady particle count allocates nothing).
-struct SlotScratch {
-    std::vector<float> vx, vy, vz, a, b;
-    void resize(std::size_t n) {  // padded like the grid's sorted positions
-        const std::size_t m = n + CountingSortGrid::kSlotPad;
-        vx.resize(m, 0.f); vy.resize(m, 0.f); vz.resize(m, 0.f); a.resize(m, 0.f); b.resize(m, 0.f);
-    }
-};
-
-constexpr std::size_t kSlotBlock = 256;
-/// Both passes prune the stencil rows per particle. Pruning pays most in the force pass; in the
-/// cheap density pass, full cell rows (the same trip counts for every slot of a cell, so
-/// better branch prediction) measured the same within noise: false is the alternative.
-constexpr bool kPruneDensity = true;
-
-/// sqrt of r^2 >= 0 in the slot loops. GCC vectorises it only when built with -fno-math-errno
-/// (errno is never read here); otherwise the loops stay scalar but correct.
-inline float slotSqrt(float x) { return std::sqrt(x); }
-/// Lanes of the inner loops: one AVX-512 vector of floats (two AVX2 ones). A range is walked
-/// in whole vectors from its start; lanes at or past its end are masked (the arrays are padded).
-constexpr int kLanes = int(CountingSortGrid::kSlotPad);
-static_assert(kLanes == 16, "hsum16 sums 16 lanes");
-
-/// Sum of 16 lane accumulators as a tree (depth 4, not a chain of 15 dependent adds).
-inline float hsum16(const float* L) {
-    float a[8], b[4];
-    for (int l = 0; l < 8; ++l) a[l] = L[l] + L[l + 8];
-    for (int l = 0; l < 4; ++l) b[l] = a[l] + a[l + 4];
-    return (b[0] + b[2]) + (b[1] + b[3]);
-}
-
-/// f(j0, cnt) for every block of kLanes slots of every stencil range: rows are walked in whole
-/// vectors from their start; lanes at or past the row's end (cnt) are masked by f.
-template <class F>
-inline void forEachLaneBlock(const std::uint32_t (*rng)[2], int nr, F&& f) {
-    for (int r = 0; r < nr; ++r) {
-        const std::uint32_t jb = rng[r][0], je = rng[r][1];
-        for (std::uint32_t j0 = jb; j0 < je; j0 += kLanes) f(j0, int(je - j0));
-    }
-}
-
-/// f(k, ranges, nRanges) for every slot, blocks of kSlotBlock slots shared out dynamically (a
-/// descheduled thread on a busy machine does not hold the other one back). Below 4096
-/// particles a pass takes well under a millisecond and runs on one thread: a fork/join there
-/// costs more than it saves, and on a shared machine it can cost a whole time slice.
-template <class F>
-void forEachSlotParallel(const CountingSortGrid& g, std::size_t n, F&& f, bool prune) {
-    const Index blocks = Index((n + kSlotBlock - 1) / kSlotBlock);
-#pragma omp parallel for schedule(dynamic, 2) if (n >= 4096)
-    for (Index b = 0; b < blocks; ++b)
-        g.forEachSlotWithStencil(std::size_t(b) * kSlotBlock, std::min(n, std::size_t(b + 1) * kSlotBlock), f, prune);
-}
 
 /// Method "paper": Müller et al. 2003 kernels and EOS, as in Wang et al. 2012 §2.
 class PaperSolver final : public Solver {
@@ -442,15 +391,16 @@ private:
 }  // namespace
 
 const std::vector<std::string>& solverMethods() {
-    static const std::vector<std::string> methods = {"paper", "wcsph"};
+    static const std::vector<std::string> methods = {"paper", "wcsph", "dfsph"};
     return methods;
 }
 
 std::unique_ptr<Solver> makeSolver(const SolverParams& params) {
     if (params.method == "paper") return std::make_unique<PaperSolver>(params);
     if (params.method == "wcsph") return std::make_unique<WcsphSolver>(params);
+    if (params.method == "dfsph") return std::make_unique<DfsphSolver>(params);
     throw InputError("fluid.method: unknown method '" + params.method +
-                     "' (expected one of: paper, wcsph)");
+                     "' (expected one of: paper, wcsph, dfsph)");
 }
 
 }  // namespace gisfluid

@@ -24,11 +24,11 @@ float TerrainContact::stableDt() const {
     return dt;
 }
 
-void TerrainContact::applyRebound(const Heightfield* terrain, const WallBox& box,
-                                  Particles& p) const {
+void TerrainContact::applyRebound(const Heightfield* terrain, const WallBox& box, Particles& p,
+                                  const ContactParams& params) const {
     const Index n = Index(p.size());
-    const float R = m_params.radius, ks = m_params.kStiff, kd = m_params.kDamp;
-    const bool paper = m_params.model == ContactParams::Model::Paper;
+    const float R = params.radius, ks = params.kStiff, kd = params.kDamp;
+    const bool paper = params.model == ContactParams::Model::Paper;
     // eq. (4.2) for one contact with distance d along unit normal (nx, ny, nz)
     auto rebound = [&](Index i, float d, float nx, float ny, float nz) {
         if (!(d < R)) return;

@@ -103,7 +103,7 @@ const std::vector<Section>& sections() {
                      "k_stiff", "k_damp", "contact"}},
         {"terrain.synthetic", {"type", "size_x", "size_z", "spacing", "elevation", "slope_deg", "depth"}},
         {"fluid", {"method", "particle_radius", "rest_density", "stiffness", "sound_speed",
-                   "viscosity", "gravity"}},
+                   "viscosity", "gravity", "max_density_error", "max_divergence_error", "max_iterations"}},
         {"neighbors", {"method", "reorder_every"}},
         {"emission", {"default_discharge", "speed"}},
         {"sources[]", {"x", "y", "elevation", "discharge", "start", "end", "hydrograph"}},
@@ -384,6 +384,9 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
         V.number(f, P, "sound_speed", o.soundSpeed, within(0, true, 1e4, false));
         V.number(f, P, "viscosity", o.viscosity, ge(0));
         V.number(f, P, "gravity", o.gravity, within(0, false, 1000, false));
+        V.number(f, P, "max_density_error", o.maxDensityErrorPercent, within(0, false, 100, false));
+        V.number(f, P, "max_divergence_error", o.maxDivergenceErrorPercent, within(0, false, 100, false));
+        V.integer(f, P, "max_iterations", o.maxIterations, 1, 100000);
     }
 
     if (doc.contains("neighbors")) {

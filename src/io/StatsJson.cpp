@@ -33,6 +33,13 @@ nlohmann::json runStats(const Simulation& sim, const RunInfo& run) {
     j["acceleration_clamps"] = c.accelerationClamps;
     j["emission_capped_layers"] = c.emissionCapped;
     j["frames_cut"] = c.framesCut;
+    // the pressure solves of dfsph (0 for the methods with an equation of state)
+    const double steps = c.steps > 0 ? double(c.steps) : 1.0;
+    j["density_iterations_avg"] = double(c.densityIterations) / steps;
+    j["divergence_iterations_avg"] = double(c.divergenceIterations) / steps;
+    j["iteration_caps"] = c.iterationCaps;
+    j["density_error_avg"] = c.densityErrorSum / steps;
+    j["density_error_max"] = c.densityErrorMax;
     j["emitted_volume_m3"] = c.emittedVolume;
     j["scheduled_volume_m3"] = c.scheduledVolume;
     j["method"] = sim.solver().name();

@@ -270,9 +270,9 @@ TEST_F(SceneJsonTest, WrongTypeNamesTheKeyPathAndTheValue) {
     EXPECT_ERROR_HAS(errorForScene(doc), "fluid.method: expected a string (got 7)");
     doc = minimal();
     doc["fluid"] = {{"method", "lbm"}};
-    EXPECT_ERROR_HAS(errorForScene(doc), "fluid.method: unknown method 'lbm' (expected one of: paper, wcsph)");
+    EXPECT_ERROR_HAS(errorForScene(doc), "fluid.method: unknown method 'lbm' (expected one of: paper, wcsph, dfsph)");
     doc["fluid"] = {{"method", "papr"}};
-    EXPECT_ERROR_HAS(errorForScene(doc), "fluid.method: unknown method 'papr' (did you mean 'paper'? expected one of: paper, wcsph)");
+    EXPECT_ERROR_HAS(errorForScene(doc), "fluid.method: unknown method 'papr' (did you mean 'paper'? expected one of: paper, wcsph, dfsph)");
     doc = minimal();
     doc["sources"] = {{"x", 1}};
     EXPECT_ERROR_HAS(errorForScene(doc), "sources: expected an array (got {\"x\":1})");

@@ -56,14 +56,14 @@ const char* const kMethods[] = {"paper", "wcsph"};
 
 }  // namespace
 
-TEST(Solver, MakeSolverKnowsBothMethodsAndRejectsOthers) {
+TEST(Solver, MakeSolverKnowsEveryMethodAndRejectsOthers) {
     for (const char* m : kMethods) {
         auto s = makeSolver(baseParams(m));
         ASSERT_NE(s, nullptr);
         EXPECT_EQ(std::string(s->name()), m);
         EXPECT_EQ(s->params().method, m);
     }
-    EXPECT_EQ(solverMethods(), (std::vector<std::string>{"paper", "wcsph"}));
+    EXPECT_EQ(solverMethods(), (std::vector<std::string>{"paper", "wcsph", "dfsph"}));
     for (const char* bad : {"sph", "", "WCSPH", "paper "}) {
         SolverParams sp = baseParams("wcsph");
         sp.method = bad;

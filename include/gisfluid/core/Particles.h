@@ -20,6 +20,9 @@ struct Particles {
     std::vector<float> density;   ///< rho_i (kg/m^3), eq. (2.1)
     std::vector<float> pressure;  ///< p_i (Pa), from the method's equation of state
     std::vector<float> wetTime;   ///< simulated time at which the particle was emitted (s)
+    /// DFSPH's divergence-solver pressure sum of the last step (m^2/s), its warm start
+    /// (Bender & Koschier 2017 §4.3); 0 for the other methods.
+    std::vector<float> kappaV;
     std::vector<std::uint32_t> id;  ///< stable identity (emission order), survives reordering
 
     std::size_t size() const { return x.size(); }
@@ -29,7 +32,7 @@ struct Particles {
     template <class F, class G>
     void forEachArray(F&& f, G&& g) {
         f(x); f(y); f(z); f(vx); f(vy); f(vz); f(ax); f(ay); f(az);
-        f(density); f(pressure); f(wetTime);
+        f(density); f(pressure); f(wetTime); f(kappaV);
         g(id);
     }
 

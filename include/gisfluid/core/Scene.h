@@ -36,7 +36,7 @@ struct TerrainSpec {
 };
 
 struct FluidSpec {
-    std::string method = "wcsph";     ///< "paper" | "wcsph"
+    std::string method = "wcsph";     ///< "paper" | "wcsph" | "dfsph"
     double particleRadius = -1.0;     ///< r (m); rest spacing 2r; <0: DEM cell / 20
     double restDensity = 1000.0;      ///< rho_0 (kg/m^3)
     double stiffness = -1.0;          ///< EOS constant; <0: from soundSpeed (paper: k = c^2 [m^2/s^2];
@@ -45,6 +45,10 @@ struct FluidSpec {
                                       ///< <0: max(30, 10 sqrt(g 40 r)), see resolveConfig()
     double viscosity = 0.05;          ///< kinematic viscosity nu (m^2/s)
     double gravity = 9.81;            ///< m/s^2, pointing -y
+    // dfsph (Dfsph.h), in percent as SPlisHSPlasH states them
+    double maxDensityErrorPercent = 0.05;     ///< average density error the solve stops under (%)
+    double maxDivergenceErrorPercent = 0.1;   ///< average dt drho/dt / rho_0 bound (%)
+    int maxIterations = 100;                  ///< per solve; hitting it is noted once
 };
 
 struct NeighborSpec {

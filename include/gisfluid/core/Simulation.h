@@ -38,6 +38,7 @@ struct SimulationConfig {
     float soundSpeed = 30.f;      ///< c of the EOS (m/s)
     std::size_t maxParticles = 4u << 20;  ///< emission stops there (with a note): memory stays bounded
     int maxSubstepsPerFrame = 20000;      ///< a frame ends there (with a note): a stiff setting never hangs
+    bool contactFollowsStep = false;      ///< dfsph: rebound stiffness set from each step (resolveConfig)
 };
 
 /// Resolves a scene's defaults against its terrain (null for a box-only scene): the particle
@@ -65,6 +66,12 @@ struct SimulationCounters {
     std::uint64_t accelerationClamps = 0; ///< accelerations cut to keep the floor step stable
     std::uint64_t emissionCapped = 0;     ///< layers not released because maxParticles was reached
     std::uint64_t framesCut = 0;          ///< frames ended at maxSubstepsPerFrame
+    // dfsph (Dfsph.h): the pressure solves
+    std::uint64_t densityIterations = 0;     ///< constant-density solver iterations, summed over steps
+    std::uint64_t divergenceIterations = 0;  ///< divergence-free solver iterations, summed
+    std::uint64_t iterationCaps = 0;         ///< solves stopped at fluid.max_iterations above their bound
+    double densityErrorSum = 0.0;            ///< sum over steps of the density solve's final average error
+    double densityErrorMax = 0.0;            ///< the largest of those (fraction of rho_0)
     double simTime = 0.0;                 ///< s
     double maxDensityRatio = 0.0;         ///< max rho_i / rho_0 seen
     double maxSpeed = 0.0;                ///< max |v| seen (m/s)
@@ -123,6 +130,9 @@ public:
     std::vector<std::string> takeNotes();
 
 private:
+    /// DFSPH's step (Bender & Koschier 2017 Alg. 1, its divergence solve moved to the start
+    /// of the step so one neighbour search serves both solves); sets dt and why
+    void stepDfsph(double dtLimit, double& dt, StepLimit& limit);
     void emit(double t0, double t1);
     void emitLayerStack(Emitter& e, int layers);
     void removeLost();
@@ -143,6 +153,7 @@ private:
     std::vector<std::string> m_notes;
     std::uint32_t m_notedKeys = 0;
     float m_killY = -1.0e30f;
+    double m_lastDt = 0.0;
 };
 
 }  // namespace gisfluid

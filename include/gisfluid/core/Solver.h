@@ -12,7 +12,9 @@
 ///    spline kernel, Tait EOS p = B ((rho / rho_0)^7 - 1), symmetric momentum-conserving pressure
 ///    force -m (p_i / rho_i^2 + p_j / rho_j^2) grad W, and the laminar viscosity of Morris et al.
 ///    1997 (as SPlisHSPlasH's "Standard" viscosity).
-/// Both clamp negative pressure to 0 (no tension at the free surface, where the particle
+///  - "dfsph": Bender & Koschier 2015/2017, divergence-free and constant-density solvers
+///    (Dfsph.h); no equation of state, steps bounded by the CFL condition on velocity.
+/// paper and wcsph clamp negative pressure to 0 (no tension at the free surface, where the particle
 /// deficiency would otherwise pull particles into clumps).
 #include <cstdint>
 #include <memory>
@@ -72,6 +74,10 @@ struct SolverParams {
     float stiffness = 1000.f;    ///< paper: k (m^2/s^2); wcsph: Tait B (Pa)
     float viscosity = 0.f;       ///< kinematic nu (m^2/s)
     float gravity = 9.81f;       ///< m/s^2 along -y
+    // dfsph only (Dfsph.h)
+    float maxDensityError = 5e-4f;     ///< average (rho* - rho_0) / rho_0 the density solve stops under
+    float maxDivergenceError = 1e-3f;  ///< average dt (drho/dt) / rho_0 the divergence solve stops under
+    int maxIterations = 100;           ///< per solve
 };
 
 /// Milliseconds spent per stage, summed over a run.
@@ -79,6 +85,8 @@ struct StageTimes {
     double neighbors = 0, density = 0, pressure = 0, forces = 0, terrain = 0, integrate = 0,
            emit = 0, surface = 0, render = 0;
 };
+
+class DfsphSolver;
 
 class Solver {
 public:
@@ -88,6 +96,8 @@ public:
     virtual void computeAccelerations(Particles& p, const NeighborSearch& ns, StageTimes& ms) = 0;
     /// The numerical speed of sound of the EOS (m/s), for the CFL condition.
     virtual float soundSpeed() const = 0;
+    /// The DFSPH solver owns its integration (Simulation runs its step API); null otherwise.
+    virtual DfsphSolver* asDfsph() { return nullptr; }
     const SolverParams& params() const { return m_params; }
 
 protected:

@@ -49,7 +49,12 @@ public:
 
     /// Adds the rebound acceleration of eq. (4.2) to p.ax..az for every particle within R of the
     /// terrain (when given) and of the box walls (when enabled).
-    void applyRebound(const Heightfield* terrain, const WallBox& box, Particles& p) const;
+    void applyRebound(const Heightfield* terrain, const WallBox& box, Particles& p) const {
+        applyRebound(terrain, box, p, m_params);
+    }
+    /// The same with other parameters (DFSPH ties the stiffness to its step).
+    void applyRebound(const Heightfield* terrain, const WallBox& box, Particles& p,
+                      const ContactParams& params) const;
 
     /// After integration: puts particles that ended below the terrain or outside the box back on
     /// the surface. @return how many it corrected.

@@ -1,0 +1,136 @@
+#pragma once
+/// @file Dfsph.h
+/// Method "dfsph": Divergence-Free SPH (Bender & Koschier 2015, "Divergence-free smoothed
+/// particle hydrodynamics", SCA; 2017, "Divergence-free SPH for incompressible and viscous
+/// fluids", IEEE TVCG). Two pressure solvers keep the fluid incompressible with steps bounded
+/// only by the CFL condition on velocity:
+///   - the divergence-free solver drives dρ/dt to 0 (TVCG'17 Alg. 2),
+///   - the constant-density solver drives the predicted density ρ* to ρ0 (Alg. 3),
+/// each a Jacobi iteration with the factor α_i (eq. 11) until the average error is under its
+/// bound, warm-started with the previous step's pressure sums.
+///
+/// Written in the density ratio ρ̂ = ρ / ρ0 = Σ_j V W_ij (V = m / ρ0) with pressure values κ
+/// (m²/s², κ = p / ρ0): the pressure acceleration is a_i = -Σ_j V (κ_i + κ_j) ∇W_ij, so
+///   Δρ̂*_i = -dt² κ_i (|Σ_j V ∇W_ij|² + Σ_j |V ∇W_ij|²)  ⇒  κ_i = (ρ̂*_i - 1) α_i / dt²,
+///   α_i = 1 / (|Σ_j V ∇W_ij + ∇ρ̂_b|² + Σ_j |V ∇W_ij|²).
+/// The iteration is projected (the pressure sum stays ≥ 0: no tension at the free surface);
+/// particles report p = ρ0 κ_sum, the pressure that held them during the step.
+///
+/// Boundary: the terrain and the tank walls enter the density and the pressure solve through a
+/// density map (Koschier & Bender 2017, "Density maps for improved SPH boundary handling"): the
+/// boundary's share of ρ̂ is a function Φ(d) of the distance d to the local plane along its
+/// normal alone (HalfSpaceDensity), tabulated once. A heightfield is
+/// locally that plane (the triangle of eq. 4.1 under the particle), so the map costs one
+/// terrain lookup per particle and no boundary particles. The rebound of eq. (4.2) and the guard
+/// stay as the last line of defence (Simulation ties their stiffness to the step).
+///
+/// The passes run in the neighbour grid's slot order (CountingSortGrid), every array of the
+/// solve in slot space; velocities are gathered once per step and scattered once.
+#include <cstdint>
+#include <vector>
+
+#include "gisfluid/core/Heightfield.h"
+#include "gisfluid/core/Kernels.h"
+#include "gisfluid/core/Solver.h"
+#include "gisfluid/core/TerrainContact.h"
+
+namespace gisfluid {
+
+/// Φ(d): the density ratio that a plane boundary at distance d (along its normal) adds to a
+/// particle, for the cubic spline of support h: the fluid's rest lattice (spacing s) mirrored
+/// behind the plane, its first layer s/2 behind it, each layer a plane of areal density 1/s²:
+///   Φ(d) = s Σ_{k>=0} A(d + s/2 + k s),   A(z) = 2π ∫_{|z|}^{h} W(t) t dt,
+/// and its slope dΦ/dd. A particle of the rest lattice next to a wall (d = s/2) then reads
+/// ρ̂ = 1 as in the interior; the continuum half-space integral instead over-counts by ~4 % at
+/// h = 2s, which squeezes the first layer off the wall and starts waves. Tabulated over
+/// [-h, h] at 1024 intervals, linear in between.
+class HalfSpaceDensity {
+public:
+    HalfSpaceDensity(float h, float spacing);
+    float value(float d) const;
+    float slope(float d) const;
+    float supportRadius() const { return m_h; }
+
+private:
+    float lookup(const std::vector<float>& t, float d, float below, float above) const;
+    float m_h, m_scale;
+    std::vector<float> m_phi, m_area;
+};
+
+struct DfsphParams {
+    float maxDensityError = 5e-4f;     ///< average (ρ* - ρ0) / ρ0 the density solve stops under
+    float maxDivergenceError = 1e-3f;  ///< average dt dρ/dt / ρ0 the divergence solve stops under
+    int maxIterations = 100;           ///< per solve; hitting it is counted and noted
+    int minDensityIterations = 2;      ///< as SPlisHSPlasH: the first estimate is never trusted
+};
+
+/// What one solve did.
+struct DfsphSolveStats {
+    int iterations = 0;
+    float error = 0.f;   ///< average error when it stopped (fraction of ρ0; per step for divergence)
+    bool capped = false; ///< stopped at maxIterations with the error above its bound
+};
+
+class DfsphSolver final : public Solver {
+public:
+    explicit DfsphSolver(const SolverParams& params);
+    const char* name() const override { return "dfsph"; }
+    /// No equation of state: the fluid is held at ρ0 by the solve, not by a sound speed.
+    float soundSpeed() const override { return 0.f; }
+    /// The explicit part only (densities without boundary, viscosity, gravity), for callers
+    /// that integrate themselves; Simulation uses the step API below.
+    void computeAccelerations(Particles& p, const NeighborSearch& ns, StageTimes& ms) override;
+    DfsphSolver* asDfsph() override { return this; }
+
+    const DfsphParams& dfsphParams() const { return m_dp; }
+    const HalfSpaceDensity& halfSpace() const { return m_phi; }
+
+    // ---- one step (Simulation::step): prepare → divergence → [dt] → non-pressure → density → finish
+    /// Densities ρ̂ (fluid + boundary map), factors α, neighbour counts; gathers velocities and
+    /// the warm-start sums into slot order. `terrain` may be null; `box` may be disabled.
+    void prepare(const Particles& p, const CountingSortGrid& grid, const Heightfield* terrain,
+                 const WallBox& box, StageTimes& ms);
+    /// Makes the velocity field divergence-free (TVCG'17 Alg. 2); dt only scales the error.
+    DfsphSolveStats solveDivergence(double dt, StageTimes& ms);
+    /// The largest speed in the (divergence-corrected) velocities.
+    float maxSpeed() const;
+    /// The explicit viscosity's stable step (s); infinite without viscosity.
+    double viscousStableDt() const;
+    /// v* = v + dt (viscosity (Morris 1997, as wcsph; sub-cycled at its own stable step) + gravity).
+    void addNonPressure(double dt, StageTimes& ms);
+    /// Drives ρ̂* = ρ̂ + dt dρ̂/dt(v*) to 1 (TVCG'17 Alg. 3).
+    DfsphSolveStats solveDensity(double dt, StageTimes& ms);
+    /// Writes velocities, density (the fluid's ρ0 Σ V W, as the other methods report it; the
+    /// boundary's share is the solver's business), pressure (ρ0 (κ_sum + κ^v_sum / dt), the
+    /// pressure whose impulse the two solves applied) and the warm starts.
+    void finish(Particles& p) const;
+    /// The largest ρ̂ of the last prepare().
+    float maxDensityRatio() const { return m_maxRatio; }
+
+private:
+    void velocityPass(const float* kappa);
+    void viscosityPass(float dt);
+    template <class Reduce>
+    void divergencePass(Reduce&& perSlot);
+
+    DfsphParams m_dp;
+    CubicSplineKernel m_kernel;
+    HalfSpaceDensity m_phi;
+    const CountingSortGrid* m_grid = nullptr;
+    std::size_t m_n = 0;
+    float m_maxRatio = 0.f;
+    float m_dt = 0.f;  ///< the last density solve's step
+    float m_latticeNeighbours = 33.f;  ///< rest-lattice points within h, self included
+    // slot-order arrays (padded)
+    std::vector<float> m_vx, m_vy, m_vz;     ///< velocities
+    std::vector<float> m_rho, m_alpha;       ///< ρ̂ (fluid + boundary), α
+    std::vector<float> m_rhoFluid;           ///< the fluid's share of ρ̂ (what Particles::density reports)
+    std::vector<float> m_gbx, m_gby, m_gbz;  ///< ∇ρ̂_b, the boundary map's gradient
+    std::vector<float> m_nbr;                ///< neighbours within h (self included)
+    std::vector<float> m_kSum, m_kvSum;      ///< pressure sums: density (m²/s²), divergence (m²/s)
+    std::vector<float> m_kap;                ///< this iteration's velocity-pass weights (m²/s)
+    std::vector<float> m_err;                ///< this iteration's per-slot error
+    std::vector<float> m_ax, m_ay, m_az;     ///< viscosity accelerations
+};
+
+}  // namespace gisfluid

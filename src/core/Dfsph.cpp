@@ -1,0 +1,529 @@
+#include "gisfluid/core/Dfsph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <type_traits>
+
+#include "gisfluid/core/Error.h"
+#include "gisfluid/core/Timer.h"
+#include "SlotPasses.h"
+
+namespace gisfluid {
+namespace {
+
+using namespace slots;
+
+constexpr int kTable = 1024;
+/// A particle with fewer neighbours (boundary counted, self included) is at the free surface:
+/// the divergence solve leaves it alone (SPlisHSPlasH's 20 + self), where the kernel's
+/// deficiency reads as expansion.
+constexpr float kMinNeighbours = 21.f;
+/// The boundary carries the particle's own pressure once, as in Akinci et al. 2012 and
+/// SPlisHSPlasH (the mirrored 2 κ_i of the symmetric form was tried: it pumps energy into a
+/// column at rest, 1 m/s of churn after a second, where 1 leaves 0.05 m/s).
+constexpr float kBoundaryPressure = 1.f;
+/// Warm start of the density solve: this fraction of the last step's pressure (SPlisHSPlasH's
+/// 0.5). On a 48-layer column at rest, 0.8 / 0.95 / 1.0 cut the iterations from 27 to 5 / 2.5
+/// / 2.2 a step but let the column churn at 0.35 / 0.3 / 0.6 m/s instead of 0.06.
+constexpr float kWarmDensity = 0.5f;
+
+/// Slot passes of this solver share one lane loop shape: f(l, dx, dy, dz, r2, in, gf) for every
+/// lane with gf the cubic spline's gradient factor (∇W_ij = gf x_ij; 0 at r = 0 and outside h).
+struct SplineLanes {
+    float h2, tiny2, tinyR, invH, gl;
+    explicit SplineLanes(const CubicSplineKernel& k)
+        : h2(k.h * k.h), tiny2(1e-18f * k.h * k.h), tinyR(1e-9f * k.h), invH(k.invH), gl(k.l * k.invH) {}
+};
+
+}  // namespace
+
+// ---------------------------------------------------------------- Φ(d), the half-space density
+
+HalfSpaceDensity::HalfSpaceDensity(float h, float spacing) : m_h(h), m_scale(float(kTable) / (2.f * h)) {
+    // A(z) = 2π ∫_{|z|}^{h} W(t) t dt, the kernel integrated over a plane at offset z, in
+    // double by the midpoint rule (the cubic spline is piecewise cubic: far below float
+    // resolution at this step).
+    const CubicSplineKernel W(h);
+    const int fine = 1 << 16;
+    const double dt = double(h) / fine;
+    std::vector<double> inner(std::size_t(fine + 1), 0.0);  // inner[k] = ∫_{k dt}^{h} W t dt
+    for (int k = fine - 1; k >= 0; --k) {
+        const double t = (k + 0.5) * dt;
+        inner[std::size_t(k)] = inner[std::size_t(k + 1)] + double(W.W(float(t))) * t * dt;
+    }
+    auto area = [&](double z) {
+        const double a = std::fabs(z) / dt;
+        const std::size_t k = std::size_t(a);
+        if (k >= std::size_t(fine)) return 0.0;
+        const double f = a - double(k);
+        return 2.0 * kPi * (inner[k] + f * (inner[k + 1] - inner[k]));
+    };
+    // Layers of the rest lattice mirrored behind the plane, the first half a spacing behind
+    // it, each a plane of areal density 1/s² (volume s³ each, so weight s per layer): the
+    // wall is sampled along its normal the way the fluid samples itself.
+    const double s = spacing;
+    m_phi.assign(kTable + 1, 0.f);
+    m_area.assign(kTable + 1, 0.f);
+    for (int t = 0; t <= kTable; ++t) {
+        const double d = -double(h) + double(t) * 2.0 * h / kTable;
+        double phi = 0.0, slope = 0.0;
+        for (int k = 0;; ++k) {
+            const double z = d + 0.5 * s + k * s;  // the layer's offset below the particle
+            if (z >= h) break;
+            if (z <= -double(h)) continue;
+            phi += s * area(z);
+            slope += s * 2.0 * kPi * z * double(W.W(float(std::fabs(z))));  // d/dd of s A(z) = -s 2π z W
+        }
+        m_phi[std::size_t(t)] = float(phi);
+        m_area[std::size_t(t)] = float(slope);
+    }
+}
+
+float HalfSpaceDensity::lookup(const std::vector<float>& t, float d, float below, float above) const {
+    const float u = (d + m_h) * m_scale;
+    if (!(u > 0.f)) return below;  // NaN lands here too: a particle with no finite distance
+    if (u >= float(kTable)) return above;
+    const int k = int(u);
+    const float f = u - float(k);
+    return t[std::size_t(k)] + f * (t[std::size_t(k + 1)] - t[std::size_t(k)]);
+}
+
+float HalfSpaceDensity::value(float d) const { return lookup(m_phi, d, m_phi.front(), 0.f); }
+float HalfSpaceDensity::slope(float d) const { return -lookup(m_area, d, 0.f, 0.f); }
+
+// ---------------------------------------------------------------- the solver
+
+DfsphSolver::DfsphSolver(const SolverParams& params)
+    : Solver(params), m_kernel(params.supportRadius), m_phi(params.supportRadius, 0.5f * params.supportRadius) {
+    m_dp.maxDensityError = params.maxDensityError;
+    m_dp.maxDivergenceError = params.maxDivergenceError;
+    m_dp.maxIterations = std::max(1, params.maxIterations);
+    const float h = params.supportRadius, sp = 0.5f * h;
+    int count = 0;
+    for (int i = -2; i <= 2; ++i)
+        for (int j = -2; j <= 2; ++j)
+            for (int k = -2; k <= 2; ++k) count += float(i * i + j * j + k * k) * sp * sp < h * h ? 1 : 0;
+    m_latticeNeighbours = float(count);
+}
+
+void DfsphSolver::computeAccelerations(Particles& p, const NeighborSearch& ns, StageTimes& ms) {
+    ns.dispatch([&](const auto& grid) {
+        using G = std::decay_t<decltype(grid)>;
+        if constexpr (std::is_same_v<G, CountingSortGrid>) {
+            prepare(p, grid, nullptr, WallBox{}, ms);
+            addNonPressure(1.0, ms);  // a = (v* - v) / dt with dt = 1
+            for (std::size_t s = 0; s < m_n; ++s) {
+                const std::uint32_t i = grid.particleOf(std::uint32_t(s));
+                p.ax[i] = m_vx[s] - p.vx[i];
+                p.ay[i] = m_vy[s] - p.vy[i];
+                p.az[i] = m_vz[s] - p.vz[i];
+                p.density[i] = m_params.restDensity * m_rho[s];
+            }
+        } else {
+            throw InputError("fluid.method dfsph needs neighbors.method grid (the counting-sort grid)");
+        }
+    });
+}
+
+void DfsphSolver::prepare(const Particles& p, const CountingSortGrid& grid, const Heightfield* terrain,
+                          const WallBox& box, StageTimes& ms) {
+    ScopedTimer timer(ms.density);
+    m_grid = &grid;
+    const std::size_t n = p.size();
+    m_n = n;
+    for (auto* a : {&m_vx, &m_vy, &m_vz, &m_rho, &m_rhoFluid, &m_alpha, &m_gbx, &m_gby, &m_gbz, &m_nbr, &m_kSum, &m_kvSum,
+                    &m_kap, &m_err, &m_ax, &m_ay, &m_az})
+        resizePadded(*a, n);
+    const SplineLanes c(m_kernel);
+    const float V = m_params.particleMass / m_params.restDensity, V2 = V * V, kk = m_kernel.k;
+    const float invRho0 = 1.f / m_params.restDensity, h = m_params.supportRadius;
+    const float *X = grid.sortedX(), *Y = grid.sortedY(), *Z = grid.sortedZ();
+    float *RHO = m_rho.data(), *RHOF = m_rhoFluid.data(), *AL = m_alpha.data(), *NB = m_nbr.data();
+    float *GBX = m_gbx.data(), *GBY = m_gby.data(), *GBZ = m_gbz.data();
+    forEachSlotParallel(grid, n, [&](std::uint32_t s, const std::uint32_t (*rng)[2], int nr) {
+        const float h2 = c.h2, tiny2 = c.tiny2, tinyR = c.tinyR, invH = c.invH, gl = c.gl, k_ = kk;
+        const float xi = X[s], yi = Y[s], zi = Z[s];
+        alignas(64) float Lw[kLanes] = {}, Lgx[kLanes] = {}, Lgy[kLanes] = {}, Lgz[kLanes] = {},
+                          Lg2[kLanes] = {}, Ln[kLanes] = {};
+        forEachLaneBlock(rng, nr, [&](std::uint32_t j0, int cnt) {
+            const float* Xr = X + j0;
+            const float* Yr = Y + j0;
+            const float* Zr = Z + j0;
+#pragma omp simd
+            for (int l = 0; l < kLanes; ++l) {
+                const bool valid = l < cnt;
+                const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
+                const float r2 = dx * dx + dy * dy + dz * dz;
+                const float rr = slotSqrt(r2);
+                const float q = rr * invH;
+                const float d = 1.f - q;
+                const bool in = valid & (r2 < h2);
+                const float wn = q <= 0.5f ? k_ * (6.f * q * q * q - 6.f * q * q + 1.f) : k_ * 2.f * d * d * d;
+                const float gq = q <= 0.5f ? q * (3.f * q - 2.f) : -d * d;
+                const float gf = (in & (r2 > tiny2)) ? gl * gq / (rr > tinyR ? rr : tinyR) : 0.f;
+                Lw[l] += in ? wn : 0.f;
+                Ln[l] += in ? 1.f : 0.f;
+                Lgx[l] += gf * dx;
+                Lgy[l] += gf * dy;
+                Lgz[l] += gf * dz;
+                Lg2[l] += gf * gf * r2;
+            }
+        });
+        const float rhoFluid = V * hsum16(Lw);
+        float rho = rhoFluid;
+        float gx = V * hsum16(Lgx), gy = V * hsum16(Lgy), gz = V * hsum16(Lgz);
+        // The boundary map. Near several planes (a tank's edges and corners, a wall over the
+        // terrain) the boundary is the union of their half-spaces; its share is taken as
+        // 1 - Π (1 - Φ(d_k)), exact for a separable (Gaussian) kernel and never above 1, where
+        // a plain sum would count a corner's region three times. Its gradient follows by the
+        // product rule: ∇ρ̂_b = Σ_k Φ'(d_k) n_k Π_{m≠k} (1 - Φ(d_m)).
+        float bx = 0.f, by = 0.f, bz = 0.f, keep = 1.f;  // keep = Π (1 - Φ)
+        auto plane = [&](float dist, float nx, float ny, float nz) {
+            if (!(dist < h)) return;
+            const float phi = m_phi.value(dist), sl = m_phi.slope(dist), rest = 1.f - phi;
+            bx = bx * rest + keep * sl * nx;
+            by = by * rest + keep * sl * ny;
+            bz = bz * rest + keep * sl * nz;
+            keep *= rest;
+        };
+        if (terrain) {
+            float ground;
+            Eigen::Vector3f nrm;
+            // distance to the plane of the triangle under the particle (eq. 4.1), along its normal
+            if (terrain->sample(xi, zi, ground, &nrm)) plane((yi - ground) * nrm.y(), nrm.x(), nrm.y(), nrm.z());
+        }
+        if (box.enabled) {
+            plane(xi - box.min[0], 1.f, 0.f, 0.f);
+            plane(box.max[0] - xi, -1.f, 0.f, 0.f);
+            plane(yi - box.min[1], 0.f, 1.f, 0.f);
+            plane(box.max[1] - yi, 0.f, -1.f, 0.f);
+            plane(zi - box.min[2], 0.f, 0.f, 1.f);
+            plane(box.max[2] - zi, 0.f, 0.f, -1.f);
+        }
+        rho += 1.f - keep;
+        // α_i (Bender & Koschier 2017 eq. 11, in ρ̂). The boundary is static and pushes with
+        // the particle's pressure (kBoundaryPressure κ_i ∇ρ̂_b), so the particle's own velocity
+        // change is -dt κ_i (G_f + kBoundaryPressure ∇ρ̂_b) while its density rate sees
+        // G_f + ∇ρ̂_b, hence the product; an isolated particle (no gradient) gets α = 0.
+        const float cx = gx + kBoundaryPressure * bx, cy = gy + kBoundaryPressure * by, cz = gz + kBoundaryPressure * bz;
+        gx += bx;
+        gy += by;
+        gz += bz;
+        const float denom = std::max(0.f, gx * cx + gy * cy + gz * cz) + V2 * hsum16(Lg2);
+        RHO[s] = rho;
+        RHOF[s] = rhoFluid;
+        AL[s] = denom > 1e-6f / (h * h) ? 1.f / denom : 0.f;
+        // neighbours, the boundary counted as the lattice neighbours it stands in for (as a
+        // boundary particle counts in SPlisHSPlasH): the divergence solve skips deficient ones
+        NB[s] = hsum16(Ln) + (1.f - keep) * m_latticeNeighbours;
+        GBX[s] = bx;
+        GBY[s] = by;
+        GBZ[s] = bz;
+    }, true);
+
+    // gather velocities and warm starts; the largest density ratio
+    float *VX = m_vx.data(), *VY = m_vy.data(), *VZ = m_vz.data(), *KS = m_kSum.data(), *KV = m_kvSum.data();
+    const Index nn = Index(n);
+    float rmax = 0.f;
+#pragma omp parallel for schedule(static) reduction(max : rmax) if (nn >= 4096)
+    for (Index s = 0; s < nn; ++s) {
+        const std::uint32_t i = grid.particleOf(std::uint32_t(s));
+        VX[s] = p.vx[i];
+        VY[s] = p.vy[i];
+        VZ[s] = p.vz[i];
+        KS[s] = p.pressure[i] * invRho0;
+        KV[s] = p.kappaV[i];
+        if (std::isfinite(RHO[s])) rmax = std::max(rmax, RHO[s]);
+    }
+    m_maxRatio = rmax;
+}
+
+template <class Reduce>
+void DfsphSolver::divergencePass(Reduce&& perSlot) {
+    // dρ̂_i/dt = Σ_j V (v_i - v_j) · ∇W_ij + v_i · ∇ρ̂_b  (the boundary does not move)
+    const SplineLanes c(m_kernel);
+    const float V = m_params.particleMass / m_params.restDensity;
+    const CountingSortGrid& grid = *m_grid;
+    const float *X = grid.sortedX(), *Y = grid.sortedY(), *Z = grid.sortedZ();
+    const float *VX = m_vx.data(), *VY = m_vy.data(), *VZ = m_vz.data();
+    const float *GBX = m_gbx.data(), *GBY = m_gby.data(), *GBZ = m_gbz.data();
+    forEachSlotParallel(grid, m_n, [&](std::uint32_t s, const std::uint32_t (*rng)[2], int nr) {
+        const float h2 = c.h2, tiny2 = c.tiny2, tinyR = c.tinyR, invH = c.invH, gl = c.gl;
+        const float xi = X[s], yi = Y[s], zi = Z[s], vxi = VX[s], vyi = VY[s], vzi = VZ[s];
+        alignas(64) float Ld[kLanes] = {};
+        forEachLaneBlock(rng, nr, [&](std::uint32_t j0, int cnt) {
+            const float* Xr = X + j0;
+            const float* Yr = Y + j0;
+            const float* Zr = Z + j0;
+            const float* VXr = VX + j0;
+            const float* VYr = VY + j0;
+            const float* VZr = VZ + j0;
+#pragma omp simd
+            for (int l = 0; l < kLanes; ++l) {
+                const bool valid = l < cnt;
+                const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
+                const float r2 = dx * dx + dy * dy + dz * dz;
+                const float rr = slotSqrt(r2);
+                const float q = rr * invH;
+                const float d = 1.f - q;
+                const bool in = valid & (r2 < h2);
+                const float gq = q <= 0.5f ? q * (3.f * q - 2.f) : -d * d;
+                const float gf = (in & (r2 > tiny2)) ? gl * gq / (rr > tinyR ? rr : tinyR) : 0.f;
+                const float vd = (vxi - VXr[l]) * dx + (vyi - VYr[l]) * dy + (vzi - VZr[l]) * dz;
+                Ld[l] += gf * vd;
+            }
+        });
+        const float div = V * hsum16(Ld) + vxi * GBX[s] + vyi * GBY[s] + vzi * GBZ[s];
+        perSlot(s, div);
+    }, true);
+}
+
+void DfsphSolver::velocityPass(const float* K) {
+    // v_i -= Σ_j V (k_i + k_j) ∇W_ij + 2 k_i ∇ρ̂_b, with k = dt κ (density) or κ^v (divergence)
+    const SplineLanes c(m_kernel);
+    const float V = m_params.particleMass / m_params.restDensity;
+    const CountingSortGrid& grid = *m_grid;
+    const float *X = grid.sortedX(), *Y = grid.sortedY(), *Z = grid.sortedZ();
+    float *VX = m_vx.data(), *VY = m_vy.data(), *VZ = m_vz.data();
+    const float *GBX = m_gbx.data(), *GBY = m_gby.data(), *GBZ = m_gbz.data();
+    forEachSlotParallel(grid, m_n, [&](std::uint32_t s, const std::uint32_t (*rng)[2], int nr) {
+        const float ki = K[s];
+        const float h2 = c.h2, tiny2 = c.tiny2, tinyR = c.tinyR, invH = c.invH, gl = c.gl;
+        const float xi = X[s], yi = Y[s], zi = Z[s];
+        alignas(64) float Lx[kLanes] = {}, Ly[kLanes] = {}, Lz[kLanes] = {};
+        forEachLaneBlock(rng, nr, [&](std::uint32_t j0, int cnt) {
+            const float* Xr = X + j0;
+            const float* Yr = Y + j0;
+            const float* Zr = Z + j0;
+            const float* Kr = K + j0;
+#pragma omp simd
+            for (int l = 0; l < kLanes; ++l) {
+                const bool valid = l < cnt;
+                const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
+                const float r2 = dx * dx + dy * dy + dz * dz;
+                const float rr = slotSqrt(r2);
+                const float q = rr * invH;
+                const float d = 1.f - q;
+                const bool in = valid & (r2 < h2);
+                const float gq = q <= 0.5f ? q * (3.f * q - 2.f) : -d * d;
+                const float gf = (in & (r2 > tiny2)) ? gl * gq / (rr > tinyR ? rr : tinyR) : 0.f;
+                const float f = gf * (ki + (in ? Kr[l] : 0.f));
+                Lx[l] += f * dx;
+                Ly[l] += f * dy;
+                Lz[l] += f * dz;
+            }
+        });
+        const float kb = kBoundaryPressure * ki;  // the boundary's pressure (see prepare())
+        VX[s] -= V * hsum16(Lx) + kb * GBX[s];
+        VY[s] -= V * hsum16(Ly) + kb * GBY[s];
+        VZ[s] -= V * hsum16(Lz) + kb * GBZ[s];
+    }, true);
+}
+
+DfsphSolveStats DfsphSolver::solveDivergence(double dt, StageTimes& ms) {
+    ScopedTimer timer(ms.pressure);
+    DfsphSolveStats st;
+    const Index n = Index(m_n);
+    if (n == 0) return st;
+    float *KV = m_kvSum.data(), *KAP = m_kap.data(), *ERR = m_err.data();
+    const float *AL = m_alpha.data(), *NB = m_nbr.data();
+    const float fdt = float(dt), eta = m_dp.maxDivergenceError;
+    // κ^v_i = max(dρ̂/dt, 0) α_i: only compression is corrected, and only where a particle has
+    // a full neighbourhood. The velocity change -Σ V (κ^v_i + κ^v_j) ∇W needs no dt.
+    auto residuals = [&]() {
+        divergencePass([&](std::uint32_t s, float div) {
+            const float d = (NB[s] >= kMinNeighbours && div > 0.f) ? div : 0.f;
+            ERR[s] = d;
+            KAP[s] = d * AL[s];
+        });
+        double sum = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : sum) if (n >= 4096)
+        for (Index s = 0; s < n; ++s) sum += ERR[s];
+        return float(sum / double(n)) * fdt;
+    };
+    st.error = residuals();
+    // warm start: half the last step's sum, where the field is compressing now (SPlisHSPlasH)
+    bool warm = false;
+#pragma omp parallel for schedule(static) reduction(| : warm) if (n >= 4096)
+    for (Index s = 0; s < n; ++s) {
+        KV[s] = ERR[s] > 0.f ? 0.5f * std::max(0.f, KV[s]) : 0.f;
+        warm = warm | (KV[s] != 0.f);
+    }
+    if (warm) {
+        velocityPass(KV);
+        st.error = residuals();
+    }
+    while (st.error > eta && st.iterations < m_dp.maxIterations) {
+#pragma omp parallel for schedule(static) if (n >= 4096)
+        for (Index s = 0; s < n; ++s) KV[s] += KAP[s];
+        velocityPass(KAP);
+        ++st.iterations;
+        st.error = residuals();
+    }
+    st.capped = st.error > eta;
+    return st;
+}
+
+double DfsphSolver::viscousStableDt() const {
+    // the explicit viscosity's diffusion limit 0.125 (h/2)² / ν, in the smoothing length h/2
+    // (Monaghan 1992): with the support radius it is 4x too long and the pass goes unstable
+    const double h = m_params.supportRadius;
+    return m_params.viscosity > 0.f ? 0.125 * 0.25 * h * h / m_params.viscosity
+                                    : std::numeric_limits<double>::infinity();
+}
+
+float DfsphSolver::maxSpeed() const {
+    const Index n = Index(m_n);
+    const float *VX = m_vx.data(), *VY = m_vy.data(), *VZ = m_vz.data();
+    float v2 = 0.f;
+#pragma omp parallel for schedule(static) reduction(max : v2) if (n >= 4096)
+    for (Index s = 0; s < n; ++s) {
+        const float q = VX[s] * VX[s] + VY[s] * VY[s] + VZ[s] * VZ[s];
+        if (std::isfinite(q)) v2 = std::max(v2, q);
+    }
+    return std::sqrt(v2);
+}
+
+void DfsphSolver::addNonPressure(double dt, StageTimes& ms) {
+    ScopedTimer timer(ms.forces);
+    const Index n = Index(m_n);
+    const float g = m_params.gravity, nu = m_params.viscosity;
+    float* VY = m_vy.data();
+    if (nu > 0.f) {
+        // DFSPH's step is bounded by velocity alone: the viscosity is sub-cycled within it at
+        // its own stable step rather than shortening it (Simulation caps the sub-cycles).
+        const double dtVisc = viscousStableDt();
+        const int sub = int(std::min(1000.0, std::ceil(dt / dtVisc)));
+        for (int k = 0; k < sub; ++k) viscosityPass(float(dt / sub));
+    }
+    const float fdt = float(dt);
+#pragma omp parallel for schedule(static) if (n >= 4096)
+    for (Index s = 0; s < n; ++s) VY[s] -= fdt * g;
+}
+
+void DfsphSolver::viscosityPass(float fdt) {
+    const Index n = Index(m_n);
+    const float nu = m_params.viscosity;
+    float *VX = m_vx.data(), *VY = m_vy.data(), *VZ = m_vz.data();
+    {
+        // Morris et al. 1997 laminar viscosity, as wcsph: a_i = 2 (d + 2) nu Σ_j (m / ρ_j)
+        // (v_ij · x_ij) / (r² + 0.01 h²) ∇W_ij, with m / ρ_j = V / ρ̂_j
+        const SplineLanes c(m_kernel);
+        const float V = m_params.particleMass / m_params.restDensity, h = m_params.supportRadius;
+        const float coef = 10.f * nu * V, eps = 0.01f * h * h;
+        const CountingSortGrid& grid = *m_grid;
+        const float *X = grid.sortedX(), *Y = grid.sortedY(), *Z = grid.sortedZ(), *RHO = m_rho.data();
+        float *AX = m_ax.data(), *AY = m_ay.data(), *AZ = m_az.data();
+        forEachSlotParallel(grid, m_n, [&](std::uint32_t s, const std::uint32_t (*rng)[2], int nr) {
+            const float h2 = c.h2, tiny2 = c.tiny2, tinyR = c.tinyR, invH = c.invH, gl = c.gl, eps_ = eps;
+            const float xi = X[s], yi = Y[s], zi = Z[s], vxi = VX[s], vyi = VY[s], vzi = VZ[s];
+            alignas(64) float Lx[kLanes] = {}, Ly[kLanes] = {}, Lz[kLanes] = {};
+            forEachLaneBlock(rng, nr, [&](std::uint32_t j0, int cnt) {
+                const float* Xr = X + j0;
+                const float* Yr = Y + j0;
+                const float* Zr = Z + j0;
+                const float* VXr = VX + j0;
+                const float* VYr = VY + j0;
+                const float* VZr = VZ + j0;
+                const float* Rr = RHO + j0;
+#pragma omp simd
+                for (int l = 0; l < kLanes; ++l) {
+                    const bool valid = l < cnt;
+                    const float dx = xi - Xr[l], dy = yi - Yr[l], dz = zi - Zr[l];
+                    const float r2 = dx * dx + dy * dy + dz * dz;
+                    const float rr = slotSqrt(r2);
+                    const float q = rr * invH;
+                    const float d = 1.f - q;
+                    const bool in = valid & (r2 < h2) & (r2 > tiny2);
+                    const float gq = q <= 0.5f ? q * (3.f * q - 2.f) : -d * d;
+                    const float rhoj = in ? Rr[l] : 1.f;
+                    const float vd = (vxi - VXr[l]) * dx + (vyi - VYr[l]) * dy + (vzi - VZr[l]) * dz;
+                    const float f = in ? gl * gq / (rr > tinyR ? rr : tinyR) * vd / ((r2 + eps_) * rhoj) : 0.f;
+                    Lx[l] += f * dx;
+                    Ly[l] += f * dy;
+                    Lz[l] += f * dz;
+                }
+            });
+            AX[s] = coef * hsum16(Lx);
+            AY[s] = coef * hsum16(Ly);
+            AZ[s] = coef * hsum16(Lz);
+        }, true);
+#pragma omp parallel for schedule(static) if (n >= 4096)
+        for (Index s = 0; s < n; ++s) {
+            VX[s] += fdt * AX[s];
+            VY[s] += fdt * AY[s];
+            VZ[s] += fdt * AZ[s];
+        }
+    }
+}
+
+DfsphSolveStats DfsphSolver::solveDensity(double dt, StageTimes& ms) {
+    ScopedTimer timer(ms.pressure);
+    DfsphSolveStats st;
+    const Index n = Index(m_n);
+    if (n == 0 || !(dt > 0.0)) return st;
+    m_dt = float(dt);
+    const float fdt = float(dt), invDt2 = float(1.0 / (dt * dt)), eta = m_dp.maxDensityError;
+    float *KS = m_kSum.data(), *KAP = m_kap.data(), *ERR = m_err.data();
+    const float *AL = m_alpha.data(), *RHO = m_rho.data();
+    // Jacobi on the residual r_i = max(ρ̂*_i - 1, 0), ρ̂* = ρ̂ + dt dρ̂/dt(v) with the current
+    // velocities (which carry every pressure applied so far), so κ only grows: water is pushed
+    // apart where it is compressed and never pulled together (no tension at the free surface).
+    auto residuals = [&]() {
+        divergencePass([&](std::uint32_t s, float div) {
+            const float r = std::max(RHO[s] + fdt * div - 1.f, 0.f);
+            ERR[s] = r;
+            KAP[s] = r * AL[s] * invDt2;
+        });
+        double sum = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : sum) if (n >= 4096)
+        for (Index s = 0; s < n; ++s) sum += ERR[s];
+        return float(sum / double(n));
+    };
+    st.error = residuals();
+    // Warm start (SPlisHSPlasH's): half the last step's pressure where the fluid is
+    // compressed now; the half lets a pressure that is no longer needed die out.
+    bool warm = false;
+#pragma omp parallel for schedule(static) reduction(| : warm) if (n >= 4096)
+    for (Index s = 0; s < n; ++s) {
+        KS[s] = ERR[s] > 0.f ? kWarmDensity * std::max(0.f, KS[s]) : 0.f;
+        KAP[s] = fdt * KS[s];
+        warm = warm | (KAP[s] != 0.f);
+    }
+    if (warm) {
+        velocityPass(KAP);
+        st.error = residuals();
+    }
+    while (!(st.error <= eta && st.iterations >= m_dp.minDensityIterations) && st.iterations < m_dp.maxIterations) {
+#pragma omp parallel for schedule(static) if (n >= 4096)
+        for (Index s = 0; s < n; ++s) {
+            KS[s] += KAP[s];
+            KAP[s] *= fdt;
+        }
+        velocityPass(KAP);
+        ++st.iterations;
+        st.error = residuals();
+    }
+    st.capped = st.error > eta;
+    return st;
+}
+
+void DfsphSolver::finish(Particles& p) const {
+    const Index n = Index(m_n);
+    const CountingSortGrid& grid = *m_grid;
+    const float rho0 = m_params.restDensity;
+#pragma omp parallel for schedule(static) if (n >= 4096)
+    for (Index s = 0; s < n; ++s) {
+        const std::uint32_t i = grid.particleOf(std::uint32_t(s));
+        p.vx[i] = m_vx[std::size_t(s)];
+        p.vy[i] = m_vy[std::size_t(s)];
+        p.vz[i] = m_vz[std::size_t(s)];
+        p.density[i] = rho0 * m_rhoFluid[std::size_t(s)];
+        // the pressure that held the particle this step: both solves' impulses as one pressure
+        p.pressure[i] = rho0 * (m_kSum[std::size_t(s)] + (m_dt > 0.f ? m_kvSum[std::size_t(s)] / m_dt : 0.f));
+        p.kappaV[i] = m_kvSum[std::size_t(s)];
+    }
+}
+
+}  // namespace gisfluid
