@@ -305,11 +305,19 @@ struct FrameCase {
     }
 };
 
+MarchingCubesSettings surfaceSettings(bool narrowBand) {
+    MarchingCubesSettings s = surfaceSettings();
+    s.narrowBand = narrowBand;
+    return s;
+}
+
 struct SurfaceCase {
     std::vector<float> x, y, z;
-    MarchingCubes mc{surfaceSettings()};
+    MarchingCubes mc;
     SurfaceMesh mesh;
-    explicit SurfaceCase(long n) { lattice(n, x, y, z); }
+    /// narrowBand = false: the full extraction (every vertex near a particle summed), the
+    /// reference the narrow band is measured against (surface_full/...)
+    explicit SurfaceCase(long n, bool narrowBand = true) : mc(surfaceSettings(narrowBand)) { lattice(n, x, y, z); }
     void run() { mc.extract(x.data(), y.data(), z.data(), x.size(), mesh); }
 };
 
@@ -474,10 +482,11 @@ void registerAll() {
     for (int t : {1, 2})
         if (t != maxT) step("wcsph", kThreadN, t);
 
+    for (const bool narrowBand : {true, false})
     for (long n : kSizes) {
-        const std::string name = "surface/n:" + std::to_string(n);
-        benchmark::RegisterBenchmark(name.c_str(), [n](benchmark::State& st) {
-            SurfaceCase c(n);
+        const std::string name = (narrowBand ? "surface/n:" : "surface_full/n:") + std::to_string(n);
+        benchmark::RegisterBenchmark(name.c_str(), [n, narrowBand](benchmark::State& st) {
+            SurfaceCase c(n, narrowBand);
             c.run();
             double t = 0.0;
             for (auto _ : st) {
@@ -489,6 +498,7 @@ void registerAll() {
             st.counters["triangles"] = double(c.mc.lastStats().triangles);
             st.counters["cells_visited"] = double(c.mc.lastStats().cellsVisited);
             st.counters["vertices_sampled"] = double(c.mc.lastStats().verticesSampled);
+            st.counters["vertices_bounded"] = double(c.mc.lastStats().verticesBounded);
         })->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.2);
     }
 

@@ -9,23 +9,40 @@
 /// outside every support h).
 ///
 /// 1. Bin: each particle goes to the block holding its lattice cell (a counting sort, stable,
-///    so the order inside a bin is the input order). Each bin adds the blocks its particles'
-///    supports reach, with one vertex of margin below (a cell whose upper corners were reached
-///    has its lower corner in a stored block, so cells are enumerated from stored blocks).
-/// 2. Density, eq. (2.1) with A = rho: rho(x_v) = sum_j m W_poly6(|x_v - x_j|^2, h). Gathered
-///    block by block (in parallel, each block written by one thread) from the particles of the
-///    bins around it, in a fixed order, so the field is the same whatever the thread count.
+///    keyed by block and by the cell's (z, y) row inside it). Each bin adds the blocks its
+///    particles' supports reach, with one vertex of margin below (a cell whose upper corners
+///    were reached has its lower corner in a stored block, so cells are enumerated from
+///    stored blocks).
+/// 2. Density, eq. (2.1) with A = rho: rho(x_v) = sum_j m W_poly6(|x_v - x_j|^2, h), scattered
+///    particle by particle into the 8-vertex rows of the blocks its support meets. Rows of
+///    bins (along the axis the fluid spans least) run in 9 colours by their other two
+///    coordinates (when a support fits in a block; rows of one colour never share a block),
+///    so each vertex adds its terms in one fixed order and the field does not depend on the
+///    thread count.
+///    Narrow band (MarchingCubesSettings::narrowBand, the default): only the vertices near the
+///    iso-surface get the full sum. (a) A lower bound P(v) <= rho(v), the same terms restricted
+///    to the particles within a = 0.65 h (all terms are >= 0), is scattered first: about a
+///    third of the work, and in the bulk it reaches ~80% of rho, so it proves P >= iso (with a
+///    1e-4 margin for rounding) on the deep interior. (b) A vertex's exact value matters only
+///    if it is a corner of a cell with an unproved corner (a cube dilation by one of the
+///    unproved set) or an axis neighbour of one (the central-difference normals); every
+///    other vertex is proved inside, keeps P, and its cells are all inside, as in the full
+///    extraction. (c) The full sum runs on the rows holding such a vertex, with the very loop
+///    of the full extraction, so the mesh is bit-identical to it (narrowBand = false).
+///    Unlike splashsurf's sparse density map (every vertex within h of a particle), only a
+///    band a few cells thick is summed; the interior costs only the bound.
 /// 3. Vertices: for each block whose corners straddle the iso density, the block and its
 ///    neighbours are copied into a padded 11^3 scratch array (one vertex of margin below, two
-///    above) so that corners and central differences are plain array reads. Each crossed
-///    lattice edge is OWNED by the block holding its lower vertex and gets exactly one mesh
-///    vertex there: linear interpolation of the density along the edge; normal = -grad rho by
+///    above) so that corners and central differences are plain array reads; the inside bits
+///    of its rows pick out the crossed edges and the cells to classify. Each crossed lattice
+///    edge is OWNED by the block holding its lower vertex and gets exactly one mesh vertex
+///    there: linear interpolation of the density along the edge; normal = -grad rho by
 ///    central differences at both ends, interpolated along the edge and normalised, so it
 ///    points out of the fluid.
 /// 4. Triangles: the block's 8^3 cells are classified with the 256-case table (corner >= iso
-///    is inside) and their triangles refer to edges by (owning block, slot); once every
-///    block's vertex count is known (prefix sum in sorted block order) the references become
-///    global indices, so every triangle around an edge shares its one vertex.
+///    is inside; Lorensen & Cline 1987) and their triangles refer to edges by (owning block,
+///    slot); once every block's vertex count is known (prefix sum in sorted block order) the
+///    references become global indices, so every triangle around an edge shares its vertex.
 ///
 /// Blocks are numbered in sorted key order and every per-block result is concatenated in that
 /// order, so the mesh (numbering included) depends only on the input, not on the threads.
@@ -35,6 +52,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <cstdint>
+#include <cstring>
+
+#include <omp.h>
 
 #include "MarchingCubesTables.h"
 #include "gisfluid/core/Kernels.h"
@@ -44,6 +65,7 @@ namespace {
 constexpr int kBlockShift = 3;
 constexpr int kBlock = 1 << kBlockShift;  // vertices per block edge
 constexpr int kBlockVerts = kBlock * kBlock * kBlock;
+constexpr int kBlockRows = kBlock * kBlock;  // x-rows of a block, row (lz * kBlock + ly)
 constexpr int kPad = kBlock + 3;  // scratch covers local coordinates -1 .. kBlock + 1
 constexpr std::uint32_t kEmpty = std::numeric_limits<std::uint32_t>::max();
 /// Lattice indices are kept in int32; a particle further than this many cells from the origin
@@ -137,13 +159,63 @@ private:
     std::size_t m_size = 0;
 };
 
+/// A particle whose support meets a block: block-local position, clipped local vertex ranges
+/// (x0, x1, y0, y1, z0, z1).
+struct Cand {
+    float qx, qy, qz;
+    std::int8_t r[6];
+};
+
+typedef float V8f __attribute__((vector_size(32)));          // one block row (GCC/Clang)
+typedef std::int32_t V8i __attribute__((vector_size(32)));
+
+/// Adds m W_poly6 of one particle to a block's rows, the 8 vertices of a row at once (masked
+/// to the particle's x range and to the support). kBound keeps only the terms with
+/// h^2 - r^2 > cut (r < a: the lower bound); otherwise cut is 0 and only the rows marked in
+/// rowMask (a bit per row j of each layer k) are summed. Both compute each term the same way.
+template <bool kBound>
+inline void accumulateOne(const Cand& s, float* dens, const std::uint8_t* rowMask, float cf, float h2, float cut,
+                          float mc) {
+    const V8i lane = {0, 1, 2, 3, 4, 5, 6, 7};
+    const V8f fl = {0.f, 1.f, 2.f, 3.f, 4.f, 5.f, 6.f, 7.f};
+    const V8f dx = fl * cf - s.qx;
+    const V8f dx2 = dx * dx;
+    const V8i inX = (lane >= int(s.r[0])) & (lane <= int(s.r[1]));
+    // rows j0..j1 of a layer; without kBound only those that rowMask[layer] marks
+    const unsigned jRange = ((2u << s.r[3]) - 1u) & ~((1u << s.r[2]) - 1u);
+    for (int k = s.r[4]; k <= s.r[5]; ++k) {
+        unsigned rows = kBound ? jRange : (jRange & rowMask[k]);
+        if (rows == 0) continue;
+        const float dz = float(k) * cf - s.qz;
+        const float remZ = h2 - dz * dz;
+        if (remZ <= cut) continue;
+        for (unsigned bits = rows; bits != 0; bits &= bits - 1) {
+            const int j = __builtin_ctz(bits);
+            const float dy = float(j) * cf - s.qy;
+            const float rem = remZ - dy * dy;  // h^2 - dy^2 - dz^2
+            if (rem <= cut) continue;
+            float* dr = dens + (k * kBlock + j) * kBlock;
+            const V8f d = rem - dx2;  // h^2 - r^2
+            const V8i in = (d > cut) & inX;
+            const V8f t = mc * (d * d * d);
+            V8f row;
+            std::memcpy(&row, dr, sizeof row);
+            row += (V8f)((V8i)t & in);
+            std::memcpy(dr, &row, sizeof row);
+        }
+    }
+}
+
 }  // namespace
 
 struct MarchingCubes::Impl {
-    /// A particle as the gather reads it: position and the lattice vertex range of its support.
+    using Cand = gisfluid::Cand;
+    /// A particle as the scatter reads it: position and the lattice vertex ranges of its
+    /// support (radius h) and of the lower bound's radius a.
     struct Sorted {
         float x, y, z;
-        std::int32_t lo[3], hi[3];
+        std::int32_t lo[3], hi[3];     ///< vertices within h
+        std::int32_t loA[3], hiA[3];   ///< vertices within the lower-bound radius a
     };
     /// Per-block results of steps 3-4.
     struct BlockOut {
@@ -155,12 +227,14 @@ struct MarchingCubes::Impl {
     };
 
     // step 1
-    std::vector<std::int32_t> plo, phi;   ///< 3 ints a particle (kept for the binning)
+    std::vector<std::int32_t> plo, phi;   ///< 6 ints a particle: h box, then a box
+    std::vector<std::int32_t> pcell;      ///< 3 ints a particle: its lattice cell
+    std::vector<std::uint8_t> rowOf;      ///< particle -> (z, y) row of its cell in its bin
+    std::vector<std::uint32_t> rowStart;  ///< (bin, row) -> first sorted particle (+1 entry)
     std::vector<std::uint32_t> binOf;     ///< particle -> bin (kEmpty: skipped)
     KeyMap binMap;                        ///< home block coordinates -> bin
     std::vector<Key4> binKeys;
     std::vector<std::int32_t> binBox;     ///< 6 ints a bin: vertex range of its supports
-    std::vector<std::uint32_t> binStart;  ///< bin -> first sorted particle (size bins + 1)
     std::vector<std::uint32_t> cursor;    ///< write positions of the counting sort
     std::vector<Sorted> sorted;
     KeyMap blockMap;                      ///< block coordinates -> block number (sorted order)
@@ -168,6 +242,14 @@ struct MarchingCubes::Impl {
     // step 2
     std::vector<float> density;           ///< kBlockVerts floats a block
     std::vector<std::uint32_t> sampledCount;
+    std::vector<std::uint8_t> uncertain;  ///< per block row: bit i set when P(v) < iso (narrow band)
+    std::vector<std::uint8_t> need;       ///< per block row: bit i set when rho(v) must be exact
+    std::vector<std::uint32_t> binOrder;  ///< bins sorted by key (z, y, x)
+    std::vector<std::uint32_t> rowBegin, binColour, colourStart, rowOrder;  ///< x-rows of bins by colour
+    std::vector<std::uint8_t> blockAny;              ///< block has a row to be summed exactly
+    std::vector<std::uint8_t> needY;                 ///< per block layer k: bit j when row (k, j) is needed
+    std::vector<std::vector<std::uint32_t>> threadNb;  ///< per thread: the blocks around a bin
+    std::vector<std::vector<float>> threadScratch;  ///< per thread: padded kPad^3 densities
     // steps 3-4
     std::vector<BlockOut> blocks;
     std::vector<std::size_t> refBase;     ///< block -> first index of its triangles in the mesh
@@ -177,7 +259,7 @@ struct MarchingCubes::Impl {
         binMap.clear();
         binKeys.clear();
         binBox.clear();
-        binStart.clear();
+        rowStart.clear();
         sorted.clear();
         blockMap.clear();
         blockKeys.clear();
@@ -210,72 +292,105 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
     const float h2 = kernel.h2;
     const double invC = 1.0 / c;
     const std::int64_t np = std::int64_t(n);
+    // Lower-bound radius a: the field summed over the particles within a of a vertex is a
+    // lower bound of rho there (every term is >= 0). In the bulk it reaches ~80% of the full
+    // sum for a = 0.65 h (poly6), so the deep interior is proved inside for a fraction of the
+    // work; only the vertices it cannot prove get the full sum.
+    const double boundRadius = 0.65 * double(h);
 
     // ---- 1. bin the particles by the block of their cell; collect the blocks they reach ----
-    im.plo.resize(3 * n);
-    im.phi.resize(3 * n);
+    // Inside a bin the particles are sorted by their cell's (z, y) row in the block, so that
+    // consecutive particles update the same density rows (cache locality of the scatter).
+    im.plo.resize(6 * n);  // per particle: lo of the h box, lo of the a box (3 + 3)
+    im.phi.resize(6 * n);
+    im.pcell.resize(3 * n);
     im.binOf.assign(n, kEmpty);
-#pragma omp parallel for schedule(static)
+    int reachH = 0, reachA = 0;  // the most cells a support box (h, a) reaches from its own cell
+#pragma omp parallel for schedule(static) reduction(max : reachH, reachA)
     for (std::int64_t p = 0; p < np; ++p) {
         const double pos[3] = {x[p], y[p], z[p]};
         bool ok = true;
         for (int a = 0; a < 3; ++a)
             if (!std::isfinite(pos[a]) || std::abs(pos[a]) * invC > kMaxIndex) ok = false;
         if (!ok) {
-            im.plo[3 * p] = 1;  // lo > hi marks a skipped particle
-            im.phi[3 * p] = 0;
+            im.plo[6 * p] = 1;  // lo > hi marks a skipped particle
+            im.phi[6 * p] = 0;
             continue;
         }
         for (int a = 0; a < 3; ++a) {
-            im.plo[3 * p + a] = std::int32_t(std::ceil((pos[a] - h) * invC));
-            im.phi[3 * p + a] = std::int32_t(std::floor((pos[a] + h) * invC));
+            const int cell = int(std::floor(pos[a] * invC));
+            const int lo = int(std::ceil((pos[a] - h) * invC)), hi = int(std::floor((pos[a] + h) * invC));
+            const int loA = int(std::ceil((pos[a] - boundRadius) * invC));
+            const int hiA = int(std::floor((pos[a] + boundRadius) * invC));
+            im.pcell[3 * p + a] = cell;
+            im.plo[6 * p + a] = lo;
+            im.phi[6 * p + a] = hi;
+            im.plo[6 * p + 3 + a] = loA;
+            im.phi[6 * p + 3 + a] = hiA;
+            reachH = std::max(reachH, std::max(hi - cell, cell - lo));
+            reachA = std::max(reachA, std::max(hiA - cell, cell - loA));
         }
     }
-    for (std::size_t p = 0; p < n; ++p) {
-        const std::int32_t* lo = &im.plo[3 * p];
-        const std::int32_t* hi = &im.phi[3 * p];
-        if (lo[0] > hi[0]) continue;
-        const Key4 home{floorDiv(int(std::floor(x[p] * invC)), kBlock), floorDiv(int(std::floor(y[p] * invC)), kBlock),
-                        floorDiv(int(std::floor(z[p] * invC)), kBlock), 0};
-        bool inserted = false;
-        const std::uint32_t bin = im.binMap.findOrInsert(home, std::uint32_t(im.binKeys.size()), inserted);
-        if (inserted) {
-            im.binKeys.push_back(home);
-            im.binStart.push_back(0);
-            for (int a = 0; a < 3; ++a) im.binBox.push_back(lo[a] - 1);
-            for (int a = 0; a < 3; ++a) im.binBox.push_back(hi[a]);
+    im.rowOf.resize(n);
+    im.rowStart.clear();
+    {
+        Key4 lastKey{0, 0, 0, -1};
+        std::uint32_t lastBin = kEmpty;
+        for (std::size_t p = 0; p < n; ++p) {
+            const std::int32_t* lo = &im.plo[6 * p];
+            const std::int32_t* hi = &im.phi[6 * p];
+            if (lo[0] > hi[0]) continue;
+            const int* cell = &im.pcell[3 * p];
+            const Key4 home{floorDiv(cell[0], kBlock), floorDiv(cell[1], kBlock), floorDiv(cell[2], kBlock), 0};
+            std::uint32_t bin = lastBin;
+            if (!(home == lastKey)) {  // neighbours in the input often share a bin
+                bool inserted = false;
+                bin = im.binMap.findOrInsert(home, std::uint32_t(im.binKeys.size()), inserted);
+                if (inserted) {
+                    im.binKeys.push_back(home);
+                    im.rowStart.resize(im.rowStart.size() + kBlockRows, 0);
+                    for (int a = 0; a < 3; ++a) im.binBox.push_back(lo[a] - 1);
+                    for (int a = 0; a < 3; ++a) im.binBox.push_back(hi[a]);
+                }
+                lastKey = home;
+                lastBin = bin;
+            }
+            std::int32_t* box = &im.binBox[6 * std::size_t(bin)];
+            for (int a = 0; a < 3; ++a) {
+                box[a] = std::min(box[a], lo[a] - 1);
+                box[3 + a] = std::max(box[3 + a], hi[a]);
+            }
+            const int row = (cell[2] - home.z * kBlock) * kBlock + (cell[1] - home.y * kBlock);
+            im.binOf[p] = bin;
+            im.rowOf[p] = std::uint8_t(row);
+            ++im.rowStart[std::size_t(bin) * kBlockRows + std::size_t(row)];
         }
-        std::int32_t* box = &im.binBox[6 * std::size_t(bin)];
-        for (int a = 0; a < 3; ++a) {
-            box[a] = std::min(box[a], lo[a] - 1);
-            box[3 + a] = std::max(box[3 + a], hi[a]);
-        }
-        im.binOf[p] = bin;
-        ++im.binStart[bin];
     }
     const std::size_t nBins = im.binKeys.size();
     if (nBins == 0) return;
-    {  // counting sort: binStart becomes the first sorted index of each bin
+    {  // counting sort (stable): rowStart becomes the first sorted index of each (bin, row)
         std::uint32_t sum = 0;
-        for (std::size_t b = 0; b < nBins; ++b) {
-            const std::uint32_t cnt = im.binStart[b];
-            im.binStart[b] = sum;
+        for (std::uint32_t& r : im.rowStart) {
+            const std::uint32_t cnt = r;
+            r = sum;
             sum += cnt;
         }
-        im.binStart.push_back(sum);
+        im.rowStart.push_back(sum);
         im.sorted.resize(sum);
         std::vector<std::uint32_t>& fill = im.cursor;
-        fill.assign(im.binStart.begin(), im.binStart.end() - 1);
+        fill.assign(im.rowStart.begin(), im.rowStart.end() - 1);
         for (std::size_t p = 0; p < n; ++p) {
             const std::uint32_t bin = im.binOf[p];
             if (bin == kEmpty) continue;
-            Impl::Sorted& s = im.sorted[fill[bin]++];
+            Impl::Sorted& s = im.sorted[fill[std::size_t(bin) * kBlockRows + im.rowOf[p]]++];
             s.x = x[p];
             s.y = y[p];
             s.z = z[p];
             for (int a = 0; a < 3; ++a) {
-                s.lo[a] = im.plo[3 * p + a];
-                s.hi[a] = im.phi[3 * p + a];
+                s.lo[a] = im.plo[6 * p + a];
+                s.hi[a] = im.phi[6 * p + a];
+                s.loA[a] = im.plo[6 * p + 3 + a];
+                s.hiA[a] = im.phi[6 * p + 3 + a];
             }
         }
     }
@@ -306,75 +421,266 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
     const std::size_t nBlocks = im.blockKeys.size();
     const std::int64_t nb64 = std::int64_t(nBlocks);
 
-    // ---- 2. density on the stored vertices, eq. (2.1), gathered block by block ----
-    // A particle's support spans at most ceil(h / c) vertices either side of its cell, so the
-    // bins that reach a block lie within `reach` blocks of it.
-    const int reach = std::max(1, (int(std::ceil(double(h) * invC)) + 1 + kBlock - 1) / kBlock);
+    // ---- 2. density, eq. (2.1), scattered bin by bin ----
     const float cf = float(c);
     const float mc = mass * kernel.coef;  // m * 315 / (64 pi h^9)
-    im.density.resize(nBlocks * kBlockVerts);
+    const float a2 = float(boundRadius * boundRadius);
+    const float cutBound = h2 - a2;  // term kept when h^2 - r^2 > h^2 - a^2, i.e. r < a
+    // block rows are 32-byte vectors: align the blocks to cache lines (a row split over two
+    // lines costs a split load and store on every update)
+    im.density.resize(nBlocks * kBlockVerts + 16);
+    float* const density = reinterpret_cast<float*>(
+        (reinterpret_cast<std::uintptr_t>(im.density.data()) + 63) & ~std::uintptr_t(63));
     im.sampledCount.assign(nBlocks, 0);
-#pragma omp parallel for schedule(dynamic, 4)
-    for (std::int64_t b = 0; b < nb64; ++b) {
-        const Key4 key = im.blockKeys[std::size_t(b)];
-        float* dens = im.density.data() + std::size_t(b) * kBlockVerts;
-        std::fill(dens, dens + kBlockVerts, 0.f);
-        const int g0[3] = {key.x * kBlock, key.y * kBlock, key.z * kBlock};
-        for (int oz = -reach; oz <= reach; ++oz)
-            for (int oy = -reach; oy <= reach; ++oy)
-                for (int ox = -reach; ox <= reach; ++ox) {
-                    const std::uint32_t bin = im.binMap.find(Key4{key.x + ox, key.y + oy, key.z + oz, 0});
-                    if (bin == kEmpty) continue;
-                    for (std::uint32_t q = im.binStart[bin]; q < im.binStart[bin + 1]; ++q) {
-                        const Impl::Sorted& s = im.sorted[q];
-                        const int i0 = std::max(s.lo[0], g0[0]), i1 = std::min(s.hi[0], g0[0] + kBlock - 1);
-                        const int j0 = std::max(s.lo[1], g0[1]), j1 = std::min(s.hi[1], g0[1] + kBlock - 1);
-                        const int k0 = std::max(s.lo[2], g0[2]), k1 = std::min(s.hi[2], g0[2] + kBlock - 1);
-                        if (i0 > i1 || j0 > j1 || k0 > k1) continue;
-                        // the particle relative to the block's first vertex (small numbers,
-                        // so float keeps its precision far from the origin too)
-                        const float qx = float(double(s.x) - g0[0] * c);
-                        const float qy = float(double(s.y) - g0[1] * c);
-                        const float qz = float(double(s.z) - g0[2] * c);
-                        const int ia = i0 - g0[0], ib = i1 - g0[0];
-                        for (int k = k0; k <= k1; ++k) {
-                            const float dz = float(k - g0[2]) * cf - qz;
-                            const float remZ = h2 - dz * dz;
-                            if (remZ <= 0.f) continue;
-                            for (int j = j0; j <= j1; ++j) {
-                                const float dy = float(j - g0[1]) * cf - qy;
-                                const float rem = remZ - dy * dy;  // h^2 - dy^2 - dz^2
-                                if (rem <= 0.f) continue;
-                                // all 8 vertices of the row at once (vectorised), masked
-                                // to the support: the vertices with dx^2 < rem
-                                float* dr = dens + ((k - g0[2]) * kBlock + (j - g0[1])) * kBlock;
-                                for (int i = 0; i < kBlock; ++i) {
-                                    const float dx = float(i) * cf - qx;
-                                    const float d = rem - dx * dx;  // h^2 - r^2
-                                    const bool in = d > 0.f && i >= ia && i <= ib;
-                                    dr[i] += in ? mc * (d * d * d) : 0.f;
-                                }
-                            }
-                        }
-                    }
+    im.uncertain.resize(nBlocks * kBlockRows);
+    im.need.resize(nBlocks * kBlockRows);
+    const int nThreads = omp_get_max_threads();
+    if (int(im.threadNb.size()) < nThreads) im.threadNb.resize(std::size_t(nThreads));
+    if (int(im.threadScratch.size()) < nThreads) im.threadScratch.resize(std::size_t(nThreads));
+    // Scatter, bin by bin: each particle adds its terms to the blocks its box (radius h, or a
+    // for the lower bound) meets. Rows of bins (along one axis) are coloured by their other
+    // two coordinates with period 2R + 1 (R: the blocks a box reaches from its bin), so rows
+    // of one colour never write the same block and run in parallel (9 barriers a pass, not
+    // 27); colours run in order, so every vertex adds its terms in one fixed order (colour,
+    // row, bin, particle) whatever the thread count.
+    const int blockReach = (reachH + kBlock - 1) / kBlock;
+    const int period = 2 * blockReach + 1;
+    const int nColours = period * period;
+    {
+        // work items: the rows of bins along the axis the bins span least (many rows, so
+        // the colours keep both threads busy: a flood is thin in z, a channel thin across),
+        // each sorted along the row, coloured by the other two coordinates mod period
+        int lo[3] = {INT32_MAX, INT32_MAX, INT32_MAX}, hi[3] = {INT32_MIN, INT32_MIN, INT32_MIN};
+        for (const Key4& k : im.binKeys) {
+            const int v[3] = {k.x, k.y, k.z};
+            for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], v[a]), hi[a] = std::max(hi[a], v[a]);
+        }
+        int axis = 0;
+        for (int a = 1; a < 3; ++a)
+            if (std::int64_t(hi[a]) - lo[a] < std::int64_t(hi[axis]) - lo[axis]) axis = a;
+        const int ua = (axis + 1) % 3, va = (axis + 2) % 3;
+        auto coord = [](const Key4& k, int a) { return a == 0 ? k.x : (a == 1 ? k.y : k.z); };
+        auto mod = [&](int v) { return ((v % period) + period) % period; };
+        im.binOrder.resize(nBins);
+        for (std::size_t b = 0; b < nBins; ++b) im.binOrder[b] = std::uint32_t(b);
+        std::sort(im.binOrder.begin(), im.binOrder.end(), [&](std::uint32_t l, std::uint32_t r) {
+            const Key4 &kl = im.binKeys[l], &kr = im.binKeys[r];
+            if (coord(kl, va) != coord(kr, va)) return coord(kl, va) < coord(kr, va);
+            if (coord(kl, ua) != coord(kr, ua)) return coord(kl, ua) < coord(kr, ua);
+            return coord(kl, axis) < coord(kr, axis);
+        });
+        im.rowBegin.clear();
+        for (std::size_t o = 0; o < nBins; ++o) {
+            const Key4& k = im.binKeys[im.binOrder[o]];
+            if (o == 0 || coord(k, ua) != coord(im.binKeys[im.binOrder[o - 1]], ua) ||
+                coord(k, va) != coord(im.binKeys[im.binOrder[o - 1]], va))
+                im.rowBegin.push_back(std::uint32_t(o));
+        }
+        const std::size_t nRows = im.rowBegin.size();
+        im.rowBegin.push_back(std::uint32_t(nBins));
+        im.colourStart.assign(std::size_t(nColours) + 1, 0);
+        im.binColour.resize(nRows);
+        for (std::size_t r = 0; r < nRows; ++r) {
+            const Key4& k = im.binKeys[im.binOrder[im.rowBegin[r]]];
+            im.binColour[r] = std::uint32_t(mod(coord(k, ua)) + period * mod(coord(k, va)));
+            ++im.colourStart[im.binColour[r] + 1];
+        }
+        for (int col = 0; col < nColours; ++col) im.colourStart[std::size_t(col) + 1] += im.colourStart[std::size_t(col)];
+        im.cursor.assign(im.colourStart.begin(), im.colourStart.end() - 1);
+        im.rowOrder.resize(nRows);
+        for (std::size_t r = 0; r < nRows; ++r) im.rowOrder[im.cursor[im.binColour[r]]++] = std::uint32_t(r);
+    }
+    const int span = 2 * blockReach + 1;
+    im.blockAny.resize(nBlocks);
+    im.needY.resize(nBlocks * kBlock);
+    // one bin's particles into the blocks around it (nbIdx: scratch for their numbers)
+    auto scatterBin = [&](std::uint32_t bin, bool bound, std::vector<std::uint32_t>& nbIdx) {
+        const Key4 key = im.binKeys[bin];
+        for (int oz = -blockReach; oz <= blockReach; ++oz)
+            for (int oy = -blockReach; oy <= blockReach; ++oy)
+                for (int ox = -blockReach; ox <= blockReach; ++ox) {
+                    std::uint32_t nb = im.blockMap.find(Key4{key.x + ox, key.y + oy, key.z + oz, 0});
+                    if (nb != kEmpty && !bound && !im.blockAny[nb]) nb = kEmpty;  // nothing to sum there
+                    nbIdx[std::size_t(((oz + blockReach) * span + (oy + blockReach)) * span + (ox + blockReach))] = nb;
                 }
-        std::uint32_t cnt = 0;  // vertices within h of some particle
-        for (int v = 0; v < kBlockVerts; ++v) cnt += dens[v] > 0.f;
+        const std::uint32_t q0 = im.rowStart[std::size_t(bin) * kBlockRows];
+        const std::uint32_t q1 = im.rowStart[std::size_t(bin + 1) * kBlockRows];
+        for (std::uint32_t q = q0; q < q1; ++q) {
+            const Impl::Sorted& s = im.sorted[q];
+            const std::int32_t* lo = bound ? s.loA : s.lo;
+            const std::int32_t* hi = bound ? s.hiA : s.hi;
+            int b0[3], b1[3];
+            for (int a = 0; a < 3; ++a) {
+                b0[a] = floorDiv(lo[a], kBlock);
+                b1[a] = floorDiv(hi[a], kBlock);
+            }
+            for (int bz = b0[2]; bz <= b1[2]; ++bz)
+                for (int by = b0[1]; by <= b1[1]; ++by)
+                    for (int bx = b0[0]; bx <= b1[0]; ++bx) {
+                        const std::uint32_t nb = nbIdx[std::size_t(
+                            ((bz - key.z + blockReach) * span + (by - key.y + blockReach)) * span + (bx - key.x + blockReach))];
+                        if (nb == kEmpty) continue;
+                        const int g0[3] = {bx * kBlock, by * kBlock, bz * kBlock};
+                        // the particle relative to the block's first vertex (small numbers, so
+                        // float keeps its precision far from the origin too)
+                        Impl::Cand cd;
+                        cd.qx = float(double(s.x) - g0[0] * c);
+                        cd.qy = float(double(s.y) - g0[1] * c);
+                        cd.qz = float(double(s.z) - g0[2] * c);
+                        for (int a = 0; a < 3; ++a) {
+                            cd.r[2 * a] = std::int8_t(std::max(lo[a] - g0[a], 0));
+                            cd.r[2 * a + 1] = std::int8_t(std::min(hi[a] - g0[a], kBlock - 1));
+                        }
+                        float* dens = density + std::size_t(nb) * kBlockVerts;
+                        if (bound)
+                            accumulateOne<true>(cd, dens, nullptr, cf, h2, cutBound, mc);
+                        else
+                            accumulateOne<false>(cd, dens, im.needY.data() + std::size_t(nb) * kBlock, cf, h2, 0.f, mc);
+                    }
+        }
+    };
+    auto scatter = [&](bool bound) {
+#pragma omp parallel
+        {
+            std::vector<std::uint32_t>& nbIdx = im.threadNb[std::size_t(omp_get_thread_num())];
+            nbIdx.resize(std::size_t(span) * span * span);
+            for (int col = 0; col < nColours; ++col) {
+#pragma omp for schedule(dynamic, 1)
+                for (std::int64_t o = std::int64_t(im.colourStart[std::size_t(col)]);
+                     o < std::int64_t(im.colourStart[std::size_t(col) + 1]); ++o) {
+                    const std::uint32_t row = im.rowOrder[std::size_t(o)];
+                    for (std::uint32_t ob = im.rowBegin[row]; ob < im.rowBegin[row + 1]; ++ob)
+                        scatterBin(im.binOrder[ob], bound, nbIdx);
+                }
+            }
+        }
+    };
+    // The bound costs about a third of the full sum everywhere and saves the full sum in the
+    // interior, so it pays only when enough of the blocks are interior. For a compact fluid L
+    // blocks across, bins / blocks ~ (L / (L + 2))^3 and the interior fraction
+    // ((L - 2) / (L + 2))^3 follows from it (measured break-even ~0.3, a cube of ~50k
+    // particles at one cell a particle radius). Either way the mesh is the same.
+    const double binRatio = double(nBins) / double(nBlocks);
+    const double interior = std::pow(std::max(0.0, 2.0 * std::cbrt(binRatio) - 1.0), 3.0);
+    const bool narrow = m_settings.narrowBand && interior >= double(m_settings.narrowBandMinInterior);
+    // Margin for the proof: P and rho add the same terms in the same order, but rounding (or a
+    // fused multiply-add in one loop and not the other) may differ by a few ulp a term.
+    const float isoProof = iso * (1.f + 1e-4f);
+    std::size_t verticesBounded = 0;
+    if (narrow) {
+        // 2a. lower bound P(v) on every stored vertex; uncertain = P < iso (a row bitmask)
+        std::fill(density, density + nBlocks * kBlockVerts, 0.f);
+        scatter(true);
+#pragma omp parallel for schedule(static)
+        for (std::int64_t b = 0; b < nb64; ++b) {
+            const float* dens = density + std::size_t(b) * kBlockVerts;
+            std::uint8_t* unc = im.uncertain.data() + std::size_t(b) * kBlockRows;
+            for (int r = 0; r < kBlockRows; ++r) {
+                unsigned m = 0;
+                for (int i = 0; i < kBlock; ++i) m |= unsigned(!(dens[r * kBlock + i] >= isoProof)) << i;
+                unc[r] = std::uint8_t(m);
+            }
+        }
+        // 2b. vertices whose exact density matters: the corners of every cell with an
+        // uncertain corner (cube dilation by one) and their axis neighbours (the central
+        // differences of the normals). Every other vertex is proved inside, and so is every
+        // cell all of whose corners are: its P (>= iso) stands in for rho in the
+        // classification and is never interpolated. Absent blocks read 0: uncertain.
+#pragma omp parallel for schedule(static) reduction(+ : verticesBounded)
+        for (std::int64_t b = 0; b < nb64; ++b) {
+            const Key4 key = im.blockKeys[std::size_t(b)];
+            constexpr int P = kBlock + 4;  // local -2 .. kBlock + 1
+            std::uint16_t U[P][P];        // [z][y], bit x + 2
+            const std::uint8_t* nbUnc[27];
+            for (int oz = -1; oz <= 1; ++oz)
+                for (int oy = -1; oy <= 1; ++oy)
+                    for (int ox = -1; ox <= 1; ++ox) {
+                        const std::uint32_t nb = im.blockMap.find(Key4{key.x + ox, key.y + oy, key.z + oz, 0});
+                        nbUnc[(oz + 1) * 9 + (oy + 1) * 3 + (ox + 1)] =
+                            nb == kEmpty ? nullptr : im.uncertain.data() + std::size_t(nb) * kBlockRows;
+                    }
+            for (int zz = 0; zz < P; ++zz)
+                for (int yy = 0; yy < P; ++yy) {
+                    const int lz = zz - 2, ly = yy - 2;
+                    const int oz = lz < 0 ? -1 : (lz >= kBlock ? 1 : 0), oy = ly < 0 ? -1 : (ly >= kBlock ? 1 : 0);
+                    const int row = ((lz - oz * kBlock) * kBlock + (ly - oy * kBlock));
+                    unsigned m = 0;
+                    for (int ox = -1; ox <= 1; ++ox) {
+                        const std::uint8_t* u = nbUnc[(oz + 1) * 9 + (oy + 1) * 3 + (ox + 1)];
+                        const unsigned bits = u ? u[row] : 0xffu;
+                        if (ox < 0) m |= (bits >> 6) & 3u;           // local -2, -1
+                        else if (ox == 0) m |= bits << 2;            // local 0 .. 7
+                        else m |= (bits & 3u) << (kBlock + 2);       // local 8, 9
+                    }
+                    U[zz][yy] = std::uint16_t(m);
+                }
+            std::uint16_t C[P][P];  // cube dilation by one (valid on local -1 .. kBlock)
+            for (int zz = 0; zz < P; ++zz)
+                for (int yy = 0; yy < P; ++yy) U[zz][yy] = std::uint16_t(U[zz][yy] | (U[zz][yy] << 1) | (U[zz][yy] >> 1));
+            for (int zz = 0; zz < P; ++zz)
+                for (int yy = 1; yy < P - 1; ++yy) C[zz][yy] = std::uint16_t(U[zz][yy - 1] | U[zz][yy] | U[zz][yy + 1]);
+            for (int zz = 1; zz < P - 1; ++zz)
+                for (int yy = 1; yy < P - 1; ++yy) U[zz][yy] = std::uint16_t(C[zz - 1][yy] | C[zz][yy] | C[zz + 1][yy]);
+            std::uint8_t* need = im.need.data() + std::size_t(b) * kBlockRows;
+            unsigned proved = 0;
+            for (int lz = 0; lz < kBlock; ++lz)
+                for (int ly = 0; ly < kBlock; ++ly) {
+                    const int zz = lz + 2, yy = ly + 2;
+                    const unsigned m = unsigned(U[zz][yy]) | (unsigned(U[zz][yy]) << 1) | (unsigned(U[zz][yy]) >> 1) |
+                                       U[zz][yy - 1] | U[zz][yy + 1] | U[zz - 1][yy] | U[zz + 1][yy];
+                    const unsigned nr = (m >> 2) & 0xffu;
+                    need[lz * kBlock + ly] = std::uint8_t(nr);
+                    proved += unsigned(kBlock - __builtin_popcount(nr));
+                }
+            verticesBounded += proved;
+        }
+    } else {
+        std::fill(im.need.begin(), im.need.begin() + std::ptrdiff_t(nBlocks * kBlockRows), std::uint8_t(0xff));
+    }
+    // 2c. the full sum on the rows holding a vertex whose exact density matters (every row
+    // without the narrow band); the same loop either way, so those densities are identical.
+#pragma omp parallel for schedule(static)
+    for (std::int64_t b = 0; b < nb64; ++b) {
+        const std::uint8_t* need = im.need.data() + std::size_t(b) * kBlockRows;
+        float* dens = density + std::size_t(b) * kBlockVerts;
+        bool any = false;
+        std::uint8_t* ny = im.needY.data() + std::size_t(b) * kBlock;
+        for (int k = 0; k < kBlock; ++k) {
+            unsigned m = 0;
+            for (int j = 0; j < kBlock; ++j) {
+                const int r = k * kBlock + j;
+                if (!need[r]) continue;
+                m |= 1u << j;
+                std::fill(dens + r * kBlock, dens + (r + 1) * kBlock, 0.f);
+            }
+            ny[k] = std::uint8_t(m);
+            any |= m != 0;
+        }
+        im.blockAny[std::size_t(b)] = any;
+    }
+    scatter(false);
+#pragma omp parallel for schedule(static)
+    for (std::int64_t b = 0; b < nb64; ++b) {
+        const std::uint8_t* need = im.need.data() + std::size_t(b) * kBlockRows;
+        const float* dens = density + std::size_t(b) * kBlockVerts;
+        std::uint32_t cnt = 0;  // fully summed vertices within h of some particle
+        for (int r = 0; r < kBlockRows; ++r)
+            if (need[r])
+                for (int i = 0; i < kBlock; ++i) cnt += dens[r * kBlock + i] > 0.f;
         im.sampledCount[std::size_t(b)] = cnt;
     }
     for (std::uint32_t cnt : im.sampledCount) m_stats.verticesSampled += cnt;
+    m_stats.verticesBounded = verticesBounded;
 
     // ---- 3./4. vertices on the owned crossed edges, triangles as edge references ----
     if (im.blocks.size() < nBlocks) im.blocks.resize(nBlocks);
     constexpr int sStride[3] = {1, kPad, kPad * kPad};
-    int cornerOff[8];
-    for (int v = 0; v < 8; ++v)
-        cornerOff[v] = kCorner[v][0] * sStride[0] + kCorner[v][1] * sStride[1] + kCorner[v][2] * sStride[2];
     auto sIdx = [](int lx, int ly, int lz) { return ((lz + 1) * kPad + (ly + 1)) * kPad + (lx + 1); };
     std::size_t cellsVisited = 0;
 #pragma omp parallel reduction(+ : cellsVisited)
     {
-        std::vector<float> scratch(kPad * kPad * kPad);
+        std::vector<float>& scratch = im.threadScratch[std::size_t(omp_get_thread_num())];
+        scratch.resize(kPad * kPad * kPad);
         float* S = scratch.data();
 #pragma omp for schedule(dynamic, 4)
         for (std::int64_t b = 0; b < nb64; ++b) {
@@ -383,55 +689,74 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
             bo.positions.clear();
             bo.normals.clear();
             bo.refs.clear();
+            {  // no vertex to be summed exactly: every corner 0..kBlock was proved inside
+                const std::uint8_t* need = im.need.data() + std::size_t(b) * kBlockRows;
+                bool any = false;
+                for (int r = 0; r < kBlockRows; ++r) any |= need[r] != 0;
+                if (!any) continue;
+            }
             const Key4 key = im.blockKeys[std::size_t(b)];
-            // Fill the padded scratch from this block and its 26 neighbours (absent ones read 0).
-            std::fill(scratch.begin(), scratch.end(), 0.f);
+            // Fill the padded scratch from this block and its 26 neighbours (absent ones read
+            // 0), a row (local x -1 .. kBlock + 1) at a time.
+            const float* nbDens[27];
             for (int oz = -1; oz <= 1; ++oz)
                 for (int oy = -1; oy <= 1; ++oy)
                     for (int ox = -1; ox <= 1; ++ox) {
                         const std::uint32_t nb = im.blockMap.find(Key4{key.x + ox, key.y + oy, key.z + oz, 0});
-                        if (nb == kEmpty) continue;
-                        const float* src = im.density.data() + std::size_t(nb) * kBlockVerts;
-                        const int off[3] = {ox, oy, oz};
-                        int l0[3], l1[3];  // local range of the scratch this neighbour covers
-                        for (int a = 0; a < 3; ++a) {
-                            l0[a] = off[a] < 0 ? -1 : (off[a] == 0 ? 0 : kBlock);
-                            l1[a] = off[a] < 0 ? -1 : (off[a] == 0 ? kBlock - 1 : kBlock + 1);
-                        }
-                        for (int lz = l0[2]; lz <= l1[2]; ++lz)
-                            for (int ly = l0[1]; ly <= l1[1]; ++ly)
-                                for (int lx = l0[0]; lx <= l1[0]; ++lx) {
-                                    const int sx = lx - ox * kBlock, sy = ly - oy * kBlock, sz = lz - oz * kBlock;
-                                    S[sIdx(lx, ly, lz)] = src[(sz * kBlock + sy) * kBlock + sx];
-                                }
+                        nbDens[(oz + 1) * 9 + (oy + 1) * 3 + (ox + 1)] =
+                            nb == kEmpty ? nullptr : density + std::size_t(nb) * kBlockVerts;
                     }
+            // inside[lz + 1][ly + 1]: bit lx + 1 set when S(lx, ly, lz) >= iso (lx -1 .. kBlock + 1)
+            std::uint32_t inside[kPad][kPad];
+            for (int zz = 0; zz < kPad; ++zz)
+                for (int yy = 0; yy < kPad; ++yy) {
+                    const int lz = zz - 1, ly = yy - 1;
+                    const int oz = lz < 0 ? -1 : (lz >= kBlock ? 1 : 0), oy = ly < 0 ? -1 : (ly >= kBlock ? 1 : 0);
+                    const int row = ((lz - oz * kBlock) * kBlock + (ly - oy * kBlock)) * kBlock;
+                    const float* const* nbRow = nbDens + (oz + 1) * 9 + (oy + 1) * 3;
+                    float* dst = S + (zz * kPad + yy) * kPad;
+                    dst[0] = nbRow[0] ? nbRow[0][row + kBlock - 1] : 0.f;
+                    if (nbRow[1])
+                        std::memcpy(dst + 1, nbRow[1] + row, kBlock * sizeof(float));
+                    else
+                        std::fill(dst + 1, dst + 1 + kBlock, 0.f);
+                    dst[kBlock + 1] = nbRow[2] ? nbRow[2][row] : 0.f;
+                    dst[kBlock + 2] = nbRow[2] ? nbRow[2][row + 1] : 0.f;
+                    std::uint32_t m = 0;
+                    for (int i = 0; i < kPad; ++i) m |= std::uint32_t(dst[i] >= iso) << i;
+                    inside[zz][yy] = m;
+                }
             // Only the corners 0..kBlock (those of the block's cells, and the ends of its
             // owned edges) decide whether anything is crossed here.
+            constexpr std::uint32_t kCornerBits = ((1u << (kBlock + 1)) - 1) << 1;  // lx 0 .. kBlock
             bool anyIn = false, anyOut = false;
-            for (int lz = 0; lz <= kBlock; ++lz)
-                for (int ly = 0; ly <= kBlock; ++ly)
-                    for (int lx = 0; lx <= kBlock; ++lx) {
-                        if (S[sIdx(lx, ly, lz)] >= iso)
-                            anyIn = true;
-                        else
-                            anyOut = true;
-                    }
+            for (int zz = 1; zz <= kBlock + 1; ++zz)
+                for (int yy = 1; yy <= kBlock + 1; ++yy) {
+                    anyIn |= (inside[zz][yy] & kCornerBits) != 0;
+                    anyOut |= (~inside[zz][yy] & kCornerBits) != 0;
+                }
             if (!anyIn || !anyOut) continue;
             bo.crossed = true;
             cellsVisited += kBlockVerts;
 
-            // owned edges: lower vertex in this block, along +x, +y or +z
+            // owned edges: lower vertex in this block, along +x, +y or +z; only the crossed
+            // ones (their ends differ in the inside bits) are visited
             bo.edgeSlot.assign(3 * kBlockVerts, kEmpty);
             const int gx0 = key.x * kBlock, gy0 = key.y * kBlock, gz0 = key.z * kBlock;
             for (int lz = 0; lz < kBlock; ++lz)
-                for (int ly = 0; ly < kBlock; ++ly)
-                    for (int lx = 0; lx < kBlock; ++lx) {
+                for (int ly = 0; ly < kBlock; ++ly) {
+                    const std::uint32_t m0 = inside[lz + 1][ly + 1] >> 1;  // bit lx
+                    const std::uint32_t cross[3] = {(m0 ^ (m0 >> 1)) & 0xffu,
+                                                    (m0 ^ (inside[lz + 1][ly + 2] >> 1)) & 0xffu,
+                                                    (m0 ^ (inside[lz + 2][ly + 1] >> 1)) & 0xffu};
+                    for (std::uint32_t bits = cross[0] | cross[1] | cross[2]; bits != 0; bits &= bits - 1) {
+                        const int lx = __builtin_ctz(bits);
                         const int s0 = sIdx(lx, ly, lz);
                         const float v0 = S[s0];
                         for (int axis = 0; axis < 3; ++axis) {
+                            if (!((cross[axis] >> lx) & 1u)) continue;
                             const int s1 = s0 + sStride[axis];
                             const float v1 = S[s1];
-                            if ((v0 >= iso) == (v1 >= iso)) continue;
                             // v0 != v1 since exactly one of them is >= iso; keep the vertex off
                             // the corners so that no two vertices (and no triangle) collapse.
                             float t = (iso - v0) / (v1 - v0);
@@ -459,15 +784,22 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                             }
                         }
                     }
+                }
 
-            // cells: lower corner in this block
+            // cells: lower corner in this block; the case index comes from the inside bits of
+            // the four rows holding its corners, and rows of all-inside/outside cells are skipped
             for (int lz = 0; lz < kBlock; ++lz)
-                for (int ly = 0; ly < kBlock; ++ly)
+                for (int ly = 0; ly < kBlock; ++ly) {
+                    const std::uint32_t r00 = inside[lz + 1][ly + 1] >> 1, r10 = inside[lz + 1][ly + 2] >> 1,
+                                        r01 = inside[lz + 2][ly + 1] >> 1, r11 = inside[lz + 2][ly + 2] >> 1;
+                    constexpr std::uint32_t kRowCorners = (1u << (kBlock + 1)) - 1;
+                    if (((r00 & r10 & r01 & r11) & kRowCorners) == kRowCorners) continue;
+                    if (((r00 | r10 | r01 | r11) & kRowCorners) == 0) continue;
                     for (int lx = 0; lx < kBlock; ++lx) {
-                        const int base = sIdx(lx, ly, lz);
-                        int cube = 0;
-                        for (int v = 0; v < 8; ++v)
-                            if (S[base + cornerOff[v]] >= iso) cube |= 1 << v;
+                        const int cube = int(((r00 >> lx) & 1u) | (((r00 >> (lx + 1)) & 1u) << 1) |
+                                             (((r10 >> (lx + 1)) & 1u) << 2) | (((r10 >> lx) & 1u) << 3) |
+                                             (((r01 >> lx) & 1u) << 4) | (((r01 >> (lx + 1)) & 1u) << 5) |
+                                             (((r11 >> (lx + 1)) & 1u) << 6) | (((r11 >> lx) & 1u) << 7));
                         if (kEdgeTable[cube] == 0) continue;
                         const std::int8_t* tri = kTriTable[cube];
                         for (int t = 0; t < 16 && tri[t] >= 0; ++t) {
@@ -482,6 +814,7 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                             bo.refs.push_back((code << 16) | slot);
                         }
                     }
+                }
         }
     }
     m_stats.cellsVisited = cellsVisited;

@@ -461,5 +461,137 @@ TEST(MarchingCubes, ResultDoesNotDependOnThreadCount) {
     expectClosedManifold(a, topology(a).euler, topology(a).components);
 }
 
+
+// ---- narrow band: the same mesh as the full extraction ----
+
+/// Extracts `c` twice, narrow band (default) and full (every stored vertex summed exactly),
+/// and expects bit-identical meshes; returns the narrow-band stats.
+MarchingCubes::Stats expectSameAsFull(const Cloud& c, MarchingCubesSettings s) {
+    s.narrowBand = true;
+    s.narrowBandMinInterior = 0.f;  // even where it would not pay
+    MarchingCubes narrow(s);
+    const SurfaceMesh a = extract(narrow, c);
+    s.narrowBand = false;
+    MarchingCubes full(s);
+    const SurfaceMesh b = extract(full, c);
+    EXPECT_GT(b.triangleCount(), 0u);
+    EXPECT_EQ(a.triangleCount(), b.triangleCount());
+    EXPECT_EQ(a.vertexCount(), b.vertexCount());
+    EXPECT_TRUE(a.positions == b.positions) << "vertex positions differ";
+    EXPECT_TRUE(a.normals == b.normals) << "normals differ";
+    EXPECT_TRUE(a.indices == b.indices) << "indices differ";
+    EXPECT_EQ(narrow.lastStats().triangles, full.lastStats().triangles);
+    EXPECT_EQ(full.lastStats().verticesBounded, 0u);
+    {  // and the same on one thread as on three (the scatter's fixed order)
+        const int saved = omp_get_max_threads();
+        s.narrowBand = true;
+        omp_set_num_threads(1);
+        MarchingCubes one(s);
+        const SurfaceMesh d = extract(one, c);
+        omp_set_num_threads(3);
+        MarchingCubes three(s);
+        const SurfaceMesh e = extract(three, c);
+        omp_set_num_threads(saved);
+        EXPECT_TRUE(d.positions == a.positions && d.indices == a.indices) << "1 thread differs";
+        EXPECT_TRUE(e.positions == a.positions && e.normals == a.normals && e.indices == a.indices)
+            << "3 threads differ";
+    }
+    EXPECT_LE(narrow.lastStats().verticesSampled, full.lastStats().verticesSampled);
+    return narrow.lastStats();
+}
+
+Cloud jittered(Cloud c, double sigma, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> jitter(0.0, sigma);
+    for (std::size_t i = 0; i < c.size(); ++i) {
+        c.x[i] += float(jitter(rng));
+        c.y[i] += float(jitter(rng));
+        c.z[i] += float(jitter(rng));
+    }
+    return c;
+}
+
+Cloud boxCloud(const V3& o, int nx, int ny, int nz, double spacing) {
+    Cloud c;
+    for (int k = 0; k < nz; ++k)
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) c.add(o[0] + i * spacing, o[1] + j * spacing, o[2] + k * spacing);
+    return c;
+}
+
+TEST(MarchingCubes, NarrowBandMatchesFullOnPackedBlock) {
+    // a packed block 24 particles on a side: most of its volume is proved inside by the bound
+    const MarchingCubes::Stats st = expectSameAsFull(boxCloud({-1.234, 0.51, 7.9}, 24, 24, 24, kSpacing), fluidSettings());
+    EXPECT_GT(st.verticesBounded, st.verticesSampled / 4) << "the interior was not skipped";
+}
+
+TEST(MarchingCubes, NarrowBandMatchesFullOnSphere) {
+    expectSameAsFull(sphereCloud(kCentre, kSphereR), fluidSettings());
+    // and under jitter, with an iso level near the bulk density (little can be proved)
+    MarchingCubesSettings s = fluidSettings();
+    s.isoDensity = float(0.9 * kRho0);
+    expectSameAsFull(jittered(sphereCloud(kCentre, kSphereR), 0.2 * kR, 5), s);
+}
+
+TEST(MarchingCubes, NarrowBandMatchesFullOnThinSheet) {
+    // one and two layers of particles: nothing is proved inside, the iso surface is a slab
+    expectSameAsFull(boxCloud({0.03, -0.4, 0.2}, 40, 1, 30, kSpacing), fluidSettings());
+    expectSameAsFull(boxCloud({0.03, -0.4, 0.2}, 40, 30, 2, kSpacing), fluidSettings());
+}
+
+TEST(MarchingCubes, NarrowBandRunsOnlyWhereItPays) {
+    // a thin sheet has no interior: the default settings skip the bound (same mesh anyway)
+    MarchingCubes mc(fluidSettings());
+    const Cloud sheet = boxCloud({0.03, -0.4, 0.2}, 40, 30, 2, kSpacing);
+    const SurfaceMesh a = extract(mc, sheet);
+    EXPECT_EQ(mc.lastStats().verticesBounded, 0u);
+    MarchingCubesSettings s = fluidSettings();
+    s.narrowBand = false;
+    MarchingCubes full(s);
+    EXPECT_TRUE(a.indices == extract(full, sheet).indices);
+    // a block 40 particles on a side is mostly interior: the bound runs
+    (void)extract(mc, boxCloud({0.5, 0.5, 0.5}, 40, 40, 40, kSpacing));
+    EXPECT_GT(mc.lastStats().verticesBounded, mc.lastStats().verticesSampled);
+}
+
+TEST(MarchingCubes, NarrowBandMatchesFullOnTwoBlobs) {
+    Cloud c = sphereCloud({0, 0, 0}, 6 * kSpacing);
+    const Cloud d = sphereCloud({2.0, 0.3, -0.1}, 8 * kSpacing);
+    for (std::size_t i = 0; i < d.size(); ++i) c.add(d.x[i], d.y[i], d.z[i]);
+    expectSameAsFull(c, fluidSettings());
+}
+
+TEST(MarchingCubes, NarrowBandMatchesFullOnJitteredLatticeAndBubbles) {
+    // a jittered block with holes: one missing particle (a dip of the field, no bubble), a
+    // cavity of a few particles (a small bubble), and a random cloud
+    Cloud block = jittered(boxCloud({0.5, 0.5, 0.5}, 20, 20, 20, kSpacing), 0.1 * kR, 9);
+    Cloud holed;
+    const V3 small = {0.5 + 6 * kSpacing, 0.5 + 6 * kSpacing, 0.5 + 6 * kSpacing};
+    const V3 cavity = {0.5 + 13 * kSpacing, 0.5 + 12 * kSpacing, 0.5 + 11 * kSpacing};
+    for (std::size_t i = 0; i < block.size(); ++i) {
+        const V3 p = {block.x[i], block.y[i], block.z[i]};
+        if (norm(sub(p, small)) < 0.5 * kSpacing || norm(sub(p, cavity)) < 1.6 * kSpacing) continue;
+        holed.add(p[0], p[1], p[2]);
+    }
+    ASSERT_LT(holed.size(), block.size());
+    const MarchingCubes::Stats st = expectSameAsFull(holed, fluidSettings());
+    EXPECT_GT(st.verticesBounded, 0u);
+    MarchingCubes full([] { MarchingCubesSettings s = fluidSettings(); s.narrowBand = false; return s; }());
+    const Topology t = topology(extract(full, holed));
+    EXPECT_EQ(t.components, 2) << "the cavity should be a bubble inside the block";
+    // random particles, and the settings of the brute-force test (support over 3.5 cells)
+    Cloud blob;
+    std::mt19937 rng(21);
+    std::uniform_real_distribution<double> u(-0.6, 0.6);
+    for (int i = 0; i < 3000; ++i) blob.add(u(rng), u(rng), u(rng));
+    expectSameAsFull(blob, fluidSettings());
+    MarchingCubesSettings s;
+    s.cellSize = 0.1f;
+    s.supportRadius = 0.35f;
+    s.particleMass = 2.0f;
+    s.isoDensity = 20.0f;
+    expectSameAsFull(blob, s);
+}
+
 }  // namespace
 }  // namespace gisfluid

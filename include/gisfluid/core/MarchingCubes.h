@@ -1,12 +1,14 @@
 #pragma once
 /// @file MarchingCubes.h
 /// Free-surface extraction from particles (Wang et al. 2012 §5; Lorensen & Cline 1987).
-/// The density field of eq. (2.1), rho(x) = sum_j m W_poly6(x - x_j, h), is sampled only on the
-/// grid vertices within h of some particle (sparse blocks, never the whole bounding box); cells
-/// are triangulated with the 256-case tables, edge crossings by linear interpolation, vertex
-/// normals from central differences of the sampled density, and every edge vertex is shared by
-/// the triangles around it (an indexed mesh, no duplicates). The density gather and the
-/// triangulation run block-parallel with OpenMP; the result does not depend on the thread count.
+/// The density field of eq. (2.1), rho(x) = sum_j m W_poly6(x - x_j, h), lives on the grid
+/// vertices within h of some particle (sparse blocks, never the whole bounding box), and is
+/// summed exactly only in a narrow band around the iso-surface: a cheap lower bound proves the
+/// deep interior inside first (the mesh is identical to summing every vertex). Cells are
+/// triangulated with the 256-case tables, edge crossings by linear interpolation, vertex
+/// normals from central differences of the density, and every edge vertex is shared by the
+/// triangles around it (an indexed mesh, no duplicates). The density and the triangulation
+/// run in parallel with OpenMP; the result does not depend on the thread count.
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -30,6 +32,13 @@ struct MarchingCubesSettings {
     float supportRadius = 2.0f;  ///< h of the poly6 kernel used for the field (m)
     float particleMass = 1.0f;   ///< m_j (kg)
     float isoDensity = 500.0f;   ///< iso-surface density (kg/m^3), paper eq. (5.1) made configurable
+    /// Sum the field exactly only near the iso-surface: a cheap lower bound (the particles
+    /// within 0.65 h) proves the deep interior inside first. The mesh is identical to the full
+    /// extraction (false: every stored vertex summed exactly, the reference).
+    bool narrowBand = true;
+    /// The narrow band runs only when at least this fraction of the blocks is estimated to be
+    /// interior (below it the bound costs more than it saves: thin or small fluids); 0: always.
+    float narrowBandMinInterior = 0.3f;
 };
 
 /// Reusable extractor: buffers are kept between calls (splashsurf's `_inplace` habit), so a
@@ -37,9 +46,11 @@ struct MarchingCubesSettings {
 class MarchingCubes {
 public:
     struct Stats {
-        std::size_t verticesSampled = 0;  ///< grid vertices within h of some particle (density > 0)
-        std::size_t cellsVisited = 0;     ///< cells classified against the 256-case table
-                                          ///< (those of the 8^3 blocks that the surface crosses)
+        std::size_t verticesSampled = 0;  ///< grid vertices whose full density was summed (> 0)
+        std::size_t verticesBounded = 0;  ///< grid vertices proved inside by the lower bound only
+                                          ///< (narrow band; 0 for the full extraction)
+        std::size_t cellsVisited = 0;     ///< cells of the 8^3 blocks that the surface crosses
+                                          ///< (those classified against the 256-case table)
         std::size_t triangles = 0;
     };
 
