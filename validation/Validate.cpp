@@ -79,6 +79,16 @@ Scene tankScene(const std::string& method, double r, double lx, double ly, doubl
     return sc;
 }
 
+/// The average compression max(rho_i / rho_0 - 1, 0) over the particles: the density error
+/// the incompressible solvers bound (DFSPH's "average density error"), comparable across
+/// methods (the kernel deficiency at free surfaces and walls is not an error here).
+double averageCompression(const Particles& p, double rho0) {
+    if (p.empty()) return 0.0;
+    double sum = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) sum += std::max(0.0, double(p.density[i]) / rho0 - 1.0);
+    return sum / double(p.size());
+}
+
 // ---- 1. hydrostatic column ----
 Row hydrostatic(const std::string& method, int layers, const std::string& dir) {
     const double H = 0.2, L = 0.1;
@@ -109,8 +119,10 @@ Row hydrostatic(const std::string& method, int layers, const std::string& dir) {
     std::vector<double> pSum(probes.size(), 0.0), rhoSum(probes.size(), 0.0);
     const int samples = 10;
     double vmax = 0;
+    double compression = 0;
     for (int sIdx = 0; sIdx < samples; ++sIdx) {
         sim.advance(0.025);
+        compression += averageCompression(p, cfg.solver.restDensity) / samples;
         for (std::size_t k = 0; k < probes.size(); ++k) {
             double sw = 0, sp = 0, srho = 0;
             for (std::size_t i = 0; i < p.size(); ++i) {
@@ -149,7 +161,11 @@ Row hydrostatic(const std::string& method, int layers, const std::string& dir) {
     row.metric = "relative L2 of pressure on the axis vs rho0 g (H - y)";
     row.wall = wall;
     row.steps = sim.counters().steps;
+    const SimulationCounters& c = sim.counters();
     row.extra = {{"max_speed_after_settling", vmax}, {"max_density_error", rhoErr},
+                 {"density_error_avg", compression},
+                 {"solver_density_error_avg", c.steps ? c.densityErrorSum / double(c.steps) : 0.0},
+                 {"density_iterations_avg", c.steps ? double(c.densityIterations) / double(c.steps) : 0.0},
                  {"surface_m", surface}, {"lost", n - p.size()}};
     writeCsv(dir + "/hydrostatic_" + method + "_" + std::to_string(layers) + ".csv", "y_m,p_sph_pa,p_ref_pa",
              curve);
@@ -194,9 +210,11 @@ Row damBreak(const std::string& method, int across, const std::string& dir) {
     std::vector<std::pair<double, double>> simZ;  // (T, Z/a)
     curve.push_back({0.0, front()});
     simZ.push_back({0.0, front()});
+    double compression = 0;
     for (double Ti : T) {
         const double target = Ti * tScale;
         while (sim.time() < target - 1e-12) sim.advance(std::min(target - sim.time(), 0.005));
+        compression += averageCompression(sim.particles(), cfg.solver.restDensity) / double(T.size());
         const double z = front();
         curve.push_back({Ti, z});
         simZ.push_back({Ti, z});
@@ -231,7 +249,11 @@ Row damBreak(const std::string& method, int across, const std::string& dir) {
     row.metric = "RMS relative front error vs Martin & Moyce 1952";
     row.wall = wall;
     row.steps = sim.counters().steps;
+    const SimulationCounters& c = sim.counters();
     row.extra = {{"error_koshizuka_oka", rms(kKoshT, kKoshZ, std::size(kKoshT))},
+                 {"density_error_avg", compression},
+                 {"solver_density_error_avg", c.steps ? c.densityErrorSum / double(c.steps) : 0.0},
+                 {"density_iterations_avg", c.steps ? double(c.densityIterations) / double(c.steps) : 0.0},
                  {"max_density_ratio", sim.counters().maxDensityRatio},
                  {"nan_particles", sim.counters().nanParticles}};
     writeCsv(dir + "/dam_break_" + method + "_" + std::to_string(across) + ".csv", "T,Z_over_a", curve);
@@ -516,8 +538,8 @@ int main(int argc, char** argv) {
             for (const Row& r : rows) {
                 double bound = 0;
                 if (r.caseName == "volume") bound = 1e-9;  // exact to the particle
-                else if (r.caseName == "hydrostatic") bound = r.method == "wcsph" ? 0.05 : 1.5;
-                else if (r.caseName == "dam_break") bound = r.method == "wcsph" ? 0.10 : 0.6;
+                else if (r.caseName == "hydrostatic") bound = r.method == "wcsph" ? 0.05 : r.method == "dfsph" ? 0.5 : 1.5;
+                else if (r.caseName == "dam_break") bound = r.method == "wcsph" ? 0.10 : r.method == "dfsph" ? 0.2 : 0.6;
                 else if (r.caseName == "slope_slide") bound = 0.01;
                 const bool ok = r.error <= bound && std::isfinite(r.error) &&
                                 r.extra.value("nan_particles", 0) == 0 && r.extra.value("lost", 0) == 0;

@@ -4,9 +4,12 @@ simulated time. Every row must end with nan_particles 0 and below_terrain 0; the
 shows the largest density ratio, the largest speed against the free-fall bound
 sqrt(2 g dh) + source speed, the shortest step and the notes the run printed.
 
-usage: stability.py GISFLUID [--fast] [--markdown FILE.md] [--seconds S]
+usage: stability.py GISFLUID [--fast] [--markdown FILE.md] [--seconds S] [--methods M ...]
+Every case that does not pick a method itself runs once per method of --methods (default:
+wcsph and dfsph); the EOS stiffness rows run for paper and wcsph, the solver rows for dfsph.
 Exit 1 when a row fails (the fast rows run in CTest)."""
 import argparse
+import copy
 import json
 import math
 import os
@@ -52,6 +55,11 @@ def build_cases(tmp):
             if k >= 1e8 and m == "paper":
                 sc["_seconds"] = 2.0  # c = 10^4 m/s: 50 000 steps a simulated second
             cases.append((f"fluid.stiffness={k:g} ({m})", k <= 1e6 and m == "wcsph", sc, [], 200.0))
+    # dfsph has no EOS stiffness: its stiff settings are its solver's bounds and step
+    for over, label, fast in [({"fluid__max_iterations": 1}, "fluid.max_iterations=1", True),
+                              ({"fluid__max_density_error": 1e-4}, "fluid.max_density_error=1e-4 %", False),
+                              ({"time__cfl": 1.0}, "time.cfl=1", True)]:
+        cases.append((f"{label} (dfsph)", fast, dem_scene(fluid__method="dfsph", **over), [], 200.0))
     for ks in [1e2, 1e5, 1e9]:
         for kd in [0.0, 1e4]:
             sc = dem_scene(terrain__k_stiff=ks, terrain__k_damp=kd)
@@ -138,13 +146,22 @@ def main():
     ap.add_argument("--fast", action="store_true")
     ap.add_argument("--markdown")
     ap.add_argument("--seconds", type=float, default=None)
+    ap.add_argument("--methods", nargs="+", default=["wcsph", "dfsph"])
     a = ap.parse_args()
     seconds = a.seconds or (3.0 if a.fast else 10.0)
     failed = 0
     lines = ["| case | particles | nan | below terrain | guard | max ρ/ρ0 | max speed (m/s) | free-fall bound (m/s) | dt min (s) | steps | wall (s) | notes |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     with tempfile.TemporaryDirectory() as tmp:
-        cases = build_cases(tmp)
+        cases = []
+        for name, fast, scene, extra, dh in build_cases(tmp):
+            if "method" in scene.get("fluid", {}):
+                cases.append((name, fast, scene, extra, dh))
+                continue
+            for m in a.methods:  # the default method keeps the row's plain name
+                sc = copy.deepcopy(scene)
+                sc.setdefault("fluid", {})["method"] = m
+                cases.append((name if m == "wcsph" else f"{name} ({m})", fast, sc, extra, dh))
         for i, (name, fast, scene, extra, dh) in enumerate(cases):
             if a.fast and not fast:
                 continue

@@ -27,6 +27,10 @@ constexpr float kBoundaryPressure = 1.f;
 /// 0.5). On a 48-layer column at rest, 0.8 / 0.95 / 1.0 cut the iterations from 27 to 5 / 2.5
 /// / 2.2 a step but let the column churn at 0.35 / 0.3 / 0.6 m/s instead of 0.06.
 constexpr float kWarmDensity = 0.5f;
+/// The explicit viscosity's stable step is kViscSafety (h/2)² / ν. Monaghan's 0.125 is not
+/// enough for the Morris term with this kernel over many sub-cycles: ν = 100 m²/s on a DEM
+/// threw water at 138 m/s with it, 9.5 m/s (the flow's own speed) at 0.06.
+constexpr double kViscSafety = 0.06;
 
 /// Slot passes of this solver share one lane loop shape: f(l, dx, dy, dz, r2, in, gf) for every
 /// lane with gf the cubic spline's gradient factor (∇W_ij = gf x_ij; 0 at r = 0 and outside h).
@@ -321,8 +325,11 @@ void DfsphSolver::velocityPass(const float* K) {
     }, true);
 }
 
-DfsphSolveStats DfsphSolver::solveDivergence(double dt, StageTimes& ms) {
+DfsphSolveStats DfsphSolver::solveDivergence(double dt, double speedScale, StageTimes& ms) {
     ScopedTimer timer(ms.pressure);
+    // the same rate limit as the density solve: a compression rate is removed by at most
+    // speedScale / (h/2) a step (an impact at 44 m/s otherwise splashed at 89 m/s)
+    const float dCap = float(speedScale / (0.5 * double(m_params.supportRadius)));
     DfsphSolveStats st;
     const Index n = Index(m_n);
     if (n == 0) return st;
@@ -333,7 +340,7 @@ DfsphSolveStats DfsphSolver::solveDivergence(double dt, StageTimes& ms) {
     // a full neighbourhood. The velocity change -Σ V (κ^v_i + κ^v_j) ∇W needs no dt.
     auto residuals = [&]() {
         divergencePass([&](std::uint32_t s, float div) {
-            const float d = (NB[s] >= kMinNeighbours && div > 0.f) ? div : 0.f;
+            const float d = (NB[s] >= kMinNeighbours && div > 0.f) ? std::min(div, dCap) : 0.f;
             ERR[s] = d;
             KAP[s] = d * AL[s];
         });
@@ -366,10 +373,10 @@ DfsphSolveStats DfsphSolver::solveDivergence(double dt, StageTimes& ms) {
 }
 
 double DfsphSolver::viscousStableDt() const {
-    // the explicit viscosity's diffusion limit 0.125 (h/2)² / ν, in the smoothing length h/2
-    // (Monaghan 1992): with the support radius it is 4x too long and the pass goes unstable
+    // the explicit viscosity's diffusion limit, in the smoothing length h/2 (Monaghan 1992):
+    // with the support radius it is 4x too long and the pass goes unstable
     const double h = m_params.supportRadius;
-    return m_params.viscosity > 0.f ? 0.125 * 0.25 * h * h / m_params.viscosity
+    return m_params.viscosity > 0.f ? kViscSafety * 0.25 * h * h / m_params.viscosity
                                     : std::numeric_limits<double>::infinity();
 }
 
@@ -458,13 +465,19 @@ void DfsphSolver::viscosityPass(float fdt) {
     }
 }
 
-DfsphSolveStats DfsphSolver::solveDensity(double dt, StageTimes& ms) {
+DfsphSolveStats DfsphSolver::solveDensity(double dt, double speedScale, StageTimes& ms) {
     ScopedTimer timer(ms.pressure);
     DfsphSolveStats st;
     const Index n = Index(m_n);
     if (n == 0 || !(dt > 0.0)) return st;
     m_dt = float(dt);
     const float fdt = float(dt), invDt2 = float(1.0 / (dt * dt)), eta = m_dp.maxDensityError;
+    // Rate limit: one step removes at most rCap of a particle's density error, so no
+    // correction moves water faster than speedScale (about a spacing per step at the flow's
+    // own CFL step, where it never binds). Without it a compressed start, or a step cut short
+    // by a stiff contact, turns e.g. 1 % too dense into e 2r / dt: 100 m/s at dt = 1e-4 s.
+    const float rCap = float(speedScale * dt / (0.5 * double(m_params.supportRadius)));
+    bool capped = false;
     float *KS = m_kSum.data(), *KAP = m_kap.data(), *ERR = m_err.data();
     const float *AL = m_alpha.data(), *RHO = m_rho.data();
     // Jacobi on the residual r_i = max(ρ̂*_i - 1, 0), ρ̂* = ρ̂ + dt dρ̂/dt(v) with the current
@@ -472,7 +485,9 @@ DfsphSolveStats DfsphSolver::solveDensity(double dt, StageTimes& ms) {
     // apart where it is compressed and never pulled together (no tension at the free surface).
     auto residuals = [&]() {
         divergencePass([&](std::uint32_t s, float div) {
-            const float r = std::max(RHO[s] + fdt * div - 1.f, 0.f);
+            // the target density: rest, or rCap below the present one when further off
+            const float target = std::max(1.f, RHO[s] - rCap);
+            const float r = std::max(RHO[s] + fdt * div - target, 0.f);
             ERR[s] = r;
             KAP[s] = r * AL[s] * invDt2;
         });
@@ -482,6 +497,9 @@ DfsphSolveStats DfsphSolver::solveDensity(double dt, StageTimes& ms) {
         return float(sum / double(n));
     };
     st.error = residuals();
+#pragma omp parallel for schedule(static) reduction(| : capped) if (n >= 4096)
+    for (Index s = 0; s < n; ++s) capped = capped | (RHO[s] - 1.f > rCap);
+    st.rateLimited = capped;
     // Warm start (SPlisHSPlasH's): half the last step's pressure where the fluid is
     // compressed now; the half lets a pressure that is no longer needed die out.
     bool warm = false;

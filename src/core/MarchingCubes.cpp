@@ -56,8 +56,22 @@
 #include <cstring>
 
 #include <omp.h>
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
 
 #include "MarchingCubesTables.h"
+#ifdef MC_TIMING
+#include <cstdio>
+namespace { struct McT { double acc[32] = {}; const char* name[32] = {}; int calls = 0; double last = 0;
+  ~McT() { for (int i = 0; i < 32; ++i) if (name[i]) std::fprintf(stderr, "  %-14s %7.2f ms\n", name[i], acc[i] * 1e3 / (calls ? calls : 1)); } } g_mct;
+}
+#define MC_T0() (g_mct.last = omp_get_wtime(), (++g_mct.calls == 2 ? (void)(std::fill(g_mct.acc, g_mct.acc + 32, 0.0), g_mct.calls = 1) : (void)0))
+#define MC_T(i, nm) do { double t_ = omp_get_wtime(); g_mct.acc[i] += t_ - g_mct.last; g_mct.name[i] = nm; g_mct.last = t_; } while (0)
+#else
+#define MC_T0() ((void)0)
+#define MC_T(i, nm) ((void)0)
+#endif
 #include "gisfluid/core/Kernels.h"
 
 namespace gisfluid {
@@ -75,10 +89,9 @@ constexpr double kMaxIndex = 1 << 29;
 /// (2 h / cellSize)^3 vertices a particle; it gives an empty mesh instead of exhausting memory.
 constexpr double kMaxSupportCells = 64;
 
-inline int floorDiv(int a, int b) {
-    const int q = a / b;
-    return (a % b != 0 && ((a < 0) != (b < 0))) ? q - 1 : q;
-}
+/// floor(a / kBlock): an arithmetic shift (kBlock is a power of two; GCC and Clang shift
+/// negative ints arithmetically, and C++20 requires it)
+inline int blockOf(int a) { return a >> kBlockShift; }
 
 inline std::uint64_t mix64(std::uint64_t x) {  // splitmix64 finaliser
     x ^= x >> 30;
@@ -169,6 +182,19 @@ struct Cand {
 typedef float V8f __attribute__((vector_size(32)));          // one block row (GCC/Clang)
 typedef std::int32_t V8i __attribute__((vector_size(32)));
 
+/// Bit i set when lane i of a comparison is true.
+inline std::uint32_t moveMask8(V8i m) {
+#if defined(__AVX__)
+    __m256 v;
+    std::memcpy(&v, &m, sizeof v);
+    return std::uint32_t(_mm256_movemask_ps(v));
+#else
+    std::uint32_t r = 0;
+    for (int i = 0; i < 8; ++i) r |= std::uint32_t(m[i] != 0) << i;
+    return r;
+#endif
+}
+
 /// Adds m W_poly6 of one particle to a block's rows, the 8 vertices of a row at once (masked
 /// to the particle's x range and to the support). kBound keeps only the terms with
 /// h^2 - r^2 > cut (r < a: the lower bound); otherwise cut is 0 and only the rows marked in
@@ -206,6 +232,67 @@ inline void accumulateOne(const Cand& s, float* dens, const std::uint8_t* rowMas
     }
 }
 
+#if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__AVX512DQ__)
+#define GISFLUID_MC_PAIR 1
+typedef float V16f __attribute__((vector_size(64)));
+/// accumulateOne on two x-adjacent blocks A and B at once (the same particle, the same y and
+/// z ranges, so the same rem per row): one 16-lane row, lanes 0-7 in A and 8-15 in B. Every
+/// lane computes its term exactly as accumulateOne does, so the sums are bit-identical; the
+/// scalar part of a row (dy, rem, the loop) is shared by the two blocks. A block that is
+/// absent (or, without kBound, has no row to sum) is a per-thread dummy row with no lane.
+template <bool kBound>
+inline void accumulatePair(const Cand& sa, float qxB, int bx0, int bx1, float* densA, float* densB,
+                           const std::uint8_t* rowMaskA, const std::uint8_t* rowMaskB, float* dummy, float cf,
+                           float h2, float cut, float mc) {
+    const V16f fl = {0.f, 1.f, 2.f, 3.f, 4.f, 5.f, 6.f, 7.f, 0.f, 1.f, 2.f, 3.f, 4.f, 5.f, 6.f, 7.f};
+    const V16f q = {sa.qx, sa.qx, sa.qx, sa.qx, sa.qx, sa.qx, sa.qx, sa.qx,
+                    qxB,   qxB,   qxB,   qxB,   qxB,   qxB,   qxB,   qxB};
+    const V16f dx = fl * cf - q;
+    const V16f dx2 = dx * dx;
+    // lanes of the particle's x range: A's from sa.r[0] to 7, B's from 0 to bx1 (local to B)
+    const unsigned laneA = densA ? (0xffu & ~((1u << bx0) - 1u)) : 0u;
+    const unsigned laneB = densB ? (((2u << bx1) - 1u) << kBlock) : 0u;
+    float* const pa = densA ? densA : dummy;
+    float* const pb = densB ? densB : dummy;
+    const unsigned jRange = ((2u << sa.r[3]) - 1u) & ~((1u << sa.r[2]) - 1u);
+    const __m512 cutv = _mm512_set1_ps(cut);
+    for (int k = sa.r[4]; k <= sa.r[5]; ++k) {
+        const unsigned rowsA = kBound ? jRange : (densA ? (jRange & rowMaskA[k]) : 0u);
+        const unsigned rowsB = kBound ? jRange : (densB ? (jRange & rowMaskB[k]) : 0u);
+        const unsigned rows = rowsA | rowsB;
+        if (rows == 0) continue;
+        const float dz = float(k) * cf - sa.qz;
+        const float remZ = h2 - dz * dz;
+        if (remZ <= cut) continue;
+        for (unsigned bits = rows; bits != 0; bits &= bits - 1) {
+            const int j = __builtin_ctz(bits);
+            const float dy = float(j) * cf - sa.qy;
+            const float rem = remZ - dy * dy;  // h^2 - dy^2 - dz^2, as in accumulateOne
+            if (rem <= cut) continue;
+            const V16f d = rem - dx2;  // h^2 - r^2
+            const V16f t = mc * (d * d * d);
+            __m512 dv;
+            __m256 tLo, tHi;  // the terms of A's and of B's row
+            std::memcpy(&dv, &d, sizeof dv);
+            std::memcpy(&tLo, &t, sizeof tLo);
+            std::memcpy(&tHi, reinterpret_cast<const char*>(&t) + sizeof tLo, sizeof tHi);
+            const unsigned lanes = (kBound ? (laneA | laneB)
+                                           : (((rowsA >> j) & 1u) ? laneA : 0u) | (((rowsB >> j) & 1u) ? laneB : 0u));
+            const __mmask16 m = _mm512_mask_cmp_ps_mask(__mmask16(lanes), dv, cutv, _CMP_GT_OQ);
+            const int off = (k * kBlock + j) * kBlock;
+            float* ra = densA ? pa + off : pa;
+            float* rb = densB ? pb + off : pb;
+            __m256 a = _mm256_load_ps(ra);
+            a = _mm256_mask_add_ps(a, __mmask8(m & 0xffu), a, tLo);
+            _mm256_store_ps(ra, a);
+            __m256 b = _mm256_load_ps(rb);
+            b = _mm256_mask_add_ps(b, __mmask8(m >> 8), b, tHi);
+            _mm256_store_ps(rb, b);
+        }
+    }
+}
+#endif
+
 }  // namespace
 
 struct MarchingCubes::Impl {
@@ -214,9 +301,12 @@ struct MarchingCubes::Impl {
     /// support (radius h) and of the lower bound's radius a.
     struct Sorted {
         float x, y, z;
-        std::int32_t lo[3], hi[3];     ///< vertices within h
-        std::int32_t loA[3], hiA[3];   ///< vertices within the lower-bound radius a
+        /// vertex ranges of the support (radius h: lo, hi) and of the lower bound's radius a
+        /// (loA, hiA), relative to the first vertex of the particle's bin (|.| <= 8 + 64)
+        std::int8_t lo[3], hi[3], loA[3], hiA[3];
+        std::int32_t pad[2];
     };
+    static_assert(sizeof(Sorted) == 32, "two sorted particles a cache line");
     /// Per-block results of steps 3-4.
     struct BlockOut {
         bool crossed = false;
@@ -237,6 +327,15 @@ struct MarchingCubes::Impl {
     std::vector<std::int32_t> binBox;     ///< 6 ints a bin: vertex range of its supports
     std::vector<std::uint32_t> cursor;    ///< write positions of the counting sort
     std::vector<Sorted> sorted;
+    /// per thread of the binning: its chunk's bins (local numbers), boxes, (bin, row) counts
+    /// (then cursors) and the bins' global numbers
+    struct ThreadBins {
+        KeyMap map;
+        std::vector<Key4> keys;
+        std::vector<std::int32_t> box;
+        std::vector<std::uint32_t> count, global;
+    };
+    std::vector<ThreadBins> threadBins;
     KeyMap blockMap;                      ///< block coordinates -> block number (sorted order)
     std::vector<Key4> blockKeys;          ///< block number -> block coordinates
     // step 2
@@ -246,6 +345,8 @@ struct MarchingCubes::Impl {
     std::vector<std::uint8_t> need;       ///< per block row: bit i set when rho(v) must be exact
     std::vector<std::uint32_t> binOrder;  ///< bins sorted by key (z, y, x)
     std::vector<std::uint32_t> rowBegin, binColour, colourStart, rowOrder;  ///< x-rows of bins by colour
+    std::vector<std::uint32_t> nbTable;   ///< 27 neighbour blocks a block (kEmpty: absent)
+    std::vector<std::uint32_t> binBlock;  ///< bin -> its home block
     std::vector<std::uint8_t> blockAny;              ///< block has a row to be summed exactly
     std::vector<std::uint8_t> needY;                 ///< per block layer k: bit j when row (k, j) is needed
     std::vector<std::vector<std::uint32_t>> threadNb;  ///< per thread: the blocks around a bin
@@ -260,7 +361,6 @@ struct MarchingCubes::Impl {
         binKeys.clear();
         binBox.clear();
         rowStart.clear();
-        sorted.clear();
         blockMap.clear();
         blockKeys.clear();
     }
@@ -298,6 +398,7 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
     // work; only the vertices it cannot prove get the full sum.
     const double boundRadius = 0.65 * double(h);
 
+    MC_T0();
     // ---- 1. bin the particles by the block of their cell; collect the blocks they reach ----
     // Inside a bin the particles are sorted by their cell's (z, y) row in the block, so that
     // consecutive particles update the same density rows (cache locality of the scatter).
@@ -331,77 +432,160 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
             reachA = std::max(reachA, std::max(hiA - cell, cell - loA));
         }
     }
+    MC_T(0, "prep");
     im.rowOf.resize(n);
     im.rowStart.clear();
+    // Bins and the counting sort, in parallel over contiguous chunks of the input: each thread
+    // numbers the bins of its chunk in a map of its own and counts its (bin, row) cells; the
+    // chunks are then merged (bins get global numbers, whose order does not matter) and each
+    // thread writes its particles after those of the chunks before it, so the sort is stable
+    // (input order inside each (bin, row)) whatever the thread count.
+    std::size_t nBins = 0;
     {
-        Key4 lastKey{0, 0, 0, -1};
-        std::uint32_t lastBin = kEmpty;
-        for (std::size_t p = 0; p < n; ++p) {
-            const std::int32_t* lo = &im.plo[6 * p];
-            const std::int32_t* hi = &im.phi[6 * p];
-            if (lo[0] > hi[0]) continue;
-            const int* cell = &im.pcell[3 * p];
-            const Key4 home{floorDiv(cell[0], kBlock), floorDiv(cell[1], kBlock), floorDiv(cell[2], kBlock), 0};
-            std::uint32_t bin = lastBin;
-            if (!(home == lastKey)) {  // neighbours in the input often share a bin
-                bool inserted = false;
-                bin = im.binMap.findOrInsert(home, std::uint32_t(im.binKeys.size()), inserted);
-                if (inserted) {
-                    im.binKeys.push_back(home);
-                    im.rowStart.resize(im.rowStart.size() + kBlockRows, 0);
-                    for (int a = 0; a < 3; ++a) im.binBox.push_back(lo[a] - 1);
-                    for (int a = 0; a < 3; ++a) im.binBox.push_back(hi[a]);
+        const int nT = std::max(1, std::min(omp_get_max_threads(), int(n / 4096) + 1));
+        if (int(im.threadBins.size()) < nT) im.threadBins.resize(std::size_t(nT));
+#pragma omp parallel num_threads(nT)
+        {
+            const int nt = omp_get_num_threads(), t = omp_get_thread_num();
+            Impl::ThreadBins& tb = im.threadBins[std::size_t(t)];
+            tb.map.clear();
+            tb.keys.clear();
+            tb.box.clear();
+            tb.count.clear();
+            const std::size_t p0 = n * std::size_t(t) / std::size_t(nt), p1 = n * std::size_t(t + 1) / std::size_t(nt);
+            const std::int32_t* const plo = im.plo.data();
+            const std::int32_t* const phi = im.phi.data();
+            const int* const pcell = im.pcell.data();
+            std::uint32_t* const binOf = im.binOf.data();
+            std::uint8_t* const rowOf = im.rowOf.data();
+            std::int32_t* boxes = tb.box.data();
+            std::uint32_t* counts = tb.count.data();
+            Key4 lastKey{0, 0, 0, -1};
+            std::uint32_t lastBin = kEmpty;
+            for (std::size_t p = p0; p < p1; ++p) {
+                const std::int32_t* lo = plo + 6 * p;
+                const std::int32_t* hi = phi + 6 * p;
+                if (lo[0] > hi[0]) continue;
+                const int* cell = pcell + 3 * p;
+                const Key4 home{blockOf(cell[0]), blockOf(cell[1]), blockOf(cell[2]), 0};
+                std::uint32_t bin = lastBin;
+                if (!(home == lastKey)) {  // neighbours in the input often share a bin
+                    bool inserted = false;
+                    bin = tb.map.findOrInsert(home, std::uint32_t(tb.keys.size()), inserted);
+                    if (inserted) {
+                        tb.keys.push_back(home);
+                        tb.count.resize(tb.count.size() + kBlockRows, 0);
+                        for (int a = 0; a < 3; ++a) tb.box.push_back(lo[a] - 1);
+                        for (int a = 0; a < 3; ++a) tb.box.push_back(hi[a]);
+                        boxes = tb.box.data();
+                        counts = tb.count.data();
+                    }
+                    lastKey = home;
+                    lastBin = bin;
                 }
-                lastKey = home;
-                lastBin = bin;
+                std::int32_t* box = boxes + 6 * std::size_t(bin);
+                for (int a = 0; a < 3; ++a) {
+                    box[a] = std::min(box[a], lo[a] - 1);
+                    box[3 + a] = std::max(box[3 + a], hi[a]);
+                }
+                const int row = (cell[2] - home.z * kBlock) * kBlock + (cell[1] - home.y * kBlock);
+                binOf[p] = bin;  // thread-local number until the merge
+                rowOf[p] = std::uint8_t(row);
+                ++counts[std::size_t(bin) * kBlockRows + std::size_t(row)];
             }
-            std::int32_t* box = &im.binBox[6 * std::size_t(bin)];
-            for (int a = 0; a < 3; ++a) {
-                box[a] = std::min(box[a], lo[a] - 1);
-                box[3 + a] = std::max(box[3 + a], hi[a]);
+            if (t == 0) MC_T(20, "b:count");
+#pragma omp barrier
+#pragma omp single
+            {
+                // merge: global bin numbers, boxes and (bin, row) counts
+                for (int u = 0; u < nt; ++u) {
+                    Impl::ThreadBins& tu = im.threadBins[std::size_t(u)];
+                    tu.global.resize(tu.keys.size());
+                    for (std::size_t lb = 0; lb < tu.keys.size(); ++lb) {
+                        bool inserted = false;
+                        const std::uint32_t g =
+                            im.binMap.findOrInsert(tu.keys[lb], std::uint32_t(im.binKeys.size()), inserted);
+                        const std::int32_t* lbox = &tu.box[6 * lb];
+                        if (inserted) {
+                            im.binKeys.push_back(tu.keys[lb]);
+                            im.rowStart.resize(im.rowStart.size() + kBlockRows, 0);
+                            im.binBox.insert(im.binBox.end(), lbox, lbox + 6);
+                        } else {
+                            std::int32_t* box = &im.binBox[6 * std::size_t(g)];
+                            for (int a = 0; a < 3; ++a) {
+                                box[a] = std::min(box[a], lbox[a]);
+                                box[3 + a] = std::max(box[3 + a], lbox[3 + a]);
+                            }
+                        }
+                        tu.global[lb] = g;
+                        std::uint32_t* cnt = &im.rowStart[std::size_t(g) * kBlockRows];
+                        const std::uint32_t* lc = &tu.count[lb * kBlockRows];
+                        for (int r = 0; r < kBlockRows; ++r) cnt[r] += lc[r];
+                    }
+                }
+                nBins = im.binKeys.size();
+                // rowStart: the first sorted index of each (bin, row); each chunk's cursors
+                // start after the earlier chunks' particles of the same (bin, row)
+                std::uint32_t sum = 0;
+                for (std::uint32_t& r : im.rowStart) {
+                    const std::uint32_t cnt = r;
+                    r = sum;
+                    sum += cnt;
+                }
+                im.rowStart.push_back(sum);
+                im.sorted.resize(sum);
+                std::vector<std::uint32_t>& run = im.cursor;
+                run.assign(im.rowStart.begin(), im.rowStart.end() - 1);
+                for (int u = 0; u < nt; ++u) {
+                    Impl::ThreadBins& tu = im.threadBins[std::size_t(u)];
+                    for (std::size_t lb = 0; lb < tu.keys.size(); ++lb) {
+                        std::uint32_t* rr = &run[std::size_t(tu.global[lb]) * kBlockRows];
+                        std::uint32_t* lc = &tu.count[lb * kBlockRows];
+                        for (int r = 0; r < kBlockRows; ++r) {
+                            const std::uint32_t cnt = lc[r];
+                            lc[r] = rr[r];  // becomes this chunk's cursor
+                            rr[r] += cnt;
+                        }
+                    }
+                }
+            }  // implied barrier
+            if (t == 0) MC_T(21, "b:merge");
+            {
+                std::uint32_t* const cur = tb.count.data();
+                Impl::Sorted* const sorted = im.sorted.data();
+                const std::uint32_t* const binOf = im.binOf.data();
+                const std::uint8_t* const rowOf = im.rowOf.data();
+                const std::int32_t* const plo = im.plo.data();
+                const std::int32_t* const phi = im.phi.data();
+                for (std::size_t p = p0; p < p1; ++p) {
+                    const std::uint32_t lb = binOf[p];
+                    if (lb == kEmpty) continue;
+                    Impl::Sorted& so = sorted[cur[std::size_t(lb) * kBlockRows + rowOf[p]]++];
+                    so.x = x[p];
+                    so.y = y[p];
+                    so.z = z[p];
+                    const Key4& home = tb.keys[lb];
+                    const int g0[3] = {home.x * kBlock, home.y * kBlock, home.z * kBlock};
+                    for (int a = 0; a < 3; ++a) {
+                        so.lo[a] = std::int8_t(plo[6 * p + a] - g0[a]);
+                        so.hi[a] = std::int8_t(phi[6 * p + a] - g0[a]);
+                        so.loA[a] = std::int8_t(plo[6 * p + 3 + a] - g0[a]);
+                        so.hiA[a] = std::int8_t(phi[6 * p + 3 + a] - g0[a]);
+                    }
+                }
             }
-            const int row = (cell[2] - home.z * kBlock) * kBlock + (cell[1] - home.y * kBlock);
-            im.binOf[p] = bin;
-            im.rowOf[p] = std::uint8_t(row);
-            ++im.rowStart[std::size_t(bin) * kBlockRows + std::size_t(row)];
         }
     }
-    const std::size_t nBins = im.binKeys.size();
     if (nBins == 0) return;
-    {  // counting sort (stable): rowStart becomes the first sorted index of each (bin, row)
-        std::uint32_t sum = 0;
-        for (std::uint32_t& r : im.rowStart) {
-            const std::uint32_t cnt = r;
-            r = sum;
-            sum += cnt;
-        }
-        im.rowStart.push_back(sum);
-        im.sorted.resize(sum);
-        std::vector<std::uint32_t>& fill = im.cursor;
-        fill.assign(im.rowStart.begin(), im.rowStart.end() - 1);
-        for (std::size_t p = 0; p < n; ++p) {
-            const std::uint32_t bin = im.binOf[p];
-            if (bin == kEmpty) continue;
-            Impl::Sorted& s = im.sorted[fill[std::size_t(bin) * kBlockRows + im.rowOf[p]]++];
-            s.x = x[p];
-            s.y = y[p];
-            s.z = z[p];
-            for (int a = 0; a < 3; ++a) {
-                s.lo[a] = im.plo[6 * p + a];
-                s.hi[a] = im.phi[6 * p + a];
-                s.loA[a] = im.plo[6 * p + 3 + a];
-                s.hiA[a] = im.phi[6 * p + 3 + a];
-            }
-        }
-    }
+    MC_T(2, "sort");
     // blocks: every block a bin's supports (plus the margin below) reach; deduplicated through
     // the block map, then renumbered in sorted key order
     for (std::size_t b = 0; b < nBins; ++b) {
         const std::int32_t* box = &im.binBox[6 * b];
         int blo[3], bhi[3];
         for (int a = 0; a < 3; ++a) {
-            blo[a] = floorDiv(box[a], kBlock);
-            bhi[a] = floorDiv(box[3 + a], kBlock);
+            blo[a] = blockOf(box[a]);
+            bhi[a] = blockOf(box[3 + a]);
         }
         for (int bz = blo[2]; bz <= bhi[2]; ++bz)
             for (int by = blo[1]; by <= bhi[1]; ++by)
@@ -418,8 +602,44 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
         bool inserted = false;
         im.blockMap.findOrInsert(im.blockKeys[b], std::uint32_t(b), inserted);
     }
+    MC_T(3, "blocks");
     const std::size_t nBlocks = im.blockKeys.size();
     const std::int64_t nb64 = std::int64_t(nBlocks);
+    // the 27 blocks around each block (kEmpty: absent), index (oz + 1) * 9 + (oy + 1) * 3 + ox + 1,
+    // looked up once here for the dilation, the triangulation, the assembly and the scatter;
+    // and each bin's home block (always stored: it holds a cell within reach of a particle)
+    im.nbTable.resize(nBlocks * 27);
+    im.binBlock.resize(nBins);
+#pragma omp parallel
+    {
+#pragma omp for schedule(static)
+        for (std::int64_t b = 0; b < nb64; ++b) {
+            const Key4 key = im.blockKeys[std::size_t(b)];
+            std::uint32_t* nt = im.nbTable.data() + std::size_t(b) * 27;
+            for (int oz = -1; oz <= 1; ++oz)
+                for (int oy = -1; oy <= 1; ++oy) {
+                    std::uint32_t* row = nt + (oz + 1) * 9 + (oy + 1) * 3;
+                    const Key4 mid{key.x, key.y + oy, key.z + oz, 0};
+                    const std::uint32_t m = (oy | oz) == 0 ? std::uint32_t(b) : im.blockMap.find(mid);
+                    row[1] = m;
+                    // blocks are numbered in (z, y, x) order: the x neighbours of a stored
+                    // block, when stored, are the numbers next to it
+                    for (int ox = -1; ox <= 1; ox += 2) {
+                        const Key4 k{key.x + ox, mid.y, mid.z, 0};
+                        std::uint32_t v;
+                        if (m != kEmpty) {
+                            const std::int64_t c = std::int64_t(m) + ox;
+                            v = (c >= 0 && c < nb64 && im.blockKeys[std::size_t(c)] == k) ? std::uint32_t(c) : kEmpty;
+                        } else {
+                            v = im.blockMap.find(k);
+                        }
+                        row[ox + 1] = v;
+                    }
+                }
+        }
+#pragma omp for schedule(static)
+        for (std::int64_t b = 0; b < std::int64_t(nBins); ++b) im.binBlock[std::size_t(b)] = im.blockMap.find(im.binKeys[std::size_t(b)]);
+    }
 
     // ---- 2. density, eq. (2.1), scattered bin by bin ----
     const float cf = float(c);
@@ -490,35 +710,72 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
         im.rowOrder.resize(nRows);
         for (std::size_t r = 0; r < nRows; ++r) im.rowOrder[im.cursor[im.binColour[r]]++] = std::uint32_t(r);
     }
+    MC_T(4, "rows");
     const int span = 2 * blockReach + 1;
     im.blockAny.resize(nBlocks);
     im.needY.resize(nBlocks * kBlock);
     // one bin's particles into the blocks around it (nbIdx: scratch for their numbers)
-    auto scatterBin = [&](std::uint32_t bin, bool bound, std::vector<std::uint32_t>& nbIdx) {
+    auto scatterBin = [&](std::uint32_t bin, bool bound, std::vector<std::uint32_t>& nbIdx, float* dummy) {
         const Key4 key = im.binKeys[bin];
+        const std::uint32_t* nt = blockReach == 1 ? im.nbTable.data() + std::size_t(im.binBlock[bin]) * 27 : nullptr;
         for (int oz = -blockReach; oz <= blockReach; ++oz)
             for (int oy = -blockReach; oy <= blockReach; ++oy)
                 for (int ox = -blockReach; ox <= blockReach; ++ox) {
-                    std::uint32_t nb = im.blockMap.find(Key4{key.x + ox, key.y + oy, key.z + oz, 0});
+                    std::uint32_t nb = nt ? nt[(oz + 1) * 9 + (oy + 1) * 3 + (ox + 1)]
+                                          : im.blockMap.find(Key4{key.x + ox, key.y + oy, key.z + oz, 0});
                     if (nb != kEmpty && !bound && !im.blockAny[nb]) nb = kEmpty;  // nothing to sum there
                     nbIdx[std::size_t(((oz + blockReach) * span + (oy + blockReach)) * span + (ox + blockReach))] = nb;
                 }
+        const int home0[3] = {key.x * kBlock, key.y * kBlock, key.z * kBlock};
         const std::uint32_t q0 = im.rowStart[std::size_t(bin) * kBlockRows];
         const std::uint32_t q1 = im.rowStart[std::size_t(bin + 1) * kBlockRows];
         for (std::uint32_t q = q0; q < q1; ++q) {
             const Impl::Sorted& s = im.sorted[q];
-            const std::int32_t* lo = bound ? s.loA : s.lo;
-            const std::int32_t* hi = bound ? s.hiA : s.hi;
+            const std::int8_t* lo8 = bound ? s.loA : s.lo;
+            const std::int8_t* hi8 = bound ? s.hiA : s.hi;
+            const int lo[3] = {home0[0] + lo8[0], home0[1] + lo8[1], home0[2] + lo8[2]};
+            const int hi[3] = {home0[0] + hi8[0], home0[1] + hi8[1], home0[2] + hi8[2]};
             int b0[3], b1[3];
             for (int a = 0; a < 3; ++a) {
-                b0[a] = floorDiv(lo[a], kBlock);
-                b1[a] = floorDiv(hi[a], kBlock);
+                b0[a] = blockOf(lo[a]);
+                b1[a] = blockOf(hi[a]);
             }
             for (int bz = b0[2]; bz <= b1[2]; ++bz)
                 for (int by = b0[1]; by <= b1[1]; ++by)
                     for (int bx = b0[0]; bx <= b1[0]; ++bx) {
                         const std::uint32_t nb = nbIdx[std::size_t(
                             ((bz - key.z + blockReach) * span + (by - key.y + blockReach)) * span + (bx - key.x + blockReach))];
+#ifdef GISFLUID_MC_PAIR
+                        if (bx < b1[0]) {  // blocks bx and bx + 1 in one 16-lane pass
+                            const std::uint32_t nb1 = nbIdx[std::size_t(((bz - key.z + blockReach) * span +
+                                                                         (by - key.y + blockReach)) * span +
+                                                                        (bx + 1 - key.x + blockReach))];
+                            ++bx;
+                            if (nb == kEmpty && nb1 == kEmpty) continue;
+                            const int g0[3] = {(bx - 1) * kBlock, by * kBlock, bz * kBlock};
+                            Impl::Cand cd;
+                            cd.qx = float(double(s.x) - g0[0] * c);
+                            cd.qy = float(double(s.y) - g0[1] * c);
+                            cd.qz = float(double(s.z) - g0[2] * c);
+                            const float qxB = float(double(s.x) - (g0[0] + kBlock) * c);
+                            for (int a = 0; a < 3; ++a) {
+                                cd.r[2 * a] = std::int8_t(std::max(lo[a] - g0[a], 0));
+                                cd.r[2 * a + 1] = std::int8_t(std::min(hi[a] - g0[a], kBlock - 1));
+                            }
+                            const int bx1 = std::min(hi[0] - g0[0] - kBlock, kBlock - 1);
+                            float* densA = nb == kEmpty ? nullptr : density + std::size_t(nb) * kBlockVerts;
+                            float* densB = nb1 == kEmpty ? nullptr : density + std::size_t(nb1) * kBlockVerts;
+                            if (bound)
+                                accumulatePair<true>(cd, qxB, cd.r[0], bx1, densA, densB, nullptr, nullptr, dummy, cf, h2,
+                                                     cutBound, mc);
+                            else
+                                accumulatePair<false>(cd, qxB, cd.r[0], bx1, densA, densB,
+                                                      im.needY.data() + std::size_t(nb == kEmpty ? 0 : nb) * kBlock,
+                                                      im.needY.data() + std::size_t(nb1 == kEmpty ? 0 : nb1) * kBlock,
+                                                      dummy, cf, h2, 0.f, mc);
+                            continue;
+                        }
+#endif
                         if (nb == kEmpty) continue;
                         const int g0[3] = {bx * kBlock, by * kBlock, bz * kBlock};
                         // the particle relative to the block's first vertex (small numbers, so
@@ -544,13 +801,14 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
         {
             std::vector<std::uint32_t>& nbIdx = im.threadNb[std::size_t(omp_get_thread_num())];
             nbIdx.resize(std::size_t(span) * span * span);
+            alignas(64) float dummy[kBlock];  // the row of an absent block in accumulatePair
             for (int col = 0; col < nColours; ++col) {
 #pragma omp for schedule(dynamic, 1)
                 for (std::int64_t o = std::int64_t(im.colourStart[std::size_t(col)]);
                      o < std::int64_t(im.colourStart[std::size_t(col) + 1]); ++o) {
                     const std::uint32_t row = im.rowOrder[std::size_t(o)];
                     for (std::uint32_t ob = im.rowBegin[row]; ob < im.rowBegin[row + 1]; ++ob)
-                        scatterBin(im.binOrder[ob], bound, nbIdx);
+                        scatterBin(im.binOrder[ob], bound, nbIdx, dummy);
                 }
             }
         }
@@ -569,8 +827,12 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
     std::size_t verticesBounded = 0;
     if (narrow) {
         // 2a. lower bound P(v) on every stored vertex; uncertain = P < iso (a row bitmask)
-        std::fill(density, density + nBlocks * kBlockVerts, 0.f);
+#pragma omp parallel for schedule(static)
+        for (std::int64_t b = 0; b < nb64; ++b)
+            std::fill(density + std::size_t(b) * kBlockVerts, density + std::size_t(b + 1) * kBlockVerts, 0.f);
+        MC_T(5, "fill0");
         scatter(true);
+        MC_T(6, "scatterBound");
 #pragma omp parallel for schedule(static)
         for (std::int64_t b = 0; b < nb64; ++b) {
             const float* dens = density + std::size_t(b) * kBlockVerts;
@@ -586,19 +848,15 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
         // differences of the normals). Every other vertex is proved inside, and so is every
         // cell all of whose corners are: its P (>= iso) stands in for rho in the
         // classification and is never interpolated. Absent blocks read 0: uncertain.
+        MC_T(7, "uncertain");
 #pragma omp parallel for schedule(static) reduction(+ : verticesBounded)
         for (std::int64_t b = 0; b < nb64; ++b) {
-            const Key4 key = im.blockKeys[std::size_t(b)];
             constexpr int P = kBlock + 4;  // local -2 .. kBlock + 1
             std::uint16_t U[P][P];        // [z][y], bit x + 2
             const std::uint8_t* nbUnc[27];
-            for (int oz = -1; oz <= 1; ++oz)
-                for (int oy = -1; oy <= 1; ++oy)
-                    for (int ox = -1; ox <= 1; ++ox) {
-                        const std::uint32_t nb = im.blockMap.find(Key4{key.x + ox, key.y + oy, key.z + oz, 0});
-                        nbUnc[(oz + 1) * 9 + (oy + 1) * 3 + (ox + 1)] =
-                            nb == kEmpty ? nullptr : im.uncertain.data() + std::size_t(nb) * kBlockRows;
-                    }
+            const std::uint32_t* nt = im.nbTable.data() + std::size_t(b) * 27;
+            for (int o = 0; o < 27; ++o)
+                nbUnc[o] = nt[o] == kEmpty ? nullptr : im.uncertain.data() + std::size_t(nt[o]) * kBlockRows;
             for (int zz = 0; zz < P; ++zz)
                 for (int yy = 0; yy < P; ++yy) {
                     const int lz = zz - 2, ly = yy - 2;
@@ -634,6 +892,7 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                 }
             verticesBounded += proved;
         }
+        MC_T(8, "dilate");
     } else {
         std::fill(im.need.begin(), im.need.begin() + std::ptrdiff_t(nBlocks * kBlockRows), std::uint8_t(0xff));
     }
@@ -658,7 +917,9 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
         }
         im.blockAny[std::size_t(b)] = any;
     }
+    MC_T(9, "clearRows");
     scatter(false);
+    MC_T(10, "scatterFull");
 #pragma omp parallel for schedule(static)
     for (std::int64_t b = 0; b < nb64; ++b) {
         const std::uint8_t* need = im.need.data() + std::size_t(b) * kBlockRows;
@@ -672,6 +933,7 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
     for (std::uint32_t cnt : im.sampledCount) m_stats.verticesSampled += cnt;
     m_stats.verticesBounded = verticesBounded;
 
+    MC_T(11, "count");
     // ---- 3./4. vertices on the owned crossed edges, triangles as edge references ----
     if (im.blocks.size() < nBlocks) im.blocks.resize(nBlocks);
     constexpr int sStride[3] = {1, kPad, kPad * kPad};
@@ -699,13 +961,8 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
             // Fill the padded scratch from this block and its 26 neighbours (absent ones read
             // 0), a row (local x -1 .. kBlock + 1) at a time.
             const float* nbDens[27];
-            for (int oz = -1; oz <= 1; ++oz)
-                for (int oy = -1; oy <= 1; ++oy)
-                    for (int ox = -1; ox <= 1; ++ox) {
-                        const std::uint32_t nb = im.blockMap.find(Key4{key.x + ox, key.y + oy, key.z + oz, 0});
-                        nbDens[(oz + 1) * 9 + (oy + 1) * 3 + (ox + 1)] =
-                            nb == kEmpty ? nullptr : density + std::size_t(nb) * kBlockVerts;
-                    }
+            const std::uint32_t* nt = im.nbTable.data() + std::size_t(b) * 27;
+            for (int o = 0; o < 27; ++o) nbDens[o] = nt[o] == kEmpty ? nullptr : density + std::size_t(nt[o]) * kBlockVerts;
             // inside[lz + 1][ly + 1]: bit lx + 1 set when S(lx, ly, lz) >= iso (lx -1 .. kBlock + 1)
             std::uint32_t inside[kPad][kPad];
             for (int zz = 0; zz < kPad; ++zz)
@@ -716,14 +973,19 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                     const float* const* nbRow = nbDens + (oz + 1) * 9 + (oy + 1) * 3;
                     float* dst = S + (zz * kPad + yy) * kPad;
                     dst[0] = nbRow[0] ? nbRow[0][row + kBlock - 1] : 0.f;
-                    if (nbRow[1])
-                        std::memcpy(dst + 1, nbRow[1] + row, kBlock * sizeof(float));
-                    else
+                    std::uint32_t m = 0;
+                    if (nbRow[1]) {
+                        V8f v;
+                        std::memcpy(&v, nbRow[1] + row, sizeof v);
+                        std::memcpy(dst + 1, &v, sizeof v);
+                        m = moveMask8(v >= iso) << 1;
+                    } else {
                         std::fill(dst + 1, dst + 1 + kBlock, 0.f);
+                    }
                     dst[kBlock + 1] = nbRow[2] ? nbRow[2][row] : 0.f;
                     dst[kBlock + 2] = nbRow[2] ? nbRow[2][row + 1] : 0.f;
-                    std::uint32_t m = 0;
-                    for (int i = 0; i < kPad; ++i) m |= std::uint32_t(dst[i] >= iso) << i;
+                    m |= std::uint32_t(dst[0] >= iso) | (std::uint32_t(dst[kBlock + 1] >= iso) << (kBlock + 1)) |
+                         (std::uint32_t(dst[kBlock + 2] >= iso) << (kBlock + 2));
                     inside[zz][yy] = m;
                 }
             // Only the corners 0..kBlock (those of the block's cells, and the ends of its
@@ -741,7 +1003,9 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
 
             // owned edges: lower vertex in this block, along +x, +y or +z; only the crossed
             // ones (their ends differ in the inside bits) are visited
-            bo.edgeSlot.assign(3 * kBlockVerts, kEmpty);
+            // No fill: a slot is read only for an edge that is crossed, and this block writes
+            // the slot of each of its crossed owned edges below (from the same densities).
+            if (bo.edgeSlot.size() < std::size_t(3 * kBlockVerts)) bo.edgeSlot.resize(3 * kBlockVerts);
             const int gx0 = key.x * kBlock, gy0 = key.y * kBlock, gz0 = key.z * kBlock;
             for (int lz = 0; lz < kBlock; ++lz)
                 for (int ly = 0; ly < kBlock; ++ly) {
@@ -792,10 +1056,12 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                 for (int ly = 0; ly < kBlock; ++ly) {
                     const std::uint32_t r00 = inside[lz + 1][ly + 1] >> 1, r10 = inside[lz + 1][ly + 2] >> 1,
                                         r01 = inside[lz + 2][ly + 1] >> 1, r11 = inside[lz + 2][ly + 2] >> 1;
-                    constexpr std::uint32_t kRowCorners = (1u << (kBlock + 1)) - 1;
-                    if (((r00 & r10 & r01 & r11) & kRowCorners) == kRowCorners) continue;
-                    if (((r00 | r10 | r01 | r11) & kRowCorners) == 0) continue;
-                    for (int lx = 0; lx < kBlock; ++lx) {
+                    // bit lx: cell lx has both inside and outside corners (the others have
+                    // no triangles)
+                    const std::uint32_t all = r00 & r10 & r01 & r11, any = r00 | r10 | r01 | r11;
+                    const std::uint32_t mixed = ((any | (any >> 1)) & ~(all & (all >> 1))) & ((1u << kBlock) - 1);
+                    for (std::uint32_t cbits = mixed; cbits != 0; cbits &= cbits - 1) {
+                        const int lx = __builtin_ctz(cbits);
                         const int cube = int(((r00 >> lx) & 1u) | (((r00 >> (lx + 1)) & 1u) << 1) |
                                              (((r10 >> (lx + 1)) & 1u) << 2) | (((r10 >> lx) & 1u) << 3) |
                                              (((r01 >> lx) & 1u) << 4) | (((r01 >> (lx + 1)) & 1u) << 5) |
@@ -811,13 +1077,16 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                             const std::uint32_t slot =
                                 std::uint32_t((((ez & (kBlock - 1)) * kBlock + (ey & (kBlock - 1))) * kBlock +
                                                (ex & (kBlock - 1))) * 3 + kEdgeAxis[e]);
-                            bo.refs.push_back((code << 16) | slot);
+                            // an edge of this block's own is resolved now (its vertex was made
+                            // above): (1 << 31) | local vertex id
+                            bo.refs.push_back(code == 0 ? (0x80000000u | bo.edgeSlot[slot]) : ((code << 16) | slot));
                         }
                     }
                 }
         }
     }
     m_stats.cellsVisited = cellsVisited;
+    MC_T(12, "triangulate");
 
     // ---- prefix sum of the vertex counts; resolve the references into global indices ----
     std::size_t nVerts = 0, nRefs = 0;
@@ -841,12 +1110,10 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
         if (!bo.crossed) continue;
         std::copy(bo.positions.begin(), bo.positions.end(), out.positions.begin() + 3 * std::size_t(bo.base));
         std::copy(bo.normals.begin(), bo.normals.end(), out.normals.begin() + 3 * std::size_t(bo.base));
-        const Key4 key = im.blockKeys[std::size_t(b)];
+        const std::uint32_t* nt = im.nbTable.data() + std::size_t(b) * 27;
         const Impl::BlockOut* nbOut[8];
         for (int code = 0; code < 8; ++code) {
-            const std::uint32_t nb = code == 0 ? std::uint32_t(b)
-                                               : im.blockMap.find(Key4{key.x + (code & 1), key.y + ((code >> 1) & 1),
-                                                                       key.z + ((code >> 2) & 1), 0});
+            const std::uint32_t nb = nt[(((code >> 2) & 1) + 1) * 9 + (((code >> 1) & 1) + 1) * 3 + (code & 1) + 1];
             nbOut[code] = nb == kEmpty ? nullptr : &im.blocks[nb];
         }
         std::uint32_t* dst = out.indices.data() + refBase[std::size_t(b)];
@@ -854,11 +1121,16 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
             // The owner is stored (the edge's inside end is reached by a particle whose bin
             // stored every block down to one vertex below its support) and crossed (the
             // edge's ends lie in its corner range 0..kBlock), so it made the vertex.
+            if (ref & 0x80000000u) {
+                *dst++ = bo.base + (ref & 0x7fffffffu);
+                continue;
+            }
             const Impl::BlockOut* owner = nbOut[ref >> 16];
             *dst++ = owner->base + owner->edgeSlot[ref & 0xffffu];
         }
     }
     m_stats.triangles = out.triangleCount();
+    MC_T(13, "assemble");
 }
 
 }  // namespace gisfluid

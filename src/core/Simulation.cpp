@@ -32,6 +32,8 @@ enum NoteKey : int {
     kNoteNozzle = 5,
     kNoteSupersonic = 6,
     kNoteIterations = 7,
+    kNoteRateLimit = 8,
+    kNoteSpeedClamp = 9,
 };
 
 }  // namespace
@@ -318,6 +320,8 @@ void Simulation::reset() {
     const std::uint32_t keepNotes = m_notedKeys;
     m_counters = SimulationCounters{};
     m_notedKeys = keepNotes;
+    m_highestTop = -1.0e30;
+    m_lastDt = 0.0;
     m_nextId = 0;
     for (Emitter& e : m_sources) {
         e.owedVolume = 0.0;
@@ -404,7 +408,9 @@ double Simulation::step(double dtLimit) {
         tighten(m_config.cfl * s / (m_config.soundSpeed + vmax), StepLimit::Cfl);
         if (amax > 0.0) tighten(0.25 * std::sqrt(s / amax), StepLimit::Force);
         if (m_config.solver.viscosity > 0.f)
-            tighten(0.125 * double(h) * h / m_config.solver.viscosity, StepLimit::Viscosity);
+            // in the smoothing length h/2 (Monaghan 1992): with the support radius the limit
+            // is 4x too long and the explicit viscous pass goes unstable (dfsph showed it)
+            tighten(0.125 * 0.25 * double(h) * h / m_config.solver.viscosity, StepLimit::Viscosity);
         if (m_terrain || m_config.box.enabled) tighten(m_contact.stableDt(), StepLimit::Contact);
         // A frame's last piece is split in two halves rather than leaving a sliver step.
         if (dt < dtLimit && dt > 0.5 * dtLimit) {
@@ -494,10 +500,20 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
     // at rest: at 4x this step it churns at 1-3 m/s, at this step it stays within 0.06 m/s.
     const double dtGravity = g > 0.0 ? 0.25 * m_config.cfl * std::sqrt(s / g) : m_config.maxDt;
     const double dtGuess = m_lastDt > 0.0 ? m_lastDt : std::min(dt, dtGravity);
-    const DfsphSolveStats div = df.solveDivergence(dtGuess, m_ms);
+    // Corrections never move water faster than it could move at all: the free fall from the
+    // fluid's top to the lowest ground (or tank floor), or a nozzle's exit speed. A scale taken
+    // from the present speed would feed on itself (a compressed start reached 5.6 km/s).
+    const GridGeometry& geo = grid->geometry();
+    // the highest the water has been (a falling block keeps its height's energy)
+    m_highestTop = std::max(m_highestTop, double(geo.minY) + double(geo.dimY) * geo.cellSize);
+    const double top = m_highestTop;
+    const double floorY = terrain ? double(terrain->minHeight()) : m_config.box.enabled ? double(m_config.box.min[1]) : double(geo.minY);
+    // (at least the speed of a one-spacing fall under Earth's gravity, for scenes without any)
+    double speedScale = std::max(std::sqrt(2.0 * g * std::max(double(s), top - floorY)), std::sqrt(9.81 * double(s)));
+    for (const Emitter& e : m_sources) speedScale = std::max(speedScale, double(e.exitSpeed));
+    const DfsphSolveStats div = df.solveDivergence(dtGuess, speedScale, m_ms);
 
     const double vmax = df.maxSpeed();
-    m_counters.maxSpeed = std::max(m_counters.maxSpeed, vmax);
     // The time step: CFL on velocity only (Bender & Koschier 2017 §5; the viscosity is
     // sub-cycled inside the step), and the contact spring only when the scene set its stiffness.
     if (vmax > 0.0) tighten(m_config.cfl * s / vmax, StepLimit::Cfl);
@@ -515,7 +531,11 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
     }
 
     df.addNonPressure(dt, m_ms);
-    const DfsphSolveStats dens = df.solveDensity(dt, m_ms);
+    const DfsphSolveStats dens = df.solveDensity(dt, speedScale, m_ms);
+    if (dens.rateLimited)
+        noteOnce(kNoteRateLimit, "density errors larger than one step may remove (a compressed start, or steps "
+                                 "cut short) are corrected over several steps, so no correction moves water "
+                                 "faster than the free fall over the scene, " + fmt(speedScale) + " m/s");
     m_counters.densityIterations += std::uint64_t(dens.iterations);
     m_counters.divergenceIterations += std::uint64_t(div.iterations);
     m_counters.densityErrorSum += dens.error;
@@ -549,16 +569,37 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
         m_contact.applyRebound(terrain, m_config.box, p, cp);
     }
     ScopedTimer timer(m_ms.integrate);
-#pragma omp parallel for schedule(static) if (n >= 4096)
+    // No water is faster than the free fall over the scene (plus a nozzle's speed): the Jacobi
+    // solves are not exact projections, and an impact (a block dropped 100 m, 44 m/s) threw
+    // splashes at twice its speed. Such a particle is slowed to that bound, counted and noted.
+    const float vCap = float(speedScale), vCap2 = vCap * vCap;
+    std::uint64_t clamps = 0;
+    float v2max = 0.f;  // the speeds the step leaves (what max_speed_m_s reports)
+#pragma omp parallel for schedule(static) reduction(+ : clamps) reduction(max : v2max) if (n >= 4096)
     for (Index i = 0; i < n; ++i) {
         if (walls) {
             p.vx[i] += p.ax[i] * fdt;
             p.vy[i] += p.ay[i] * fdt;
             p.vz[i] += p.az[i] * fdt;
         }
+        const float v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
+        if (v2 > vCap2) {
+            const float f = vCap / std::sqrt(v2);
+            p.vx[i] *= f;
+            p.vy[i] *= f;
+            p.vz[i] *= f;
+            ++clamps;
+        }
+        v2max = std::max(v2max, std::min(v2, vCap2));
         p.x[i] += p.vx[i] * fdt;
         p.y[i] += p.vy[i] * fdt;
         p.z[i] += p.vz[i] * fdt;
+    }
+    if (std::isfinite(v2max)) m_counters.maxSpeed = std::max(m_counters.maxSpeed, std::sqrt(double(v2max)));
+    if (clamps) {
+        m_counters.speedClamps += clamps;
+        noteOnce(kNoteSpeedClamp, "particles faster than the free fall over the scene (" + fmt(speedScale) +
+                                      " m/s) were slowed to it (the pressure solves' impulse at an impact)");
     }
 }
 

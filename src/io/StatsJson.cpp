@@ -38,6 +38,7 @@ nlohmann::json runStats(const Simulation& sim, const RunInfo& run) {
     j["density_iterations_avg"] = double(c.densityIterations) / steps;
     j["divergence_iterations_avg"] = double(c.divergenceIterations) / steps;
     j["iteration_caps"] = c.iterationCaps;
+    j["speed_clamps"] = c.speedClamps;
     j["density_error_avg"] = c.densityErrorSum / steps;
     j["density_error_max"] = c.densityErrorMax;
     j["emitted_volume_m3"] = c.emittedVolume;

@@ -99,10 +99,11 @@ TEST(Dfsph, CompressedBlockIsRelaxedToRestDensityInOneStep) {
     // bring the predicted density to within its bound, and the positions it moves to must
     // really be at rest density (the prediction is first order; it must still hold).
     const double r = 0.005, L = 0.08;
+    // (gravity on: the block falls freely, which leaves its density alone, and sets the
+    // rate limit's speed, sqrt(2 g 0.08 m) = 1.25 m/s, above what this correction needs)
     Scene sc;
     sc.fluid.method = "dfsph";
     sc.fluid.particleRadius = r;
-    sc.fluid.gravity = 0.0;
     sc.fluid.viscosity = 0.0;
     sc.fluid.maxDensityErrorPercent = 0.01;
     sc.fluid.maxIterations = 200;
@@ -194,7 +195,6 @@ TEST(Dfsph, IterationCapIsCountedAndNotedOnce) {
     Scene sc;
     sc.fluid.method = "dfsph";
     sc.fluid.particleRadius = r;
-    sc.fluid.gravity = 0.0;
     sc.fluid.maxIterations = 1;
     SimulationConfig cfg = resolveConfig(sc, nullptr);
     Simulation sim(cfg, nullptr);
@@ -202,6 +202,7 @@ TEST(Dfsph, IterationCapIsCountedAndNotedOnce) {
     sim.step(1e-3);
     sim.step(1e-3);
     EXPECT_GT(sim.counters().iterationCaps, 0u);
+    EXPECT_GT(sim.counters().densityErrorMax, sim.config().solver.maxDensityError);
     const auto notes = sim.takeNotes();
     int capNotes = 0;
     for (const auto& note : notes) capNotes += note.find("fluid.max_iterations = 1") != std::string::npos;

@@ -69,6 +69,7 @@ struct DfsphSolveStats {
     int iterations = 0;
     float error = 0.f;   ///< average error when it stopped (fraction of ρ0; per step for divergence)
     bool capped = false; ///< stopped at maxIterations with the error above its bound
+    bool rateLimited = false;  ///< density: some error was larger than one step may remove
 };
 
 class DfsphSolver final : public Solver {
@@ -91,15 +92,18 @@ public:
     void prepare(const Particles& p, const CountingSortGrid& grid, const Heightfield* terrain,
                  const WallBox& box, StageTimes& ms);
     /// Makes the velocity field divergence-free (TVCG'17 Alg. 2); dt only scales the error.
-    DfsphSolveStats solveDivergence(double dt, StageTimes& ms);
+    /// speedScale: as in solveDensity(), the fastest correction a step may make.
+    DfsphSolveStats solveDivergence(double dt, double speedScale, StageTimes& ms);
     /// The largest speed in the (divergence-corrected) velocities.
     float maxSpeed() const;
     /// The explicit viscosity's stable step (s); infinite without viscosity.
     double viscousStableDt() const;
     /// v* = v + dt (viscosity (Morris 1997, as wcsph; sub-cycled at its own stable step) + gravity).
     void addNonPressure(double dt, StageTimes& ms);
-    /// Drives ρ̂* = ρ̂ + dt dρ̂/dt(v*) to 1 (TVCG'17 Alg. 3).
-    DfsphSolveStats solveDensity(double dt, StageTimes& ms);
+    /// Drives ρ̂* = ρ̂ + dt dρ̂/dt(v*) to 1 (TVCG'17 Alg. 3), by at most speedScale dt / (h/2)
+    /// a step (larger errors are removed over several steps: a rate limit, so no correction
+    /// moves water faster than about speedScale).
+    DfsphSolveStats solveDensity(double dt, double speedScale, StageTimes& ms);
     /// Writes velocities, density (the fluid's ρ0 Σ V W, as the other methods report it; the
     /// boundary's share is the solver's business), pressure (ρ0 (κ_sum + κ^v_sum / dt), the
     /// pressure whose impulse the two solves applied) and the warm starts.

@@ -70,6 +70,7 @@ struct SimulationCounters {
     std::uint64_t densityIterations = 0;     ///< constant-density solver iterations, summed over steps
     std::uint64_t divergenceIterations = 0;  ///< divergence-free solver iterations, summed
     std::uint64_t iterationCaps = 0;         ///< solves stopped at fluid.max_iterations above their bound
+    std::uint64_t speedClamps = 0;           ///< particle-steps slowed to the free fall over the scene
     double densityErrorSum = 0.0;            ///< sum over steps of the density solve's final average error
     double densityErrorMax = 0.0;            ///< the largest of those (fraction of rho_0)
     double simTime = 0.0;                 ///< s
@@ -154,6 +155,7 @@ private:
     std::uint32_t m_notedKeys = 0;
     float m_killY = -1.0e30f;
     double m_lastDt = 0.0;
+    double m_highestTop = -1.0e30;  ///< dfsph: the highest the fluid's top has been (m)
 };
 
 }  // namespace gisfluid
