@@ -110,7 +110,7 @@ def build_cases(tmp):
                                              "elevation": 20, "depth": 10}},
                    "fluid": {"particle_radius": 0.25},
                    "blocks": [{"min": [18, 11, 18], "max": [22, 13, 22], "spacing": 0.25}],
-                   "time": {"frame_dt": 0.05}, "_speed_bound": False},
+                   "time": {"frame_dt": 0.05}},
                   [], 10.0))
     cases.append(("block dropped from 100 m", True,
                   {"terrain": {"synthetic": {"type": "bowl", "size_x": 60, "size_z": 60, "spacing": 1,
@@ -180,7 +180,8 @@ def main():
             ok = s["nan_particles"] == 0 and s["below_terrain"] == 0 and s["particles"] + s["removed_outside"] + \
                 s.get("removed_nodata", 0) == s["emitted"]
             # faster than free fall from the highest point means energy came from nowhere
-            # (a compressed start releases the EOS's stored energy: its speed is reported, not bounded)
+            # (a compressed start releases its stored pressure: the solver clamps speeds at 1.5x
+            # the free fall over the scene and says so)
             ok = ok and (not speed_bound or s["max_speed_m_s"] <= 1.5 * bound)
             status = "" if ok else "FAILED "
             if not ok:

@@ -23,6 +23,11 @@ std::string fmt(double v) {
     return s.str();
 }
 
+/// The speed cap over the free fall from the water's highest point. A dam-break front may
+/// outrun a falling particle: Ritter's (1892) shallow-water front runs at 2 sqrt(g H), sqrt(2)
+/// times sqrt(2 g H), so the cap sits above that.
+constexpr double kSpeedCapOverFreeFall = 1.5;
+
 enum NoteKey : int {
     kNoteFloor = 0,
     kNoteClamp = 1,
@@ -305,6 +310,11 @@ std::size_t Simulation::addBlock(const BlockSpec& block, const std::string& name
                 }
                 m_particles.push(px, py, pz, float(block.velocity[0]), float(block.velocity[1]),
                                  float(block.velocity[2]), float(m_counters.simTime), m_nextId++);
+                // a block's own speed counts as height: v^2 / 2g above it
+                const double v2 = block.velocity[0] * block.velocity[0] + block.velocity[1] * block.velocity[1] +
+                                  block.velocity[2] * block.velocity[2];
+                m_highestTop = std::max(m_highestTop, double(py) + (m_config.solver.gravity > 0.f
+                                                                        ? v2 / (2.0 * m_config.solver.gravity) : 0.0));
                 ++added;
             }
     if (added == 0)
@@ -429,8 +439,9 @@ double Simulation::step(double dtLimit) {
         }
         // Symplectic Euler: v(t+dt) = v + a dt, x(t+dt) = x + v(t+dt) dt.
         const float fdt = float(dt);
-        std::uint64_t clamps = 0;
-#pragma omp parallel for schedule(static) reduction(+ : clamps) if (n >= 4096)
+        std::uint64_t clamps = 0, speedClamps = 0;
+        const float vCap = float(kSpeedCapOverFreeFall * freeFallSpeed()), vCap2 = vCap * vCap;
+#pragma omp parallel for schedule(static) reduction(+ : clamps, speedClamps) if (n >= 4096)
         for (Index i = 0; i < n; ++i) {
             float ax = p.ax[i], ay = p.ay[i], az = p.az[i];
             const float a2 = ax * ax + ay * ay + az * az;
@@ -444,11 +455,20 @@ double Simulation::step(double dtLimit) {
             p.vx[i] += ax * fdt;
             p.vy[i] += ay * fdt;
             p.vz[i] += az * fdt;
+            const float v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
+            if (v2 > vCap2) {  // faster than free fall over the scene: stored compression, not water
+                const float f = vCap / std::sqrt(v2);
+                p.vx[i] *= f;
+                p.vy[i] *= f;
+                p.vz[i] *= f;
+                ++speedClamps;
+            }
             p.x[i] += p.vx[i] * fdt;
             p.y[i] += p.vy[i] * fdt;
             p.z[i] += p.vz[i] * fdt;
         }
         m_counters.accelerationClamps += clamps;
+        noteSpeedClamps(speedClamps, vCap);
         }
     }
     if (p.empty()) {
@@ -473,6 +493,22 @@ double Simulation::step(double dtLimit) {
     m_counters.dtMax = std::max(m_counters.dtMax, dt);
     m_lastDt = dt;
     return dt;
+}
+
+double Simulation::freeFallSpeed() {
+    // The free fall from the highest point where water entered the scene (a block's top, a
+    // nozzle's top layer: water flung up later must not raise its own bound) to the lowest
+    // ground or tank floor, at least a one-spacing fall under Earth's
+    // gravity, or a nozzle's exit speed. A scale taken from the present speed would feed on
+    // itself (a compressed dfsph start reached 5.6 km/s with one).
+    const GridGeometry& geo = m_neighbors.geometry();
+    const double s = 2.0 * m_config.particleRadius, g = std::max(0.f, m_config.solver.gravity);
+    if (m_highestTop < -1.0e29) m_highestTop = double(geo.minY) + double(geo.dimY) * geo.cellSize;
+    const double floorY = m_terrain ? double(m_terrain->minHeight())
+                          : m_config.box.enabled ? double(m_config.box.min[1]) : double(geo.minY);
+    double v = std::max(std::sqrt(2.0 * g * std::max(s, m_highestTop - floorY)), std::sqrt(9.81 * s));
+    for (const Emitter& e : m_sources) v = std::max(v, double(e.exitSpeed));
+    return v;
 }
 
 void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
@@ -500,17 +536,8 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
     // at rest: at 4x this step it churns at 1-3 m/s, at this step it stays within 0.06 m/s.
     const double dtGravity = g > 0.0 ? 0.25 * m_config.cfl * std::sqrt(s / g) : m_config.maxDt;
     const double dtGuess = m_lastDt > 0.0 ? m_lastDt : std::min(dt, dtGravity);
-    // Corrections never move water faster than it could move at all: the free fall from the
-    // fluid's top to the lowest ground (or tank floor), or a nozzle's exit speed. A scale taken
-    // from the present speed would feed on itself (a compressed start reached 5.6 km/s).
-    const GridGeometry& geo = grid->geometry();
-    // the highest the water has been (a falling block keeps its height's energy)
-    m_highestTop = std::max(m_highestTop, double(geo.minY) + double(geo.dimY) * geo.cellSize);
-    const double top = m_highestTop;
-    const double floorY = terrain ? double(terrain->minHeight()) : m_config.box.enabled ? double(m_config.box.min[1]) : double(geo.minY);
-    // (at least the speed of a one-spacing fall under Earth's gravity, for scenes without any)
-    double speedScale = std::max(std::sqrt(2.0 * g * std::max(double(s), top - floorY)), std::sqrt(9.81 * double(s)));
-    for (const Emitter& e : m_sources) speedScale = std::max(speedScale, double(e.exitSpeed));
+    // corrections never move water faster than it could move at all (freeFallSpeed())
+    const double speedScale = freeFallSpeed();
     const DfsphSolveStats div = df.solveDivergence(dtGuess, speedScale, m_ms);
 
     const double vmax = df.maxSpeed();
@@ -569,10 +596,10 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
         m_contact.applyRebound(terrain, m_config.box, p, cp);
     }
     ScopedTimer timer(m_ms.integrate);
-    // No water is faster than the free fall over the scene (plus a nozzle's speed): the Jacobi
-    // solves are not exact projections, and an impact (a block dropped 100 m, 44 m/s) threw
-    // splashes at twice its speed. Such a particle is slowed to that bound, counted and noted.
-    const float vCap = float(speedScale), vCap2 = vCap * vCap;
+    // No water is let go faster than kSpeedCapOverFreeFall x the free fall over the scene: the
+    // Jacobi solves are not exact projections, and an impact (a block dropped 100 m, 44 m/s)
+    // threw splashes at twice its speed. Such a particle is slowed to the cap, counted, noted.
+    const float vCap = float(kSpeedCapOverFreeFall * speedScale), vCap2 = vCap * vCap;
     std::uint64_t clamps = 0;
     float v2max = 0.f;  // the speeds the step leaves (what max_speed_m_s reports)
 #pragma omp parallel for schedule(static) reduction(+ : clamps) reduction(max : v2max) if (n >= 4096)
@@ -596,11 +623,14 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
         p.z[i] += p.vz[i] * fdt;
     }
     if (std::isfinite(v2max)) m_counters.maxSpeed = std::max(m_counters.maxSpeed, std::sqrt(double(v2max)));
-    if (clamps) {
-        m_counters.speedClamps += clamps;
-        noteOnce(kNoteSpeedClamp, "particles faster than the free fall over the scene (" + fmt(speedScale) +
-                                      " m/s) were slowed to it (the pressure solves' impulse at an impact)");
-    }
+    noteSpeedClamps(clamps, vCap);
+}
+
+void Simulation::noteSpeedClamps(std::uint64_t clamps, double bound) {
+    if (!clamps) return;
+    m_counters.speedClamps += clamps;
+    noteOnce(kNoteSpeedClamp, "particles faster than 1.5 x the free fall over the scene (" + fmt(bound) +
+                                  " m/s) were slowed to it (an impact, or a compressed start releasing its pressure)");
 }
 
 void Simulation::removeLost() {
@@ -702,6 +732,7 @@ void Simulation::emitLayerStack(Emitter& e, int layers) {
     if (std::isfinite(highest)) base = std::max(base, highest + s);
 
     const float t = float(m_counters.simTime);
+    m_highestTop = std::max(m_highestTop, double(base) + double(layers) * s);
     p.reserve(p.size() + std::size_t(layers) * std::size_t(n) * std::size_t(n));
     // The oldest layer is lowest: it left the nozzle first and has moved furthest down.
     for (int l = 0; l < layers; ++l) {

@@ -70,7 +70,7 @@ struct SimulationCounters {
     std::uint64_t densityIterations = 0;     ///< constant-density solver iterations, summed over steps
     std::uint64_t divergenceIterations = 0;  ///< divergence-free solver iterations, summed
     std::uint64_t iterationCaps = 0;         ///< solves stopped at fluid.max_iterations above their bound
-    std::uint64_t speedClamps = 0;           ///< particle-steps slowed to the free fall over the scene
+    std::uint64_t speedClamps = 0;           ///< particle-steps slowed to 1.5 x the free fall over the scene
     double densityErrorSum = 0.0;            ///< sum over steps of the density solve's final average error
     double densityErrorMax = 0.0;            ///< the largest of those (fraction of rho_0)
     double simTime = 0.0;                 ///< s
@@ -134,6 +134,10 @@ private:
     /// DFSPH's step (Bender & Koschier 2017 Alg. 1, its divergence solve moved to the start
     /// of the step so one neighbour search serves both solves); sets dt and why
     void stepDfsph(double dtLimit, double& dt, StepLimit& limit);
+    /// The speed of the free fall over this scene (m/s), at least a nozzle's exit speed: the
+    /// dfsph rate limit's scale; speeds over 1.5 x this are clamped (speed_clamps, a note).
+    double freeFallSpeed();
+    void noteSpeedClamps(std::uint64_t clamps, double bound);
     void emit(double t0, double t1);
     void emitLayerStack(Emitter& e, int layers);
     void removeLost();
@@ -155,7 +159,7 @@ private:
     std::uint32_t m_notedKeys = 0;
     float m_killY = -1.0e30f;
     double m_lastDt = 0.0;
-    double m_highestTop = -1.0e30;  ///< dfsph: the highest the fluid's top has been (m)
+    double m_highestTop = -1.0e30;  ///< the highest the fluid's top has been (m)
 };
 
 }  // namespace gisfluid
