@@ -9,12 +9,17 @@
 /// outside every support h).
 ///
 /// 1. Bin: each particle goes to the block holding its lattice cell (a counting sort, stable,
-///    keyed by block and by the cell's (z, y) row inside it). Each bin adds the blocks its
-///    particles' supports reach, with one vertex of margin below (a cell whose upper corners
-///    were reached has its lower corner in a stored block, so cells are enumerated from
-///    stored blocks).
+///    keyed by block and by the cell's (z, y) row inside it; in parallel over chunks of the
+///    input, merged so that the order does not depend on the threads). Each bin adds the
+///    blocks its particles' supports reach, with one vertex of margin below (a cell whose
+///    upper corners were reached has its lower corner in a stored block, so cells are
+///    enumerated from stored blocks); a compact fluid marks them in a dense grid over their
+///    bounding box, a sparse one goes through the hash map. The 27 neighbours of every block
+///    are looked up once into a table that the later steps read.
 /// 2. Density, eq. (2.1) with A = rho: rho(x_v) = sum_j m W_poly6(|x_v - x_j|^2, h), scattered
-///    particle by particle into the 8-vertex rows of the blocks its support meets. Rows of
+///    particle by particle into the 8-vertex rows of the blocks its support meets (with
+///    AVX-512, two x-adjacent blocks at once in one 16-lane row, each lane computed exactly
+///    as in the 8-lane loop). Rows of
 ///    bins (along the axis the fluid spans least) run in 9 colours by their other two
 ///    coordinates (when a support fits in a block; rows of one colour never share a block),
 ///    so each vertex adds its terms in one fixed order and the field does not depend on the
@@ -61,17 +66,6 @@
 #endif
 
 #include "MarchingCubesTables.h"
-#ifdef MC_TIMING
-#include <cstdio>
-namespace { struct McT { double acc[32] = {}; const char* name[32] = {}; int calls = 0; double last = 0;
-  ~McT() { for (int i = 0; i < 32; ++i) if (name[i]) std::fprintf(stderr, "  %-14s %7.2f ms\n", name[i], acc[i] * 1e3 / (calls ? calls : 1)); } } g_mct;
-}
-#define MC_T0() (g_mct.last = omp_get_wtime(), (++g_mct.calls == 2 ? (void)(std::fill(g_mct.acc, g_mct.acc + 32, 0.0), g_mct.calls = 1) : (void)0))
-#define MC_T(i, nm) do { double t_ = omp_get_wtime(); g_mct.acc[i] += t_ - g_mct.last; g_mct.name[i] = nm; g_mct.last = t_; } while (0)
-#else
-#define MC_T0() ((void)0)
-#define MC_T(i, nm) ((void)0)
-#endif
 #include "gisfluid/core/Kernels.h"
 
 namespace gisfluid {
@@ -297,13 +291,15 @@ inline void accumulatePair(const Cand& sa, float qxB, int bx0, int bx1, float* d
 
 struct MarchingCubes::Impl {
     using Cand = gisfluid::Cand;
-    /// A particle as the scatter reads it: position and the lattice vertex ranges of its
-    /// support (radius h) and of the lower bound's radius a.
+    /// vertex ranges of a particle's support (radius h: lo, hi) and of the lower bound's
+    /// radius a (loA, hiA), relative to the first vertex of its bin (|.| <= 8 + 65)
+    struct Range8 {
+        std::int8_t lo[3], hi[3], loA[3], hiA[3];
+    };
+    /// A particle as the scatter reads it: position and vertex ranges (32 bytes)
     struct Sorted {
         float x, y, z;
-        /// vertex ranges of the support (radius h: lo, hi) and of the lower bound's radius a
-        /// (loA, hiA), relative to the first vertex of the particle's bin (|.| <= 8 + 64)
-        std::int8_t lo[3], hi[3], loA[3], hiA[3];
+        Range8 r;
         std::int32_t pad[2];
     };
     static_assert(sizeof(Sorted) == 32, "two sorted particles a cache line");
@@ -312,13 +308,12 @@ struct MarchingCubes::Impl {
         bool crossed = false;
         std::uint32_t base = 0;              ///< global index of the block's first vertex
         std::vector<float> positions, normals;
-        std::vector<std::uint32_t> edgeSlot;  ///< (local vertex * 3 + axis) -> local vertex id
+        std::vector<std::uint16_t> edgeSlot;  ///< (local vertex * 3 + axis) -> local vertex id
         std::vector<std::uint32_t> refs;      ///< triangle corners: (neighbour code << 16) | slot
     };
 
     // step 1
-    std::vector<std::int32_t> plo, phi;   ///< 6 ints a particle: h box, then a box
-    std::vector<std::int32_t> pcell;      ///< 3 ints a particle: its lattice cell
+    std::vector<Range8> prec;             ///< particle -> its vertex ranges (bin-relative)
     std::vector<std::uint8_t> rowOf;      ///< particle -> (z, y) row of its cell in its bin
     std::vector<std::uint32_t> rowStart;  ///< (bin, row) -> first sorted particle (+1 entry)
     std::vector<std::uint32_t> binOf;     ///< particle -> bin (kEmpty: skipped)
@@ -334,6 +329,7 @@ struct MarchingCubes::Impl {
         std::vector<Key4> keys;
         std::vector<std::int32_t> box;
         std::vector<std::uint32_t> count, global;
+        int reachH = 0, reachA = 0;
     };
     std::vector<ThreadBins> threadBins;
     KeyMap blockMap;                      ///< block coordinates -> block number (sorted order)
@@ -347,6 +343,7 @@ struct MarchingCubes::Impl {
     std::vector<std::uint32_t> rowBegin, binColour, colourStart, rowOrder;  ///< x-rows of bins by colour
     std::vector<std::uint32_t> nbTable;   ///< 27 neighbour blocks a block (kEmpty: absent)
     std::vector<std::uint32_t> binBlock;  ///< bin -> its home block
+    std::vector<std::uint8_t> denseMark;  ///< blocks marked in their bounding box (compact fluids)
     std::vector<std::uint8_t> blockAny;              ///< block has a row to be summed exactly
     std::vector<std::uint8_t> needY;                 ///< per block layer k: bit j when row (k, j) is needed
     std::vector<std::vector<std::uint32_t>> threadNb;  ///< per thread: the blocks around a bin
@@ -372,7 +369,16 @@ MarchingCubes::MarchingCubes(const MarchingCubesSettings& settings)
 void MarchingCubes::extract(const float* x, const float* y, const float* z, std::size_t n,
                             SurfaceMesh& out) {
     using namespace mc_tables;
-    out.clear();
+    // `out` keeps its old size until the new mesh is written over it (a resize to the same
+    // or a smaller size fills nothing, so a per-frame rebuild does not zero the mesh first);
+    // every early return leaves it empty
+    struct ClearUnlessDone {
+        SurfaceMesh& mesh;
+        bool done = false;
+        ~ClearUnlessDone() {
+            if (!done) mesh.clear();
+        }
+    } result{out};
     m_stats = Stats{};
     Impl& im = *m_impl;
     im.clear();
@@ -391,48 +397,18 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
     if (!(kernel.coef > 0.f) || !std::isfinite(kernel.coef * mass)) return;  // h^9 out of float range
     const float h2 = kernel.h2;
     const double invC = 1.0 / c;
-    const std::int64_t np = std::int64_t(n);
     // Lower-bound radius a: the field summed over the particles within a of a vertex is a
     // lower bound of rho there (every term is >= 0). In the bulk it reaches ~80% of the full
     // sum for a = 0.65 h (poly6), so the deep interior is proved inside for a fraction of the
     // work; only the vertices it cannot prove get the full sum.
     const double boundRadius = 0.65 * double(h);
 
-    MC_T0();
     // ---- 1. bin the particles by the block of their cell; collect the blocks they reach ----
     // Inside a bin the particles are sorted by their cell's (z, y) row in the block, so that
     // consecutive particles update the same density rows (cache locality of the scatter).
-    im.plo.resize(6 * n);  // per particle: lo of the h box, lo of the a box (3 + 3)
-    im.phi.resize(6 * n);
-    im.pcell.resize(3 * n);
-    im.binOf.assign(n, kEmpty);
+    im.prec.resize(n);
+    im.binOf.resize(n);
     int reachH = 0, reachA = 0;  // the most cells a support box (h, a) reaches from its own cell
-#pragma omp parallel for schedule(static) reduction(max : reachH, reachA)
-    for (std::int64_t p = 0; p < np; ++p) {
-        const double pos[3] = {x[p], y[p], z[p]};
-        bool ok = true;
-        for (int a = 0; a < 3; ++a)
-            if (!std::isfinite(pos[a]) || std::abs(pos[a]) * invC > kMaxIndex) ok = false;
-        if (!ok) {
-            im.plo[6 * p] = 1;  // lo > hi marks a skipped particle
-            im.phi[6 * p] = 0;
-            continue;
-        }
-        for (int a = 0; a < 3; ++a) {
-            const int cell = int(std::floor(pos[a] * invC));
-            const int lo = int(std::ceil((pos[a] - h) * invC)), hi = int(std::floor((pos[a] + h) * invC));
-            const int loA = int(std::ceil((pos[a] - boundRadius) * invC));
-            const int hiA = int(std::floor((pos[a] + boundRadius) * invC));
-            im.pcell[3 * p + a] = cell;
-            im.plo[6 * p + a] = lo;
-            im.phi[6 * p + a] = hi;
-            im.plo[6 * p + 3 + a] = loA;
-            im.phi[6 * p + 3 + a] = hiA;
-            reachH = std::max(reachH, std::max(hi - cell, cell - lo));
-            reachA = std::max(reachA, std::max(hiA - cell, cell - loA));
-        }
-    }
-    MC_T(0, "prep");
     im.rowOf.resize(n);
     im.rowStart.clear();
     // Bins and the counting sort, in parallel over contiguous chunks of the input: each thread
@@ -453,20 +429,31 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
             tb.box.clear();
             tb.count.clear();
             const std::size_t p0 = n * std::size_t(t) / std::size_t(nt), p1 = n * std::size_t(t + 1) / std::size_t(nt);
-            const std::int32_t* const plo = im.plo.data();
-            const std::int32_t* const phi = im.phi.data();
-            const int* const pcell = im.pcell.data();
+            Impl::Range8* const prec = im.prec.data();
             std::uint32_t* const binOf = im.binOf.data();
             std::uint8_t* const rowOf = im.rowOf.data();
             std::int32_t* boxes = tb.box.data();
             std::uint32_t* counts = tb.count.data();
             Key4 lastKey{0, 0, 0, -1};
             std::uint32_t lastBin = kEmpty;
+            int rH = 0, rA = 0;
             for (std::size_t p = p0; p < p1; ++p) {
-                const std::int32_t* lo = plo + 6 * p;
-                const std::int32_t* hi = phi + 6 * p;
-                if (lo[0] > hi[0]) continue;
-                const int* cell = pcell + 3 * p;
+                const double pos[3] = {x[p], y[p], z[p]};
+                bool ok = true;
+                for (int a = 0; a < 3; ++a)
+                    if (!std::isfinite(pos[a]) || std::abs(pos[a]) * invC > kMaxIndex) ok = false;
+                binOf[p] = kEmpty;
+                if (!ok) continue;  // skipped
+                int cell[3], lo[3], hi[3], loA[3], hiA[3];
+                for (int a = 0; a < 3; ++a) {
+                    cell[a] = int(std::floor(pos[a] * invC));
+                    lo[a] = int(std::ceil((pos[a] - h) * invC));
+                    hi[a] = int(std::floor((pos[a] + h) * invC));
+                    loA[a] = int(std::ceil((pos[a] - boundRadius) * invC));
+                    hiA[a] = int(std::floor((pos[a] + boundRadius) * invC));
+                    rH = std::max(rH, std::max(hi[a] - cell[a], cell[a] - lo[a]));
+                    rA = std::max(rA, std::max(hiA[a] - cell[a], cell[a] - loA[a]));
+                }
                 const Key4 home{blockOf(cell[0]), blockOf(cell[1]), blockOf(cell[2]), 0};
                 std::uint32_t bin = lastBin;
                 if (!(home == lastKey)) {  // neighbours in the input often share a bin
@@ -484,16 +471,23 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                     lastBin = bin;
                 }
                 std::int32_t* box = boxes + 6 * std::size_t(bin);
+                const int g0[3] = {home.x * kBlock, home.y * kBlock, home.z * kBlock};
+                Impl::Range8& pr = prec[p];
                 for (int a = 0; a < 3; ++a) {
                     box[a] = std::min(box[a], lo[a] - 1);
                     box[3 + a] = std::max(box[3 + a], hi[a]);
+                    pr.lo[a] = std::int8_t(lo[a] - g0[a]);
+                    pr.hi[a] = std::int8_t(hi[a] - g0[a]);
+                    pr.loA[a] = std::int8_t(loA[a] - g0[a]);
+                    pr.hiA[a] = std::int8_t(hiA[a] - g0[a]);
                 }
-                const int row = (cell[2] - home.z * kBlock) * kBlock + (cell[1] - home.y * kBlock);
+                const int row = (cell[2] - g0[2]) * kBlock + (cell[1] - g0[1]);
                 binOf[p] = bin;  // thread-local number until the merge
                 rowOf[p] = std::uint8_t(row);
                 ++counts[std::size_t(bin) * kBlockRows + std::size_t(row)];
             }
-            if (t == 0) MC_T(20, "b:count");
+            tb.reachH = rH;
+            tb.reachA = rA;
 #pragma omp barrier
 #pragma omp single
             {
@@ -524,6 +518,10 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                     }
                 }
                 nBins = im.binKeys.size();
+                for (int u = 0; u < nt; ++u) {
+                    reachH = std::max(reachH, im.threadBins[std::size_t(u)].reachH);
+                    reachA = std::max(reachA, im.threadBins[std::size_t(u)].reachA);
+                }
                 // rowStart: the first sorted index of each (bin, row); each chunk's cursors
                 // start after the earlier chunks' particles of the same (bin, row)
                 std::uint32_t sum = 0;
@@ -549,14 +547,12 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                     }
                 }
             }  // implied barrier
-            if (t == 0) MC_T(21, "b:merge");
             {
                 std::uint32_t* const cur = tb.count.data();
                 Impl::Sorted* const sorted = im.sorted.data();
                 const std::uint32_t* const binOf = im.binOf.data();
                 const std::uint8_t* const rowOf = im.rowOf.data();
-                const std::int32_t* const plo = im.plo.data();
-                const std::int32_t* const phi = im.phi.data();
+                const Impl::Range8* const prec = im.prec.data();
                 for (std::size_t p = p0; p < p1; ++p) {
                     const std::uint32_t lb = binOf[p];
                     if (lb == kEmpty) continue;
@@ -564,45 +560,71 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                     so.x = x[p];
                     so.y = y[p];
                     so.z = z[p];
-                    const Key4& home = tb.keys[lb];
-                    const int g0[3] = {home.x * kBlock, home.y * kBlock, home.z * kBlock};
-                    for (int a = 0; a < 3; ++a) {
-                        so.lo[a] = std::int8_t(plo[6 * p + a] - g0[a]);
-                        so.hi[a] = std::int8_t(phi[6 * p + a] - g0[a]);
-                        so.loA[a] = std::int8_t(plo[6 * p + 3 + a] - g0[a]);
-                        so.hiA[a] = std::int8_t(phi[6 * p + 3 + a] - g0[a]);
-                    }
+                    so.r = prec[p];
                 }
             }
         }
     }
     if (nBins == 0) return;
-    MC_T(2, "sort");
     // blocks: every block a bin's supports (plus the margin below) reach; deduplicated through
     // the block map, then renumbered in sorted key order
-    for (std::size_t b = 0; b < nBins; ++b) {
-        const std::int32_t* box = &im.binBox[6 * b];
-        int blo[3], bhi[3];
-        for (int a = 0; a < 3; ++a) {
-            blo[a] = blockOf(box[a]);
-            bhi[a] = blockOf(box[3 + a]);
-        }
-        for (int bz = blo[2]; bz <= bhi[2]; ++bz)
-            for (int by = blo[1]; by <= bhi[1]; ++by)
-                for (int bx = blo[0]; bx <= bhi[0]; ++bx) {
-                    bool inserted = false;
-                    const Key4 k{bx, by, bz, 0};
-                    im.blockMap.findOrInsert(k, 0, inserted);
-                    if (inserted) im.blockKeys.push_back(k);
+    {
+        // the blocks' bounding box: when it is small next to the candidates (a compact fluid),
+        // mark them in a dense grid and read it back in (z, y, x) order (already sorted);
+        // otherwise deduplicate them through the block map and sort
+        std::int64_t lo[3] = {INT32_MAX, INT32_MAX, INT32_MAX}, hi[3] = {INT32_MIN, INT32_MIN, INT32_MIN};
+        for (std::size_t b = 0; b < nBins; ++b)
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = std::min<std::int64_t>(lo[a], blockOf(im.binBox[6 * b + a]));
+                hi[a] = std::max<std::int64_t>(hi[a], blockOf(im.binBox[6 * b + 3 + a]));
+            }
+        const std::int64_t ext[3] = {hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1};
+        const double volume = double(ext[0]) * double(ext[1]) * double(ext[2]);
+        if (volume <= 64.0 * double(nBins) + 4096.0) {
+            im.denseMark.assign(std::size_t(volume), 0);
+            for (std::size_t b = 0; b < nBins; ++b) {
+                const std::int32_t* box = &im.binBox[6 * b];
+                int blo[3], bhi[3];
+                for (int a = 0; a < 3; ++a) {
+                    blo[a] = blockOf(box[a]) - int(lo[a]);
+                    bhi[a] = blockOf(box[3 + a]) - int(lo[a]);
                 }
+                for (int bz = blo[2]; bz <= bhi[2]; ++bz)
+                    for (int by = blo[1]; by <= bhi[1]; ++by)
+                        std::fill_n(im.denseMark.begin() + std::ptrdiff_t((bz * ext[1] + by) * ext[0] + blo[0]),
+                                    bhi[0] - blo[0] + 1, std::uint8_t(1));
+            }
+            std::size_t q = 0;
+            for (std::int64_t bz = 0; bz < ext[2]; ++bz)
+                for (std::int64_t by = 0; by < ext[1]; ++by)
+                    for (std::int64_t bx = 0; bx < ext[0]; ++bx, ++q)
+                        if (im.denseMark[q])
+                            im.blockKeys.push_back(Key4{int(bx + lo[0]), int(by + lo[1]), int(bz + lo[2]), 0});
+        } else {
+            for (std::size_t b = 0; b < nBins; ++b) {
+                const std::int32_t* box = &im.binBox[6 * b];
+                int blo[3], bhi[3];
+                for (int a = 0; a < 3; ++a) {
+                    blo[a] = blockOf(box[a]);
+                    bhi[a] = blockOf(box[3 + a]);
+                }
+                for (int bz = blo[2]; bz <= bhi[2]; ++bz)
+                    for (int by = blo[1]; by <= bhi[1]; ++by)
+                        for (int bx = blo[0]; bx <= bhi[0]; ++bx) {
+                            bool inserted = false;
+                            const Key4 k{bx, by, bz, 0};
+                            im.blockMap.findOrInsert(k, 0, inserted);
+                            if (inserted) im.blockKeys.push_back(k);
+                        }
+            }
+            std::sort(im.blockKeys.begin(), im.blockKeys.end());
+        }
     }
-    std::sort(im.blockKeys.begin(), im.blockKeys.end());
     im.blockMap.clear();
     for (std::size_t b = 0; b < im.blockKeys.size(); ++b) {
         bool inserted = false;
         im.blockMap.findOrInsert(im.blockKeys[b], std::uint32_t(b), inserted);
     }
-    MC_T(3, "blocks");
     const std::size_t nBlocks = im.blockKeys.size();
     const std::int64_t nb64 = std::int64_t(nBlocks);
     // the 27 blocks around each block (kEmpty: absent), index (oz + 1) * 9 + (oy + 1) * 3 + ox + 1,
@@ -710,7 +732,6 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
         im.rowOrder.resize(nRows);
         for (std::size_t r = 0; r < nRows; ++r) im.rowOrder[im.cursor[im.binColour[r]]++] = std::uint32_t(r);
     }
-    MC_T(4, "rows");
     const int span = 2 * blockReach + 1;
     im.blockAny.resize(nBlocks);
     im.needY.resize(nBlocks * kBlock);
@@ -731,8 +752,8 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
         const std::uint32_t q1 = im.rowStart[std::size_t(bin + 1) * kBlockRows];
         for (std::uint32_t q = q0; q < q1; ++q) {
             const Impl::Sorted& s = im.sorted[q];
-            const std::int8_t* lo8 = bound ? s.loA : s.lo;
-            const std::int8_t* hi8 = bound ? s.hiA : s.hi;
+            const std::int8_t* lo8 = bound ? s.r.loA : s.r.lo;
+            const std::int8_t* hi8 = bound ? s.r.hiA : s.r.hi;
             const int lo[3] = {home0[0] + lo8[0], home0[1] + lo8[1], home0[2] + lo8[2]};
             const int hi[3] = {home0[0] + hi8[0], home0[1] + hi8[1], home0[2] + hi8[2]};
             int b0[3], b1[3];
@@ -830,9 +851,7 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
 #pragma omp parallel for schedule(static)
         for (std::int64_t b = 0; b < nb64; ++b)
             std::fill(density + std::size_t(b) * kBlockVerts, density + std::size_t(b + 1) * kBlockVerts, 0.f);
-        MC_T(5, "fill0");
         scatter(true);
-        MC_T(6, "scatterBound");
 #pragma omp parallel for schedule(static)
         for (std::int64_t b = 0; b < nb64; ++b) {
             const float* dens = density + std::size_t(b) * kBlockVerts;
@@ -848,7 +867,6 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
         // differences of the normals). Every other vertex is proved inside, and so is every
         // cell all of whose corners are: its P (>= iso) stands in for rho in the
         // classification and is never interpolated. Absent blocks read 0: uncertain.
-        MC_T(7, "uncertain");
 #pragma omp parallel for schedule(static) reduction(+ : verticesBounded)
         for (std::int64_t b = 0; b < nb64; ++b) {
             constexpr int P = kBlock + 4;  // local -2 .. kBlock + 1
@@ -892,7 +910,6 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                 }
             verticesBounded += proved;
         }
-        MC_T(8, "dilate");
     } else {
         std::fill(im.need.begin(), im.need.begin() + std::ptrdiff_t(nBlocks * kBlockRows), std::uint8_t(0xff));
     }
@@ -917,9 +934,7 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
         }
         im.blockAny[std::size_t(b)] = any;
     }
-    MC_T(9, "clearRows");
     scatter(false);
-    MC_T(10, "scatterFull");
 #pragma omp parallel for schedule(static)
     for (std::int64_t b = 0; b < nb64; ++b) {
         const std::uint8_t* need = im.need.data() + std::size_t(b) * kBlockRows;
@@ -933,10 +948,15 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
     for (std::uint32_t cnt : im.sampledCount) m_stats.verticesSampled += cnt;
     m_stats.verticesBounded = verticesBounded;
 
-    MC_T(11, "count");
     // ---- 3./4. vertices on the owned crossed edges, triangles as edge references ----
     if (im.blocks.size() < nBlocks) im.blocks.resize(nBlocks);
     constexpr int sStride[3] = {1, kPad, kPad * kPad};
+    // edge e of a cell -> its slot relative to the cell's lower corner's slot (no wrap)
+    int edgeSlotDelta[12];
+    for (int e = 0; e < 12; ++e) {
+        const int* cl = kCorner[kEdgeLower[e]];
+        edgeSlotDelta[e] = ((cl[2] * kBlock + cl[1]) * kBlock + cl[0]) * 3 + kEdgeAxis[e];
+    }
     auto sIdx = [](int lx, int ly, int lz) { return ((lz + 1) * kPad + (ly + 1)) * kPad + (lx + 1); };
     std::size_t cellsVisited = 0;
 #pragma omp parallel reduction(+ : cellsVisited)
@@ -1041,7 +1061,7 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                                 len = 1.f;
                             }
                             bo.edgeSlot[((lz * kBlock + ly) * kBlock + lx) * 3 + axis] =
-                                std::uint32_t(bo.positions.size() / 3);
+                                std::uint16_t(bo.positions.size() / 3);  // < 3 kBlockVerts
                             for (int a = 0; a < 3; ++a) {
                                 bo.positions.push_back(float(p[a] * c));
                                 bo.normals.push_back(nrm[a] / len);
@@ -1068,6 +1088,13 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                                              (((r11 >> (lx + 1)) & 1u) << 6) | (((r11 >> lx) & 1u) << 7));
                         if (kEdgeTable[cube] == 0) continue;
                         const std::int8_t* tri = kTriTable[cube];
+                        if (lx < kBlock - 1 && ly < kBlock - 1 && lz < kBlock - 1) {
+                            // every edge of the cell is this block's own
+                            const int base = ((lz * kBlock + ly) * kBlock + lx) * 3;
+                            for (int t = 0; t < 16 && tri[t] >= 0; ++t)
+                                bo.refs.push_back(0x80000000u | bo.edgeSlot[std::size_t(base + edgeSlotDelta[tri[t]])]);
+                            continue;
+                        }
                         for (int t = 0; t < 16 && tri[t] >= 0; ++t) {
                             const int e = tri[t];
                             const int cl = kEdgeLower[e];
@@ -1086,7 +1113,6 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
         }
     }
     m_stats.cellsVisited = cellsVisited;
-    MC_T(12, "triangulate");
 
     // ---- prefix sum of the vertex counts; resolve the references into global indices ----
     std::size_t nVerts = 0, nRefs = 0;
@@ -1129,8 +1155,8 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
             *dst++ = owner->base + owner->edgeSlot[ref & 0xffffu];
         }
     }
+    result.done = true;
     m_stats.triangles = out.triangleCount();
-    MC_T(13, "assemble");
 }
 
 }  // namespace gisfluid

@@ -593,5 +593,85 @@ TEST(MarchingCubes, NarrowBandMatchesFullOnJitteredLatticeAndBubbles) {
     expectSameAsFull(blob, s);
 }
 
+TEST(MarchingCubes, ReusedMeshIsOverwritten) {
+    // the output mesh keeps its storage between calls: a smaller mesh after a bigger one (and
+    // a bigger after a smaller) must equal a fresh extraction, and an empty input leaves it empty
+    const Cloud big = sphereCloud(kCentre, kSphereR);
+    const Cloud small = sphereCloud({0.2, 0.1, -0.3}, 3 * kSpacing);
+    MarchingCubes mc(fluidSettings());
+    SurfaceMesh m;
+    for (const Cloud* c : {&big, &small, &big}) {
+        mc.extract(c->x.data(), c->y.data(), c->z.data(), c->size(), m);
+        MarchingCubes fresh(fluidSettings());
+        const SurfaceMesh f = extract(fresh, *c);
+        ASSERT_GT(f.triangleCount(), 0u);
+        EXPECT_TRUE(m.positions == f.positions);
+        EXPECT_TRUE(m.normals == f.normals);
+        EXPECT_TRUE(m.indices == f.indices);
+    }
+    mc.extract(big.x.data(), big.y.data(), big.z.data(), 0, m);
+    EXPECT_EQ(m.positions.size() + m.normals.size() + m.indices.size(), 0u);
+    mc.extract(big.x.data(), big.y.data(), big.z.data(), big.size(), m);
+    MarchingCubesSettings bad = fluidSettings();
+    bad.isoDensity = -1.f;
+    MarchingCubes invalid(bad);
+    invalid.extract(big.x.data(), big.y.data(), big.z.data(), big.size(), m);
+    EXPECT_EQ(m.positions.size() + m.normals.size() + m.indices.size(), 0u);
+}
+
+TEST(MarchingCubes, ChunkedBinningDoesNotDependOnThreadCount) {
+    // enough particles for the binning to split the input into chunks (one a thread), in a
+    // shuffled order so that every chunk holds particles of most bins: the stable sort and
+    // the merged bins must give the same mesh for 1, 2 and 3 threads, narrow band and full
+    Cloud block = jittered(boxCloud({-0.37, 0.81, 1.3}, 30, 28, 26, kSpacing), 0.1 * kR, 31);
+    std::vector<std::size_t> order(block.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::shuffle(order.begin(), order.end(), std::mt19937(7));
+    Cloud c;
+    for (std::size_t i : order) c.add(block.x[i], block.y[i], block.z[i]);
+    ASSERT_GT(c.size(), 3u * 4096u);
+    const int saved = omp_get_max_threads();
+    for (bool narrow : {true, false}) {
+        MarchingCubesSettings s = fluidSettings();
+        s.narrowBand = narrow;
+        s.narrowBandMinInterior = 0.f;
+        omp_set_num_threads(1);
+        MarchingCubes one(s);
+        const SurfaceMesh a = extract(one, c);
+        ASSERT_GT(a.triangleCount(), 0u);
+        for (int threads : {2, 3}) {
+            omp_set_num_threads(threads);
+            MarchingCubes mc(s);
+            const SurfaceMesh b = extract(mc, c);
+            EXPECT_TRUE(a.positions == b.positions) << threads << " threads, narrow " << narrow;
+            EXPECT_TRUE(a.normals == b.normals) << threads << " threads, narrow " << narrow;
+            EXPECT_TRUE(a.indices == b.indices) << threads << " threads, narrow " << narrow;
+        }
+    }
+    omp_set_num_threads(saved);
+}
+
+TEST(MarchingCubes, SparseBlocksMatchDenseBlocks) {
+    // A blob alone (its blocks are found through a dense grid over their bounding box) and the
+    // same blob with a far one above it in z (a sparse bounding box: found through the hash
+    // map): the far blob's blocks sort after the first one's, so the first mesh is a prefix
+    // of the second, bit for bit.
+    const Cloud a = jittered(boxCloud({0.3, -0.2, 0.1}, 12, 10, 9, kSpacing), 0.1 * kR, 3);
+    Cloud ab = a;
+    const Cloud far = sphereCloud({0.4, 0.1, 900.0}, 5 * kSpacing);
+    for (std::size_t i = 0; i < far.size(); ++i) ab.add(far.x[i], far.y[i], far.z[i]);
+    MarchingCubesSettings s = fluidSettings();
+    s.narrowBandMinInterior = 0.f;
+    MarchingCubes mc(s);
+    const SurfaceMesh ma = extract(mc, a);
+    const SurfaceMesh mab = extract(mc, ab);
+    ASSERT_GT(ma.triangleCount(), 0u);
+    ASSERT_GT(mab.triangleCount(), ma.triangleCount());
+    EXPECT_TRUE(std::equal(ma.positions.begin(), ma.positions.end(), mab.positions.begin()));
+    EXPECT_TRUE(std::equal(ma.normals.begin(), ma.normals.end(), mab.normals.begin()));
+    EXPECT_TRUE(std::equal(ma.indices.begin(), ma.indices.end(), mab.indices.begin()));
+    expectSameAsFull(ab, s);
+}
+
 }  // namespace
 }  // namespace gisfluid
