@@ -7,12 +7,15 @@
 #include <functional>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <new>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "GisOutputs.h"
 #include "Progress.h"
@@ -316,6 +319,15 @@ int run(const Options& opt) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    // OpenMP threads wait passively between the many short parallel passes of a step: with
+    // libgomp's default spinning, a desktop where another program holds a core ran a 128k
+    // surface rebuild in 100-150 ms instead of 21 (docs/performance.md). libgomp reads the
+    // variable when it loads, hence the re-exec; a user's own setting is kept.
+    if (!std::getenv("OMP_WAIT_POLICY")) {
+        setenv("OMP_WAIT_POLICY", "passive", 1);
+        execv("/proc/self/exe", argv);  // on failure, go on with the default policy
+        unsetenv("OMP_WAIT_POLICY");
+    }
     CLI::App cli{"gisfluid: SPH water over real terrain (Wang et al. 2012), headless or in a window"};
     Options opt;
     cli.add_option("input", opt.input, "a scene (.json) or a DEM raster (GeoTIFF, ASCII grid, HGT, ...)")
