@@ -282,10 +282,12 @@ double sumStages(const StageTimes& t) {
 struct StepCase {
     std::unique_ptr<Simulation> sim;
     long n = 0;
+    double t0 = 0.0;  ///< simulated time after the warm-up
     StepCase(long count, const std::string& method, int warm = 3) {
         sim = makeTank(count, method);
         n = long(sim->particles().size());
         for (int i = 0; i < warm; ++i) sim->step(1.0 / 30.0);
+        t0 = sim->time();
     }
     void run() { sim->step(1.0 / 30.0); }
 };
@@ -330,8 +332,9 @@ struct SurfaceCase {
 struct FloodCase {
     std::unique_ptr<Simulation> sim;
     long n = 0;
-    explicit FloodCase(long target) {
-        const Scene sc = io::loadScene(std::string(GISFLUID_SOURCE_DIR) + "/data/scenes/jacksboro_utm.json");
+    explicit FloodCase(long target, const std::string& method = "wcsph") {
+        Scene sc = io::loadScene(std::string(GISFLUID_SOURCE_DIR) + "/data/scenes/jacksboro_utm.json");
+        sc.fluid.method = method;
         io::DemReadOptions opt;
         opt.band = sc.terrain.band;
         opt.cellSizeIfNoGeoref = sc.terrain.cellSizeIfNoGeoref;
@@ -468,6 +471,10 @@ void registerAll() {
             const double per = 1e6 / double(st.iterations()) / double(c.n);  // ms -> ns per particle-step
             st.counters["particles"] = double(c.n);
             st.counters["ns_per_particle_step"] = t * 1e9 / double(st.iterations()) / double(c.n);
+            // methods take steps of different lengths: the cost of a simulated millisecond
+            const double simMs = (c.sim->time() - c.t0) * 1e3 / double(st.iterations());
+            st.counters["dt_ms"] = simMs;
+            st.counters["ns_per_particle_per_sim_ms"] = t * 1e9 / double(st.iterations()) / double(c.n) / simMs;
             st.counters["neighbors_ns"] = (a.neighbors - before.neighbors) * per;
             st.counters["density_ns"] = (a.density - before.density) * per;
             st.counters["pressure_ns"] = (a.pressure - before.pressure) * per;
@@ -477,7 +484,7 @@ void registerAll() {
             setThreadsLabel(st, threads);
         })->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.3);
     };
-    for (const char* m : {"paper", "wcsph"})
+    for (const char* m : {"paper", "wcsph", "dfsph"})
         for (long n : kSizes) step(m, n, maxT);
     for (int t : {1, 2})
         if (t != maxT) step("wcsph", kThreadN, t);
@@ -524,10 +531,12 @@ void registerAll() {
     }
 
 #ifdef GISFLUID_BENCH_HAVE_IO
+    for (const char* m : {"wcsph", "dfsph"})
     for (long n : {30000L, 100000L, 300000L}) {
-        const std::string name = "flood_jacksboro/n:" + std::to_string(n);
-        benchmark::RegisterBenchmark(name.c_str(), [n](benchmark::State& st) {
-            FloodCase c(n);
+        const std::string method = m;
+        const std::string name = "flood_jacksboro/" + method + "/n:" + std::to_string(n);
+        benchmark::RegisterBenchmark(name.c_str(), [n, method](benchmark::State& st) {
+            FloodCase c(n, method);
             double t = 0.0, simulated = 0.0;
             for (auto _ : st) {
                 const double t0 = nowS();
@@ -650,9 +659,9 @@ int runSummary(const std::string& path) {
     out["neighbors_ns_per_particle"] = nb;
 
     // steps, per method, with the stage split at 128k
-    json st, stMed, stages;
+    json st, stMed, stages, stDt, stSim;
     std::vector<double> gN, gT;
-    for (const char* m : {"paper", "wcsph"}) {
+    for (const char* m : {"paper", "wcsph", "dfsph"}) {
         for (long n : kSizes) {
             StepCase c(n, m);
             const StageTimes before = c.sim->stageMs();
@@ -669,6 +678,9 @@ int runSummary(const std::string& path) {
                 n >= 512000 ? 3 : 5, 0.15, 60, &med);
             st[m][key(n)] = t * 1e9 / double(c.n);
             stMed[m][key(n)] = med * 1e9 / double(c.n);
+            const double dtMs = (c.sim->time() - c.t0) * 1e3 / double(calls);
+            stDt[m][key(n)] = dtMs;
+            stSim[m][key(n)] = t * 1e9 / double(c.n) / dtMs;
             if (std::string(m) == "wcsph" && n >= 16000) {
                 gN.push_back(double(c.n));
                 gT.push_back(t);
@@ -690,6 +702,8 @@ int runSummary(const std::string& path) {
     }
     out["step_ns_per_particle"] = st;
     out["step_ns_per_particle_median"] = stMed;
+    out["step_dt_ms"] = stDt;
+    out["step_ns_per_particle_per_sim_ms"] = stSim;
     {  // allocations in steady steps (past a reorder), wcsph at 128k
         StepCase c(128000, "wcsph", 17);
         const std::uint64_t a0 = g_allocations.load();
@@ -734,21 +748,24 @@ int runSummary(const std::string& path) {
 
 #ifdef GISFLUID_BENCH_HAVE_IO
     {  // real-time factor of the bundled Jacksboro flood (a lake at rest around its source)
-        json rtf, detail;
+        json rtf, detail, byMethod;
         try {
+            for (const char* m : {"wcsph", "dfsph"})
             for (long n : {30000L, 100000L, 300000L}) {
-                FloodCase c(n);
+                FloodCase c(n, m);
                 double simulated = 0.0, wall = 0.0;
                 for (int i = 0; i < 5; ++i) {
                     const double t0 = nowS();
                     simulated += c.run();
                     wall += nowS() - t0;
                 }
-                rtf[key(n)] = simulated / wall;
-                detail[key(n)] = {{"particles", c.n}, {"dt_ms", simulated * 1e3 / 5.0},
-                                  {"step_ms", wall * 1e3 / 5.0}};
+                if (std::string(m) == "wcsph") rtf[key(n)] = simulated / wall;  // the default method
+                byMethod[m][key(n)] = simulated / wall;
+                detail[m][key(n)] = {{"particles", c.n}, {"dt_ms", simulated * 1e3 / 5.0},
+                                     {"step_ms", wall * 1e3 / 5.0}};
             }
             out["realtime_factor"] = rtf;
+            out["realtime_factor_by_method"] = byMethod;
             out["realtime_detail"] = detail;
         } catch (const std::exception& e) {
             out["realtime_factor"] = std::string("not measured: ") + e.what();

@@ -64,6 +64,20 @@ def main():
     for n in SIZES:
         print(f"| {size_label(n)} | " + " | ".join(f(c[1].get(n)) for c in cols) + " |")
     print()
+    sim = now.get("step_ns_per_particle_per_sim_ms")
+    if sim:
+        dts = now.get("step_dt_ms", {})
+        print("Methods take steps of different lengths (a tank at rest: the sound-speed CFL for the "
+              "equations of state, the gravity bound for `dfsph`), so the cost of advancing the "
+              "water by a simulated millisecond is the fair comparison (ns per particle per simulated "
+              "ms; step length in ms in brackets):\n")
+        ms = list(sim.keys())
+        print("| particles | " + " | ".join(ms) + " |")
+        print("|---:|" + "---:|" * len(ms))
+        for n in SIZES:
+            print(f"| {size_label(n)} | " + " | ".join(
+                f"{f(sim[m].get(n))} ({f(dts.get(m, {}).get(n), 2)})" for m in ms) + " |")
+        print()
     st = now.get("step_stages_ns_per_particle_128000", {})
     if st:
         print("Stage split at 128k (mean ns per particle-step over all timed calls, so it adds up to "
@@ -114,12 +128,22 @@ def main():
         print("### Real-time factor: the bundled Jacksboro flood (simulated s per wall s)\n")
         print("A lake at rest within 1 km of the scene's source, its level set for the particle count; "
               "the source keeps emitting; 5 steps after 3 warm-up steps.\n")
-        print("| target | particles | step (ms) | dt (ms) | real-time factor |")
-        print("|---:|---:|---:|---:|---:|")
-        for n in sorted(rtf, key=int):
-            d = det.get(n, {})
-            print(f"| {size_label(n)} | {d.get('particles', 0):,} | {f(d.get('step_ms'), 1)} | "
-                  f"{f(d.get('dt_ms'), 2)} | {rtf[n]:.2f} |")
+        by = now.get("realtime_factor_by_method")
+        if by:  # one table row per method and size
+            print("| method | target | particles | step (ms) | dt (ms) | real-time factor |")
+            print("|---|---:|---:|---:|---:|---:|")
+            for m_, r_ in by.items():
+                for n in sorted(r_, key=int):
+                    d = det.get(m_, {}).get(n, {})
+                    print(f"| {m_} | {size_label(n)} | {d.get('particles', 0):,} | {f(d.get('step_ms'), 1)} | "
+                          f"{f(d.get('dt_ms'), 2)} | {r_[n]:.2f} |")
+        else:
+            print("| target | particles | step (ms) | dt (ms) | real-time factor |")
+            print("|---:|---:|---:|---:|---:|")
+            for n in sorted(rtf, key=int):
+                d = det.get(n, {})
+                print(f"| {size_label(n)} | {d.get('particles', 0):,} | {f(d.get('step_ms'), 1)} | "
+                      f"{f(d.get('dt_ms'), 2)} | {rtf[n]:.2f} |")
         print()
     elif rtf:
         print(f"Real-time factor: {rtf}\n")
