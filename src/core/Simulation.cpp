@@ -23,6 +23,14 @@ std::string fmt(double v) {
     return s.str();
 }
 
+/// Three significant digits, for measured values in notes (not for positions a user typed).
+std::string fmt3(double v) {
+    std::ostringstream s;
+    s.precision(3);
+    s << v;
+    return s.str();
+}
+
 /// The speed cap over the free fall from the water's highest point. A dam-break front may
 /// outrun a falling particle: Ritter's (1892) shallow-water front runs at 2 sqrt(g H), sqrt(2)
 /// times sqrt(2 g H), so the cap sits above that.
@@ -562,7 +570,7 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
     if (dens.rateLimited)
         noteOnce(kNoteRateLimit, "density errors larger than one step may remove (a compressed start, or steps "
                                  "cut short) are corrected over several steps, so no correction moves water "
-                                 "faster than the free fall over the scene, " + fmt(speedScale) + " m/s");
+                                 "faster than the free fall over the scene, " + fmt3(speedScale) + " m/s");
     m_counters.densityIterations += std::uint64_t(dens.iterations);
     m_counters.divergenceIterations += std::uint64_t(div.iterations);
     m_counters.densityErrorSum += dens.error;
@@ -572,8 +580,8 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
         noteOnce(kNoteIterations, std::string("the DFSPH ") + (dens.capped ? "density" : "divergence") +
                                       " solve stopped at fluid.max_iterations = " +
                                       std::to_string(m_config.solver.maxIterations) + " with its average error " +
-                                      fmt(100.0 * (dens.capped ? dens.error : div.error)) + " % above the bound " +
-                                      fmt(100.0 * (dens.capped ? m_config.solver.maxDensityError
+                                      fmt3(100.0 * (dens.capped ? dens.error : div.error)) + " % above the bound " +
+                                      fmt3(100.0 * (dens.capped ? m_config.solver.maxDensityError
                                                                : m_config.solver.maxDivergenceError)) +
                                       " %; the step went on (raise fluid.max_iterations or lower time.cfl)");
     }
@@ -629,7 +637,7 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
 void Simulation::noteSpeedClamps(std::uint64_t clamps, double bound) {
     if (!clamps) return;
     m_counters.speedClamps += clamps;
-    noteOnce(kNoteSpeedClamp, "particles faster than 1.5 x the free fall over the scene (" + fmt(bound) +
+    noteOnce(kNoteSpeedClamp, "particles faster than 1.5 x the free fall over the scene (" + fmt3(bound) +
                                   " m/s) were slowed to it (an impact, or a compressed start releasing its pressure)");
 }
 
