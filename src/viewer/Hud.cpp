@@ -105,13 +105,14 @@ void Hud::refresh(double fps, double renderMs, long framesAdvanced, const char* 
     char buf[1024];
     int n = std::snprintf(buf, sizeof(buf),
                           "FPS %s   particles %zu   t = %.2f s%s\n"
-                          "ms/frame: neighbours %.1f  density %.1f  forces %.1f  terrain %.1f  surface %.1f  render %.1f\n"
-                          "sources %zu   surface: %s   vertical x%.2g",
+                          "ms/frame: neighbours %.1f  density %.1f  pressure %.1f  forces %.1f  terrain %.1f  surface %.1f  render %.1f\n"
+                          "%s   sources %zu   surface: %s   vertical x%.2g",
                           fps >= 0 ? (std::to_string(int(fps + 0.5))).c_str() : "-", m_sim.particles().size(),
                           m_sim.time(), paused ? "   (paused)" : "",
-                          d(ms.neighbors, m_lastMs.neighbors), d(ms.density, m_lastMs.density) + d(ms.pressure, m_lastMs.pressure),
+                          d(ms.neighbors, m_lastMs.neighbors), d(ms.density, m_lastMs.density),
+                          d(ms.pressure, m_lastMs.pressure),  // wcsph/paper: fused into density (0); dfsph: its solves
                           d(ms.forces, m_lastMs.forces), d(ms.terrain, m_lastMs.terrain),
-                          d(ms.surface, m_lastMs.surface), renderMs, m_sim.sources().size(), surfaceShown,
+                          d(ms.surface, m_lastMs.surface), renderMs, m_sim.solver().name(), m_sim.sources().size(), surfaceShown,
                           verticalScale);
     if (m_picker && n > 0 && n < int(sizeof(buf))) {
         const CursorInfo& c = m_picker->cursor();
