@@ -31,6 +31,7 @@ case "$CASE" in
   out_of_range)     args=("$UTM" --set fluid.particle_radius=-1); expect="fluid.particle_radius" ;;
   nan_value)        args=("$UTM" --set fluid.viscosity=nan); expect="fluid.viscosity" ;;
   unknown_method)   args=("$UTM" --set fluid.method=magic); expect="fluid.method" ;;
+  dfsph_paper_lists) args=("$UTM" --set fluid.method=dfsph --set neighbors.method=paper); expect="neighbors.method" ;;
   scene_dem_missing) printf '{"terrain":{"dem":"nowhere/gone.tif"}}' > "$TMP/s.json"; args=("$TMP/s.json"); expect="gone.tif" ;;
   source_outside)   args=("$UTM" --source 10,20); expect="outside" ;;
   source_in_terrain) printf '{"terrain":{"dem":"%s"},"sources":[{"x":745834,"y":4051181,"elevation":10}]}' "$UTM" > "$TMP/s.json"; args=("$TMP/s.json"); expect="inside the terrain" ;;

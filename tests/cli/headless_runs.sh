@@ -36,6 +36,7 @@ case "$CASE" in
   ascii_grid_bare)  args=(data/volcano_maungawhau_10m.asc --frames 60 --source 430,300,5) ;;
   paper_method)     args=(data/scenes/volcano_crater.json --frames 30 --set fluid.method=paper --set neighbors.method=paper); want=(method=paper neighbor_search=paper) ;;
   seconds)          args=(data/scenes/volcano_crater.json --seconds 2 --set time.frame_dt=0.1); want=(sim_time_s=2 frames=20) ;;
+  dfsph_method)     args=(data/scenes/volcano_crater.json --frames 60 --set fluid.method=dfsph); want=(method=dfsph iteration_caps=0 speed_clamps=0) ;;
   *) echo "unknown case $CASE"; exit 1 ;;
 esac
 timeout 280 "$EXE" "${args[@]}" --headless --stats "$TMP/stats.json" >"$TMP/out" 2>"$TMP/err" </dev/null
