@@ -284,7 +284,7 @@ void DfsphSolver::divergencePass(Reduce&& perSlot) {
 }
 
 void DfsphSolver::velocityPass(const float* K) {
-    // v_i -= Σ_j V (k_i + k_j) ∇W_ij + 2 k_i ∇ρ̂_b, with k = dt κ (density) or κ^v (divergence)
+    // v_i -= Σ_j V (k_i + k_j) ∇W_ij + k_i ∇ρ̂_b (kBoundaryPressure = 1), with k = dt κ (density) or κ^v (divergence)
     const SplineLanes c(m_kernel);
     const float V = m_params.particleMass / m_params.restDensity;
     const CountingSortGrid& grid = *m_grid;
