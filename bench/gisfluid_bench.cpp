@@ -16,7 +16,6 @@
 #endif
 #include <malloc.h>
 #include <omp.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -34,6 +33,7 @@
 #include <vector>
 
 #include "gisfluid/core/MarchingCubes.h"
+#include "gisfluid/io/PassiveOpenMp.h"
 #include "gisfluid/core/NeighborGrid.h"
 #include "gisfluid/core/Particles.h"
 #include "gisfluid/core/Scene.h"
@@ -826,17 +826,7 @@ int runSummary(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    // libgomp's default wait policy spins, then sleeps; on a machine whose cores are also busy
-    // with other work, a spinning thread burns the time slice its partner needs, and one step
-    // at 8k particles measured 97 ms instead of 4 ms (load 5 on 2 cores). Passive waiting
-    // is what an application on a shared desktop gets from this policy, so the benchmarks run
-    // under it unless OMP_WAIT_POLICY is set. libgomp reads the variable when it is loaded,
-    // hence the re-exec.
-    if (!std::getenv("OMP_WAIT_POLICY")) {
-        setenv("OMP_WAIT_POLICY", "passive", 1);
-        execv("/proc/self/exe", argv);  // on failure, go on with the default policy
-        unsetenv("OMP_WAIT_POLICY");
-    }
+    io::reexecWithPassiveOpenMp(argv);  // OpenMP threads wait passively (PassiveOpenMp.h)
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--summary") {

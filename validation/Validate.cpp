@@ -22,14 +22,13 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include "gisfluid/core/Error.h"
 #include "gisfluid/core/Kernels.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
 #include "gisfluid/io/DemReader.h"
 #include "gisfluid/io/OutputFile.h"
+#include "gisfluid/io/PassiveOpenMp.h"
 
 namespace {
 
@@ -485,14 +484,7 @@ Row slopeSlide(const std::string& method, double r) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    // Wall times are part of the report: run the OpenMP threads with the passive wait policy
-    // (as gisfluid-bench does) so that a busy shared machine does not turn a spinning thread
-    // into ten times the cost of a many-pass dfsph step. libgomp reads it at load: re-exec.
-    if (!std::getenv("OMP_WAIT_POLICY")) {
-        setenv("OMP_WAIT_POLICY", "passive", 1);
-        execv("/proc/self/exe", argv);  // on failure, go on with the default policy
-        unsetenv("OMP_WAIT_POLICY");
-    }
+    io::reexecWithPassiveOpenMp(argv);  // OpenMP threads wait passively (PassiveOpenMp.h)
     CLI::App app{"gisfluid-validate: accuracy of every method against reference data, and its cost"};
     bool quick = false;
     std::string out = "out/validation";

@@ -15,8 +15,6 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include "GisOutputs.h"
 #include "Progress.h"
 #include "gisfluid/core/Error.h"
@@ -25,6 +23,7 @@
 #include "gisfluid/io/DemReader.h"
 #include "gisfluid/io/NumberList.h"
 #include "gisfluid/io/OutputFile.h"
+#include "gisfluid/io/PassiveOpenMp.h"
 #include "gisfluid/io/SceneJson.h"
 #include "gisfluid/io/StatsJson.h"
 #include "gisfluid/viewer/FluidNode.h"
@@ -319,15 +318,7 @@ int run(const Options& opt) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    // OpenMP threads wait passively between the many short parallel passes of a step: with
-    // libgomp's default spinning, a desktop where another program holds a core ran a 128k
-    // surface rebuild in 100-150 ms instead of 21 (docs/performance.md). libgomp reads the
-    // variable when it loads, hence the re-exec; a user's own setting is kept.
-    if (!std::getenv("OMP_WAIT_POLICY")) {
-        setenv("OMP_WAIT_POLICY", "passive", 1);
-        execv("/proc/self/exe", argv);  // on failure, go on with the default policy
-        unsetenv("OMP_WAIT_POLICY");
-    }
+    io::reexecWithPassiveOpenMp(argv);  // OpenMP threads wait passively (PassiveOpenMp.h)
     CLI::App cli{"gisfluid: SPH water over real terrain (Wang et al. 2012), headless or in a window"};
     Options opt;
     cli.add_option("input", opt.input, "a scene (.json) or a DEM raster (GeoTIFF, ASCII grid, HGT, ...)")

@@ -27,6 +27,8 @@ constexpr float kBoundaryPressure = 1.f;
 /// 0.5). On a 48-layer column at rest, 0.8 / 0.95 / 1.0 cut the iterations from 27 to 5 / 2.5
 /// / 2.2 a step but let the column churn at 0.35 / 0.3 / 0.6 m/s instead of 0.06.
 constexpr float kWarmDensity = 0.5f;
+/// As SPlisHSPlasH: the density solve's first estimate is never trusted.
+constexpr int kMinDensityIterations = 2;
 /// The explicit viscosity's stable step is kViscSafety (h/2)² / ν. Monaghan's 0.125 is not
 /// enough for the Morris term with this kernel over many sub-cycles: ν = 100 m²/s on a DEM
 /// threw water at 138 m/s with it, 9.5 m/s (the flow's own speed) at 0.06.
@@ -100,9 +102,7 @@ float HalfSpaceDensity::slope(float d) const { return -lookup(m_area, d, 0.f, 0.
 
 DfsphSolver::DfsphSolver(const SolverParams& params)
     : Solver(params), m_kernel(params.supportRadius), m_phi(params.supportRadius, 0.5f * params.supportRadius) {
-    m_dp.maxDensityError = params.maxDensityError;
-    m_dp.maxDivergenceError = params.maxDivergenceError;
-    m_dp.maxIterations = std::max(1, params.maxIterations);
+    m_maxIterations = std::max(1, params.maxIterations);
     const float h = params.supportRadius, sp = 0.5f * h;
     int count = 0;
     for (int i = -2; i <= 2; ++i)
@@ -335,7 +335,7 @@ DfsphSolveStats DfsphSolver::solveDivergence(double dt, double speedScale, Stage
     if (n == 0) return st;
     float *KV = m_kvSum.data(), *KAP = m_kap.data(), *ERR = m_err.data();
     const float *AL = m_alpha.data(), *NB = m_nbr.data();
-    const float fdt = float(dt), eta = m_dp.maxDivergenceError;
+    const float fdt = float(dt), eta = m_params.maxDivergenceError;
     // κ^v_i = max(dρ̂/dt, 0) α_i: only compression is corrected, and only where a particle has
     // a full neighbourhood. The velocity change -Σ V (κ^v_i + κ^v_j) ∇W needs no dt.
     auto residuals = [&]() {
@@ -361,7 +361,7 @@ DfsphSolveStats DfsphSolver::solveDivergence(double dt, double speedScale, Stage
         velocityPass(KV);
         st.error = residuals();
     }
-    while (st.error > eta && st.iterations < m_dp.maxIterations) {
+    while (st.error > eta && st.iterations < m_maxIterations) {
 #pragma omp parallel for schedule(static) if (n >= 4096)
         for (Index s = 0; s < n; ++s) KV[s] += KAP[s];
         velocityPass(KAP);
@@ -471,7 +471,7 @@ DfsphSolveStats DfsphSolver::solveDensity(double dt, double speedScale, StageTim
     const Index n = Index(m_n);
     if (n == 0 || !(dt > 0.0)) return st;
     m_dt = float(dt);
-    const float fdt = float(dt), invDt2 = float(1.0 / (dt * dt)), eta = m_dp.maxDensityError;
+    const float fdt = float(dt), invDt2 = float(1.0 / (dt * dt)), eta = m_params.maxDensityError;
     // Rate limit: one step removes at most rCap of a particle's density error, so no
     // correction moves water faster than speedScale (about a spacing per step at the flow's
     // own CFL step, where it never binds). Without it a compressed start, or a step cut short
@@ -513,7 +513,7 @@ DfsphSolveStats DfsphSolver::solveDensity(double dt, double speedScale, StageTim
         velocityPass(KAP);
         st.error = residuals();
     }
-    while (!(st.error <= eta && st.iterations >= m_dp.minDensityIterations) && st.iterations < m_dp.maxIterations) {
+    while (!(st.error <= eta && st.iterations >= kMinDensityIterations) && st.iterations < m_maxIterations) {
 #pragma omp parallel for schedule(static) if (n >= 4096)
         for (Index s = 0; s < n; ++s) {
             KS[s] += KAP[s];

@@ -57,13 +57,6 @@ private:
     std::vector<float> m_phi, m_area;
 };
 
-struct DfsphParams {
-    float maxDensityError = 5e-4f;     ///< average (ρ* - ρ0) / ρ0 the density solve stops under
-    float maxDivergenceError = 1e-3f;  ///< average dt dρ/dt / ρ0 the divergence solve stops under
-    int maxIterations = 100;           ///< per solve; hitting it is counted and noted
-    int minDensityIterations = 2;      ///< as SPlisHSPlasH: the first estimate is never trusted
-};
-
 /// What one solve did.
 struct DfsphSolveStats {
     int iterations = 0;
@@ -83,7 +76,6 @@ public:
     void computeAccelerations(Particles& p, const NeighborSearch& ns, StageTimes& ms) override;
     DfsphSolver* asDfsph() override { return this; }
 
-    const DfsphParams& dfsphParams() const { return m_dp; }
     const HalfSpaceDensity& halfSpace() const { return m_phi; }
 
     // ---- one step (Simulation::step): prepare → divergence → [dt] → non-pressure → density → finish
@@ -117,7 +109,7 @@ private:
     template <class Reduce>
     void divergencePass(Reduce&& perSlot);
 
-    DfsphParams m_dp;
+    int m_maxIterations = 100;  ///< SolverParams::maxIterations, at least 1
     CubicSplineKernel m_kernel;
     HalfSpaceDensity m_phi;
     const CountingSortGrid* m_grid = nullptr;
