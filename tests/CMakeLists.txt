@@ -38,6 +38,24 @@ foreach(case ${GISFLUID_HEADLESS_CASES})
   set_tests_properties(cli.headless.${case} PROPERTIES LABELS cli TIMEOUT 300)
 endforeach()
 
+# Nothing lost (issue 18): outputs never touch an input, special files are never replaced, inputs
+# that are not files are refused at once, Ctrl-C / SIGTERM keep the results (label "cli"; the
+# "safety" label marks the cases the sanitizer build runs too).
+set(GISFLUID_NOTHING_LOST_CASES
+  max_depth_is_dem max_depth_alias_dem max_depth_symlink_dem max_depth_hardlink_dem stats_is_scene
+  stats_on_dem max_speed_is_manning screenshot_is_dem_png timeseries_is_hydrograph stats_device
+  timeseries_fifo raster_folder two_rasters_alias particles_mesh_same every_numbered_clash
+  stats_wrong_extension screenshot_jpg stats_empty max_depth_empty screenshot_empty screenshot_proc
+  dem_fifo bare_dem_fifo scene_fifo hydrograph_zero_device hydrograph_folder deep_scene huge_scene
+  seconds_nan seconds_huge time_seconds_huge wet_depth_nan radius_tiny dem_pixel_tiny dem_pixel_huge
+  sigint_mid_run sigterm_mid_run sigint_twice sigkill_checkpoint)
+foreach(case ${GISFLUID_NOTHING_LOST_CASES})
+  add_test(NAME cli.nothing_lost.${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/nothing_lost.sh ${case} $<TARGET_FILE:gisfluid>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  set_tests_properties(cli.nothing_lost.${case} PROPERTIES LABELS "cli;safety" TIMEOUT 200)
+endforeach()
+
 # The quick validation subset with its asserted accuracy bounds (label "validation").
 if(TARGET gisfluid-validate)
   add_test(NAME validation.quick

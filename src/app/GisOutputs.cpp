@@ -4,6 +4,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "CliChecks.h"
+
 namespace gisfluid::app {
 
 void addGisOutputOptions(CLI::App& cli, GisOutputOptions& opt) {
@@ -39,10 +41,16 @@ void addGisOutputOptions(CLI::App& cli, GisOutputOptions& opt) {
         ->type_name("N")
         ->check(CLI::Range(0, 100000000))
         ->group(group);
+    cli.add_option("--checkpoint-every", opt.checkpointEvery,
+                   "write the result rasters and the time series every N frames too (atomically), so a killed run "
+                   "keeps the last checkpoint")
+        ->type_name("N")
+        ->check(CLI::Range(0L, 10000000L))
+        ->group(group);
     cli.add_option("--wet-depth", opt.wetDepth,
                    "depth (m) from which a cell counts as wet (default: half a particle radius)")
         ->type_name("M")
-        ->check(CLI::PositiveNumber)
+        ->check(finitePositive(1e4))
         ->group(group);
     cli.add_option("--region", opt.region, "read only this box of the DEM (DEM CRS)")
         ->type_name("MINX,MINY,MAXX,MAXY")

@@ -15,6 +15,7 @@ using io::GisOutputOptions;
 using io::GisRecorder;
 using io::addLonLatSources;
 using io::applyRegion;
+using io::declareGisOutputs;
 using io::parseRegion;
 
 /// Adds --max-depth, --arrival, --max-speed, --max-dv, --timeseries, --export-particles, --export-mesh,

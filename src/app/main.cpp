@@ -6,6 +6,7 @@
 #include <cctype>
 #include <functional>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -16,11 +17,14 @@
 #include <vector>
 
 #include "GisOutputs.h"
+#include "CliChecks.h"
+#include "Interrupt.h"
 #include "Progress.h"
 #include "gisfluid/core/Error.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
 #include "gisfluid/io/DemReader.h"
+#include "gisfluid/io/FileGuard.h"
 #include "gisfluid/io/ManningRaster.h"
 #include "gisfluid/io/NumberList.h"
 #include "gisfluid/io/OutputFile.h"
@@ -35,6 +39,7 @@
 namespace {
 
 using namespace gisfluid;
+using app::readable;
 
 struct Options {
     std::string input;
@@ -154,17 +159,33 @@ int run(const Options& opt) {
     }
     if (opt.seconds > 0.0) scene.time.seconds = opt.seconds;
     const double frameDt = scene.time.frameDt;
-    const long frames = scene.time.seconds > 0.0 ? long(std::ceil(scene.time.seconds / frameDt - 1e-9))
-                                                 : long(scene.time.frames);
-    if (frames > 10000000L)
-        throw InputError("--seconds " + std::to_string(scene.time.seconds) + ": more than 10^7 frames of " +
-                         std::to_string(frameDt) + " s");
+    // The frame count in double first: 1e300 s must not overflow into a negative count.
+    const double framesWanted = scene.time.seconds > 0.0 ? std::ceil(scene.time.seconds / frameDt - 1e-9)
+                                                         : double(scene.time.frames);
+    if (!(framesWanted <= 1e7))
+        throw InputError(std::string(opt.seconds > 0.0 ? "--seconds " : "time.seconds ") +
+                         readable(scene.time.seconds) + ": " + readable(framesWanted) + " frames of " +
+                         readable(frameDt) + " s, more than the 10^7 a run may have");
+    const long frames = long(framesWanted);
 
     int clickX = 0, clickY = 0;
     const bool clickGiven = parseClickOption(opt.click, opt.width, opt.height, clickX, clickY);
-    if (!opt.screenshotPath.empty()) viewer::checkWritable("--screenshot", opt.screenshotPath);
-    if (!opt.statsPath.empty()) io::checkOutputPath(opt.statsPath);  // before the run, not after it
     if (opt.noSource) scene.sources.clear();
+
+    // Nothing lost: every output checked against every input and every other output, before the
+    // DEM is read and before the first step (FileGuard.h).
+    {
+        io::RunFiles files;
+        files.addInput(scene.path.empty() ? "DEM" : "scene", opt.input);
+        files.addInput("terrain.dem", scene.terrain.dem);
+        files.addInput("terrain.manning_raster", scene.terrain.manningRaster);
+        for (std::size_t i = 0; i < scene.sources.size(); ++i)
+            files.addInput("sources[" + std::to_string(i) + "].hydrograph", scene.sources[i].hydrograph);
+        if (!opt.statsPath.empty()) files.addOutput("--stats", opt.statsPath, {".json"});
+        if (!opt.screenshotPath.empty()) files.addOutput("--screenshot", opt.screenshotPath, {".png"});
+        app::declareGisOutputs(opt.gis, files);
+        files.check();
+    }
     // A window when a display is present (unless --headless); off-screen rendering only when an
     // image is asked for (--screenshot) or a click needs a camera (--click); else no rendering at all.
     bool window = !opt.headless && viewer::displayAvailable();
@@ -198,6 +219,10 @@ int run(const Options& opt) {
                                           std::to_string(i) + "]");
 
     app::Progress progress(frames, !opt.quiet && app::stderrIsTerminal());
+    // From here on Ctrl-C (SIGINT) and SIGTERM end the run after the step in flight and keep
+    // every result for the time reached (Interrupt.h).
+    app::installInterruptHandlers(opt.quiet);
+    sim.setStopFlag(&app::stopRequested());
     std::vector<std::string> notes;
     auto note = [&](const std::string& text) {
         notes.push_back(text);
@@ -248,6 +273,10 @@ int run(const Options& opt) {
         progress.update(f, sim.time(), sim.particles().size(), f == frames);
     });
     if (opt.gis.any()) frameHooks.push_back([&](long f) { gisRecorder.onFrame(f, sim); });
+    if (opt.gis.checkpointEvery > 0)
+        frameHooks.push_back([&](long f) {
+            if (f % opt.gis.checkpointEvery == 0 && !app::stopRequested()) gisRecorder.writeResults(sim);
+        });
     auto runHooks = [&](long f) {
         for (const auto& hook : frameHooks) hook(f);
     };
@@ -265,6 +294,7 @@ int run(const Options& opt) {
     vs.view = opt.view == "dem" ? viewer::HomeView::Dem
               : opt.view == "sources" ? viewer::HomeView::Sources : viewer::HomeView::Auto;
     vs.title = "gisfluid: " + (scene.path.empty() ? opt.input : scene.path);
+    vs.stop = &app::stopRequested();
     std::unique_ptr<viewer::ViewerApp> app;
     if (window) {
         try {
@@ -293,18 +323,28 @@ int run(const Options& opt) {
         driver.setAutoAdvance(false);
         for (const auto& hook : frameHooks) driver.addFrameHook(hook);
         if (clickGiven) app->click(clickX, clickY);
-        for (long f = 1; f <= frames; ++f) driver.advanceFrame();
+        framesRun = 0;
+        for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
+            driver.advanceFrame();
+            framesRun = f;
+        }
         if (!opt.screenshotPath.empty()) {
             if (vs.view == viewer::HomeView::Auto) app->focusOnWater();
             app->renderFrame();
             app->writeScreenshot(opt.screenshotPath);
         }
     } else {
-        for (long f = 1; f <= frames; ++f) {
+        framesRun = 0;
+        for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
             sim.advance(frameDt);
-            runHooks(f);
+            runHooks(f);  // a frame cut short by Ctrl-C is still recorded: the state reached
+            framesRun = f;
         }
     }
+    const int signal = app::stopSignal();
+    // Stopped before the end: by a signal, or by closing the window before --frames / --seconds.
+    const bool interrupted = signal != 0 || (window && ((opt.frames >= 0 && framesRun < frames) ||
+                                                        (opt.seconds > 0.0 && sim.time() < scene.time.seconds - 1e-9)));
     progress.finish();
     if (opt.gis.any()) gisRecorder.finish(sim);
     const double wall = progress.elapsedSeconds();
@@ -318,8 +358,14 @@ int run(const Options& opt) {
         info.scenePath = scene.path;
         info.description = scene.description;
         info.notes = notes;
+        info.interrupted = interrupted;
+        info.interruptedBy = signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : interrupted ? "window closed" : "";
         io::writeFileAtomically(opt.statsPath, io::runStats(sim, info).dump(2) + "\n");
     }
+    if (!opt.quiet && interrupted)
+        std::printf("gisfluid: interrupted at t = %.4g s (%s), frame %ld of %ld; the results are written for that time\n",
+                    c.simTime, signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : "window closed",
+                    framesRun, frames);
     if (!opt.quiet) {
         std::printf("gisfluid: %ld frames, %.3g s simulated in %.3g s wall, %llu steps (dt %.3g .. %.3g s)\n",
                     framesRun, c.simTime, wall, static_cast<unsigned long long>(c.steps),
@@ -337,7 +383,8 @@ int run(const Options& opt) {
         if (!opt.statsPath.empty()) std::printf("  stats: %s\n", opt.statsPath.c_str());
         if (!opt.screenshotPath.empty()) std::printf("  screenshot: %s\n", opt.screenshotPath.c_str());
     }
-    return 0;
+    std::fflush(stdout);
+    return signal != 0 ? 128 + signal : 0;  // 130 / 143, as shells expect
 }
 
 }  // namespace
@@ -352,7 +399,7 @@ int main(int argc, char** argv) {
     cli.add_option("--frames", opt.frames, "frames to run (default: the scene's time.frames)")
         ->check(CLI::Range(0L, 10000000L));
     cli.add_option("--seconds", opt.seconds, "simulated seconds to run (instead of --frames)")
-        ->check(CLI::PositiveNumber);
+        ->check(app::finitePositive(1e12));
     cli.add_option("--source", opt.sources, "a fluid source at DEM-CRS X,Y with discharge Q m^3/s")
         ->type_name("X,Y[,Q]")
         ->allow_extra_args(false);
@@ -383,6 +430,17 @@ int main(int argc, char** argv) {
     } catch (const CLI::ParseError& e) {
         std::fprintf(stderr, "gisfluid: %s (see --help)\n", e.what());
         return 2;
+    }
+    // An output option given an empty path is a mistake, not "no output" (CLI11 stores "").
+    for (const char* name : {"--stats", "--screenshot", "--max-depth", "--arrival", "--max-speed", "--max-dv",
+                             "--timeseries", "--export-particles", "--export-mesh", "--region", "--click"}) {
+        if (cli.count(name) > 0) {
+            const std::string value = cli.get_option(name)->as<std::string>();
+            if (value.empty()) {
+                std::fprintf(stderr, "gisfluid: %s: empty value (a file name or value is needed)\n", name);
+                return 2;
+            }
+        }
     }
     try {
         return run(opt);

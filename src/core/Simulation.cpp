@@ -366,6 +366,7 @@ void Simulation::advance(double frameDt) {
     int substeps = 0;
     // A frame ends within a millionth of its length: float round-off never adds a sliver step.
     while (remaining > 1e-9 * frameDt) {
+        if (stopRequested()) break;  // Ctrl-C: the state after the last whole step is kept
         remaining -= step(remaining);
         if (++substeps >= m_config.maxSubstepsPerFrame && remaining > 1e-9 * frameDt) {
             ++m_counters.framesCut;

@@ -238,6 +238,16 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
     const double py = gt[5] * ratioY;
     const float dx = float(std::fabs(px) * axes.metresPerUnitX);
     const float dz = float(std::fabs(py) * axes.metresPerUnitY);
+    // A DEM's cells from 1 cm (a lab flume's scan) to 20 km (a continent): the default particle
+    // (cell / 20) stays within fluid.particle_radius's range, and a wrong unit (a pixel of 1e-9
+    // or 1e7 m) is named instead of running, or crawling, at a radius nobody asked for.
+    const double cellMin = std::min(std::fabs(gt[1]) * axes.metresPerUnitX, std::fabs(gt[5]) * axes.metresPerUnitY);
+    const double cellMax = std::max(std::fabs(gt[1]) * axes.metresPerUnitX, std::fabs(gt[5]) * axes.metresPerUnitY);
+    if (!(cellMin >= kMinDemCellMetres) || !(cellMax <= kMaxDemCellMetres))
+        throw InputError("DEM " + q + ": its cells are " + fmt(std::fabs(gt[1]) * axes.metresPerUnitX) + " x " +
+                         fmt(std::fabs(gt[5]) * axes.metresPerUnitY) + " m; gisfluid takes cells from " +
+                         fmt(kMinDemCellMetres) + " m to " + fmt(kMaxDemCellMetres) +
+                         " m (is the georeference in the right unit?)");
     if (outCols != cols || outRows != rows) {
         if (!options.quiet) std::cerr << "note: DEM " << q << " is " << cols << " x " << rows << " cells at "
                   << fmt(std::fabs(gt[1]) * axes.metresPerUnitX) << " x "

@@ -1,6 +1,7 @@
 /// @file GdalSupport.cpp
 /// The GDAL helpers gisfluid_io's readers and writers share (GdalSupport.h).
 #include "GdalSupport.h"
+#include "gisfluid/io/FileGuard.h"
 
 #include <cpl_string.h>
 #include <cpl_vsi.h>
@@ -26,6 +27,7 @@ std::string formatNumber(double v, int digits) {
 
 DatasetPtr openRaster(const std::string& path, const std::string& noun) {
     const std::string q = quoted(path);
+    checkInputFile(noun, path);  // a FIFO or a device would block or read forever
     DatasetPtr ds(GDALDataset::FromHandle(
         GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
     if (!ds) {

@@ -20,55 +20,12 @@
 #include "gisfluid/io/LonLat.h"
 #include "gisfluid/io/MeshExport.h"
 #include "gisfluid/io/OutputFile.h"
+#include "gisfluid/io/FileGuard.h"
 #include "gisfluid/io/RasterWriter.h"
 
 namespace gisfluid::io {
 
 namespace {
-
-std::string folderOf(const std::string& path) {
-    const std::size_t slash = path.find_last_of('/');
-    if (slash == std::string::npos) return ".";
-    if (slash == 0) return "/";
-    return path.substr(0, slash);
-}
-
-/// Throws InputError naming @p path when it cannot be written: a missing folder, a folder that
-/// is not one, a read-only folder, or a path that is itself a folder. Probes by creating and
-/// removing "<path>.partial" (the name the atomic writers use), so it holds for root and for
-/// read-only mounts too.
-void checkWritable(const std::string& option, const std::string& path) {
-    const std::string dir = folderOf(path);
-    struct stat st;
-    if (path.empty() || path.back() == '/')
-        throw InputError(option + " " + path + ": not a file name");
-    if (::stat(dir.c_str(), &st) != 0)
-        throw InputError(option + " " + path + ": the folder '" + dir + "' does not exist");
-    if (!S_ISDIR(st.st_mode))
-        throw InputError(option + " " + path + ": '" + dir + "' is not a folder");
-    if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
-        throw InputError(option + " " + path + ": it is a folder, not a file");
-    const std::string probe = path + ".partial";
-    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0) {
-        const int e = errno;
-        throw InputError(option + " " + path + ": cannot write in the folder '" + dir + "' (" +
-                         std::strerror(e) + ")");
-    }
-    ::close(fd);
-    ::unlink(probe.c_str());
-}
-
-void checkExtension(const std::string& option, const std::string& path,
-                    std::initializer_list<const char*> allowed) {
-    const std::string ext = extensionOf(path);
-    std::string list;
-    for (const char* a : allowed) {
-        if (ext == a) return;
-        list += (list.empty() ? "" : ", ") + std::string(a);
-    }
-    throw InputError(option + " " + path + ": the file name must end in " + list);
-}
 
 std::string fmt(double v, int precision = 9) {
     char buf[64];
@@ -135,35 +92,46 @@ GisRecorder::GisRecorder(const GisOutputOptions& opt, const Simulation& sim,
 
 GisRecorder::~GisRecorder() = default;
 
+namespace {
+
+struct OutputKind {
+    const char* option;
+    const std::string GisOutputOptions::*path;
+    std::vector<std::string> extensions;
+    bool raster;
+    bool numbered;  ///< written as numbered copies with --every
+};
+
+const std::vector<OutputKind>& outputKinds() {
+    static const std::vector<OutputKind> kinds = {
+        {"--max-depth", &GisOutputOptions::maxDepth, {".tif", ".tiff"}, true, false},
+        {"--arrival", &GisOutputOptions::arrival, {".tif", ".tiff"}, true, false},
+        {"--max-speed", &GisOutputOptions::maxSpeed, {".tif", ".tiff"}, true, false},
+        {"--max-dv", &GisOutputOptions::maxDv, {".tif", ".tiff"}, true, false},
+        {"--timeseries", &GisOutputOptions::timeseries, {".csv"}, false, false},
+        {"--export-particles", &GisOutputOptions::exportParticles, {".vtk", ".ply"}, false, true},
+        {"--export-mesh", &GisOutputOptions::exportMesh, {".obj", ".ply"}, false, true},
+    };
+    return kinds;
+}
+
+}  // namespace
+
 void GisRecorder::validatePaths() const {
-    struct Out {
-        const char* option;
-        const std::string* path;
-        std::initializer_list<const char*> ext;
-        bool raster;
-    };
-    const Out outs[] = {
-        {"--max-depth", &m_opt.maxDepth, {".tif", ".tiff"}, true},
-        {"--arrival", &m_opt.arrival, {".tif", ".tiff"}, true},
-        {"--max-speed", &m_opt.maxSpeed, {".tif", ".tiff"}, true},
-        {"--max-dv", &m_opt.maxDv, {".tif", ".tiff"}, true},
-        {"--timeseries", &m_opt.timeseries, {".csv"}, false},
-        {"--export-particles", &m_opt.exportParticles, {".vtk", ".ply"}, false},
-        {"--export-mesh", &m_opt.exportMesh, {".obj", ".ply"}, false},
-    };
     if (m_opt.every < 0) throw InputError("--every " + std::to_string(m_opt.every) + ": must be >= 0");
-    std::map<std::string, std::string> seen;
-    for (const Out& o : outs) {
-        const std::string& p = *o.path;
-        if (p.empty()) continue;
-        checkExtension(o.option, p, o.ext);
-        if (o.raster && !m_terrain)
+    if (m_opt.checkpointEvery < 0)
+        throw InputError("--checkpoint-every " + std::to_string(m_opt.checkpointEvery) + ": must be >= 0");
+    for (const OutputKind& o : outputKinds()) {
+        const std::string& p = m_opt.*o.path;
+        if (o.raster && !p.empty() && !m_terrain)
             throw InputError(std::string(o.option) + " " + p + ": a raster result needs a DEM (the scene has no terrain)");
-        if (auto it = seen.find(p); it != seen.end())
-            throw InputError(std::string(o.option) + " " + p + ": the same file as " + it->second);
-        seen[p] = o.option;
-        checkWritable(o.option, p);
     }
+}
+
+void declareGisOutputs(const GisOutputOptions& opt, RunFiles& files) {
+    for (const OutputKind& o : outputKinds())
+        if (!(opt.*o.path).empty())
+            files.addOutput(o.option, opt.*o.path, o.extensions, o.numbered ? opt.every : 0);
 }
 
 std::string GisRecorder::comment(const Simulation& sim) const {
@@ -232,7 +200,20 @@ void GisRecorder::onFrame(long frame, const Simulation& sim, const SurfaceMesh* 
 }
 
 void GisRecorder::finish(const Simulation& sim, const SurfaceMesh* surface) {
+    writeResults(sim);
+    if (!m_opt.exportParticles.empty() || !m_opt.exportMesh.empty()) {
+        if (m_opt.every <= 0)
+            exportFrame(m_lastFrame, sim, surface, false);
+        else if (m_lastExported != m_lastFrame || m_lastFrame < 0)
+            exportFrame(std::max(0L, m_lastFrame), sim, surface, true);
+    }
+}
+
+void GisRecorder::writeResults(const Simulation& sim) {
     if (m_terrain && m_grid) {
+        // the time reached is in each band's description: a checkpoint or an interrupted run says
+        // how far it got
+        const std::string upTo = "; up to t = " + fmt(sim.time(), 6) + " s";
         const RasterGeoref g = georefOf(*m_terrain);
         const std::vector<std::uint8_t>& valid = m_terrain->validMask();
         const float nd = float(kRasterNodata);
@@ -244,24 +225,18 @@ void GisRecorder::finish(const Simulation& sim, const SurfaceMesh* surface) {
         };
         if (!m_opt.maxDepth.empty())
             writeGeoTiff(m_opt.maxDepth, g, masked(m_maxDepth, false), kRasterNodata,
-                         "maximum water depth (m)");
+                         "maximum water depth (m)" + upTo);
         if (!m_opt.arrival.empty())
             writeGeoTiff(m_opt.arrival, g, masked(m_arrival, true), kRasterNodata,
-                         "first time wet (s), depth >= " + fmt(m_wetDepth, 4) + " m");
+                         "first time wet (s), depth >= " + fmt(m_wetDepth, 4) + " m" + upTo);
         if (!m_opt.maxSpeed.empty())
             writeGeoTiff(m_opt.maxSpeed, g, masked(m_maxSpeed, false), kRasterNodata,
-                         "maximum cell speed (m/s)");
+                         "maximum cell speed (m/s)" + upTo);
         if (!m_opt.maxDv.empty())
             writeGeoTiff(m_opt.maxDv, g, masked(m_maxDv, false), kRasterNodata,
-                         "maximum depth x speed (m^2/s), the flood hazard's depth-velocity product");
+                         "maximum depth x speed (m^2/s), the flood hazard's depth-velocity product" + upTo);
     }
     if (!m_opt.timeseries.empty()) writeFileAtomically(m_opt.timeseries, m_csv);
-    if (!m_opt.exportParticles.empty() || !m_opt.exportMesh.empty()) {
-        if (m_opt.every <= 0)
-            exportFrame(m_lastFrame, sim, surface, false);
-        else if (m_lastExported != m_lastFrame || m_lastFrame < 0)
-            exportFrame(std::max(0L, m_lastFrame), sim, surface, true);
-    }
 }
 
 }  // namespace gisfluid::io

@@ -3,16 +3,16 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <fstream>
+#include <sstream>
 
 #include "gisfluid/core/Error.h"
+#include "gisfluid/io/FileGuard.h"
 #include "gisfluid/io/NumberList.h"
 
 namespace gisfluid::io {
 
 void readHydrograph(const std::string& path, std::vector<double>& time, std::vector<double>& discharge) {
-    std::ifstream f(path);
-    if (!f) throw InputError("hydrograph " + path + ": cannot open (" + std::strerror(errno) + ")");
+    std::istringstream f(readTextInput("hydrograph", path, kMaxHydrographBytes));
     time.clear();
     discharge.clear();
     std::string line;

@@ -1,45 +1,57 @@
 #include "gisfluid/io/OutputFile.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
-
-#include <unistd.h>
 
 #include "gisfluid/core/Error.h"
+#include "gisfluid/io/FileGuard.h"
 
 namespace gisfluid::io {
 
-void writeFileAtomically(const std::string& path, const std::string& contents) {
-    const std::string partial = path + ".partial";
-    std::FILE* f = std::fopen(partial.c_str(), "wb");
-    if (!f) throw InputError(path + ": cannot write (" + std::strerror(errno) + ")");
-    const bool wrote = std::fwrite(contents.data(), 1, contents.size(), f) == contents.size();
-    const int err = errno;
-    const bool closed = std::fclose(f) == 0;
-    if (!wrote || !closed) {
-        std::remove(partial.c_str());
-        throw InputError(path + ": write failed (" + std::strerror(wrote ? errno : err) + ")");
+void commitPartialFile(const std::string& partial, const std::string& path) {
+    struct stat st;
+    if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+        ::unlink(partial.c_str());
+        throw InputError(path + ": is not a regular file; not replaced");
     }
     if (std::rename(partial.c_str(), path.c_str()) != 0) {
         const int e = errno;
-        std::remove(partial.c_str());
+        ::unlink(partial.c_str());
         throw InputError(path + ": cannot write (" + std::strerror(e) + ")");
     }
 }
 
-void checkOutputPath(const std::string& path) {
-    namespace fs = std::filesystem;
-    std::error_code ec;
-    if (path.empty()) throw InputError("an output path is empty");
-    const fs::path p(path);
-    if (fs::is_directory(p, ec)) throw InputError(path + ": is a folder, not a file name");
-    const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
-    if (!fs::exists(dir, ec)) throw InputError(path + ": cannot write (folder " + dir.string() + " does not exist)");
-    if (!fs::is_directory(dir, ec)) throw InputError(path + ": cannot write (" + dir.string() + " is not a folder)");
-    if (::access(dir.c_str(), W_OK) != 0)
-        throw InputError(path + ": cannot write (folder " + dir.string() + " is not writable)");
+void writeFileAtomically(const std::string& path, const std::string& contents) {
+    const std::string partial = preparePartialPath(path);
+    PartialFileRegistration registered(partial);  // a second Ctrl-C removes it
+    // O_EXCL | O_NOFOLLOW: a new file of our own, never one reached through a link
+    const int fd = ::open(partial.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd < 0) {
+        const int e = errno;
+        throw InputError(path + ": cannot write (" + std::strerror(e) + ")");
+    }
+    std::size_t done = 0;
+    int err = 0;
+    while (done < contents.size()) {
+        const ssize_t n = ::write(fd, contents.data() + done, contents.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            err = n < 0 ? errno : ENOSPC;
+            break;
+        }
+        done += std::size_t(n);
+    }
+    if (::close(fd) != 0 && err == 0) err = errno;
+    if (err != 0) {
+        ::unlink(partial.c_str());
+        throw InputError(path + ": write failed (" + std::strerror(err) + ")");
+    }
+    commitPartialFile(partial, path);
 }
 
 }  // namespace gisfluid::io

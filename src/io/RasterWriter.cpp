@@ -15,6 +15,8 @@
 #include <mutex>
 
 #include "gisfluid/core/Error.h"
+#include "gisfluid/io/FileGuard.h"
+#include "gisfluid/io/OutputFile.h"
 
 #include "GdalSupport.h"
 
@@ -63,7 +65,8 @@ void writeGeoTiff(const std::string& path, const RasterGeoref& georef,
                          std::to_string(georef.rows) + " grid");
     registerGdalOnce();
     QuietGdalErrors quiet;
-    const std::string partial = path + ".partial";
+    const std::string partial = preparePartialPath(path);
+    PartialFileRegistration registered(partial);  // a second Ctrl-C removes it
     GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
     if (!drv) throw InputError(path + ": cannot write: GDAL has no GTiff driver");
 
@@ -102,7 +105,7 @@ void writeGeoTiff(const std::string& path, const RasterGeoref& georef,
     if (!ok) fail(msg);
     if (CPLGetLastErrorType() == CE_Failure || CPLGetLastErrorType() == CE_Fatal)
         fail(gdalMessage("write error on close; the disk may be full"));
-    if (std::rename(partial.c_str(), path.c_str()) != 0) fail(std::strerror(errno));
+    commitPartialFile(partial, path);
 }
 
 }  // namespace gisfluid::io

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "gisfluid/core/Error.h"
+#include "gisfluid/io/FileGuard.h"
 #include "gisfluid/core/Solver.h"
 #include "gisfluid/core/SyntheticTerrain.h"
 
@@ -387,7 +388,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
         V.checkKeys(f, P, P);
         FluidSpec& o = sc.fluid;
         V.choice(f, P, "method", o.method, solverMethods(), "method");
-        V.number(f, P, "particle_radius", o.particleRadius, within(0, true, 1000, false));
+        V.number(f, P, "particle_radius", o.particleRadius, within(1e-4, false, 1000, false));
         V.number(f, P, "rest_density", o.restDensity, gt(0));
         V.number(f, P, "stiffness", o.stiffness, gt(0));
         V.number(f, P, "sound_speed", o.soundSpeed, within(0, true, 1e4, false));
@@ -548,6 +549,39 @@ json parseOverrideValue(const std::string& text) {
 
 // ---- reading a file ---------------------------------------------------------------------------
 
+/// Refuses, in one linear pass before parsing, a scene nested deeper than kMaxSceneNesting:
+/// parsing and naming the keys of a pathologically nested file costs time and memory that grow
+/// with the square of its depth (a 200 KB file of nested arrays took minutes and gigabytes).
+void checkSceneNesting(const std::string& text, const std::string& label) {
+    int depth = 0;
+    std::size_t line = 1;
+    bool inString = false;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        if (c == '\n') ++line;
+        if (inString) {
+            if (c == '\\') ++i;
+            else if (c == '"') inString = false;
+            continue;
+        }
+        if (c == '"') {
+            inString = true;
+        } else if (c == '/' && i + 1 < text.size() && text[i + 1] == '/') {
+            while (i + 1 < text.size() && text[i + 1] != '\n') ++i;
+        } else if (c == '/' && i + 1 < text.size() && text[i + 1] == '*') {
+            for (i += 2; i + 1 < text.size() && !(text[i] == '*' && text[i + 1] == '/'); ++i)
+                if (text[i] == '\n') ++line;
+            ++i;
+        } else if (c == '[' || c == '{') {
+            if (++depth > kMaxSceneNesting)
+                throw InputError(label + ": nested deeper than " + std::to_string(kMaxSceneNesting) +
+                                 " levels at line " + std::to_string(line) + " (a scene needs 4)");
+        } else if (c == ']' || c == '}') {
+            --depth;
+        }
+    }
+}
+
 json parseSceneText(const std::string& text, const std::string& label) {
     // Duplicate keys would silently keep the last value: reject them, naming the key path.
     struct Frame {
@@ -689,20 +723,8 @@ Scene sceneFromJson(const json& doc, const std::string& path) {
 }
 
 Scene loadScene(const std::string& path, const std::vector<std::string>& overrides) {
-    std::error_code ec;
-    if (fs::is_directory(path, ec))
-        throw InputError(path + ": cannot open scene file (" + std::strerror(EISDIR) + ")");
-    errno = 0;
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        const int err = errno;
-        throw InputError(path + ": cannot open scene file (" +
-                         (err ? std::string(std::strerror(err)) : std::string("unknown error")) + ")");
-    }
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    if (in.bad()) throw InputError(path + ": cannot read scene file");
-    const std::string text = ss.str();
+    const std::string text = readTextInput("scene", path, kMaxSceneBytes);
+    checkSceneNesting(text, path);
 
     std::string body = text;
     if (body.size() >= 3 && body.compare(0, 3, "\xEF\xBB\xBF") == 0) body = body.substr(3);

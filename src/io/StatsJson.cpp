@@ -22,6 +22,12 @@ nlohmann::json runStats(const Simulation& sim, const RunInfo& run) {
     j["frames"] = run.frames;
     j["sim_time_s"] = c.simTime;
     j["wall_s"] = run.wallSeconds;
+    // Ctrl-C keeps the results: every output holds the state at sim_time_s, and this says so
+    j["interrupted"] = run.interrupted;
+    if (run.interrupted) {
+        j["interrupted_by"] = run.interruptedBy;
+        j["interrupted_at_s"] = c.simTime;
+    }
     j["stage_ms"] = {{"neighbors", ms.neighbors}, {"density", ms.density},   {"pressure", ms.pressure},
                      {"forces", ms.forces},       {"terrain", ms.terrain},   {"integrate", ms.integrate},
                      {"emit", ms.emit},           {"surface", ms.surface},   {"render", ms.render}};

@@ -64,17 +64,4 @@ void writePng(const std::string& path, const unsigned char* rgba, int width, int
     io::writeFileAtomically(path, encodePng(rgba, width, height, bottomUp));
 }
 
-void checkWritable(const std::string& option, const std::string& path) {
-    if (path.empty()) throw InputError(option + ": empty file name");
-    struct stat st;
-    if (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
-        throw InputError(option + " " + path + ": is a folder, not a file name");
-    const std::size_t slash = path.rfind('/');
-    const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
-    if (stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
-        throw InputError(option + " " + path + ": folder " + dir + " does not exist");
-    if (access(dir.c_str(), W_OK) != 0)
-        throw InputError(option + " " + path + ": folder " + dir + " is not writable (" + std::strerror(errno) + ")");
-}
-
 }  // namespace gisfluid::viewer

@@ -356,6 +356,7 @@ long ViewerApp::runWindow(long maxFrames, double maxSimSeconds, const std::strin
     if (!m_viewer->isRealized()) throw std::runtime_error("cannot open the viewer window");
     long frames = 0;
     while (!m_viewer->done()) {
+        if (m_settings.stop && m_settings.stop->load()) break;  // Ctrl-C: the results are kept
         if (maxFrames >= 0 && frames >= maxFrames) break;
         if (maxSimSeconds > 0.0 && m_sim.time() >= maxSimSeconds - 1e-9) break;
         timedFrame();

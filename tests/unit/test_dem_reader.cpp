@@ -544,7 +544,7 @@ TEST(DemReader, RejectsRastersSmallerThanThreeByThreeNamingTheSize) {
 
 TEST(DemReader, RejectsADirectoryAndAGarbageTiffWithoutCrashing) {
     TempDir tmp;
-    expectInputError([&] { readDem(tmp.file("")); }, {tmp.file(""), "directory"});
+    expectInputError([&] { readDem(tmp.file("")); }, {tmp.file(""), "folder"});
     // A TIFF header followed by junk: GDAL recognises the magic and then fails.
     const std::string junk = tmp.file("junk.tif");
     {

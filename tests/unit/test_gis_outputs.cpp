@@ -365,7 +365,14 @@ TEST(GisOutputs, ValidatePathsNamesAMissingOrReadOnlyFolderAWrongExtensionAndDup
     sc.fluid.particleRadius = 0.5;
     Simulation sim(resolveConfig(sc, terrain.get()), terrain);
     auto check = [&](GisOutputOptions o, std::initializer_list<std::string> words) {
-        expectInputError([&] { GisRecorder(o, sim, terrain.get()).validatePaths(); }, words);
+        expectInputError(
+            [&] {
+                GisRecorder(o, sim, terrain.get()).validatePaths();
+                RunFiles files;  // the paths are checked with the run's other files
+                declareGisOutputs(o, files);
+                files.check();
+            },
+            words);
     };
     GisOutputOptions o;
     o.maxDepth = dir.file("missing/depth.tif");
@@ -411,6 +418,11 @@ TEST(GisOutputs, ValidatePathsNamesAMissingOrReadOnlyFolderAWrongExtensionAndDup
     o.maxDepth = dir.file("ok.tif");
     o.exportParticles = dir.file("ok.vtk");
     GisRecorder(o, sim, terrain.get()).validatePaths();
+    RunFiles files;
+    declareGisOutputs(o, files);
+    files.check();
+    for (const std::string& name : dir.list())  // the check creates nothing, its probe included
+        EXPECT_TRUE(name.rfind("ok", 0) != 0 && name.rfind(".gisfluid-probe", 0) != 0) << name;
     EXPECT_FALSE(fs::exists(dir.file("ok.tif")));
     EXPECT_FALSE(fs::exists(dir.file("ok.tif.partial")));
 }

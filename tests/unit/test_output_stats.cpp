@@ -88,12 +88,3 @@ TEST(StatsJson, HoldsEveryContractKeyWithTheSimulationsValues) {
     EXPECT_EQ(limited, sim.counters().steps);
 }
 
-TEST(OutputFile, CheckOutputPathRefusesAMissingFolderAndAFolderButAcceptsAFile) {
-    const fs::path d = tempDir("check");
-    EXPECT_NO_THROW(io::checkOutputPath((d / "ok.json").string()));
-    EXPECT_THROW(io::checkOutputPath((d / "missing" / "x.json").string()), InputError);
-    EXPECT_THROW(io::checkOutputPath(d.string()), InputError);
-    EXPECT_THROW(io::checkOutputPath(""), InputError);
-    EXPECT_TRUE(fs::is_empty(d));  // a check writes nothing
-    fs::remove_all(d);
-}

@@ -312,8 +312,8 @@ TEST_F(SceneJsonTest, OutOfRangeValuesAreRejected) {
         const char* expected;  // part of the message
     };
     const Case cases[] = {
-        {"fluid.particle_radius=-1", "fluid.particle_radius: must be in (0, 1000] (got -1)"},
-        {"fluid.particle_radius=5000", "fluid.particle_radius: must be in (0, 1000] (got 5000)"},
+        {"fluid.particle_radius=-1", "fluid.particle_radius: must be in [0.0001, 1000] (got -1)"},
+        {"fluid.particle_radius=5000", "fluid.particle_radius: must be in [0.0001, 1000] (got 5000)"},
         {"fluid.rest_density=0", "fluid.rest_density: must be > 0 (got 0)"},
         {"fluid.stiffness=-1", "fluid.stiffness: must be > 0 (got -1)"},
         {"fluid.sound_speed=1e5", "fluid.sound_speed: must be in (0, 10000]"},
@@ -409,7 +409,7 @@ TEST_F(SceneJsonTest, MissingAndEmptyFiles) {
     const std::string missing = (m_dir / "nope.json").string();
     EXPECT_ERROR_HAS(errorOf([&] { gio::loadScene(missing); }),
                      missing + ": cannot open scene file (No such file or directory)");
-    EXPECT_ERROR_HAS(errorOf([&] { gio::loadScene(m_dir.string()); }), "cannot open scene file (Is a directory)");
+    EXPECT_ERROR_HAS(errorOf([&] { gio::loadScene(m_dir.string()); }), "the scene is a folder, not a regular file");
     const std::string empty = write("empty.json", std::string());
     EXPECT_ERROR_HAS(errorOf([&] { gio::loadScene(empty); }), empty + ": the scene file is empty");
     const std::string blank = write("blank.json", std::string(" \n\t\n"));
@@ -556,7 +556,7 @@ TEST_F(SceneJsonTest, SceneForDemKeepsThePathAndAppliesOverrides) {
     EXPECT_DOUBLE_EQ(s.sources[0].x, 551000);
     EXPECT_DOUBLE_EQ(s.sources[0].discharge, 20);
     const std::string msg = errorOf([] { gio::sceneForDem("d.tif", {"fluid.particle_radius=-1"}); });
-    EXPECT_ERROR_HAS(msg, "d.tif (--set): fluid.particle_radius: must be in (0, 1000] (got -1)");
+    EXPECT_ERROR_HAS(msg, "d.tif (--set): fluid.particle_radius: must be in [0.0001, 1000] (got -1)");
     EXPECT_ERROR_HAS(errorOf([] { gio::sceneForDem("d.tif", {"terrain.synthetic.type=flat"}); }),
                      "not both");
 }

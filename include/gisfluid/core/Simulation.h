@@ -7,6 +7,7 @@
 /// Only what a scene uses runs: no terrain pass without terrain, no wall pass without a box; the
 /// grid covers the fluid's bounding box. Surface extraction is not here (MarchingCubes), so a run
 /// that shows no surface never builds one.
+#include <atomic>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -104,8 +105,13 @@ public:
     /// terrain. Throws InputError when none is left. @return particles added
     std::size_t addBlock(const BlockSpec& block, const std::string& name = "blocks[]");
 
-    /// Advances by frameDt simulated seconds in adaptive sub-steps.
+    /// Advances by frameDt simulated seconds in adaptive sub-steps; returns early, after the
+    /// current step, once the stop flag (setStopFlag) is set.
     void advance(double frameDt);
+    /// A flag that, once true, ends advance() after the step in flight (Ctrl-C keeps the
+    /// results: the app sets it from its signal handler). Null: never stops early.
+    void setStopFlag(const std::atomic<bool>* stop) { m_stop = stop; }
+    bool stopRequested() const { return m_stop && m_stop->load(std::memory_order_relaxed); }
     /// One step no longer than dtLimit (and time.max_dt). @return the step taken (s)
     double step(double dtLimit);
     /// Removes all particles and restarts time and counters; sources stay.
@@ -145,6 +151,7 @@ private:
     void noteOnce(int key, const std::string& text);
 
     SimulationConfig m_config;
+    const std::atomic<bool>* m_stop = nullptr;
     std::shared_ptr<const Heightfield> m_terrain;
     std::unique_ptr<Solver> m_solver;
     TerrainContact m_contact;

@@ -10,6 +10,11 @@
 
 namespace gisfluid::io {
 
+/// The range of DEM cell sizes gisfluid takes (m, after degrees are converted): from a lab
+/// flume's scan to a continent's grid; outside it the DEM is refused, naming its cell size.
+constexpr double kMinDemCellMetres = 0.01;
+constexpr double kMaxDemCellMetres = 20000.0;
+
 struct DemReadOptions {
     int band = 0;                     ///< 1-based band; 0 = the only band (error if several)
     double cellSizeIfNoGeoref = 0.0;  ///< >0: accept a raster without geotransform, in these units

@@ -22,6 +22,7 @@
 #include "gisfluid/core/MarchingCubes.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/io/DemReader.h"
+#include "gisfluid/io/FileGuard.h"
 
 namespace gisfluid::io {
 
@@ -34,6 +35,7 @@ struct GisOutputOptions {
     std::string exportParticles;  ///< --export-particles FILE.{vtk,ply}
     std::string exportMesh;       ///< --export-mesh FILE.{obj,ply}
     int every = 0;                ///< --every N: exports every N frames, numbered; 0 = at the end
+    long checkpointEvery = 0;     ///< --checkpoint-every N: rasters and time series every N frames
     double wetDepth = -1.0;       ///< --wet-depth M: a cell is wet from this depth (m);
                                   ///< <= 0: half a particle radius (see docs/gis-outputs.md)
     std::string region;           ///< --region minx,miny,maxx,maxy (DEM CRS)
@@ -57,6 +59,10 @@ void applyRegion(const GisOutputOptions& opt, DemReadOptions& options);
 /// outside the DEM / over nodata (Simulation::addSource's checks).
 void addLonLatSources(const GisOutputOptions& opt, Simulation& sim);
 
+/// Adds every GIS output path of @p opt to @p files (their options, accepted extensions and the
+/// numbered --every names), to be checked with the run's inputs before the first step.
+void declareGisOutputs(const GisOutputOptions& opt, RunFiles& files);
+
 /// Accumulates the per-cell results over the run and writes them at the end.
 class GisRecorder {
 public:
@@ -66,10 +72,14 @@ public:
                 const MarchingCubesSettings* surface = nullptr);
     ~GisRecorder();
 
-    /// Throws InputError before the run for: an output in a missing or read-only folder (named),
-    /// a wrong extension, an output that is a folder, the same file given twice, a raster asked
-    /// for without a DEM, --every < 0. Creates nothing (the probe file is removed).
+    /// Throws InputError before the run for a raster asked for without a DEM, --every < 0 or
+    /// --checkpoint-every < 0. The paths themselves are checked with the run's other files
+    /// (declareGisOutputs(), RunFiles::check()).
     void validatePaths() const;
+
+    /// Writes the result rasters and the time series for the time reached (atomically), as
+    /// finish() does, without the exports: a checkpoint that a killed run leaves behind.
+    void writeResults(const Simulation& sim);
 
     /// Records the state after frame @p frame (0 = the initial state, optional): per-cell
     /// maximum depth, first wet time, maximum speed; one time-series row; the numbered exports

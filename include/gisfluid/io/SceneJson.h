@@ -7,6 +7,7 @@
 /// (e.g. `sources[1].x`) and the bad value, e.g.
 ///   data/scenes/x.json: fluid.particle_radius: must be > 0 (got -1)
 ///   data/scenes/x.json: unknown key 'fluid.stifness' (did you mean 'fluid.stiffness'?)
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,11 @@
 #include "gisfluid/core/Scene.h"
 
 namespace gisfluid::io {
+
+/// A scene file is at most this large (a scene is a few KB; the limit refuses a wrong file fast).
+constexpr std::size_t kMaxSceneBytes = std::size_t(4) << 20;
+/// ... and nested at most this deep (a scene needs 4 levels).
+constexpr int kMaxSceneNesting = 32;
 
 /// Reads a scene file; overrides are "dotted.key=value" strings applied to the JSON before
 /// validation (--set). The file may hold // and /* */ comments.

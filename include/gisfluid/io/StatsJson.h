@@ -19,6 +19,8 @@ struct RunInfo {
     std::string description;
     std::vector<std::string> notes;
     std::size_t surfaceTriangles = 0;  ///< of the last surface built (0 when none was)
+    bool interrupted = false;          ///< stopped before its end (Ctrl-C, SIGTERM, the window closed)
+    std::string interruptedBy;         ///< "SIGINT" | "SIGTERM" | "window closed" ("" when not)
 };
 
 nlohmann::json runStats(const Simulation& sim, const RunInfo& run);

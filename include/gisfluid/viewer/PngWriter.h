@@ -14,8 +14,4 @@ std::string encodePng(const unsigned char* rgba, int width, int height, bool bot
 /// encodePng + io::writeFileAtomically. Throws InputError naming the path.
 void writePng(const std::string& path, const unsigned char* rgba, int width, int height, bool bottomUp);
 
-/// Throws InputError naming `path` when a file could not be written there (the folder is missing
-/// or not writable, or the path is a folder); checked before a run so it fails fast.
-void checkWritable(const std::string& option, const std::string& path);
-
 }  // namespace gisfluid::viewer

@@ -10,6 +10,7 @@
 /// h help, + / - vertical exaggeration, f look at the water, d back to the start view, Esc quit.
 #include <osg/MatrixTransform>
 #include <osgViewer/Viewer>
+#include <atomic>
 #include <memory>
 #include <string>
 
@@ -44,6 +45,7 @@ struct ViewerSettings {
     std::string title = "gisfluid";
     HomeView view = HomeView::Auto;
     bool roughnessColours = false;  ///< render.terrain_colour roughness: the terrain coloured by Manning's n
+    const std::atomic<bool>* stop = nullptr;  ///< set (Ctrl-C): runWindow() returns after the frame
 };
 
 /// True when $DISPLAY is set and an X server answers there.
