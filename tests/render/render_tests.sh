@@ -29,7 +29,59 @@ run() {  # run NAME ARGS...: gisfluid off-screen, stdout/stderr kept, exit statu
   [ "$rc" -eq 0 ] || fail "$name: exit $rc"
 }
 
+start_xvfb() {  # a private Xvfb display, exported as DISPLAY
+  command -v Xvfb >/dev/null && command -v xdotool >/dev/null && command -v import >/dev/null ||
+    fail "Xvfb, xdotool or imagemagick missing (scripts/deps.sh installs them)"
+  N=""
+  for n in $(seq 90 140); do
+    if [ ! -e "/tmp/.X$n-lock" ] && [ ! -e "/tmp/.X11-unix/X$n" ]; then N=$n; break; fi
+  done
+  [ -n "$N" ] || fail "no free X display number"
+  Xvfb ":$N" -screen 0 1280x720x24 -nolisten tcp >"$TMP/xvfb.log" 2>&1 &
+  XPID=$!
+  export DISPLAY=":$N"
+  up=""
+  for _ in $(seq 100); do
+    if xdotool getdisplaygeometry >/dev/null 2>&1; then up=1; break; fi
+    sleep 0.1
+  done
+  [ -n "$up" ] || { cat "$TMP/xvfb.log"; fail "Xvfb :$N did not start"; }
+}
+wait_window() {  # wait_window: the id of the gisfluid window of $GPID
+  wid=""
+  for _ in $(seq 150); do
+    wid=$(xdotool search --name gisfluid 2>/dev/null | head -1)
+    [ -n "$wid" ] && break
+    kill -0 "$GPID" 2>/dev/null || break
+    sleep 0.2
+  done
+  [ -n "$wid" ] || { cat "$TMP/win.err"; fail "no gisfluid window appeared"; }
+}
+
 case "$CASE" in
+  window_interrupt)
+    # Nothing lost in the window (issue 18): Ctrl-C (SIGINT) ends the run after the step and
+    # writes every output for the time reached (exit 130); closing the window before --frames
+    # does the same with exit 0 and "interrupted": true.
+    start_xvfb
+    for how in sigint close; do
+      rm -f "$TMP/d.tif" "$TMP/s.json"
+      (exec timeout 100 "$EXE" "$DEM" --source 295,325,100 --frames 100000 --width 640 --height 360 \
+        --max-depth "$TMP/d.tif" --stats "$TMP/s.json" >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
+      GPID=$!
+      wait_window
+      sleep 3
+      if [ "$how" = sigint ]; then pkill -INT -P "$GPID" -x gisfluid || kill -INT "$GPID"; want=130; by=SIGINT
+      else xdotool key --window "$wid" Escape; want=0; by="window closed"; fi
+      wait "$GPID"; rc=$?; GPID=""
+      cat "$TMP/win.out" "$TMP/win.err" | sed "s/^/[$how] /"
+      [ "$rc" -eq "$want" ] || fail "$how: exit $rc, expected $want"
+      gdalinfo "$TMP/d.tif" >/dev/null 2>&1 || fail "$how: no max-depth raster"
+      python3 -c "import json,sys; s=json.load(open(sys.argv[1])); assert s['interrupted'] and s['interrupted_by']==sys.argv[2] and s['sim_time_s']>0, s.get('interrupted_by')" \
+        "$TMP/s.json" "$by" || fail "$how: the stats do not say interrupted by $by"
+      ! ls "$TMP"/*.partial >/dev/null 2>&1 || fail "$how: a .partial was left"
+    done ;;
+
   not_blank)
     # A bundled projected DEM, the whole of it in view: terrain colours vary across the image.
     run shot data/jacksboro_utm16n_90m.tif --headless --frames 0 --view dem --screenshot "$TMP/dem.png"
@@ -114,36 +166,14 @@ PY
   xvfb_window)
     # A real window under Xvfb: it opens, a synthetic click on the terrain places a source, and
     # the window's screenshot then shows water (blue pixels that were not there before the click).
-    command -v Xvfb >/dev/null && command -v xdotool >/dev/null && command -v import >/dev/null ||
-      fail "Xvfb, xdotool or imagemagick missing (scripts/deps.sh installs them)"
-    N=""
-    for n in $(seq 90 140); do
-      if [ ! -e "/tmp/.X$n-lock" ] && [ ! -e "/tmp/.X11-unix/X$n" ]; then N=$n; break; fi
-    done
-    [ -n "$N" ] || fail "no free X display number"
-    Xvfb ":$N" -screen 0 1280x720x24 -nolisten tcp >"$TMP/xvfb.log" 2>&1 &
-    XPID=$!
-    export DISPLAY=":$N"
-    up=""
-    for _ in $(seq 100); do
-      if xdotool getdisplaygeometry >/dev/null 2>&1; then up=1; break; fi
-      sleep 0.1
-    done
-    [ -n "$up" ] || { cat "$TMP/xvfb.log"; fail "Xvfb :$N did not start"; }
+    start_xvfb
     # --frames bounds the window's life (it ends by itself), timeout guards it; the test closes
     # it earlier with a real Esc key press once it has seen the water.
     # (run from $TMP: the c key writes its screenshot into the working folder)
     (cd "$TMP" && exec timeout 100 "$EXE" "$SRC/$DEM" --no-source --frames 3000 --view dem --width 960 --height 540 \
       --set emission.default_discharge=300 >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
     GPID=$!
-    wid=""
-    for _ in $(seq 150); do
-      wid=$(xdotool search --name gisfluid 2>/dev/null | head -1)
-      [ -n "$wid" ] && break
-      kill -0 "$GPID" 2>/dev/null || break
-      sleep 0.2
-    done
-    [ -n "$wid" ] || { cat "$TMP/win.err"; fail "no gisfluid window appeared"; }
+    wait_window
     sleep 2
     import -window root -depth 8 "PNG24:$TMP/before.png" || fail "import (before) failed"
     $PNG info "$TMP/before.png"
