@@ -25,7 +25,11 @@ cd "$BUILD"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-abort_on_error=0:detect_leaks=1:halt_on_error=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$ROOT/scripts/lsan.supp:print_suppressions=0}"
+# Left to the main suite (scripts/test.sh): the DEM reader's peak-memory bound, which measures
+# RSS that the sanitizer's shadow memory and quarantine inflate, and a block started at 8x its
+# rest density, whose tiny steps take minutes at the sanitizer's speed.
+EXCLUDE='OpensAHugeSparseGeoTiffDownsampledWithinTheCellBudget|ABlockAtHalfTheRestSpacingStartsCompressed'
 OMP_WAIT_POLICY=passive OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}" \
-    ctest --output-on-failure -j"${GISFLUID_TEST_JOBS:-2}" -L "unit|safety" "$@"
+    ctest --output-on-failure -j"${GISFLUID_TEST_JOBS:-2}" -L "unit|safety" -E "$EXCLUDE" "$@"
 OMP_WAIT_POLICY=passive OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}" \
     ctest --output-on-failure -j"${GISFLUID_TEST_JOBS:-2}" -R "^cli\.bad_input\." "$@"

@@ -314,6 +314,10 @@ int run(const Options& opt) {
         const double maxSeconds = opt.seconds > 0.0 ? scene.time.seconds : -1.0;
         app->runWindow(maxFrames, maxSeconds, opt.screenshotPath);
         framesRun = app->simulation().framesAdvanced();
+        if (!opt.quiet && app->windowSeconds() > 0.0)
+            std::printf("gisfluid: window: %ld frames drawn in %.3g s (%.3g FPS) while the simulation ran %ld frames\n",
+                        app->windowFramesDrawn(), app->windowSeconds(),
+                        double(app->windowFramesDrawn()) / app->windowSeconds(), framesRun);
     } else if (!opt.screenshotPath.empty() || clickGiven) {
         // Off-screen: draw the first frame only when a click needs the camera, the last only for
         // the screenshot; the frames between are simulated without drawing (no surface built).
@@ -359,6 +363,10 @@ int run(const Options& opt) {
         info.description = scene.description;
         info.notes = notes;
         info.interrupted = interrupted;
+        if (window && app) {
+            info.windowFrames = app->windowFramesDrawn();
+            info.windowSeconds = app->windowSeconds();
+        }
         info.interruptedBy = signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : interrupted ? "window closed" : "";
         io::writeFileAtomically(opt.statsPath, io::runStats(sim, info).dump(2) + "\n");
     }

@@ -22,6 +22,11 @@ nlohmann::json runStats(const Simulation& sim, const RunInfo& run) {
     j["frames"] = run.frames;
     j["sim_time_s"] = c.simTime;
     j["wall_s"] = run.wallSeconds;
+    if (run.windowFrames >= 0) {
+        // the window draws at its own rate, the solver runs on its own thread (issue 19)
+        j["window_frames_drawn"] = run.windowFrames;
+        j["window_fps"] = run.windowSeconds > 0.0 ? double(run.windowFrames) / run.windowSeconds : 0.0;
+    }
     // Ctrl-C keeps the results: every output holds the state at sim_time_s, and this says so
     j["interrupted"] = run.interrupted;
     if (run.interrupted) {

@@ -5,7 +5,6 @@
 #include <osg/StateSet>
 #include <cstring>
 
-#include "gisfluid/core/Timer.h"
 #include "gisfluid/viewer/SceneFrame.h"
 #include "gisfluid/viewer/Shaders.h"
 
@@ -35,8 +34,8 @@ MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction,
     return s;
 }
 
-FluidNode::FluidNode(Simulation& sim, SurfaceMode mode, const MarchingCubesSettings& mc)
-    : m_sim(sim), m_shown(mode == SurfaceMode::None ? SurfaceMode::Mesh : mode), m_mcSettings(mc) {
+FluidNode::FluidNode(const Simulation& sim, SurfaceMode mode)
+    : m_radius(sim.particleRadius()), m_shown(mode == SurfaceMode::None ? SurfaceMode::Mesh : mode) {
     setName("fluid");
     setNodeMask(kFluidMask);
     setDataVariance(osg::Object::DYNAMIC);
@@ -47,7 +46,6 @@ FluidNode::FluidNode(Simulation& sim, SurfaceMode mode, const MarchingCubesSetti
 }
 
 void FluidNode::buildMeshGeometry() {
-    m_mc = std::make_unique<MarchingCubes>(m_mcSettings);
     m_meshGeom = new osg::Geometry;
     ++m_geometriesCreated;
     m_meshGeom->setName("water surface");
@@ -64,7 +62,7 @@ void FluidNode::buildMeshGeometry() {
     ss->setAttributeAndModes(loadProgram("water").get(), osg::StateAttribute::ON);
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
     addDrawable(m_meshGeom.get());
-    m_lastSteps = ~0ull;
+    m_lastSerial = 0;
 }
 
 void FluidNode::buildPointGeometry() {
@@ -82,11 +80,11 @@ void FluidNode::buildPointGeometry() {
     ss->setAttributeAndModes(loadProgram("particles").get(), osg::StateAttribute::ON);
     ss->setTextureAttributeAndModes(0, new osg::PointSprite, osg::StateAttribute::ON);
     ss->setMode(GL_VERTEX_PROGRAM_POINT_SIZE, osg::StateAttribute::ON);
-    ss->addUniform(new osg::Uniform("u_radius", m_sim.particleRadius()));
+    ss->addUniform(new osg::Uniform("u_radius", m_radius));
     m_viewportHeight = new osg::Uniform("u_viewportHeight", m_viewportPx);
     ss->addUniform(m_viewportHeight.get());
     addDrawable(m_pointGeom.get());
-    m_lastSteps = ~0ull;
+    m_lastSerial = 0;
 }
 
 SurfaceMode FluidNode::toggle() {
@@ -95,51 +93,46 @@ SurfaceMode FluidNode::toggle() {
     if (m_shown == SurfaceMode::Particles && !m_pointGeom) buildPointGeometry();
     if (m_meshGeom) m_meshGeom->setNodeMask(m_shown == SurfaceMode::Mesh ? ~0u : 0u);
     if (m_pointGeom) m_pointGeom->setNodeMask(m_shown == SurfaceMode::Particles ? ~0u : 0u);
-    update(true);
+    if (m_snapshot) update(m_snapshot, true);
     return m_shown;
 }
 
-void FluidNode::update(bool force) {
-    const std::uint64_t steps = m_sim.counters().steps;
-    const std::size_t n = m_sim.particles().size();
-    if (!force && steps == m_lastSteps && n == m_lastCount) return;
-    m_lastSteps = steps;
-    m_lastCount = n;
-    if (m_shown == SurfaceMode::Mesh)
-        updateMesh();
-    else
-        updatePoints();
+void FluidNode::update(const std::shared_ptr<const SimulationSnapshot>& snapshot, bool force) {
+    if (!snapshot) return;
+    if (!force && snapshot->serial == m_lastSerial) return;
+    m_snapshot = snapshot;
+    if (m_shown == SurfaceMode::Mesh) {
+        // a snapshot without its surface (the view was just switched) keeps the last one drawn
+        if (!snapshot->hasMesh) return;
+        updateMesh(snapshot->mesh);
+    } else {
+        updatePoints(*snapshot);
+    }
+    m_lastSerial = snapshot->serial;
 }
 
-void FluidNode::updateMesh() {
-    const Particles& p = m_sim.particles();
-    if (p.size() == 0) {
-        m_mesh.clear();
-    } else {
-        ScopedTimer timer(m_sim.stageMs().surface);
-        m_mc->extract(p.x.data(), p.y.data(), p.z.data(), p.size(), m_mesh);
-    }
-    const std::size_t nv = m_mesh.vertexCount();
+void FluidNode::updateMesh(const SurfaceMesh& mesh) {
+    const std::size_t nv = mesh.vertexCount();
+    m_triangles = mesh.triangleCount();
     m_meshVerts->resize(nv);
     m_meshNormals->resize(nv);
     if (nv) {
-        std::memcpy((*m_meshVerts)[0].ptr(), m_mesh.positions.data(), nv * 3 * sizeof(float));
-        std::memcpy((*m_meshNormals)[0].ptr(), m_mesh.normals.data(), nv * 3 * sizeof(float));
+        std::memcpy((*m_meshVerts)[0].ptr(), mesh.positions.data(), nv * 3 * sizeof(float));
+        std::memcpy((*m_meshNormals)[0].ptr(), mesh.normals.data(), nv * 3 * sizeof(float));
     }
-    m_meshIndices->resize(m_mesh.indices.size());
-    if (!m_mesh.indices.empty())
-        std::memcpy(&(*m_meshIndices)[0], m_mesh.indices.data(), m_mesh.indices.size() * sizeof(std::uint32_t));
+    m_meshIndices->resize(mesh.indices.size());
+    if (!mesh.indices.empty())
+        std::memcpy(&(*m_meshIndices)[0], mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));
     m_meshVerts->dirty();
     m_meshNormals->dirty();
     m_meshIndices->dirty();
     m_meshGeom->dirtyBound();
 }
 
-void FluidNode::updatePoints() {
-    const Particles& p = m_sim.particles();
-    const std::size_t n = p.size();
+void FluidNode::updatePoints(const SimulationSnapshot& s) {
+    const std::size_t n = s.size();
     m_pointVerts->resize(n);
-    for (std::size_t i = 0; i < n; ++i) (*m_pointVerts)[i].set(p.x[i], p.y[i], p.z[i]);
+    for (std::size_t i = 0; i < n; ++i) (*m_pointVerts)[i].set(s.x[i], s.y[i], s.z[i]);
     m_pointPrims->setCount(GLsizei(n));
     m_pointVerts->dirty();
     m_pointPrims->dirty();

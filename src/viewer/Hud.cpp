@@ -98,22 +98,32 @@ void Hud::toggleHelp() {
     m_helpGeode->setNodeMask(m_helpShown ? ~0u : 0u);
 }
 
-void Hud::refresh(double fps, double renderMs, long framesAdvanced, const char* surfaceShown, bool paused,
+void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, const char* surfaceShown, bool paused,
                   double verticalScale, bool roughnessShown) {
-    const StageTimes& ms = m_sim.stageMs();
+    static const SimulationSnapshot none;
+    const SimulationSnapshot& sn = snap ? *snap : none;
+    const StageTimes& ms = sn.stageMs;
+    const long framesAdvanced = sn.frame;
+    // The window draws at its own rate; the simulation runs at its own (simulated seconds per
+    // wall second), and says when it is behind real time.
+    char rate[64] = "";
+    if (sn.simRate > 0.0 && sn.simRate < 1.0)
+        std::snprintf(rate, sizeof rate, "   sim %.2g s/s (behind real time x%.2g)", sn.simRate, 1.0 / sn.simRate);
+    else if (sn.simRate > 0.0)
+        std::snprintf(rate, sizeof rate, "   sim %.3g s/s", sn.simRate);
     const double frames = framesAdvanced > m_lastFrames ? double(framesAdvanced - m_lastFrames) : 1.0;
     auto d = [frames](double now, double before) { return (now - before) / frames; };
     char buf[1024];
     int n = std::snprintf(buf, sizeof(buf),
-                          "FPS %s   particles %zu   t = %.2f s%s\n"
+                          "FPS %s%s   particles %zu   t = %.2f s%s\n"
                           "ms/frame: neighbours %.1f  density %.1f  pressure %.1f  forces %.1f  terrain %.1f  surface %.1f  render %.1f\n"
                           "%s   sources %zu   surface: %s   vertical x%.2g%s",
-                          fps >= 0 ? (std::to_string(int(fps + 0.5))).c_str() : "-", m_sim.particles().size(),
-                          m_sim.time(), paused ? "   (paused)" : "",
+                          fps >= 0 ? (std::to_string(int(fps + 0.5))).c_str() : "-", rate, sn.size(),
+                          sn.time, paused ? "   (paused)" : "",
                           d(ms.neighbors, m_lastMs.neighbors), d(ms.density, m_lastMs.density),
                           d(ms.pressure, m_lastMs.pressure),  // wcsph/paper: fused into density (0); dfsph: its solves
                           d(ms.forces, m_lastMs.forces), d(ms.terrain, m_lastMs.terrain),
-                          d(ms.surface, m_lastMs.surface), renderMs, m_sim.solver().name(), m_sim.sources().size(), surfaceShown,
+                          d(ms.surface, m_lastMs.surface), renderMs, m_sim.solver().name(), sn.sources.size(), surfaceShown,
                           verticalScale,
                           roughnessShown ? "   colour: n 0 pale .. 0.05 green" : "");
     if (m_picker && n > 0 && n < int(sizeof(buf))) {

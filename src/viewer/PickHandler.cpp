@@ -11,7 +11,8 @@
 
 namespace gisfluid::viewer {
 
-PickHandler::PickHandler(Simulation& sim, double defaultDischarge) : m_sim(sim), m_discharge(defaultDischarge) {}
+PickHandler::PickHandler(SimulationRunner& runner, double defaultDischarge)
+    : m_runner(runner), m_sim(runner.simulation()), m_discharge(defaultDischarge) {}
 
 bool PickHandler::terrainPoint(osgViewer::View& view, float xNorm, float yNorm, osg::Vec3d& world) {
     osg::ref_ptr<osgUtil::LineSegmentIntersector> picker =
@@ -41,13 +42,20 @@ void PickHandler::place(const osg::Vec3d& p) {
         std::fprintf(stderr, "gisfluid: click: no ground under the cursor (nodata), no source placed\n");
         return;
     }
-    try {
-        m_sim.addSourceLocal(float(p.x()), float(p.z()), m_discharge);
-    } catch (const InputError& e) {
-        m_message = e.what();
-        std::fprintf(stderr, "gisfluid: click: %s\n", e.what());
+    if (!t->inside(float(p.x()), float(p.z()))) {
+        m_message = "outside the DEM";
         return;
     }
+    // the source is added between two steps, on the simulating thread
+    const float lx = float(p.x()), lz = float(p.z());
+    const double q = m_discharge;
+    m_runner.post([lx, lz, q](Simulation& s) {
+        try {
+            s.addSourceLocal(lx, lz, q);
+        } catch (const InputError& e) {
+            std::fprintf(stderr, "gisfluid: click: %s\n", e.what());
+        }
+    });
     ++m_placed;
     const MapFrame& f = t->frame;
     const std::string x = formatMap(f, f.mapX(p.x())), y = formatMap(f, f.mapY(p.z()));
@@ -57,10 +65,12 @@ void PickHandler::place(const osg::Vec3d& p) {
 }
 
 void PickHandler::remove(const osg::Vec3d& p) {
-    if (m_sim.removeNearestSource(float(p.x()), float(p.z()))) {
-        m_message = "source removed";
-        std::fprintf(stderr, "gisfluid: source removed (%zu left)\n", m_sim.sources().size());
-    }
+    const float x = float(p.x()), z = float(p.z());
+    m_runner.post([x, z](Simulation& s) {
+        if (s.removeNearestSource(x, z))
+            std::fprintf(stderr, "gisfluid: source removed (%zu left)\n", s.sources().size());
+    });
+    m_message = "nearest source removed";
 }
 
 bool PickHandler::handle(const osgGA::GUIEventAdapter& ea, osgGA::GUIActionAdapter& aa) {

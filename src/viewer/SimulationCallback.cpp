@@ -7,32 +7,28 @@
 
 namespace gisfluid::viewer {
 
-SimulationCallback::SimulationCallback(Simulation& sim, double frameDt, FluidNode* fluid,
-                                       SourceMarkers* markers)
-    : m_sim(sim), m_frameDt(frameDt), m_fluid(fluid), m_markers(markers) {}
-
-void SimulationCallback::advanceFrame() {
-    m_sim.advance(m_frameDt);
-    ++m_frames;
-    for (const FrameHook& hook : m_hooks) hook(m_frames);
-}
+SimulationCallback::SimulationCallback(SimulationRunner& runner, FluidNode* fluid, SourceMarkers* markers)
+    : m_runner(runner), m_fluid(fluid), m_markers(markers) {}
 
 void SimulationCallback::refreshDrawables(bool force) {
-    if (m_fluid) m_fluid->update(force);
-    if (m_markers) m_markers->update();
+    if (!m_runner.running()) m_runner.publishNow();  // synchronous: the state as it is now
+    std::shared_ptr<const SimulationSnapshot> s = m_runner.latest();
+    if (!s) return;
+    if (!force && m_shown && s->serial == m_shown->serial) return;
+    m_shown = std::move(s);
+    if (m_fluid) m_fluid->update(m_shown, force);
+    if (m_markers) m_markers->update(m_shown->sources);
 }
 
 void SimulationCallback::operator()(osg::Node* node, osg::NodeVisitor* nv) {
     const auto t0 = std::chrono::steady_clock::now();
-    bool force = false;
-    if (m_resetRequested) {
-        m_resetRequested = false;
-        m_sim.reset();
-        force = true;
+    if (m_runner.running()) {
+        // the display drew a frame: one more frame of simulated time is wanted (never waits)
+        if (m_autoAdvance) m_runner.requestFrame();
+    } else if (m_autoAdvance && !m_runner.paused()) {
+        advanceFrame();
     }
-    if (m_autoAdvance && (!m_paused || m_stepRequested)) advanceFrame();
-    m_stepRequested = false;
-    refreshDrawables(force);
+    refreshDrawables();
     m_callbackMs += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     traverse(node, nv);
 }

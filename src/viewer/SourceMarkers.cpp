@@ -32,13 +32,19 @@ SourceMarkers::SourceMarkers(const Simulation& sim) : m_sim(sim) {
     osg::StateSet* ss = getOrCreateStateSet();
     ss->setMode(GL_LIGHTING, osg::StateAttribute::OFF | osg::StateAttribute::PROTECTED);
     ss->setAttributeAndModes(new osg::LineWidth(3.f), osg::StateAttribute::ON);
-    update();
+    update(sim.sources());
 }
 
-void SourceMarkers::update() {
-    const auto& sources = m_sim.sources();
-    if (sources.size() == m_shown) return;
-    m_shown = sources.size();
+void SourceMarkers::update(const std::vector<Emitter>& sources) {
+    std::vector<float> xz;
+    xz.reserve(2 * sources.size());
+    for (const Emitter& e : sources) {
+        xz.push_back(e.x);
+        xz.push_back(e.z);
+    }
+    if (m_built && xz == m_shownXz) return;
+    m_built = true;
+    m_shownXz = std::move(xz);
     m_verts->resize(2 * sources.size());
     const Heightfield* t = m_sim.terrain();
     for (std::size_t i = 0; i < sources.size(); ++i) {

@@ -144,6 +144,7 @@ ViewerApp::ViewerApp(Simulation& sim, const ViewerSettings& settings)
     cam->setClearColor(osg::Vec4(0.55f, 0.62f, 0.70f, 1.f));
     m_capture = new CaptureCallback;
     cam->setFinalDrawCallback(m_capture.get());
+    m_runner = std::make_unique<SimulationRunner>(m_sim, m_settings.frameDt);
     buildGraph();
     m_viewer->setSceneData(m_root.get());
     m_viewer->addEventHandler(m_picker.get());
@@ -152,6 +153,7 @@ ViewerApp::ViewerApp(Simulation& sim, const ViewerSettings& settings)
 }
 
 ViewerApp::~ViewerApp() {
+    if (m_runner) m_runner->stop();
     if (m_viewer) {
         m_viewer->setSceneData(nullptr);
         m_viewer = nullptr;  // the viewer releases its GL objects while the OSMesa context lives
@@ -173,16 +175,19 @@ void ViewerApp::buildGraph() {
         m_world->addChild(m_terrain.get());
     }
     if (m_settings.surface != SurfaceMode::None) {
-        m_fluid = new FluidNode(m_sim, m_settings.surface,
-                                surfaceSettings(m_sim, m_settings.isoFraction, m_settings.cellSize));
+        m_fluid = new FluidNode(m_sim, m_settings.surface);
         m_fluid->setViewportHeight(float(m_settings.height));
         m_world->addChild(m_fluid.get());
+        // the surface is built where the snapshot is taken, only while the mesh is shown
+        const MarchingCubesSettings mc = surfaceSettings(m_sim, m_settings.isoFraction, m_settings.cellSize);
+        m_runner->setSurface(&mc);
+        m_runner->setMeshWanted(m_settings.surface == SurfaceMode::Mesh);
     }
     m_markers = new SourceMarkers(m_sim);
     m_world->addChild(m_markers.get());
-    m_simCallback = new SimulationCallback(m_sim, m_settings.frameDt, m_fluid.get(), m_markers.get());
+    m_simCallback = new SimulationCallback(*m_runner, m_fluid.get(), m_markers.get());
     m_root->setUpdateCallback(m_simCallback.get());
-    m_picker = new PickHandler(m_sim, m_settings.defaultDischarge);
+    m_picker = new PickHandler(*m_runner, m_settings.defaultDischarge);
     m_hud = new Hud(m_sim, m_picker.get(), m_settings.width, m_settings.height);
     m_hud->setUpdateCallback(new HudUpdater(*this));
     m_root->addChild(m_hud.get());
@@ -206,7 +211,7 @@ void ViewerApp::homeCamera() {
         const double mid = 0.5 * (double(t->minHeight()) + double(t->maxHeight())) * m_verticalScale;
         centre.set(0.5 * ex, -0.5 * ez, mid);
         radius = 0.5 * std::sqrt(ex * ex + ez * ez);
-        const auto& sources = m_sim.sources();
+        const std::vector<Emitter> sources = currentSources();
         const bool toSources = m_settings.view == HomeView::Sources ||
                                (m_settings.view == HomeView::Auto && !sources.empty());
         if (toSources && !sources.empty()) {
@@ -238,9 +243,20 @@ void ViewerApp::homeCamera() {
     manip->home(0.0);
 }
 
+std::vector<Emitter> ViewerApp::currentSources() const {
+    // the solver's thread owns the simulation while it runs: read its last snapshot then
+    if (m_runner && m_runner->running()) {
+        if (const auto s = m_runner->latest()) return s->sources;
+        return {};
+    }
+    return m_sim.sources();
+}
+
 bool ViewerApp::focusOnWater() {
-    const Particles& p = m_sim.particles();
-    if (p.size() == 0) return false;
+    if (!m_runner->running()) m_runner->publishNow();
+    const std::shared_ptr<const SimulationSnapshot> snap = m_runner->latest();
+    if (!snap || snap->size() == 0) return false;
+    const SimulationSnapshot& p = *snap;
     // Centred on the median particle; sized by the 10th..90th percentiles along x and z, so a
     // few splashed or trickling particles do not move or widen the view.
     auto pct = [](const std::vector<float>& v, double q) {
@@ -286,6 +302,8 @@ void ViewerApp::toggleSurface() {
         return;
     }
     m_fluid->toggle();
+    m_runner->setMeshWanted(m_fluid->shown() == SurfaceMode::Mesh);
+    if (m_runner->running()) m_runner->post([](Simulation&) {});  // a snapshot with the surface now, paused too
 }
 
 void ViewerApp::toggleHelp() { m_hud->toggleHelp(); }
@@ -294,7 +312,7 @@ void ViewerApp::requestScreenshot(const std::string& path) { m_capture->pendingP
 
 void ViewerApp::refreshHud() {
     const char* shown = m_fluid ? surfaceModeName(m_fluid->shown()) : "none";
-    m_hud->refresh(m_fps, m_lastRenderMs, m_simCallback->framesAdvanced(), shown, m_simCallback->paused(),
+    m_hud->refresh(m_simCallback->shown().get(), m_fps, m_lastRenderMs, shown, m_simCallback->paused(),
                    m_verticalScale, m_terrain && m_terrain->roughnessShown());
 }
 
@@ -305,7 +323,10 @@ double ViewerApp::timedFrame() {
     if (m_offscreen) m_offscreen->finish();
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const double renderMs = std::max(0.0, ms - (m_simCallback->callbackMs() - cb0));
-    m_sim.stageMs().render += renderMs;
+    if (m_runner->running())
+        m_renderMsPending += renderMs;  // the simulation's counters are the solver thread's now
+    else
+        m_sim.stageMs().render += renderMs;
     m_lastRenderMs = renderMs;
     ++m_framesDrawn;
     const double now = m_viewer->getFrameStamp()->getReferenceTime();
@@ -354,11 +375,22 @@ long ViewerApp::runWindow(long maxFrames, double maxSimSeconds, const std::strin
     m_capture->keepLast = !screenshotPath.empty();
     m_viewer->realize();
     if (!m_viewer->isRealized()) throw std::runtime_error("cannot open the viewer window");
+    // The solver on its own thread: the window draws at display rate whatever a step costs.
+    m_runner->setLimits(maxFrames, maxSimSeconds);
+    m_runner->start();
+    const auto t0 = std::chrono::steady_clock::now();
     long frames = 0;
     while (!m_viewer->done()) {
         if (m_settings.stop && m_settings.stop->load()) break;  // Ctrl-C: the results are kept
-        if (maxFrames >= 0 && frames >= maxFrames) break;
-        if (maxSimSeconds > 0.0 && m_sim.time() >= maxSimSeconds - 1e-9) break;
+        if (m_runner->finished()) {
+            // --frames / --seconds reached: draw the last snapshot once, then end
+            const auto last = m_runner->latest();
+            if (last && last->frame >= m_runner->framesAdvanced()) {
+                timedFrame();
+                ++frames;
+                break;
+            }
+        }
         timedFrame();
         ++frames;
         if (frames == 1 && m_pendingClick) {
@@ -366,6 +398,11 @@ long ViewerApp::runWindow(long maxFrames, double maxSimSeconds, const std::strin
             pushClick(m_clickX, m_clickY);  // handled by the next frame's event traversal
         }
     }
+    m_runner->stop();
+    m_sim.stageMs().render += m_renderMsPending;
+    m_renderMsPending = 0.0;
+    m_windowSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    m_windowFrames = frames;
     if (!screenshotPath.empty()) writeScreenshot(screenshotPath);
     return frames;
 }

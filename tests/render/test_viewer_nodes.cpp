@@ -95,8 +95,12 @@ TEST(FluidNode, MeshIsUpdatedInPlace) {
     b.min[0] = 8; b.min[1] = 1; b.min[2] = 8;
     b.max[0] = 12; b.max[1] = 3; b.max[2] = 12;
     sim.addBlock(b);
-    osg::ref_ptr<FluidNode> fluid = new FluidNode(sim, SurfaceMode::Mesh, surfaceSettings(sim, 0.5, -1.0));
-    fluid->update();
+    osg::ref_ptr<FluidNode> fluid = new FluidNode(sim, SurfaceMode::Mesh);
+    SimulationRunner runner(sim, 1.0 / 30.0);  // synchronous: the surface is built on publish
+    const MarchingCubesSettings mc = surfaceSettings(sim, 0.5, -1.0);
+    runner.setSurface(&mc);
+    runner.publishNow();
+    fluid->update(runner.latest());
     ASSERT_EQ(fluid->getNumDrawables(), 1u);
     osg::Geometry* g = fluid->getDrawable(0)->asGeometry();
     ASSERT_NE(g, nullptr);
@@ -107,8 +111,10 @@ TEST(FluidNode, MeshIsUpdatedInPlace) {
     const double surface0 = sim.stageMs().surface;
     EXPECT_GT(surface0, 0.0);
     for (int f = 0; f < 5; ++f) {
-        sim.advance(1.0 / 30.0);
-        fluid->update();
+        runner.advanceFrameNow();
+        runner.publishNow();
+        fluid->update(runner.latest());
+        EXPECT_EQ(fluid->shownSerial(), runner.latest()->serial);
         EXPECT_EQ(fluid->getNumDrawables(), 1u);
         EXPECT_EQ(fluid->getDrawable(0), g);
         EXPECT_EQ(g->getVertexArray(), verts);
@@ -135,8 +141,11 @@ TEST(FluidNode, ParticlesModeBuildsNoSurface) {
     b.min[0] = 40; b.min[1] = 1; b.min[2] = 40;
     b.max[0] = 44; b.max[1] = 3; b.max[2] = 44;
     const std::size_t n = sim.addBlock(b);
-    osg::ref_ptr<FluidNode> fluid = new FluidNode(sim, SurfaceMode::Particles, surfaceSettings(sim, 0.5, -1.0));
-    fluid->update();
+    osg::ref_ptr<FluidNode> fluid = new FluidNode(sim, SurfaceMode::Particles);
+    SimulationRunner runner(sim, 1.0 / 30.0);  // no surface settings: the snapshot has no mesh
+    runner.publishNow();
+    EXPECT_FALSE(runner.latest()->hasMesh);
+    fluid->update(runner.latest());
     EXPECT_EQ(sim.stageMs().surface, 0.0);
     EXPECT_EQ(fluid->triangles(), 0u);
     const osg::Geometry* g = fluid->getDrawable(0)->asGeometry();

@@ -19,6 +19,8 @@ struct RunInfo {
     std::string description;
     std::vector<std::string> notes;
     std::size_t surfaceTriangles = 0;  ///< of the last surface built (0 when none was)
+    long windowFrames = -1;            ///< frames the window drew (-1: no window)
+    double windowSeconds = 0.0;        ///< the window's wall time
     bool interrupted = false;          ///< stopped before its end (Ctrl-C, SIGTERM, the window closed)
     std::string interruptedBy;         ///< "SIGINT" | "SIGTERM" | "window closed" ("" when not)
 };

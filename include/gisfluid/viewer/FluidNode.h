@@ -6,16 +6,18 @@
 ///             built only when the toggle first asks for it;
 ///   particles point sprites (shaders/particles.*), no surface extraction ever;
 ///   none      no FluidNode at all (the caller does not create one).
-/// update() rebuilds the shown geometry from the simulation in place: the same osg::Geometry,
-/// the same vertex/normal/index arrays (std::vector capacity is kept), dirty() on each, so the
-/// VBOs are re-filled and no node, geometry or array object is created per frame. The surface
-/// time goes to Simulation::stageMs().surface.
+/// update() rebuilds the shown geometry from a SimulationSnapshot in place: the same
+/// osg::Geometry, the same vertex/normal/index arrays (std::vector capacity is kept), dirty() on
+/// each, so the VBOs are re-filled and no node, geometry or array object is created per frame.
+/// The surface itself is built where the snapshot is taken (SimulationRunner, on the solver's
+/// thread in the window), so the mesh drawn and the particles drawn are always of one step.
 #include <osg/Geode>
 #include <osg/Geometry>
 #include <memory>
 
 #include "gisfluid/core/MarchingCubes.h"
 #include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/SimulationRunner.h"
 
 namespace gisfluid::viewer {
 
@@ -30,38 +32,38 @@ MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction,
 
 class FluidNode : public osg::Geode {
 public:
-    FluidNode(Simulation& sim, SurfaceMode mode, const MarchingCubesSettings& mc);
+    FluidNode(const Simulation& sim, SurfaceMode mode);
 
-    /// Re-reads the particles (and extracts the surface when the mesh is shown), unless the
-    /// simulation has not stepped since the last update and `force` is false.
-    void update(bool force = false);
+    /// Shows @p snapshot's particles or its surface (when it carries one), unless it is the one
+    /// shown already and `force` is false.
+    void update(const std::shared_ptr<const SimulationSnapshot>& snapshot, bool force = false);
     /// Mesh <-> particles. @return the mode now shown
     SurfaceMode toggle();
     SurfaceMode shown() const { return m_shown; }
     /// The viewport height in pixels (sizes the particle sprites).
     void setViewportHeight(float px) { if (m_viewportHeight) m_viewportHeight->set(px); m_viewportPx = px; }
-    std::size_t triangles() const { return m_mesh.triangleCount(); }
+    std::size_t triangles() const { return m_triangles; }
+    /// The serial of the snapshot shown (0: none yet).
+    std::uint64_t shownSerial() const { return m_lastSerial; }
     /// Geometry objects created so far (tests: stays constant across frames).
     int geometriesCreated() const { return m_geometriesCreated; }
 
 private:
     void buildMeshGeometry();
     void buildPointGeometry();
-    void updateMesh();
-    void updatePoints();
+    void updateMesh(const SurfaceMesh& mesh);
+    void updatePoints(const SimulationSnapshot& s);
 
-    Simulation& m_sim;
+    float m_radius;
     SurfaceMode m_shown;
-    MarchingCubesSettings m_mcSettings;
-    std::unique_ptr<MarchingCubes> m_mc;
-    SurfaceMesh m_mesh;
+    std::shared_ptr<const SimulationSnapshot> m_snapshot;
+    std::size_t m_triangles = 0;
     osg::ref_ptr<osg::Geometry> m_meshGeom, m_pointGeom;
     osg::ref_ptr<osg::Vec3Array> m_meshVerts, m_meshNormals, m_pointVerts;
     osg::ref_ptr<osg::DrawElementsUInt> m_meshIndices;
     osg::ref_ptr<osg::DrawArrays> m_pointPrims;
     osg::ref_ptr<osg::Uniform> m_viewportHeight;
-    std::uint64_t m_lastSteps = ~0ull;
-    std::size_t m_lastCount = ~std::size_t(0);
+    std::uint64_t m_lastSerial = 0;
     int m_geometriesCreated = 0;
     float m_viewportPx = 720.f;
 };

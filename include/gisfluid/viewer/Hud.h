@@ -8,6 +8,7 @@
 #include <osgText/Text>
 
 #include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/SimulationRunner.h"
 
 namespace gisfluid::viewer {
 
@@ -23,8 +24,9 @@ public:
     /// Refreshes the text; fps < 0 when unknown. Stage times are shown per simulated frame since
     /// the last refresh; renderMs is the last frame's draw time.
     /// roughnessShown: the terrain is coloured by Manning's n (the status line gives the scale).
-    void refresh(double fps, double renderMs, long framesAdvanced, const char* surfaceShown, bool paused,
-                 double verticalScale, bool roughnessShown = false);
+    /// The particles, time, sources and stage times are the snapshot's (null: none yet).
+    void refresh(const SimulationSnapshot* snapshot, double fps, double renderMs, const char* surfaceShown,
+                 bool paused, double verticalScale, bool roughnessShown = false);
 
 private:
     const Simulation& m_sim;

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/SimulationRunner.h"
 
 namespace gisfluid::viewer {
 
@@ -25,7 +26,9 @@ struct CursorInfo {
 
 class PickHandler : public osgGA::GUIEventHandler {
 public:
-    PickHandler(Simulation& sim, double defaultDischarge);
+    /// Sources placed and removed by clicks go to @p runner as commands (the solver may be
+    /// mid-step on its own thread); the terrain, which never changes, is read directly.
+    PickHandler(SimulationRunner& runner, double defaultDischarge);
 
     bool handle(const osgGA::GUIEventAdapter& ea, osgGA::GUIActionAdapter& aa) override;
 
@@ -42,7 +45,8 @@ private:
     void place(const osg::Vec3d& p);
     void remove(const osg::Vec3d& p);
 
-    Simulation& m_sim;
+    SimulationRunner& m_runner;
+    const Simulation& m_sim;
     double m_discharge;
     float m_pushX = 0.f, m_pushY = 0.f;
     int m_pushButton = 0;

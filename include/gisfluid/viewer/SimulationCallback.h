@@ -1,15 +1,21 @@
 #pragma once
 /// @file SimulationCallback.h
-/// The osg update callback that runs the simulation: each update traversal advances the
-/// Simulation by the scene's time.frame_dt (unless paused; a single step advances one frame while
-/// paused), runs the frame hooks, then refreshes the fluid and the source marks for the draw.
-/// A headless run that renders only some frames turns auto-advance off and calls advanceFrame()
-/// itself, so the simulation and the hooks run the same code either way.
+/// The osg update callback through which the scene advances the simulation, each update
+/// traversal, by the scene's time.frame_dt (unless paused; a single step advances one frame while
+/// paused), then shows the newest finished snapshot (the fluid, the source marks).
+///
+/// In the window the SimulationRunner simulates on its own thread: the callback only asks it for
+/// one more frame (SimulationRunner::requestFrame, never blocking) and swaps in the newest
+/// complete snapshot, so the window redraws at display rate whatever a step costs. A headless
+/// run that renders only some frames turns auto-advance off and calls advanceFrame() itself; it
+/// stays synchronous (deterministic), and the snapshot it draws is built when it draws.
 #include <osg/NodeCallback>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/SimulationRunner.h"
 
 namespace gisfluid::viewer {
 
@@ -18,39 +24,42 @@ class SourceMarkers;
 
 class SimulationCallback : public osg::NodeCallback {
 public:
-    /// Called after every simulated frame with the number of frames advanced so far.
-    using FrameHook = std::function<void(long frame)>;
+    /// Called after every simulated frame with the number of frames advanced so far (on the
+    /// simulating thread).
+    using FrameHook = SimulationRunner::FrameHook;
 
-    SimulationCallback(Simulation& sim, double frameDt, FluidNode* fluid, SourceMarkers* markers);
+    SimulationCallback(SimulationRunner& runner, FluidNode* fluid, SourceMarkers* markers);
 
     void operator()(osg::Node* node, osg::NodeVisitor* nv) override;
 
-    /// Advances one frame (frameDt simulated seconds) and runs the hooks.
-    void advanceFrame();
-    /// Brings the fluid geometry and the source marks up to date with the simulation.
+    /// Synchronous: advances one frame (frameDt simulated seconds) and runs the hooks.
+    void advanceFrame() { m_runner.advanceFrameNow(); }
+    /// Brings the fluid geometry and the source marks up to date with the newest snapshot
+    /// (synchronous: takes one of the current state first).
     void refreshDrawables(bool force = false);
 
     void setAutoAdvance(bool on) { m_autoAdvance = on; }
-    void setPaused(bool p) { m_paused = p; }
-    bool paused() const { return m_paused; }
-    void requestStep() { m_stepRequested = true; }
-    /// Removes the fluid and restarts time (the sources stay), at the next update.
-    void requestReset() { m_resetRequested = true; }
-    void addFrameHook(FrameHook hook) { m_hooks.push_back(std::move(hook)); }
-    long framesAdvanced() const { return m_frames; }
-    /// Wall milliseconds spent in this callback (simulation + surface), summed.
+    void setPaused(bool p) { m_runner.setPaused(p); }
+    bool paused() const { return m_runner.paused(); }
+    void requestStep() { m_runner.requestStep(); }
+    /// Removes the fluid and restarts time (the sources stay), before the next frame.
+    void requestReset() { m_runner.requestReset(); }
+    void addFrameHook(FrameHook hook) { m_runner.addFrameHook(std::move(hook)); }
+    long framesAdvanced() const { return m_runner.framesAdvanced(); }
+    /// Wall milliseconds spent in this callback on the render thread, summed.
     double callbackMs() const { return m_callbackMs; }
-    Simulation& simulation() { return m_sim; }
-    double frameDt() const { return m_frameDt; }
+    Simulation& simulation() { return m_runner.simulation(); }
+    SimulationRunner& runner() { return m_runner; }
+    double frameDt() const { return m_runner.frameDt(); }
+    /// The snapshot shown now (null before the first).
+    const std::shared_ptr<const SimulationSnapshot>& shown() const { return m_shown; }
 
 private:
-    Simulation& m_sim;
-    double m_frameDt;
+    SimulationRunner& m_runner;
     FluidNode* m_fluid;
     SourceMarkers* m_markers;
-    std::vector<FrameHook> m_hooks;
-    bool m_autoAdvance = true, m_paused = false, m_stepRequested = false, m_resetRequested = false;
-    long m_frames = 0;
+    std::shared_ptr<const SimulationSnapshot> m_shown;
+    bool m_autoAdvance = true;
     double m_callbackMs = 0.0;
 };
 

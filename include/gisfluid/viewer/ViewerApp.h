@@ -15,6 +15,7 @@
 #include <string>
 
 #include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/SimulationRunner.h"
 #include "gisfluid/viewer/FluidNode.h"
 
 namespace gisfluid::viewer {
@@ -77,9 +78,14 @@ public:
     /// A click (as click()) to be pushed into the event queue after the window's first frame.
     void queueClick(int px, int py) { m_pendingClick = true; m_clickX = px; m_clickY = py; }
     /// Opens the window and runs until it is closed (Esc) or, when maxFrames >= 0, for that many
-    /// frames, or until the simulation reaches maxSimSeconds (> 0). screenshotPath (non-empty):
-    /// the last frame is written there. @return frames drawn
+    /// simulated frames, or until the simulation reaches maxSimSeconds (> 0). The simulation runs
+    /// on the SimulationRunner's thread meanwhile; the Simulation is the caller's again when this
+    /// returns. screenshotPath (non-empty): the last frame is written there. @return frames drawn
     long runWindow(long maxFrames, double maxSimSeconds, const std::string& screenshotPath);
+    /// The window's frames drawn and its wall seconds in the last runWindow().
+    long windowFramesDrawn() const { return m_windowFrames; }
+    double windowSeconds() const { return m_windowSeconds; }
+    SimulationRunner& runner() { return *m_runner; }
 
     /// Display exaggeration (the scene transform and the hillshade).
     void setVerticalScale(double s);
@@ -104,11 +110,13 @@ private:
     void refreshHud();
     void pushClick(int px, int py);
     double timedFrame();
+    std::vector<Emitter> currentSources() const;
 
     Simulation& m_sim;
     ViewerSettings m_settings;
     double m_verticalScale;
     std::unique_ptr<OffscreenContext> m_offscreen;
+    std::unique_ptr<SimulationRunner> m_runner;
     osg::ref_ptr<osgViewer::Viewer> m_viewer;
     osg::ref_ptr<osg::Group> m_root;
     osg::ref_ptr<osg::MatrixTransform> m_world;
@@ -124,6 +132,9 @@ private:
     long m_framesDrawn = 0;
     double m_lastFrameTime = -1.0;
     int m_screenshotCount = 0;
+    double m_renderMsPending = 0.0;
+    long m_windowFrames = 0;
+    double m_windowSeconds = 0.0;
     bool m_pendingClick = false;
     int m_clickX = 0, m_clickY = 0;
 

@@ -1,0 +1,129 @@
+#pragma once
+/// @file SimulationRunner.h
+/// The simulation off the render thread (issue 19). A SimulationRunner owns the only thread that
+/// touches the Simulation while it runs: it advances frames, runs the frame hooks (progress, GIS
+/// recorder), builds the water surface, and publishes each finished frame as an immutable
+/// SimulationSnapshot (particles, surface mesh, sources, counters of one and the same step). The
+/// render thread never waits for a step: each display frame it asks for one more frame of
+/// simulated time (requestFrame, never blocking) and draws the newest complete snapshot (latest).
+/// Pause, single step, reset and the sources' edits cross as commands, run between two frames.
+///
+/// Synchronous mode (never start()): the caller's thread does the same work with
+/// advanceFrameNow() and publishNow(), so a headless run stays deterministic and one code path
+/// builds what is drawn either way.
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "gisfluid/core/MarchingCubes.h"
+#include "gisfluid/core/Simulation.h"
+
+namespace gisfluid {
+
+/// One finished frame, as the render thread sees it. Everything in it comes from the same step.
+struct SimulationSnapshot {
+    std::uint64_t serial = 0;  ///< 1, 2, ... one per published snapshot
+    long frame = 0;            ///< frames advanced when it was taken
+    double time = 0.0;         ///< simulated time (s)
+    std::uint64_t steps = 0;   ///< solver steps taken
+    std::vector<float> x, y, z;  ///< particle positions (world metres)
+    bool hasMesh = false;        ///< the surface was built from exactly these particles
+    SurfaceMesh mesh;
+    std::vector<Emitter> sources;
+    SimulationCounters counters;
+    StageTimes stageMs;
+    /// Simulated seconds per wall second over the last second or so (0 until measured).
+    double simRate = 0.0;
+    std::size_t size() const { return x.size(); }
+};
+
+class SimulationRunner {
+public:
+    using FrameHook = std::function<void(long frame)>;
+    using Command = std::function<void(Simulation&)>;
+
+    SimulationRunner(Simulation& sim, double frameDt);
+    ~SimulationRunner();
+    SimulationRunner(const SimulationRunner&) = delete;
+    SimulationRunner& operator=(const SimulationRunner&) = delete;
+
+    /// The surface each snapshot carries (null: none, only particles). Either thread, any time.
+    void setSurface(const MarchingCubesSettings* settings);
+    void setMeshWanted(bool on) { m_meshWanted.store(on); }
+    bool meshWanted() const { return m_meshWanted.load(); }
+    /// Runs on the simulating thread after every frame. Add before start().
+    void addFrameHook(FrameHook hook) { m_hooks.push_back(std::move(hook)); }
+    /// The simulation stops advancing after @p maxFrames frames (< 0: no limit) or once it has
+    /// reached @p maxSeconds (<= 0: no limit); finished() then turns true.
+    void setLimits(long maxFrames, double maxSeconds);
+
+    // ---- threaded ----
+    void start();
+    /// Ends the thread after the frame in flight; the Simulation is the caller's again.
+    void stop();
+    bool running() const { return m_thread.joinable(); }
+    /// One more frame of simulated time is wanted (the display drew one). Never blocks: at
+    /// most two frames are owed, so a slow solver runs flat out and the window does not wait.
+    void requestFrame();
+
+    // ---- commands (both modes: run before the next frame) ----
+    void setPaused(bool p);
+    bool paused() const { return m_paused.load(); }
+    /// One frame while paused.
+    void requestStep();
+    void requestReset();
+    void post(Command c);
+
+    // ---- synchronous ----
+    /// Runs the queued commands, one frame and the hooks on the calling thread.
+    void advanceFrameNow();
+    /// Runs the queued commands and publishes the current state (with its surface when wanted).
+    void publishNow();
+
+    /// The newest complete snapshot (null before the first). Never blocks on a step.
+    std::shared_ptr<const SimulationSnapshot> latest() const;
+    long framesAdvanced() const { return m_frames.load(); }
+    bool finished() const { return m_finished.load(); }
+    Simulation& simulation() { return m_sim; }
+    double frameDt() const { return m_frameDt; }
+
+private:
+    void loop();
+    void runCommands();
+    void advanceOne();
+    void publish();
+    bool limitReached() const;
+
+    Simulation& m_sim;
+    double m_frameDt;
+    std::vector<FrameHook> m_hooks;
+    std::unique_ptr<MarchingCubes> m_mc;
+    MarchingCubesSettings m_mcSettings;
+    bool m_mcChanged = false;
+    std::atomic<bool> m_meshWanted{false};
+
+    mutable std::mutex m_mutex;  // guards the queue, the owed frames, the snapshot pointers
+    std::condition_variable m_wake;
+    std::deque<Command> m_commands;
+    int m_owed = 0;
+    bool m_quit = false;
+    std::shared_ptr<const SimulationSnapshot> m_latest;
+    std::shared_ptr<SimulationSnapshot> m_spare;  // reused when the render thread let go of it
+    std::thread m_thread;
+
+    std::atomic<bool> m_paused{false}, m_finished{false};
+    std::atomic<long> m_frames{0};
+    long m_maxFrames = -1;
+    double m_maxSeconds = -1.0;
+    std::uint64_t m_serial = 0;
+    // the simulation's rate, measured over about a second of wall time
+    double m_rateWall0 = -1.0, m_rateSim0 = 0.0, m_rate = 0.0;
+};
+
+}  // namespace gisfluid

@@ -1,0 +1,204 @@
+/// @file SimulationRunner.cpp
+/// The solver thread and its snapshots (see SimulationRunner.h).
+#include "gisfluid/core/SimulationRunner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "gisfluid/core/Timer.h"
+
+namespace gisfluid {
+
+namespace {
+double wallSeconds() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+SimulationRunner::SimulationRunner(Simulation& sim, double frameDt) : m_sim(sim), m_frameDt(frameDt) {}
+
+SimulationRunner::~SimulationRunner() { stop(); }
+
+void SimulationRunner::setSurface(const MarchingCubesSettings* settings) {
+    std::lock_guard<std::mutex> lock(m_mutex);
+    if (settings) {
+        m_mcSettings = *settings;
+        m_mcChanged = true;
+    }
+    m_meshWanted.store(settings != nullptr);
+}
+
+void SimulationRunner::setLimits(long maxFrames, double maxSeconds) {
+    m_maxFrames = maxFrames;
+    m_maxSeconds = maxSeconds;
+}
+
+bool SimulationRunner::limitReached() const {
+    if (m_maxFrames >= 0 && m_frames.load() >= m_maxFrames) return true;
+    if (m_maxSeconds > 0.0 && m_sim.time() >= m_maxSeconds - 1e-9) return true;
+    return m_sim.stopRequested();
+}
+
+void SimulationRunner::start() {
+    if (m_thread.joinable()) return;
+    {
+        std::lock_guard<std::mutex> lock(m_mutex);
+        m_quit = false;
+    }
+    publish();  // the first frame has something to draw at once
+    m_thread = std::thread([this] { loop(); });
+}
+
+void SimulationRunner::stop() {
+    if (!m_thread.joinable()) return;
+    {
+        std::lock_guard<std::mutex> lock(m_mutex);
+        m_quit = true;
+    }
+    m_wake.notify_all();
+    m_thread.join();
+}
+
+void SimulationRunner::requestFrame() {
+    if (m_paused.load()) return;
+    {
+        std::lock_guard<std::mutex> lock(m_mutex);
+        if (m_owed < 2) ++m_owed;
+    }
+    m_wake.notify_one();
+}
+
+void SimulationRunner::setPaused(bool p) { m_paused.store(p); }
+
+void SimulationRunner::requestStep() {
+    {
+        std::lock_guard<std::mutex> lock(m_mutex);
+        m_owed = 1;
+    }
+    m_wake.notify_one();
+}
+
+void SimulationRunner::requestReset() {
+    post([](Simulation& s) { s.reset(); });
+}
+
+void SimulationRunner::post(Command c) {
+    {
+        std::lock_guard<std::mutex> lock(m_mutex);
+        m_commands.push_back(std::move(c));
+    }
+    m_wake.notify_one();
+}
+
+void SimulationRunner::runCommands() {
+    std::deque<Command> todo;
+    {
+        std::lock_guard<std::mutex> lock(m_mutex);
+        todo.swap(m_commands);
+    }
+    for (Command& c : todo) c(m_sim);
+}
+
+void SimulationRunner::advanceOne() {
+    m_sim.advance(m_frameDt);
+    const long f = m_frames.fetch_add(1) + 1;
+    for (const FrameHook& hook : m_hooks) hook(f);
+    if (limitReached()) m_finished.store(true);
+}
+
+void SimulationRunner::advanceFrameNow() {
+    runCommands();
+    advanceOne();
+}
+
+void SimulationRunner::publishNow() {
+    runCommands();
+    publish();
+}
+
+void SimulationRunner::publish() {
+    std::shared_ptr<SimulationSnapshot> s;
+    bool rebuildMc = false;
+    MarchingCubesSettings mc;
+    {
+        std::lock_guard<std::mutex> lock(m_mutex);
+        // reuse the spare buffers once the render thread has let go of them
+        if (m_spare && m_spare.use_count() == 1) s = std::move(m_spare);
+        m_spare.reset();
+        rebuildMc = m_mcChanged;
+        mc = m_mcSettings;
+        m_mcChanged = false;
+    }
+    if (!s) s = std::make_shared<SimulationSnapshot>();
+    const Particles& p = m_sim.particles();
+    s->serial = ++m_serial;
+    s->frame = m_frames.load();
+    s->time = m_sim.time();
+    s->steps = m_sim.counters().steps;
+    s->x.assign(p.x.begin(), p.x.end());
+    s->y.assign(p.y.begin(), p.y.end());
+    s->z.assign(p.z.begin(), p.z.end());
+    s->sources = m_sim.sources();
+    s->hasMesh = false;
+    if (rebuildMc || (!m_mc && m_meshWanted.load())) m_mc = std::make_unique<MarchingCubes>(mc);
+    if (m_meshWanted.load() && m_mc) {
+        if (s->x.empty()) {
+            s->mesh.clear();  // no water, no surface pass
+        } else {
+            ScopedTimer timer(m_sim.stageMs().surface);
+            m_mc->extract(s->x.data(), s->y.data(), s->z.data(), s->x.size(), s->mesh);
+        }
+        s->hasMesh = true;
+    }
+    s->counters = m_sim.counters();
+    s->stageMs = m_sim.stageMs();
+    // the rate: simulated seconds over wall seconds, refreshed about once a second
+    const double now = wallSeconds();
+    if (m_rateWall0 < 0.0 || m_sim.time() < m_rateSim0) {
+        m_rateWall0 = now;
+        m_rateSim0 = m_sim.time();
+    } else if (now - m_rateWall0 >= 1.0) {
+        m_rate = (m_sim.time() - m_rateSim0) / (now - m_rateWall0);
+        m_rateWall0 = now;
+        m_rateSim0 = m_sim.time();
+    }
+    s->simRate = m_rate;
+    std::lock_guard<std::mutex> lock(m_mutex);
+    m_spare = std::const_pointer_cast<SimulationSnapshot>(m_latest);
+    m_latest = std::move(s);
+}
+
+std::shared_ptr<const SimulationSnapshot> SimulationRunner::latest() const {
+    std::lock_guard<std::mutex> lock(m_mutex);
+    return m_latest;
+}
+
+void SimulationRunner::loop() {
+#ifdef _OPENMP
+    // The render thread keeps a core: the solver's parallel loops use the others (all of them
+    // when OMP_NUM_THREADS says so, or on one core).
+    if (!std::getenv("OMP_NUM_THREADS")) omp_set_num_threads(std::max(1, omp_get_num_procs() - 1));
+#endif
+    for (;;) {
+        bool work = false;
+        {
+            std::unique_lock<std::mutex> lock(m_mutex);
+            m_wake.wait(lock, [&] { return m_quit || !m_commands.empty() || (m_owed > 0 && !m_finished.load()); });
+            if (m_quit) return;
+            if (m_owed > 0 && !m_finished.load()) {
+                --m_owed;
+                work = true;
+            }
+        }
+        runCommands();  // between two frames: the state a command sees is a whole step's
+        if (work) advanceOne();
+        publish();
+    }
+}
+
+}  // namespace gisfluid

@@ -1,0 +1,175 @@
+// The simulation off the render thread (issue 19): every snapshot is one step's (its surface is
+// the surface of its own particles), the render side's calls never wait for a step in flight,
+// commands run between frames, the limits hold, and the synchronous mode is the plain loop to
+// the bit.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <future>
+#include <thread>
+
+#include "gisfluid/core/MarchingCubes.h"
+#include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/SimulationRunner.h"
+#include "gisfluid/core/SyntheticTerrain.h"
+
+using namespace gisfluid;
+
+namespace {
+
+std::shared_ptr<const Heightfield> bowl() {
+    SyntheticTerrain s;
+    s.type = "bowl";
+    s.sizeX = 20;
+    s.sizeZ = 20;
+    s.depth = 4;
+    return std::make_shared<const Heightfield>(makeSyntheticTerrain(s));
+}
+
+std::unique_ptr<Simulation> poolSimulation(const std::shared_ptr<const Heightfield>& t) {
+    Scene scene;
+    scene.fluid.particleRadius = 0.25;
+    scene.fluid.method = "wcsph";
+    auto sim = std::make_unique<Simulation>(resolveConfig(scene, t.get()), t);
+    BlockSpec b;
+    b.min[0] = 7; b.min[1] = 1; b.min[2] = 7;
+    b.max[0] = 13; b.max[1] = 3; b.max[2] = 13;
+    sim->addBlock(b);
+    return sim;
+}
+
+MarchingCubesSettings surfaceOf(const Simulation& sim) {
+    MarchingCubesSettings s;
+    s.cellSize = sim.particleRadius();
+    s.supportRadius = sim.supportRadius();
+    s.particleMass = sim.particleMass();
+    s.isoDensity = 0.5f * sim.restDensity();
+    return s;
+}
+
+}  // namespace
+
+TEST(SimulationRunner, EverySnapshotsSurfaceIsTheSurfaceOfItsOwnParticles) {
+    auto t = bowl();
+    auto sim = poolSimulation(t);
+    const MarchingCubesSettings mc = surfaceOf(*sim);
+    SimulationRunner runner(*sim, 1.0 / 30.0);
+    runner.setSurface(&mc);
+    runner.setLimits(12, -1.0);
+    runner.start();
+    MarchingCubes check(mc);
+    SurfaceMesh again;
+    std::uint64_t lastSerial = 0;
+    int distinct = 0;
+    long lastFrame = -1;
+    // the render loop: ask for a frame, draw the newest snapshot, as fast as it can
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (!runner.finished() && std::chrono::steady_clock::now() < deadline) {
+        runner.requestFrame();
+        const auto s = runner.latest();
+        ASSERT_TRUE(s);
+        if (s->serial == lastSerial) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+            continue;
+        }
+        EXPECT_GT(s->serial, lastSerial);
+        EXPECT_GE(s->frame, lastFrame);
+        lastSerial = s->serial;
+        lastFrame = s->frame;
+        ++distinct;
+        ASSERT_TRUE(s->hasMesh);
+        check.extract(s->x.data(), s->y.data(), s->z.data(), s->size(), again);
+        ASSERT_EQ(again.triangleCount(), s->mesh.triangleCount()) << "frame " << s->frame;
+        ASSERT_EQ(again.positions, s->mesh.positions) << "frame " << s->frame;
+    }
+    runner.stop();
+    EXPECT_TRUE(runner.finished());
+    EXPECT_EQ(runner.framesAdvanced(), 12);  // the limit, not one frame more
+    EXPECT_GE(distinct, 3);
+    // after stop() the simulation is the caller's again, at the 12th frame
+    EXPECT_NEAR(sim->time(), 12.0 / 30.0, 1e-9);
+}
+
+TEST(SimulationRunner, TheRenderSidesCallsNeverWaitForAStepInFlight) {
+    auto t = bowl();
+    auto sim = poolSimulation(t);
+    SimulationRunner runner(*sim, 1.0 / 30.0);
+    std::promise<void> release;
+    std::shared_future<void> released = release.get_future().share();
+    std::atomic<bool> inFrame{false};
+    runner.addFrameHook([&](long f) {
+        if (f == 1) {
+            inFrame.store(true);
+            released.wait_for(std::chrono::seconds(20));  // a step that takes as long as the test wants
+        }
+    });
+    runner.start();
+    runner.requestFrame();
+    while (!inFrame.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    // the first frame is in flight and will stay so until released: none of these may wait for it
+    for (int i = 0; i < 200; ++i) {
+        runner.requestFrame();
+        EXPECT_TRUE(runner.latest());
+        runner.post([](Simulation&) {});
+        runner.setPaused(i % 2 == 1);
+        runner.requestStep();
+    }
+    runner.setPaused(false);
+    EXPECT_EQ(released.wait_for(std::chrono::seconds(0)), std::future_status::timeout)
+        << "the calls returned only after the step";
+    EXPECT_EQ(runner.framesAdvanced(), 1);  // still in frame 1 (the hook runs after its advance)
+    release.set_value();
+    runner.stop();
+}
+
+TEST(SimulationRunner, CommandsRunBetweenFramesOnTheSimulatingThread) {
+    auto t = bowl();
+    auto sim = poolSimulation(t);
+    SimulationRunner runner(*sim, 1.0 / 30.0);
+    std::thread::id simThread;
+    runner.addFrameHook([&](long) { simThread = std::this_thread::get_id(); });
+    runner.start();
+    std::atomic<bool> ran{false};
+    std::thread::id commandThread;
+    runner.post([&](Simulation& s) {
+        s.addSourceLocal(10.f, 10.f, 0.5);
+        commandThread = std::this_thread::get_id();
+        ran.store(true);
+    });
+    runner.requestFrame();
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < deadline) {
+        const auto s = runner.latest();
+        if (ran.load() && s && s->sources.size() == 1 && s->frame >= 1) break;
+        runner.requestFrame();
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    runner.stop();
+    ASSERT_TRUE(ran.load());
+    EXPECT_EQ(runner.latest()->sources.size(), 1u);
+    EXPECT_EQ(commandThread, simThread);
+    EXPECT_NE(commandThread, std::this_thread::get_id());
+}
+
+TEST(SimulationRunner, SynchronousModeIsThePlainLoopToTheBit) {
+    auto t = bowl();
+    auto a = poolSimulation(t);
+    auto b = poolSimulation(t);
+    SimulationRunner runner(*a, 1.0 / 30.0);
+    for (int f = 0; f < 6; ++f) {
+        runner.advanceFrameNow();
+        b->advance(1.0 / 30.0);
+    }
+    runner.publishNow();
+    const auto s = runner.latest();
+    ASSERT_EQ(s->size(), b->particles().size());
+    for (std::size_t i = 0; i < s->size(); ++i) {
+        ASSERT_EQ(s->x[i], b->particles().x[i]);
+        ASSERT_EQ(s->y[i], b->particles().y[i]);
+        ASSERT_EQ(s->z[i], b->particles().z[i]);
+    }
+    EXPECT_EQ(s->steps, b->counters().steps);
+    EXPECT_FALSE(s->hasMesh);  // no surface asked for, none built
+    EXPECT_EQ(a->stageMs().surface, 0.0);
+}
