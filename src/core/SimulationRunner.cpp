@@ -9,6 +9,11 @@
 #ifdef _OPENMP
 #include <omp.h>
 #endif
+#ifdef __linux__
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
 
 #include "gisfluid/core/Timer.h"
 
@@ -62,6 +67,10 @@ void SimulationRunner::stop() {
     }
     m_wake.notify_all();
     m_thread.join();
+    // what was asked during the last step (a source clicked) is not lost: it runs now, on the
+    // caller's thread, whose simulation it is again
+    runCommands();
+    publish();
 }
 
 void SimulationRunner::requestFrame() {
@@ -183,6 +192,11 @@ void SimulationRunner::loop() {
     // The render thread keeps a core: the solver's parallel loops use the others (all of them
     // when OMP_NUM_THREADS says so, or on one core).
     if (!std::getenv("OMP_NUM_THREADS")) omp_set_num_threads(std::max(1, omp_get_num_procs() - 1));
+#endif
+#ifdef __linux__
+    // ... and the display goes first when the cores are contended: the solver takes what the
+    // drawing leaves (Linux's nice value is per thread; OpenMP's workers inherit it).
+    setpriority(PRIO_PROCESS, pid_t(syscall(SYS_gettid)), 10);
 #endif
     for (;;) {
         bool work = false;

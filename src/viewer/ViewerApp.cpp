@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
+#include <thread>
 
 #include "gisfluid/core/Error.h"
 #include "gisfluid/viewer/Hud.h"
@@ -391,8 +392,12 @@ long ViewerApp::runWindow(long maxFrames, double maxSimSeconds, const std::strin
                 break;
             }
         }
+        const auto f0 = std::chrono::steady_clock::now();
         timedFrame();
         ++frames;
+        // at most 60 frames a second: a cheap scene leaves the cores to the solver
+        const auto spent = std::chrono::steady_clock::now() - f0;
+        if (spent < std::chrono::microseconds(16667)) std::this_thread::sleep_for(std::chrono::microseconds(16667) - spent);
         if (frames == 1 && m_pendingClick) {
             m_pendingClick = false;
             pushClick(m_clickX, m_clickY);  // handled by the next frame's event traversal

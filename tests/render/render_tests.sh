@@ -59,6 +59,65 @@ wait_window() {  # wait_window: the id of the gisfluid window of $GPID
 }
 
 case "$CASE" in
+  window_live)
+    # The window stays live while the solver works (issue 19): with ~100k particles on the
+    # Jacksboro DEM, where a frame of simulated time takes seconds here, the window's frame rate
+    # stays within 2x of the same DEM with no water, the help key shows its overlay within a
+    # second or two, and a click places a source while a step is in flight.
+    start_xvfb
+    J="$SRC/data/jacksboro_utm16n_90m.tif"
+    (exec timeout 100 "$EXE" "$J" --no-source --frames 40 --width 960 --height 540 \
+      --stats "$TMP/empty.json" >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
+    GPID=$!; wait "$GPID"; GPID=""
+    sed 's/^/[empty] /' "$TMP/win.out"
+    cat > "$TMP/big.json" <<SCENE
+{ "terrain": { "dem": "$J", "nodata": 0 },
+  "fluid": { "method": "wcsph", "particle_radius": 1.5 },
+  "blocks": [ { "min": [14000, 1100, 14000], "max": [14180, 1184, 14180] } ],
+  "time": { "frame_dt": 0.25 } }
+SCENE
+    (exec timeout 150 "$EXE" "$TMP/big.json" --frames 100000 --width 960 --height 540 \
+      --stats "$TMP/big_stats.json" >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
+    GPID=$!
+    wait_window
+    sleep 8  # the solver is busy with the falling block now
+    import -window "$wid" -depth 8 "PNG24:$TMP/nohelp.png" || fail "import failed"
+    # the key, then a screenshot 0.5 s later (a screenshot itself takes ~0.6 s here, most of it
+    # before the grab): the overlay must be there; one more try at 1 s under load
+    xdotool key --window "$wid" h
+    shown=""
+    for wait_s in 0.5 0.5; do
+      sleep "$wait_s"
+      import -window "$wid" -depth 8 "PNG24:$TMP/help.png" || fail "import failed"
+      d=$(compare -metric AE -extract 700x110+0+420 "$TMP/nohelp.png" "$TMP/help.png" null: 2>&1 | cut -d' ' -f1)
+      if [ "${d%.*}" -gt 500 ] 2>/dev/null; then shown=1; break; fi
+      echo "no help overlay yet ($d pixels differ)"
+    done
+    [ -n "$shown" ] || fail "the help key was not answered within a second"
+    echo "help overlay shown ($d pixels of its box changed)"
+    xdotool mousemove --window "$wid" 480 300 click 1
+    for _ in $(seq 50); do grep -q '^source placed at ' "$TMP/win.out" && break; sleep 0.1; done
+    grep -q '^source placed at ' "$TMP/win.out" || fail "the click was not answered during the step"
+    sleep 4
+    xdotool key --window "$wid" Escape
+    wait "$GPID"; rc=$?; GPID=""
+    cat "$TMP/win.out" "$TMP/win.err" | sed 's/^/[busy] /'
+    [ "$rc" -eq 0 ] || fail "the viewer exited $rc"
+    keep nohelp.png help.png
+    python3 - "$TMP/empty.json" "$TMP/big_stats.json" <<'PY' || fail "frame rates"
+import json, sys
+e = json.load(open(sys.argv[1])); b = json.load(open(sys.argv[2]))
+fe, fb = e["window_fps"], b["window_fps"]
+print("window FPS: empty %.2f, busy %.2f (ratio %.2f); busy: %d particles, %d frames simulated, %d drawn, %.2f s simulated"
+      % (fe, fb, fb / fe, b["particles"], b["frames"], b["window_frames_drawn"], b["sim_time_s"]))
+assert b["particles"] > 90000, b["particles"]
+assert fb >= 0.5 * fe, "the busy window drew at %.2f FPS, under half the empty one's %.2f" % (fb, fe)
+# decoupled: the window drew many more frames than the solver finished
+assert b["window_frames_drawn"] >= 2 * b["frames"], (b["window_frames_drawn"], b["frames"])
+assert len(b["sources"]) == 1, b["sources"]
+PY
+    ;;
+
   window_interrupt)
     # Nothing lost in the window (issue 18): Ctrl-C (SIGINT) ends the run after the step and
     # writes every output for the time reached (exit 130); closing the window before --frames

@@ -65,7 +65,8 @@ public:
 
     // ---- threaded ----
     void start();
-    /// Ends the thread after the frame in flight; the Simulation is the caller's again.
+    /// Ends the thread after the frame in flight, then runs the commands still queued (on the
+    /// caller's thread) and publishes; the Simulation is the caller's again.
     void stop();
     bool running() const { return m_thread.joinable(); }
     /// One more frame of simulated time is wanted (the display drew one). Never blocks: at
