@@ -4,9 +4,13 @@
 // holds no blue, so water is the only blue in the image. With u_showRoughness the colour is the
 // bed's Manning's n instead (key g, render.terrain_colour): pale for a smooth bed (n = 0) through
 // ochre to dark green at n = 0.05, the roughest the law of the wall takes; no blue either.
+// Terrain at or below u_seaLevel (terrain.sea_level) is the sea: one flat grey-teal, unshaded
+// (the sea is level), bluish but not the water's blue (blue over green by less than 25/255, so
+// tests/render/pngstats.py never counts it as water).
 uniform float u_minHeight;
 uniform float u_maxHeight;
 uniform float u_showRoughness;
+uniform float u_seaLevel;
 varying vec3 v_normal;
 varying float v_height;
 varying float v_manning;
@@ -34,6 +38,10 @@ vec3 ramp(float t) {
 }
 
 void main() {
+    if (v_height <= u_seaLevel) {
+        gl_FragColor = vec4(0.30, 0.50, 0.56, 1.0);
+        return;
+    }
     vec3 n = normalize(v_normal);
     // World frame: west is -x, north is -z (rows run south), up is +y.
     vec3 sun = normalize(vec3(-0.5, 0.70711, -0.5));

@@ -25,6 +25,7 @@
 #include "gisfluid/core/SyntheticTerrain.h"
 #include "gisfluid/io/DemReader.h"
 #include "gisfluid/io/FileGuard.h"
+#include "gisfluid/io/LonLat.h"
 #include "gisfluid/io/ManningRaster.h"
 #include "gisfluid/io/NumberList.h"
 #include "gisfluid/io/OutputFile.h"
@@ -149,10 +150,33 @@ bool centreSource(const Heightfield& t, float& x, float& z) {
     return best >= 0;
 }
 
+/// True when the DEM's lowest valid height is exactly 0 and some node of that height borders a
+/// nodata node: a coast whose sea was clipped to 0 (and the sea beyond it left out).
+bool zeroNextToNodata(const Heightfield& t) {
+    if (t.minHeight() != 0.f) return false;
+    for (int r = 0; r < t.rows(); ++r)
+        for (int c = 0; c < t.cols(); ++c) {
+            if (!t.nodeValid(c, r) || t.node(c, r) != 0.f) continue;
+            for (int dr = -1; dr <= 1; ++dr)
+                for (int dc = -1; dc <= 1; ++dc) {
+                    const int cc = c + dc, rr = r + dr;
+                    if (cc >= 0 && rr >= 0 && cc < t.cols() && rr < t.rows() && !t.nodeValid(cc, rr)) return true;
+                }
+        }
+    return false;
+}
+
 int run(const Options& opt) {
     // ---- the scene ----
-    Scene scene = endsWithJson(opt.input) ? io::loadScene(opt.input, opt.sets)
-                                          : io::sceneForDem(opt.input, opt.sets);
+    // --source entries are scene sources, appended after the scene's own before the --set
+    // overrides, so that --set sources.N.end (or .start, .hydrograph) reaches them.
+    std::vector<io::ExtraSource> extraSources;
+    for (const std::string& text : opt.sources) {
+        const SourceSpec s = parseSourceOption(text);
+        extraSources.push_back({s.x, s.y, s.discharge, "--source " + text});
+    }
+    Scene scene = endsWithJson(opt.input) ? io::loadScene(opt.input, opt.sets, extraSources)
+                                          : io::sceneForDem(opt.input, opt.sets, extraSources);
     if (opt.frames >= 0) {
         scene.time.frames = int(opt.frames);
         scene.time.seconds = -1.0;
@@ -170,7 +194,10 @@ int run(const Options& opt) {
 
     int clickX = 0, clickY = 0;
     const bool clickGiven = parseClickOption(opt.click, opt.width, opt.height, clickX, clickY);
-    if (opt.noSource) scene.sources.clear();
+    if (opt.noSource)  // the scene's own sources go; --source still adds
+        scene.sources.erase(std::remove_if(scene.sources.begin(), scene.sources.end(),
+                                           [](const SourceSpec& s) { return s.label.rfind("--source", 0) != 0; }),
+                            scene.sources.end());
 
     // Nothing lost: every output checked against every input and every other output, before the
     // DEM is read and before the first step (FileGuard.h).
@@ -191,26 +218,30 @@ int run(const Options& opt) {
     bool window = !opt.headless && viewer::displayAvailable();
 
     std::shared_ptr<const Heightfield> terrain = loadTerrain(scene, opt.gis, opt.quiet);
+    // --source-lonlat: scene sources too (after --source), so the default radius sees them.
+    for (const std::string& text : opt.gis.sourceLonLat) {
+        if (!terrain)
+            throw InputError("--source-lonlat " + text + ": a lon/lat source needs a DEM (the scene has no terrain)");
+        SourceSpec s = io::sourceFromLonLat(text, *terrain);
+        char at[80];
+        std::snprintf(at, sizeof at, " (%.10g,%.10g in the DEM's CRS)", s.x, s.y);
+        s.label = "--source-lonlat " + text + at;
+        scene.sources.push_back(s);
+    }
     const SimulationConfig config = resolveConfig(scene, terrain.get());
     Simulation sim(config, terrain);
 
     for (std::size_t i = 0; i < scene.sources.size(); ++i) {
+        const SourceSpec& spec = scene.sources[i];
         try {
-            sim.addSource(scene.sources[i]);
+            sim.addSource(spec);
         } catch (const InputError& e) {
+            // a command-line source is named as it was typed; a scene's by its index
+            if (spec.label.rfind("--source", 0) == 0) throw InputError(spec.label + ": " + e.what());
             throw InputError((scene.path.empty() ? std::string() : scene.path + ": ") + "sources[" +
                              std::to_string(i) + "]: " + e.what());
         }
     }
-    for (const std::string& s : opt.sources) {
-        try {
-            sim.addSource(parseSourceOption(s));
-        } catch (const InputError& e) {
-            const std::string what = e.what();
-            throw InputError(what.rfind("--source", 0) == 0 ? what : "--source " + s + ": " + what);
-        }
-    }
-    app::addLonLatSources(opt.gis, sim);  // --source-lonlat, before the default centre source
     // GIS outputs: every output path checked now, before anything runs or is printed.
     app::GisRecorder gisRecorder(opt.gis, sim, terrain.get(), nullptr);
     gisRecorder.validatePaths();
@@ -228,6 +259,7 @@ int run(const Options& opt) {
         notes.push_back(text);
         if (!opt.quiet) progress.note(text);
     };
+    for (const std::string& n : config.notes) note(n);
     if (terrain && terrain->frame.crsWkt.empty() && !terrain->frame.geographic && !scene.terrain.synthetic)
         notes.push_back(terrain->sourceName + " has no CRS: its units are taken as metres");
     if (terrain && terrain->hasBedRoughness()) {
@@ -242,7 +274,11 @@ int run(const Options& opt) {
             note(terrain->bedRoughnessName + text);
         }
     }
-    // The default source at the DEM's centre, for a run nobody clicks in (no window, no --click).
+    if (terrain && std::isnan(scene.terrain.seaLevel) && zeroNextToNodata(*terrain))
+        note(terrain->sourceName + ": its lowest cells are exactly 0 m next to nodata, as where a sea was clipped "
+             "to 0; --set terrain.sea_level=0 draws them as sea");
+    // The default source at the DEM's centre, unless a click places one (--click) or --no-source
+    // asks for none; in a window too, so that a bare DEM shows water from the first frame.
     auto defaultSource = [&]() {
         if (!sim.sources().empty() || !scene.blocks.empty() || !terrain || clickGiven || opt.noSource) return;
         float x, z;
@@ -254,7 +290,8 @@ int run(const Options& opt) {
             note(std::string("no source given: one at the DEM's centre, ") + at + " (use --source X,Y[,Q] to place one)");
         }
     };
-    if (!window) defaultSource();
+    defaultSource();
+    for (const std::string& n : sim.takeNotes()) note(n);  // a source too faint to show, now
 
     if (opt.gis.any()) gisRecorder.onFrame(0, sim);  // the initial state (blocks at t = 0)
 
@@ -289,6 +326,7 @@ int run(const Options& opt) {
     vs.cellSize = scene.render.cellSize;
     vs.verticalScale = scene.terrain.verticalScale;
     vs.roughnessColours = scene.render.terrainColour == "roughness";
+    vs.seaLevel = scene.terrain.seaLevel;
     vs.frameDt = frameDt;
     vs.defaultDischarge = config.defaultDischarge;
     vs.view = opt.view == "dem" ? viewer::HomeView::Dem
@@ -302,7 +340,6 @@ int run(const Options& opt) {
         } catch (const std::exception& e) {
             note(std::string("no window (") + e.what() + "): running headless");
             window = false;
-            defaultSource();
         }
     }
     long framesRun = frames;

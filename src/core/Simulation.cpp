@@ -78,18 +78,87 @@ double restLatticeKernelSum(const std::string& method, float h, float spacing) {
     return sum;
 }
 
+double visibleParticleRate(double frameDt) {
+    return std::max(kVisibleParticlesPerSecond, frameDt > 0.0 ? 1.0 / frameDt : 0.0);
+}
+
+RadiusChoice defaultParticleRadius(const Scene& scene, const Heightfield* terrain) {
+    RadiusChoice out;
+    // r = cell / 20: a DEM cell holds 10 particle spacings, so a valley a few cells wide is
+    // resolved by tens of particles across while a 300-frame run stays interactive.
+    const double cellR = terrain ? double(std::min(terrain->dx(), terrain->dz())) / 20.0 : 0.05;
+    out.rule = terrain ? "cell/20" : "no terrain";
+    const double runSeconds = scene.time.seconds > 0.0 ? scene.time.seconds
+                                                       : double(scene.time.frames) * scene.time.frameDt;
+    const double rate = visibleParticleRate(scene.time.frameDt);
+    // Each source's discharge that must show (the peak of a hydrograph) and its volume over the
+    // run. A source without a discharge gets emission.default_discharge, or 50 particle volumes
+    // a second, which shows at any r: it counts 50 a second towards the budget.
+    double qMin = std::numeric_limits<double>::infinity(), volume = 0.0, fixedCount = 0.0;
+    for (const SourceSpec& src : scene.sources) {
+        Emitter e;
+        e.start = src.start;
+        e.end = src.end;
+        e.hydroTime = src.hydroTime;
+        e.hydroDischarge = src.hydroDischarge;
+        double q = src.discharge > 0.0 ? src.discharge : scene.emission.defaultDischarge;
+        if (!src.hydroDischarge.empty()) q = *std::max_element(src.hydroDischarge.begin(), src.hydroDischarge.end());
+        if (!(q > 0.0)) {  // 50 particle volumes a second, whatever r is
+            fixedCount += 50.0 * std::max(0.0, std::min(src.end, runSeconds) - src.start);
+            continue;
+        }
+        e.discharge = q;
+        qMin = std::min(qMin, q);
+        volume += e.scheduledVolume(0.0, runSeconds);
+    }
+    double r = cellR;
+    auto expected = [&](double radius) { return volume / (8.0 * radius * radius * radius) + fixedCount; };
+    if (std::isfinite(qMin)) {
+        const double rQ = std::cbrt(qMin / (8.0 * rate));
+        if (rQ < r) {
+            r = rQ;
+            out.rule = "smallest source";
+            if (expected(r) > kDefaultParticleBudget) {
+                // The budget binds: the smallest source would cost more particles than run
+                // interactively; a larger r keeps the run live and the note says what it costs.
+                const double room = kDefaultParticleBudget - fixedCount;
+                const double rB = room > 0.0 ? std::cbrt(volume / (8.0 * room)) : cellR;
+                const double shown = qMin / std::pow(2.0 * std::min(cellR, rB), 3.0);
+                std::ostringstream n;
+                n.precision(3);
+                n << "fluid.particle_radius: the smallest source (" << qMin << " m^3/s) would need r = " << rQ
+                  << " m to show as a stream (" << rate << " particles a second), " << expected(rQ)
+                  << " particles over the run's " << runSeconds << " s, more than the "
+                  << kDefaultParticleBudget << " that run interactively; r = " << std::min(cellR, rB)
+                  << " m instead, and that source emits " << shown
+                  << " particles a second (set fluid.particle_radius to choose)";
+                r = std::min(cellR, rB);
+                out.rule = "particle budget";
+                out.note = n.str();
+            }
+        }
+    }
+    // The scene key's own range (SceneJson: fluid.particle_radius in [1e-4, 1000]).
+    r = std::clamp(r, 1.0e-4, 1000.0);
+    out.radius = float(r);
+    out.expectedParticles = expected(double(out.radius));
+    return out;
+}
+
 SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain) {
     SimulationConfig c;
     const FluidSpec& f = scene.fluid;
-    // r = cell / 20: a DEM cell holds 10 particle spacings, so a valley a few cells wide is
-    // resolved by tens of particles across while a 300-frame run stays interactive.
     float r;
-    if (f.particleRadius > 0.0)
+    if (f.particleRadius > 0.0) {
         r = float(f.particleRadius);
-    else if (terrain)
-        r = std::min(terrain->dx(), terrain->dz()) / 20.f;
-    else
-        r = 0.05f;
+        c.particleRadiusRule = "scene";
+    } else {
+        const RadiusChoice choice = defaultParticleRadius(scene, terrain);
+        r = choice.radius;
+        c.particleRadiusRule = choice.rule;
+        if (!choice.note.empty()) c.notes.push_back(choice.note);
+    }
+    c.frameDt = scene.time.frameDt;
     c.particleRadius = r;
     const float spacing = 2.f * r;
 
@@ -238,7 +307,7 @@ std::size_t Simulation::addSource(const SourceSpec& spec, float elevation) {
     }
     std::size_t index;
     try {
-        index = addSourceLocal(float(lx), float(lz), q, spec.start, spec.end, elevation);
+        index = addSourceLocal(float(lx), float(lz), q, spec.start, spec.end, elevation, spec.label);
     } catch (const InputError& e) {
         throw InputError(where + ": " + e.what());
     }
@@ -248,7 +317,7 @@ std::size_t Simulation::addSource(const SourceSpec& spec, float elevation) {
 }
 
 std::size_t Simulation::addSourceLocal(float x, float z, double discharge, double start, double end,
-                                       float elevation) {
+                                       float elevation, const std::string& label) {
     if (!(discharge > 0.0) || !std::isfinite(discharge))
         throw InputError("discharge must be > 0 m^3/s (got " + fmt(discharge) + ")");
     if (m_terrain) {
@@ -285,7 +354,19 @@ std::size_t Simulation::addSourceLocal(float x, float z, double discharge, doubl
     e.nozzle = int(std::clamp(std::lround(side / s), 1l, 64l));
     e.exitSpeed = float(discharge / (double(e.nozzle) * e.nozzle * s * s));
     m_sources.push_back(e);
-    return m_sources.size() - 1;
+    const std::size_t index = m_sources.size() - 1;
+    // Under one particle a frame the water does not show for many frames (a 5 m^3/s source at
+    // r = 4.5 m emits one 729 m^3 particle every 146 s): say so, and what radius would show it.
+    const double perFrame = discharge * m_config.frameDt / (s * s * s);
+    if (perFrame < 1.0 - 1e-6) {
+        const double rShow = std::cbrt(discharge / (8.0 * visibleParticleRate(m_config.frameDt)));
+        m_notes.push_back((label.empty() ? "source " + std::to_string(index) : label) + " at (" + fmt(e.mapX) +
+                          ", " + fmt(e.mapY) + "): " + fmt3(discharge) + " m^3/s emits " + fmt3(perFrame) +
+                          " particles a frame (" + fmt3(m_config.frameDt) + " s) at r = " +
+                          fmt3(m_config.particleRadius) + " m, one every " + fmt3(s * s * s / discharge) +
+                          " s; fluid.particle_radius " + fmt3(rShow) + " shows it as a stream");
+    }
+    return index;
 }
 
 bool Simulation::removeNearestSource(float x, float z) {
@@ -713,6 +794,31 @@ void Simulation::emit(double t0, double t1) {
         // The release is over within this step: the rest of what is owed (less than a layer)
         // leaves now as the nearest whole number of particles, not never.
         const bool last = t1 >= e.scheduleEnd();
+        const std::size_t perLayer = std::size_t(e.nozzle) * std::size_t(e.nozzle);
+        if (e.emittedParticles < perLayer) {
+            // The first layer leaves particle by particle as its volume comes due, so water shows
+            // from the first frame (a whole layer took n^2 (2r)^3 / Q = 2r / exit speed: 4.5 s on
+            // the Jacksboro DEM); from the second layer on whole layers leave as before, and the
+            // volume balance stays within a particle.
+            const std::size_t left = perLayer - std::size_t(e.emittedParticles);
+            const double due = last ? std::round(e.owedVolume / particle) : std::floor(e.owedVolume / particle + 1e-9);
+            std::size_t k = std::size_t(std::clamp(due, 0.0, double(left)));
+            const std::size_t free = m_config.maxParticles > m_particles.size() ? m_config.maxParticles - m_particles.size() : 0;
+            if (k > free) {
+                ++m_counters.emissionCapped;
+                noteOnce(kNoteCapParticles, "the particle limit (" + std::to_string(m_config.maxParticles) +
+                                                ") is reached: sources stop emitting");
+                e.owedVolume -= double(k - free) * particle;  // not owed any more
+                k = free;
+            }
+            if (k > 0) emitFirstLayerPart(e, std::size_t(e.emittedParticles), k);
+            e.owedVolume -= double(k) * particle;
+            if (k < left) {
+                if (last) e.owedVolume = 0.0;
+                continue;
+            }
+            layers = int(std::floor(e.owedVolume / layerVolume + 1e-9));
+        }
         std::size_t partial = 0;
         if (last) {
             const double rest = e.owedVolume - double(layers) * layerVolume;
@@ -722,7 +828,6 @@ void Simulation::emit(double t0, double t1) {
             if (last) e.owedVolume = 0.0;  // under half a particle: nothing is owed any more
             continue;
         }
-        const std::size_t perLayer = std::size_t(e.nozzle) * std::size_t(e.nozzle);
         const std::size_t free = m_config.maxParticles > m_particles.size() ? m_config.maxParticles - m_particles.size() : 0;
         const std::size_t room = free / perLayer;
         if (std::size_t(layers) > room || std::size_t(layers) * perLayer + partial > free) {
@@ -739,6 +844,54 @@ void Simulation::emit(double t0, double t1) {
         e.owedVolume -= double(layers) * layerVolume + double(partial) * particle;
         if (last) e.owedVolume = 0.0;
     }
+}
+
+void Simulation::emitFirstLayerPart(Emitter& e, std::size_t first, std::size_t count) {
+    Particles& p = m_particles;
+    const int n = e.nozzle;
+    const float r = m_config.particleRadius, s = 2.f * r;
+    const float half = 0.5f * float(n - 1) * s;
+    // The nozzle's columns, centre-most first (as a release's last partial layer).
+    std::vector<std::pair<float, int>> order;
+    for (int k = 0; k < n * n; ++k) {
+        const float da = float(k / n) - 0.5f * float(n - 1), db = float(k % n) - 0.5f * float(n - 1);
+        order.push_back({da * da + db * db, k});
+    }
+    std::stable_sort(order.begin(), order.end(), [](const auto& u, const auto& v) { return u.first < v.first; });
+    // Each new particle goes one spacing above the highest ground under the nozzle (as whole
+    // layers do) or on top of what is in its own column: the first layer's earlier particles
+    // stand in other columns, so they do not lift it (over the whole footprint they would, a
+    // spacing a step).
+    float groundTop = -std::numeric_limits<float>::infinity();
+    for (int a = 0; a < n; ++a)
+        for (int b = 0; b < n; ++b) {
+            float g;
+            if (m_terrain && m_terrain->sample(e.x - half + float(a) * s, e.z - half + float(b) * s, g))
+                groundTop = std::max(groundTop, g);
+        }
+    if (!std::isfinite(groundTop)) groundTop = m_config.box.enabled ? m_config.box.min[1] : 0.f;
+    const float base = std::isnan(e.elevation) ? groundTop + s : e.elevation;
+    m_columnY.assign(std::size_t(n) * std::size_t(n), -std::numeric_limits<float>::infinity());
+    const Index count0 = Index(p.size());
+    for (Index i = 0; i < count0; ++i) {
+        if (p.y[i] < base - s) continue;
+        const long a = std::lround((p.x[i] - (e.x - half)) / s), b = std::lround((p.z[i] - (e.z - half)) / s);
+        if (a < 0 || b < 0 || a >= n || b >= n) continue;
+        float& top = m_columnY[std::size_t(a) * std::size_t(n) + std::size_t(b)];
+        top = std::max(top, p.y[i]);
+    }
+    const float t = float(m_counters.simTime);
+    p.reserve(p.size() + count);
+    for (std::size_t q = first; q < first + count && q < order.size(); ++q) {
+        const int k = order[q].second, a = k / n, b = k % n;
+        const float py = std::max(base, m_columnY[std::size_t(k)] + s);
+        m_highestTop = std::max(m_highestTop, double(py) + s);
+        p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
+    }
+    e.emittedParticles += count;
+    e.emittedVolume += double(count) * particleVolume();
+    m_counters.emitted += count;
+    m_counters.emittedVolume += double(count) * particleVolume();
 }
 
 void Simulation::emitLayerStack(Emitter& e, int layers, std::size_t partial) {

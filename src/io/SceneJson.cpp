@@ -102,7 +102,7 @@ const std::vector<Section>& sections() {
         {"", {"$schema", "comment", "description", "terrain", "fluid", "neighbors", "emission",
               "sources", "blocks", "box", "time", "render"}},
         {"terrain", {"dem", "synthetic", "band", "nodata", "cell_size_if_no_georef", "vertical_scale",
-                     "k_stiff", "k_damp", "contact", "bed_friction", "manning_n", "manning_raster"}},
+                     "k_stiff", "k_damp", "contact", "bed_friction", "manning_n", "manning_raster", "sea_level"}},
         {"terrain.synthetic", {"type", "size_x", "size_z", "spacing", "elevation", "slope_deg", "depth"}},
         {"fluid", {"method", "particle_radius", "rest_density", "stiffness", "sound_speed",
                    "viscosity", "molecular_viscosity", "gravity", "max_density_error", "max_divergence_error", "max_iterations"}},
@@ -356,6 +356,8 @@ void readTerrain(const Validator& V, const json& t, TerrainSpec& out, bool& hasD
     V.choice(t, P, "bed_friction", out.bedFriction, {"log_law", "none"}, "bed friction");
     // Strickler's k_s = (21.1 n)^6 is a sand roughness: at n = 0.05 it is 1.4 m already
     V.number(t, P, "manning_n", out.manningN, within(0, false, kMaxManningN, false));
+    // Display only (the sea is drawn, not simulated), in the DEM's height units: any finite value.
+    V.number(t, P, "sea_level", out.seaLevel, anyValue());
     if (V.string(t, P, "manning_raster", out.manningRaster)) {
         if (trim(out.manningRaster).empty()) V.fail("terrain.manning_raster", "must not be empty");
         if (!hasDem)
@@ -449,6 +451,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
             if (V.number(s, P, "end", src.end, anyValue()) && !(src.end > src.start))
                 V.fail(P + ".end", "must be > start (got end " + show(s.at("end")) + ", start " +
                                        fmtNumber(src.start) + ")");
+            src.label = P;
             sc.sources.push_back(src);
         }
     }
@@ -722,7 +725,33 @@ Scene sceneFromJson(const json& doc, const std::string& path) {
     return buildScene(doc, path, path, /*resolveDem=*/true);
 }
 
-Scene loadScene(const std::string& path, const std::vector<std::string>& overrides) {
+namespace {
+
+/// --source entries become scene sources, after the file's own, before the overrides (so that
+/// --set sources.N.* reaches them); returns how many sources the document held before.
+std::size_t appendSources(json& doc, const std::vector<ExtraSource>& extra) {
+    std::size_t own = 0;
+    if (doc.contains("sources") && doc.at("sources").is_array()) own = doc.at("sources").size();
+    if (extra.empty() || (doc.contains("sources") && !doc.at("sources").is_array())) return own;  // validation names it
+    json& arr = doc["sources"];
+    if (arr.is_null()) arr = json::array();
+    for (const ExtraSource& e : extra) {
+        json s = {{"x", e.x}, {"y", e.y}};
+        if (e.discharge > 0.0) s["discharge"] = e.discharge;
+        arr.push_back(s);
+    }
+    return own;
+}
+
+void labelSources(Scene& sc, std::size_t own, const std::vector<ExtraSource>& extra) {
+    for (std::size_t i = 0; i < extra.size() && own + i < sc.sources.size(); ++i)
+        sc.sources[own + i].label = extra[i].label;
+}
+
+}  // namespace
+
+Scene loadScene(const std::string& path, const std::vector<std::string>& overrides,
+                const std::vector<ExtraSource>& extraSources) {
     const std::string text = readTextInput("scene", path, kMaxSceneBytes);
     checkSceneNesting(text, path);
 
@@ -733,14 +762,21 @@ Scene loadScene(const std::string& path, const std::vector<std::string>& overrid
     json doc = parseSceneText(text, path);
     if (!doc.is_object())
         throw InputError(path + ": expected a JSON object at the top level (got " + show(doc) + ")");
+    const std::size_t own = appendSources(doc, extraSources);
     for (const std::string& o : overrides) applyOverride(doc, o);
-    return sceneFromJson(doc, path);
+    Scene sc = sceneFromJson(doc, path);
+    labelSources(sc, own, extraSources);
+    return sc;
 }
 
-Scene sceneForDem(const std::string& demPath, const std::vector<std::string>& overrides) {
+Scene sceneForDem(const std::string& demPath, const std::vector<std::string>& overrides,
+                  const std::vector<ExtraSource>& extraSources) {
     json doc = {{"terrain", {{"dem", demPath}}}};
+    appendSources(doc, extraSources);
     for (const std::string& o : overrides) applyOverride(doc, o);
-    return buildScene(doc, demPath + " (--set)", "", /*resolveDem=*/false);
+    Scene sc = buildScene(doc, demPath + " (--set)", "", /*resolveDem=*/false);
+    labelSources(sc, 0, extraSources);
+    return sc;
 }
 
 }  // namespace gisfluid::io

@@ -52,6 +52,7 @@ nlohmann::json runStats(const Simulation& sim, const RunInfo& run) {
     j["method"] = sim.solver().name();
     j["neighbor_search"] = sim.neighborSearch().name();
     j["particle_radius_m"] = cfg.particleRadius;
+    j["particle_radius_rule"] = cfg.particleRadiusRule;  // why: scene, cell/20, smallest source, particle budget
     j["support_radius_m"] = cfg.solver.supportRadius;
     j["particle_mass_kg"] = cfg.solver.particleMass;
     j["sound_speed_m_s"] = cfg.soundSpeed;

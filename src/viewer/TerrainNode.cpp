@@ -90,10 +90,16 @@ TerrainNode::TerrainNode(const Heightfield& t, float fallbackManningN) {
     ss->addUniform(m_verticalScale.get());
     m_showRoughness = new osg::Uniform("u_showRoughness", 0.0f);
     ss->addUniform(m_showRoughness.get());
+    m_seaLevel = new osg::Uniform("u_seaLevel", -3.0e38f);  // no sea
+    ss->addUniform(m_seaLevel.get());
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
 }
 
 void TerrainNode::setVerticalScale(float s) { m_verticalScale->set(s); }
+
+void TerrainNode::setSeaLevel(double level) {
+    m_seaLevel->set(std::isnan(level) ? -3.0e38f : float(level));
+}
 
 void TerrainNode::setRoughnessShown(bool shown) {
     m_roughnessShown = shown;

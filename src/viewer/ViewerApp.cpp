@@ -22,6 +22,10 @@
 #include "gisfluid/viewer/TerrainNode.h"
 
 namespace gisfluid::viewer {
+namespace {
+/// How much one wheel notch changes the camera's distance (OSG's own default step).
+constexpr double kWheelZoomStep = 0.1;
+}  // namespace
 
 /// Update callback of the HUD: it refreshes the text after the root's SimulationCallback has
 /// advanced the frame (the root's callback traverses its children last), so the text shows this
@@ -170,6 +174,7 @@ void ViewerApp::buildGraph() {
         m_terrain = new TerrainNode(*t, float(stricklerManningN(m_sim.config().contact.bed.roughness)));
         m_terrain->setVerticalScale(float(m_verticalScale));
         m_terrain->setRoughnessShown(m_settings.roughnessColours);
+        m_terrain->setSeaLevel(m_settings.seaLevel);
         m_world->addChild(m_terrain.get());
     }
     if (m_settings.surface != SurfaceMode::None) {
@@ -189,7 +194,14 @@ void ViewerApp::buildGraph() {
 }
 
 void ViewerApp::setUpCamera() {
-    osg::ref_ptr<osgGA::TerrainManipulator> manip = new osgGA::TerrainManipulator;
+    // The wheel as in QGIS, Google Earth and osgEarth: wheel up (X button 4) zooms in, towards
+    // the point under the cursor (the centre where it is off the terrain), wheel down zooms out.
+    // OSG's orbit manipulators do the opposite with a positive factor (zoomModel(+f) on
+    // SCROLL_UP); a negative factor turns both round and makes "up" the forward movement that
+    // SET_CENTER_ON_WHEEL_FORWARD_MOVEMENT re-centres on.
+    osg::ref_ptr<osgGA::TerrainManipulator> manip = new osgGA::TerrainManipulator(
+        osgGA::StandardManipulator::DEFAULT_SETTINGS | osgGA::StandardManipulator::SET_CENTER_ON_WHEEL_FORWARD_MOVEMENT);
+    manip->setWheelZoomFactor(-kWheelZoomStep);
     manip->setAutoComputeHomePosition(false);
     manip->setNode(m_world.get());
     m_viewer->setCameraManipulator(manip.get(), false);
@@ -200,16 +212,17 @@ void ViewerApp::homeCamera() {
     osgGA::CameraManipulator* manip = m_viewer->getCameraManipulator();
     osg::Vec3d centre(0, 0, 0);
     double radius = 10.0;
+    // From the south, 50 degrees above the horizon.
+    const double elev = osg::DegreesToRadians(50.0);
+    const osg::Vec3d back(0.0, -std::cos(elev), std::sin(elev));  // from the centre to the eye
     const Heightfield* t = m_sim.terrain();
     if (t) {
         const double ex = t->extentX(), ez = t->extentZ();
-        const double mid = 0.5 * (double(t->minHeight()) + double(t->maxHeight())) * m_verticalScale;
-        centre.set(0.5 * ex, -0.5 * ez, mid);
+        const double lo = double(t->minHeight()) * m_verticalScale, hi = double(t->maxHeight()) * m_verticalScale;
+        centre.set(0.5 * ex, -0.5 * ez, 0.5 * (lo + hi));
         radius = 0.5 * std::sqrt(ex * ex + ez * ez);
         const auto& sources = m_sim.sources();
-        const bool toSources = m_settings.view == HomeView::Sources ||
-                               (m_settings.view == HomeView::Auto && !sources.empty());
-        if (toSources && !sources.empty()) {
+        if (m_settings.view == HomeView::Sources && !sources.empty()) {
             // Centred on the sources, near enough that the water reads, far enough for context.
             double sx = 0, sz = 0, sy = 0;
             for (const Emitter& e : sources) {
@@ -225,15 +238,34 @@ void ViewerApp::homeCamera() {
             for (const Emitter& e : sources) spread = std::max(spread, std::hypot(e.x - sx, e.z - sz));
             centre.set(sx, -sz, sy * m_verticalScale);
             radius = std::min(radius, std::max(0.3 * radius, 1.5 * spread));
+        } else {
+            // The whole DEM (its sources lie on it): the eye just far enough back that all eight
+            // corners of the DEM's box fall inside the frustum, with a 5 % margin. A circle of the
+            // box's radius at 2.5 radii cut off the near and far edges at 30 degrees of fovy.
+            double fovy = 30.0, aspect = double(m_settings.width) / double(m_settings.height), zn, zf;
+            m_viewer->getCamera()->getProjectionMatrixAsPerspective(fovy, aspect, zn, zf);
+            const double ty = std::tan(0.5 * osg::DegreesToRadians(fovy)), tx = ty * aspect;
+            const osg::Vec3d fwd = -back, right(1, 0, 0), up(0.0, std::sin(elev), std::cos(elev));
+            double dist = 0.0;
+            for (int k = 0; k < 8; ++k) {
+                const osg::Vec3d c((k & 1) ? ex : 0.0, (k & 2) ? -ez : 0.0, (k & 4) ? hi : lo);
+                const osg::Vec3d d = c - centre;
+                const double w = d * fwd;
+                dist = std::max(dist, std::abs(d * right) / (0.95 * tx) - w);
+                dist = std::max(dist, std::abs(d * up) / (0.95 * ty) - w);
+            }
+            const osg::Vec3d eye = centre + back * std::max(dist, 1.0);
+            manip->setHomePosition(eye, centre, osg::Vec3d(0, 0, 1));
+            manip->home(0.0);
+            return;
         }
     } else {
         const osg::BoundingSphere bs = m_world->getBound();
         if (bs.valid()) { centre = bs.center(); radius = bs.radius(); }
     }
-    // From the south, 50 degrees above the horizon, far enough to hold the circle of `radius`.
-    const double elev = osg::DegreesToRadians(50.0);
+    // Far enough to hold the circle of `radius`.
     const double dist = 2.5 * radius;
-    const osg::Vec3d eye = centre + osg::Vec3d(0.0, -std::cos(elev), std::sin(elev)) * dist;
+    const osg::Vec3d eye = centre + back * dist;
     manip->setHomePosition(eye, centre, osg::Vec3d(0, 0, 1));
     manip->home(0.0);
 }

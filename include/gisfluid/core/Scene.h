@@ -37,11 +37,14 @@ struct TerrainSpec {
     double manningN = 0.0;      ///< bed roughness as Manning's n (s/m^(1/3)); 0 = hydraulically smooth
     std::string manningRaster;  ///< a raster of Manning's n on the DEM (land cover); manningN
                                 ///< where it has none ("" = none)
+    double seaLevel = std::numeric_limits<double>::quiet_NaN();  ///< display only: cells at or below
+                                ///< it are drawn as sea (m); NaN: none
 };
 
 struct FluidSpec {
     std::string method = "dfsph";     ///< "paper" | "wcsph" | "dfsph" (default: where it wins, docs/validation.md)
-    double particleRadius = -1.0;     ///< r (m); rest spacing 2r; <0: DEM cell / 20
+    double particleRadius = -1.0;     ///< r (m); rest spacing 2r; <0: from the DEM cell and the
+                                      ///< sources' discharges (resolveConfig)
     double restDensity = 1000.0;      ///< rho_0 (kg/m^3)
     double stiffness = -1.0;          ///< EOS constant; <0: from soundSpeed (paper: k = c^2 [m^2/s^2];
                                       ///< wcsph: Tait B = rho_0 c^2 / 7 [Pa])
@@ -69,6 +72,8 @@ struct SourceSpec {
     double elevation = std::numeric_limits<double>::quiet_NaN();  ///< nozzle height (m); NaN: just above the ground
     std::string hydrograph;           ///< CSV file (time_s,discharge_m3s) instead of a constant Q ("" = none)
     std::vector<double> hydroTime, hydroDischarge;  ///< its rows, read by gisfluid_io
+    std::string label;                ///< how messages name it: "sources[i]" from the scene file,
+                                      ///< "--source X,Y[,Q]" from the command line ("" = "sources[i]")
 };
 
 struct EmissionSpec {

@@ -40,11 +40,38 @@ struct SimulationConfig {
     std::size_t maxParticles = 4u << 20;  ///< emission stops there (with a note): memory stays bounded
     int maxSubstepsPerFrame = 20000;      ///< a frame ends there (with a note): a stiff setting never hangs
     bool contactFollowsStep = false;      ///< dfsph: rebound stiffness set from each step (resolveConfig)
+    double frameDt = 1.0 / 30.0;          ///< time.frame_dt: a source under one particle a frame is noted
+    std::string particleRadiusRule = "scene";  ///< why r is what it is (defaultParticleRadius)
+    std::vector<std::string> notes;       ///< what resolving the defaults has to say (the app prints them)
 };
 
+/// A source should show as a stream: at least this many particles a second (and one a frame).
+constexpr double kVisibleParticlesPerSecond = 20.0;
+/// The particles a default radius may cost a run (what runs interactively on a laptop's cores).
+constexpr double kDefaultParticleBudget = 200000.0;
+
+/// The default particle radius (fluid.particle_radius absent) and why it is what it is.
+struct RadiusChoice {
+    float radius = 0.05f;
+    std::string rule;   ///< "cell/20" | "smallest source" | "particle budget" | "no terrain"
+    std::string note;   ///< "" or why the smallest source could not be shown as a stream
+    double expectedParticles = 0.0;  ///< the sources' scheduled volume over the run / (2r)^3
+};
+/// r = min(cell / 20, r_Q): r_Q makes the smallest source (its constant discharge, or its
+/// hydrograph's peak) emit max(20 a second, one a frame), r_Q = (Q_min / (8 rate))^(1/3); but
+/// never below the radius at which the sources' scheduled volume over the run's length
+/// (time.seconds, or time.frames x time.frame_dt) would make kDefaultParticleBudget particles.
+/// Kept within the scene key's range [1e-4, 1000] m. Without a terrain cell / 20 reads 0.05 m.
+RadiusChoice defaultParticleRadius(const Scene& scene, const Heightfield* terrain);
+
+/// The particles a second that show a source as a stream at frame time frameDt:
+/// max(kVisibleParticlesPerSecond, 1 / frameDt).
+double visibleParticleRate(double frameDt);
+
 /// Resolves a scene's defaults against its terrain (null for a box-only scene): the particle
-/// radius from the DEM's cell (r = cell / 20), the EOS stiffness from the sound speed, the contact
-/// stiffness so that its natural frequency equals the fluid's (K = (c / 2r)^2, K_damp = c / 2r).
+/// radius from the DEM's cell and the sources (defaultParticleRadius), the EOS stiffness from
+/// the sound speed, the contact stiffness so that its natural frequency equals the fluid's
+/// (K = (c / 2r)^2, K_damp = c / 2r).
 SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain);
 
 /// sum_j W(x_j) over the rest lattice of spacing `spacing` around a particle, with the density
@@ -94,9 +121,12 @@ public:
     /// elevation) inside the terrain. @return its index
     std::size_t addSource(const SourceSpec& spec, float elevation = std::numeric_limits<float>::quiet_NaN());
     /// The same in local metres.
+    /// A source that emits less than one particle a frame (config.frameDt) is noted (takeNotes),
+    /// with the radius that would show it; `label` names it there ("" = "source <index>").
     std::size_t addSourceLocal(float x, float z, double discharge, double start = 0.0,
                                double end = std::numeric_limits<double>::infinity(),
-                               float elevation = std::numeric_limits<float>::quiet_NaN());
+                               float elevation = std::numeric_limits<float>::quiet_NaN(),
+                               const std::string& label = "");
     /// Removes the source nearest to local (x, z); false when there is none.
     bool removeNearestSource(float x, float z);
     const std::vector<Emitter>& sources() const { return m_sources; }
@@ -147,6 +177,9 @@ private:
     void emit(double t0, double t1);
     /// `layers` whole layers, then `partial` particles of one more on top (a release's last).
     void emitLayerStack(Emitter& e, int layers, std::size_t partial = 0);
+    /// `count` particles of a source's first layer, from its `first`-th centre-most column on,
+    /// each on top of what is in its own column (the first layer leaves particle by particle).
+    void emitFirstLayerPart(Emitter& e, std::size_t first, std::size_t count);
     void removeLost();
     void noteOnce(int key, const std::string& text);
 

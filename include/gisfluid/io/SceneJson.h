@@ -22,13 +22,25 @@ constexpr std::size_t kMaxSceneBytes = std::size_t(4) << 20;
 /// ... and nested at most this deep (a scene needs 4 levels).
 constexpr int kMaxSceneNesting = 32;
 
-/// Reads a scene file; overrides are "dotted.key=value" strings applied to the JSON before
-/// validation (--set). The file may hold // and /* */ comments.
-Scene loadScene(const std::string& path, const std::vector<std::string>& overrides = {});
+/// A source from outside the scene file (--source X,Y[,Q]): it becomes an element of `sources`,
+/// after the file's own and before the overrides, so that --set sources.N.start / end /
+/// hydrograph reach it. discharge <= 0: none given (emission.default_discharge). `label` is how
+/// messages name it (SourceSpec::label), e.g. "--source 745834,4051181,5".
+struct ExtraSource {
+    double x = 0.0, y = 0.0, discharge = -1.0;
+    std::string label;
+};
 
-/// A scene for a bare DEM file (gisfluid DEM-file): {"terrain":{"dem":path}} plus the overrides.
-/// The DEM path is kept as given; Scene::path is "".
-Scene sceneForDem(const std::string& demPath, const std::vector<std::string>& overrides = {});
+/// Reads a scene file; overrides are "dotted.key=value" strings applied to the JSON before
+/// validation (--set), after extraSources are appended to its sources. The file may hold // and
+/// /* */ comments.
+Scene loadScene(const std::string& path, const std::vector<std::string>& overrides = {},
+                const std::vector<ExtraSource>& extraSources = {});
+
+/// A scene for a bare DEM file (gisfluid DEM-file): {"terrain":{"dem":path}} plus extraSources
+/// and the overrides. The DEM path is kept as given; Scene::path is "".
+Scene sceneForDem(const std::string& demPath, const std::vector<std::string>& overrides = {},
+                  const std::vector<ExtraSource>& extraSources = {});
 
 /// Validates a JSON document into a Scene; `path` is used in messages and to resolve a relative
 /// terrain.dem against the scene file's directory. Scene::path = path.

@@ -9,7 +9,9 @@
 /// Shaded by shaders/terrain.*: a hillshade (sun from the north-west, 45 degrees up) times an
 /// elevation colour ramp, or (setRoughnessShown) a ramp of the bed's Manning's n, from the
 /// terrain's roughness map where it has one and the scene's n elsewhere (0 pale, smooth; 0.05
-/// dark green, the roughest the law takes). A k-d tree is built so that picking stays fast.
+/// dark green, the roughest the law takes). With a sea level (terrain.sea_level) the terrain at
+/// or below it is drawn flat sea-coloured instead (display only). A k-d tree is built so that
+/// picking stays fast.
 #include <osg/Geode>
 #include <osg/Geometry>
 #include <osg/Uniform>
@@ -28,12 +30,14 @@ public:
     void setVerticalScale(float s);
     void setRoughnessShown(bool shown);
     bool roughnessShown() const { return m_roughnessShown; }
+    /// Terrain at or below this height (m, true elevation) is drawn as sea; NaN: no sea.
+    void setSeaLevel(double level);
     std::size_t triangleCount() const { return m_triangles; }
     osg::Geometry* geometry() { return m_geometry.get(); }
 
 private:
     osg::ref_ptr<osg::Geometry> m_geometry;
-    osg::ref_ptr<osg::Uniform> m_verticalScale, m_showRoughness;
+    osg::ref_ptr<osg::Uniform> m_verticalScale, m_showRoughness, m_seaLevel;
     bool m_roughnessShown = false;
     std::size_t m_triangles = 0;
 };

@@ -11,6 +11,7 @@
 #include <osg/MatrixTransform>
 #include <osgViewer/Viewer>
 #include <atomic>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -28,9 +29,10 @@ class OffscreenContext;
 class CaptureCallback;
 
 /// Where the camera starts (and returns with the manipulator's home key, space):
-/// Dem the whole DEM from the south; Sources centred on the fluid sources, about a third of the
-/// DEM across; Auto: Sources when the run starts with sources, else Dem, and a headless
-/// screenshot with water in it looks at the water (ViewerApp::focusOnWater).
+/// Dem the whole DEM from the south, every corner of it in the frame; Sources centred on the
+/// fluid sources, about a third of the DEM across; Auto: the whole DEM (its sources lie on it),
+/// and a headless screenshot with water in it looks at the water (ViewerApp::focusOnWater).
+/// The wheel zooms: up (X button 4) in, towards the point under the cursor, down out.
 enum class HomeView { Auto, Dem, Sources };
 
 struct ViewerSettings {
@@ -45,6 +47,7 @@ struct ViewerSettings {
     std::string title = "gisfluid";
     HomeView view = HomeView::Auto;
     bool roughnessColours = false;  ///< render.terrain_colour roughness: the terrain coloured by Manning's n
+    double seaLevel = std::numeric_limits<double>::quiet_NaN();  ///< terrain.sea_level (display; NaN: none)
     const std::atomic<bool>* stop = nullptr;  ///< set (Ctrl-C): runWindow() returns after the frame
 };
 
