@@ -71,6 +71,14 @@ if(Python3_FOUND)
   set_tests_properties(validation.stability_fast PROPERTIES LABELS validation TIMEOUT 300)
 endif()
 
+# Defaults that show the water: the radius rule on a real DEM, --source with --set (label "cli").
+set(GISFLUID_DEFAULTS_CASES small_source_shows source_composes_with_set faint_source_note)
+foreach(case ${GISFLUID_DEFAULTS_CASES})
+  add_test(NAME cli.defaults.${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/defaults.sh ${case} $<TARGET_FILE:gisfluid> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(cli.defaults.${case} PROPERTIES LABELS cli TIMEOUT 200)
+endforeach()
+
 # Render tests (label "render"): the viewer's scene graph (a gtest linking gisfluid_viewer) and
 # real images, off-screen through OSMesa and in a real window under Xvfb (tests/render/).
 add_executable(test_viewer_nodes ${CMAKE_CURRENT_SOURCE_DIR}/render/test_viewer_nodes.cpp)

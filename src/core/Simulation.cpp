@@ -82,6 +82,12 @@ double visibleParticleRate(double frameDt) {
     return std::max(kVisibleParticlesPerSecond, frameDt > 0.0 ? 1.0 / frameDt : 0.0);
 }
 
+double visibleRadius(double discharge, double frameDt) {
+    // 0.1 % under the exact root, so that a whole particle is due by the end of every frame
+    // (at the exact one float rounding left the first frame a hair short of it).
+    return 0.999 * std::cbrt(discharge / (8.0 * visibleParticleRate(frameDt)));
+}
+
 RadiusChoice defaultParticleRadius(const Scene& scene, const Heightfield* terrain) {
     RadiusChoice out;
     // r = cell / 20: a DEM cell holds 10 particle spacings, so a valley a few cells wide is
@@ -114,7 +120,7 @@ RadiusChoice defaultParticleRadius(const Scene& scene, const Heightfield* terrai
     double r = cellR;
     auto expected = [&](double radius) { return volume / (8.0 * radius * radius * radius) + fixedCount; };
     if (std::isfinite(qMin)) {
-        const double rQ = std::cbrt(qMin / (8.0 * rate));
+        const double rQ = visibleRadius(qMin, scene.time.frameDt);
         if (rQ < r) {
             r = rQ;
             out.rule = "smallest source";
@@ -129,7 +135,7 @@ RadiusChoice defaultParticleRadius(const Scene& scene, const Heightfield* terrai
                 n << "fluid.particle_radius: the smallest source (" << qMin << " m^3/s) would need r = " << rQ
                   << " m to show as a stream (" << rate << " particles a second), " << expected(rQ)
                   << " particles over the run's " << runSeconds << " s, more than the "
-                  << kDefaultParticleBudget << " that run interactively; r = " << std::min(cellR, rB)
+                  << std::size_t(kDefaultParticleBudget) << " that run interactively; r = " << std::min(cellR, rB)
                   << " m instead, and that source emits " << shown
                   << " particles a second (set fluid.particle_radius to choose)";
                 r = std::min(cellR, rB);
@@ -359,7 +365,7 @@ std::size_t Simulation::addSourceLocal(float x, float z, double discharge, doubl
     // r = 4.5 m emits one 729 m^3 particle every 146 s): say so, and what radius would show it.
     const double perFrame = discharge * m_config.frameDt / (s * s * s);
     if (perFrame < 1.0 - 1e-6) {
-        const double rShow = std::cbrt(discharge / (8.0 * visibleParticleRate(m_config.frameDt)));
+        const double rShow = visibleRadius(discharge, m_config.frameDt);
         m_notes.push_back((label.empty() ? "source " + std::to_string(index) : label) + " at (" + fmt(e.mapX) +
                           ", " + fmt(e.mapY) + "): " + fmt3(discharge) + " m^3/s emits " + fmt3(perFrame) +
                           " particles a frame (" + fmt3(m_config.frameDt) + " s) at r = " +

@@ -58,7 +58,7 @@ struct RadiusChoice {
     double expectedParticles = 0.0;  ///< the sources' scheduled volume over the run / (2r)^3
 };
 /// r = min(cell / 20, r_Q): r_Q makes the smallest source (its constant discharge, or its
-/// hydrograph's peak) emit max(20 a second, one a frame), r_Q = (Q_min / (8 rate))^(1/3); but
+/// hydrograph's peak) emit max(20 a second, one a frame), r_Q = 0.999 (Q_min / (8 rate))^(1/3); but
 /// never below the radius at which the sources' scheduled volume over the run's length
 /// (time.seconds, or time.frames x time.frame_dt) would make kDefaultParticleBudget particles.
 /// Kept within the scene key's range [1e-4, 1000] m. Without a terrain cell / 20 reads 0.05 m.
@@ -67,6 +67,10 @@ RadiusChoice defaultParticleRadius(const Scene& scene, const Heightfield* terrai
 /// The particles a second that show a source as a stream at frame time frameDt:
 /// max(kVisibleParticlesPerSecond, 1 / frameDt).
 double visibleParticleRate(double frameDt);
+
+/// The radius at which a source of this discharge shows as a stream (visibleParticleRate):
+/// 0.999 (Q / (8 rate))^(1/3).
+double visibleRadius(double discharge, double frameDt);
 
 /// Resolves a scene's defaults against its terrain (null for a box-only scene): the particle
 /// radius from the DEM's cell and the sources (defaultParticleRadius), the EOS stiffness from
