@@ -7,6 +7,10 @@ usage:
   pngstats.py water A.png [X Y R] [--min N]    water-blue pixels (in the box of half-size R around X,Y)
   pngstats.py differ A.png B.png X Y R         A and B differ around (X,Y) and A has water there
   pngstats.py mean A.png X Y R                 the mean colour in the box of half-size R around X,Y
+  pngstats.py share A.png R G B TOL            the share of pixels within TOL (per channel) of R,G,B
+  pngstats.py crop_share A.png W H R G B TOL   the same in the top-left W x H (a window on a larger screen)
+  pngstats.py edges_bg A.png W H R G B TOL     the same on the left and right columns of that W x H,
+                                               rows 15 %..85 % (the Hud's lines are above and below)
 A pixel is "water" when blue clearly dominates (b > r + 50 and b > g + 25): the terrain ramp,
 the background and the Hud hold no such colour (shaders/terrain.frag).
 """
@@ -161,6 +165,25 @@ def main(argv):
         x0, y0, x1, y1 = box(w, h, x, y, r)
         ps = [px[yy][xx] for yy in range(y0, y1) for xx in range(x0, x1)]
         print("%.1f %.1f %.1f" % tuple(sum(p[i] for p in ps) / len(ps) for i in range(3)))
+        return 0
+    if cmd == "share":
+        w, h, px = read_png(argv[2])
+        c = tuple(map(int, argv[3:6]))
+        tol = int(argv[6])
+        n = sum(1 for row in px for p in row if all(abs(p[i] - c[i]) <= tol for i in range(3)))
+        print("%.4f" % (n / float(w * h)))
+        return 0
+    if cmd in ("crop_share", "edges_bg"):
+        w, h, px = read_png(argv[2])
+        cw, ch = min(w, int(argv[3])), min(h, int(argv[4]))
+        c = tuple(map(int, argv[5:8]))
+        tol = int(argv[8])
+        if cmd == "crop_share":
+            ps = [px[y][x] for y in range(ch) for x in range(cw)]
+        else:
+            ps = [px[y][x] for y in range(int(0.15 * ch), int(0.85 * ch)) for x in (0, 1, cw - 2, cw - 1)]
+        n = sum(1 for p in ps if all(abs(p[i] - c[i]) <= tol for i in range(3)))
+        print("%.4f" % (n / float(len(ps))))
         return 0
     raise SystemExit("unknown command " + cmd)
 

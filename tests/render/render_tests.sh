@@ -209,6 +209,97 @@ PY
     python3 -c "import sys; r, g, b = map(float, sys.argv[1:]); sys.exit(0 if g - r < 15 and 0.299 * r + 0.587 * g + 0.114 * b > 110 else 1)" \
       "$cr" "$cg" "$cb" || fail "the g key did not colour the terrain by its (smooth) roughness" ;;
 
+  window_wheel_zoom)
+    # The start view frames the whole DEM (the background shows round it), wheel up (X button 4)
+    # zooms in (the terrain fills more of the window: less background), wheel down zooms out.
+    start_xvfb
+    (cd "$TMP" && exec timeout 100 "$EXE" "$SRC/$DEM" --no-source --frames 3000 --width 960 --height 540 \
+      >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
+    GPID=$!
+    wait_window
+    sleep 2
+    shot() { import -window root -depth 8 "PNG24:$TMP/$1.png" || fail "import ($1) failed"; }
+    # the clear colour (0.55, 0.62, 0.70) in the window's 960 x 540 corner of the screen
+    bg() { $PNG crop_share "$TMP/$1.png" 960 540 140 158 178 3; }
+    shot start
+    b0=$(bg start)
+    # the DEM's four sides: the window's left and right columns and the rows between the Hud's
+    # lines are background where the whole DEM is in view
+    edges=$($PNG edges_bg "$TMP/start.png" 960 540 140 158 178 3)
+    echo "start view: background share $b0, edges background $edges"
+    xdotool mousemove 480 270; sleep 0.3
+    for _ in 1 2 3; do xdotool click 4; sleep 0.3; done
+    sleep 1.5; shot wheel_up
+    b1=$(bg wheel_up)
+    for _ in 1 2 3 4 5 6; do xdotool click 5; sleep 0.3; done
+    sleep 1.5; shot wheel_down
+    b2=$(bg wheel_down)
+    echo "background share: start $b0, after 3 x wheel up $b1, after 6 x wheel down $b2"
+    keep start.png wheel_up.png wheel_down.png
+    xdotool key --window "$wid" Escape
+    wait "$GPID"; GPID=""
+    python3 -c "import sys; b0, b1, b2, e = map(float, sys.argv[1:]); sys.exit(0 if b0 > 0.1 and e > 0.98 and b1 < b0 - 0.05 and b2 > b1 + 0.05 else 1)" \
+      "$b0" "$b1" "$b2" "$edges" || fail "wheel up did not zoom in or wheel down out, or the start view cut the DEM" ;;
+
+  window_default_water)
+    # A bare DEM in a window: the default source at the DEM's centre, water from the first
+    # frames, without a click.
+    start_xvfb
+    (cd "$TMP" && exec timeout 100 "$EXE" "$SRC/$DEM" --frames 3000 --width 960 --height 540 \
+      >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
+    GPID=$!
+    wait_window
+    seen=""
+    # (measured: about 30 water pixels after 9 s of wall time here, 27 s simulated, 935
+    # particles: 50 m^3/s in the whole-DEM view is a thin stream)
+    for i in $(seq 15); do
+      sleep 1
+      import -window root -depth 8 "PNG24:$TMP/shot.png" || fail "import failed"
+      if $PNG water "$TMP/shot.png" --min 20 >"$TMP/water.txt"; then seen=$i; break; fi
+    done
+    cat "$TMP/water.txt"
+    keep shot.png
+    xdotool key --window "$wid" Escape
+    wait "$GPID"; GPID=""
+    cat "$TMP/win.out" "$TMP/win.err" | sed 's/^/[window] /'
+    grep -q "no source given: one at the DEM's centre" "$TMP/win.err" || fail "no note of the default source"
+    [ -n "$seen" ] || fail "no water in the window within 15 s without a click"
+    echo "water after ${seen} s" ;;
+
+  sea_level)
+    # terrain.sea_level: the terrain at or below it is drawn sea-coloured (display only). A DEM
+    # whose lowest cells are exactly 0 next to nodata (a clipped sea) gets a note suggesting it.
+    python3 - "$TMP/coast.asc" <<'PY'
+import sys
+n = 60
+with open(sys.argv[1], "w") as f:
+    f.write("ncols %d\nnrows %d\nxllcorner 0\nyllcorner 0\ncellsize 10\nNODATA_value -9999\n" % (n, n))
+    for r in range(n):
+        # west: 10 columns of nodata (the sea left out), then 15 of 0 m (the sea clipped to 0),
+        # then land rising to the east
+        row = ["-9999" if c < 10 else "0" if c < 25 else "%g" % (2.0 * (c - 24)) for c in range(n)]
+        f.write(" ".join(row) + "\n")
+PY
+    run plain "$TMP/coast.asc" --no-source --frames 1 --view dem --screenshot "$TMP/plain.png" --headless --width 640 --height 360 --stats "$TMP/plain.json"
+    grep -q "terrain.sea_level=0" "$TMP/plain.err" || fail "no note suggesting terrain.sea_level 0"
+    python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); sys.exit(0 if any("terrain.sea_level=0" in n for n in s["notes"]) else 1)' "$TMP/plain.json" ||
+      fail "the note is not in --stats notes"
+    run sea "$TMP/coast.asc" --no-source --frames 1 --view dem --set terrain.sea_level=0 --screenshot "$TMP/sea.png" --headless --width 640 --height 360
+    grep -q "terrain.sea_level=0" "$TMP/sea.err" && fail "the note came although terrain.sea_level is set"
+    keep plain.png sea.png
+    # the sea colour (0.30, 0.50, 0.56): none without the key, a good part of the DEM with it
+    # (15 of its 50 valid columns are at 0), and it is not counted as water
+    p=$($PNG share "$TMP/plain.png" 77 128 143 4); q=$($PNG share "$TMP/sea.png" 77 128 143 4)
+    echo "sea-coloured share: without sea_level $p, with $q"
+    python3 -c "import sys; p, q = map(float, sys.argv[1:]); sys.exit(0 if p < 0.001 and q > 0.05 else 1)" "$p" "$q" ||
+      fail "terrain.sea_level did not draw the sea"
+    $PNG water "$TMP/sea.png" --min 1 >/dev/null && fail "the sea reads as water"
+    # the land east of the coast keeps its colours
+    read -r lr lg lb < <($PNG mean "$TMP/sea.png" 420 200 6)
+    echo "land: $lr $lg $lb"
+    python3 -c "import sys; r, g, b = map(float, sys.argv[1:]); sys.exit(0 if not (abs(r-77) < 6 and abs(g-128) < 6 and abs(b-143) < 6) else 1)" \
+      "$lr" "$lg" "$lb" || fail "the land is drawn as sea" ;;
+
   *) echo "unknown case $CASE"; exit 1 ;;
 esac
 echo "PASS: $CASE"
