@@ -454,7 +454,7 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(16, 8192));
     cli.add_option("--height", opt.height, "window / image height in pixels (default 720)")
         ->check(CLI::Range(16, 8192));
-    cli.add_option("--view", opt.view, "where the camera starts: auto (the sources if any, else the DEM), dem, sources")
+    cli.add_option("--view", opt.view, "where the camera starts: auto (the whole DEM; a headless screenshot looks at the water), dem, sources")
         ->check(CLI::IsMember({"auto", "dem", "sources"}));
     cli.add_flag("--no-source", opt.noSource,
                  "no fluid source from the scene and none at the DEM's centre (click to place one); --source still adds");
