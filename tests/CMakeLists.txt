@@ -71,20 +71,30 @@ if(Python3_FOUND)
   set_tests_properties(validation.stability_fast PROPERTIES LABELS validation TIMEOUT 300)
 endif()
 
+# Defaults that show the water: the radius rule on a real DEM, --source with --set (label "cli").
+set(GISFLUID_DEFAULTS_CASES small_source_shows source_composes_with_set faint_source_note)
+foreach(case ${GISFLUID_DEFAULTS_CASES})
+  add_test(NAME cli.defaults.${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/defaults.sh ${case} $<TARGET_FILE:gisfluid> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(cli.defaults.${case} PROPERTIES LABELS cli TIMEOUT 200)
+endforeach()
+
 # Render tests (label "render"): the viewer's scene graph (a gtest linking gisfluid_viewer) and
 # real images, off-screen through OSMesa and in a real window under Xvfb (tests/render/).
 add_executable(test_viewer_nodes ${CMAKE_CURRENT_SOURCE_DIR}/render/test_viewer_nodes.cpp)
 target_link_libraries(test_viewer_nodes PRIVATE gisfluid_viewer gisfluid_io gisfluid_core GTest::gtest_main
                       gisfluid_warnings)
 gtest_discover_tests(test_viewer_nodes TEST_PREFIX render. PROPERTIES LABELS render DISCOVERY_TIMEOUT 60)
-set(GISFLUID_RENDER_CASES not_blank source_differs click bad_options xvfb_window roughness_colours window_interrupt window_live)
+set(GISFLUID_RENDER_CASES not_blank source_differs click bad_options xvfb_window roughness_colours window_interrupt
+    window_live window_wheel_zoom window_default_water sea_level)
 foreach(case ${GISFLUID_RENDER_CASES})
   add_test(NAME render.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>
                    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
   set_tests_properties(render.${case} PROPERTIES LABELS render TIMEOUT 120)
 endforeach()
-set_tests_properties(render.xvfb_window render.window_interrupt render.window_live PROPERTIES PROCESSORS 2)
+set_tests_properties(render.xvfb_window render.window_interrupt render.window_live render.window_wheel_zoom
+                     render.window_default_water PROPERTIES PROCESSORS 2)
 
 # GIS outputs: rasters in the DEM's CRS, exports, region crop, lon/lat sources (label "cli").
 set(GISFLUID_GIS_OUTPUT_CASES utm_rasters geographic_lonlat region_crop exports_every
