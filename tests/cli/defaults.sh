@@ -39,8 +39,9 @@ case "$CASE" in
     stat "$TMP/s.json" 'abs(s["scheduled_volume_m3"] - 25) < 1e-6' | grep -qx True || fail "scheduled != 25 m^3"
     stat "$TMP/s.json" 'abs(s["emitted_volume_m3"] - 25) <= 0.5 * (2*s["particle_radius_m"])**3' | grep -qx True ||
       fail "emitted != 25 m^3"
-    # after a scene's own source: the scene's is sources.0, the --source sources.1
-    "$EXE" data/scenes/jacksboro_utm.json --source 745834,4051181,5 --set sources.1.start=2 \
+    # after a scene's own source: the scene's is sources.0, the --source sources.1 (r set: beside
+    # 20000 m^3/s the small source's radius would hit the particle budget, 200k in 5 s)
+    "$EXE" data/scenes/jacksboro_utm.json --source 745834,4051181,5 --set sources.1.start=2 --set fluid.particle_radius=4.5 \
       --set sources.1.end=4 --seconds 5 --headless -q --stats "$TMP/j.json" || fail "scene + --source"
     stat "$TMP/j.json" 'abs(s["scheduled_volume_m3"] - (20000*5 + 5*2)) < 1e-3' | grep -qx True ||
       fail "scene + --source: scheduled $(stat "$TMP/j.json" 's["scheduled_volume_m3"]')"
