@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <functional>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -41,6 +42,9 @@ namespace {
 
 using namespace gisfluid;
 using app::readable;
+
+/// When the program started (the window's first frame is timed from here).
+std::chrono::steady_clock::time_point g_started;
 
 struct Options {
     std::string input;
@@ -107,7 +111,8 @@ SourceSpec parseSourceOption(const std::string& text) {
     return s;
 }
 
-std::shared_ptr<const Heightfield> loadTerrain(const Scene& scene, const app::GisOutputOptions& gis, bool quiet) {
+std::shared_ptr<const Heightfield> loadTerrain(const Scene& scene, const app::GisOutputOptions& gis, bool quiet,
+                                               bool sourceAtCentre) {
     if (scene.terrain.synthetic)
         return std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
     if (scene.terrain.dem.empty()) return nullptr;
@@ -117,6 +122,16 @@ std::shared_ptr<const Heightfield> loadTerrain(const Scene& scene, const app::Gi
     opt.extraNodata = scene.terrain.nodata;
     opt.quiet = quiet;  // -q: the app's notes say the same once, and -q silences those too
     app::applyRegion(gis, opt);  // --region: crop before reading
+    // A DEM over the cell budget is read at full resolution around the sources (the water starts
+    // there), or around its centre where the default source will go.
+    for (const SourceSpec& s : scene.sources) opt.focus.push_back({s.x, s.y});
+    opt.focusOnCentre = sourceAtCentre && scene.sources.empty() && scene.blocks.empty();
+    const bool terminal = !quiet && app::stderrIsTerminal();
+    if (terminal)
+        opt.progress = [&](double f) {
+            std::fprintf(stderr, "\rgisfluid: reading %s: %3.0f %%", scene.terrain.dem.c_str(), 100.0 * f);
+            if (f >= 1.0) std::fprintf(stderr, "\r\033[K");
+        };
     auto terrain = std::make_shared<Heightfield>(io::readDem(scene.terrain.dem, opt));
     if (!scene.terrain.manningRaster.empty()) {
         // the roughness map on the DEM's nodes, as the law of the wall's k_s (Strickler)
@@ -217,7 +232,8 @@ int run(const Options& opt) {
     // image is asked for (--screenshot) or a click needs a camera (--click); else no rendering at all.
     bool window = !opt.headless && viewer::displayAvailable();
 
-    std::shared_ptr<const Heightfield> terrain = loadTerrain(scene, opt.gis, opt.quiet);
+    std::shared_ptr<const Heightfield> terrain =
+        loadTerrain(scene, opt.gis, opt.quiet, !opt.noSource && opt.click.empty());
     // --source-lonlat: scene sources too (after --source), so the default radius sees them.
     for (const std::string& text : opt.gis.sourceLonLat) {
         if (!terrain)
@@ -403,6 +419,8 @@ int run(const Options& opt) {
         if (window && app) {
             info.windowFrames = app->windowFramesDrawn();
             info.windowSeconds = app->windowSeconds();
+            if (app->firstFrameAt().time_since_epoch().count() != 0)
+                info.firstFrameSeconds = std::chrono::duration<double>(app->firstFrameAt() - g_started).count();
         }
         info.interruptedBy = signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : interrupted ? "window closed" : "";
         io::writeFileAtomically(opt.statsPath, io::runStats(sim, info).dump(2) + "\n");
@@ -435,6 +453,7 @@ int run(const Options& opt) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    g_started = std::chrono::steady_clock::now();
     io::reexecWithPassiveOpenMp(argv);  // OpenMP threads wait passively (PassiveOpenMp.h)
     CLI::App cli{"gisfluid: SPH water over real terrain (Wang et al. 2012), headless or in a window"};
     Options opt;

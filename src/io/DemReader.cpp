@@ -190,6 +190,44 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
         gt[3] += r0 * gt[5];
     }
 
+    // ---- around the sources: a DEM over the budget is read at full resolution where the water
+    // starts, rather than averaged down everywhere (a region chosen by hand wins) ----
+    const int fullCols = cols, fullRows = rows;
+    std::string focusNote;
+    std::vector<std::pair<double, double>> focusPoints = options.focus;
+    if (focusPoints.empty() && options.focusOnCentre)  // the default source goes there
+        focusPoints.push_back({gt[0] + 0.5 * cols * gt[1], gt[3] + 0.5 * rows * gt[5]});
+    if (!options.hasRegion && !focusPoints.empty()) {
+        const std::size_t cap = std::max<std::size_t>(options.maxCells, std::size_t(kMinNodes) * kMinNodes);
+        if (std::size_t(cols) * std::size_t(rows) > cap) {
+            double px0 = 1e300, px1 = -1e300, py0 = 1e300, py1 = -1e300;
+            for (const auto& f : focusPoints) {
+                const double px = (f.first - gt[0]) / gt[1], py = (f.second - gt[3]) / gt[5];
+                px0 = std::min(px0, px); px1 = std::max(px1, px);
+                py0 = std::min(py0, py); py1 = std::max(py1, py);
+            }
+            // the largest window of the budget's shape: square, or the DEM's width and a band
+            int wc = std::min(cols, int(std::sqrt(double(cap))));
+            int wr = std::min(rows, int(std::min<double>(double(cap) / wc, 2147483647.0)));
+            wc = std::min(cols, int(std::min<double>(double(cap) / wr, double(cols))));
+            const bool inside = px1 >= 0 && py1 >= 0 && px0 <= cols && py0 <= rows;
+            if (inside && px1 - px0 <= 0.8 * wc && py1 - py0 <= 0.8 * wr) {
+                const int c0 = std::clamp(int(std::lround(0.5 * (px0 + px1) - 0.5 * wc)), 0, cols - wc);
+                const int r0 = std::clamp(int(std::lround(0.5 * (py0 + py1) - 0.5 * wr)), 0, rows - wr);
+                focusNote = "DEM " + q + " is " + std::to_string(cols) + " x " + std::to_string(rows) +
+                            " cells; reading the " + std::to_string(wc) + " x " + std::to_string(wr) +
+                            " cells around the sources at full resolution (" + std::to_string(cap) +
+                            "-cell budget; --region chooses another part)";
+                winX0 = c0;
+                winY0 = r0;
+                cols = wc;
+                rows = wr;
+                gt[0] += c0 * gt[1];
+                gt[3] += r0 * gt[5];
+            }
+        }
+    }
+
     Axes axes;
     if (srs && srs->IsGeographic()) {
         double radPerUnit = srs->GetAngularUnits(nullptr);
@@ -248,6 +286,7 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
                          fmt(std::fabs(gt[5]) * axes.metresPerUnitY) + " m; gisfluid takes cells from " +
                          fmt(kMinDemCellMetres) + " m to " + fmt(kMaxDemCellMetres) +
                          " m (is the georeference in the right unit?)");
+    if (!focusNote.empty() && !options.quiet) std::cerr << "note: " << focusNote << "\n";
     if (outCols != cols || outRows != rows) {
         if (!options.quiet) std::cerr << "note: DEM " << q << " is " << cols << " x " << rows << " cells at "
                   << fmt(std::fabs(gt[1]) * axes.metresPerUnitX) << " x "
@@ -306,6 +345,7 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
                              std::to_string(yOff + ySize - 1) + "): " +
                              gdalMessage("read error; the file may be truncated or corrupt"));
         band->FlushCache(false);  // drop this strip's blocks: the cache never holds the raster
+        if (options.progress) options.progress(double(r1) / double(outRows));
     }
 
     // ---- nodata, scale/offset ----
@@ -343,6 +383,12 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
     hf.frame.crsWkt = crsWkt;
     const double gtOut[6] = {gt[0], px, 0.0, gt[3], 0.0, py};  // the grid read (crop, downsampling)
     for (int i = 0; i < 6; ++i) hf.frame.geoTransform[i] = gtOut[i];
+    hf.read.sourceCols = fullCols;
+    hf.read.sourceRows = fullRows;
+    hf.read.firstCol = winX0;
+    hf.read.firstRow = winY0;
+    hf.read.pixelsPerNode = ratioX;
+    hf.read.aroundSources = !focusNote.empty();
     return hf;
 }
 

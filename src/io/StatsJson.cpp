@@ -1,5 +1,7 @@
 #include "gisfluid/io/StatsJson.h"
 
+#include <sys/resource.h>
+
 #include <cmath>
 
 namespace gisfluid::io {
@@ -26,6 +28,11 @@ nlohmann::json runStats(const Simulation& sim, const RunInfo& run) {
         // the window draws at its own rate, the solver runs on its own thread (issue 19)
         j["window_frames_drawn"] = run.windowFrames;
         j["window_fps"] = run.windowSeconds > 0.0 ? double(run.windowFrames) / run.windowSeconds : 0.0;
+        if (run.firstFrameSeconds >= 0.0) j["window_first_frame_s"] = run.firstFrameSeconds;
+    }
+    {   // the process's peak memory so far (Linux: ru_maxrss in KiB)
+        struct rusage ru;
+        if (getrusage(RUSAGE_SELF, &ru) == 0) j["peak_memory_mb"] = double(ru.ru_maxrss) / 1024.0;
     }
     // Ctrl-C keeps the results: every output holds the state at sim_time_s, and this says so
     j["interrupted"] = run.interrupted;
@@ -81,6 +88,12 @@ nlohmann::json runStats(const Simulation& sim, const RunInfo& run) {
                         {"dx_m", t->dx()}, {"dz_m", t->dz()}, {"min_elevation_m", t->minHeight()},
                         {"max_elevation_m", t->maxHeight()}, {"geographic", t->frame.geographic},
                         {"has_crs", !t->frame.crsWkt.empty()}};
+        if (t->read.sourceCols > 0)  // what of the raster was read, at what resolution (issue 19)
+            j["terrain"]["read"] = {{"raster_cols", t->read.sourceCols}, {"raster_rows", t->read.sourceRows},
+                                    {"first_col", t->read.firstCol}, {"first_row", t->read.firstRow},
+                                    {"pixels_per_node", t->read.pixelsPerNode},
+                                    {"full_resolution", t->read.pixelsPerNode <= 1.0 + 1e-9},
+                                    {"around_sources", t->read.aroundSources}};
         if (t->hasBedRoughness()) {  // a roughness raster (terrain.manning_raster) on its nodes
             j["terrain"]["manning_raster"] = t->bedRoughnessName;
             j["terrain"]["manning_raster_coverage"] = t->bedRoughnessCoverage();

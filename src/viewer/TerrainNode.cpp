@@ -1,6 +1,13 @@
 #include "gisfluid/viewer/TerrainNode.h"
 
 #include <osg/KdTree>
+#include <osg/PagedLOD>
+#include <osgDB/FileNameUtils>
+#include <osgDB/ReaderWriter>
+#include <osgDB/Registry>
+#include <cstdio>
+#include <map>
+#include <mutex>
 #include <osg/StateSet>
 #include <algorithm>
 #include <cmath>
@@ -11,50 +18,62 @@
 
 namespace gisfluid::viewer {
 
-TerrainNode::TerrainNode(const Heightfield& t, float fallbackManningN) {
-    setName("terrain");
-    setNodeMask(kTerrainMask);
-    const int cols = t.cols(), rows = t.rows();
-    const float dx = t.dx(), dz = t.dz();
+namespace {
 
-    osg::ref_ptr<osg::Vec3Array> verts = new osg::Vec3Array(std::size_t(cols) * rows);
-    osg::ref_ptr<osg::Vec3Array> normals = new osg::Vec3Array(std::size_t(cols) * rows);
+/// The geometry of the nodes (c0..c1) x (r0..r1) of @p t taken every @p stride nodes (the last
+/// row and column always included), split as eq. (4.1) splits a cell; a triangle that touches a
+/// nodata node is not drawn. At stride 1 this is exactly the surface the fluid touches.
+osg::ref_ptr<osg::Geode> buildTile(const Heightfield& t, int c0, int r0, int c1, int r1, int stride,
+                                   float fallbackManningN, std::size_t& triangles) {
+    std::vector<int> cs, rs;
+    for (int c = c0; c < c1; c += stride) cs.push_back(c);
+    cs.push_back(c1);
+    for (int r = r0; r < r1; r += stride) rs.push_back(r);
+    rs.push_back(r1);
+    const int nc = int(cs.size()), nr = int(rs.size());
+    const float dx = t.dx(), dz = t.dz();
+    osg::ref_ptr<osg::Vec3Array> verts = new osg::Vec3Array(std::size_t(nc) * std::size_t(nr));
+    osg::ref_ptr<osg::Vec3Array> normals = new osg::Vec3Array(verts->size());
     // the bed's Manning's n at each node (texture unit 0's s: GLSL 1.20 has no named attributes
     // without a program binding, and the fixed texcoord array is per vertex already)
-    osg::ref_ptr<osg::FloatArray> manning = new osg::FloatArray(std::size_t(cols) * rows);
+    osg::ref_ptr<osg::FloatArray> manning = new osg::FloatArray(verts->size());
+    const int cols = t.cols(), rows = t.rows();
     auto h = [&](int c, int r) { return t.node(c, r); };
-    for (int r = 0; r < rows; ++r)
-        for (int c = 0; c < cols; ++c) {
-            const std::size_t i = std::size_t(r) * cols + c;
+    for (int j = 0; j < nr; ++j)
+        for (int i = 0; i < nc; ++i) {
+            const int c = cs[std::size_t(i)], r = rs[std::size_t(j)];
+            const std::size_t k = std::size_t(j) * std::size_t(nc) + std::size_t(i);
             const float y = t.nodeValid(c, r) ? h(c, r) : t.minHeight();
-            (*verts)[i].set(float(c) * dx, y, float(r) * dz);
+            (*verts)[k].set(float(c) * dx, y, float(r) * dz);
             const float ks = t.bedRoughnessAt(float(c) * dx, float(r) * dz, -1.f);
-            (*manning)[i] = ks >= 0.f ? float(stricklerManningN(ks)) : fallbackManningN;
-            // Central differences over valid neighbours (one-sided at edges and holes).
-            int c0 = c, c1 = c, r0 = r, r1 = r;
-            if (c > 0 && t.nodeValid(c - 1, r)) c0 = c - 1;
-            if (c + 1 < cols && t.nodeValid(c + 1, r)) c1 = c + 1;
-            if (r > 0 && t.nodeValid(c, r - 1)) r0 = r - 1;
-            if (r + 1 < rows && t.nodeValid(c, r + 1)) r1 = r + 1;
+            (*manning)[k] = ks >= 0.f ? float(stricklerManningN(ks)) : fallbackManningN;
+            // Central differences over valid neighbours (one-sided at edges and holes), at the
+            // tile's own spacing so that a coarse tile shades like the fine ones it stands for.
+            const int s = stride;
+            int cl = c, cr = c, rl = r, rr = r;
+            if (c - s >= 0 && t.nodeValid(c - s, r)) cl = c - s;
+            if (c + s < cols && t.nodeValid(c + s, r)) cr = c + s;
+            if (r - s >= 0 && t.nodeValid(c, r - s)) rl = r - s;
+            if (r + s < rows && t.nodeValid(c, r + s)) rr = r + s;
             float dhdx = 0.f, dhdz = 0.f;
             if (t.nodeValid(c, r)) {
-                if (c1 != c0) dhdx = (h(c1, r) - h(c0, r)) / (float(c1 - c0) * dx);
-                if (r1 != r0) dhdz = (h(c, r1) - h(c, r0)) / (float(r1 - r0) * dz);
+                if (cr != cl) dhdx = (h(cr, r) - h(cl, r)) / (float(cr - cl) * dx);
+                if (rr != rl) dhdz = (h(c, rr) - h(c, rl)) / (float(rr - rl) * dz);
             }
             osg::Vec3 n(-dhdx, 1.f, -dhdz);
             n.normalize();
-            (*normals)[i] = n;
+            (*normals)[k] = n;
         }
-
     // Triangles by eq. (4.1)'s split; counter-clockwise seen from above (+y), normals up.
     osg::ref_ptr<osg::DrawElementsUInt> tris = new osg::DrawElementsUInt(GL_TRIANGLES);
-    tris->reserve(std::size_t(cols - 1) * (rows - 1) * 6);
-    for (int n = 0; n + 1 < rows; ++n)
-        for (int m = 0; m + 1 < cols; ++m) {
-            const unsigned i00 = unsigned(n * cols + m), i10 = i00 + 1, i01 = i00 + unsigned(cols),
-                           i11 = i01 + 1;
-            const bool v00 = t.nodeValid(m, n), v10 = t.nodeValid(m + 1, n), v01 = t.nodeValid(m, n + 1),
-                       v11 = t.nodeValid(m + 1, n + 1);
+    tris->reserve(std::size_t(nc - 1) * std::size_t(nr - 1) * 6);
+    for (int j = 0; j + 1 < nr; ++j)
+        for (int i = 0; i + 1 < nc; ++i) {
+            const unsigned i00 = unsigned(j * nc + i), i10 = i00 + 1, i01 = i00 + unsigned(nc), i11 = i01 + 1;
+            const int m0 = cs[std::size_t(i)], m1 = cs[std::size_t(i) + 1];
+            const int n0 = rs[std::size_t(j)], n1 = rs[std::size_t(j) + 1];
+            const bool v00 = t.nodeValid(m0, n0), v10 = t.nodeValid(m1, n0), v01 = t.nodeValid(m0, n1),
+                       v11 = t.nodeValid(m1, n1);
             if (v00 && v01 && v11) {  // triangle 1: (m,n), (m,n+1), (m+1,n+1)
                 tris->push_back(i00);
                 tris->push_back(i01);
@@ -66,22 +85,132 @@ TerrainNode::TerrainNode(const Heightfield& t, float fallbackManningN) {
                 tris->push_back(i10);
             }
         }
-    m_triangles = tris->size() / 3;
-
-    m_geometry = new osg::Geometry;
-    m_geometry->setName("terrain mesh");
-    m_geometry->setUseDisplayList(false);
-    m_geometry->setUseVertexBufferObjects(true);
-    m_geometry->setVertexArray(verts.get());
-    m_geometry->setNormalArray(normals.get(), osg::Array::BIND_PER_VERTEX);
-    m_geometry->setTexCoordArray(0, manning.get(), osg::Array::BIND_PER_VERTEX);
-    m_geometry->addPrimitiveSet(tris.get());
-    addDrawable(m_geometry.get());
-
+    triangles = tris->size() / 3;
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setName("terrain mesh");
+    g->setUseDisplayList(false);
+    g->setUseVertexBufferObjects(true);
+    g->setVertexArray(verts.get());
+    g->setNormalArray(normals.get(), osg::Array::BIND_PER_VERTEX);
+    g->setTexCoordArray(0, manning.get(), osg::Array::BIND_PER_VERTEX);
+    g->addPrimitiveSet(tris.get());
+    osg::ref_ptr<osg::Geode> geode = new osg::Geode;
+    geode->addDrawable(g.get());
     // Picking and the cursor read-out intersect this mesh: a k-d tree keeps that fast.
     osg::ref_ptr<osg::KdTreeBuilder> kd = new osg::KdTreeBuilder;
-    accept(*kd);
+    geode->accept(*kd);
+    return geode;
+}
 
+// ---- the paged quadtree -------------------------------------------------------------------------
+
+constexpr int kTileCells = 64;  ///< cells across one tile at any level (65 x 65 vertices)
+constexpr const char* kTileExtension = "gisfluid_tile";
+
+/// What the pager's loader needs to build a tile: the heightfield, which outlives the viewer.
+struct TileSource {
+    const Heightfield* terrain = nullptr;
+    float fallbackManningN = 0.f;
+};
+std::mutex g_sourcesMutex;
+std::map<int, TileSource> g_sources;
+int g_nextSource = 1;
+
+osg::ref_ptr<osg::Node> quadNode(int source, int level, int c0, int r0);
+
+/// The pager's pseudo-loader: "<source>_<level>_<c0>_<r0>.gisfluid_tile" is the four children of
+/// that quadtree node, built from the heightfield in memory (on the pager's thread).
+class TileLoader : public osgDB::ReaderWriter {
+public:
+    TileLoader() { supportsExtension(kTileExtension, "gisfluid terrain tile (built in memory)"); }
+    const char* className() const override { return "gisfluid terrain tiles"; }
+    ReadResult readNode(const std::string& name, const osgDB::Options*) const override {
+        if (osgDB::getLowerCaseFileExtension(name) != kTileExtension) return ReadResult::FILE_NOT_HANDLED;
+        int source = 0, level = 0, c0 = 0, r0 = 0;
+        if (std::sscanf(osgDB::getSimpleFileName(name).c_str(), "%d_%d_%d_%d", &source, &level, &c0, &r0) != 4)
+            return ReadResult::FILE_NOT_FOUND;
+        {
+            std::lock_guard<std::mutex> lock(g_sourcesMutex);
+            if (!g_sources.count(source)) return ReadResult::FILE_NOT_FOUND;
+        }
+        osg::ref_ptr<osg::Group> children = new osg::Group;
+        const int half = (kTileCells << level) / 2;
+        for (int q = 0; q < 4; ++q) {
+            osg::ref_ptr<osg::Node> n = quadNode(source, level - 1, c0 + (q & 1) * half, r0 + (q >> 1) * half);
+            if (n) children->addChild(n.get());
+        }
+        return ReadResult(children.get());
+    }
+};
+
+void registerTileLoader() {
+    static bool once = [] {
+        osgDB::Registry::instance()->addReaderWriter(new TileLoader);
+        return true;
+    }();
+    (void)once;
+}
+
+/// A quadtree node: its own tile at a stride of 2^level, and, when the camera comes close, its
+/// four children from the pager (leaves, level 0, are the full-resolution surface).
+osg::ref_ptr<osg::Node> quadNode(int source, int level, int c0, int r0) {
+    TileSource src;
+    {
+        std::lock_guard<std::mutex> lock(g_sourcesMutex);
+        const auto it = g_sources.find(source);
+        if (it == g_sources.end()) return nullptr;  // the terrain is gone (a late pager request)
+        src = it->second;
+    }
+    const Heightfield& t = *src.terrain;
+    const int span = kTileCells << level;
+    if (c0 >= t.cols() - 1 || r0 >= t.rows() - 1) return nullptr;
+    const int c1 = std::min(c0 + span, t.cols() - 1), r1 = std::min(r0 + span, t.rows() - 1);
+    std::size_t triangles = 0;
+    osg::ref_ptr<osg::Geode> tile = buildTile(t, c0, r0, c1, r1, 1 << level, src.fallbackManningN, triangles);
+    if (level == 0) return tile;
+    osg::ref_ptr<osg::PagedLOD> lod = new osg::PagedLOD;
+    lod->setCenterMode(osg::LOD::USER_DEFINED_CENTER);
+    const osg::BoundingBox& bb = tile->getBoundingBox();
+    lod->setCenter(bb.center());
+    lod->setRadius(bb.radius());
+    // Screen-size ranges: a tile is replaced by its four children once it covers more than
+    // ~400 pixels, so each drawn quad stays a few pixels wide and the triangles drawn per
+    // frame are bounded by the window's size, not the DEM's.
+    lod->setRangeMode(osg::LOD::PIXEL_SIZE_ON_SCREEN);
+    lod->addChild(tile.get(), 0.f, 400.f);
+    char name[96];
+    std::snprintf(name, sizeof name, "%d_%d_%d_%d.%s", source, level, c0, r0, kTileExtension);
+    lod->setFileName(1, name);
+    lod->setRange(1, 400.f, 1e30f);
+    return lod;
+}
+
+}  // namespace
+
+TerrainNode::TerrainNode(const Heightfield& t, float fallbackManningN, std::size_t pagedAbove) {
+    setName("terrain");
+    setNodeMask(kTerrainMask);
+    const std::size_t nodes = std::size_t(t.cols()) * std::size_t(t.rows());
+    if (nodes <= pagedAbove) {
+        // one mesh, exactly the surface the fluid touches
+        osg::ref_ptr<osg::Geode> geode = buildTile(t, 0, 0, t.cols() - 1, t.rows() - 1, 1, fallbackManningN, m_triangles);
+        m_geometry = geode->getDrawable(0)->asGeometry();
+        addChild(geode.get());
+    } else {
+        // A quadtree of tiles paged in and out by OSG's DatabasePager: full resolution near the
+        // camera, coarse far away, a bounded number of triangles per frame whatever the DEM's size.
+        registerTileLoader();
+        {
+            std::lock_guard<std::mutex> lock(g_sourcesMutex);
+            m_source = g_nextSource++;
+            g_sources[m_source] = TileSource{&t, fallbackManningN};
+        }
+        int level = 0;
+        while ((kTileCells << level) < std::max(t.cols(), t.rows()) - 1) ++level;
+        m_levels = level + 1;
+        osg::ref_ptr<osg::Node> root = quadNode(m_source, level, 0, 0);
+        addChild(root.get());
+    }
     osg::StateSet* ss = getOrCreateStateSet();
     ss->setAttributeAndModes(loadProgram("terrain").get(), osg::StateAttribute::ON);
     ss->addUniform(new osg::Uniform("u_minHeight", t.minHeight()));
@@ -93,6 +222,13 @@ TerrainNode::TerrainNode(const Heightfield& t, float fallbackManningN) {
     m_seaLevel = new osg::Uniform("u_seaLevel", -3.0e38f);  // no sea
     ss->addUniform(m_seaLevel.get());
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
+}
+
+TerrainNode::~TerrainNode() {
+    if (m_source > 0) {
+        std::lock_guard<std::mutex> lock(g_sourcesMutex);
+        g_sources.erase(m_source);
+    }
 }
 
 void TerrainNode::setVerticalScale(float s) { m_verticalScale->set(s); }

@@ -3,6 +3,7 @@
 #include <osg/GL>
 #include <osg/NodeCallback>
 #include <osg/Viewport>
+#include <osgDB/DatabasePager>
 #include <osgGA/TerrainManipulator>
 #include <algorithm>
 #include <chrono>
@@ -375,6 +376,15 @@ void ViewerApp::renderFrame() {
     if (!m_offscreen) throw std::logic_error("renderFrame: not off-screen");
     m_offscreen->makeCurrent();
     timedFrame();
+    if (m_terrain && m_terrain->paged()) {
+        // An image is one frame: let the pager bring the tiles this view needs first (it works
+        // on its own threads, a frame at a time), up to a bound.
+        osgDB::DatabasePager* pager = m_viewer->getDatabasePager();
+        for (int i = 0; i < 400 && pager && (pager->getRequestsInProgress() || pager->requiresUpdateSceneGraph()); ++i) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+            timedFrame();
+        }
+    }
 }
 
 void ViewerApp::click(int px, int py) {
@@ -427,6 +437,7 @@ long ViewerApp::runWindow(long maxFrames, double maxSimSeconds, const std::strin
         const auto f0 = std::chrono::steady_clock::now();
         timedFrame();
         ++frames;
+        if (frames == 1) m_firstFrameAt = std::chrono::steady_clock::now();
         // at most 60 frames a second: a cheap scene leaves the cores to the solver
         const auto spent = std::chrono::steady_clock::now() - f0;
         if (spent < std::chrono::microseconds(16667)) std::this_thread::sleep_for(std::chrono::microseconds(16667) - spent);

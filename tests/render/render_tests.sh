@@ -59,6 +59,40 @@ wait_window() {  # wait_window: the id of the gisfluid window of $GPID
 }
 
 case "$CASE" in
+  big_dem_window)
+    # A DEM far over the cell budget opens in the window (issue 19): a 20000 x 20000 raster made
+    # here with GDAL (a small ASCII grid of hills, resampled on the fly by a VRT: any GDAL raster
+    # is a DEM), never committed. Its first frame comes within 30 s and the run stays under 3 GB;
+    # the physics reads it at full resolution around the source; the terrain is paged tiles.
+    start_xvfb
+    awk 'BEGIN { n = 400; print "ncols " n; print "nrows " n; print "xllcorner 500000"; print "yllcorner 4100000";
+                 print "cellsize 45";
+                 for (r = 0; r < n; r++) { line = "";
+                   for (c = 0; c < n; c++) line = line sprintf("%.2f ", 300 + 120 * sin(c / 23.0) * cos(r / 31.0) + 40 * sin((c + 2 * r) / 9.0) - 0.3 * r);
+                   print line } }' > "$TMP/hills.asc"
+    gdal_translate -q -a_srs EPSG:32616 "$TMP/hills.asc" "$TMP/hills.tif" || fail "gdal_translate"
+    gdal_translate -q -of VRT -outsize 20000 20000 -r bilinear "$TMP/hills.tif" "$TMP/big.vrt" || fail "gdal_translate VRT"
+    gdalinfo "$TMP/big.vrt" | grep -q "Size is 20000, 20000" || fail "the VRT is not 20000 x 20000"
+    (exec timeout 110 "$EXE" "$TMP/big.vrt" --source 509000,4109000,50 --frames 20 --set fluid.particle_radius=0.5 --width 960 --height 540 \
+      --stats "$TMP/big.json" >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
+    GPID=$!; wait "$GPID"; rc=$?; GPID=""
+    cat "$TMP/win.out" "$TMP/win.err" | sed 's/^/[big] /'
+    [ "$rc" -eq 0 ] || fail "the viewer exited $rc"
+    python3 - "$TMP/big.json" <<'PY' || fail "the big DEM's window"
+import json, sys
+s = json.load(open(sys.argv[1]))
+r = s["terrain"]["read"]
+print("first frame after %.1f s, peak memory %.0f MB, read %d x %d of %d x %d at %g pixels per node (around the sources: %s)"
+      % (s["window_first_frame_s"], s["peak_memory_mb"], s["terrain"]["cols"], s["terrain"]["rows"],
+         r["raster_cols"], r["raster_rows"], r["pixels_per_node"], r["around_sources"]))
+assert s["window_first_frame_s"] <= 30.0, s["window_first_frame_s"]
+assert s["peak_memory_mb"] <= 3072.0, s["peak_memory_mb"]
+assert r["raster_cols"] == 20000 and r["full_resolution"] and r["around_sources"], r
+assert s["particles"] > 0, s["particles"]
+PY
+    grep -q "reading the .* cells around the sources at full resolution" "$TMP/win.err" || fail "no note on what was read"
+    ;;
+
   window_live)
     # The window stays live while the solver works (issue 19): with ~100k particles on the
     # Jacksboro DEM, where a frame of simulated time takes seconds here, the window's frame rate

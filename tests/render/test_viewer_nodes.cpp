@@ -16,6 +16,9 @@
 #include "gisfluid/viewer/SceneFrame.h"
 #include "gisfluid/viewer/TerrainNode.h"
 
+#include <osg/PagedLOD>
+#include <osgDB/ReadFile>
+
 using namespace gisfluid;
 using namespace gisfluid::viewer;
 
@@ -150,4 +153,61 @@ TEST(FluidNode, ParticlesModeBuildsNoSurface) {
     EXPECT_EQ(fluid->triangles(), 0u);
     const osg::Geometry* g = fluid->getDrawable(0)->asGeometry();
     EXPECT_EQ(g->getVertexArray()->getNumElements(), n);
+}
+
+namespace {
+
+/// Loads every paged child of @p node down to the leaves (what the pager does near the camera).
+void loadAllTiles(osg::Node* node, int& pagedLods) {
+    if (auto* plod = dynamic_cast<osg::PagedLOD*>(node)) {
+        ++pagedLods;
+        if (plod->getNumChildren() < 2) {
+            osg::ref_ptr<osg::Node> children = osgDB::readNodeFile(plod->getFileName(1));
+            ASSERT_TRUE(children) << plod->getFileName(1);
+            plod->addChild(children.get());
+        }
+    }
+    if (osg::Group* g = node->asGroup())
+        for (unsigned i = 0; i < g->getNumChildren(); ++i) loadAllTiles(g->getChild(i), pagedLods);
+}
+
+/// Height under (x, z) on the finest tiles only (the LOD's last child at every level).
+double finestHeightUnder(osg::Node* node, double x, double z, bool& hit) {
+    osg::ref_ptr<osgUtil::LineSegmentIntersector> li =
+        new osgUtil::LineSegmentIntersector(osg::Vec3d(x, 1000.0, z), osg::Vec3d(x, -1000.0, z));
+    osgUtil::IntersectionVisitor iv(li.get());
+    iv.setLODSelectionMode(osgUtil::IntersectionVisitor::USE_HIGHEST_LEVEL_OF_DETAIL);
+    node->accept(iv);
+    hit = li->containsIntersections();
+    return hit ? li->getFirstIntersection().getLocalIntersectPoint().y() : 0.0;
+}
+
+}  // namespace
+
+TEST(TerrainNode, APagedQuadtreesLeavesAreTheFullResolutionSurface) {
+    // 300 x 200 nodes drawn as a paged quadtree (forced: pagedAbove = 0): the tiles cover the
+    // whole DEM, and its leaves, loaded as the pager would, are the surface the fluid touches.
+    const int cols = 300, rows = 200;
+    std::vector<float> h(std::size_t(cols) * rows);
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) h[std::size_t(r) * cols + c] = 5.f * std::sin(0.11f * c) * std::cos(0.07f * r) + 0.01f * c;
+    const Heightfield t(cols, rows, 2.f, 3.f, h);
+    osg::ref_ptr<TerrainNode> node = new TerrainNode(t, 0.f, 0);
+    ASSERT_TRUE(node->paged());
+    EXPECT_EQ(node->levels(), 4);  // 64, 128, 256 cells; the root spans 512 >= 299
+    int pagedLods = 0;
+    loadAllTiles(node.get(), pagedLods);
+    // the tiles that overlap 299 x 199 cells: the root, 2 of span 256, 6 of 128 (leaves: 64)
+    EXPECT_EQ(pagedLods, 1 + 2 + 6);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> ux(0.01f, t.extentX() - 0.01f), uz(0.01f, t.extentZ() - 0.01f);
+    for (int i = 0; i < 300; ++i) {
+        const float x = ux(rng), z = uz(rng);
+        float want = 0.f;
+        ASSERT_TRUE(t.sample(x, z, want));
+        bool hit = false;
+        const double drawn = finestHeightUnder(node.get(), x, z, hit);
+        ASSERT_TRUE(hit) << x << "," << z;
+        EXPECT_NEAR(drawn, want, 1e-3) << "at " << x << "," << z;
+    }
 }

@@ -106,6 +106,14 @@ public:
     std::string sourceName;
     /// Where its bed roughness came from (a roughness raster's file name; "" = none).
     std::string bedRoughnessName;
+    /// What of the source raster this grid is (for the stats): the raster's size, the first
+    /// pixel read, source pixels per node (1: full resolution), and whether the window was
+    /// chosen around the sources because the whole raster was over the cell budget.
+    struct RasterRead {
+        int sourceCols = 0, sourceRows = 0, firstCol = 0, firstRow = 0;
+        double pixelsPerNode = 1.0;
+        bool aroundSources = false;
+    } read;
 
 private:
     int m_cols = 0, m_rows = 0;

@@ -4,7 +4,10 @@
 /// Heightfield in local metres, with its geotransform, nodata mask and CRS.
 #include <cstddef>
 #include <limits>
+#include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "gisfluid/core/Heightfield.h"
 
@@ -26,6 +29,14 @@ struct DemReadOptions {
     double region[4] = {0, 0, 0, 0};  ///< minX, minY, maxX, maxY in the DEM's CRS
     std::string regionName = "region";  ///< how messages name the region (e.g. "--region ...")
     bool quiet = false;               ///< no warning or note lines on stderr (gisfluid -q)
+    /// Places in the DEM's CRS where the water starts (the sources). A DEM over maxCells is then
+    /// read at full resolution in the largest window of the budget around them (a note says
+    /// so), instead of averaged down everywhere; without them, or when they spread wider than
+    /// such a window, it is averaged down. A region (hasRegion) wins.
+    std::vector<std::pair<double, double>> focus;
+    bool focusOnCentre = false;  ///< no focus given: the DEM's centre is one (the default source's place)
+    /// Called with the fraction read so far (0..1] after each strip of rows (a progress line).
+    std::function<void(double)> progress;
 };
 
 /// Throws gisfluid::InputError naming the file for: a missing/empty/unreadable/non-raster

@@ -21,6 +21,7 @@ struct RunInfo {
     std::size_t surfaceTriangles = 0;  ///< of the last surface built (0 when none was)
     long windowFrames = -1;            ///< frames the window drew (-1: no window)
     double windowSeconds = 0.0;        ///< the window's wall time
+    double firstFrameSeconds = -1.0;   ///< from the start to the window's first frame (-1: none)
     bool interrupted = false;          ///< stopped before its end (Ctrl-C, SIGTERM, the window closed)
     std::string interruptedBy;         ///< "SIGINT" | "SIGTERM" | "window closed" ("" when not)
 };

@@ -13,6 +13,7 @@
 /// or below it is drawn flat sea-coloured instead (display only). A k-d tree is built so that
 /// picking stays fast.
 #include <osg/Geode>
+#include <osg/Group>
 #include <osg/Geometry>
 #include <osg/Uniform>
 
@@ -20,10 +21,17 @@
 
 namespace gisfluid::viewer {
 
-class TerrainNode : public osg::Geode {
+/// Heightfields of more nodes than this are drawn as a paged quadtree of tiles.
+constexpr std::size_t kPagedTerrainNodes = std::size_t(1) << 21;
+
+class TerrainNode : public osg::Group {
 public:
     /// @param fallbackManningN the n shown where the terrain's roughness map has none
-    explicit TerrainNode(const Heightfield& terrain, float fallbackManningN = 0.f);
+    /// @param pagedAbove a heightfield of more nodes is drawn as a paged quadtree of tiles
+    ///        (level of detail); up to it, as one mesh. @p terrain must outlive the node.
+    explicit TerrainNode(const Heightfield& terrain, float fallbackManningN = 0.f,
+                         std::size_t pagedAbove = kPagedTerrainNodes);
+    ~TerrainNode() override;
 
     /// Display exaggeration of heights (the hillshade follows it; the geometry is scaled by the
     /// scene transform, not here).
@@ -32,14 +40,20 @@ public:
     bool roughnessShown() const { return m_roughnessShown; }
     /// Terrain at or below this height (m, true elevation) is drawn as sea; NaN: no sea.
     void setSeaLevel(double level);
+    /// The one mesh's triangles (0 when paged).
     std::size_t triangleCount() const { return m_triangles; }
+    /// The one mesh (null when paged).
     osg::Geometry* geometry() { return m_geometry.get(); }
+    bool paged() const { return m_source > 0; }
+    /// Levels of the quadtree (0: one mesh); the leaves are the full-resolution tiles.
+    int levels() const { return m_levels; }
 
 private:
     osg::ref_ptr<osg::Geometry> m_geometry;
     osg::ref_ptr<osg::Uniform> m_verticalScale, m_showRoughness, m_seaLevel;
     bool m_roughnessShown = false;
     std::size_t m_triangles = 0;
+    int m_source = 0, m_levels = 0;
 };
 
 }  // namespace gisfluid::viewer

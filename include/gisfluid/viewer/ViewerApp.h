@@ -11,6 +11,7 @@
 #include <osg/MatrixTransform>
 #include <osgViewer/Viewer>
 #include <atomic>
+#include <chrono>
 #include <limits>
 #include <memory>
 #include <string>
@@ -89,6 +90,8 @@ public:
     long windowFramesDrawn() const { return m_windowFrames; }
     double windowSeconds() const { return m_windowSeconds; }
     SimulationRunner& runner() { return *m_runner; }
+    /// When the window's first frame was on screen (the epoch: none yet).
+    std::chrono::steady_clock::time_point firstFrameAt() const { return m_firstFrameAt; }
 
     /// Display exaggeration (the scene transform and the hillshade).
     void setVerticalScale(double s);
@@ -137,6 +140,7 @@ private:
     int m_screenshotCount = 0;
     double m_renderMsPending = 0.0;
     long m_windowFrames = 0;
+    std::chrono::steady_clock::time_point m_firstFrameAt{};
     double m_windowSeconds = 0.0;
     bool m_pendingClick = false;
     int m_clickX = 0, m_clickY = 0;
