@@ -330,12 +330,12 @@ void readTerrain(const Validator& V, const json& t, TerrainSpec& out, bool& hasD
         V.checkKeys(s, S, S);
         SyntheticTerrain& st = out.syntheticSpec;
         V.choice(s, S, "type", st.type, {"flat", "slope", "bowl"}, "type");
-        V.number(s, S, "size_x", st.sizeX, gt(0));
-        V.number(s, S, "size_z", st.sizeZ, gt(0));
-        V.number(s, S, "spacing", st.spacing, gt(0));
-        V.number(s, S, "elevation", st.elevation, anyValue());
+        V.number(s, S, "size_x", st.sizeX, within(0, true, 1e6, false));
+        V.number(s, S, "size_z", st.sizeZ, within(0, true, 1e6, false));
+        V.number(s, S, "spacing", st.spacing, within(0, true, 1e4, false));
+        V.number(s, S, "elevation", st.elevation, within(-1e5, false, 1e5, false));
         V.number(s, S, "slope_deg", st.slopeDeg, within(0, false, 89, false));
-        V.number(s, S, "depth", st.depth, ge(0));
+        V.number(s, S, "depth", st.depth, within(0, false, 1e5, false));
         const std::pair<const char*, double> sizes[2] = {{"size_x", st.sizeX}, {"size_z", st.sizeZ}};
         for (const auto& [key, size] : sizes) {
             const double nodes = std::round(size / st.spacing) + 1.0;
@@ -348,16 +348,16 @@ void readTerrain(const Validator& V, const json& t, TerrainSpec& out, bool& hasD
     }
     V.integer(t, P, "band", out.band, 1, INT_MAX);
     V.number(t, P, "nodata", out.nodata, anyValue());
-    V.number(t, P, "cell_size_if_no_georef", out.cellSizeIfNoGeoref, gt(0));
-    V.number(t, P, "vertical_scale", out.verticalScale, gt(0));
-    V.number(t, P, "k_stiff", out.kStiff, gt(0));
-    V.number(t, P, "k_damp", out.kDamp, ge(0));
+    V.number(t, P, "cell_size_if_no_georef", out.cellSizeIfNoGeoref, within(0, true, 1e6, false));
+    V.number(t, P, "vertical_scale", out.verticalScale, within(0, true, 100, false));
+    V.number(t, P, "k_stiff", out.kStiff, within(0, true, 1e12, false));
+    V.number(t, P, "k_damp", out.kDamp, within(0, false, 1e9, false));
     V.choice(t, P, "contact", out.contact, {"paper", "penalty"}, "contact model");
     V.choice(t, P, "bed_friction", out.bedFriction, {"log_law", "none"}, "bed friction");
     // Strickler's k_s = (21.1 n)^6 is a sand roughness: at n = 0.05 it is 1.4 m already
     V.number(t, P, "manning_n", out.manningN, within(0, false, kMaxManningN, false));
     // Display only (the sea is drawn, not simulated), in the DEM's height units: any finite value.
-    V.number(t, P, "sea_level", out.seaLevel, anyValue());
+    V.number(t, P, "sea_level", out.seaLevel, within(-1e5, false, 1e5, false));
     if (V.string(t, P, "manning_raster", out.manningRaster)) {
         if (trim(out.manningRaster).empty()) V.fail("terrain.manning_raster", "must not be empty");
         if (!hasDem)
@@ -391,11 +391,11 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
         FluidSpec& o = sc.fluid;
         V.choice(f, P, "method", o.method, solverMethods(), "method");
         V.number(f, P, "particle_radius", o.particleRadius, within(1e-4, false, 1000, false));
-        V.number(f, P, "rest_density", o.restDensity, gt(0));
-        V.number(f, P, "stiffness", o.stiffness, gt(0));
+        V.number(f, P, "rest_density", o.restDensity, within(1, false, 1e5, false));
+        V.number(f, P, "stiffness", o.stiffness, within(0, true, 1e12, false));
         V.number(f, P, "sound_speed", o.soundSpeed, within(0, true, 1e4, false));
-        V.number(f, P, "viscosity", o.viscosity, ge(0));
-        V.number(f, P, "molecular_viscosity", o.molecularViscosity, gt(0));
+        V.number(f, P, "viscosity", o.viscosity, within(0, false, 1e6, false));
+        V.number(f, P, "molecular_viscosity", o.molecularViscosity, within(0, true, 1e6, false));
         V.number(f, P, "gravity", o.gravity, within(0, false, 1000, false));
         V.number(f, P, "max_density_error", o.maxDensityErrorPercent, within(0, false, 100, false));
         V.number(f, P, "max_divergence_error", o.maxDivergenceErrorPercent, within(0, false, 100, false));
@@ -416,8 +416,8 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
         const json& e = doc.at(P);
         V.requireObject(e, P);
         V.checkKeys(e, P, P);
-        V.number(e, P, "default_discharge", sc.emission.defaultDischarge, gt(0));
-        V.number(e, P, "speed", sc.emission.speed, gt(0));
+        V.number(e, P, "default_discharge", sc.emission.defaultDischarge, within(0, true, 1e7, false));
+        V.number(e, P, "speed", sc.emission.speed, within(0, true, 1e4, false));
     }
 
     if (doc.contains("sources")) {
@@ -434,7 +434,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
             V.number(s, P, "x", src.x, anyValue());
             V.number(s, P, "y", src.y, anyValue());
             V.number(s, P, "elevation", src.elevation, anyValue());
-            V.number(s, P, "discharge", src.discharge, gt(0));
+            V.number(s, P, "discharge", src.discharge, within(0, true, 1e7, false));
             if (V.string(s, P, "hydrograph", src.hydrograph)) {
                 if (s.contains("discharge"))
                     V.fail(P, "give either discharge or hydrograph, not both");
@@ -447,7 +447,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
                     V.fail(P + ".hydrograph", e.what());
                 }
             }
-            V.number(s, P, "start", src.start, ge(0));
+            V.number(s, P, "start", src.start, within(0, false, 1e12, false));
             if (V.number(s, P, "end", src.end, anyValue()) && !(src.end > src.start))
                 V.fail(P + ".end", "must be > start (got end " + show(s.at("end")) + ", start " +
                                        fmtNumber(src.start) + ")");
@@ -485,11 +485,11 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
         const json& t = doc.at(P);
         V.requireObject(t, P);
         V.checkKeys(t, P, P);
-        V.number(t, P, "max_dt", sc.time.maxDt, gt(0));
+        V.number(t, P, "max_dt", sc.time.maxDt, within(0, true, 3600, false));
         V.number(t, P, "cfl", sc.time.cfl, within(0, true, 1, false));
         V.number(t, P, "frame_dt", sc.time.frameDt, within(0, true, 60, false));
         V.integer(t, P, "frames", sc.time.frames, 0, 10000000);
-        V.number(t, P, "seconds", sc.time.seconds, gt(0));
+        V.number(t, P, "seconds", sc.time.seconds, within(0, true, 1e12, false));
     }
 
     if (doc.contains("render")) {
@@ -499,7 +499,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
         V.checkKeys(r, P, P);
         V.choice(r, P, "surface", sc.render.surface, {"mesh", "particles", "none"}, "surface");
         V.number(r, P, "iso", sc.render.iso, within(0, true, 10, true));
-        V.number(r, P, "cell_size", sc.render.cellSize, gt(0));
+        V.number(r, P, "cell_size", sc.render.cellSize, within(0, true, 1000, false));
         V.choice(r, P, "terrain_colour", sc.render.terrainColour, {"elevation", "roughness"}, "terrain colour");
     }
 

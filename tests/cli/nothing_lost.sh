@@ -80,6 +80,8 @@ case "$CASE" in
   seconds_huge)           args=("$TMP/scene.json" --seconds 1e300); expect=("--seconds" "1e+12") ;;
   time_seconds_huge)      args=("$TMP/scene.json" --set time.seconds=1e300); expect=("time.seconds" "1e+300") ;;
   wet_depth_nan)          args=("$TMP/scene.json" --wet-depth nan --max-depth "$TMP/out/d.tif"); expect=("--wet-depth" "finite") ;;
+  rest_density_huge)      args=("$TMP/scene.json" --set fluid.rest_density=1e300); expect=("fluid.rest_density" "1e+300") ;;
+  max_dt_huge)            args=("$TMP/scene.json" --set time.max_dt=1e308); expect=("time.max_dt" "3600") ;;
   radius_tiny)            args=("$TMP/scene.json" --set fluid.particle_radius=1e-300); expect=("fluid.particle_radius") ;;
   dem_pixel_tiny)         { echo "ncols 5"; echo "nrows 5"; echo "xllcorner 0"; echo "yllcorner 0"; echo "cellsize 1e-9";
                             for r in 1 2 3 4 5; do echo "1 2 3 4 5"; done; } > "$TMP/tiny.asc"

@@ -314,42 +314,42 @@ TEST_F(SceneJsonTest, OutOfRangeValuesAreRejected) {
     const Case cases[] = {
         {"fluid.particle_radius=-1", "fluid.particle_radius: must be in [0.0001, 1000] (got -1)"},
         {"fluid.particle_radius=5000", "fluid.particle_radius: must be in [0.0001, 1000] (got 5000)"},
-        {"fluid.rest_density=0", "fluid.rest_density: must be > 0 (got 0)"},
-        {"fluid.stiffness=-1", "fluid.stiffness: must be > 0 (got -1)"},
+        {"fluid.rest_density=0", "fluid.rest_density: must be in [1, 100000] (got 0)"},
+        {"fluid.stiffness=-1", "fluid.stiffness: must be in (0, 1e+12] (got -1)"},
         {"fluid.sound_speed=1e5", "fluid.sound_speed: must be in (0, 10000]"},
-        {"fluid.viscosity=-0.1", "fluid.viscosity: must be >= 0 (got -0.1)"},
+        {"fluid.viscosity=-0.1", "fluid.viscosity: must be in [0, 1000000] (got -0.1)"},
         {"fluid.gravity=2000", "fluid.gravity: must be in [0, 1000] (got 2000)"},
         {"time.cfl=0", "time.cfl: must be in (0, 1] (got 0)"},
         {"time.cfl=1.5", "time.cfl: must be in (0, 1] (got 1.5)"},
-        {"time.max_dt=0", "time.max_dt: must be > 0"},
+        {"time.max_dt=0", "time.max_dt: must be in (0, 3600]"},
         {"time.frame_dt=61", "time.frame_dt: must be in (0, 60]"},
         {"time.frames=2.5", "time.frames: must be an integer (got 2.5)"},
         {"time.frames=-1", "time.frames: must be in [0, 10000000] (got -1)"},
         {"time.frames=1e8", "time.frames: must be in [0, 10000000]"},
-        {"time.seconds=0", "time.seconds: must be > 0"},
+        {"time.seconds=0", "time.seconds: must be in (0, 1e+12]"},
         {"render.iso=10", "render.iso: must be in (0, 10) (got 10)"},
-        {"render.cell_size=-2", "render.cell_size: must be > 0"},
+        {"render.cell_size=-2", "render.cell_size: must be in (0, 1000]"},
         {"render.surface=wireframe", "render.surface: unknown surface 'wireframe' (expected one of: mesh, particles, none)"},
         {"render.terrain_colour=plaid", "render.terrain_colour: unknown terrain colour 'plaid' (expected one of: elevation, roughness)"},
-        {"terrain.k_stiff=0", "terrain.k_stiff: must be > 0"},
-        {"terrain.k_damp=-1", "terrain.k_damp: must be >= 0"},
-        {"terrain.vertical_scale=0", "terrain.vertical_scale: must be > 0"},
+        {"terrain.k_stiff=0", "terrain.k_stiff: must be in (0, 1e+12]"},
+        {"terrain.k_damp=-1", "terrain.k_damp: must be in [0, 1000000000]"},
+        {"terrain.vertical_scale=0", "terrain.vertical_scale: must be in (0, 100]"},
         {"terrain.band=0", "terrain.band: must be >= 1 (got 0)"},
-        {"terrain.cell_size_if_no_georef=0", "terrain.cell_size_if_no_georef: must be > 0"},
+        {"terrain.cell_size_if_no_georef=0", "terrain.cell_size_if_no_georef: must be in (0, 1000000]"},
         {"terrain.contact=soft", "terrain.contact: unknown contact model 'soft'"},
         {"terrain.bed_friction=manning", "terrain.bed_friction: unknown bed friction 'manning' (expected one of: log_law, none)"},
         {"terrain.manning_n=-0.01", "terrain.manning_n: must be in [0, 0.05] (got -0.01)"},
         {"terrain.manning_n=0.1", "terrain.manning_n: must be in [0, 0.05] (got 0.1)"},
         {"terrain.manning_raster=n.tif", "terrain.manning_raster: a roughness raster lies on a DEM: it needs terrain.dem"},
-        {"fluid.molecular_viscosity=0", "fluid.molecular_viscosity: must be > 0 (got 0)"},
+        {"fluid.molecular_viscosity=0", "fluid.molecular_viscosity: must be in (0, 1000000] (got 0)"},
         {"neighbors.reorder_every=-3", "neighbors.reorder_every: must be >= 0 (got -3)"},
         {"neighbors.method=octree", "neighbors.method: unknown method 'octree'"},
-        {"emission.speed=0", "emission.speed: must be > 0"},
-        {"emission.default_discharge=-5", "emission.default_discharge: must be > 0 (got -5)"},
-        {"terrain.synthetic.spacing=0", "terrain.synthetic.spacing: must be > 0"},
-        {"terrain.synthetic.size_x=-10", "terrain.synthetic.size_x: must be > 0"},
+        {"emission.speed=0", "emission.speed: must be in (0, 10000]"},
+        {"emission.default_discharge=-5", "emission.default_discharge: must be in (0, 10000000] (got -5)"},
+        {"terrain.synthetic.spacing=0", "terrain.synthetic.spacing: must be in (0, 10000]"},
+        {"terrain.synthetic.size_x=-10", "terrain.synthetic.size_x: must be in (0, 1000000]"},
         {"terrain.synthetic.slope_deg=90", "terrain.synthetic.slope_deg: must be in [0, 89] (got 90)"},
-        {"terrain.synthetic.depth=-1", "terrain.synthetic.depth: must be >= 0"},
+        {"terrain.synthetic.depth=-1", "terrain.synthetic.depth: must be in [0, 100000]"},
         {"terrain.synthetic.type=cone", "terrain.synthetic.type: unknown type 'cone' (expected one of: flat, slope, bowl)"},
         {"terrain.synthetic.spacing=0.01", "terrain.synthetic.size_x: 100 m at spacing 0.01 m gives 10001 nodes, more than 8193 per axis"},
     };
@@ -434,9 +434,9 @@ TEST_F(SceneJsonTest, SourceEndMustFollowStart) {
     doc["sources"] = {{{"x", 1}, {"y", 2}}, {{"x", 1}, {"y", 2}, {"start", 3}, {"end", 1}}};
     EXPECT_ERROR_HAS(errorForScene(doc), "sources[1].end: must be > start (got end 1, start 3");
     doc["sources"] = {{{"x", 1}, {"y", 2}, {"start", -1}}};
-    EXPECT_ERROR_HAS(errorForScene(doc), "sources[0].start: must be >= 0 (got -1)");
+    EXPECT_ERROR_HAS(errorForScene(doc), "sources[0].start: must be in [0, 1e+12] (got -1)");
     doc["sources"] = {{{"x", 1}, {"y", 2}, {"discharge", 0}}};
-    EXPECT_ERROR_HAS(errorForScene(doc), "sources[0].discharge: must be > 0 (got 0)");
+    EXPECT_ERROR_HAS(errorForScene(doc), "sources[0].discharge: must be in (0, 10000000] (got 0)");
 }
 
 TEST_F(SceneJsonTest, BlockAndBoxNeedMinBelowMax) {
