@@ -5,6 +5,9 @@
 //                 Martin & Moyce (1952) n^2 = 2 and Koshizuka & Oka (1996)
 //   volume        emitted volume against the integral of Q dt, and what is left in the domain
 //   slope_slide   a block on a smooth 30 degree DEM plane: acceleration against g sin(theta)
+//   flood         the bundled Jacksboro release (20 000 m^3/s for 75 s, 300 s) against ANUGA's
+//                 shallow-water run of it (validation/reference/anuga-jacksboro): the footprint's
+//                 IoU, wet area, reach, arrival along the main path, depths
 // Cases 1-2 run in --repeats interleaved rounds; their wall time is the fastest round.
 // Writes DIR/validation.json (one row per case, method and resolution), DIR/*.csv (the curves),
 // and the plots through validation/plot_validation.py when python3-matplotlib is there.
@@ -29,6 +32,8 @@
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
 #include "gisfluid/io/DemReader.h"
+#include "gisfluid/io/GisRecorder.h"
+#include "gisfluid/io/SceneJson.h"
 #include "gisfluid/io/OutputFile.h"
 #include "gisfluid/io/PassiveOpenMp.h"
 
@@ -686,6 +691,198 @@ Row slopeSlide(const std::string& method, double r) {
     return row;
 }
 
+
+// ---- 6. flood against a shallow-water reference (ANUGA) ----
+/// A raster on the DEM's grid, read through the DEM reader (GDAL): its values and valid mask.
+struct Grid {
+    int cols = 0, rows = 0;
+    float dx = 0, dz = 0;
+    std::vector<float> v;
+    std::vector<std::uint8_t> valid;
+    float at(std::size_t i) const { return valid[i] ? v[i] : std::numeric_limits<float>::quiet_NaN(); }
+};
+
+// The bounds validation.quick holds the default flood row to (measured values in
+// docs/validation.md; set a margin below what was measured so that a regression fails).
+// Smooth bed (n = 0), r = 4.5 m: IoU 0.274, wet area 3.24 x ANUGA's, furthest wet 4790 m.
+constexpr double kFloodIouMin = 0.22;
+constexpr double kFloodAreaRatio[2] = {2.6, 4.0};
+constexpr double kFloodReach[2] = {3800.0, 5800.0};
+
+Grid readGrid(const std::string& path, double extraNodata = std::numeric_limits<double>::quiet_NaN()) {
+    io::DemReadOptions o;
+    o.quiet = true;
+    o.extraNodata = extraNodata;
+    const Heightfield h = io::readDem(path, o);
+    return {h.cols(), h.rows(), h.dx(), h.dz(), h.heights(), h.validMask()};
+}
+
+std::string refDir() { return std::string(GISFLUID_SOURCE_DIR) + "/validation/reference/anuga-jacksboro"; }
+
+/// One raster as CSV rows (one line per raster row; nan where invalid) for the map plot.
+void writeGridCsv(const std::string& path, const Grid& g) {
+    std::string s;
+    char buf[32];
+    for (int k = 0; k < g.rows; ++k) {
+        for (int c = 0; c < g.cols; ++c) {
+            const float x = g.at(std::size_t(k) * g.cols + c);
+            std::snprintf(buf, sizeof buf, "%s%.4g", c ? "," : "", std::isfinite(x) ? double(x) : std::nan(""));
+            s += buf;
+        }
+        s += "\n";
+    }
+    io::writeFileAtomically(path, s);
+}
+
+/// The comparison of a max-depth / arrival pair against the reference's (both on the DEM grid).
+/// Distances are from the source, in metres on the DEM's grid.
+json compareFlood(const Grid& d, const Grid& a, const Grid& rd, const Grid& ra, double sx, double sz) {
+    const std::size_t n = d.v.size();
+    auto wet = [](const Grid& g, std::size_t i, double th) { const float x = g.at(i); return std::isfinite(x) && x > th; };
+    auto dist = [&](std::size_t i) {
+        const double x = double(i % std::size_t(d.cols)) * d.dx - sx, z = double(i / std::size_t(d.cols)) * d.dz - sz;
+        return std::sqrt(x * x + z * z);
+    };
+    const double cellArea = double(d.dx) * d.dz;
+    json j;
+    for (double th : {0.1, 1.0}) {
+        std::size_t both = 0, either = 0, ours = 0, ref = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            const bool w = wet(d, i, th), r = wet(rd, i, th);
+            both += w && r;
+            either += w || r;
+            ours += w;
+            ref += r;
+        }
+        const std::string t = th < 0.5 ? "01" : "1";
+        j["iou_" + t] = either ? double(both) / double(either) : 0.0;
+        j["wet_area_km2_" + t] = double(ours) * cellArea * 1e-6;
+        j["ref_wet_area_km2_" + t] = double(ref) * cellArea * 1e-6;
+        j["wet_area_ratio_" + t] = ref ? double(ours) / double(ref) : 0.0;
+    }
+    double far = 0, farRef = 0;
+    std::vector<double> ratios;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (wet(d, i, 0.1)) far = std::max(far, dist(i));
+        if (wet(rd, i, 0.1)) farRef = std::max(farRef, dist(i));
+        if (wet(d, i, 0.1) && wet(rd, i, 0.1)) ratios.push_back(double(d.v[i]) / double(rd.v[i]));
+    }
+    std::sort(ratios.begin(), ratios.end());
+    j["furthest_wet_m"] = far;
+    j["ref_furthest_wet_m"] = farRef;
+    j["max_depth_ratio_median"] = ratios.empty() ? 0.0 : ratios[ratios.size() / 2];
+    j["max_depth_ratio_p25_p75"] =
+        ratios.empty() ? json::array() : json::array({ratios[ratios.size() / 4], ratios[3 * ratios.size() / 4]});
+    // Arrival along the main path: the cells the reference floods over 1 m (the channel, not its
+    // fringe) within half a cell of 1, 2 and 3 km from the source; the range of their first-wet
+    // times (> 0.1 m) in each model. Cells the model leaves dry there are counted, not timed.
+    json arr = json::array();
+    for (double km : {1.0, 2.0, 3.0}) {
+        double lo = 1e30, hi = -1e30, rlo = 1e30, rhi = -1e30;
+        int cells = 0, dry = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            if (!wet(rd, i, 1.0) || std::abs(dist(i) - 1000.0 * km) > 0.5 * d.dx) continue;
+            const float rt = ra.at(i), t = a.at(i);
+            if (!std::isfinite(rt)) continue;
+            ++cells;
+            rlo = std::min(rlo, double(rt));
+            rhi = std::max(rhi, double(rt));
+            if (!std::isfinite(t)) {
+                ++dry;
+                continue;
+            }
+            lo = std::min(lo, double(t));
+            hi = std::max(hi, double(t));
+        }
+        json e = {{"km", km}, {"cells", cells}, {"dry_cells", dry}};
+        if (cells) e["ref_s"] = json::array({rlo, rhi});
+        if (cells > dry) e["sim_s"] = json::array({lo, hi});
+        arr.push_back(e);
+    }
+    j["arrival_main_path"] = arr;
+    return j;
+}
+
+/// The bundled Jacksboro scene as a user runs it, with the reference's release: 20 000 m^3/s
+/// from 0 to 75 s, 300 s simulated, frames of the scene's 0.25 s, wet from 0.1 m (the reference's
+/// arrival depth). r and Manning's n from the scene's defaults unless given (r > 0, n >= 0).
+Row flood(double r, double manningN, const std::string& dir) {
+    std::vector<std::string> sets = {"sources.0.end=75"};
+    char buf[96];
+    if (r > 0) {
+        std::snprintf(buf, sizeof buf, "fluid.particle_radius=%.6g", r);
+        sets.push_back(buf);
+    }
+    if (manningN >= 0) {
+        std::snprintf(buf, sizeof buf, "terrain.manning_n=%.6g", manningN);
+        sets.push_back(buf);
+    }
+    const Scene sc = io::loadScene(std::string(GISFLUID_SOURCE_DIR) + "/data/scenes/jacksboro_utm.json", sets);
+    io::DemReadOptions opt;
+    opt.extraNodata = sc.terrain.nodata;
+    opt.quiet = true;
+    auto terrain = std::make_shared<const Heightfield>(io::readDem(sc.terrain.dem, opt));
+    const SimulationConfig cfg = resolveConfig(sc, terrain.get());
+    Simulation sim(cfg, terrain);
+    for (const SourceSpec& s : sc.sources) sim.addSource(s);
+    const std::string stem = dir + "/flood_r" + std::to_string(int(std::lround(cfg.particleRadius * 1000))) + "mm" +
+                             (manningN >= 0 ? "_n" + std::to_string(int(std::lround(manningN * 1000))) : std::string());
+    io::GisOutputOptions g;
+    g.maxDepth = stem + "_depth.tif";
+    g.arrival = stem + "_arrival.tif";
+    g.wetDepth = 0.1;
+    io::GisRecorder rec(g, sim, terrain.get(), nullptr);
+    const double frameDt = sc.time.frameDt, seconds = 300.0;
+    const long frames = std::lround(seconds / frameDt);
+    // the wall time a user pays: the steps and the result rasters' per-frame depth
+    const double t0 = now();
+    rec.onFrame(0, sim);
+    for (long f = 1; f <= frames; ++f) {
+        sim.advance(frameDt);
+        rec.onFrame(f, sim);
+    }
+    const double wall = now() - t0;
+    rec.finish(sim);
+    const Grid d = readGrid(g.maxDepth), a = readGrid(g.arrival);
+    const Grid rd = readGrid(refDir() + "/anuga_J_n003_depth.tif"), ra = readGrid(refDir() + "/anuga_J_n003_arr.tif");
+    const Grid rd45 = readGrid(refDir() + "/anuga_J_w_k2_n003_depth.tif"),
+               ra45 = readGrid(refDir() + "/anuga_J_w_k2_n003_arr.tif");
+    const Emitter& src = sim.sources().at(0);
+    json cmp = compareFlood(d, a, rd, ra, src.x, src.z);
+    const json cmp45 = compareFlood(d, a, rd45, ra45, src.x, src.z);
+    writeGridCsv(stem + "_depth.csv", d);
+    const SimulationCounters& c = sim.counters();
+    const double v = sim.particleVolume();
+    const double inDomain = double(sim.particles().size()) * v;
+    const double removed = double(c.removedOutside + c.removedNodata + c.nanParticles) * v;
+    Row row;
+    row.caseName = "flood";
+    row.method = cfg.solver.method;
+    row.radius = cfg.particleRadius;
+    row.particles = sim.particles().size();
+    row.error = 1.0 - cmp.value("iou_01", 0.0);
+    row.metric = "1 - IoU of the wet footprint (max depth > 0.1 m) vs ANUGA n = 0.03 (90 m mesh)";
+    row.wall = wall;
+    row.steps = c.steps;
+    row.extra = cmp;
+    row.extra["manning_n"] = stricklerManningN(cfg.contact.bed.roughness);
+    row.extra["vs_45m_mesh"] = {{"iou_01", cmp45["iou_01"]}, {"iou_1", cmp45["iou_1"]},
+                                {"wet_area_ratio_01", cmp45["wet_area_ratio_01"]},
+                                {"ref_furthest_wet_m", cmp45["ref_furthest_wet_m"]},
+                                {"arrival_main_path", cmp45["arrival_main_path"]}};
+    row.extra["volume_error"] = std::abs(inDomain + removed - c.emittedVolume) / std::max(1e-12, c.emittedVolume);
+    row.extra["emitted_m3"] = c.emittedVolume;
+    row.extra["integral_q_dt_m3"] = 20000.0 * 75.0;
+    row.extra["emission_error_particles"] = std::abs(20000.0 * 75.0 - c.emittedVolume) / v;
+    row.extra["in_domain_m3"] = inDomain;
+    row.extra["removed_m3"] = removed;
+    row.extra["lost"] = 0;
+    row.extra["nan_particles"] = c.nanParticles;
+    row.extra["below_terrain"] = c.belowTerrain;
+    row.extra["maps"] = stem.substr(dir.size() + 1) + "_depth.csv";
+    return row;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -700,7 +897,12 @@ int main(int argc, char** argv) {
     app.add_option("--out", out, "output folder");
     app.add_option("--methods", methods, "methods (default: all)");
     std::vector<std::string> cases;
-    app.add_option("--cases", cases, "cases (default: all): hydrostatic dam_break volume slope_slide lake_at_rest");
+    app.add_option("--cases", cases, "cases (default: all): hydrostatic dam_break volume slope_slide lake_at_rest flood");
+    std::vector<double> floodRadii;
+    app.add_option("--flood-radii", floodRadii,
+                   "flood particle radii (m; default 4.5 3.2 2.25, the first the scene's default; --quick: the default)");
+    std::vector<double> floodManning;
+    app.add_option("--flood-manning", floodManning, "flood Manning's n (default: the scene's default)");
     std::vector<int> damAcrossOption;
     app.add_option("--dam-across", damAcrossOption, "dam break resolutions a/2r (default 10 16 24; --quick: 10)")
         ->check(CLI::Range(4, 200));
@@ -785,6 +987,20 @@ int main(int argc, char** argv) {
                 for (double r : quick ? std::vector<double>{0.25} : std::vector<double>{0.25, 0.2, 0.15})
                     add(lakeAtRest(m, r, out));
         }
+        // the flood against ANUGA, with the default method (the scene's), at its default radius
+        // (-1: resolveConfig's, 4.5 m = cell / 20 here) and finer ones
+        if (want("flood")) {
+            const std::vector<double> radii = !floodRadii.empty() ? floodRadii
+                                              : quick             ? std::vector<double>{-1.0}
+                                                                  : std::vector<double>{-1.0, 3.2, 2.25};
+            const std::vector<double> ns = !floodManning.empty() ? floodManning : std::vector<double>{-1.0};
+            for (double n : ns)
+                for (double r : radii) add(flood(r, n, out));
+            // the reference rasters for the map (the DEM and ANUGA's max depth)
+            writeGridCsv(out + "/flood_dem.csv",
+                         readGrid(std::string(GISFLUID_SOURCE_DIR) + "/data/jacksboro_utm16n_90m.tif", 0.0));
+            writeGridCsv(out + "/flood_anuga_depth.csv", readGrid(refDir() + "/anuga_J_n003_depth.tif"));
+        }
         json j = json::array();
         for (const Row& r : rows) j.push_back(toJson(r));
         io::writeFileAtomically(out + "/validation.json", j.dump(2) + "\n");
@@ -813,6 +1029,21 @@ int main(int argc, char** argv) {
                 // boils (4 m/s median, its highest particles 8 m up) but its dense water's
                 // surface stands 16 % of the depth high: bounded so that it stays a lake
                 else if (r.caseName == "lake_at_rest") bound = r.method == "paper" ? 0.5 : 0.08;
+                else if (r.caseName == "flood") {
+                    bound = 1.0;  // the footprint's own bounds below (the coarsest, default row)
+                    const double ratio = r.extra.value("wet_area_ratio_01", 0.0),
+                                 far = r.extra.value("furthest_wet_m", 0.0), vol = r.extra.value("volume_error", 1.0),
+                                 emis = r.extra.value("emission_error_particles", 1e9);
+                    const double iouMin = kFloodIouMin, ratioLo = kFloodAreaRatio[0], ratioHi = kFloodAreaRatio[1];
+                    if (!(r.extra.value("iou_01", 0.0) >= iouMin) || !(ratio >= ratioLo && ratio <= ratioHi) ||
+                        !(far >= kFloodReach[0] && far <= kFloodReach[1]) || !(vol <= 1e-9) || !(emis <= 0.5)) {
+                        std::printf("FAIL flood r=%.3g: IoU %.3f (bound >= %.2f), wet area ratio %.3f (%.2f-%.2f), "
+                                    "furthest %.0f m (%.0f-%.0f), volume error %.3g, emission %.3g particles\n",
+                                    r.radius, r.extra.value("iou_01", 0.0), iouMin, ratio, ratioLo, ratioHi, far,
+                                    kFloodReach[0], kFloodReach[1], vol, emis);
+                        ++failed;
+                    }
+                }
                 const bool calm = r.caseName != "lake_at_rest" || r.method == "paper" ||
                                   r.extra.value("speed_p50", 1e9) <= 0.15;
                 const bool ok = r.error <= bound && std::isfinite(r.error) && calm &&

@@ -27,8 +27,77 @@ def read(path):
     return rows[0], [[float(v) for v in r] for r in rows[1:]]
 
 
+def hillshade(z, dx, az=315.0, alt=45.0):
+    """Hillshade of a DEM (sun from the north-west), the terrain's own shading in the viewer."""
+    import numpy as np
+    gy, gx = np.gradient(np.nan_to_num(z, nan=np.nanmin(z)), dx)
+    slope = np.arctan(np.hypot(gx, gy))
+    aspect = np.arctan2(-gx, gy)
+    a, e = np.radians(az), np.radians(alt)
+    return np.sin(e) * np.cos(slope) + np.cos(e) * np.sin(slope) * np.cos(a - aspect)
+
+
+def flood(out, rows):
+    """The flood against ANUGA: the max-depth maps side by side over the hillshade (the finest
+    run's), and IoU against wall time (the flood's work-precision)."""
+    import numpy as np
+    sel = [r for r in rows if r["case"] == "flood"]
+    if not sel:
+        return
+    dem = np.loadtxt(os.path.join(out, "flood_dem.csv"), delimiter=",")
+    ref = np.loadtxt(os.path.join(out, "flood_anuga_depth.csv"), delimiter=",")
+    default_n = [r for r in sel if abs(r.get("manning_n", 0) - 0.03) < 1e-6] or sel
+    finest = min(default_n, key=lambda r: r["particle_radius"])
+    ours = np.loadtxt(os.path.join(out, finest["maps"]), delimiter=",")
+    shade = hillshade(dem, 90.0)
+    # the window around the flow (both footprints) plus a margin
+    wet = (np.nan_to_num(ours) > 0.1) | (np.nan_to_num(ref) > 0.1)
+    rr, cc = np.nonzero(wet)
+    r0, r1 = max(rr.min() - 15, 0), min(rr.max() + 15, dem.shape[0])
+    c0, c1 = max(cc.min() - 15, 0), min(cc.max() + 15, dem.shape[1])
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.2), sharex=True, sharey=True)
+    vmax = float(np.nanpercentile(ref[ref > 0.1], 98))
+    for ax, depth, title in ((axes[0], ours, "gisfluid, r = %g m, n = %g: IoU %.2f, %.2f km$^2$"
+                              % (finest["particle_radius"], finest.get("manning_n", 0), finest["iou_01"],
+                                 finest["wet_area_km2_01"])),
+                             (axes[1], ref, "ANUGA 3.1.9, n = 0.03 (90 m mesh): %.2f km$^2$"
+                              % finest["ref_wet_area_km2_01"])):
+        ext = [c0 * 0.09, c1 * 0.09, r1 * 0.09, r0 * 0.09]  # km from the DEM's north-west corner
+        ax.imshow(shade[r0:r1, c0:c1], cmap="gray", vmin=-0.2, vmax=1.0, extent=ext)
+        d = np.where(np.nan_to_num(depth) > 0.1, depth, np.nan)[r0:r1, c0:c1]
+        im = ax.imshow(d, cmap="Blues", vmin=0, vmax=vmax, extent=ext, alpha=0.9)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("km east")
+    axes[0].set_ylabel("km south (from the DEM's north edge)")
+    fig.colorbar(im, ax=axes, label="maximum depth (m), > 0.1 m", shrink=0.8)
+    fig.suptitle("Jacksboro flood, 20 000 m$^3$/s for 75 s, 300 s: maximum depth over the hillshade")
+    fig.savefig(os.path.join(out, "flood_map.png"), dpi=110)
+    # work-precision: IoU against wall time, a line per Manning's n
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for n in sorted({round(r.get("manning_n", 0), 4) for r in sel}):
+        pts = sorted((r for r in sel if round(r.get("manning_n", 0), 4) == n), key=lambda r: r["wall_s"])
+        ax.semilogx([r["wall_s"] for r in pts], [r["iou_01"] for r in pts], "o-", label="gisfluid, n = %g" % n)
+        for r in pts:
+            ax.annotate("r = %g m" % r["particle_radius"], (r["wall_s"], r["iou_01"]), fontsize=7,
+                        textcoords="offset points", xytext=(4, -10))
+    ax.axhline(0.78, color="k", ls="--", lw=1, label="ANUGA 45 m mesh vs 90 m (0.78)")
+    ax.axhline(0.75, color="k", ls=":", lw=1, label="ANUGA n = 0 vs n = 0.03 (0.75)")
+    ax.set_xlabel("wall time (s, 2 threads)")
+    ax.set_ylabel("IoU of the footprint (max depth > 0.1 m) vs ANUGA")
+    ax.set_ylim(0, 1)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("Flood: footprint against run time")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "flood_work_precision.png"), dpi=110)
+
+
 def main(out):
     rows = json.load(open(os.path.join(out, "validation.json")))
+    flood(out, rows)
+    if not any(r["case"] in ("dam_break", "hydrostatic", "lake_at_rest") for r in rows):
+        print("plots in", out)
+        return
     # dam break
     fig, ax = plt.subplots(figsize=(6, 4.5))
     ax.plot(*MARTIN, "ko", label="Martin & Moyce 1952")
