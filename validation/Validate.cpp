@@ -704,10 +704,11 @@ struct Grid {
 
 // The bounds validation.quick holds the default flood row to (measured values in
 // docs/validation.md; set a margin below what was measured so that a regression fails).
-// Smooth bed (n = 0), r = 4.5 m: IoU 0.274, wet area 3.24 x ANUGA's, furthest wet 4790 m.
-constexpr double kFloodIouMin = 0.22;
-constexpr double kFloodAreaRatio[2] = {2.6, 4.0};
-constexpr double kFloodReach[2] = {3800.0, 5800.0};
+// The default row, r = 4.5 m, Manning's n = 0.03 (a DEM's default bed): IoU 0.538, wet area
+// 1.54 x ANUGA's, furthest wet 4670 m (smooth bed: 0.274, 3.24 x, 4790 m).
+constexpr double kFloodIouMin = 0.48;
+constexpr double kFloodAreaRatio[2] = {1.2, 1.9};
+constexpr double kFloodReach[2] = {3800.0, 5600.0};
 
 Grid readGrid(const std::string& path, double extraNodata = std::numeric_limits<double>::quiet_NaN()) {
     io::DemReadOptions o;

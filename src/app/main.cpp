@@ -270,7 +270,7 @@ int run(const Options& opt) {
         if (covered < 0.9995) {
             char text[96];
             std::snprintf(text, sizeof text, " covers %.1f %% of the DEM; terrain.manning_n (%g) elsewhere",
-                          100.0 * covered, scene.terrain.manningN);
+                          100.0 * covered, effectiveManningN(scene.terrain));
             note(terrain->bedRoughnessName + text);
         }
     }

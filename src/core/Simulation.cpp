@@ -210,7 +210,7 @@ SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain) {
     // the paper's bed is free-slip, and its method keeps it.
     const std::string& bedLaw = scene.terrain.bedFriction;
     k.bed.enabled = bedLaw.empty() ? f.method != "paper" : bedLaw == "log_law";
-    k.bed.roughness = float(stricklerRoughness(scene.terrain.manningN));
+    k.bed.roughness = float(stricklerRoughness(effectiveManningN(scene.terrain)));
     k.bed.viscosity = float(f.molecularViscosity);
     k.bed.layer = spacing;
     if (f.method == "dfsph") {

@@ -41,12 +41,13 @@ case "$CASE" in
   dfsph_method)     args=(data/volcano_maungawhau_10m.asc --frames 60 --source 430,300,5); want=(method=dfsph iteration_caps=0 speed_clamps=0) ;;  # the default
   wcsph_method)     args=(data/scenes/volcano_crater.json --frames 60 --set fluid.method=wcsph); want=(method=wcsph) ;;
   manning_raster)   # a Manning's n map (an ASCII grid without CRS: on the DEM's own coordinates)
-                    # over the west half of the UTM DEM: n = 0.05 there, the scene's 0 elsewhere
+                    # over the west half of the UTM DEM: n = 0.05 there, a DEM scene's default 0.03
+                    # elsewhere (k_s = (21.1 x 0.03)^6 m)
     { echo "ncols 20"; echo "nrows 40"; echo "xllcorner 730939.219"; echo "yllcorner 4036556.162";
       echo "cellsize 810"; echo "NODATA_value -9999";
       for ((r = 0; r < 40; r++)); do line=""; for ((c = 0; c < 20; c++)); do line+="0.05 "; done; echo "$line"; done; } > "$TMP/n.asc"
     args=(data/scenes/jacksboro_utm.json --frames 60 --set "terrain.manning_raster=$TMP/n.asc")
-    want=(bed_friction=log_law bed_roughness_m=0 "terrain.manning_raster=$TMP/n.asc"
+    want=(bed_friction=log_law bed_roughness_m=0.0643313 "terrain.manning_raster=$TMP/n.asc"
           terrain.bed_roughness_m_max=1.378843) ;;  # (21.1 x 0.05)^6 m
   quiet_bare_dem)   # -q: a DEM without a CRS and no source says nothing at all (the stats still come)
                     args=(data/volcano_maungawhau_10m.asc --frames 30 -q) ;;

@@ -34,12 +34,26 @@ struct TerrainSpec {
     double kDamp = -1.0;        ///< rebound damping (1/s, per unit mass); <0: critical-ish default
     std::string contact = "penalty";  ///< "paper" (eq. 4.2 as printed) | "penalty"
     std::string bedFriction;    ///< "log_law" | "none"; "": log_law, none for method paper
-    double manningN = 0.0;      ///< bed roughness as Manning's n (s/m^(1/3)); 0 = hydraulically smooth
+    double manningN = -1.0;     ///< bed roughness as Manning's n (s/m^(1/3)); 0 = hydraulically smooth;
+                                ///< <0: kDemManningN for a scene with a DEM, 0 otherwise (effectiveManningN)
     std::string manningRaster;  ///< a raster of Manning's n on the DEM (land cover); manningN
                                 ///< where it has none ("" = none)
     double seaLevel = std::numeric_limits<double>::quiet_NaN();  ///< display only: cells at or below
                                 ///< it are drawn as sea (m); NaN: none
 };
+
+/// A DEM scene's bed when the scene does not say: Manning's n of a natural channel, clean and
+/// straight to winding with some weeds (Chow 1959, Table 5-6: 0.025-0.033 for main channels;
+/// 0.030 is the usual first guess of a flood study and the n of the ANUGA reference,
+/// docs/validation.md). A tank or a synthetic terrain keeps the smooth bed (0).
+constexpr double kDemManningN = 0.03;
+
+/// The bed's Manning's n the scene resolves to: terrain.manning_n when given (>= 0), else
+/// kDemManningN over a DEM and 0 (hydraulically smooth) over a tank or a synthetic terrain.
+inline double effectiveManningN(const TerrainSpec& t) {
+    if (t.manningN >= 0.0) return t.manningN;
+    return !t.dem.empty() && !t.synthetic ? kDemManningN : 0.0;
+}
 
 struct FluidSpec {
     std::string method = "dfsph";     ///< "paper" | "wcsph" | "dfsph" (default: where it wins, docs/validation.md)
