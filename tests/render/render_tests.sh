@@ -32,20 +32,24 @@ run() {  # run NAME ARGS...: gisfluid off-screen, stdout/stderr kept, exit statu
 start_xvfb() {  # a private Xvfb display, exported as DISPLAY
   command -v Xvfb >/dev/null && command -v xdotool >/dev/null && command -v import >/dev/null ||
     fail "Xvfb, xdotool or imagemagick missing (scripts/deps.sh installs them)"
-  N=""
-  for n in $(seq 90 140); do
-    if [ ! -e "/tmp/.X$n-lock" ] && [ ! -e "/tmp/.X11-unix/X$n" ]; then N=$n; break; fi
+  # A free display number: another test (or another program) may take the same one at the same
+  # moment, so one that our Xvfb did not get (it exits at once) is skipped for the next.
+  for n in $(seq 90 160); do
+    [ -e "/tmp/.X$n-lock" ] || [ -e "/tmp/.X11-unix/X$n" ] && continue
+    Xvfb ":$n" -screen 0 1280x720x24 -nolisten tcp >"$TMP/xvfb.log" 2>&1 &
+    XPID=$!
+    for _ in $(seq 100); do
+      kill -0 "$XPID" 2>/dev/null || break
+      if DISPLAY=":$n" xdotool getdisplaygeometry >/dev/null 2>&1; then
+        sleep 0.3  # the server that answers must be ours: a losing Xvfb exits within this
+        kill -0 "$XPID" 2>/dev/null || break
+        export DISPLAY=":$n"; return 0
+      fi
+      sleep 0.1
+    done
+    kill "$XPID" 2>/dev/null; XPID=""
   done
-  [ -n "$N" ] || fail "no free X display number"
-  Xvfb ":$N" -screen 0 1280x720x24 -nolisten tcp >"$TMP/xvfb.log" 2>&1 &
-  XPID=$!
-  export DISPLAY=":$N"
-  up=""
-  for _ in $(seq 100); do
-    if xdotool getdisplaygeometry >/dev/null 2>&1; then up=1; break; fi
-    sleep 0.1
-  done
-  [ -n "$up" ] || { cat "$TMP/xvfb.log"; fail "Xvfb :$N did not start"; }
+  cat "$TMP/xvfb.log"; fail "no Xvfb display could be started"
 }
 wait_window() {  # wait_window: the id of the gisfluid window of $GPID
   wid=""
