@@ -36,13 +36,32 @@ Heightfield bumpy(bool withHole) {
     return Heightfield(cols, rows, 2.f, 3.f, h, valid);
 }
 
-double heightUnder(TerrainNode& node, double x, double z, bool& hit) {
+/// The drawn height under (x, z); @p finest: on the finest tiles of a paged terrain (the LOD's
+/// last child at every level), else on what a view would draw.
+double heightUnder(osg::Node& node, double x, double z, bool& hit, bool finest = false) {
     osg::ref_ptr<osgUtil::LineSegmentIntersector> li =
         new osgUtil::LineSegmentIntersector(osg::Vec3d(x, 1000.0, z), osg::Vec3d(x, -1000.0, z));
     osgUtil::IntersectionVisitor iv(li.get());
+    if (finest) iv.setLODSelectionMode(osgUtil::IntersectionVisitor::USE_HIGHEST_LEVEL_OF_DETAIL);
     node.accept(iv);
     hit = li->containsIntersections();
     return hit ? li->getFirstIntersection().getLocalIntersectPoint().y() : 0.0;
+}
+
+/// At @p n random points the drawn terrain is the heightfield's eq. (4.1) surface to 1e-3 m
+/// (the other diagonal of a cell would be off by metres).
+void expectDrawnIsTheSampledSurface(osg::Node& node, const Heightfield& t, int n, unsigned seed, bool finest) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> ux(0.01f, t.extentX() - 0.01f), uz(0.01f, t.extentZ() - 0.01f);
+    for (int i = 0; i < n; ++i) {
+        const float x = ux(rng), z = uz(rng);
+        float h = 0.f;
+        ASSERT_TRUE(t.sample(x, z, h));
+        bool hit = false;
+        const double drawn = heightUnder(node, x, z, hit, finest);
+        ASSERT_TRUE(hit) << x << "," << z;
+        EXPECT_NEAR(drawn, h, 1e-3) << "at " << x << "," << z;
+    }
 }
 
 }  // namespace
@@ -51,17 +70,7 @@ TEST(TerrainNode, SameTriangleSplitAsHeightfieldSample) {
     const Heightfield t = bumpy(false);
     osg::ref_ptr<TerrainNode> node = new TerrainNode(t);
     EXPECT_EQ(node->triangleCount(), std::size_t(2 * 8 * 6));
-    std::mt19937 rng(3);
-    std::uniform_real_distribution<float> ux(0.01f, t.extentX() - 0.01f), uz(0.01f, t.extentZ() - 0.01f);
-    for (int i = 0; i < 500; ++i) {
-        const float x = ux(rng), z = uz(rng);
-        float h = 0.f;
-        ASSERT_TRUE(t.sample(x, z, h));
-        bool hit = false;
-        const double drawn = heightUnder(*node, x, z, hit);
-        ASSERT_TRUE(hit) << x << "," << z;
-        EXPECT_NEAR(drawn, h, 1e-3) << "at " << x << "," << z;  // the other diagonal would be off by metres
-    }
+    expectDrawnIsTheSampledSurface(*node, t, 500, 3, false);
 }
 
 TEST(TerrainNode, NodataTrianglesAreNotDrawn) {
@@ -171,17 +180,6 @@ void loadAllTiles(osg::Node* node, int& pagedLods) {
         for (unsigned i = 0; i < g->getNumChildren(); ++i) loadAllTiles(g->getChild(i), pagedLods);
 }
 
-/// Height under (x, z) on the finest tiles only (the LOD's last child at every level).
-double finestHeightUnder(osg::Node* node, double x, double z, bool& hit) {
-    osg::ref_ptr<osgUtil::LineSegmentIntersector> li =
-        new osgUtil::LineSegmentIntersector(osg::Vec3d(x, 1000.0, z), osg::Vec3d(x, -1000.0, z));
-    osgUtil::IntersectionVisitor iv(li.get());
-    iv.setLODSelectionMode(osgUtil::IntersectionVisitor::USE_HIGHEST_LEVEL_OF_DETAIL);
-    node->accept(iv);
-    hit = li->containsIntersections();
-    return hit ? li->getFirstIntersection().getLocalIntersectPoint().y() : 0.0;
-}
-
 }  // namespace
 
 TEST(TerrainNode, APagedQuadtreesLeavesAreTheFullResolutionSurface) {
@@ -199,15 +197,5 @@ TEST(TerrainNode, APagedQuadtreesLeavesAreTheFullResolutionSurface) {
     loadAllTiles(node.get(), pagedLods);
     // the tiles that overlap 299 x 199 cells: the root, 2 of span 256, 6 of 128 (leaves: 64)
     EXPECT_EQ(pagedLods, 1 + 2 + 6);
-    std::mt19937 rng(5);
-    std::uniform_real_distribution<float> ux(0.01f, t.extentX() - 0.01f), uz(0.01f, t.extentZ() - 0.01f);
-    for (int i = 0; i < 300; ++i) {
-        const float x = ux(rng), z = uz(rng);
-        float want = 0.f;
-        ASSERT_TRUE(t.sample(x, z, want));
-        bool hit = false;
-        const double drawn = finestHeightUnder(node.get(), x, z, hit);
-        ASSERT_TRUE(hit) << x << "," << z;
-        EXPECT_NEAR(drawn, want, 1e-3) << "at " << x << "," << z;
-    }
+    expectDrawnIsTheSampledSurface(*node, t, 300, 5, true);
 }

@@ -9,6 +9,7 @@
 
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
+#include "TestTerrains.h"
 #include "gisfluid/io/DemReader.h"
 #include "gisfluid/io/SceneJson.h"
 
@@ -17,15 +18,7 @@ using namespace gisfluid;
 namespace {
 
 /// A flat DEM of `spacing` m cells.
-std::shared_ptr<const Heightfield> flat(double size, double spacing) {
-    SyntheticTerrain s;
-    s.type = "flat";
-    s.sizeX = size;
-    s.sizeZ = size;
-    s.spacing = spacing;
-    s.elevation = 5.0;
-    return std::make_shared<const Heightfield>(makeSyntheticTerrain(s));
-}
+std::shared_ptr<const Heightfield> flat(double size, double spacing) { return test_terrains::flatTerrain(size, spacing); }
 
 Scene withSource(double q, double seconds, double frameDt = 1.0 / 30.0) {
     Scene sc;

@@ -9,6 +9,7 @@
 #include "gisfluid/core/Error.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
+#include "TestTerrains.h"
 
 using namespace gisfluid;
 
@@ -26,13 +27,7 @@ std::shared_ptr<const Heightfield> slope(double deg, double size = 40.0, double 
 }
 
 std::shared_ptr<const Heightfield> flat(double size = 20.0, double spacing = 1.0) {
-    SyntheticTerrain s;
-    s.type = "flat";
-    s.sizeX = size;
-    s.sizeZ = size;
-    s.spacing = spacing;
-    s.elevation = 5.0;
-    return std::make_shared<const Heightfield>(makeSyntheticTerrain(s));
+    return test_terrains::flatTerrain(size, spacing);
 }
 
 /// A box over [x0, x1] x [z0, z1] whose bottom and top lie `lo` and `hi` metres above the ground
