@@ -391,6 +391,8 @@ void ViewerApp::click(int px, int py) {
     if (m_framesDrawn == 0) renderFrame();  // the camera is set by the first frame
     pushClick(px, py);
     m_viewer->eventTraversal();
+    // synchronous: the source the click placed is in the simulation now, as before any frame
+    if (!m_runner->running()) m_runner->publishNow();
 }
 
 void ViewerApp::pushClick(int px, int py) {
