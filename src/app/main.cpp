@@ -34,6 +34,7 @@
 #include "gisfluid/io/SceneJson.h"
 #include "gisfluid/io/StatsJson.h"
 #include "gisfluid/viewer/FluidNode.h"
+#include "gisfluid/viewer/FrameRecorder.h"
 #include "gisfluid/viewer/PngWriter.h"
 #include "gisfluid/viewer/SimulationCallback.h"
 #include "gisfluid/viewer/ViewerApp.h"
@@ -61,6 +62,9 @@ struct Options {
     int width = 1280, height = 720;
     bool noSource = false;
     std::string view = "auto";
+    std::string recordDir;  ///< --record DIR ("" none)
+    long recordEvery = 1;   ///< --record-every N
+    std::string video;      ///< --video FILE.mp4 ("" none)
 };
 
 /// "--click PX,PY": two integers inside the image.
@@ -225,9 +229,13 @@ int run(const Options& opt) {
             files.addInput("sources[" + std::to_string(i) + "].hydrograph", scene.sources[i].hydrograph);
         if (!opt.statsPath.empty()) files.addOutput("--stats", opt.statsPath, {".json"});
         if (!opt.screenshotPath.empty()) files.addOutput("--screenshot", opt.screenshotPath, {".png"});
+        if (!opt.video.empty()) files.addOutput("--video", opt.video, {".mp4"});
+        if (!opt.recordDir.empty()) files.addOutputFolder("--record", opt.recordDir, "frame", ".png");
         app::declareGisOutputs(opt.gis, files);
         files.check();
     }
+    if (!opt.video.empty()) viewer::requireFfmpeg("--video " + opt.video);  // before the run, not after it
+    const bool recording = !opt.recordDir.empty() || !opt.video.empty();
     // A window when a display is present (unless --headless); off-screen rendering only when an
     // image is asked for (--screenshot) or a click needs a camera (--click); else no rendering at all.
     bool window = !opt.headless && viewer::displayAvailable();
@@ -365,26 +373,39 @@ int run(const Options& opt) {
         if (clickGiven) app->queueClick(clickX, clickY);
         const long maxFrames = opt.frames >= 0 ? frames : -1;
         const double maxSeconds = opt.seconds > 0.0 ? scene.time.seconds : -1.0;
+        // the window's drawn frames, at most 60 a second: a video of them plays at 30
+        if (recording) app->startRecording(opt.recordDir, opt.video, opt.recordEvery, 30.0);
         app->runWindow(maxFrames, maxSeconds, opt.screenshotPath);
+        app->stopRecording();
         framesRun = app->simulation().framesAdvanced();
         if (!opt.quiet && app->windowSeconds() > 0.0)
             std::printf("gisfluid: window: %ld frames drawn in %.3g s (%.3g FPS) while the simulation ran %ld frames\n",
                         app->windowFramesDrawn(), app->windowSeconds(),
                         double(app->windowFramesDrawn()) / app->windowSeconds(), framesRun);
-    } else if (!opt.screenshotPath.empty() || clickGiven) {
+    } else if (!opt.screenshotPath.empty() || clickGiven || recording) {
         // Off-screen: draw the first frame only when a click needs the camera, the last only for
-        // the screenshot; the frames between are simulated without drawing (no surface built).
+        // the screenshot, and the recorded frames (--record, --video); the frames between are
+        // simulated without drawing (no surface built).
         vs.offscreen = true;
         app = std::make_unique<viewer::ViewerApp>(sim, vs);
         viewer::SimulationCallback& driver = app->simulation();
         driver.setAutoAdvance(false);
         for (const auto& hook : frameHooks) driver.addFrameHook(hook);
         if (clickGiven) app->click(clickX, clickY);
+        // a video plays the simulation in real time (one recorded frame per every x frame_dt)
+        if (recording)
+            app->startRecording(opt.recordDir, opt.video, opt.recordEvery,
+                                std::clamp(1.0 / (frameDt * double(opt.recordEvery)), 1.0, 120.0));
         framesRun = 0;
         for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
             driver.advanceFrame();
             framesRun = f;
+            if (recording && f % opt.recordEvery == 0) {
+                app->renderFrame();
+                app->recordFrame();
+            }
         }
+        if (recording) app->stopRecording();  // Ctrl-C too: what was recorded is kept
         if (!opt.screenshotPath.empty()) {
             if (vs.view == viewer::HomeView::Auto) app->focusOnWater();
             app->renderFrame();
@@ -483,6 +504,13 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(16, 8192));
     cli.add_option("--view", opt.view, "where the camera starts: auto (the whole DEM; a headless screenshot looks at the water), dem, sources")
         ->check(CLI::IsMember({"auto", "dem", "sources"}));
+    cli.add_option("--record", opt.recordDir,
+                   "write every recorded frame as DIR/frame_000001.png, ... (the folder is created; off-screen when headless)")
+        ->type_name("DIR");
+    cli.add_option("--record-every", opt.recordEvery, "record every N-th frame (default 1)")
+        ->check(CLI::Range(1L, 1000000L));
+    cli.add_option("--video", opt.video, "pipe the recorded frames to ffmpeg into this MP4 (H.264, or MPEG-4)")
+        ->type_name("FILE.mp4");
     cli.add_flag("--no-source", opt.noSource,
                  "no fluid source from the scene and none at the DEM's centre (click to place one); --source still adds");
     try {
@@ -496,7 +524,7 @@ int main(int argc, char** argv) {
         return 2;
     }
     // An output option given an empty path is a mistake, not "no output" (CLI11 stores "").
-    for (const char* name : {"--stats", "--screenshot", "--max-depth", "--arrival", "--max-speed", "--max-dv",
+    for (const char* name : {"--stats", "--screenshot", "--record", "--video", "--max-depth", "--arrival", "--max-speed", "--max-dv",
                              "--timeseries", "--export-particles", "--export-mesh", "--region", "--click"}) {
         if (cli.count(name) > 0) {
             const std::string value = cli.get_option(name)->as<std::string>();

@@ -154,6 +154,28 @@ void RunFiles::addOutput(const std::string& option, const std::string& path, std
     m_outputs.push_back({option, path, std::move(extensions), every});
 }
 
+void RunFiles::addOutputFolder(const std::string& option, const std::string& dir, const std::string& stem,
+                               const std::string& ext) {
+    m_folders.push_back({option, dir, stem, ext});
+}
+
+namespace {
+/// Throws unless a file can be created in @p dir (a probe with a name of its own: it holds for
+/// root and for read-only mounts too, and replaces nothing).
+void probeWritable(const std::string& named, const std::string& dir) {
+    static std::atomic<int> probes{0};
+    const std::string probe = dir + "/.gisfluid-probe-" + std::to_string(::getpid()) + "-" +
+                              std::to_string(probes.fetch_add(1));
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600);
+    if (fd < 0) {
+        const int e = errno;
+        throw InputError(named + ": cannot write in the folder '" + dir + "' (" + std::strerror(e) + ")");
+    }
+    ::close(fd);
+    ::unlink(probe.c_str());
+}
+}  // namespace
+
 void RunFiles::check() const {
     std::vector<Identity> inputIds;
     for (const Input& in : m_inputs) inputIds.push_back(identify(in.path));
@@ -182,18 +204,7 @@ void RunFiles::check() const {
         if (::stat(dir.c_str(), &st) != 0)
             throw InputError(named + ": the folder '" + dir + "' does not exist");
         if (!S_ISDIR(st.st_mode)) throw InputError(named + ": '" + dir + "' is not a folder");
-        // A probe with a name of its own (not the output's): it holds for root and for
-        // read-only mounts too, and replaces nothing.
-        static std::atomic<int> probes{0};
-        const std::string probe = dir + "/.gisfluid-probe-" + std::to_string(::getpid()) + "-" +
-                                  std::to_string(probes.fetch_add(1));
-        const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600);
-        if (fd < 0) {
-            const int e = errno;
-            throw InputError(named + ": cannot write in the folder '" + dir + "' (" + std::strerror(e) + ")");
-        }
-        ::close(fd);
-        ::unlink(probe.c_str());
+        probeWritable(named, dir);
         outputIds.push_back(identify(o.path));
     }
 
@@ -229,6 +240,39 @@ void RunFiles::check() const {
             if (j != i && clash(outputIds[j]))
                 throw InputError(numbered + ": a numbered name is the same file as " + m_outputs[j].option + " " +
                                  m_outputs[j].path);
+    }
+    // Folders of numbered frames: a folder (or creatable), holding no input, its names no output's.
+    for (const Folder& f : m_folders) {
+        const std::string named = f.option + " " + f.dir;
+        if (f.dir.empty()) throw InputError(f.option + ": empty folder name");
+        std::string trimmed = f.dir;  // "dir/" and "dir" are one folder
+        while (trimmed.size() > 1 && trimmed.back() == '/') trimmed.pop_back();
+        struct stat st;
+        if (::stat(f.dir.c_str(), &st) == 0) {
+            if (!S_ISDIR(st.st_mode))
+                throw InputError(named + ": is " + std::string(S_ISREG(st.st_mode) ? "a file" : kindOf(st.st_mode)) +
+                                 ", not a folder");
+            probeWritable(named, f.dir);
+        } else {
+            const std::string parent = folderOf(trimmed);
+            if (::stat(parent.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+                throw InputError(named + ": cannot be created: '" + parent + "' is not a folder");
+            probeWritable(named, parent);
+        }
+        std::string d = identify(trimmed).canonical;
+        while (d.size() > 1 && d.back() == '/') d.pop_back();
+        for (std::size_t k = 0; k < m_inputs.size(); ++k) {
+            const std::string& c = inputIds[k].canonical;
+            if (c == d || folderOf(c) == d)
+                throw InputError(named + ": holds the input " + m_inputs[k].what + " (" + m_inputs[k].path +
+                                 "); the frames go to a folder of their own");
+        }
+        for (std::size_t j = 0; j < m_outputs.size(); ++j) {
+            const std::string& c = outputIds[j].canonical;
+            if (c == d || (folderOf(c) == d && isNumberedName(fs::path(c).filename().string(), f.stem, f.ext)))
+                throw InputError(named + ": " + m_outputs[j].option + " " + m_outputs[j].path +
+                                 " is one of its frames' names");
+        }
     }
 }
 

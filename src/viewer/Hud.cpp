@@ -3,6 +3,8 @@
 #include <osg/Geode>
 #include <osg/StateSet>
 #include <osgText/Font>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 
@@ -15,7 +17,7 @@ const char* helpText() {
     return "mouse   left click: place a source (default discharge)   right click: remove the nearest\n"
            "        left drag: orbit   middle drag: pan   right drag / wheel: zoom\n"
            "keys    p pause/resume   n single step   r reset (sources stay)\n"
-           "        m surface <-> particles   c screenshot   + / - vertical exaggeration\n"
+           "        m surface <-> particles   c screenshot   v record frames on/off   + / - vertical exaggeration\n"
            "        g terrain colour: elevation <-> bed roughness (Manning's n)\n"
            "        f look at the water   d start view   space home\n"
            "        h this help   Esc quit";
@@ -50,7 +52,97 @@ osg::ref_ptr<osgText::Text> makeText(float size, const osg::Vec4& colour) {
     return t;
 }
 
+// The ramps of shaders/terrain.frag, stop by stop (a position on the ramp and its colour): the
+// legend draws them with per-vertex colours, whose linear interpolation is the shader's mix().
+struct RampStop {
+    float t;
+    osg::Vec4 colour;
+};
+const RampStop kElevationRamp[] = {{0.00f, {0.16f, 0.40f, 0.18f, 1.f}}, {0.25f, {0.46f, 0.60f, 0.26f, 1.f}},
+                                   {0.50f, {0.80f, 0.74f, 0.42f, 1.f}}, {0.80f, {0.62f, 0.44f, 0.28f, 1.f}},
+                                   {1.00f, {0.93f, 0.91f, 0.88f, 1.f}}};
+const RampStop kRoughnessRamp[] = {{0.0f, {0.92f, 0.90f, 0.84f, 1.f}}, {0.5f, {0.85f, 0.66f, 0.30f, 1.f}},
+                                   {1.0f, {0.10f, 0.32f, 0.12f, 1.f}}};
+
+// Where the map aids sit (window pixels, origin bottom left): all of them keep kMargin off the
+// right edge. The arrow's centre is kArrowR + kMargin below and left of the top right corner;
+// the legend's bar spans x W-40..W-24 and y H-290..H-110; the scale bar's right end is at
+// W-24, its segments y 36..44.
+constexpr float kMargin = 24.f;
+constexpr float kArrowR = 20.f;
+constexpr float kLegendW = 16.f, kLegendTop = 110.f, kLegendBottom = 290.f;
+constexpr float kBarY = 36.f, kBarH = 8.f;
+
+const osg::Vec4 kBlack(0.f, 0.f, 0.f, 1.f), kWhite(1.f, 1.f, 1.f, 1.f), kRed(0.86f, 0.12f, 0.08f, 1.f);
+
+osg::ref_ptr<osg::Geometry> makeGeometry(const char* name) {
+    osg::ref_ptr<osg::Geometry> g = new osg::Geometry;
+    g->setName(name);
+    g->setDataVariance(osg::Object::DYNAMIC);
+    g->setUseDisplayList(false);
+    g->setUseVertexBufferObjects(true);
+    g->setVertexArray(new osg::Vec3Array);
+    g->setColorArray(new osg::Vec4Array, osg::Array::BIND_PER_VERTEX);
+    g->addPrimitiveSet(new osg::DrawArrays(GL_TRIANGLES, 0, 0));
+    return g;
+}
+
+/// Triangles appended to a geometry's arrays; within one draw they are drawn in order, so a
+/// backing rectangle goes first and what lies on it after.
+struct Tris {
+    osg::Vec3Array* v;
+    osg::Vec4Array* c;
+    explicit Tris(osg::Geometry& g)
+        : v(static_cast<osg::Vec3Array*>(g.getVertexArray())), c(static_cast<osg::Vec4Array*>(g.getColorArray())) {
+        v->clear();
+        c->clear();
+    }
+    void tri(const osg::Vec2& a, const osg::Vec2& b, const osg::Vec2& d, const osg::Vec4& ca, const osg::Vec4& cb,
+             const osg::Vec4& cd) {
+        v->push_back(osg::Vec3(a, 0.f));
+        v->push_back(osg::Vec3(b, 0.f));
+        v->push_back(osg::Vec3(d, 0.f));
+        c->push_back(ca);
+        c->push_back(cb);
+        c->push_back(cd);
+    }
+    // x0..x1, y0..y1; bottom and top colours
+    void rect(float x0, float y0, float x1, float y1, const osg::Vec4& bottom, const osg::Vec4& top) {
+        tri({x0, y0}, {x1, y0}, {x1, y1}, bottom, bottom, top);
+        tri({x0, y0}, {x1, y1}, {x0, y1}, bottom, top, top);
+    }
+    void done(osg::Geometry& g) {
+        static_cast<osg::DrawArrays*>(g.getPrimitiveSet(0))->setCount(GLsizei(v->size()));
+        v->dirty();
+        c->dirty();
+        g.dirtyBound();
+    }
+};
+
 }  // namespace
+
+ScaleBar chooseScaleBar(double metresPerPixel, double viewWidthPx) {
+    ScaleBar bar;
+    if (!(metresPerPixel > 0.0) || !std::isfinite(metresPerPixel) || !(viewWidthPx > 0.0)) return bar;
+    const double target = kScaleBarFraction * viewWidthPx * metresPerPixel;  // metres
+    // the 1-2-5 ladder around the target; the nearest in ratio wins
+    const double decade = std::pow(10.0, std::floor(std::log10(target)));
+    double best = decade, bestErr = 1e300;
+    for (double d : {decade * 0.1, decade, decade * 10.0})
+        for (double m : {1.0, 2.0, 5.0}) {
+            const double err = std::abs(std::log(m * d / target));
+            if (err < bestErr) { bestErr = err; best = m * d; }
+        }
+    bar.metres = best;
+    bar.pixels = best / metresPerPixel;
+    char text[32];
+    if (best >= 1000.0)
+        std::snprintf(text, sizeof text, "%g km", best / 1000.0);
+    else
+        std::snprintf(text, sizeof text, "%g m", best);
+    bar.label = text;
+    return bar;
+}
 
 Hud::Hud(const Simulation& sim, const PickHandler* picker, int width, int height)
     : m_sim(sim), m_picker(picker), m_height(height) {
@@ -82,11 +174,142 @@ Hud::Hud(const Simulation& sim, const PickHandler* picker, int width, int height
     m_helpGeode->addDrawable(m_help.get());
     m_helpGeode->setNodeMask(0);
     addChild(m_helpGeode.get());
+    buildMapAids();
     resize(width, height);
 }
 
+void Hud::buildMapAids() {
+    m_barGeom = makeGeometry("scale bar");
+    m_arrowGeom = makeGeometry("north arrow");
+    m_elevLegend = makeGeometry("legend: elevation");
+    m_roughLegend = makeGeometry("legend: Manning's n");
+    m_barLabel = makeText(13.f, kWhite);
+    m_barLabel->setAlignment(osgText::Text::CENTER_BOTTOM);
+    m_arrowLabel = makeText(14.f, kWhite);
+    m_arrowLabel->setAlignment(osgText::Text::CENTER_CENTER);
+    m_arrowLabel->setText("N");
+    m_legendTitle = makeText(13.f, kWhite);
+    m_legendTitle->setAlignment(osgText::Text::RIGHT_BOTTOM);
+    for (auto* t : {&m_legendTop, &m_legendMid, &m_legendBottom}) {
+        *t = makeText(13.f, kWhite);
+        (*t)->setAlignment(osgText::Text::RIGHT_CENTER);
+    }
+    osg::ref_ptr<osg::Geode> g = new osg::Geode;
+    g->setName("map aids");
+    for (osg::Drawable* d : std::initializer_list<osg::Drawable*>{
+             m_barGeom.get(), m_arrowGeom.get(), m_elevLegend.get(), m_roughLegend.get(), m_barLabel.get(),
+             m_arrowLabel.get(), m_legendTitle.get(), m_legendTop.get(), m_legendMid.get(), m_legendBottom.get()})
+        g->addDrawable(d);
+    addChild(g.get());
+    if (!m_sim.terrain()) g->setNodeMask(0);  // a tank: no map
+}
+
+void Hud::placeMapAids() {
+    const float w = float(m_width), h = float(m_height);
+    const float x1 = w - kMargin, x0 = x1 - kLegendW, yTop = h - kLegendTop, yBottom = h - kLegendBottom;
+    auto legend = [&](osg::Geometry& g, const RampStop* stops, std::size_t n) {
+        Tris t(g);
+        t.rect(x0 - 1.f, yBottom - 1.f, x1 + 1.f, yTop + 1.f, kBlack, kBlack);
+        for (std::size_t k = 0; k + 1 < n; ++k)
+            t.rect(x0, yBottom + stops[k].t * (yTop - yBottom), x1, yBottom + stops[k + 1].t * (yTop - yBottom),
+                   stops[k].colour, stops[k + 1].colour);
+        t.done(g);
+    };
+    legend(*m_elevLegend, kElevationRamp, std::size(kElevationRamp));
+    legend(*m_roughLegend, kRoughnessRamp, std::size(kRoughnessRamp));
+    m_legendTitle->setPosition(osg::Vec3(x1, yTop + 14.f, 0.f));
+    m_legendTop->setPosition(osg::Vec3(x0 - 6.f, yTop, 0.f));
+    m_legendMid->setPosition(osg::Vec3(x0 - 6.f, 0.5f * (yTop + yBottom), 0.f));
+    m_legendBottom->setPosition(osg::Vec3(x0 - 6.f, yBottom, 0.f));
+}
+
+void Hud::updateMapAids(const MapView& mv, bool roughnessShown) {
+    if (!m_sim.terrain() || m_width <= 0 || m_height <= 0) return;
+    const double w = m_width, h = m_height;
+    const osg::Matrixd vp = mv.view * mv.projection;
+    auto toScreen = [&](const osg::Vec3d& p, osg::Vec2d& s) {
+        const osg::Vec4d c = osg::Vec4d(p, 1.0) * vp;
+        if (!(c.w() > 1e-12)) return false;
+        s.set((c.x() / c.w() + 1.0) * 0.5 * w, (c.y() / c.w() + 1.0) * 0.5 * h);
+        return true;
+    };
+    // Metres per pixel at the orbit's centre, along the screen's horizontal: the camera's right
+    // is level (the terrain manipulator does not roll), so a step along it is horizontal metres,
+    // whatever the vertical exaggeration.
+    const osg::Matrixd inv = osg::Matrixd::inverse(mv.view);
+    osg::Vec3d right = osg::Matrixd::transform3x3(osg::Vec3d(1, 0, 0), inv);
+    right.normalize();
+    const double step = std::max(1e-6, 0.1 * mv.distance);
+    osg::Vec2d a, b;
+    m_bar = ScaleBar();
+    if (toScreen(mv.centre, a) && toScreen(mv.centre + right * step, b) && (b - a).length() > 1e-9)
+        m_bar = chooseScaleBar(step / (b - a).length(), w);
+    // North: OSG +y (world -z, the raster's north for a north-up DEM) as seen at the centre.
+    m_northAngle = 0.5 * osg::PI;
+    if (toScreen(mv.centre, a) && toScreen(mv.centre + osg::Vec3d(0, step, 0), b) && (b - a).length() > 1e-6)
+        m_northAngle = std::atan2(b.y() - a.y(), b.x() - a.x());
+
+    {  // the scale bar: four segments, white and black, on a black frame; its right end fixed
+        Tris t(*m_barGeom);
+        if (m_bar.metres > 0.0) {
+            const float len = float(std::min(m_bar.pixels, 0.8 * w));
+            const float x1 = float(w) - kMargin, x0 = x1 - len;
+            t.rect(x0 - 1.f, kBarY - 1.f, x1 + 1.f, kBarY + kBarH + 1.f, kBlack, kBlack);
+            for (int k = 0; k < 4; ++k) {
+                const osg::Vec4& c = (k % 2 == 0) ? kWhite : kBlack;
+                t.rect(x0 + len * float(k) / 4.f, kBarY, x0 + len * float(k + 1) / 4.f, kBarY + kBarH, c, c);
+            }
+            m_barLabel->setPosition(osg::Vec3(x1 - 0.5f * len, kBarY + kBarH + 4.f, 0.f));
+        }
+        t.done(*m_barGeom);
+        m_barLabel->setText(m_bar.label);
+    }
+    {  // the arrow: a compass needle on a black outline, its north half red, its south half white
+        Tris t(*m_arrowGeom);
+        const osg::Vec2 c(float(w) - kMargin - kArrowR, float(h) - kMargin - kArrowR);
+        const osg::Vec2 d(float(std::cos(m_northAngle)), float(std::sin(m_northAngle))), p(-d.y(), d.x());
+        auto arrow = [&](float s, const osg::Vec4& north, const osg::Vec4& south) {
+            const osg::Vec2 tip = c + d * (kArrowR * s), tail = c - d * (kArrowR * s);
+            const osg::Vec2 l = c + p * (0.4f * kArrowR * s), r = c - p * (0.4f * kArrowR * s);
+            t.tri(tip, l, r, north, north, north);
+            t.tri(tail, r, l, south, south, south);
+        };
+        arrow(1.2f, kBlack, kBlack);
+        arrow(1.0f, kRed, kWhite);
+        t.done(*m_arrowGeom);
+        // the N beside the tip, inside the window whichever way north points
+        const osg::Vec2 n = c + d * (kArrowR + 10.f);
+        m_arrowLabel->setPosition(osg::Vec3(std::min(n.x(), float(w) - 8.f), std::min(n.y(), float(h) - 8.f), 0.f));
+    }
+    // the legend of the ramp in use
+    if (roughnessShown != m_legendRoughness || m_legendTitle->getText().empty()) {
+        m_legendRoughness = roughnessShown;
+        m_elevLegend->setNodeMask(roughnessShown ? 0u : ~0u);
+        m_roughLegend->setNodeMask(roughnessShown ? ~0u : 0u);
+        char top[32], mid[32], bottom[32];
+        if (roughnessShown) {
+            m_legendTitle->setText("Manning's n");
+            std::snprintf(top, sizeof top, "0.05");
+            std::snprintf(mid, sizeof mid, "0.025");
+            std::snprintf(bottom, sizeof bottom, "0");
+        } else {
+            // the shader's u_minHeight .. u_maxHeight (TerrainNode): the DEM's own heights
+            const double lo = m_sim.terrain()->minHeight(), hi = m_sim.terrain()->maxHeight();
+            m_legendTitle->setText("elevation m");
+            std::snprintf(top, sizeof top, "%.0f", hi);
+            std::snprintf(mid, sizeof mid, "%.0f", 0.5 * (lo + hi));
+            std::snprintf(bottom, sizeof bottom, "%.0f", lo);
+        }
+        m_legendTop->setText(top);
+        m_legendMid->setText(mid);
+        m_legendBottom->setText(bottom);
+    }
+}
+
 void Hud::resize(int width, int height) {
+    m_width = width;
     m_height = height;
+    placeMapAids();
     setProjectionMatrix(osg::Matrix::ortho2D(0, width, 0, height));
     m_stats->setPosition(osg::Vec3(10.f, float(height) - 10.f, 0.f));
     m_hint->setPosition(osg::Vec3(10.f, 8.f, 0.f));
@@ -138,8 +361,10 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
         if (!c.onTerrain)
             n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\ncursor -");
         if (!m_picker->lastMessage().empty() && n > 0 && n < int(sizeof(buf)))
-            std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\n%s", m_picker->lastMessage().c_str());
+            n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\n%s", m_picker->lastMessage().c_str());
     }
+    if (!m_message.empty() && n > 0 && n < int(sizeof(buf)))
+        std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\n%s", m_message.c_str());
     m_stats->setText(buf);
     m_lastMs = ms;
     m_lastFrames = framesAdvanced;

@@ -10,10 +10,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <stdexcept>
 #include <thread>
 
 #include "gisfluid/core/Error.h"
+#include "gisfluid/viewer/FrameRecorder.h"
 #include "gisfluid/viewer/Hud.h"
 #include "gisfluid/viewer/OffscreenContext.h"
 #include "gisfluid/viewer/PickHandler.h"
@@ -49,7 +51,8 @@ private:
 class CaptureCallback : public osg::Camera::DrawCallback {
 public:
     void operator()(osg::RenderInfo& ri) const override {
-        if (!keepLast && pendingPath.empty()) return;
+        const bool record = recorder && (drawn++ % every == 0);
+        if (!keepLast && pendingPath.empty() && !record) return;
         const osg::Viewport* vp = ri.getCurrentCamera()->getViewport();
         if (!vp) return;
         width = int(vp->width());
@@ -67,7 +70,19 @@ public:
             }
             pendingPath.clear();
         }
+        if (record) {
+            try {
+                recorder->addFrame(pixels.data(), width, height);
+            } catch (const std::exception& e) {
+                std::fprintf(stderr, "gisfluid: recording: %s\n", e.what());
+                recordFailed = true;  // the app ends the recording after this frame
+            }
+        }
     }
+    FrameRecorder* recorder = nullptr;
+    long every = 1;
+    mutable long drawn = 0;
+    mutable bool recordFailed = false;
     mutable std::string pendingPath;
     bool keepLast = false;
     mutable std::vector<unsigned char> pixels;
@@ -99,9 +114,12 @@ public:
             case 'c': {
                 char name[64];
                 std::snprintf(name, sizeof(name), "gisfluid-screenshot-%03d.png", ++m_app.m_screenshotCount);
-                m_app.requestScreenshot(name);
+                const std::string path = std::filesystem::absolute(name).string();
+                m_app.requestScreenshot(path);
+                m_app.m_hud->setMessage("screenshot " + path);
                 return true;
             }
+            case 'v': m_app.toggleRecording(); return true;
             case '+': case '=': case osgGA::GUIEventAdapter::KEY_KP_Add:
                 m_app.setVerticalScale(m_app.verticalScale() * 1.25); return true;
             case '-': case '_': case osgGA::GUIEventAdapter::KEY_KP_Subtract:
@@ -160,6 +178,8 @@ ViewerApp::ViewerApp(Simulation& sim, const ViewerSettings& settings)
 
 ViewerApp::~ViewerApp() {
     if (m_runner) m_runner->stop();
+    if (m_capture) m_capture->recorder = nullptr;
+    m_recorder.reset();  // unfinished (an error on the way): its partial video is removed
     if (m_viewer) {
         m_viewer->setSceneData(nullptr);
         m_viewer = nullptr;  // the viewer releases its GL objects while the OSMesa context lives
@@ -344,7 +364,74 @@ void ViewerApp::toggleHelp() { m_hud->toggleHelp(); }
 
 void ViewerApp::requestScreenshot(const std::string& path) { m_capture->pendingPath = path; }
 
+void ViewerApp::say(const std::string& text) {
+    std::fprintf(stderr, "gisfluid: %s\n", text.c_str());
+    if (m_hud) m_hud->setMessage(text);
+}
+
+void ViewerApp::startRecording(const std::string& dir, const std::string& video, long every, double fps) {
+    if (m_recorder) stopRecording();
+    const int w = m_offscreen ? m_settings.width : m_capture->width > 0 ? m_capture->width : m_settings.width;
+    const int h = m_offscreen ? m_settings.height : m_capture->height > 0 ? m_capture->height : m_settings.height;
+    m_recorder = std::make_unique<FrameRecorder>(dir, video, w, h, fps);
+    m_capture->recorder = m_offscreen ? nullptr : m_recorder.get();
+    m_capture->every = std::max(1L, every);
+    m_capture->drawn = 0;
+    m_capture->recordFailed = false;
+    std::string where;
+    if (!m_recorder->dir().empty()) where = m_recorder->dir() + "/";
+    if (!video.empty()) where += (where.empty() ? "" : " and ") + std::filesystem::absolute(video).string();
+    say("recording to " + where + (m_offscreen ? "" : " (v stops)"));
+}
+
+void ViewerApp::stopRecording() {
+    if (!m_recorder) return;
+    m_capture->recorder = nullptr;
+    std::unique_ptr<FrameRecorder> r = std::move(m_recorder);
+    r->finish();  // throws when the video failed; r's destructor removes the partial then
+    std::string where = r->dir().empty() ? std::string() : r->dir() + "/";
+    if (!r->video().empty())
+        where += (where.empty() ? "" : " and ") + std::filesystem::absolute(r->video()).string() + " (" + r->codec() + ")";
+    say("recorded " + std::to_string(r->frames()) + " frames to " + where);
+}
+
+void ViewerApp::recordFrame() {
+    if (m_recorder && m_offscreen) m_recorder->addFrame(m_offscreen->pixels(), m_settings.width, m_settings.height);
+}
+
+void ViewerApp::toggleRecording() {
+    try {
+        if (m_recorder) {
+            stopRecording();
+            return;
+        }
+        for (int k = 1; k < 1000; ++k) {
+            char name[40];
+            std::snprintf(name, sizeof name, "gisfluid-record-%03d", k);
+            std::error_code ec;
+            if (std::filesystem::exists(name, ec)) continue;
+            startRecording(name, "", 1, 30.0);
+            return;
+        }
+        say("recording: ./gisfluid-record-001 .. 999 all exist; nothing recorded");
+    } catch (const std::exception& e) {
+        m_capture->recorder = nullptr;
+        m_recorder.reset();
+        say(std::string("recording: ") + e.what());
+    }
+}
+
 void ViewerApp::refreshHud() {
+    // The map aids from the manipulator's camera of this frame (the viewer copies it into the
+    // camera only after the update traversal, in which this runs).
+    if (auto* orbit = dynamic_cast<osgGA::OrbitManipulator*>(m_viewer->getCameraManipulator())) {
+        MapView mv;
+        mv.view = orbit->getInverseMatrix();
+        mv.projection = m_viewer->getCamera()->getProjectionMatrix();
+        mv.centre = orbit->getCenter();
+        mv.distance = orbit->getDistance();
+        m_hud->updateMapAids(mv, m_terrain && m_terrain->roughnessShown());
+    }
     const char* shown = m_fluid ? surfaceModeName(m_fluid->shown()) : "none";
     m_hud->refresh(m_simCallback->shown().get(), m_fps, m_lastRenderMs, shown, m_simCallback->paused(),
                    m_verticalScale, m_terrain && m_terrain->roughnessShown());
@@ -437,6 +524,12 @@ long ViewerApp::runWindow(long maxFrames, double maxSimSeconds, const std::strin
         const auto f0 = std::chrono::steady_clock::now();
         timedFrame();
         ++frames;
+        if (m_capture->recordFailed) {
+            m_capture->recordFailed = false;
+            m_capture->recorder = nullptr;
+            m_recorder.reset();
+            say("recording stopped");
+        }
         if (frames == 1) m_firstFrameAt = std::chrono::steady_clock::now();
         // at most 60 frames a second: a cheap scene leaves the cores to the solver
         const auto spent = std::chrono::steady_clock::now() - f0;

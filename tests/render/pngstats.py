@@ -11,6 +11,9 @@ usage:
   pngstats.py crop_share A.png W H R G B TOL   the same in the top-left W x H (a window on a larger screen)
   pngstats.py edges_bg A.png W H R G B TOL     the same on the left and right columns of that W x H,
                                                rows 15 %..85 % (the Hud's lines are above and below)
+  pngstats.py where A.png X0 Y0 X1 Y1 R G B TOL  the pixels within TOL of R,G,B in the box X0..X1, Y0..Y1
+                                               (inclusive, origin top left): count, mean x, mean y,
+                                               min x, max x (0 0 0 0 0 when none)
 A pixel is "water" when blue clearly dominates (b > r + 50 and b > g + 25): the terrain ramp,
 the background and the Hud hold no such colour (shaders/terrain.frag).
 """
@@ -172,6 +175,20 @@ def main(argv):
         tol = int(argv[6])
         n = sum(1 for row in px for p in row if all(abs(p[i] - c[i]) <= tol for i in range(3)))
         print("%.4f" % (n / float(w * h)))
+        return 0
+    if cmd == "where":
+        w, h, px = read_png(argv[2])
+        x0, y0, x1, y1 = map(int, argv[3:7])
+        c = tuple(map(int, argv[7:10]))
+        tol = int(argv[10])
+        hits = [(x, y) for y in range(max(0, y0), min(h - 1, y1) + 1) for x in range(max(0, x0), min(w - 1, x1) + 1)
+                if all(abs(px[y][x][i] - c[i]) <= tol for i in range(3))]
+        if not hits:
+            print("0 0 0 0 0")
+        else:
+            print("%d %.2f %.2f %d %d" % (len(hits), sum(p[0] for p in hits) / len(hits),
+                                          sum(p[1] for p in hits) / len(hits), min(p[0] for p in hits),
+                                          max(p[0] for p in hits)))
         return 0
     if cmd in ("crop_share", "edges_bg"):
         w, h, px = read_png(argv[2])

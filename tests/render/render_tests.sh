@@ -184,6 +184,127 @@ PY
     $PNG info "$TMP/dem.png"
     $PNG not_blank "$TMP/dem.png" || fail "blank image" ;;
 
+  hud_map_aids)
+    # The Hud's map aids in an off-screen 1280 x 720 image of the whole DEM seen from the south:
+    # the legend's ramp (terrain.frag's colours, pale at the top, green at the bottom) at
+    # x 1240..1256, y 110..290; the north arrow's red half above its centre (1236, 44): north is up;
+    # the scale bar's white and black segments on row 680, ending 24 px off the right edge.
+    run shot data/jacksboro_utm16n_90m.tif --headless --frames 0 --view dem --screenshot "$TMP/hud.png"
+    keep hud.png
+    read -r tr tg tb < <($PNG mean "$TMP/hud.png" 1248 114 2)
+    read -r mr mg mb < <($PNG mean "$TMP/hud.png" 1248 200 2)
+    read -r br bg bb < <($PNG mean "$TMP/hud.png" 1248 286 2)
+    read -r rn _ ry _ _ < <($PNG where "$TMP/hud.png" 1190 0 1270 100 219 31 20 40)
+    read -r wn _ _ wx0 wx1 < <($PNG where "$TMP/hud.png" 600 680 1279 680 255 255 255 10)
+    read -r kn _ _ kx0 kx1 < <($PNG where "$TMP/hud.png" 600 680 1279 680 0 0 0 10)
+    echo "legend top $tr $tg $tb, middle $mr $mg $mb, bottom $br $bg $bb; arrow red $rn px at mean y $ry;" \
+         "scale bar row: white $wn px from x $wx0, black $kn px to x $kx1"
+    python3 - "$tr" "$tg" "$tb" "$mr" "$mg" "$mb" "$br" "$bg" "$bb" "$rn" "$ry" "$wn" "$wx0" "$kn" "$kx1" <<'PY' || fail "map aids"
+import sys
+tr, tg, tb, mr, mg, mb, br, bg, bb, rn, ry, wn, wx0, kn, kx1 = map(float, sys.argv[1:])
+near = lambda a, b: all(abs(x - y) <= 15 for x, y in zip(a, b))
+assert near((tr, tg, tb), (230, 225, 216)), "legend top is not the ramp's pale summit"
+assert near((mr, mg, mb), (204, 189, 107)), "legend middle is not the ramp's ochre"
+assert near((br, bg, bb), (46, 105, 47)), "legend bottom is not the ramp's green lowland"
+assert rn >= 30 and ry < 44, "no red north arrow pointing up"
+assert wn >= 60 and kn >= 60, "no white and black scale bar"
+assert abs(kx1 - 1256) <= 2, "the scale bar does not end 24 px off the right edge"
+span = kx1 - wx0 + 1
+assert 0.126 * 1280 - 3 <= span <= 0.317 * 1280 + 3, "the scale bar spans %d px" % span
+print("map aids ok: scale bar %d px" % span)
+PY
+    ;;
+
+  record_frames)
+    # --record writes every frame (or every N-th) as numbered PNGs, the folder created.
+    run rec "$DEM" --headless --frames 6 --set time.frame_dt=0.1 --width 320 --height 200 --record "$TMP/rec"
+    n=$(ls "$TMP/rec" | grep -c '^frame_[0-9]\{6\}\.png$')
+    [ "$n" -eq 6 ] || { ls "$TMP/rec"; fail "expected 6 frames, got $n"; }
+    [ "$(ls "$TMP/rec" | wc -l)" -eq 6 ] || fail "other files in the folder"
+    for f in "$TMP"/rec/frame_00000{1..6}.png; do $PNG info "$f" >/dev/null || fail "$f is not a PNG"; done
+    grep -q "recorded 6 frames to $TMP/rec/" "$TMP/rec.err" || fail "the recording's path was not said"
+    run rec2 "$DEM" --headless --frames 7 --set time.frame_dt=0.1 --width 320 --height 200 --record "$TMP/rec2" --record-every 2
+    n=$(ls "$TMP/rec2" | grep -c '^frame_[0-9]\{6\}\.png$')
+    [ "$n" -eq 3 ] || fail "--record-every 2 of 7 frames: expected 3, got $n"
+    echo "frames: 6 of 6, 3 of 7 every 2" ;;
+
+  record_bad_folder)
+    check() {  # check WANT_IN_STDERR ARGS...
+      local want="$1"; shift
+      timeout 30 "$EXE" "$DEM" --headless --frames 1 "$@" >"$TMP/o" 2>"$TMP/e" </dev/null
+      local rc=$?
+      [ "$rc" -eq 2 ] || { cat "$TMP/e"; fail "$* : exit $rc, expected 2"; }
+      grep -q -- "$want" "$TMP/e" || { cat "$TMP/e"; fail "$* : stderr does not name '$want'"; }
+      echo "ok: $* -> exit 2: $(head -1 "$TMP/e")"
+    }
+    check "not a folder" --record "$DEM"
+    check "holds the input" --record data
+    check "holds the input" --record "$SRC/data/"
+    check "cannot be created" --record /no/such/folder/frames
+    touch "$TMP/shot.png"; mkdir -p "$TMP/f"
+    check "one of its frames" --record "$TMP/f" --screenshot "$TMP/f/frame_000001.png"
+    [ -z "$(ls "$TMP/f")" ] || fail "a refused run wrote frames" ;;
+
+  video_mp4)
+    command -v ffmpeg >/dev/null && command -v ffprobe >/dev/null || fail "ffmpeg missing (scripts/deps.sh installs it)"
+    run vid "$DEM" --headless --frames 12 --set time.frame_dt=0.1 --width 320 --height 240 --video "$TMP/v.mp4"
+    [ -s "$TMP/v.mp4" ] || fail "no video"
+    [ ! -e "$TMP/v.mp4.partial" ] || fail "a partial video was left"
+    n=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$TMP/v.mp4")
+    codec=$(ffprobe -v error -select_streams v:0 -show_entries stream=codec_name -of csv=p=0 "$TMP/v.mp4")
+    echo "video: $n frames, $codec"
+    [ "$n" -eq 12 ] || fail "expected 12 frames in the video, read $n"
+    # an odd size is padded to an even one (yuv420p)
+    run odd "$DEM" --headless --frames 3 --width 321 --height 201 --video "$TMP/odd.mp4"
+    n=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$TMP/odd.mp4")
+    [ "$n" -eq 3 ] || fail "odd size: expected 3 frames, read $n" ;;
+
+  video_bad_paths)
+    check() {  # check WANT_IN_STDERR ARGS...
+      local want="$1"; shift
+      timeout 30 "$EXE" "$DEM" --headless --frames 1 "$@" >"$TMP/o" 2>"$TMP/e" </dev/null
+      local rc=$?
+      [ "$rc" -eq 2 ] || { cat "$TMP/e"; fail "$* : exit $rc, expected 2"; }
+      grep -q -- "$want" "$TMP/e" || { cat "$TMP/e"; fail "$* : stderr does not name '$want'"; }
+      echo "ok: $* -> exit 2: $(head -1 "$TMP/e")"
+    }
+    check "/no/such/folder/v.mp4" --video /no/such/folder/v.mp4
+    check ".mp4" --video "$TMP/v.avi"
+    check "$TMP" --video "$TMP"
+    mkdir "$TMP/d.mp4"; check "d.mp4" --video "$TMP/d.mp4"
+    check "--video" --video ""
+    # no ffmpeg on PATH: exit 2 naming it, before anything runs
+    timeout 30 env PATH=/nonexistent-bin "$EXE" "$DEM" --headless --frames 1 --video "$TMP/v.mp4" >"$TMP/o" 2>"$TMP/e" </dev/null
+    rc=$?
+    [ "$rc" -eq 2 ] || { cat "$TMP/e"; fail "no ffmpeg: exit $rc, expected 2"; }
+    grep -q ffmpeg "$TMP/e" || { cat "$TMP/e"; fail "no ffmpeg: the message does not name ffmpeg"; }
+    [ ! -e "$TMP/v.mp4" ] && [ ! -e "$TMP/v.mp4.partial" ] || fail "no ffmpeg: a video file was left"
+    echo "ok: no ffmpeg -> exit 2: $(head -1 "$TMP/e")" ;;
+
+  window_record)
+    # In the window, key v starts recording into ./gisfluid-record-001/ and says its full path;
+    # v again stops it. Key c says the screenshot's full path.
+    start_xvfb
+    (cd "$TMP" && exec timeout 100 "$EXE" "$SRC/$DEM" --frames 3000 --width 640 --height 400 \
+      >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
+    GPID=$!
+    wait_window
+    sleep 1.5
+    xdotool key --window "$wid" v; sleep 2
+    xdotool key --window "$wid" v; sleep 0.5
+    xdotool key --window "$wid" c; sleep 1
+    xdotool key --window "$wid" Escape
+    wait "$GPID"; GPID=""
+    cat "$TMP/win.err"
+    grep -q "recording to $TMP/gisfluid-record-001/" "$TMP/win.err" || fail "the recording's path was not said"
+    grep -q "recorded [0-9]* frames to $TMP/gisfluid-record-001/" "$TMP/win.err" || fail "the recording did not stop"
+    n=$(ls "$TMP/gisfluid-record-001" | grep -c '^frame_[0-9]\{6\}\.png$')
+    [ "$n" -ge 5 ] || fail "only $n frames recorded in 2 s"
+    grep -q "recorded $n frames" "$TMP/win.err" || fail "the frames said are not the frames written ($n)"
+    grep -q "screenshot $TMP/gisfluid-screenshot-001.png" "$TMP/win.err" || fail "the screenshot's full path was not said"
+    [ -s "$TMP/gisfluid-screenshot-001.png" ] || fail "no screenshot"
+    echo "window recording: $n frames" ;;
+
   source_differs)
     # The same run (same camera: --view dem) with and without a source. The source goes where
     # pixel (PX,PY) looks at: a first run with --click there reports that terrain point.

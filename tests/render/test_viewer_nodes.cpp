@@ -13,6 +13,7 @@
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
 #include "gisfluid/viewer/FluidNode.h"
+#include "gisfluid/viewer/Hud.h"
 #include "gisfluid/viewer/SceneFrame.h"
 #include "gisfluid/viewer/TerrainNode.h"
 
@@ -210,4 +211,75 @@ TEST(TerrainNode, APagedQuadtreesLeavesAreTheFullResolutionSurface) {
         ASSERT_TRUE(hit) << x << "," << z;
         EXPECT_NEAR(drawn, want, 1e-3) << "at " << x << "," << z;
     }
+}
+
+namespace {
+/// True when m is 1, 2 or 5 times a power of ten.
+bool roundLength(double m) {
+    const double k = std::floor(std::log10(m) + 1e-9);
+    const double mant = m / std::pow(10.0, k);
+    for (double r : {1.0, 2.0, 5.0})
+        if (std::abs(mant - r) < 1e-9 * r) return true;
+    return false;
+}
+}  // namespace
+
+// The scale bar is a round length spanning about a fifth of the view at the view's centre
+// distance: for a 30 degree perspective 1280 x 720 view, from 50 m to 3000 km away.
+TEST(Hud, ScaleBarIsARoundLengthSpanningAFifthOfTheView) {
+    const double w = 1280.0, h = 720.0;
+    for (double d : {50.0, 137.0, 1234.0, 9000.0, 47000.0, 3.0e6}) {
+        const double mpp = 2.0 * d * std::tan(osg::DegreesToRadians(15.0)) / h;
+        const ScaleBar bar = chooseScaleBar(mpp, w);
+        SCOPED_TRACE("distance " + std::to_string(d) + " m: " + bar.label);
+        EXPECT_TRUE(roundLength(bar.metres)) << bar.metres;
+        const double fraction = bar.pixels / w;
+        EXPECT_NEAR(bar.pixels * mpp, bar.metres, 1e-9 * bar.metres);
+        EXPECT_GE(fraction, kScaleBarFraction / std::sqrt(2.5) - 1e-9);
+        EXPECT_LE(fraction, kScaleBarFraction * std::sqrt(2.5) + 1e-9);
+        // no other round length is nearer to the aim (in ratio)
+        const double aim = kScaleBarFraction * w * mpp;
+        for (double k = -2; k <= 8; ++k)
+            for (double m : {1.0, 2.0, 5.0})
+                EXPECT_GE(std::abs(std::log(m * std::pow(10.0, k) / aim)),
+                          std::abs(std::log(bar.metres / aim)) - 1e-12);
+    }
+    EXPECT_EQ(chooseScaleBar(0.5 * 1000.0 / (0.2 * w), w).label, "500 m");  // 500 m is exactly the aim
+    EXPECT_EQ(chooseScaleBar(2000.0 / (0.2 * w), w).label, "2 km");
+    EXPECT_EQ(chooseScaleBar(0.0, w).metres, 0.0);  // no scale: no bar
+}
+
+// The Hud's map aids read the camera: the scale bar is the one for the metres per pixel at the
+// orbit's centre, and the north arrow points up the screen for a camera looking north (from the
+// south, as the start view) and to the left for a camera looking west.
+TEST(Hud, MapAidsFollowTheCamera) {
+    Scene scene;
+    scene.terrain.synthetic = true;
+    scene.terrain.syntheticSpec.type = "bowl";
+    scene.terrain.syntheticSpec.sizeX = 2000;
+    scene.terrain.syntheticSpec.sizeZ = 2000;
+    scene.terrain.syntheticSpec.depth = 40;
+    scene.fluid.particleRadius = 2.0;
+    auto terrain = std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
+    Simulation sim(resolveConfig(scene, terrain.get()), terrain);
+    osg::ref_ptr<Hud> hud = new Hud(sim, nullptr, 1280, 720);
+    MapView mv;
+    mv.centre.set(1000, -1000, 0);
+    mv.projection = osg::Matrixd::perspective(30.0, 1280.0 / 720.0, 1.0, 1e5);
+    for (double d : {300.0, 2500.0}) {
+        mv.distance = d;
+        const double elev = osg::DegreesToRadians(50.0);
+        const osg::Vec3d eye = mv.centre + osg::Vec3d(0.0, -std::cos(elev), std::sin(elev)) * d;
+        mv.view = osg::Matrixd::lookAt(eye, mv.centre, osg::Vec3d(0, 0, 1));
+        hud->updateMapAids(mv, false);
+        const double mpp = 2.0 * d * std::tan(osg::DegreesToRadians(15.0)) / 720.0;
+        EXPECT_DOUBLE_EQ(hud->scaleBar().metres, chooseScaleBar(mpp, 1280.0).metres);
+        EXPECT_NEAR(hud->scaleBar().pixels, chooseScaleBar(mpp, 1280.0).pixels, 1e-6 * hud->scaleBar().pixels);
+        EXPECT_NEAR(hud->northAngle(), 0.5 * osg::PI, 1e-6);
+    }
+    // looking west (the eye east of the centre): north is to the right
+    const osg::Vec3d eye = mv.centre + osg::Vec3d(1000.0, 0.0, 800.0);
+    mv.view = osg::Matrixd::lookAt(eye, mv.centre, osg::Vec3d(0, 0, 1));
+    hud->updateMapAids(mv, true);
+    EXPECT_NEAR(std::cos(hud->northAngle()), 1.0, 1e-6);
 }

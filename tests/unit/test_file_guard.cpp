@@ -220,3 +220,29 @@ TEST(PartialFiles, TheRegistryRemovesWhatIsBeingWritten) {
     removePartialFilesNow();
     EXPECT_TRUE(fs::exists(partial));
 }
+
+// --record DIR: a folder (existing or creatable), never a file, never the folder of an input,
+// and its numbered frame names are no other output's.
+TEST(RunFiles, ARecordFolderIsAFolderOfItsOwn) {
+    TempDir d;
+    const std::string dem = d.write("dem.tif", "x");
+    auto check = [&](const std::string& dir, const std::string& otherOutput = "") {
+        return errorOf([&] {
+            RunFiles f;
+            f.addInput("terrain.dem", dem);
+            if (!otherOutput.empty()) f.addOutput("--screenshot", otherOutput, {".png"});
+            f.addOutputFolder("--record", dir, "frame", ".png");
+            f.check();
+        });
+    };
+    EXPECT_EQ(check(d.file("sub")), "");             // exists
+    EXPECT_EQ(check(d.file("sub/new")), "");         // creatable
+    EXPECT_FALSE(fs::exists(d.file("sub/new")));     // check() creates nothing
+    EXPECT_NE(check(d.file("dem.tif")).find("not a folder"), std::string::npos);
+    EXPECT_NE(check(d.file("")).find("holds the input terrain.dem"), std::string::npos);
+    EXPECT_NE(check(d.file("sub/../")).find("holds the input"), std::string::npos);  // an alias
+    EXPECT_NE(check(d.file("no/such/x")).find("cannot be created"), std::string::npos);
+    EXPECT_NE(check(d.file("sub"), d.file("sub/frame_000007.png")).find("one of its frames"), std::string::npos);
+    EXPECT_EQ(check(d.file("sub"), d.file("sub/frame.png")), "");  // not a numbered name
+    EXPECT_NE(check("").find("empty"), std::string::npos);
+}

@@ -42,6 +42,12 @@ public:
     void addOutput(const std::string& option, const std::string& path, std::vector<std::string> extensions,
                    long every = 0);
 
+    /// A folder of numbered frames "DIR/<stem>_NNNNNN<ext>" (--record). The folder may exist
+    /// (then it must be a writable folder) or be creatable (its parent a writable folder); it must
+    /// not hold an input, and none of its numbered names may be another output.
+    void addOutputFolder(const std::string& option, const std::string& dir, const std::string& stem,
+                         const std::string& ext);
+
     /// Throws InputError with one message naming the option(s) and the file for: an empty path,
     /// a wrong extension, a path that exists and is not a regular file, a folder that is missing,
     /// not a folder or not writable, an output that is an input (same path, alias, symbolic or
@@ -59,6 +65,10 @@ private:
     };
     std::vector<Input> m_inputs;
     std::vector<Output> m_outputs;
+    struct Folder {
+        std::string option, dir, stem, ext;
+    };
+    std::vector<Folder> m_folders;
 };
 
 /// While it lives, @p path (a ".partial" file being written) is removed by removePartialFilesNow().

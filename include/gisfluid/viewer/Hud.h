@@ -3,9 +3,17 @@
 /// The head-up display: an orthographic post-render camera with text. Top left: FPS, particles,
 /// simulated time, milliseconds per stage of the last frame (neighbours, density, forces,
 /// terrain, surface, render), sources, the cursor's map coordinates and elevation. Bottom: a
-/// one-line key hint, and the help overlay (toggled with h).
+/// one-line key hint, and the help overlay (toggled with h). Right: the map's aids, drawn with
+/// OSG geometry in the same ortho camera and recomputed from the camera each frame
+/// (updateMapAids): a north arrow at the top (the DEM's north, OSG +y, projected to the screen),
+/// the legend of the terrain's colour ramp below it (the elevation ramp of shaders/terrain.frag
+/// from the DEM's lowest to its highest height, or the Manning's n ramp while the terrain is
+/// coloured by roughness), and a scale bar in metres at the bottom (chooseScaleBar). Each keeps
+/// 24 px off the window's right edge, where the tests read the background.
 #include <osg/Camera>
+#include <osg/Geometry>
 #include <osgText/Text>
+#include <string>
 
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SimulationRunner.h"
@@ -14,6 +22,27 @@ namespace gisfluid::viewer {
 
 class PickHandler;
 
+/// A scale bar: a round length (1, 2 or 5 x 10^k metres) and its length on screen.
+struct ScaleBar {
+    double metres = 0.0;
+    double pixels = 0.0;
+    std::string label;  ///< "500 m", "2 km", "0.5 m"
+};
+/// The fraction of the view's width a scale bar aims at; the round length nearest to it (in
+/// ratio) is chosen, so the bar spans 0.2 / sqrt(2.5) .. 0.2 * sqrt(2.5) = 12.6 .. 31.6 % of it
+/// (the widest gap of the 1-2-5 ladder is 2 -> 5).
+constexpr double kScaleBarFraction = 0.2;
+/// The scale bar for a view of viewWidthPx pixels at metresPerPixel (> 0, at the view's centre).
+ScaleBar chooseScaleBar(double metresPerPixel, double viewWidthPx);
+
+/// What the map aids need of the camera: the view and projection matrices (OSG frame: x east,
+/// y north, z up), the point the camera orbits and its distance to it.
+struct MapView {
+    osg::Matrixd view, projection;
+    osg::Vec3d centre;
+    double distance = 0.0;
+};
+
 class Hud : public osg::Camera {
 public:
     Hud(const Simulation& sim, const PickHandler* picker, int width, int height);
@@ -21,6 +50,15 @@ public:
     void resize(int width, int height);
     void toggleHelp();
     bool helpShown() const { return m_helpShown; }
+    /// Recomputes the scale bar and the north arrow from the camera, and shows the legend of the
+    /// ramp in use (roughnessShown: Manning's n, else elevation).
+    void updateMapAids(const MapView& view, bool roughnessShown);
+    /// The scale bar last drawn (metres 0: none, e.g. no terrain).
+    const ScaleBar& scaleBar() const { return m_bar; }
+    /// The north arrow's direction on screen last drawn (radians from +x, counter-clockwise; pi/2 is up).
+    double northAngle() const { return m_northAngle; }
+    /// A line under the stats (key c, v: where the file went); empty: none.
+    void setMessage(const std::string& text) { m_message = text; }
     /// Refreshes the text; fps < 0 when unknown. Stage times are shown per simulated frame since
     /// the last refresh; renderMs is the last frame's draw time.
     /// roughnessShown: the terrain is coloured by Manning's n (the status line gives the scale).
@@ -34,6 +72,15 @@ private:
     osg::ref_ptr<osgText::Text> m_stats, m_hint, m_help;
     osg::ref_ptr<osg::Geode> m_helpGeode;
     bool m_helpShown = false;
+    void buildMapAids();
+    void placeMapAids();
+    osg::ref_ptr<osg::Geometry> m_barGeom, m_arrowGeom, m_elevLegend, m_roughLegend;
+    osg::ref_ptr<osgText::Text> m_barLabel, m_arrowLabel, m_legendTitle, m_legendTop, m_legendMid, m_legendBottom;
+    ScaleBar m_bar;
+    double m_northAngle = 1.5707963267948966;
+    bool m_legendRoughness = false;
+    std::string m_message;
+    int m_width = 0;
     StageTimes m_lastMs;
     long m_lastFrames = 0;
     int m_height;

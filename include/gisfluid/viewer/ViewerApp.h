@@ -7,7 +7,7 @@
 /// renderFrame / click / screenshot).
 ///
 /// Keys: p pause/resume, n single step (while paused), r reset, m mesh/particles, g terrain colours (elevation / Manning's n), c screenshot,
-/// h help, + / - vertical exaggeration, f look at the water, d back to the start view, Esc quit.
+/// v start/stop recording (./gisfluid-record-NNN/), h help, + / - vertical exaggeration, f look at the water, d back to the start view, Esc quit.
 #include <osg/MatrixTransform>
 #include <osgViewer/Viewer>
 #include <atomic>
@@ -29,6 +29,7 @@ class PickHandler;
 class Hud;
 class OffscreenContext;
 class CaptureCallback;
+class FrameRecorder;
 
 /// Where the camera starts (and returns with the manipulator's home key, space):
 /// Dem the whole DEM from the south, every corner of it in the frame; Sources centred on the
@@ -110,6 +111,20 @@ public:
     void toggleRoughnessColours();
     void requestScreenshot(const std::string& path);
 
+    // ---- recording (FrameRecorder.h) ----
+    /// Starts recording: numbered PNGs in @p dir and/or a video @p video ("" none), every
+    /// @p every-th frame drawn (the window) or given to recordFrame() (off-screen). The
+    /// recording's path goes to the Hud and stderr. Throws InputError.
+    void startRecording(const std::string& dir, const std::string& video, long every, double fps);
+    /// Ends the recording (the video is finished and renamed); says where it went. Throws
+    /// InputError when the video failed.
+    void stopRecording();
+    bool recording() const { return bool(m_recorder); }
+    /// Off-screen: the frame just rendered goes to the recording.
+    void recordFrame();
+    /// Key v: recording into the first free ./gisfluid-record-NNN/, or stops it.
+    void toggleRecording();
+
 private:
     void buildGraph();
     void setUpCamera();
@@ -138,6 +153,8 @@ private:
     long m_framesDrawn = 0;
     double m_lastFrameTime = -1.0;
     int m_screenshotCount = 0;
+    std::unique_ptr<FrameRecorder> m_recorder;
+    void say(const std::string& text);
     double m_renderMsPending = 0.0;
     long m_windowFrames = 0;
     std::chrono::steady_clock::time_point m_firstFrameAt{};
