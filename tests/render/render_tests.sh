@@ -259,6 +259,25 @@ PY
     n=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$TMP/odd.mp4")
     [ "$n" -eq 3 ] || fail "odd size: expected 3 frames, read $n" ;;
 
+  video_interrupt)
+    # Ctrl-C keeps what was recorded: the run ends after the frame, the video is closed and
+    # renamed (as many frames as PNGs), nothing partial is left, exit 130.
+    command -v ffprobe >/dev/null || fail "ffmpeg missing (scripts/deps.sh installs it)"
+    "$EXE" "$DEM" --headless --frames 100000 --set time.frame_dt=0.1 --width 320 --height 240 \
+      --record "$TMP/rec" --video "$TMP/v.mp4" >"$TMP/o" 2>"$TMP/e" </dev/null &
+    GPID=$!
+    for _ in $(seq 300); do [ -e "$TMP/rec/frame_000005.png" ] && break; sleep 0.1; done
+    [ -e "$TMP/rec/frame_000005.png" ] || { cat "$TMP/e"; fail "no frames recorded within 30 s"; }
+    kill -INT "$GPID"
+    wait "$GPID"; rc=$?; GPID=""
+    cat "$TMP/e"
+    [ "$rc" -eq 130 ] || fail "expected exit 130, got $rc"
+    [ ! -e "$TMP/v.mp4.partial" ] || fail "a partial video was left"
+    n=$(ls "$TMP/rec" | grep -c '^frame_[0-9]\{6\}\.png$')
+    v=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$TMP/v.mp4")
+    echo "interrupted: $n PNGs, $v video frames"
+    [ "$n" -ge 5 ] && [ "$v" -eq "$n" ] || fail "the video holds $v frames of the $n recorded" ;;
+
   video_bad_paths)
     check() {  # check WANT_IN_STDERR ARGS...
       local want="$1"; shift
