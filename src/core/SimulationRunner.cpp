@@ -3,6 +3,7 @@
 #include "gisfluid/core/SimulationRunner.h"
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdlib>
 
@@ -74,12 +75,40 @@ void SimulationRunner::stop() {
 }
 
 void SimulationRunner::requestFrame() {
-    if (m_paused.load()) return;
+    const double target = m_targetRate.load();
+    const auto now = std::chrono::steady_clock::now();
+    if (m_paused.load()) {
+        std::lock_guard<std::mutex> lock(m_mutex);
+        m_lastRequest = {};  // resuming owes nothing for the pause
+        return;
+    }
     {
         std::lock_guard<std::mutex> lock(m_mutex);
-        if (m_owed < 2) ++m_owed;
+        if (target > 0.0) {
+            // the wall time since the last call, at the target rate, in frames; a first call
+            // (or the first after a pause) owes one, so the water moves at once
+            const double wall = m_lastRequest.time_since_epoch().count() == 0
+                                    ? m_frameDt / target
+                                    : std::chrono::duration<double>(now - m_lastRequest).count();
+            m_lastRequest = now;
+            const double add = target * std::min(wall, 1.0) / m_frameDt;
+            m_credit += add;
+            const int whole = int(std::min(m_credit, 1e6));
+            m_credit -= whole;
+            const int cap = 2 + int(add);  // no backlog beyond this call's frames and two more
+            m_owed = std::min(cap, m_owed + whole);
+        } else if (m_owed < 2) {
+            ++m_owed;
+        }
     }
     m_wake.notify_one();
+}
+
+void SimulationRunner::setTargetRate(double r) {
+    std::lock_guard<std::mutex> lock(m_mutex);
+    m_targetRate.store(r > 0.0 && std::isfinite(r) ? r : 0.0);
+    m_credit = 0.0;
+    m_lastRequest = {};
 }
 
 void SimulationRunner::setPaused(bool p) { m_paused.store(p); }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 
 #include "gisfluid/viewer/PickHandler.h"
@@ -19,6 +20,7 @@ const char* helpText() {
            "keys    p pause/resume   n single step   r reset (sources stay)\n"
            "        m surface <-> particles   c screenshot   v record frames on/off   + / - vertical exaggeration\n"
            "        g terrain colour: elevation <-> bed roughness (Manning's n)\n"
+           "        [ / ] slower / faster (a target of simulated s per wall s)\n"
            "        f look at the water   d start view   space home\n"
            "        h this help   Esc quit";
 }
@@ -329,11 +331,15 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
     const long framesAdvanced = sn.frame;
     // The window draws at its own rate; the simulation runs at its own (simulated seconds per
     // wall second), and says when it is behind real time.
-    char rate[64] = "";
+    char rate[112] = "";
     if (sn.simRate > 0.0 && sn.simRate < 1.0)
         std::snprintf(rate, sizeof rate, "   sim %.2g s/s (behind real time x%.2g)", sn.simRate, 1.0 / sn.simRate);
     else if (sn.simRate > 0.0)
         std::snprintf(rate, sizeof rate, "   sim %.3g s/s", sn.simRate);
+    if (m_targetRate > 0.0) {
+        const std::size_t used = std::strlen(rate);
+        std::snprintf(rate + used, sizeof rate - used, "   target %.3g s/s", m_targetRate);
+    }
     const double frames = framesAdvanced > m_lastFrames ? double(framesAdvanced - m_lastFrames) : 1.0;
     auto d = [frames](double now, double before) { return (now - before) / frames; };
     char buf[1024];

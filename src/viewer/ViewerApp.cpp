@@ -120,6 +120,8 @@ public:
                 return true;
             }
             case 'v': m_app.toggleRecording(); return true;
+            case ']': m_app.changeRate(2.0); return true;
+            case '[': m_app.changeRate(0.5); return true;
             case '+': case '=': case osgGA::GUIEventAdapter::KEY_KP_Add:
                 m_app.setVerticalScale(m_app.verticalScale() * 1.25); return true;
             case '-': case '_': case osgGA::GUIEventAdapter::KEY_KP_Subtract:
@@ -419,6 +421,21 @@ void ViewerApp::toggleRecording() {
         m_recorder.reset();
         say(std::string("recording: ") + e.what());
     }
+}
+
+void ViewerApp::changeRate(double factor) {
+    double rate = m_runner->targetRate();
+    if (rate <= 0.0) {
+        // from the display's pace: the rate the simulation runs at now (a frame a drawn frame)
+        const auto snap = m_runner->latest();
+        rate = snap && snap->simRate > 0.0 ? snap->simRate : m_settings.frameDt * 60.0;
+    }
+    rate = std::clamp(rate * factor, 1e-3, 1e4);
+    m_runner->setTargetRate(rate);
+    m_hud->setTargetRate(rate);
+    char text[96];
+    std::snprintf(text, sizeof text, "target %.3g simulated s per wall s ([ slower, ] faster)", rate);
+    say(text);
 }
 
 void ViewerApp::refreshHud() {

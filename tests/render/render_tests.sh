@@ -312,9 +312,18 @@ PY
     xdotool key --window "$wid" v; sleep 2
     xdotool key --window "$wid" v; sleep 0.5
     xdotool key --window "$wid" c; sleep 1
+    xdotool key --window "$wid" bracketright; sleep 0.3
+    xdotool key --window "$wid" bracketleft; xdotool key --window "$wid" bracketleft; sleep 0.3
     xdotool key --window "$wid" Escape
     wait "$GPID"; GPID=""
     cat "$TMP/win.err"
+    # ] doubles the target rate, [ halves it: the three targets said are r, r/2, r/4
+    python3 - "$TMP/win.err" <<'PY' || fail "keys [ and ] did not set the target rate"
+import re, sys
+r = [float(x) for x in re.findall(r"target ([0-9.e+-]+) simulated s per wall s", open(sys.argv[1]).read())]
+assert len(r) == 3 and abs(r[1] / r[0] - 0.5) < 0.01 and abs(r[2] / r[0] - 0.25) < 0.01, r
+print("targets", r)
+PY
     grep -q "recording to $TMP/gisfluid-record-001/" "$TMP/win.err" || fail "the recording's path was not said"
     grep -q "recorded [0-9]* frames to $TMP/gisfluid-record-001/" "$TMP/win.err" || fail "the recording did not stop"
     n=$(ls "$TMP/gisfluid-record-001" | grep -c '^frame_[0-9]\{6\}\.png$')

@@ -173,3 +173,43 @@ TEST(SimulationRunner, SynchronousModeIsThePlainLoopToTheBit) {
     EXPECT_FALSE(s->hasMesh);  // no surface asked for, none built
     EXPECT_EQ(a->stageMs().surface, 0.0);
 }
+
+// Keys [ and ]: with a target rate the runner owes the frames that the wall time is worth at that
+// rate (simulated seconds per wall second), whatever the display's pace; without one, a frame a
+// call. A simulation with no water, so that a frame costs nothing and the owed frames are the
+// frames run.
+TEST(SimulationRunner, ATargetRatePacesTheSimulatedTimeByTheWallClock) {
+    auto t = bowl();
+    Scene scene;
+    scene.fluid.particleRadius = 0.25;
+    Simulation sim(resolveConfig(scene, t.get()), t);
+    SimulationRunner runner(sim, 1.0 / 30.0);
+    runner.start();
+    auto drive = [&](double seconds) {  // requestFrame at ~200 Hz, as a fast display would
+        const long f0 = runner.framesAdvanced();
+        const auto t0 = std::chrono::steady_clock::now();
+        long calls = 0;
+        while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < seconds) {
+            runner.requestFrame();
+            ++calls;
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the last owed frames run
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        return std::make_pair(double(runner.framesAdvanced() - f0) / 30.0 / wall, calls);
+    };
+    runner.setTargetRate(0.5);
+    const double slow = drive(1.0).first;
+    runner.setTargetRate(4.0);
+    const double fast = drive(1.0).first;
+    runner.setTargetRate(0.0);
+    const long f0 = runner.framesAdvanced();
+    const long calls = drive(0.3).second;
+    const long plain = runner.framesAdvanced() - f0;
+    runner.stop();
+    EXPECT_NEAR(slow, 0.5, 0.1) << "simulated seconds per wall second at a target of 0.5";
+    EXPECT_NEAR(fast, 4.0, 0.6) << "at a target of 4";
+    EXPECT_GE(plain, calls - 2) << "without a target: a frame a call";
+    EXPECT_LE(plain, calls + 2);
+    EXPECT_EQ(runner.targetRate(), 0.0);
+}

@@ -12,6 +12,7 @@
 /// advanceFrameNow() and publishNow(), so a headless run stays deterministic and one code path
 /// builds what is drawn either way.
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -72,6 +73,13 @@ public:
     /// One more frame of simulated time is wanted (the display drew one). Never blocks: at
     /// most two frames are owed, so a slow solver runs flat out and the window does not wait.
     void requestFrame();
+    /// A target rate of simulated seconds per wall second (keys [ and ]): requestFrame() then
+    /// owes the frames that the wall time since its last call is worth at that rate, instead of
+    /// one a call, with no backlog (at most the frames of one call and two more are owed: a
+    /// solver slower than the target runs flat out, as before). <= 0: one frame a drawn frame
+    /// (the display's pace, the default).
+    void setTargetRate(double simSecondsPerWallSecond);
+    double targetRate() const { return m_targetRate.load(); }
 
     // ---- commands (both modes: run before the next frame) ----
     void setPaused(bool p);
@@ -113,6 +121,9 @@ private:
     std::condition_variable m_wake;
     std::deque<Command> m_commands;
     int m_owed = 0;
+    std::atomic<double> m_targetRate{0.0};
+    double m_credit = 0.0;  // frames owed by the target rate, not yet whole (under the mutex)
+    std::chrono::steady_clock::time_point m_lastRequest{};  // none: the epoch
     bool m_quit = false;
     std::shared_ptr<const SimulationSnapshot> m_latest;
     std::shared_ptr<SimulationSnapshot> m_spare;  // reused when the render thread let go of it

@@ -59,6 +59,8 @@ public:
     double northAngle() const { return m_northAngle; }
     /// A line under the stats (key c, v: where the file went); empty: none.
     void setMessage(const std::string& text) { m_message = text; }
+    /// The simulation's target rate (keys [ ]; <= 0: none, the display's pace), shown beside its rate.
+    void setTargetRate(double r) { m_targetRate = r; }
     /// Refreshes the text; fps < 0 when unknown. Stage times are shown per simulated frame since
     /// the last refresh; renderMs is the last frame's draw time.
     /// roughnessShown: the terrain is coloured by Manning's n (the status line gives the scale).
@@ -80,6 +82,7 @@ private:
     double m_northAngle = 1.5707963267948966;
     bool m_legendRoughness = false;
     std::string m_message;
+    double m_targetRate = 0.0;
     int m_width = 0;
     StageTimes m_lastMs;
     long m_lastFrames = 0;

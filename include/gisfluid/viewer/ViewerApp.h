@@ -7,7 +7,7 @@
 /// renderFrame / click / screenshot).
 ///
 /// Keys: p pause/resume, n single step (while paused), r reset, m mesh/particles, g terrain colours (elevation / Manning's n), c screenshot,
-/// v start/stop recording (./gisfluid-record-NNN/), h help, + / - vertical exaggeration, f look at the water, d back to the start view, Esc quit.
+/// v start/stop recording (./gisfluid-record-NNN/), [ / ] run slower / faster (a target of simulated s per wall s), h help, + / - vertical exaggeration, f look at the water, d back to the start view, Esc quit.
 #include <osg/MatrixTransform>
 #include <osgViewer/Viewer>
 #include <atomic>
@@ -124,6 +124,9 @@ public:
     void recordFrame();
     /// Key v: recording into the first free ./gisfluid-record-NNN/, or stops it.
     void toggleRecording();
+    /// Keys ] and [: the simulation's target rate (simulated s per wall s, SimulationRunner::
+    /// setTargetRate) times @p factor; from the display's pace it starts at the rate measured now.
+    void changeRate(double factor);
 
 private:
     void buildGraph();
