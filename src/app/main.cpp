@@ -357,6 +357,7 @@ int run(const Options& opt) {
               : opt.view == "sources" ? viewer::HomeView::Sources : viewer::HomeView::Auto;
     vs.title = "gisfluid: " + (scene.path.empty() ? opt.input : scene.path);
     vs.stop = &app::stopRequested();
+    vs.quiet = opt.quiet;
     std::unique_ptr<viewer::ViewerApp> app;
     if (window) {
         try {

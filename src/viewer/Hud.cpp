@@ -67,12 +67,12 @@ const RampStop kRoughnessRamp[] = {{0.0f, {0.92f, 0.90f, 0.84f, 1.f}}, {0.5f, {0
                                    {1.0f, {0.10f, 0.32f, 0.12f, 1.f}}};
 
 // Where the map aids sit (window pixels, origin bottom left): all of them keep kMargin off the
-// right edge. The arrow's centre is kArrowR + kMargin below and left of the top right corner;
-// the legend's bar spans x W-40..W-24 and y H-290..H-110; the scale bar's right end is at
-// W-24, its segments y 36..44.
+// right edge, and below the stats' lines (which reach across a narrow window). The arrow's
+// centre is at (W-44, H-100); the legend's bar spans x W-40..W-24 and y H-330..H-150; the scale
+// bar's right end is at W-24, its segments y 36..44.
 constexpr float kMargin = 24.f;
-constexpr float kArrowR = 20.f;
-constexpr float kLegendW = 16.f, kLegendTop = 110.f, kLegendBottom = 290.f;
+constexpr float kArrowR = 20.f, kArrowY = 100.f;
+constexpr float kLegendW = 16.f, kLegendTop = 150.f, kLegendBottom = 330.f;
 constexpr float kBarY = 36.f, kBarH = 8.f;
 
 const osg::Vec4 kBlack(0.f, 0.f, 0.f, 1.f), kWhite(1.f, 1.f, 1.f, 1.f), kRed(0.86f, 0.12f, 0.08f, 1.f);
@@ -268,7 +268,7 @@ void Hud::updateMapAids(const MapView& mv, bool roughnessShown) {
     }
     {  // the arrow: a compass needle on a black outline, its north half red, its south half white
         Tris t(*m_arrowGeom);
-        const osg::Vec2 c(float(w) - kMargin - kArrowR, float(h) - kMargin - kArrowR);
+        const osg::Vec2 c(float(w) - kMargin - kArrowR, float(h) - kArrowY);
         const osg::Vec2 d(float(std::cos(m_northAngle)), float(std::sin(m_northAngle))), p(-d.y(), d.x());
         auto arrow = [&](float s, const osg::Vec4& north, const osg::Vec4& south) {
             const osg::Vec2 tip = c + d * (kArrowR * s), tail = c - d * (kArrowR * s);

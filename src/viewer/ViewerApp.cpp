@@ -367,8 +367,8 @@ void ViewerApp::toggleHelp() { m_hud->toggleHelp(); }
 void ViewerApp::requestScreenshot(const std::string& path) { m_capture->pendingPath = path; }
 
 void ViewerApp::say(const std::string& text) {
-    std::fprintf(stderr, "gisfluid: %s\n", text.c_str());
-    if (m_hud) m_hud->setMessage(text);
+    if (!m_settings.quiet) std::fprintf(stderr, "gisfluid: %s\n", text.c_str());
+    if (m_hud && !m_offscreen) m_hud->setMessage(text);  // off-screen it would be in every recorded frame
 }
 
 void ViewerApp::startRecording(const std::string& dir, const std::string& video, long every, double fps) {

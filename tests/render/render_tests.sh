@@ -187,14 +187,14 @@ PY
   hud_map_aids)
     # The Hud's map aids in an off-screen 1280 x 720 image of the whole DEM seen from the south:
     # the legend's ramp (terrain.frag's colours, pale at the top, green at the bottom) at
-    # x 1240..1256, y 110..290; the north arrow's red half above its centre (1236, 44): north is up;
+    # x 1240..1256, y 150..330; the north arrow's red half above its centre (1236, 100): north is up;
     # the scale bar's white and black segments on row 680, ending 24 px off the right edge.
     run shot data/jacksboro_utm16n_90m.tif --headless --frames 0 --view dem --screenshot "$TMP/hud.png"
     keep hud.png
-    read -r tr tg tb < <($PNG mean "$TMP/hud.png" 1248 114 2)
-    read -r mr mg mb < <($PNG mean "$TMP/hud.png" 1248 200 2)
-    read -r br bg bb < <($PNG mean "$TMP/hud.png" 1248 286 2)
-    read -r rn _ ry _ _ < <($PNG where "$TMP/hud.png" 1190 0 1270 100 219 31 20 40)
+    read -r tr tg tb < <($PNG mean "$TMP/hud.png" 1248 154 2)
+    read -r mr mg mb < <($PNG mean "$TMP/hud.png" 1248 240 2)
+    read -r br bg bb < <($PNG mean "$TMP/hud.png" 1248 326 2)
+    read -r rn _ ry _ _ < <($PNG where "$TMP/hud.png" 1190 50 1270 150 219 31 20 40)
     read -r wn _ _ wx0 wx1 < <($PNG where "$TMP/hud.png" 600 680 1279 680 255 255 255 10)
     read -r kn _ _ kx0 kx1 < <($PNG where "$TMP/hud.png" 600 680 1279 680 0 0 0 10)
     echo "legend top $tr $tg $tb, middle $mr $mg $mb, bottom $br $bg $bb; arrow red $rn px at mean y $ry;" \
@@ -206,7 +206,7 @@ near = lambda a, b: all(abs(x - y) <= 15 for x, y in zip(a, b))
 assert near((tr, tg, tb), (230, 225, 216)), "legend top is not the ramp's pale summit"
 assert near((mr, mg, mb), (204, 189, 107)), "legend middle is not the ramp's ochre"
 assert near((br, bg, bb), (46, 105, 47)), "legend bottom is not the ramp's green lowland"
-assert rn >= 30 and ry < 44, "no red north arrow pointing up"
+assert rn >= 30 and ry < 100 - 5, "no red north arrow pointing up"
 assert wn >= 60 and kn >= 60, "no white and black scale bar"
 assert abs(kx1 - 1256) <= 2, "the scale bar does not end 24 px off the right edge"
 span = kx1 - wx0 + 1

@@ -5,7 +5,7 @@
 /// terrain, surface, render), sources, the cursor's map coordinates and elevation. Bottom: a
 /// one-line key hint, and the help overlay (toggled with h). Right: the map's aids, drawn with
 /// OSG geometry in the same ortho camera and recomputed from the camera each frame
-/// (updateMapAids): a north arrow at the top (the DEM's north, OSG +y, projected to the screen),
+/// (updateMapAids): a north arrow below the stats (the DEM's north, OSG +y, projected to the screen),
 /// the legend of the terrain's colour ramp below it (the elevation ramp of shaders/terrain.frag
 /// from the DEM's lowest to its highest height, or the Manning's n ramp while the terrain is
 /// coloured by roughness), and a scale bar in metres at the bottom (chooseScaleBar). Each keeps

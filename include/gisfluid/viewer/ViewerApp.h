@@ -52,6 +52,7 @@ struct ViewerSettings {
     bool roughnessColours = false;  ///< render.terrain_colour roughness: the terrain coloured by Manning's n
     double seaLevel = std::numeric_limits<double>::quiet_NaN();  ///< terrain.sea_level (display; NaN: none)
     const std::atomic<bool>* stop = nullptr;  ///< set (Ctrl-C): runWindow() returns after the frame
+    bool quiet = false;  ///< -q: what the viewer says (recordings, rates) goes to the Hud only
 };
 
 /// True when $DISPLAY is set and an X server answers there.
