@@ -62,6 +62,17 @@ wait_window() {  # wait_window: the id of the gisfluid window of $GPID
   [ -n "$wid" ] || { cat "$TMP/win.err"; fail "no gisfluid window appeared"; }
 }
 
+check() {  # check WANT_IN_STDERR ARGS...: one frame of $DEM with ARGS is refused (exit 2) naming WANT
+  local want="$1"; shift
+  timeout 30 "$EXE" "$DEM" --headless --frames 1 "$@" >"$TMP/o" 2>"$TMP/e" </dev/null
+  local rc=$?
+  [ "$rc" -eq 2 ] || { cat "$TMP/e"; fail "$* : exit $rc, expected 2"; }
+  grep -q -- "$want" "$TMP/e" || { cat "$TMP/e"; fail "$* : stderr does not name '$want'"; }
+  echo "ok: $* -> exit 2: $(head -1 "$TMP/e")"
+}
+video_frames() {  # video_frames FILE.mp4: the frames ffprobe decodes
+  ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$1"
+}
 case "$CASE" in
   big_dem_window)
     # A DEM far over the cell budget opens in the window (issue 19): a 20000 x 20000 raster made
@@ -233,14 +244,6 @@ PY
     echo "frames: 6 of 6, 3 of 7 every 2" ;;
 
   record_bad_folder)
-    check() {  # check WANT_IN_STDERR ARGS...
-      local want="$1"; shift
-      timeout 30 "$EXE" "$DEM" --headless --frames 1 "$@" >"$TMP/o" 2>"$TMP/e" </dev/null
-      local rc=$?
-      [ "$rc" -eq 2 ] || { cat "$TMP/e"; fail "$* : exit $rc, expected 2"; }
-      grep -q -- "$want" "$TMP/e" || { cat "$TMP/e"; fail "$* : stderr does not name '$want'"; }
-      echo "ok: $* -> exit 2: $(head -1 "$TMP/e")"
-    }
     check "not a folder" --record "$DEM"
     check "holds the input" --record data
     check "holds the input" --record "$SRC/data/"
@@ -254,13 +257,13 @@ PY
     run vid "$DEM" --headless --frames 12 --set time.frame_dt=0.1 --width 320 --height 240 --video "$TMP/v.mp4"
     [ -s "$TMP/v.mp4" ] || fail "no video"
     [ ! -e "$TMP/v.mp4.partial" ] || fail "a partial video was left"
-    n=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$TMP/v.mp4")
+    n=$(video_frames "$TMP/v.mp4")
     codec=$(ffprobe -v error -select_streams v:0 -show_entries stream=codec_name -of csv=p=0 "$TMP/v.mp4")
     echo "video: $n frames, $codec"
     [ "$n" -eq 12 ] || fail "expected 12 frames in the video, read $n"
     # an odd size is padded to an even one (yuv420p)
     run odd "$DEM" --headless --frames 3 --width 321 --height 201 --video "$TMP/odd.mp4"
-    n=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$TMP/odd.mp4")
+    n=$(video_frames "$TMP/odd.mp4")
     [ "$n" -eq 3 ] || fail "odd size: expected 3 frames, read $n" ;;
 
   video_interrupt)
@@ -278,19 +281,11 @@ PY
     [ "$rc" -eq 130 ] || fail "expected exit 130, got $rc"
     [ ! -e "$TMP/v.mp4.partial" ] || fail "a partial video was left"
     n=$(ls "$TMP/rec" | grep -c '^frame_[0-9]\{6\}\.png$')
-    v=$(ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$TMP/v.mp4")
+    v=$(video_frames "$TMP/v.mp4")
     echo "interrupted: $n PNGs, $v video frames"
     [ "$n" -ge 5 ] && [ "$v" -eq "$n" ] || fail "the video holds $v frames of the $n recorded" ;;
 
   video_bad_paths)
-    check() {  # check WANT_IN_STDERR ARGS...
-      local want="$1"; shift
-      timeout 30 "$EXE" "$DEM" --headless --frames 1 "$@" >"$TMP/o" 2>"$TMP/e" </dev/null
-      local rc=$?
-      [ "$rc" -eq 2 ] || { cat "$TMP/e"; fail "$* : exit $rc, expected 2"; }
-      grep -q -- "$want" "$TMP/e" || { cat "$TMP/e"; fail "$* : stderr does not name '$want'"; }
-      echo "ok: $* -> exit 2: $(head -1 "$TMP/e")"
-    }
     check "/no/such/folder/v.mp4" --video /no/such/folder/v.mp4
     check ".mp4" --video "$TMP/v.avi"
     check "$TMP" --video "$TMP"
@@ -394,14 +389,6 @@ PY
 
   bad_options)
     # Bad viewer options exit 2 with a message naming the value.
-    check() {  # check WANT_IN_STDERR ARGS...
-      local want="$1"; shift
-      timeout 30 "$EXE" "$DEM" --headless --frames 1 "$@" >"$TMP/o" 2>"$TMP/e" </dev/null
-      local rc=$?
-      [ "$rc" -eq 2 ] || { cat "$TMP/e"; fail "$* : exit $rc, expected 2"; }
-      grep -q -- "$want" "$TMP/e" || { cat "$TMP/e"; fail "$* : stderr does not name '$want'"; }
-      echo "ok: $* -> exit 2: $(head -1 "$TMP/e")"
-    }
     check "--click" --click 12
     check "--click" --click 10,abc
     check "--click" --click 5000,10
