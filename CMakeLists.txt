@@ -72,6 +72,24 @@ target_link_libraries(gisfluid_viewer PUBLIC gisfluid_io gisfluid_core ${GISFLUI
                       ${OPENSCENEGRAPH_LIBRARIES} ${X11_LIBRARIES} ZLIB::ZLIB
                       PRIVATE gisfluid_warnings gisfluid_tuning)
 
+# ---- gpu: the solver's passes as OpenGL 4.5 compute shaders on shader storage buffers. GL lives
+# here only (core stays free of it). The context comes from OSMesa (llvmpipe without a GPU); the
+# GL 4.5 entry points are loaded through its GetProcAddress, since libOSMesa exports only GL 1.x
+# symbols. The GLSL of shaders/gpu is compiled into the library (cmake/EmbedShaders.cmake).
+file(GLOB GISFLUID_GPU_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/gpu/*.cpp)
+file(GLOB GISFLUID_GPU_SHADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/gpu/*.glsl
+     ${CMAKE_SOURCE_DIR}/shaders/gpu/*.comp)
+set(GISFLUID_GPU_EMBEDDED ${CMAKE_BINARY_DIR}/generated/GpuShaderSources.cpp)
+add_custom_command(OUTPUT ${GISFLUID_GPU_EMBEDDED}
+                   COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_SOURCE_DIR}/shaders/gpu -DOUT=${GISFLUID_GPU_EMBEDDED}
+                           -P ${CMAKE_SOURCE_DIR}/cmake/EmbedShaders.cmake
+                   DEPENDS ${GISFLUID_GPU_SHADERS} ${CMAKE_SOURCE_DIR}/cmake/EmbedShaders.cmake
+                   COMMENT "Embedding the GPU compute shaders")
+add_library(gisfluid_gpu STATIC ${GISFLUID_GPU_SOURCES} ${GISFLUID_GPU_EMBEDDED})
+target_include_directories(gisfluid_gpu PUBLIC ${CMAKE_SOURCE_DIR}/include)
+target_link_libraries(gisfluid_gpu PUBLIC gisfluid_core PRIVATE ${GISFLUID_OSMESA_LIBRARY}
+                      gisfluid_warnings gisfluid_tuning)
+
 # ---- the command-line application ----
 file(GLOB GISFLUID_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(gisfluid ${GISFLUID_APP_SOURCES})

@@ -14,6 +14,17 @@ foreach(test_src ${GISFLUID_UNIT_TESTS})
   gtest_discover_tests(${test_name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endforeach()
 
+# The GPU path's compute passes against the CPU (label "gpu"). They run for real on Mesa's
+# llvmpipe through OSMesa where there is no GPU; LP_NUM_THREADS keeps llvmpipe to 2 threads, so
+# they share a small machine's cores with the rest of the suite.
+file(GLOB GISFLUID_GPU_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gpu/*.cpp)
+foreach(test_src ${GISFLUID_GPU_TESTS})
+  get_filename_component(test_name ${test_src} NAME_WE)
+  add_executable(${test_name} ${test_src})
+  target_link_libraries(${test_name} PRIVATE gisfluid_gpu gisfluid_core GTest::gtest_main gisfluid_warnings)
+  gtest_discover_tests(${test_name} PROPERTIES LABELS gpu ENVIRONMENT LP_NUM_THREADS=2 DISCOVERY_TIMEOUT 60)
+endforeach()
+
 # Command-line tests: the built executable against bundled data and broken inputs. Each case of
 # a script is its own CTest test (label "cli").
 set(GISFLUID_BAD_INPUT_CASES

@@ -1,0 +1,57 @@
+// Shared by every compute pass (ComputeProgram puts it after the #version line).
+// Buffers are structure-of-arrays, as the CPU's Particles; each has one fixed binding.
+
+layout(std430, binding = 0) buffer PosX { float X[]; };
+layout(std430, binding = 1) buffer PosY { float Y[]; };
+layout(std430, binding = 2) buffer PosZ { float Z[]; };
+layout(std430, binding = 3) buffer CellKeys { uint Keys[]; };       // bucket of particle i
+layout(std430, binding = 4) buffer CellRanks { uint Rank[]; };      // i's place in its bucket
+layout(std430, binding = 5) buffer CellCounts { uint CellCount[]; };
+layout(std430, binding = 6) buffer CellStarts { uint CellStart[]; }; // exclusive scan of counts
+layout(std430, binding = 7) buffer SortedIndex { uint Sorted[]; };  // particle of slot k
+layout(std430, binding = 8) buffer SortedPos { vec4 SPos[]; };      // its position, slot order
+layout(std430, binding = 9) buffer Densities { float Density[]; };
+layout(std430, binding = 10) buffer NeighbourCounts { uint NeighbourCount[]; };
+layout(std430, binding = 11) buffer ScanValues { uint ScanData[]; };
+layout(std430, binding = 12) buffer ScanBlockSums { uint ScanSums[]; };
+
+const float kPi = 3.14159265358979;
+
+// Work groups beyond 65535 fold into y (ComputeProgram::run); this unfolds them. A macro, since
+// gl_WorkGroupSize exists only after the pass's own layout(local_size_x) line.
+uint groupIndex() { return gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x; }
+#define globalIndex() (groupIndex() * gl_WorkGroupSize.x + gl_LocalInvocationID.x)
+
+// The grid: cells of edge h (the kernel support), so every neighbour within h is in the 27
+// cells around a particle's; cells hash into a power-of-two table (Teschner et al. 2003's
+// primes), so the grid needs no bounding box and its memory follows the particle count.
+ivec3 cellOf(vec3 p, float invH) { return ivec3(floor(p * invH)); }
+uint cellKey(ivec3 c, uint tableMask) {
+    return ((uint(c.x) * 73856093u) ^ (uint(c.y) * 19349663u) ^ (uint(c.z) * 83492791u)) & tableMask;
+}
+
+// Cubic spline of support h, as CubicSplineKernel (Kernels.h; Monaghan 1992):
+// W = k (6q^3 - 6q^2 + 1) for q <= 1/2, 2k (1 - q)^3 for q <= 1, k = 8 / (pi h^3).
+float cubicW(float r, float h) {
+    float q = r / h;
+    float k = 8.0 / (kPi * h * h * h);
+    if (q >= 1.0) return 0.0;
+    if (q <= 0.5) return k * (6.0 * q * q * q - 6.0 * q * q + 1.0);
+    float d = 1.0 - q;
+    return k * 2.0 * d * d * d;
+}
+
+// The distinct buckets of the 27 cells around c (two cells may share a bucket: visiting it
+// twice would count its particles twice). @return how many
+int stencilKeys(ivec3 c, uint tableMask, out uint keys[27]) {
+    int nk = 0;
+    for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz)
+            for (int dx = -1; dx <= 1; ++dx) {
+                uint k = cellKey(c + ivec3(dx, dy, dz), tableMask);
+                bool seen = false;
+                for (int q = 0; q < nk; ++q) seen = seen || keys[q] == k;
+                if (!seen) keys[nk++] = k;
+            }
+    return nk;
+}

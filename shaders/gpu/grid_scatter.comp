@@ -1,0 +1,12 @@
+// Counting sort, pass 3: each particle to its slot, CellStart[bucket] + its rank; its position
+// is copied there too, so a neighbour loop reads consecutive memory.
+layout(local_size_x = 128) in;
+uniform uint n;
+
+void main() {
+    uint i = globalIndex();
+    if (i >= n) return;
+    uint slot = CellStart[Keys[i]] + Rank[i];
+    Sorted[slot] = i;
+    SPos[slot] = vec4(X[i], Y[i], Z[i], 0.0);
+}

@@ -1,0 +1,107 @@
+#include "gisfluid/gpu/ComputeProgram.h"
+
+#include <algorithm>
+#include <vector>
+
+#include "gisfluid/gpu/ShaderSources.h"
+
+namespace gisfluid::gpu {
+namespace {
+
+/// common.glsl's line L reads as this + L - 1 in the driver's log.
+constexpr int kCommonFirstLine = 10001;
+
+std::string shaderLog(const GlApi& gl, GLuint shader) {
+    GLint n = 0;
+    gl.GetShaderiv(shader, GL_INFO_LOG_LENGTH, &n);
+    std::vector<char> log(std::size_t(std::max(n, 1)), '\0');
+    gl.GetShaderInfoLog(shader, GLsizei(log.size()), nullptr, log.data());
+    return log.data();
+}
+
+std::string programLog(const GlApi& gl, GLuint program) {
+    GLint n = 0;
+    gl.GetProgramiv(program, GL_INFO_LOG_LENGTH, &n);
+    std::vector<char> log(std::size_t(std::max(n, 1)), '\0');
+    gl.GetProgramInfoLog(program, GLsizei(log.size()), nullptr, log.data());
+    return log.data();
+}
+
+}  // namespace
+
+ComputeProgram::ComputeProgram(const GlApi& gl, const std::string& name)
+    : ComputeProgram(gl, name, shaderSource(name)) {}
+
+ComputeProgram::ComputeProgram(const GlApi& gl, const std::string& name, const std::string& text)
+    : m_gl(&gl), m_name(name) {
+    // The version line first, then common.glsl numbered from kCommonFirstLine and the pass from
+    // 1, so the driver's line references point into the files as they are on disk (Mesa does
+    // not keep #line's source-string number apart consistently, so the lines alone tell them
+    // apart).
+    const std::string head = "#version 450 core\n#line " + std::to_string(kCommonFirstLine) + "\n";
+    const std::string common = std::string(shaderSource("common.glsl")) + "\n#line 1\n";
+    const char* parts[] = {head.c_str(), common.c_str(), text.c_str()};
+    const GLuint shader = gl.CreateShader(GL_COMPUTE_SHADER);
+    gl.ShaderSource(shader, 3, parts, nullptr);
+    gl.CompileShader(shader);
+    GLint ok = 0;
+    gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        const std::string log = shaderLog(gl, shader);
+        gl.DeleteShader(shader);
+        throw GpuError("GPU shader " + name + " does not compile (in the log, line L is line L of " + name +
+                       ", line " + std::to_string(kCommonFirstLine - 1) + " + L line L of common.glsl):\n" + log);
+    }
+    m_id = gl.CreateProgram();
+    gl.AttachShader(m_id, shader);
+    gl.LinkProgram(m_id);
+    gl.DeleteShader(shader);  // flagged; freed with the program
+    gl.GetProgramiv(m_id, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        const std::string log = programLog(gl, m_id);
+        gl.DeleteProgram(m_id);
+        m_id = 0;
+        throw GpuError("GPU shader " + name + " does not link:\n" + log);
+    }
+}
+
+ComputeProgram::~ComputeProgram() {
+    if (m_id) m_gl->DeleteProgram(m_id);
+}
+
+ComputeProgram& ComputeProgram::operator=(ComputeProgram&& o) noexcept {
+    if (this != &o) {
+        if (m_id) m_gl->DeleteProgram(m_id);
+        m_gl = o.m_gl;
+        m_id = o.m_id;
+        m_name = std::move(o.m_name);
+        o.m_id = 0;
+    }
+    return *this;
+}
+
+GLint ComputeProgram::uniform(const char* name) const {
+    const GLint loc = m_gl->GetUniformLocation(m_id, name);
+    if (loc < 0) throw GpuError("GPU shader " + m_name + " has no uniform " + name);
+    return loc;
+}
+
+void ComputeProgram::set(const char* name, int v) const { m_gl->ProgramUniform1i(m_id, uniform(name), v); }
+void ComputeProgram::set(const char* name, unsigned v) const { m_gl->ProgramUniform1ui(m_id, uniform(name), v); }
+void ComputeProgram::set(const char* name, float v) const { m_gl->ProgramUniform1f(m_id, uniform(name), v); }
+void ComputeProgram::set(const char* name, float x, float y, float z) const {
+    m_gl->ProgramUniform3f(m_id, uniform(name), x, y, z);
+}
+
+void ComputeProgram::run(unsigned invocations, unsigned localSize) const {
+    if (invocations == 0) return;
+    // GL promises 65535 groups per dimension: beyond that the groups fold into y, and the
+    // shaders' globalIndex() (common.glsl) unfolds them.
+    const unsigned groups = (invocations + localSize - 1) / localSize;
+    const unsigned gx = std::min(groups, 65535u), gy = (groups + gx - 1) / gx;
+    m_gl->UseProgram(m_id);
+    m_gl->DispatchCompute(gx, gy, 1);
+    m_gl->MemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+}
+
+}  // namespace gisfluid::gpu
