@@ -1,0 +1,53 @@
+#pragma once
+/// @file GpuNeighbors.h
+/// The neighbour search and the density as compute passes on shader storage buffers: positions
+/// in three float buffers (structure of arrays, as Particles), a counting sort into a hashed
+/// uniform grid of cell edge h (grid_count.comp: bucket and rank by atomicAdd; GpuScan: the
+/// buckets' starts; grid_scatter.comp: particle index and position in slot order), then the
+/// density of eq. (2.1) with the cubic spline over the 27 cells around each particle
+/// (density.comp). The same grid as CountingSortGrid's hashed mode; no bounding box is needed.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "gisfluid/gpu/ComputeContext.h"
+#include "gisfluid/gpu/ComputeProgram.h"
+#include "gisfluid/gpu/GpuBuffer.h"
+#include "gisfluid/gpu/GpuScan.h"
+
+namespace gisfluid::gpu {
+
+class GpuNeighbors {
+public:
+    explicit GpuNeighbors(ComputeContext& ctx);
+
+    /// Copies n positions to the GPU.
+    void upload(const float* x, const float* y, const float* z, std::size_t n);
+    /// The counting sort for support h. tableSize 0: the next power of two >= 2 n (few
+    /// collisions); a given size is rounded up to a power of two.
+    void build(float h, std::uint32_t tableSize = 0);
+    /// rho_i = mass sum_j W(r_ij) into the density buffer (and the neighbour counts).
+    void computeDensity(float mass);
+
+    std::size_t size() const { return m_n; }
+    std::uint32_t tableSize() const { return m_tableMask + 1; }
+    /// Read-backs (tests, stats): per particle, in upload order.
+    std::vector<float> densities() const;
+    std::vector<std::uint32_t> neighbourCounts() const;
+    /// The particle of each slot, and each bucket's start and count.
+    std::vector<std::uint32_t> sortedOrder() const;
+    std::vector<std::uint32_t> cellStarts() const;
+    std::vector<std::uint32_t> cellCounts() const;
+
+private:
+    ComputeContext& m_ctx;
+    const GlApi& m_gl;
+    ComputeProgram m_count, m_scatter, m_density;
+    GpuScan m_scan;
+    GpuBuffer m_x, m_y, m_z, m_keys, m_rank, m_cellCount, m_cellStart, m_sorted, m_spos, m_rho, m_nbrs;
+    std::size_t m_n = 0;
+    float m_h = 1.f;
+    std::uint32_t m_tableMask = 0;
+};
+
+}  // namespace gisfluid::gpu

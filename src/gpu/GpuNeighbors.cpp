@@ -1,0 +1,107 @@
+#include "gisfluid/gpu/GpuNeighbors.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace gisfluid::gpu {
+namespace {
+
+std::uint32_t nextPowerOfTwo(std::uint64_t v) {
+    std::uint64_t p = 1;
+    while (p < v) p <<= 1;
+    if (p > (std::uint64_t(1) << 31))
+        throw GpuError("GPU grid: a hash table of " + std::to_string(v) + " buckets is over 2^31");
+    return std::uint32_t(p);
+}
+
+}  // namespace
+
+GpuNeighbors::GpuNeighbors(ComputeContext& ctx)
+    : m_ctx(ctx), m_gl(ctx.gl()),
+      m_count(m_gl, "grid_count.comp"), m_scatter(m_gl, "grid_scatter.comp"),
+      m_density(m_gl, "density.comp"), m_scan(m_gl),
+      m_x(m_gl), m_y(m_gl), m_z(m_gl), m_keys(m_gl), m_rank(m_gl), m_cellCount(m_gl),
+      m_cellStart(m_gl), m_sorted(m_gl), m_spos(m_gl), m_rho(m_gl), m_nbrs(m_gl) {}
+
+void GpuNeighbors::upload(const float* x, const float* y, const float* z, std::size_t n) {
+    if (n > std::size_t(1) << 30) throw GpuError("GPU grid: " + std::to_string(n) + " particles is over 2^30");
+    m_n = n;
+    m_x.upload(x, n);
+    m_y.upload(y, n);
+    m_z.upload(z, n);
+    m_ctx.check("uploading the positions");
+}
+
+void GpuNeighbors::build(float h, std::uint32_t tableSize) {
+    m_h = h;
+    const std::uint32_t table = nextPowerOfTwo(tableSize ? tableSize : std::max<std::uint64_t>(2 * m_n, 1));
+    m_tableMask = table - 1;
+    const std::size_t n = m_n;
+    m_keys.reserve(n * 4);
+    m_rank.reserve(n * 4);
+    m_sorted.reserve(n * 4);
+    m_spos.reserve(n * 16);
+    m_cellCount.zero(std::size_t(table) * 4);
+    m_cellStart.reserve(std::size_t(table) * 4);
+    m_x.bind(0); m_y.bind(1); m_z.bind(2);
+    m_keys.bind(3); m_rank.bind(4); m_cellCount.bind(5);
+    m_count.set("n", unsigned(n));
+    m_count.set("invH", 1.f / h);
+    m_count.set("tableMask", m_tableMask);
+    m_count.run(unsigned(n));
+    // The starts are the exclusive scan of the counts; the counts stay (a bucket's end is its
+    // start plus its count).
+    m_gl.CopyNamedBufferSubData(m_cellCount.id(), m_cellStart.id(), 0, 0, GLsizeiptr(table) * 4);
+    m_gl.MemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+    m_scan.run(m_cellStart, table);
+    m_cellStart.bind(6);
+    m_sorted.bind(7);
+    m_spos.bind(8);
+    m_keys.bind(3); m_rank.bind(4);
+    m_scatter.set("n", unsigned(n));
+    m_scatter.run(unsigned(n));
+    m_ctx.check("the counting sort");
+}
+
+void GpuNeighbors::computeDensity(float mass) {
+    const std::size_t n = m_n;
+    m_rho.reserve(n * 4);
+    m_nbrs.reserve(n * 4);
+    m_cellCount.bind(5); m_cellStart.bind(6); m_sorted.bind(7); m_spos.bind(8);
+    m_rho.bind(9); m_nbrs.bind(10);
+    m_density.set("n", unsigned(n));
+    m_density.set("h", m_h);
+    m_density.set("invH", 1.f / m_h);
+    m_density.set("tableMask", m_tableMask);
+    m_density.set("mass", mass);
+    m_density.run(unsigned(n));
+    m_ctx.check("the density pass");
+}
+
+std::vector<float> GpuNeighbors::densities() const {
+    std::vector<float> v;
+    m_rho.download(v, m_n);
+    return v;
+}
+std::vector<std::uint32_t> GpuNeighbors::neighbourCounts() const {
+    std::vector<std::uint32_t> v;
+    m_nbrs.download(v, m_n);
+    return v;
+}
+std::vector<std::uint32_t> GpuNeighbors::sortedOrder() const {
+    std::vector<std::uint32_t> v;
+    m_sorted.download(v, m_n);
+    return v;
+}
+std::vector<std::uint32_t> GpuNeighbors::cellStarts() const {
+    std::vector<std::uint32_t> v;
+    m_cellStart.download(v, tableSize());
+    return v;
+}
+std::vector<std::uint32_t> GpuNeighbors::cellCounts() const {
+    std::vector<std::uint32_t> v;
+    m_cellCount.download(v, tableSize());
+    return v;
+}
+
+}  // namespace gisfluid::gpu
