@@ -1,19 +1,22 @@
 // Shared by every compute pass (ComputeProgram puts it after the #version line).
-// Buffers are structure-of-arrays, as the CPU's Particles; each has one fixed binding.
-
-layout(std430, binding = 0) buffer PosX { float X[]; };
-layout(std430, binding = 1) buffer PosY { float Y[]; };
-layout(std430, binding = 2) buffer PosZ { float Z[]; };
-layout(std430, binding = 3) buffer CellKeys { uint Keys[]; };       // bucket of particle i
-layout(std430, binding = 4) buffer CellRanks { uint Rank[]; };      // i's place in its bucket
-layout(std430, binding = 5) buffer CellCounts { uint CellCount[]; };
-layout(std430, binding = 6) buffer CellStarts { uint CellStart[]; }; // exclusive scan of counts
-layout(std430, binding = 7) buffer SortedIndex { uint Sorted[]; };  // particle of slot k
-layout(std430, binding = 8) buffer SortedPos { vec4 SPos[]; };      // its position, slot order
-layout(std430, binding = 9) buffer Densities { float Density[]; };
-layout(std430, binding = 10) buffer NeighbourCounts { uint NeighbourCount[]; };
-layout(std430, binding = 11) buffer ScanValues { uint ScanData[]; };
-layout(std430, binding = 12) buffer ScanBlockSums { uint ScanSums[]; };
+// Buffers are structure-of-arrays, as the CPU's Particles; each has one fixed binding. A pass
+// names the ones it uses (a declared block counts against the 16 blocks a compute shader may
+// have, used or not), e.g. SSBO_POSITIONS.
+#define SSBO_POSITIONS layout(std430, binding = 0) buffer PosX { float X[]; }; layout(std430, binding = 1) buffer PosY { float Y[]; }; layout(std430, binding = 2) buffer PosZ { float Z[]; };
+#define SSBO_CELL_KEYS layout(std430, binding = 3) buffer CellKeys { uint Keys[]; };  /* bucket of particle i */
+#define SSBO_CELL_RANKS layout(std430, binding = 4) buffer CellRanks { uint Rank[]; };  /* i's place in its bucket */
+#define SSBO_CELL_COUNTS layout(std430, binding = 5) buffer CellCounts { uint CellCount[]; };
+#define SSBO_CELL_STARTS layout(std430, binding = 6) buffer CellStarts { uint CellStart[]; };  /* exclusive scan of counts */
+#define SSBO_SORTED layout(std430, binding = 7) buffer SortedIndex { uint Sorted[]; };  /* particle of slot k */
+#define SSBO_SORTED_POS layout(std430, binding = 8) buffer SortedPos { vec4 SPos[]; };  /* its position, slot order */
+#define SSBO_DENSITY layout(std430, binding = 9) buffer Densities { float Density[]; };
+#define SSBO_NEIGHBOUR_COUNT layout(std430, binding = 10) buffer NeighbourCounts { uint NeighbourCount[]; };
+#define SSBO_SCAN layout(std430, binding = 11) buffer ScanValues { uint ScanData[]; }; layout(std430, binding = 12) buffer ScanBlockSums { uint ScanSums[]; };
+#define SSBO_VELOCITIES layout(std430, binding = 13) buffer VelX { float VX[]; }; layout(std430, binding = 14) buffer VelY { float VY[]; }; layout(std430, binding = 15) buffer VelZ { float VZ[]; };
+#define SSBO_PRESSURE layout(std430, binding = 16) buffer Pressures { float Pressure[]; };
+#define SSBO_ACCELERATIONS layout(std430, binding = 17) buffer AccX { float AX[]; }; layout(std430, binding = 18) buffer AccY { float AY[]; }; layout(std430, binding = 19) buffer AccZ { float AZ[]; };
+/* The 27-cell walk: the grid and the slot-order positions. */
+#define SSBO_GRID SSBO_CELL_COUNTS SSBO_CELL_STARTS SSBO_SORTED SSBO_SORTED_POS
 
 const float kPi = 3.14159265358979;
 
@@ -39,6 +42,17 @@ float cubicW(float r, float h) {
     if (q <= 0.5) return k * (6.0 * q * q * q - 6.0 * q * q + 1.0);
     float d = 1.0 - q;
     return k * 2.0 * d * d * d;
+}
+
+// g with grad W = g x for the cubic spline (CubicSplineKernel::gradFactor): 0 at r = 0.
+float cubicGradFactor(float r, float h) {
+    float q = r / h;
+    if (q >= 1.0 || r <= 1e-9 * h) return 0.0;
+    float l = 48.0 / (kPi * h * h * h);
+    float gradq = 1.0 / (h * r);
+    if (q <= 0.5) return l * q * (3.0 * q - 2.0) * gradq;
+    float d = 1.0 - q;
+    return -l * d * d * gradq;
 }
 
 // The distinct buckets of the 27 cells around c (two cells may share a bucket: visiting it

@@ -2,6 +2,7 @@
 // itself included, over the distinct buckets of its 27 cells; one invocation per slot (slot
 // order: the neighbours of consecutive invocations overlap). Also the neighbour count.
 layout(local_size_x = 128) in;
+SSBO_GRID SSBO_DENSITY SSBO_NEIGHBOUR_COUNT
 uniform uint n;
 uniform float h;
 uniform float invH;

@@ -1,6 +1,7 @@
 // Counting sort, pass 3: each particle to its slot, CellStart[bucket] + its rank; its position
 // is copied there too, so a neighbour loop reads consecutive memory.
 layout(local_size_x = 128) in;
+SSBO_POSITIONS SSBO_CELL_KEYS SSBO_CELL_RANKS SSBO_CELL_STARTS SSBO_SORTED SSBO_SORTED_POS
 uniform uint n;
 
 void main() {

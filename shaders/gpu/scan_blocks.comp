@@ -2,6 +2,7 @@
 // Steele), the block's total into ScanSums[block]; the totals are scanned the same way and
 // added back by scan_add.comp (GpuScan).
 layout(local_size_x = 256) in;
+SSBO_SCAN
 uniform uint count;
 shared uint s[256];
 

@@ -63,12 +63,17 @@ void GpuNeighbors::build(float h, std::uint32_t tableSize) {
     m_ctx.check("the counting sort");
 }
 
+void GpuNeighbors::bindGrid() const {
+    m_x.bind(0); m_y.bind(1); m_z.bind(2);
+    m_cellCount.bind(5); m_cellStart.bind(6); m_sorted.bind(7); m_spos.bind(8);
+    m_rho.bind(9); m_nbrs.bind(10);
+}
+
 void GpuNeighbors::computeDensity(float mass) {
     const std::size_t n = m_n;
     m_rho.reserve(n * 4);
     m_nbrs.reserve(n * 4);
-    m_cellCount.bind(5); m_cellStart.bind(6); m_sorted.bind(7); m_spos.bind(8);
-    m_rho.bind(9); m_nbrs.bind(10);
+    bindGrid();
     m_density.set("n", unsigned(n));
     m_density.set("h", m_h);
     m_density.set("invH", 1.f / m_h);

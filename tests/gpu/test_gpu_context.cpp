@@ -18,10 +18,12 @@ TEST(GpuContext, IsOpenGl45WithARenderer) {
     ctx.gl().GetIntegerv(GL_MINOR_VERSION, &minor);
     EXPECT_GE(major * 10 + minor, 45) << ctx.version();
     EXPECT_STREQ(ctx.kind(), "osmesa");
-    // The passes bind SSBOs 0..12.
-    GLint bindings = 0;
+    // The passes bind SSBOs 0..19 (common.glsl), wcsph_forces.comp declares 12 of them.
+    GLint bindings = 0, blocks = 0;
     ctx.gl().GetIntegerv(GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS, &bindings);
-    EXPECT_GE(bindings, 13);
+    ctx.gl().GetIntegerv(GL_MAX_COMPUTE_SHADER_STORAGE_BLOCKS, &blocks);
+    EXPECT_GE(bindings, 20);
+    EXPECT_GE(blocks, 12);
 }
 
 TEST(GpuContext, EveryEmbeddedPassCompiles) {

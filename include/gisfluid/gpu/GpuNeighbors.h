@@ -29,6 +29,11 @@ public:
     /// rho_i = mass sum_j W(r_ij) into the density buffer (and the neighbour counts).
     void computeDensity(float mass);
 
+    /// Binds the positions, the grid and the densities (bindings 0-2, 5-10) for a pass that
+    /// walks neighbours after build() and computeDensity().
+    void bindGrid() const;
+    float supportRadius() const { return m_h; }
+    std::uint32_t tableMask() const { return m_tableMask; }
     std::size_t size() const { return m_n; }
     std::uint32_t tableSize() const { return m_tableMask + 1; }
     /// Read-backs (tests, stats): per particle, in upload order.

@@ -1,0 +1,55 @@
+#include "gisfluid/gpu/GpuWcsph.h"
+
+namespace gisfluid::gpu {
+
+GpuWcsph::GpuWcsph(ComputeContext& ctx, const SolverParams& params)
+    : m_ctx(ctx), m_params(params), m_grid(ctx),
+      m_pressure(ctx.gl(), "wcsph_pressure.comp"), m_forces(ctx.gl(), "wcsph_forces.comp"),
+      m_vx(ctx.gl()), m_vy(ctx.gl()), m_vz(ctx.gl()), m_p(ctx.gl()),
+      m_ax(ctx.gl()), m_ay(ctx.gl()), m_az(ctx.gl()) {}
+
+void GpuWcsph::upload(const Particles& p) {
+    m_grid.upload(p.x.data(), p.y.data(), p.z.data(), p.size());
+    m_vx.upload(p.vx.data(), p.size());
+    m_vy.upload(p.vy.data(), p.size());
+    m_vz.upload(p.vz.data(), p.size());
+    m_ctx.check("uploading the velocities");
+}
+
+void GpuWcsph::computeAccelerations() {
+    const std::size_t n = m_grid.size();
+    m_grid.build(m_params.supportRadius);
+    m_grid.computeDensity(m_params.particleMass);
+    m_p.reserve(n * 4);
+    m_ax.reserve(n * 4);
+    m_ay.reserve(n * 4);
+    m_az.reserve(n * 4);
+    m_grid.bindGrid();
+    m_p.bind(16);
+    m_pressure.set("n", unsigned(n));
+    m_pressure.set("restDensity", m_params.restDensity);
+    m_pressure.set("stiffness", m_params.stiffness);
+    m_pressure.run(unsigned(n));
+    m_vx.bind(13); m_vy.bind(14); m_vz.bind(15);
+    m_ax.bind(17); m_ay.bind(18); m_az.bind(19);
+    m_forces.set("n", unsigned(n));
+    m_forces.set("h", m_params.supportRadius);
+    m_forces.set("invH", 1.f / m_params.supportRadius);
+    m_forces.set("tableMask", m_grid.tableMask());
+    m_forces.set("mass", m_params.particleMass);
+    m_forces.set("viscosity", m_params.viscosity);
+    m_forces.set("gravity", m_params.gravity);
+    m_forces.run(unsigned(n));
+    m_ctx.check("the wcsph passes");
+}
+
+void GpuWcsph::download(Particles& p) const {
+    const std::size_t n = m_grid.size();
+    p.density = m_grid.densities();
+    m_p.download(p.pressure, n);
+    m_ax.download(p.ax, n);
+    m_ay.download(p.ay, n);
+    m_az.download(p.az, n);
+}
+
+}  // namespace gisfluid::gpu

@@ -1,0 +1,111 @@
+// wcsph's densities, pressures and accelerations on the GPU against WcsphSolver (the CPU
+// solver itself, slot-order passes), for a fluid with no boundary. Sums in another order differ
+// in their last bits; accelerations are sums of large opposed terms inside the fluid, so their
+// error is measured against the RMS acceleration, not each one's size.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "gisfluid/core/Particles.h"
+#include "gisfluid/core/Solver.h"
+#include "gisfluid/gpu/ComputeContext.h"
+#include "gisfluid/gpu/GpuWcsph.h"
+
+using namespace gisfluid;
+using namespace gisfluid::gpu;
+
+namespace {
+
+constexpr float kR = 0.05f;  // particle radius (m)
+
+SolverParams params() {
+    SolverParams sp;
+    sp.method = "wcsph";
+    sp.supportRadius = 4.f * kR;
+    sp.restDensity = 1000.f;
+    sp.particleMass = 1000.f * 8.f * kR * kR * kR;
+    sp.stiffness = 1000.f * 30.f * 30.f / 7.f;  // c = 30 m/s
+    sp.viscosity = 1e-3f;
+    sp.gravity = 9.81f;
+    return sp;
+}
+
+/// A block packed at `packing` x the rest spacing (under 1: compressed, so it has pressure),
+/// jittered by 10 % of the spacing, with random velocities of up to 1 m/s (viscosity acts).
+Particles block(int nx, int ny, int nz, float packing, unsigned seed) {
+    std::mt19937 rng(seed);
+    const float s = 2.f * kR * packing;
+    std::uniform_real_distribution<float> j(-0.1f * s, 0.1f * s), v(-1.f, 1.f);
+    Particles p;
+    std::uint32_t id = 0;
+    for (int iy = 0; iy < ny; ++iy)
+        for (int iz = 0; iz < nz; ++iz)
+            for (int ix = 0; ix < nx; ++ix)
+                p.push(ix * s + j(rng), 1.f + iy * s + j(rng), -0.5f + iz * s + j(rng), v(rng), v(rng), v(rng), 0.f,
+                       id++);
+    return p;
+}
+
+}  // namespace
+
+TEST(GpuWcsph, MatchesTheCpuSolverWithoutBoundary) {
+    const SolverParams sp = params();
+    Particles cpu = block(18, 14, 12, 0.96f, 4);
+    Particles gpu = cpu;
+    auto solver = makeSolver(sp);
+    solver->setBoundary(nullptr, WallBox{});
+    NeighborSearch ns(NeighborSearch::Kind::CountingSort);
+    ns.build(cpu, sp.supportRadius);
+    StageTimes ms;
+    solver->computeAccelerations(cpu, ns, ms);
+
+    ComputeContext ctx;
+    GpuWcsph g(ctx, sp);
+    g.upload(gpu);
+    g.computeAccelerations();
+    g.download(gpu);
+
+    const std::size_t n = cpu.size();
+    double maxRho = 0.0, maxP = 0.0, sumP = 0.0, a2 = 0.0, maxDa = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        maxRho = std::max(maxRho, std::fabs(double(gpu.density[i]) - cpu.density[i]) / cpu.density[i]);
+        maxP = std::max(maxP, std::fabs(double(gpu.pressure[i]) - cpu.pressure[i]));
+        sumP += cpu.pressure[i];
+        const double ax = cpu.ax[i], ay = cpu.ay[i] + sp.gravity, az = cpu.az[i];
+        a2 += ax * ax + ay * ay + az * az;
+        const double dx = gpu.ax[i] - cpu.ax[i], dy = gpu.ay[i] - cpu.ay[i], dz = gpu.az[i] - cpu.az[i];
+        maxDa = std::max(maxDa, std::sqrt(dx * dx + dy * dy + dz * dz));
+    }
+    const double meanP = sumP / double(n), rmsA = std::sqrt(a2 / double(n));
+    ASSERT_GT(meanP, 1000.0);  // the block is compressed: the pressure term is tested
+    ASSERT_GT(rmsA, 1.0);
+    EXPECT_LT(maxRho, 1e-5);
+    EXPECT_LT(maxP / meanP, 1e-4);  // measured 1.3e-5 on llvmpipe
+    EXPECT_LT(maxDa / rmsA, 1e-4) << "rms |a| " << rmsA << " m/s^2";
+    for (std::size_t i = 0; i < n; ++i) ASSERT_TRUE(std::isfinite(gpu.ax[i] + gpu.ay[i] + gpu.az[i])) << i;
+}
+
+TEST(GpuWcsph, ARestingLatticeFeelsOnlyGravityInside) {
+    // At the rest spacing the Tait pressure is ~0 inside: the interior's acceleration is -g.
+    const SolverParams sp = params();
+    Particles p = block(12, 12, 12, 1.f, 8);
+    for (std::size_t i = 0; i < p.size(); ++i) p.vx[i] = p.vy[i] = p.vz[i] = 0.f;
+    ComputeContext ctx;
+    GpuWcsph g(ctx, sp);
+    g.upload(p);
+    g.computeAccelerations();
+    g.download(p);
+    std::size_t inner = 0;
+    double sumAy = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const bool interior = p.x[i] > 0.35f && p.x[i] < 0.75f && p.y[i] > 1.35f && p.y[i] < 1.75f &&
+                              p.z[i] > -0.15f && p.z[i] < 0.25f;
+        if (!interior) continue;
+        ++inner;
+        sumAy += p.ay[i];
+    }
+    ASSERT_GT(inner, 50u);
+    EXPECT_NEAR(sumAy / double(inner), -sp.gravity, 0.5 * sp.gravity);
+}
