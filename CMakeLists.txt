@@ -73,9 +73,11 @@ target_link_libraries(gisfluid_viewer PUBLIC gisfluid_io gisfluid_core ${GISFLUI
                       PRIVATE gisfluid_warnings gisfluid_tuning)
 
 # ---- gpu: the solver's passes as OpenGL 4.5 compute shaders on shader storage buffers. GL lives
-# here only (core stays free of it). The context comes from OSMesa (llvmpipe without a GPU); the
-# GL 4.5 entry points are loaded through its GetProcAddress, since libOSMesa exports only GL 1.x
-# symbols. The GLSL of shaders/gpu is compiled into the library (cmake/EmbedShaders.cmake).
+# here only (core stays free of it). The context comes from EGL on a GPU device, else OSMesa
+# (llvmpipe without a GPU); the GL 4.5 entry points are loaded through their GetProcAddress,
+# since libOSMesa exports only GL 1.x symbols. The GLSL of shaders/gpu is compiled into the
+# library (cmake/EmbedShaders.cmake).
+find_library(GISFLUID_EGL_LIBRARY EGL REQUIRED)
 file(GLOB GISFLUID_GPU_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/gpu/*.cpp)
 file(GLOB GISFLUID_GPU_SHADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/gpu/*.glsl
      ${CMAKE_SOURCE_DIR}/shaders/gpu/*.comp)
@@ -87,7 +89,7 @@ add_custom_command(OUTPUT ${GISFLUID_GPU_EMBEDDED}
                    COMMENT "Embedding the GPU compute shaders")
 add_library(gisfluid_gpu STATIC ${GISFLUID_GPU_SOURCES} ${GISFLUID_GPU_EMBEDDED})
 target_include_directories(gisfluid_gpu PUBLIC ${CMAKE_SOURCE_DIR}/include)
-target_link_libraries(gisfluid_gpu PUBLIC gisfluid_core PRIVATE ${GISFLUID_OSMESA_LIBRARY}
+target_link_libraries(gisfluid_gpu PUBLIC gisfluid_core PRIVATE ${GISFLUID_OSMESA_LIBRARY} ${GISFLUID_EGL_LIBRARY}
                       gisfluid_warnings gisfluid_tuning)
 
 # ---- the command-line application ----

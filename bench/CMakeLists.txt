@@ -13,6 +13,11 @@ if(TARGET gisfluid_io AND NOT GISFLUID_BENCH_BASELINE)
   target_compile_definitions(gisfluid-bench PRIVATE GISFLUID_BENCH_HAVE_IO=1
                              GISFLUID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endif()
+# The GPU path's passes (--gpu-summary).
+if(TARGET gisfluid_gpu AND NOT GISFLUID_BENCH_BASELINE)
+  target_link_libraries(gisfluid-bench PRIVATE gisfluid_gpu)
+  target_compile_definitions(gisfluid-bench PRIVATE GISFLUID_BENCH_HAVE_GPU=1)
+endif()
 if(GISFLUID_BENCH_BASELINE)
   target_compile_definitions(gisfluid-bench PRIVATE GISFLUID_BENCH_BASELINE=1)
 endif()
@@ -24,4 +29,11 @@ if(GISFLUID_BUILD_TESTS)
            COMMAND gisfluid-bench --benchmark_filter=^neighbors/grid/n:2000/threads:1/
                    --benchmark_min_time=0.01)
   set_tests_properties(bench.smoke PROPERTIES LABELS bench TIMEOUT 20)
+  # The GPU summary on 2000 particles (llvmpipe here): it runs and writes its JSON.
+  if(TARGET gisfluid_gpu)
+    add_test(NAME bench.gpu_smoke
+             COMMAND bash -c "\"$0\" --gpu-summary \"$1\" --gpu-sizes 2000 && grep -q gpu_wcsph_accelerations_ns_per_particle \"$1\""
+                     $<TARGET_FILE:gisfluid-bench> ${CMAKE_BINARY_DIR}/bench_gpu_smoke.json)
+    set_tests_properties(bench.gpu_smoke PROPERTIES LABELS "bench;gpu" ENVIRONMENT LP_NUM_THREADS=2 TIMEOUT 60)
+  endif()
 endif()

@@ -3,6 +3,8 @@
 //   gisfluid-bench                      all Google Benchmark cases (~3-5 min on 2 cores)
 //   gisfluid-bench --benchmark_filter=neighbors/grid_ranges   one family
 //   gisfluid-bench --summary FILE.json  a short run of everything, headline figures as JSON
+//   gisfluid-bench --gpu-summary FILE.json [--gpu-sizes 128000,1000000,4000000,16000000]
+//                                       the GPU path's passes (GpuWcsph) beside the CPU solver's
 //
 // Setup shared by every case: particle radius r = 0.05 m, rest spacing s = 2r, support h = 4r
 // = 2s (about 33 neighbours on the lattice, self included), rest density 1000 kg/m^3, mass
@@ -39,6 +41,10 @@
 #include "gisfluid/core/Scene.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/Solver.h"
+#ifdef GISFLUID_BENCH_HAVE_GPU
+#include "gisfluid/gpu/ComputeContext.h"
+#include "gisfluid/gpu/GpuWcsph.h"
+#endif
 #ifdef GISFLUID_BENCH_HAVE_IO
 #include "gisfluid/core/Heightfield.h"
 #include "gisfluid/io/DemReader.h"
@@ -863,6 +869,74 @@ int runSummary(const std::string& path) {
     return 0;
 }
 
+#ifdef GISFLUID_BENCH_HAVE_GPU
+/// --gpu-summary: wcsph's densities, pressures and accelerations (grid build, density, EOS,
+/// forces: GpuWcsph, no boundary) on the GPU for a lattice block of each size, and the CPU
+/// solver's computeAccelerations (with its grid build, the same block, no boundary) beside it
+/// up to 1M. Not yet a whole step: terrain contact, time step and integration are not GPU
+/// passes yet. Times are wall-clock after glFinish (the read-back of one float makes the
+/// GPU finish).
+int runGpuSummary(const std::string& path, const std::vector<long>& sizes) {
+    using nlohmann::json;
+    const double tStart = nowS();
+    json out;
+    gpu::ComputeContext ctx;
+    out["machine"] = {{"cpu", cpuModel()}, {"threads", std::max(1, omp_get_max_threads())},
+                      {"load1_start", load1()}, {"gpu_renderer", ctx.renderer()},
+                      {"gpu_version", ctx.version()}, {"gpu_context", ctx.kind()}};
+    out["setup"] = {{"particle_radius_m", kRadius}, {"support_radius_m", kH},
+                    {"what", "wcsph accelerations: grid build + density + EOS + forces, no boundary"},
+                    {"timing", "best (minimum) of >= 3 runs after one warm-up"}};
+    SolverParams sp;
+    sp.method = "wcsph";
+    sp.supportRadius = kH;
+    sp.particleMass = 1000.f * kSpacing * kSpacing * kSpacing;
+    sp.stiffness = 1000.f * 30.f * 30.f / 7.f;
+    sp.viscosity = 1e-6f;
+    json g, c, ratio;
+    for (long n : sizes) {
+        Particles p;
+        std::vector<float> x, y, z;
+        lattice(n, x, y, z);
+        p.resize(std::size_t(n));
+        p.x = x; p.y = y; p.z = z;
+        gpu::GpuWcsph w(ctx, sp);
+        w.upload(p);
+        const double tg = bestTime([&] {
+            w.computeAccelerations();
+            ctx.gl().Finish();
+        }, 3, 0.2, 20);
+        g[std::to_string(n)] = tg * 1e9 / double(n);
+        if (n <= 1000000) {
+            auto solver = makeSolver(sp);
+            solver->setBoundary(nullptr, WallBox{});
+            NeighborSearch ns;
+            StageTimes ms;
+            const double tc = bestTime([&] {
+                ns.build(p, sp.supportRadius);
+                solver->computeAccelerations(p, ns, ms);
+            }, 3, 0.2, 20);
+            c[std::to_string(n)] = tc * 1e9 / double(n);
+            ratio[std::to_string(n)] = tc / tg;
+        }
+        std::fprintf(stderr, "gpu summary: n = %ld done (%.0f s)\n", n, nowS() - tStart);
+    }
+    out["gpu_wcsph_accelerations_ns_per_particle"] = g;
+    out["cpu_wcsph_accelerations_ns_per_particle"] = c;
+    out["cpu_over_gpu"] = ratio;
+    out["machine"]["load1_end"] = load1();
+    out["machine"]["summary_seconds"] = nowS() - tStart;
+    std::ofstream f(path);
+    if (!f) {
+        std::fprintf(stderr, "gisfluid-bench: cannot write %s\n", path.c_str());
+        return 1;
+    }
+    f << out.dump(2) << "\n";
+    std::fprintf(stderr, "gpu summary: wrote %s (%.0f s)\n", path.c_str(), nowS() - tStart);
+    return 0;
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -877,6 +951,46 @@ int main(int argc, char** argv) {
             return runSummary(argv[i + 1]);
         }
         if (a.rfind("--summary=", 0) == 0) return runSummary(a.substr(10));
+        if (a == "--gpu-summary") {
+#ifdef GISFLUID_BENCH_HAVE_GPU
+            if (i + 1 >= argc) {
+                std::fprintf(stderr, "gisfluid-bench: --gpu-summary needs a file name\n");
+                return 2;
+            }
+            std::vector<long> sizes = {128000, 1000000, 4000000, 16000000};
+            if (i + 2 < argc && std::string(argv[i + 2]) == "--gpu-sizes") {
+                if (i + 3 >= argc) {
+                    std::fprintf(stderr, "gisfluid-bench: --gpu-sizes needs a list, e.g. 128000,1000000\n");
+                    return 2;
+                }
+                sizes.clear();
+                const std::string list = argv[i + 3];
+                std::size_t at = 0;
+                while (at <= list.size()) {
+                    const std::size_t comma = std::min(list.find(',', at), list.size());
+                    const std::string item = list.substr(at, comma - at);
+                    char* end = nullptr;
+                    const long v = std::strtol(item.c_str(), &end, 10);
+                    if (item.empty() || *end != '\0' || v < 1 || v > 100000000L) {
+                        std::fprintf(stderr, "gisfluid-bench: --gpu-sizes: '%s' is not a particle count in 1..1e8\n",
+                                     item.c_str());
+                        return 2;
+                    }
+                    sizes.push_back(v);
+                    at = comma + 1;
+                }
+            }
+            try {
+                return runGpuSummary(argv[i + 1], sizes);
+            } catch (const std::exception& e) {
+                std::fprintf(stderr, "gisfluid-bench: %s\n", e.what());
+                return 2;
+            }
+#else
+            std::fprintf(stderr, "gisfluid-bench: built without the gpu library\n");
+            return 2;
+#endif
+        }
     }
     registerAll();
     benchmark::Initialize(&argc, argv);

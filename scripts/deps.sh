@@ -5,7 +5,7 @@ set -euo pipefail
 GISFLUID_PACKAGES=(
   build-essential cmake pkg-config
   libeigen3-dev libgdal-dev gdal-bin
-  libopenscenegraph-dev openscenegraph libosmesa6-dev libx11-dev zlib1g-dev fonts-dejavu-core
+  libopenscenegraph-dev openscenegraph libosmesa6-dev libegl-dev libx11-dev zlib1g-dev fonts-dejavu-core
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   xvfb xdotool imagemagick python3 python3-numpy python3-matplotlib

@@ -1,9 +1,14 @@
 #pragma once
 /// @file ComputeContext.h
-/// An OpenGL 4.5 core context with no window, for the compute passes: OSMesa (Mesa's llvmpipe
-/// on the CPU when there is no GPU driver behind it), 1 x 1 colour buffer, no depth. Compute
-/// shaders and shader storage buffers are core in 4.5, so nothing else is asked for. The
-/// context is current on the thread that created it (makeCurrent() moves it).
+/// An OpenGL 4.5 core context with no window, for the compute passes. Two ways to make one:
+///  - EGL on a device (EGL_EXT_platform_device), surfaceless (EGL_KHR_surfaceless_context, no
+///    config): the GPU's own driver where there is one (NVIDIA's, Mesa's radeonsi/iris);
+///  - OSMesa: Mesa's llvmpipe on the CPU, 1 x 1 colour buffer, no depth.
+/// Auto takes the first EGL device with a hardware renderer, else OSMesa (so a machine with
+/// no GPU runs the passes on llvmpipe through the same OSMesa the viewer's off-screen images
+/// use); GISFLUID_GPU_CONTEXT=egl | osmesa forces one. Compute shaders and shader storage
+/// buffers are core in 4.5, so nothing else is asked for. The context is current on the
+/// thread that created it (makeCurrent() moves it).
 #include <string>
 
 #include "gisfluid/gpu/GlApi.h"
@@ -12,8 +17,9 @@ namespace gisfluid::gpu {
 
 class ComputeContext {
 public:
+    enum class Kind { Auto, Egl, OsMesa };
     /// Throws GpuError when no 4.5 context can be made (with what the platform said).
-    ComputeContext();
+    explicit ComputeContext(Kind kind = Kind::Auto);
     ~ComputeContext();
     ComputeContext(const ComputeContext&) = delete;
     ComputeContext& operator=(const ComputeContext&) = delete;
@@ -24,13 +30,20 @@ public:
     const std::string& renderer() const { return m_renderer; }
     /// GL_VERSION, e.g. "4.5 (Core Profile) Mesa 22.3.6".
     const std::string& version() const { return m_version; }
-    /// How the context was made: "osmesa" (the stats' gpu.context).
-    const char* kind() const { return "osmesa"; }
+    /// How the context was made: "egl" or "osmesa" (the stats' gpu.context).
+    const char* kind() const { return m_kind == Kind::Egl ? "egl" : "osmesa"; }
     /// Throws GpuError with the GL error code and `what` when the context has a GL error.
     void check(const char* what) const;
 
 private:
-    void* m_ctx = nullptr;  ///< OSMesaContext (kept opaque: no OSMesa header in the API)
+    void createOsMesa();
+    /// An EGL context on a device; false (nothing kept) when there is none, or when
+    /// `hardwareOnly` and the device's renderer is a software one.
+    bool createEgl(bool hardwareOnly, std::string& why);
+    void finishSetup();
+    Kind m_kind = Kind::OsMesa;
+    void* m_ctx = nullptr;  ///< OSMesaContext or EGLContext (opaque: no platform header in the API)
+    void* m_display = nullptr;  ///< EGLDisplay
     unsigned char m_pixel[4] = {0, 0, 0, 0};
     GlApi m_gl;
     std::string m_renderer, m_version;

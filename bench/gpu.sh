@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# The GPU figures, on a machine with a GPU (docs/performance.md, "GPU path"):
+#   bash bench/gpu.sh [OUT.json] [SIZES]
+# builds gisfluid-bench (Release, no tests) into build-gpu/, checks which OpenGL renderer the
+# compute context gets (EGL on the GPU's driver; OSMesa's llvmpipe where there is none), and
+# runs `gisfluid-bench --gpu-summary` (default sizes 128k, 1M, 4M, 16M: wcsph's accelerations on
+# the GPU, the CPU solver beside it up to 1M). Fits a few minutes on an H100/H200 with 16 cores.
+# Writes OUT.json (default bench/results/gpu-<date>.json) and prints it.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+BUILD="${GISFLUID_GPU_BUILD:-$ROOT/build-gpu}"
+OUT="${1:-$ROOT/bench/results/gpu-$(date -u +%Y%m%d-%H%M).json}"
+SIZES="${2:-128000,1000000,4000000,16000000}"
+T0=$(date +%s)
+cmake -S "$ROOT" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DGISFLUID_BUILD_TESTS=OFF \
+      -DGISFLUID_BUILD_VALIDATION=OFF >/dev/null
+cmake --build "$BUILD" --target gisfluid-bench -j"$(nproc)" >/dev/null
+echo "gpu.sh: built in $(( $(date +%s) - T0 )) s" >&2
+command -v nvidia-smi >/dev/null && nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader >&2 || true
+mkdir -p "$(dirname "$OUT")"
+"$BUILD/bin/gisfluid-bench" --gpu-summary "$OUT" --gpu-sizes "$SIZES"
+python3 - "$OUT" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+m = d["machine"]
+print(f"renderer: {m['gpu_renderer']} ({m['gpu_context']}), cpu: {m['cpu']} x {m['threads']}")
+if "llvmpipe" in m["gpu_renderer"]:
+    print("NOTE: llvmpipe is Mesa's CPU renderer, not a GPU: these are not GPU figures")
+g, c = d["gpu_wcsph_accelerations_ns_per_particle"], d["cpu_wcsph_accelerations_ns_per_particle"]
+print("particles   gpu ns/particle   cpu ns/particle")
+for n in sorted(g, key=int):
+    print(f"{int(n):>9}   {g[n]:>15.2f}   {c.get(n, float('nan')):>15.2f}")
+PY
+echo "gpu.sh: wrote $OUT ($(( $(date +%s) - T0 )) s in all)" >&2
