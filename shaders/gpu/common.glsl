@@ -15,6 +15,8 @@
 #define SSBO_VELOCITIES layout(std430, binding = 13) buffer VelX { float VX[]; }; layout(std430, binding = 14) buffer VelY { float VY[]; }; layout(std430, binding = 15) buffer VelZ { float VZ[]; };
 #define SSBO_PRESSURE layout(std430, binding = 16) buffer Pressures { float Pressure[]; };
 #define SSBO_ACCELERATIONS layout(std430, binding = 17) buffer AccX { float AX[]; }; layout(std430, binding = 18) buffer AccY { float AY[]; }; layout(std430, binding = 19) buffer AccZ { float AZ[]; };
+#define SSBO_TERRAIN layout(std430, binding = 20) buffer TerrainHeights { float TerrainH[]; };  /* row-major, NaN = nodata */
+#define SSBO_COUNTER layout(std430, binding = 21) buffer Counter { uint CounterValue; };
 /* The 27-cell walk: the grid and the slot-order positions. */
 #define SSBO_GRID SSBO_CELL_COUNTS SSBO_CELL_STARTS SSBO_SORTED SSBO_SORTED_POS
 
@@ -69,3 +71,4 @@ int stencilKeys(ivec3 c, uint tableMask, out uint keys[27]) {
             }
     return nk;
 }
+

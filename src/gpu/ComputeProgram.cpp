@@ -8,8 +8,34 @@
 namespace gisfluid::gpu {
 namespace {
 
-/// common.glsl's line L reads as this + L - 1 in the driver's log.
+/// common.glsl's line L reads as this + L - 1 in the driver's log, an included file's as
+/// kIncludeFirstLine + L - 1.
 constexpr int kCommonFirstLine = 10001;
+constexpr int kIncludeFirstLine = 20001;
+
+/// The pass with each line `#include "file.glsl"` replaced by that embedded file (GLSL has no
+/// include), numbered from kIncludeFirstLine, the pass's own numbering restored after it.
+std::string expandIncludes(const std::string& text) {
+    std::string out;
+    std::size_t at = 0;
+    int line = 1;
+    while (at < text.size()) {
+        std::size_t end = text.find('\n', at);
+        if (end == std::string::npos) end = text.size();
+        const std::string l = text.substr(at, end - at);
+        const std::string tag = "#include \"";
+        if (l.rfind(tag, 0) == 0 && l.find('"', tag.size()) != std::string::npos) {
+            const std::string file = l.substr(tag.size(), l.find('"', tag.size()) - tag.size());
+            out += "#line " + std::to_string(kIncludeFirstLine) + "\n" + shaderSource(file) + "\n#line " +
+                   std::to_string(line + 1) + "\n";
+        } else {
+            out += l + "\n";
+        }
+        at = end + 1;
+        ++line;
+    }
+    return out;
+}
 
 std::string shaderLog(const GlApi& gl, GLuint shader) {
     GLint n = 0;
@@ -40,7 +66,8 @@ ComputeProgram::ComputeProgram(const GlApi& gl, const std::string& name, const s
     // apart).
     const std::string head = "#version 450 core\n#line " + std::to_string(kCommonFirstLine) + "\n";
     const std::string common = std::string(shaderSource("common.glsl")) + "\n#line 1\n";
-    const char* parts[] = {head.c_str(), common.c_str(), text.c_str()};
+    const std::string body = expandIncludes(text);
+    const char* parts[] = {head.c_str(), common.c_str(), body.c_str()};
     const GLuint shader = gl.CreateShader(GL_COMPUTE_SHADER);
     gl.ShaderSource(shader, 3, parts, nullptr);
     gl.CompileShader(shader);
@@ -50,7 +77,8 @@ ComputeProgram::ComputeProgram(const GlApi& gl, const std::string& name, const s
         const std::string log = shaderLog(gl, shader);
         gl.DeleteShader(shader);
         throw GpuError("GPU shader " + name + " does not compile (in the log, line L is line L of " + name +
-                       ", line " + std::to_string(kCommonFirstLine - 1) + " + L line L of common.glsl):\n" + log);
+                       ", line " + std::to_string(kCommonFirstLine - 1) + " + L line L of common.glsl, line " +
+                       std::to_string(kIncludeFirstLine - 1) + " + L line L of its #include):\n" + log);
     }
     m_id = gl.CreateProgram();
     gl.AttachShader(m_id, shader);

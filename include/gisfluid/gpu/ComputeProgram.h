@@ -3,7 +3,8 @@
 /// One compute pass: a GLSL compute shader from shaders/gpu, compiled with the shared
 /// common.glsl in front of it. A compile or link failure throws GpuError naming the file, with
 /// the driver's log, whose line numbers are the pass's own (from 1) or, from 10001 on,
-/// common.glsl's (10001 is its line 1), via #line.
+/// common.glsl's (10001 is its line 1) or, from 20001 on, a file the pass includes with a line
+/// `#include "file.glsl"` (GLSL has none; ComputeProgram expands it from the embedded files).
 #include <string>
 
 #include "gisfluid/gpu/GlApi.h"

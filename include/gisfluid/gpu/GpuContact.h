@@ -1,0 +1,54 @@
+#pragma once
+/// @file GpuContact.h
+/// The terrain contact as compute passes, as TerrainContact (TerrainContact.h): the rebound of
+/// eq. (4.2) from the terrain under each particle (eq. 4.1; the heightfield in a buffer, nodata
+/// as NaN) and from the tank's walls (contact_rebound.comp), and the non-penetration guard after
+/// integration (contact_guard.comp). The bed friction is not a GPU pass yet (a scene with
+/// bed friction enabled is refused by the constructor).
+#include <cstddef>
+#include <cstdint>
+
+#include "gisfluid/core/Heightfield.h"
+#include "gisfluid/core/Particles.h"
+#include "gisfluid/core/TerrainContact.h"
+#include "gisfluid/gpu/ComputeContext.h"
+#include "gisfluid/gpu/ComputeProgram.h"
+#include "gisfluid/gpu/GpuBuffer.h"
+
+namespace gisfluid::gpu {
+
+/// Positions, velocities and accelerations in SSBOs (structure of arrays), bound at the
+/// bindings of common.glsl (0-2, 13-15, 17-19).
+struct GpuParticleState {
+    explicit GpuParticleState(const GlApi& gl)
+        : x(gl), y(gl), z(gl), vx(gl), vy(gl), vz(gl), ax(gl), ay(gl), az(gl) {}
+    GpuBuffer x, y, z, vx, vy, vz, ax, ay, az;
+    std::size_t n = 0;
+    void upload(const Particles& p);
+    /// Positions, velocities and accelerations back into p (resized to n).
+    void download(Particles& p) const;
+    void bind() const;
+};
+
+class GpuContact {
+public:
+    /// terrain may be null; the terrain must outlive nothing (its heights are copied).
+    GpuContact(ComputeContext& ctx, const ContactParams& params, const Heightfield* terrain, const WallBox& box);
+    /// Adds the rebound accelerations to s.ax..az.
+    void applyRebound(GpuParticleState& s);
+    /// Puts particles below the terrain or outside the tank back. @return how many it corrected
+    std::uint32_t guard(GpuParticleState& s);
+
+private:
+    void setCommon(const ComputeProgram& p) const;
+    ComputeContext& m_ctx;
+    ContactParams m_params;
+    WallBox m_box;
+    bool m_hasTerrain = false;
+    int m_cols = 2, m_rows = 2;
+    float m_dx = 1.f, m_dz = 1.f;
+    ComputeProgram m_rebound, m_guard;
+    GpuBuffer m_heights, m_counter;
+};
+
+}  // namespace gisfluid::gpu

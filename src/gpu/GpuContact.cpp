@@ -1,0 +1,101 @@
+#include "gisfluid/gpu/GpuContact.h"
+
+#include <limits>
+#include <vector>
+
+namespace gisfluid::gpu {
+
+void GpuParticleState::upload(const Particles& p) {
+    n = p.size();
+    x.upload(p.x.data(), n); y.upload(p.y.data(), n); z.upload(p.z.data(), n);
+    vx.upload(p.vx.data(), n); vy.upload(p.vy.data(), n); vz.upload(p.vz.data(), n);
+    ax.upload(p.ax.data(), n); ay.upload(p.ay.data(), n); az.upload(p.az.data(), n);
+}
+
+void GpuParticleState::download(Particles& p) const {
+    p.resize(n);
+    x.download(p.x, n); y.download(p.y, n); z.download(p.z, n);
+    vx.download(p.vx, n); vy.download(p.vy, n); vz.download(p.vz, n);
+    ax.download(p.ax, n); ay.download(p.ay, n); az.download(p.az, n);
+}
+
+void GpuParticleState::bind() const {
+    x.bind(0); y.bind(1); z.bind(2);
+    vx.bind(13); vy.bind(14); vz.bind(15);
+    ax.bind(17); ay.bind(18); az.bind(19);
+}
+
+namespace {
+
+/// What the passes cannot do yet is refused before anything is compiled.
+const ContactParams& supported(const ContactParams& params) {
+    if (params.bed.enabled)
+        throw GpuError("the gpu device has no bed friction pass yet (terrain.bed_friction): run it on the cpu device");
+    return params;
+}
+
+}  // namespace
+
+GpuContact::GpuContact(ComputeContext& ctx, const ContactParams& params, const Heightfield* terrain,
+                       const WallBox& box)
+    : m_ctx(ctx), m_params(supported(params)), m_box(box),
+      m_rebound(ctx.gl(), "contact_rebound.comp"), m_guard(ctx.gl(), "contact_guard.comp"),
+      m_heights(ctx.gl()), m_counter(ctx.gl()) {
+    std::vector<float> h(4, 0.f);
+    if (terrain) {
+        m_hasTerrain = true;
+        m_cols = terrain->cols();
+        m_rows = terrain->rows();
+        m_dx = terrain->dx();
+        m_dz = terrain->dz();
+        h.resize(std::size_t(m_cols) * std::size_t(m_rows));
+        for (int r = 0; r < m_rows; ++r)
+            for (int c = 0; c < m_cols; ++c)
+                h[std::size_t(r) * std::size_t(m_cols) + std::size_t(c)] =
+                    terrain->nodeValid(c, r) ? terrain->node(c, r) : std::numeric_limits<float>::quiet_NaN();
+    }
+    m_heights.upload(h.data(), h.size());
+    m_counter.zero(4);
+    ctx.check("uploading the terrain");
+}
+
+void GpuContact::setCommon(const ComputeProgram& p) const {
+    p.set("hasTerrain", m_hasTerrain ? 1 : 0);
+    p.set("terrainCols", m_cols);
+    p.set("terrainRows", m_rows);
+    p.set("terrainDx", m_dx);
+    p.set("terrainDz", m_dz);
+    p.set("hasBox", m_box.enabled ? 1 : 0);
+    p.set("boxMin", m_box.min[0], m_box.min[1], m_box.min[2]);
+    p.set("boxMax", m_box.max[0], m_box.max[1], m_box.max[2]);
+    p.set("radius", m_params.radius);
+}
+
+void GpuContact::applyRebound(GpuParticleState& s) {
+    s.bind();
+    m_heights.bind(20);
+    setCommon(m_rebound);
+    m_rebound.set("n", unsigned(s.n));
+    m_rebound.set("kStiff", m_params.kStiff);
+    m_rebound.set("kDamp", m_params.kDamp);
+    m_rebound.set("paperModel", m_params.model == ContactParams::Model::Paper ? 1 : 0);
+    m_rebound.run(unsigned(s.n));
+    m_ctx.check("the rebound pass");
+}
+
+std::uint32_t GpuContact::guard(GpuParticleState& s) {
+    s.bind();
+    m_heights.bind(20);
+    m_counter.zero(4);
+    m_counter.bind(21);
+    setCommon(m_guard);
+    m_guard.set("n", unsigned(s.n));
+    m_guard.set("restitution", m_params.restitution);
+    m_guard.run(unsigned(s.n));
+    std::vector<std::uint32_t> c;
+    m_counter.download(c, 1);
+    m_ctx.check("the guard pass");
+    return c[0];
+}
+
+}  // namespace gisfluid::gpu
