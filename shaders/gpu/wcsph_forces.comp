@@ -1,9 +1,10 @@
 // wcsph's accelerations, as WcsphSolver: the symmetric pressure force of Becker & Teschner 2007
 // eq. (6), -m (p_i / rho_i^2 + p_j / rho_j^2) grad W, the laminar viscosity of Morris et al. 1997,
-// 2 (d + 2) nu (m / rho_j) (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W, and gravity along -y.
+// 2 (d + 2) nu (m / rho_j) (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W, the boundary's push
+// (wcsph_pressure.comp) and gravity along -y; rho with the boundary's share.
 // One invocation per slot, over the distinct buckets of its 27 cells.
 layout(local_size_x = 128) in;
-SSBO_GRID SSBO_DENSITY SSBO_PRESSURE SSBO_VELOCITIES SSBO_ACCELERATIONS
+SSBO_GRID SSBO_RHO_TOTAL SSBO_PRESSURE SSBO_VELOCITIES SSBO_ACCELERATIONS SSBO_BOUNDARY_ACC
 uniform uint n;
 uniform float h;
 uniform float invH;
@@ -17,7 +18,7 @@ void main() {
     if (k >= n) return;
     vec3 p = SPos[k].xyz;
     uint i = Sorted[k];
-    float rhoi = Density[i];
+    float rhoi = RhoTotal[i];
     float pri = Pressure[i] / (rhoi * rhoi);
     vec3 vi = vec3(VX[i], VY[i], VZ[i]);
     float h2 = h * h, eps = 0.01 * h2, viscCoef = 10.0 * viscosity;
@@ -32,14 +33,15 @@ void main() {
             uint j = Sorted[s];
             if (r2 >= h2 || j == i) continue;
             float gw = cubicGradFactor(sqrt(r2), h);
-            float rhoj = Density[j];
+            float rhoj = RhoTotal[j];
             float prj = Pressure[j] / (rhoj * rhoj);
             float vDotX = dot(vi - vec3(VX[j], VY[j], VZ[j]), d);
             float f = -mass * (pri + prj) * gw + viscCoef * (mass / rhoj) * vDotX / (r2 + eps) * gw;
             a += f * d;
         }
     }
-    AX[i] = a.x;
-    AY[i] = a.y - gravity;
-    AZ[i] = a.z;
+    vec3 push = BAcc[i].xyz;
+    AX[i] = a.x - push.x;
+    AY[i] = a.y - push.y - gravity;
+    AZ[i] = a.z - push.z;
 }

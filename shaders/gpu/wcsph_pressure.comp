@@ -1,15 +1,27 @@
-// wcsph's equation of state, Becker & Teschner 2007 eq. (7): p = B ((rho / rho_0)^7 - 1), cut
-// at 0 (no tension at the free surface), as WcsphSolver.
+// wcsph's equation of state, Becker & Teschner 2007 eq. (7), as WcsphSolver: on the density with
+// the boundary's share (density_map.glsl), rho = rho_fluid + rho_0 share,
+//   p = B ((rho / rho_0)^7 - 1), cut at 0 (no tension at the free surface),
+// and the boundary's pressure push -(p / rho^2) rho_0 grad(share) (Akinci et al. 2012), kept
+// for the forces pass.
 layout(local_size_x = 128) in;
-SSBO_DENSITY SSBO_PRESSURE
+SSBO_POSITIONS SSBO_DENSITY SSBO_PRESSURE SSBO_BOUNDARY_ACC SSBO_RHO_TOTAL
+#include "terrain.glsl"
+#include "density_map.glsl"
 uniform uint n;
 uniform float restDensity;
 uniform float stiffness;
+uniform int hasTerrain;
 
 void main() {
     uint i = globalIndex();
     if (i >= n) return;
-    float ratio = Density[i] / restDensity;
+    vec3 grad;
+    float share = boundaryShare(vec3(X[i], Y[i], Z[i]), hasTerrain, grad);
+    float rho = Density[i] + restDensity * share;
+    float ratio = rho / restDensity;
     float r2 = ratio * ratio, r7 = r2 * r2 * r2 * ratio;
-    Pressure[i] = max(0.0, stiffness * (r7 - 1.0));
+    float pr = max(0.0, stiffness * (r7 - 1.0));
+    Pressure[i] = pr;
+    RhoTotal[i] = rho;
+    BAcc[i] = vec4(pr / (rho * rho) * restDensity * grad, 0.0);
 }

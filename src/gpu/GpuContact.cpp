@@ -1,6 +1,5 @@
 #include "gisfluid/gpu/GpuContact.h"
 
-#include <limits>
 #include <vector>
 
 namespace gisfluid::gpu {
@@ -40,31 +39,14 @@ GpuContact::GpuContact(ComputeContext& ctx, const ContactParams& params, const H
                        const WallBox& box)
     : m_ctx(ctx), m_params(supported(params)), m_box(box),
       m_rebound(ctx.gl(), "contact_rebound.comp"), m_guard(ctx.gl(), "contact_guard.comp"),
-      m_heights(ctx.gl()), m_counter(ctx.gl()) {
-    std::vector<float> h(4, 0.f);
-    if (terrain) {
-        m_hasTerrain = true;
-        m_cols = terrain->cols();
-        m_rows = terrain->rows();
-        m_dx = terrain->dx();
-        m_dz = terrain->dz();
-        h.resize(std::size_t(m_cols) * std::size_t(m_rows));
-        for (int r = 0; r < m_rows; ++r)
-            for (int c = 0; c < m_cols; ++c)
-                h[std::size_t(r) * std::size_t(m_cols) + std::size_t(c)] =
-                    terrain->nodeValid(c, r) ? terrain->node(c, r) : std::numeric_limits<float>::quiet_NaN();
-    }
-    m_heights.upload(h.data(), h.size());
+      m_terrain(ctx.gl(), terrain), m_counter(ctx.gl()) {
     m_counter.zero(4);
     ctx.check("uploading the terrain");
 }
 
 void GpuContact::setCommon(const ComputeProgram& p) const {
-    p.set("hasTerrain", m_hasTerrain ? 1 : 0);
-    p.set("terrainCols", m_cols);
-    p.set("terrainRows", m_rows);
-    p.set("terrainDx", m_dx);
-    p.set("terrainDz", m_dz);
+    p.set("hasTerrain", m_terrain.present() ? 1 : 0);
+    m_terrain.use(p);
     p.set("hasBox", m_box.enabled ? 1 : 0);
     p.set("boxMin", m_box.min[0], m_box.min[1], m_box.min[2]);
     p.set("boxMax", m_box.max[0], m_box.max[1], m_box.max[2]);
@@ -73,7 +55,6 @@ void GpuContact::setCommon(const ComputeProgram& p) const {
 
 void GpuContact::applyRebound(GpuParticleState& s) {
     s.bind();
-    m_heights.bind(20);
     setCommon(m_rebound);
     m_rebound.set("n", unsigned(s.n));
     m_rebound.set("kStiff", m_params.kStiff);
@@ -85,7 +66,6 @@ void GpuContact::applyRebound(GpuParticleState& s) {
 
 std::uint32_t GpuContact::guard(GpuParticleState& s) {
     s.bind();
-    m_heights.bind(20);
     m_counter.zero(4);
     m_counter.bind(21);
     setCommon(m_guard);

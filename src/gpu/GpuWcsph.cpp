@@ -1,12 +1,33 @@
 #include "gisfluid/gpu/GpuWcsph.h"
 
-namespace gisfluid::gpu {
+#include <vector>
 
-GpuWcsph::GpuWcsph(ComputeContext& ctx, const SolverParams& params)
-    : m_ctx(ctx), m_params(params), m_grid(ctx),
+#include "gisfluid/core/DensityMap.h"
+
+namespace gisfluid::gpu {
+namespace {
+constexpr int kMapTable = 1024;  // HalfSpaceDensity's intervals over [-h, h]
+}
+
+GpuWcsph::GpuWcsph(ComputeContext& ctx, const SolverParams& params, const Heightfield* terrain, const WallBox& box)
+    : m_ctx(ctx), m_params(params), m_grid(ctx), m_box(box),
       m_pressure(ctx.gl(), "wcsph_pressure.comp"), m_forces(ctx.gl(), "wcsph_forces.comp"),
+      m_terrain(ctx.gl(), terrain),
       m_vx(ctx.gl()), m_vy(ctx.gl()), m_vz(ctx.gl()), m_p(ctx.gl()),
-      m_ax(ctx.gl()), m_ay(ctx.gl()), m_az(ctx.gl()) {}
+      m_ax(ctx.gl()), m_ay(ctx.gl()), m_az(ctx.gl()), m_table(ctx.gl()), m_bacc(ctx.gl()), m_rhoTotal(ctx.gl()) {
+    // The CPU's own density-map tables (WcsphSolver's: spacing h / 2), read at their nodes, so
+    // both devices interpolate the same values.
+    const float h = params.supportRadius;
+    const HalfSpaceDensity phi(h, 0.5f * h);
+    std::vector<float> table(2 * (kMapTable + 1));
+    for (int t = 0; t <= kMapTable; ++t) {
+        const float d = -h + float(t) * 2.f * h / float(kMapTable);
+        table[std::size_t(t)] = phi.value(d);
+        table[std::size_t(kMapTable + 1 + t)] = phi.slope(d);
+    }
+    m_table.upload(table.data(), table.size());
+    ctx.check("uploading the density map");
+}
 
 void GpuWcsph::upload(const Particles& p) {
     m_grid.upload(p.x.data(), p.y.data(), p.z.data(), p.size());
@@ -24,11 +45,24 @@ void GpuWcsph::computeAccelerations() {
     m_ax.reserve(n * 4);
     m_ay.reserve(n * 4);
     m_az.reserve(n * 4);
+    m_bacc.reserve(n * 16);
+    m_rhoTotal.reserve(n * 4);
     m_grid.bindGrid();
     m_p.bind(16);
+    m_table.bind(22);
+    m_bacc.bind(23);
+    m_rhoTotal.bind(24);
+    m_terrain.use(m_pressure);
+    const float h = m_params.supportRadius;
     m_pressure.set("n", unsigned(n));
     m_pressure.set("restDensity", m_params.restDensity);
     m_pressure.set("stiffness", m_params.stiffness);
+    m_pressure.set("hasTerrain", m_terrain.present() ? 1 : 0);
+    m_pressure.set("hasBox", m_box.enabled ? 1 : 0);
+    m_pressure.set("boxMin", m_box.min[0], m_box.min[1], m_box.min[2]);
+    m_pressure.set("boxMax", m_box.max[0], m_box.max[1], m_box.max[2]);
+    m_pressure.set("mapH", h);
+    m_pressure.set("mapScale", float(kMapTable) / (2.f * h));
     m_pressure.run(unsigned(n));
     m_vx.bind(13); m_vy.bind(14); m_vz.bind(15);
     m_ax.bind(17); m_ay.bind(18); m_az.bind(19);

@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
+#include "gisfluid/core/Heightfield.h"
 #include "gisfluid/core/Particles.h"
 #include "gisfluid/core/Solver.h"
 #include "gisfluid/gpu/ComputeContext.h"
@@ -85,6 +87,58 @@ TEST(GpuWcsph, MatchesTheCpuSolverWithoutBoundary) {
     EXPECT_LT(maxP / meanP, 1e-4);  // measured 1.3e-5 on llvmpipe
     EXPECT_LT(maxDa / rmsA, 1e-4) << "rms |a| " << rmsA << " m/s^2";
     for (std::size_t i = 0; i < n; ++i) ASSERT_TRUE(std::isfinite(gpu.ax[i] + gpu.ay[i] + gpu.az[i])) << i;
+}
+
+TEST(GpuWcsph, MatchesTheCpuSolverInATankOverTerrain) {
+    // The boundary's share of the density and its push (DensityMap.h) from a hilly terrain
+    // under the block and from the tank's walls around it.
+    const SolverParams sp = params();
+    const int cols = 20, rows = 16;
+    std::vector<float> hts(cols * rows);
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) hts[r * cols + c] = 0.93f + 0.04f * std::sin(0.7f * c) * std::cos(0.5f * r);
+    const Heightfield hf(cols, rows, 0.1f, 0.1f, hts);
+    WallBox box;
+    box.enabled = true;
+    box.min[0] = -0.05f; box.min[1] = 0.8f; box.min[2] = 0.05f;
+    box.max[0] = 1.68f; box.max[1] = 2.4f; box.max[2] = 1.3f;
+    Particles cpu = block(18, 13, 12, 0.97f, 6);
+    for (std::size_t i = 0; i < cpu.size(); ++i) cpu.z[i] += 0.65f;  // over the terrain, inside the tank
+    Particles gpu = cpu;
+    auto solver = makeSolver(sp);
+    solver->setBoundary(&hf, box);
+    NeighborSearch ns(NeighborSearch::Kind::CountingSort);
+    ns.build(cpu, sp.supportRadius);
+    StageTimes ms;
+    solver->computeAccelerations(cpu, ns, ms);
+    Particles free = gpu;  // the same without the boundary: the boundary must change things
+    {
+        auto s2 = makeSolver(sp);
+        s2->setBoundary(nullptr, WallBox{});
+        NeighborSearch ns2;
+        ns2.build(free, sp.supportRadius);
+        s2->computeAccelerations(free, ns2, ms);
+    }
+
+    ComputeContext ctx;
+    GpuWcsph g(ctx, sp, &hf, box);
+    g.upload(gpu);
+    g.computeAccelerations();
+    g.download(gpu);
+    double maxP = 0.0, sumP = 0.0, a2 = 0.0, maxDa = 0.0, boundaryEffect = 0.0;
+    for (std::size_t i = 0; i < cpu.size(); ++i) {
+        maxP = std::max(maxP, std::fabs(double(gpu.pressure[i]) - cpu.pressure[i]));
+        sumP += cpu.pressure[i];
+        const double ax = cpu.ax[i], ay = cpu.ay[i] + sp.gravity, az = cpu.az[i];
+        a2 += ax * ax + ay * ay + az * az;
+        maxDa = std::max({maxDa, std::fabs(double(gpu.ax[i]) - cpu.ax[i]), std::fabs(double(gpu.ay[i]) - cpu.ay[i]),
+                          std::fabs(double(gpu.az[i]) - cpu.az[i])});
+        boundaryEffect = std::max(boundaryEffect, std::fabs(double(free.ay[i]) - cpu.ay[i]));
+    }
+    const double meanP = sumP / double(cpu.size()), rmsA = std::sqrt(a2 / double(cpu.size()));
+    ASSERT_GT(boundaryEffect, 0.1 * rmsA);  // the walls and the ground act
+    EXPECT_LT(maxP / meanP, 1e-4);
+    EXPECT_LT(maxDa / rmsA, 1e-4) << "rms |a| " << rmsA << " m/s^2";
 }
 
 TEST(GpuWcsph, ARestingLatticeFeelsOnlyGravityInside) {

@@ -14,6 +14,7 @@
 #include "gisfluid/gpu/ComputeContext.h"
 #include "gisfluid/gpu/ComputeProgram.h"
 #include "gisfluid/gpu/GpuBuffer.h"
+#include "gisfluid/gpu/GpuTerrain.h"
 
 namespace gisfluid::gpu {
 
@@ -44,11 +45,9 @@ private:
     ComputeContext& m_ctx;
     ContactParams m_params;
     WallBox m_box;
-    bool m_hasTerrain = false;
-    int m_cols = 2, m_rows = 2;
-    float m_dx = 1.f, m_dz = 1.f;
     ComputeProgram m_rebound, m_guard;
-    GpuBuffer m_heights, m_counter;
+    GpuTerrain m_terrain;
+    GpuBuffer m_counter;
 };
 
 }  // namespace gisfluid::gpu

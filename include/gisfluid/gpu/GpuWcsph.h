@@ -2,20 +2,23 @@
 /// @file GpuWcsph.h
 /// wcsph's densities, pressures and accelerations (WcsphSolver's, Solver.h) as compute passes:
 /// the counting sort and density of GpuNeighbors, the Tait EOS (wcsph_pressure.comp), and the
-/// pressure, viscosity and gravity accelerations (wcsph_forces.comp). The boundary's share of
-/// the density (DensityMap.h) is not in these passes yet: they match WcsphSolver for a fluid
-/// with no terrain and no tank (Solver::setBoundary(nullptr, disabled box)).
+/// pressure, viscosity and gravity accelerations (wcsph_forces.comp), with the boundary's share of
+/// the density and its pressure push from the terrain and the tank (DensityMap.h, as
+/// WcsphSolver after Solver::setBoundary).
 #include <vector>
 
 #include "gisfluid/core/Particles.h"
 #include "gisfluid/core/Solver.h"
 #include "gisfluid/gpu/GpuNeighbors.h"
+#include "gisfluid/gpu/GpuTerrain.h"
 
 namespace gisfluid::gpu {
 
 class GpuWcsph {
 public:
-    GpuWcsph(ComputeContext& ctx, const SolverParams& params);
+    /// terrain may be null and box disabled (no boundary); the terrain's heights are copied.
+    GpuWcsph(ComputeContext& ctx, const SolverParams& params, const Heightfield* terrain = nullptr,
+             const WallBox& box = WallBox{});
     /// Copies the positions and velocities of p to the GPU.
     void upload(const Particles& p);
     /// Grid, density (2.1), EOS, accelerations (2.2) for what upload() gave.
@@ -28,8 +31,10 @@ private:
     ComputeContext& m_ctx;
     SolverParams m_params;
     GpuNeighbors m_grid;
+    WallBox m_box;
     ComputeProgram m_pressure, m_forces;
-    GpuBuffer m_vx, m_vy, m_vz, m_p, m_ax, m_ay, m_az;
+    GpuTerrain m_terrain;
+    GpuBuffer m_vx, m_vy, m_vz, m_p, m_ax, m_ay, m_az, m_table, m_bacc, m_rhoTotal;
 };
 
 }  // namespace gisfluid::gpu
