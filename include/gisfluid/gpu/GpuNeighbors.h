@@ -5,7 +5,9 @@
 /// uniform grid of cell edge h (grid_count.comp: bucket and rank by atomicAdd; GpuScan: the
 /// buckets' starts; grid_scatter.comp: particle index and position in slot order), then the
 /// density of eq. (2.1) with the cubic spline over the 27 cells around each particle
-/// (density.comp). The same grid as CountingSortGrid's hashed mode; no bounding box is needed.
+/// (density.comp). CountingSortGrid's hashed mode with the same primes, but on absolute cell
+/// coordinates (32-bit, wrapping): no bounding box is needed, so no reduction pass before the
+/// sort.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
