@@ -661,6 +661,20 @@ double load1() {
     return getloadavg(l, 3) > 0 ? l[0] : -1.0;
 }
 
+/// The machine's closing figures into out, then out as JSON to path. @return main's exit code
+int writeSummary(nlohmann::json& out, const std::string& path, double tStart, const char* what) {
+    out["machine"]["load1_end"] = load1();
+    out["machine"]["summary_seconds"] = nowS() - tStart;
+    std::ofstream f(path);
+    if (!f) {
+        std::fprintf(stderr, "gisfluid-bench: cannot write %s\n", path.c_str());
+        return 1;
+    }
+    f << out.dump(2) << "\n";
+    std::fprintf(stderr, "%s: wrote %s (%.0f s)\n", what, path.c_str(), nowS() - tStart);
+    return 0;
+}
+
 int runSummary(const std::string& path) {
     using nlohmann::json;
     const int maxT = std::max(1, omp_get_max_threads());
@@ -856,17 +870,7 @@ int runSummary(const std::string& path) {
                          {"grid_bytes_per_particle", r.gridBytes},
                          {"surface_extractor_bytes_per_particle", r.surfaceBytes}};
     }
-    out["machine"]["load1_end"] = load1();
-    out["machine"]["summary_seconds"] = nowS() - tStart;
-
-    std::ofstream f(path);
-    if (!f) {
-        std::fprintf(stderr, "gisfluid-bench: cannot write %s\n", path.c_str());
-        return 1;
-    }
-    f << out.dump(2) << "\n";
-    std::fprintf(stderr, "summary: wrote %s (%.0f s)\n", path.c_str(), nowS() - tStart);
-    return 0;
+    return writeSummary(out, path, tStart, "summary");
 }
 
 #ifdef GISFLUID_BENCH_HAVE_GPU
@@ -924,16 +928,7 @@ int runGpuSummary(const std::string& path, const std::vector<long>& sizes) {
     out["gpu_wcsph_accelerations_ns_per_particle"] = g;
     out["cpu_wcsph_accelerations_ns_per_particle"] = c;
     out["cpu_over_gpu"] = ratio;
-    out["machine"]["load1_end"] = load1();
-    out["machine"]["summary_seconds"] = nowS() - tStart;
-    std::ofstream f(path);
-    if (!f) {
-        std::fprintf(stderr, "gisfluid-bench: cannot write %s\n", path.c_str());
-        return 1;
-    }
-    f << out.dump(2) << "\n";
-    std::fprintf(stderr, "gpu summary: wrote %s (%.0f s)\n", path.c_str(), nowS() - tStart);
-    return 0;
+    return writeSummary(out, path, tStart, "gpu summary");
 }
 #endif
 

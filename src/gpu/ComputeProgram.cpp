@@ -37,19 +37,13 @@ std::string expandIncludes(const std::string& text) {
     return out;
 }
 
-std::string shaderLog(const GlApi& gl, GLuint shader) {
+/// The info log of a shader (GetShaderiv, GetShaderInfoLog) or a program (the Program pair).
+template <class GetIv, class GetLog>
+std::string infoLog(GLuint id, GetIv getIv, GetLog getLog) {
     GLint n = 0;
-    gl.GetShaderiv(shader, GL_INFO_LOG_LENGTH, &n);
+    getIv(id, GL_INFO_LOG_LENGTH, &n);
     std::vector<char> log(std::size_t(std::max(n, 1)), '\0');
-    gl.GetShaderInfoLog(shader, GLsizei(log.size()), nullptr, log.data());
-    return log.data();
-}
-
-std::string programLog(const GlApi& gl, GLuint program) {
-    GLint n = 0;
-    gl.GetProgramiv(program, GL_INFO_LOG_LENGTH, &n);
-    std::vector<char> log(std::size_t(std::max(n, 1)), '\0');
-    gl.GetProgramInfoLog(program, GLsizei(log.size()), nullptr, log.data());
+    getLog(id, GLsizei(log.size()), nullptr, log.data());
     return log.data();
 }
 
@@ -74,7 +68,7 @@ ComputeProgram::ComputeProgram(const GlApi& gl, const std::string& name, const s
     GLint ok = 0;
     gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
     if (!ok) {
-        const std::string log = shaderLog(gl, shader);
+        const std::string log = infoLog(shader, gl.GetShaderiv, gl.GetShaderInfoLog);
         gl.DeleteShader(shader);
         throw GpuError("GPU shader " + name + " does not compile (in the log, line L is line L of " + name +
                        ", line " + std::to_string(kCommonFirstLine - 1) + " + L line L of common.glsl, line " +
@@ -86,7 +80,7 @@ ComputeProgram::ComputeProgram(const GlApi& gl, const std::string& name, const s
     gl.DeleteShader(shader);  // flagged; freed with the program
     gl.GetProgramiv(m_id, GL_LINK_STATUS, &ok);
     if (!ok) {
-        const std::string log = programLog(gl, m_id);
+        const std::string log = infoLog(m_id, gl.GetProgramiv, gl.GetProgramInfoLog);
         gl.DeleteProgram(m_id);
         m_id = 0;
         throw GpuError("GPU shader " + name + " does not link:\n" + log);
