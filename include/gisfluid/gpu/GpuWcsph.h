@@ -1,0 +1,40 @@
+#pragma once
+/// @file GpuWcsph.h
+/// wcsph's densities, pressures and accelerations (WcsphSolver's, Solver.h) as compute passes:
+/// the counting sort and density of GpuNeighbors, the Tait EOS (wcsph_pressure.comp), and the
+/// pressure, viscosity and gravity accelerations (wcsph_forces.comp), with the boundary's share of
+/// the density and its pressure push from the terrain and the tank (DensityMap.h, as
+/// WcsphSolver after Solver::setBoundary).
+#include <vector>
+
+#include "gisfluid/core/Particles.h"
+#include "gisfluid/core/Solver.h"
+#include "gisfluid/gpu/GpuNeighbors.h"
+#include "gisfluid/gpu/GpuTerrain.h"
+
+namespace gisfluid::gpu {
+
+class GpuWcsph {
+public:
+    /// terrain may be null and box disabled (no boundary); the terrain's heights are copied.
+    GpuWcsph(ComputeContext& ctx, const SolverParams& params, const Heightfield* terrain = nullptr,
+             const WallBox& box = WallBox{});
+    /// Copies the positions and velocities of p to the GPU.
+    void upload(const Particles& p);
+    /// Grid, density (2.1), EOS, accelerations (2.2) for what upload() gave.
+    void computeAccelerations();
+    /// Reads the densities, pressures and accelerations back into p (same size as uploaded).
+    void download(Particles& p) const;
+    const GpuNeighbors& neighbors() const { return m_grid; }
+
+private:
+    ComputeContext& m_ctx;
+    SolverParams m_params;
+    GpuNeighbors m_grid;
+    WallBox m_box;
+    ComputeProgram m_pressure, m_forces;
+    GpuTerrain m_terrain;
+    GpuBuffer m_vx, m_vy, m_vz, m_p, m_ax, m_ay, m_az, m_table, m_bacc, m_rhoTotal;
+};
+
+}  // namespace gisfluid::gpu
