@@ -54,6 +54,8 @@ struct Row {
     std::size_t particles = 0;
     std::uint64_t steps = 0;
     json extra = json::object();
+    int across = 0;                                   ///< dam break: a/2r
+    std::vector<std::pair<double, double>> front;     ///< dam break: (T, Z/a), every 0.05 in T
 };
 
 json toJson(const Row& r) {
@@ -232,12 +234,33 @@ const double kMartinZ[] = {1.11, 1.22, 1.44, 1.67, 1.89, 2.11, 2.33, 2.56, 2.78,
 const double kKoshT[] = {0.0, 0.381, 0.769, 1.153, 1.537, 1.935, 2.323, 2.719, 3.096};
 const double kKoshZ[] = {1.000, 1.111, 1.252, 1.505, 1.892, 2.241, 2.615, 3.003, 3.624};
 
-Row damBreak(const std::string& method, int across, const std::string& dir) {
+/// dfsph's Courant number in the dam break. At the scene default 0.4 the collapse's first
+/// steps are the gravity bound 0.25 cfl sqrt(s/g), and at a/2r = 96 (a column 192 particles
+/// deep) the bottom layers do not hold: they reach 1.42 rho_0, sink to the floor plane (d -> 0)
+/// and squirt up the left wall at 0.7 m/s by T = 0.38, and the front leads from the start
+/// (11.2 % against 10.3 % at 48). At 0.2 the same run stays under 1.03 rho_0 (docs/validation.md).
+/// wcsph's step is its sound speed's: 0.4 stays (its fine runs would cost twice as much).
+constexpr double kDamCflDfsph = 0.2;
+
+/// What a dam-break run varies besides method and resolution (the diagnosis's knobs).
+struct DamSetup {
+    double cfl = -1.0;       ///< time.cfl; <0: kDamCflDfsph for dfsph, the scene's default (0.4) otherwise
+    std::string bed;         ///< terrain.bed_friction of the tank floor ("" = the method's default)
+    int layers = 4;          ///< particles across the slab's thickness
+    double viscosity = 1e-5; ///< fluid.viscosity (m^2/s)
+    double densityErrorPercent = 0.05;  ///< fluid.max_density_error (dfsph)
+    double until = 10.0;     ///< stop after this T (the early collapse alone)
+};
+
+Row damBreak(const std::string& method, int across, const std::string& dir, const DamSetup& setup = {}) {
     const double a = 0.05, tank = 6.0 * a;
     const double s = a / across, r = 0.5 * s;
-    const double depth = 4 * s;  // a slab four particles deep between walls: quasi-2-D
+    const double depth = setup.layers * s;  // a slab a few particles deep between walls: quasi-2-D
     Scene sc = tankScene(method, r, tank, 3 * a, depth);
-    sc.fluid.viscosity = 1e-5;
+    sc.fluid.viscosity = setup.viscosity;
+    sc.fluid.maxDensityErrorPercent = setup.densityErrorPercent;
+    sc.time.cfl = setup.cfl > 0 ? setup.cfl : method == "dfsph" ? kDamCflDfsph : sc.time.cfl;
+    sc.terrain.bedFriction = setup.bed;
     BlockSpec b;
     b.max[0] = a;
     b.max[1] = 2 * a;
@@ -264,17 +287,38 @@ Row damBreak(const std::string& method, int across, const std::string& dir) {
             if (p.density[i] >= 0.5f * cfg.solver.restDensity || p.density[i] == 0.f) xm = std::max(xm, double(p.x[i]));
         return (xm + r) / a;
     };
+    // The column's height at the left wall (the highest particle within one spacing of it,
+    // plus r), over a: the early collapse, where the delay would be made, is read in it.
+    auto column = [&]() {
+        const Particles& p = sim.particles();
+        double ym = 0;
+        for (std::size_t i = 0; i < p.size(); ++i)
+            if (p.x[i] < s) ym = std::max(ym, double(p.y[i]));
+        return (ym + r) / a;
+    };
+    // the furthest particle of all, plus r (the peer's front_any: droplets included)
+    auto frontAny = [&]() {
+        const Particles& p = sim.particles();
+        double xm = 0;
+        for (std::size_t i = 0; i < p.size(); ++i) xm = std::max(xm, double(p.x[i]));
+        return (xm + r) / a;
+    };
     std::vector<std::pair<double, double>> simZ;  // (T, Z/a)
-    curve.push_back({0.0, front()});
+    curve.push_back({0.0, front(), column(), frontAny()});
     simZ.push_back({0.0, front()});
     double compression = 0;
+    // The front is read after every piece the run advances by (5 ms, ΔT ≈ 0.1, and the
+    // references' T), the curve the self-convergence compares; reading it changes no step.
     for (double Ti : T) {
+        if (Ti > setup.until + 1e-9) break;
         const double target = Ti * tScale;
-        while (sim.time() < target - 1e-12) sim.advance(std::min(target - sim.time(), 0.005));
+        while (sim.time() < target - 1e-12) {
+            sim.advance(std::min(target - sim.time(), 0.005));
+            const double z = front(), Tnow = sim.time() / tScale;
+            curve.push_back({Tnow, z, column(), frontAny()});
+            simZ.push_back({Tnow, z});
+        }
         compression += averageCompression(sim.particles(), cfg.solver.restDensity) / double(T.size());
-        const double z = front();
-        curve.push_back({Ti, z});
-        simZ.push_back({Ti, z});
     }
     const double wall = now() - t0;
     auto interp = [&](double Ti) {
@@ -318,6 +362,14 @@ Row damBreak(const std::string& method, int across, const std::string& dir) {
     row.particles = n;
     row.error = rms(kMartinT, kMartinZ, std::size(kMartinT));
     row.metric = "RMS relative front error vs Martin & Moyce 1952";
+    row.across = across;
+    // the front on the regular samples (T = 0.05 k) while it is short of the far wall, for the
+    // self-convergence against the finest run
+    for (int k = 1; 0.05 * k <= simZ.back().first + 1e-9; ++k) {
+        const double z = interp(0.05 * k);
+        if (z * a >= tank - 2 * s) break;
+        row.front.push_back({0.05 * k, z});
+    }
     row.wall = wall;
     row.steps = sim.counters().steps;
     const SimulationCounters& c = sim.counters();
@@ -332,8 +384,10 @@ Row damBreak(const std::string& method, int across, const std::string& dir) {
                  {"solver_density_error_avg", c.steps ? c.densityErrorSum / double(c.steps) : 0.0},
                  {"density_iterations_avg", c.steps ? double(c.densityIterations) / double(c.steps) : 0.0},
                  {"max_density_ratio", sim.counters().maxDensityRatio},
+                 {"slab_layers", setup.layers}, {"cfl", sc.time.cfl},
+                 {"speed_clamps", sim.counters().speedClamps},
                  {"nan_particles", sim.counters().nanParticles}};
-    if (!dir.empty()) writeCsv(dir + "/dam_break_" + method + "_" + std::to_string(across) + ".csv", "T,Z_over_a", curve);
+    if (!dir.empty()) writeCsv(dir + "/dam_break_" + method + "_" + std::to_string(across) + ".csv", "T,Z_over_a,H_over_a,Z_any_over_a", curve);
     return row;
 }
 
@@ -707,6 +761,8 @@ struct Grid {
 // The default row, r = 4.5 m, Manning's n = 0.03 (a DEM's default bed): IoU 0.538, wet area
 // 1.54 x ANUGA's, furthest wet 4670 m (smooth bed: 0.274, 3.24 x, 4790 m).
 constexpr double kFloodIouMin = 0.48;
+// The dam break's coarsest front against the next resolution's (self-convergence, --quick).
+constexpr double kSelfConvergenceMax = 0.05;
 constexpr double kFloodAreaRatio[2] = {1.2, 1.9};
 constexpr double kFloodReach[2] = {3800.0, 5600.0};
 
@@ -884,6 +940,56 @@ Row flood(double r, double manningN, const std::string& dir) {
     return row;
 }
 
+/// Self-convergence, an error measure that needs no experiment: each dam-break run's front
+/// against the finest run's of the same method (RMS of the relative difference over the
+/// samples T = 0.05 k that both have, the front short of the far wall), and the observed
+/// order between successive resolutions, log(e_k / e_k+1) / log(n_k+1 / n_k) with n = a/2r.
+/// (Against the finest run the next-to-finest's difference reads low when the order is low:
+/// the least-squares order over all but the finest, `self_convergence_order`, is the one
+/// reported.)
+void selfConvergence(std::vector<Row>& rows) {
+    std::vector<std::string> methods;
+    for (const Row& r : rows)
+        if (r.caseName == "dam_break" && std::find(methods.begin(), methods.end(), r.method) == methods.end())
+            methods.push_back(r.method);
+    for (const std::string& m : methods) {
+        std::vector<Row*> runs;
+        for (Row& r : rows)
+            if (r.caseName == "dam_break" && r.method == m) runs.push_back(&r);
+        if (runs.size() < 2) continue;
+        std::sort(runs.begin(), runs.end(), [](const Row* x, const Row* y) { return x->across < y->across; });
+        const Row& fine = *runs.back();
+        std::vector<double> logN, logE;
+        for (std::size_t k = 0; k + 1 < runs.size(); ++k) {
+            Row& r = *runs[k];
+            double sum = 0;
+            int cnt = 0;
+            for (const auto& [Ti, z] : r.front)
+                for (const auto& [Tf, zf] : fine.front)
+                    if (std::abs(Ti - Tf) < 1e-9) {
+                        sum += (z - zf) * (z - zf) / (zf * zf);
+                        ++cnt;
+                    }
+            const double e = cnt ? std::sqrt(sum / cnt) : 1.0;
+            r.extra["self_convergence_error"] = e;
+            r.extra["self_convergence_reference_across"] = fine.across;
+            logN.push_back(std::log(double(r.across)));
+            logE.push_back(std::log(std::max(e, 1e-12)));
+        }
+        for (std::size_t k = 0; k + 1 < logN.size(); ++k)
+            runs[k]->extra["self_convergence_order_to_next"] = (logE[k] - logE[k + 1]) / (logN[k + 1] - logN[k]);
+        if (logN.size() >= 2) {  // least squares of log e against log n: e ~ n^-p
+            double mn = 0, me = 0;
+            for (std::size_t k = 0; k < logN.size(); ++k) mn += logN[k] / logN.size(), me += logE[k] / logN.size();
+            double sxy = 0, sxx = 0;
+            for (std::size_t k = 0; k < logN.size(); ++k)
+                sxy += (logN[k] - mn) * (logE[k] - me), sxx += (logN[k] - mn) * (logN[k] - mn);
+            const double order = sxx > 0 ? -sxy / sxx : 0.0;
+            for (Row* r : runs) r->extra["self_convergence_order"] = order;
+        }
+    }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -905,8 +1011,20 @@ int main(int argc, char** argv) {
     std::vector<double> floodManning;
     app.add_option("--flood-manning", floodManning, "flood Manning's n (default: the scene's default)");
     std::vector<int> damAcrossOption;
-    app.add_option("--dam-across", damAcrossOption, "dam break resolutions a/2r (default 10 16 24; --quick: 10)")
+    app.add_option("--dam-across", damAcrossOption, "dam break resolutions a/2r (default 10 16 24 48 96, paper to 24; --quick: 10 16)")
         ->check(CLI::Range(4, 200));
+    DamSetup damSetup;
+    app.add_option("--dam-cfl", damSetup.cfl, "dam break time.cfl (default: 0.2 for dfsph, 0.4 otherwise)")->check(CLI::Range(0.01, 0.99));
+    app.add_option("--dam-bed-friction", damSetup.bed, "dam break tank floor: log_law | none (default: the method's)")
+        ->check(CLI::IsMember({"log_law", "none"}));
+    app.add_option("--dam-layers", damSetup.layers, "dam break slab thickness in particles (default 4)")
+        ->check(CLI::Range(1, 64));
+    app.add_option("--dam-viscosity", damSetup.viscosity, "dam break fluid.viscosity (m^2/s, default 1e-5)")
+        ->check(CLI::Range(0.0, 1.0));
+    app.add_option("--dam-density-error", damSetup.densityErrorPercent,
+                   "dam break fluid.max_density_error (%, default 0.05)")->check(CLI::Range(0.001, 10.0));
+    app.add_option("--dam-until", damSetup.until, "dam break: stop after this T (default: T = 3.33)")
+        ->check(CLI::Range(0.1, 10.0));
     int repeats = 0;
     app.add_option("--repeats", repeats,
                    "rounds of the timed cases (hydrostatic, dam_break), wall time the fastest (default 5; --quick: 1)")
@@ -938,8 +1056,8 @@ int main(int argc, char** argv) {
         };
         const std::vector<int> hydroLayers = quick ? std::vector<int>{10} : std::vector<int>{10, 16, 24};
         const std::vector<int> damAcross = !damAcrossOption.empty() ? damAcrossOption
-                                           : quick                   ? std::vector<int>{10}
-                                                                     : std::vector<int>{10, 16, 24};
+                                           : quick                   ? std::vector<int>{10, 16}
+                                                                     : std::vector<int>{10, 16, 24, 48, 96};
         auto want = [&](const char* c) {
             return cases.empty() || std::find(cases.begin(), cases.end(), c) != cases.end();
         };
@@ -951,16 +1069,29 @@ int main(int argc, char** argv) {
         // wall_s_runs. The rounds' results are expected to be identical (the solvers are
         // deterministic at a fixed thread count); repeat_error_spread reports it if not. The
         // rest of the row (stage_ms included) is the first round's.
+        // The dam break's fine resolutions (a/2r > 24: 18 432 and 73 728 particles) run in the
+        // first round only: one round of them costs more than five of the rest, and their
+        // wall time is one run's (wall_s_runs says so by its length). `paper` stops at 24 unless
+        // --dam-across names more: its front runs further ahead with every refinement (below),
+        // and its fine runs would cost minutes to show that again.
+        const bool damExplicit = !damAcrossOption.empty();
+        auto damRuns = [&](const std::string& m, int a, int round) {
+            if (round > 0 && a > 24) return false;
+            return damExplicit || m != "paper" || a <= 24;
+        };
         std::vector<Row> timed;
         for (int round = 0; round < repeats; ++round) {
-            std::size_t k = 0;
             auto merge = [&](Row r) {
                 if (round == 0) {
                     r.extra["wall_s_runs"] = json::array({r.wall});
                     report(r);
                     timed.push_back(std::move(r));
                 } else {
-                    Row& first = timed.at(k);
+                    // the first round's row of this case, method and resolution
+                    auto it = std::find_if(timed.begin(), timed.end(), [&](const Row& t) {
+                        return t.caseName == r.caseName && t.method == r.method && t.particles == r.particles;
+                    });
+                    Row& first = *it;
                     first.extra["wall_s_runs"].push_back(r.wall);
                     first.wall = std::min(first.wall, r.wall);
                     const double spread = std::abs(r.error - first.error);
@@ -969,16 +1100,17 @@ int main(int argc, char** argv) {
                                 round + 1, r.wall);
                     std::fflush(stdout);
                 }
-                ++k;
             };
             const std::string curves = round == 0 ? out : std::string();  // the first round writes the CSVs
             for (const std::string& m : methods) {
                 if (want("hydrostatic"))
                     for (int l : hydroLayers) merge(hydrostatic(m, l, curves));
                 if (want("dam_break"))
-                    for (int a : damAcross) merge(damBreak(m, a, curves));
+                    for (int a : damAcross)
+                        if (damRuns(m, a, round)) merge(damBreak(m, a, curves, damSetup));
             }
         }
+        selfConvergence(timed);
         for (const std::string& m : methods) {
             for (const Row& r : timed)
                 if (r.method == m) rows.push_back(r);
@@ -1085,6 +1217,20 @@ int main(int argc, char** argv) {
                 if (!(eMM <= 0.04) || !(std::abs(dMM - dKO) <= 0.03)) {
                     std::printf("FAIL dam_break %s diagnosis: delayed error %.4g (bound 0.04), delays %.3g and "
                                 "%.3g differ by more than 0.03\n", r.method.c_str(), eMM, dMM, dKO);
+                    ++failed;
+                }
+            }
+            // Self-convergence (no experiment in it): the coarse front within kSelfConvergenceMax
+            // RMS of the finer run's. Measured at a/2r = 10 against 16 (--quick): dfsph 2.5 %,
+            // wcsph 3.2 % (docs/validation.md); paper's front does not converge and is not held.
+            for (const Row& r : rows) {
+                if (r.caseName != "dam_break" || r.method == "paper" || !r.extra.contains("self_convergence_error")) continue;
+                ++checks;
+                const double e = r.extra.value("self_convergence_error", 1.0);
+                if (!(e <= kSelfConvergenceMax)) {
+                    std::printf("FAIL dam_break %s a/2r = %d: front %.4g RMS from the a/2r = %d run's (bound %.3g)\n",
+                                r.method.c_str(), r.across, e, r.extra.value("self_convergence_reference_across", 0),
+                                kSelfConvergenceMax);
                     ++failed;
                 }
             }

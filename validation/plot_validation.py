@@ -102,10 +102,24 @@ def main(out):
     fig, ax = plt.subplots(figsize=(6, 4.5))
     ax.plot(*MARTIN, "ko", label="Martin & Moyce 1952")
     ax.plot(*KOSHIZUKA, "ks", mfc="none", label="Koshizuka & Oka 1996")
-    for path in sorted(glob.glob(os.path.join(out, "dam_break_*.csv"))):
+    def across_of(path):
+        return int(os.path.basename(path).rsplit("_", 1)[1][:-4])
+    for path in sorted(glob.glob(os.path.join(out, "dam_break_*.csv")), key=lambda p: (p.split("_")[-2], across_of(p))):
         _, data = read(path)
         name = os.path.basename(path)[len("dam_break_"):-4]
-        ax.plot([d[0] for d in data], [d[1] for d in data], "-", label=name.replace("_", ", a/2r = "))
+        ax.plot([d[0] for d in data], [d[1] for d in data], "-", lw=1, label=name.replace("_", ", a/2r = "))
+    # the trusted solver's front at the same setup (SPlisHSPlasH DFSPH, 2-D, CFL factor 1):
+    # validation/reference/splishsplash-dam-break
+    peer = os.path.join(os.path.dirname(os.path.abspath(__file__)), "reference", "splishsplash-dam-break")
+    tscale = (0.05 / (2 * 9.81)) ** 0.5
+    for n, style in ((16, ":"), (24, "-.")):
+        path = os.path.join(peer, "front2d_dfsph_%d.csv" % n)
+        if os.path.exists(path):
+            with open(path) as f:
+                pts = [(float(r["t"]) / tscale, float(r["front_rho05_m"]) / 0.05) for r in csv.DictReader(f)]
+            pts = [p for p in pts if p[1] > 0]
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], style, color="gray", lw=1.5,
+                    label="SPlisHSPlasH dfsph 2-D, a/2r = %d (reference solver)" % n)
     # the diagnosis: the finest dfsph front delayed by the delay that fits the experiment best
     # (a dashed line, labelled as such: it is not the reported error)
     dam = [r for r in rows if r["case"] == "dam_break" and r["method"] == "dfsph"
@@ -119,7 +133,7 @@ def main(out):
         if names:
             _, data = read(path)
             dt = finest["diagnosis_best_delay_T"]
-            ax.plot([d[0] + dt for d in data], [d[1] for d in data], "k--", lw=1,
+            ax.plot([d[0] + dt for d in data], [d[1] for d in data], "k--", lw=0.8,
                     label="dfsph, a/2r = %d, delayed by dT = %.2f (diagnosis)" % (across, dt))
     ax.set_xlabel("T = t sqrt(2g/a)")
     ax.set_ylabel("front Z / a")
@@ -155,6 +169,13 @@ def main(out):
             if not sel:
                 continue
             line, = ax.loglog([r["wall_s"] for r in sel], [r["error"] for r in sel], "-", label=method)
+            # the dam break's self-convergence: each run's front against the finest run's
+            # (an error that needs no experiment), dashed in the method's colour
+            selfc = [r for r in sel if "self_convergence_error" in r]
+            if case == "dam_break" and selfc:
+                ax.loglog([r["wall_s"] for r in selfc], [r["self_convergence_error"] for r in selfc], "--^",
+                          color=line.get_color(), ms=4, label="%s vs its finest run (order %.2f)"
+                          % (method, selfc[0].get("self_convergence_order", float("nan"))))
             # a lake that is not at rest (median speed over STILL m/s) has a level but is no
             # lake at rest: its points are drawn hollow
             for r in sel:
