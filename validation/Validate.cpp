@@ -1071,13 +1071,14 @@ int main(int argc, char** argv) {
         // rest of the row (stage_ms included) is the first round's.
         // The dam break's fine resolutions (a/2r > 24: 18 432 and 73 728 particles) run in the
         // first round only: one round of them costs more than five of the rest, and their
-        // wall time is one run's (wall_s_runs says so by its length). `paper` stops at 24 unless
-        // --dam-across names more: its front runs further ahead with every refinement (below),
+        // wall time is one run's (wall_s_runs says so by its length). `paper` stops at 24 (at
+        // 10 with --quick) unless --dam-across names more: its front runs further ahead with every refinement (below),
         // and its fine runs would cost minutes to show that again.
         const bool damExplicit = !damAcrossOption.empty();
         auto damRuns = [&](const std::string& m, int a, int round) {
             if (round > 0 && a > 24) return false;
-            return damExplicit || m != "paper" || a <= 24;
+            if (damExplicit || m != "paper") return true;
+            return quick ? a == damAcross.front() : a <= 24;  // --quick: paper's coarsest (it is not self-converged)
         };
         std::vector<Row> timed;
         for (int round = 0; round < repeats; ++round) {

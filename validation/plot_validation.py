@@ -104,10 +104,17 @@ def main(out):
     ax.plot(*KOSHIZUKA, "ks", mfc="none", label="Koshizuka & Oka 1996")
     def across_of(path):
         return int(os.path.basename(path).rsplit("_", 1)[1][:-4])
-    for path in sorted(glob.glob(os.path.join(out, "dam_break_*.csv")), key=lambda p: (p.split("_")[-2], across_of(p))):
+    paths = sorted(glob.glob(os.path.join(out, "dam_break_*.csv")), key=lambda p: (p.split("_")[-2], across_of(p)))
+    # one colour map per method, darker with resolution (grey stays the reference solver's)
+    maps = {"dfsph": plt.cm.Blues, "wcsph": plt.cm.Oranges, "paper": plt.cm.Greens}
+    for path in paths:
         _, data = read(path)
         name = os.path.basename(path)[len("dam_break_"):-4]
-        ax.plot([d[0] for d in data], [d[1] for d in data], "-", lw=1, label=name.replace("_", ", a/2r = "))
+        method = name.rsplit("_", 1)[0]
+        same = [p for p in paths if os.path.basename(p).startswith("dam_break_" + method + "_")]
+        shade = 0.35 + 0.6 * same.index(path) / max(1, len(same) - 1)
+        ax.plot([d[0] for d in data], [d[1] for d in data], "-", lw=1, color=maps.get(method, plt.cm.Purples)(shade),
+                label=name.replace("_", ", a/2r = "))
     # the trusted solver's front at the same setup (SPlisHSPlasH DFSPH, 2-D, CFL factor 1):
     # validation/reference/splishsplash-dam-break
     peer = os.path.join(os.path.dirname(os.path.abspath(__file__)), "reference", "splishsplash-dam-break")
