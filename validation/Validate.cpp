@@ -1222,8 +1222,8 @@ int main(int argc, char** argv) {
                 }
             }
             // Self-convergence (no experiment in it): the coarse front within kSelfConvergenceMax
-            // RMS of the finer run's. Measured at a/2r = 10 against 16 (--quick): dfsph 2.5 %,
-            // wcsph 3.2 % (docs/validation.md); paper's front does not converge and is not held.
+            // RMS of the finer run's. Measured at a/2r = 10 against 16 (--quick): dfsph 1.5 %,
+            // wcsph 2.0 % (docs/validation.md); paper's front does not converge and is not held.
             for (const Row& r : rows) {
                 if (r.caseName != "dam_break" || r.method == "paper" || !r.extra.contains("self_convergence_error")) continue;
                 ++checks;
