@@ -5,10 +5,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "gisfluid/core/Kernels.h"
+
 namespace gisfluid {
 
 DepthGrid::DepthGrid(const Heightfield& terrain)
-    : m_cols(terrain.cols()), m_rows(terrain.rows()), m_dx(terrain.dx()), m_dz(terrain.dz()) {
+    : m_terrain(&terrain), m_cols(terrain.cols()), m_rows(terrain.rows()), m_dx(terrain.dx()), m_dz(terrain.dz()) {
     m_slot.assign(std::size_t(m_cols) * std::size_t(m_rows), kDry);
 }
 
@@ -38,10 +40,27 @@ void overlaps(double a, double b, double d, int n, F&& f) {
 
 }  // namespace
 
+std::uint32_t DepthGrid::slotOf(std::size_t c) {
+    std::uint32_t k = m_slot[c];
+    if (k == kDry) {
+        k = m_slot[c] = std::uint32_t(m_touched.size());
+        m_touched.push_back(std::uint32_t(c));
+        m_acc.emplace_back();
+        m_surf.push_back(0.0);
+    }
+    return k;
+}
+
 void DepthGrid::compute(const Particles& p, float particleRadius, double particleVolume) {
+    splat(p, particleRadius, particleVolume);
+    finish(false);
+}
+
+void DepthGrid::splat(const Particles& p, float particleRadius, double particleVolume) {
     for (std::uint32_t c : m_touched) m_slot[c] = kDry;
     m_touched.clear();
     m_acc.clear();
+    m_surf.clear();
     if (m_cols <= 0 || m_rows <= 0) return;
     const double r = std::max(1e-9, double(particleRadius));
     const double footprint = 4.0 * r * r;
@@ -56,13 +75,7 @@ void DepthGrid::compute(const Particles& p, float particleRadius, double particl
             overlaps(x - r, x + r, m_dx, m_cols, [&](int col, double lx) {
                 const std::size_t c = index(col, row);
                 const double v = particleVolume * (lx * lz / footprint);
-                std::uint32_t k = m_slot[c];
-                if (k == kDry) {
-                    k = m_slot[c] = std::uint32_t(m_touched.size());
-                    m_touched.push_back(std::uint32_t(c));
-                    m_acc.emplace_back();
-                }
-                Acc& a = m_acc[k];
+                Acc& a = m_acc[slotOf(c)];
                 a.vol += v;
                 a.mx += v * vx;
                 a.my += v * vy;
@@ -70,32 +83,152 @@ void DepthGrid::compute(const Particles& p, float particleRadius, double particl
             });
         });
     }
+}
+
+void DepthGrid::finish(bool surface) {
     // Ascending cell order (deterministic output, cache-friendly consumers); slots follow.
     std::vector<std::uint32_t> order(m_touched.size());
     for (std::size_t k = 0; k < order.size(); ++k) order[k] = std::uint32_t(k);
     std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return m_touched[a] < m_touched[b]; });
     std::vector<std::uint32_t> cells(order.size());
     std::vector<Acc> acc(order.size());
+    std::vector<double> surf(order.size());
     for (std::size_t k = 0; k < order.size(); ++k) {
         cells[k] = m_touched[order[k]];
         acc[k] = m_acc[order[k]];
+        surf[k] = m_surf[order[k]];
         m_slot[cells[k]] = std::uint32_t(k);
     }
     m_touched.swap(cells);
     m_acc.swap(acc);
+    m_surf.swap(surf);
     m_depthT.resize(m_touched.size());
     m_speedT.resize(m_touched.size());
     for (std::size_t k = 0; k < m_touched.size(); ++k) {
         const std::uint32_t c = m_touched[k];
         const int col = int(c % std::uint32_t(m_cols)), row = int(c / std::uint32_t(m_cols));
         const Acc& a = m_acc[k];
-        m_depthT[k] = float(a.vol / cellArea(col, row));
+        m_depthT[k] = float((surface ? m_surf[k] : a.vol) / cellArea(col, row));
         m_speedT[k] = 0.f;
         if (a.vol > 0) {
             const double ux = a.mx / a.vol, uy = a.my / a.vol, uz = a.mz / a.vol;
             m_speedT[k] = float(std::sqrt(ux * ux + uy * uy + uz * uz));
         }
     }
+}
+
+void DepthGrid::computeSurface(const Particles& p, float particleRadius, double particleVolume,
+                               float supportRadius) {
+    splat(p, particleRadius, particleVolume);
+    if (m_cols <= 0 || m_rows <= 0 || p.empty() || !m_terrain) {
+        finish(true);
+        return;
+    }
+    const double r = std::max(1e-9, double(particleRadius)), h = std::max(2.0 * r, double(supportRadius));
+    // columns: a whole number to a pixel, no wider than the particle spacing, aligned with the
+    // pixels' edges (pixel col covers [(col - 1/2) dx, (col + 1/2) dx])
+    const int mx = std::max(1, int(std::ceil(m_dx / (2.0 * r) - 1e-6)));
+    const int mz = std::max(1, int(std::ceil(m_dz / (2.0 * r) - 1e-6)));
+    const double sx = double(m_dx) / mx, sz = double(m_dz) / mz;
+    const double x0 = -0.5 * m_dx, z0 = -0.5 * m_dz;
+    const int ncx = m_cols * mx, ncz = m_rows * mz;  // columns over the grid's pixels
+    const int reach = int(std::ceil(h / std::min(sx, sz)));
+    // every particle's column and height above its own ground
+    struct Item {
+        std::int64_t key;
+        float x, z, d;
+    };
+    std::vector<Item> items;
+    items.reserve(p.size());
+    const std::int64_t stride = std::int64_t(ncx) + 2 * reach + 2;
+    auto keyOf = [&](int cx, int cz) { return (std::int64_t(cz) + reach + 1) * stride + (cx + reach + 1); };
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const float x = p.x[i], y = p.y[i], z = p.z[i];
+        if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) continue;
+        const int cx = int(std::floor((x - x0) / sx)), cz = int(std::floor((z - z0) / sz));
+        if (cx < -reach || cz < -reach || cx >= ncx + reach || cz >= ncz + reach) continue;
+        float g;
+        if (!m_terrain->sample(x, z, g)) continue;
+        items.push_back({keyOf(cx, cz), x, z, y - g});
+    }
+    std::sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.key < b.key; });
+    std::vector<std::int64_t> keys;  // occupied columns and where their particles start
+    std::vector<std::size_t> start;
+    for (std::size_t k = 0; k < items.size(); ++k)
+        if (k == 0 || items[k].key != items[k - 1].key) {
+            keys.push_back(items[k].key);
+            start.push_back(k);
+        }
+    start.push_back(items.size());
+    // the columns read: the occupied ones and their 8 neighbours (a disordered sheet leaves
+    // columns without a particle centre that its water still covers)
+    std::vector<std::int64_t> cand;
+    cand.reserve(keys.size() * 9);
+    for (std::int64_t k : keys)
+        for (int dz = -1; dz <= 1; ++dz)
+            for (int dx = -1; dx <= 1; ++dx) cand.push_back(k + dz * stride + dx);
+    std::sort(cand.begin(), cand.end());
+    cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+    const CubicSplineKernel W{float(h)};
+    const double V = particleVolume;
+    const double extentX = double(m_cols - 1) * m_dx, extentZ = double(m_rows - 1) * m_dz;
+    std::vector<float> colDepth(cand.size(), 0.f);
+    const std::ptrdiff_t nc = std::ptrdiff_t(cand.size());
+#pragma omp parallel for schedule(dynamic, 64) if (nc >= 2048)
+    for (std::ptrdiff_t c = 0; c < nc; ++c) {
+        const int cx = int(cand[c] % stride) - reach - 1, cz = int(cand[c] / stride) - reach - 1;
+        if (cx < 0 || cz < 0 || cx >= ncx || cz >= ncz) continue;
+        const double x = x0 + (cx + 0.5) * sx, z = z0 + (cz + 0.5) * sz;
+        if (x < 0.0 || z < 0.0 || x > extentX || z > extentZ) continue;
+        float g;
+        if (!m_terrain->sample(float(x), float(z), g)) continue;
+        // the particles within h across (horizontal distance², height above their ground)
+        thread_local std::vector<std::pair<float, float>> near;
+        near.clear();
+        for (int dz = -reach; dz <= reach; ++dz)
+            for (int dx = -reach; dx <= reach; ++dx) {
+                const std::int64_t k = cand[c] + dz * stride + dx;
+                const auto it = std::lower_bound(keys.begin(), keys.end(), k);
+                if (it == keys.end() || *it != k) continue;
+                const std::size_t b = start[std::size_t(it - keys.begin())], e = start[std::size_t(it - keys.begin()) + 1];
+                for (std::size_t j = b; j < e; ++j) {
+                    const double ex = items[j].x - x, ez = items[j].z - z, rho2 = ex * ex + ez * ez;
+                    if (rho2 < h * h) near.emplace_back(float(rho2), items[j].d);
+                }
+            }
+        if (near.empty()) continue;
+        auto density = [&](double eta) {
+            double sum = 0.0;
+            for (const auto& [rho2, d] : near) {
+                const double a = eta - d, b = eta + d;
+                sum += W.W(float(std::sqrt(rho2 + a * a))) + W.W(float(std::sqrt(rho2 + b * b)));
+            }
+            return V * sum;
+        };
+        // up from the ground while the water holds ρ̂ >= 1/2, in steps of r, then bisection
+        if (density(0.0) < 0.5) continue;
+        double lo = 0.0, hi = r;
+        while (density(hi) >= 0.5) {
+            lo = hi;
+            hi += r;
+        }
+        for (int it = 0; it < 7; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (density(mid) >= 0.5 ? lo : hi) = mid;
+        }
+        colDepth[c] = float(0.5 * (lo + hi));
+    }
+    for (std::size_t c = 0; c < cand.size(); ++c) {
+        if (!(colDepth[c] > 0.f)) continue;
+        const int cx = int(cand[c] % stride) - reach - 1, cz = int(cand[c] / stride) - reach - 1;
+        const int col = std::clamp(cx / mx, 0, m_cols - 1), row = std::clamp(cz / mz, 0, m_rows - 1);
+        // a column centred on the grid's edge counts its inside half
+        const double x = x0 + (cx + 0.5) * sx, z = z0 + (cz + 0.5) * sz;
+        const double wx = (x < 1e-6 * sx || x > extentX - 1e-6 * sx) ? 0.5 : 1.0;
+        const double wz = (z < 1e-6 * sz || z > extentZ - 1e-6 * sz) ? 0.5 : 1.0;
+        m_surf[slotOf(index(col, row))] += double(colDepth[c]) * sx * sz * wx * wz;
+    }
+    finish(true);
 }
 
 double DepthGrid::totalVolume() const {

@@ -209,10 +209,14 @@ SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain) {
     // The bed's friction (TerrainContact.h): the law of the wall unless the scene says none;
     // the paper's bed is free-slip, and its method keeps it.
     const std::string& bedLaw = scene.terrain.bedFriction;
-    k.bed.enabled = bedLaw.empty() ? f.method != "paper" : bedLaw == "log_law";
+    k.bed.enabled = bedLaw.empty() ? f.method != "paper" : (bedLaw == "log_law" || bedLaw == "manning");
     k.bed.roughness = float(stricklerRoughness(effectiveManningN(scene.terrain)));
     k.bed.viscosity = float(f.molecularViscosity);
     k.bed.layer = spacing;
+    // A DEM scene's bed is a natural channel's: Manning's law over the whole water column
+    // (TerrainContact.h), so a sheet one particle thick feels the stress of the water it stands for
+    k.bed.manning = bedLaw == "manning" || (bedLaw.empty() && f.method != "paper" && !scene.terrain.dem.empty());
+    k.bed.gravity = float(f.gravity);
     if (f.method == "dfsph") {
         // DFSPH has no sound speed: the terrain is held off by its density map in the pressure
         // solve (Dfsph.h). The rebound is the last line of defence: it acts only within half a
@@ -238,6 +242,9 @@ SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain) {
                                                     : NeighborSearch::Kind::CountingSort;
     c.reorderEvery = scene.neighbors.reorderEvery;
     c.emissionSpeed = float(scene.emission.speed);
+    // A DEM scene's source enters over a disc of one DEM cell's radius, as a flood model's inlet
+    // spreads a discharge over its cells (sources[].radius); elsewhere the square nozzle.
+    c.sourceRadius = (terrain && !scene.terrain.dem.empty()) ? double(std::max(terrain->dx(), terrain->dz())) : 0.0;
     const double particleVolume = double(spacing) * spacing * spacing;
     c.defaultDischarge = scene.emission.defaultDischarge > 0.0 ? scene.emission.defaultDischarge
                                                                : 50.0 * particleVolume;
@@ -313,7 +320,7 @@ std::size_t Simulation::addSource(const SourceSpec& spec, float elevation) {
     }
     std::size_t index;
     try {
-        index = addSourceLocal(float(lx), float(lz), q, spec.start, spec.end, elevation, spec.label);
+        index = addSourceLocal(float(lx), float(lz), q, spec.start, spec.end, elevation, spec.label, spec.radius);
     } catch (const InputError& e) {
         throw InputError(where + ": " + e.what());
     }
@@ -323,7 +330,7 @@ std::size_t Simulation::addSource(const SourceSpec& spec, float elevation) {
 }
 
 std::size_t Simulation::addSourceLocal(float x, float z, double discharge, double start, double end,
-                                       float elevation, const std::string& label) {
+                                       float elevation, const std::string& label, double radius) {
     if (!(discharge > 0.0) || !std::isfinite(discharge))
         throw InputError("discharge must be > 0 m^3/s (got " + fmt(discharge) + ")");
     if (m_terrain) {
@@ -356,9 +363,32 @@ std::size_t Simulation::addSourceLocal(float x, float z, double discharge, doubl
     // Nozzle area A = Q / speed = (n 2r)^2; n is capped so one layer stays a small part of the
     // particle budget (a larger Q then leaves faster instead of wider).
     const double s = 2.0 * m_config.particleRadius;
-    const double side = std::sqrt(discharge / std::max(1e-6, double(m_config.emissionSpeed)));
-    e.nozzle = int(std::clamp(std::lround(side / s), 1l, 64l));
-    e.exitSpeed = float(discharge / (double(e.nozzle) * e.nozzle * s * s));
+    if (radius < 0.0) radius = m_config.sourceRadius;
+    if (!(radius >= 0.0) || !std::isfinite(radius)) throw InputError("radius must be >= 0 m (got " + fmt(radius) + ")");
+    if (radius > 0.0) {
+        // A disc (an inlet's area, as a shallow-water model spreads a discharge over its cells):
+        // the columns of the rest lattice through the centre within the radius, at most 4096
+        // (64², as the square nozzle): a larger disc is thinned to that many, with a note.
+        double rr = radius / s;
+        if (M_PI * rr * rr > 4096.0) {
+            rr = std::sqrt(4096.0 / M_PI);
+            m_notes.push_back((label.empty() ? "source " + std::to_string(m_sources.size()) : label) +
+                              ": radius " + fmt3(radius) + " m holds more than 4096 particle columns; it enters over " +
+                              fmt3(rr * s) + " m at r = " + fmt3(m_config.particleRadius) + " m");
+        }
+        const int m = int(std::floor(rr + 1e-9));
+        e.nozzle = 2 * m + 1;
+        e.radius = float(std::max(rr * s, 0.0));
+        e.mask.assign(std::size_t(e.nozzle) * std::size_t(e.nozzle), 0);
+        for (int a = 0; a < e.nozzle; ++a)
+            for (int b = 0; b < e.nozzle; ++b)
+                e.mask[std::size_t(a) * std::size_t(e.nozzle) + std::size_t(b)] =
+                    double((a - m) * (a - m) + (b - m) * (b - m)) <= rr * rr + 1e-9 ? 1 : 0;
+    } else {
+        const double side = std::sqrt(discharge / std::max(1e-6, double(m_config.emissionSpeed)));
+        e.nozzle = int(std::clamp(std::lround(side / s), 1l, 64l));
+    }
+    e.exitSpeed = float(discharge / (double(e.columns()) * s * s));
     m_sources.push_back(e);
     const std::size_t index = m_sources.size() - 1;
     // Under one particle a frame the water does not show for many frames (a 5 m^3/s source at
@@ -499,6 +529,7 @@ double Simulation::step(double dtLimit) {
             // the step is not chosen yet: the friction's stop bound takes the longest it can be
             ContactParams cp = m_contact.params();
             cp.step = float(std::min(m_config.maxDt, double(m_contact.stableDt())));
+            cp.columnDepth = columnDepthsFor(p);
             m_contact.applyRebound(m_terrain.get(), m_config.box, p, cp);
         }
 
@@ -706,6 +737,7 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
             cp.kDamp = omega;
         }
         cp.step = fdt;
+        cp.columnDepth = columnDepthsFor(p);
         m_contact.applyRebound(terrain, m_config.box, p, cp);
     }
     ScopedTimer timer(m_ms.integrate);
@@ -788,6 +820,12 @@ void Simulation::removeLost() {
         noteOnce(kNoteNan, std::to_string(nan) + " particle(s) had a non-finite state and were removed");
 }
 
+const float* Simulation::columnDepthsFor(const Particles& p) {
+    if (!m_terrain || !m_config.contact.bed.enabled || !m_config.contact.bed.manning) return nullptr;
+    columnDepths(p, 2.f * m_config.particleRadius, double(particleVolume()), m_columnDepth);
+    return m_columnDepth.data();
+}
+
 void Simulation::emit(double t0, double t1) {
     for (Emitter& e : m_sources) {
         const double due = e.scheduledVolume(t0, t1);
@@ -795,12 +833,12 @@ void Simulation::emit(double t0, double t1) {
         e.owedVolume += due;
         m_counters.scheduledVolume += due;
         const double s = 2.0 * m_config.particleRadius;
-        const double particle = s * s * s, layerVolume = double(e.nozzle) * e.nozzle * particle;
+        const double particle = s * s * s, layerVolume = double(e.columns()) * particle;
         int layers = int(std::floor(e.owedVolume / layerVolume + 1e-9));  // >= 0: owed never falls below -1e-9 layer
         // The release is over within this step: the rest of what is owed (less than a layer)
         // leaves now as the nearest whole number of particles, not never.
         const bool last = t1 >= e.scheduleEnd();
-        const std::size_t perLayer = std::size_t(e.nozzle) * std::size_t(e.nozzle);
+        const std::size_t perLayer = e.columns();
         if (e.emittedParticles < perLayer) {
             // The first layer leaves particle by particle as its volume comes due, so water shows
             // from the first frame (a whole layer took n^2 (2r)^3 / Q = 2r / exit speed: 4.5 s on
@@ -852,18 +890,72 @@ void Simulation::emit(double t0, double t1) {
     }
 }
 
+std::vector<int> Simulation::centreMostColumns(const Emitter& e) {
+    const int n = e.nozzle;
+    std::vector<std::pair<float, int>> order;
+    for (int k = 0; k < n * n; ++k) {
+        if (!e.hasColumn(k / n, k % n)) continue;
+        const float da = float(k / n) - 0.5f * float(n - 1), db = float(k % n) - 0.5f * float(n - 1);
+        order.push_back({da * da + db * db, k});
+    }
+    std::stable_sort(order.begin(), order.end(), [](const auto& u, const auto& v) { return u.first < v.first; });
+    std::vector<int> k;
+    for (const auto& o : order) k.push_back(o.second);
+    return k;
+}
+
+void Simulation::discColumnStarts(const Emitter& e) {
+    // A disc follows the ground: each column starts one spacing above its own ground (or at the
+    // source's elevation), on top of the water already standing in it. Over a disc of a DEM
+    // cell's radius the ground varies by metres; the square nozzle's single level (its highest
+    // ground) would drop the valley's columns from the ridge's height.
+    const Particles& p = m_particles;
+    const int n = e.nozzle;
+    const float s = 2.f * m_config.particleRadius, half = 0.5f * float(n - 1) * s;
+    const float floor0 = m_config.box.enabled ? m_config.box.min[1] : 0.f;
+    m_columnBase.assign(std::size_t(n) * std::size_t(n), floor0 + s);
+    for (int a = 0; a < n; ++a)
+        for (int b = 0; b < n; ++b) {
+            float g;
+            float& base = m_columnBase[std::size_t(a) * std::size_t(n) + std::size_t(b)];
+            if (!std::isnan(e.elevation))
+                base = e.elevation;
+            else if (m_terrain && m_terrain->sample(e.x - half + float(a) * s, e.z - half + float(b) * s, g))
+                base = g + s;
+        }
+    m_columnY = m_columnBase;
+    const Index count = Index(p.size());
+    for (Index i = 0; i < count; ++i) {
+        const long a = std::lround((p.x[i] - (e.x - half)) / s), b = std::lround((p.z[i] - (e.z - half)) / s);
+        if (a < 0 || b < 0 || a >= n || b >= n) continue;
+        const std::size_t k = std::size_t(a) * std::size_t(n) + std::size_t(b);
+        if (p.y[i] < m_columnBase[k] - s) continue;
+        m_columnY[k] = std::max(m_columnY[k], p.y[i] + s);
+    }
+}
+
 void Simulation::emitFirstLayerPart(Emitter& e, std::size_t first, std::size_t count) {
     Particles& p = m_particles;
     const int n = e.nozzle;
     const float r = m_config.particleRadius, s = 2.f * r;
     const float half = 0.5f * float(n - 1) * s;
     // The nozzle's columns, centre-most first (as a release's last partial layer).
-    std::vector<std::pair<float, int>> order;
-    for (int k = 0; k < n * n; ++k) {
-        const float da = float(k / n) - 0.5f * float(n - 1), db = float(k % n) - 0.5f * float(n - 1);
-        order.push_back({da * da + db * db, k});
+    const std::vector<int> order = centreMostColumns(e);
+    if (!e.mask.empty()) {
+        discColumnStarts(e);
+        const float t = float(m_counters.simTime);
+        for (std::size_t q = first; q < first + count && q < order.size(); ++q) {
+            const int k = order[q], a = k / n, b = k % n;
+            const float py = m_columnY[std::size_t(k)];
+            m_highestTop = std::max(m_highestTop, double(py) + s);
+            p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
+        }
+        e.emittedParticles += count;
+        e.emittedVolume += double(count) * particleVolume();
+        m_counters.emitted += count;
+        m_counters.emittedVolume += double(count) * particleVolume();
+        return;
     }
-    std::stable_sort(order.begin(), order.end(), [](const auto& u, const auto& v) { return u.first < v.first; });
     // Each new particle goes one spacing above the highest ground under the nozzle (as whole
     // layers do) or on top of what is in its own column: the first layer's earlier particles
     // stand in other columns, so they do not lift it (over the whole footprint they would, a
@@ -889,7 +981,7 @@ void Simulation::emitFirstLayerPart(Emitter& e, std::size_t first, std::size_t c
     const float t = float(m_counters.simTime);
     p.reserve(p.size() + count);
     for (std::size_t q = first; q < first + count && q < order.size(); ++q) {
-        const int k = order[q].second, a = k / n, b = k % n;
+        const int k = order[q], a = k / n, b = k % n;
         const float py = std::max(base, m_columnY[std::size_t(k)] + s);
         m_highestTop = std::max(m_highestTop, double(py) + s);
         p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
@@ -905,6 +997,34 @@ void Simulation::emitLayerStack(Emitter& e, int layers, std::size_t partial) {
     const int n = e.nozzle;
     const float r = m_config.particleRadius, s = 2.f * r;
     const float half = 0.5f * float(n - 1) * s;
+    if (!e.mask.empty()) {
+        // a disc: each column's layers on its own ground or water (discColumnStarts), the oldest
+        // lowest, the partial last layer on top in the centre-most columns
+        discColumnStarts(e);
+        const std::vector<int> order = centreMostColumns(e);
+        const float t = float(m_counters.simTime);
+        p.reserve(p.size() + std::size_t(layers) * order.size() + partial);
+        for (int l = 0; l < layers; ++l)
+            for (int k = 0; k < n * n; ++k) {
+                if (!e.hasColumn(k / n, k % n)) continue;
+                const float py = m_columnY[std::size_t(k)] + float(layers - 1 - l) * s;
+                p.push(e.x - half + float(k / n) * s, py, e.z - half + float(k % n) * s, 0.f, -e.exitSpeed, 0.f, t,
+                       m_nextId++);
+            }
+        for (std::size_t q = 0; q < partial && q < order.size(); ++q) {
+            const int k = order[q];
+            p.push(e.x - half + float(k / n) * s, m_columnY[std::size_t(k)] + float(layers) * s,
+                   e.z - half + float(k % n) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
+        }
+        for (int k : order)
+            m_highestTop = std::max(m_highestTop, double(m_columnY[std::size_t(k)]) + double(layers + 1) * s);
+        const std::uint64_t added = std::uint64_t(layers) * order.size() + partial;
+        e.emittedParticles += added;
+        e.emittedVolume += double(added) * particleVolume();
+        m_counters.emitted += added;
+        m_counters.emittedVolume += double(added) * particleVolume();
+        return;
+    }
     // The nozzle's footprint: n x n columns at rest spacing, centred on the source.
     float base = e.elevation;
     if (std::isnan(base)) {

@@ -38,6 +38,46 @@ float frictionVelocity(float ut, float y, const BedFriction& bed) {
 double stricklerRoughness(double manningN) { return std::pow(21.1 * manningN, 6.0); }
 double stricklerManningN(double roughness) { return std::pow(roughness, 1.0 / 6.0) / 21.1; }
 
+void columnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth) {
+    const std::size_t n = p.size();
+    depth.assign(n, 0.f);
+    if (n == 0 || !(spacing > 0.f)) return;
+    // open addressing over the occupied columns: key (column x, column z), the volume per area
+    std::size_t cap = 16;
+    while (cap < 2 * n) cap <<= 1;
+    constexpr std::int64_t kEmpty = std::numeric_limits<std::int64_t>::min();
+    std::vector<std::int64_t> keys(cap, kEmpty);
+    std::vector<float> vals(cap, 0.f);
+    std::vector<std::int64_t> own(n, kEmpty);
+    auto slot = [&](std::int64_t key) {
+        std::size_t h = std::size_t((std::uint64_t(key) * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
+        while (keys[h] != kEmpty && keys[h] != key) h = (h + 1) & (cap - 1);
+        return h;
+    };
+    constexpr std::int64_t kStride = std::int64_t(1) << 32;
+    const float inv = 1.f / spacing, share = float(particleVolume) / (spacing * spacing);
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!std::isfinite(p.x[i]) || !std::isfinite(p.z[i])) continue;
+        const std::int64_t cx = std::int64_t(std::floor(p.x[i] * inv)), cz = std::int64_t(std::floor(p.z[i] * inv));
+        const std::int64_t key = cz * kStride + cx;
+        own[i] = key;
+        const std::size_t h = slot(key);
+        keys[h] = key;
+        vals[h] += share;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+        if (own[i] == kEmpty) continue;
+        float sum = 0.f;
+        for (int dz = -1; dz <= 1; ++dz)
+            for (int dx = -1; dx <= 1; ++dx) {
+                const std::size_t h = slot(own[i] + dz * kStride + dx);
+                if (keys[h] == kEmpty) continue;
+                sum += float((2 - std::abs(dx)) * (2 - std::abs(dz))) * vals[h];
+            }
+        depth[i] = sum / 16.f;
+    }
+}
+
 float TerrainContact::stableDt() const {
     float dt = std::numeric_limits<float>::infinity();
     if (m_params.kStiff > 0.f) dt = std::min(dt, 1.f / std::sqrt(m_params.kStiff));
@@ -63,12 +103,26 @@ void TerrainContact::applyRebound(const Heightfield* terrain, const WallBox& box
     // the bed's shear stress on its first layer (the law of the wall, TerrainContact.h)
     const BedFriction& bed = params.bed;
     const float layer = bed.layer, step = params.step;
-    auto friction = [&](Index i, float d, float nx, float ny, float nz, float ks) {
-        if (!bed.enabled || !(d < layer)) return;
+    const bool manning = bed.manning && params.columnDepth;
+    auto friction = [&](Index i, float d, float nx, float ny, float nz, float ks, bool overTerrain) {
+        if (!bed.enabled) return;
+        const bool column = manning && overTerrain && ks > 0.f;
+        const float hc = column ? std::max(params.columnDepth[i], 1e-3f * layer) : 0.f;
+        // Manning acts on the column's water, not on spray above it (a jet falling from a nozzle)
+        if (column ? !(d < hc + layer) : !(d < layer)) return;
         const float un = p.vx[i] * nx + p.vy[i] * ny + p.vz[i] * nz;
         const float tx = p.vx[i] - un * nx, ty = p.vy[i] - un * ny, tz = p.vz[i] - un * nz;
         const float ut = std::sqrt(tx * tx + ty * ty + tz * tz);
         if (!(ut > 0.f)) return;
+        if (column) {
+            // a = g n² u_t² / h^(4/3), n² = k_s^(1/3) / 21.1² (TerrainContact.h)
+            float a = bed.gravity * std::cbrt(ks) / (21.1f * 21.1f) * ut * ut / (hc * std::cbrt(hc));
+            if (step > 0.f) a = std::min(a, ut / step);
+            p.ax[i] -= a * tx / ut;
+            p.ay[i] -= a * ty / ut;
+            p.az[i] -= a * tz / ut;
+            return;
+        }
         // a particle pushed into the bed reads the law a tenth of a layer above it
         BedFriction here = bed;
         here.roughness = ks;
@@ -84,6 +138,7 @@ void TerrainContact::applyRebound(const Heightfield* terrain, const WallBox& box
         // the bed under the particle: the terrain, or a box's floor where that is nearer (a
         // pool laid on the terrain has both; its water feels one bed)
         float bedD = std::numeric_limits<float>::infinity(), bedKs = bed.roughness;
+        bool overTerrain = false;
         Eigen::Vector3f bedN(0.f, 1.f, 0.f);
         if (terrain) {
             float ground;
@@ -94,6 +149,7 @@ void TerrainContact::applyRebound(const Heightfield* terrain, const WallBox& box
                 rebound(i, p.y[i] - ground, nrm.x(), nrm.y(), nrm.z());
                 bedD = p.y[i] - ground;
                 bedN = nrm;
+                overTerrain = true;
                 // a roughness raster's k_s at the nearest node, the scene's one where it has none
                 if (bed.enabled) bedKs = terrain->bedRoughnessAt(p.x[i], p.z[i], bed.roughness);
             }
@@ -109,9 +165,10 @@ void TerrainContact::applyRebound(const Heightfield* terrain, const WallBox& box
                 bedD = p.y[i] - box.min[1];
                 bedN = Eigen::Vector3f(0.f, 1.f, 0.f);
                 bedKs = bed.roughness;
+                overTerrain = false;
             }
         }
-        friction(i, bedD, bedN.x(), bedN.y(), bedN.z(), bedKs);
+        friction(i, bedD, bedN.x(), bedN.y(), bedN.z(), bedKs, overTerrain);
     }
 }
 

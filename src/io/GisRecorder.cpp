@@ -168,7 +168,7 @@ void GisRecorder::onFrame(long frame, const Simulation& sim, const SurfaceMesh* 
     const double t = sim.time();
     double wetArea = 0.0;
     if (m_grid) {
-        m_grid->compute(sim.particles(), sim.particleRadius(), double(sim.particleVolume()));
+        m_grid->computeSurface(sim.particles(), sim.particleRadius(), double(sim.particleVolume()), sim.supportRadius());
         const std::vector<std::uint8_t>& valid = m_terrain->validMask();
         const std::vector<std::uint32_t>& wet = m_grid->wetIndices();
         for (std::size_t k = 0; k < wet.size(); ++k) {

@@ -108,7 +108,7 @@ const std::vector<Section>& sections() {
                    "viscosity", "molecular_viscosity", "gravity", "max_density_error", "max_divergence_error", "max_iterations"}},
         {"neighbors", {"method", "reorder_every"}},
         {"emission", {"default_discharge", "speed"}},
-        {"sources[]", {"x", "y", "elevation", "discharge", "start", "end", "hydrograph"}},
+        {"sources[]", {"x", "y", "elevation", "discharge", "start", "end", "hydrograph", "radius"}},
         {"blocks[]", {"min", "max", "velocity", "spacing"}},
         {"box", {"min", "max"}},
         {"time", {"max_dt", "cfl", "frame_dt", "frames", "seconds"}},
@@ -353,7 +353,7 @@ void readTerrain(const Validator& V, const json& t, TerrainSpec& out, bool& hasD
     V.number(t, P, "k_stiff", out.kStiff, within(0, true, 1e12, false));
     V.number(t, P, "k_damp", out.kDamp, within(0, false, 1e9, false));
     V.choice(t, P, "contact", out.contact, {"paper", "penalty"}, "contact model");
-    V.choice(t, P, "bed_friction", out.bedFriction, {"log_law", "none"}, "bed friction");
+    V.choice(t, P, "bed_friction", out.bedFriction, {"log_law", "manning", "none"}, "bed friction");
     // Strickler's k_s = (21.1 n)^6 is a sand roughness: at n = 0.05 it is 1.4 m already
     V.number(t, P, "manning_n", out.manningN, within(0, false, kMaxManningN, false));
     // Display only (the sea is drawn, not simulated), in the DEM's height units: any finite value.
@@ -435,6 +435,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
             V.number(s, P, "y", src.y, anyValue());
             V.number(s, P, "elevation", src.elevation, anyValue());
             V.number(s, P, "discharge", src.discharge, within(0, true, 1e7, false));
+            V.number(s, P, "radius", src.radius, within(0, false, 1e5, false));
             if (V.string(s, P, "hydrograph", src.hydrograph)) {
                 if (s.contains("discharge"))
                     V.fail(P, "give either discharge or hydrograph, not both");

@@ -150,3 +150,53 @@ TEST(DepthGrid, ASettledSphPoolOfOneMetreReadsOneMetreOnAverageAndWithinThreePer
     std::printf("settled pool (wcsph): per-cell depth error rms %.4f m, largest %.4f m, of 1 m\n", rms,
                 worst);
 }
+
+// The depth a flood model means (computeSurface): the height above the ground up to which the
+// interpolated density stays >= rho0/2. A pool at rest spacing reads its nominal depth (its top
+// layer + r) in every cell it covers; a lone particle and a one-particle-wide string read dry
+// wherever they are, where counting their volume made every cell under them a few cm "wet".
+TEST(DepthGrid, TheSurfaceDepthOfAStillPoolIsItsDepthAndALoneParticleIsDry) {
+    const Heightfield t = flatGrid(20.0, 2.0);
+    const float r = 0.25f, h = 4.f * r;
+    const double V = std::pow(2.0 * r, 3);
+    for (float H : {0.5f, 1.f, 2.f}) {  // 1, 2 and 4 particle layers
+        const Particles p = lattice(r, 3.f, 11.f, 3.f, 11.f, 5.f, H);
+        DepthGrid g(t);
+        g.computeSurface(p, r, V, h);
+        for (int row = 0; row < t.rows(); ++row)
+            for (int col = 0; col < t.cols(); ++col) {
+                const bool inside = col >= 2 && col <= 5 && row >= 2 && row <= 5;
+                const bool edge = inside && (col == 2 || col == 5 || row == 2 || row == 5);
+                if (inside && !edge)  // the pool's inner cells: its depth to 3 % of a layer's share
+                    EXPECT_NEAR(g.depth(col, row), H, 0.03 * 2 * r) << "H " << H << " at " << col << "," << row;
+                else if (edge)  // the edge's density falls off over a support: within a layer
+                    EXPECT_NEAR(g.depth(col, row), H, 2 * r) << "H " << H << " at " << col << "," << row;
+                else if (col < 1 || col > 6 || row < 1 || row > 6)
+                    EXPECT_EQ(g.depth(col, row), 0.f) << col << "," << row;
+            }
+        EXPECT_NEAR(g.totalVolume(), double(p.size()) * V, 1e-9);  // the volume is still counted
+    }
+    // one particle a radius over the ground, anywhere in a cell; and a straight string of them
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(2.f, 18.f);
+    for (int k = 0; k < 20; ++k) {
+        Particles p;
+        p.push(u(rng), 5.f + r, u(rng), 1.f, 0.f, 0.f, 0.f, 0);
+        DepthGrid g(t);
+        g.computeSurface(p, r, V, h);
+        double area = 0;
+        EXPECT_EQ(g.wetCells(1e-6f, &area), 0u) << "a lone particle reads wet at " << p.x[0] << "," << p.z[0];
+        g.compute(p, r, V);
+        EXPECT_GT(g.wetCells(1e-3f), 0u);  // where the volume count makes it wet
+    }
+    Particles line;
+    for (int i = 0; i < 20; ++i) line.push(4.f + 2 * r * i, 5.f + r, 9.3f, 1.f, 0.f, 0.f, 0.f, std::uint32_t(i));
+    DepthGrid g(t);
+    g.computeSurface(line, r, V, h);
+    EXPECT_EQ(g.wetCells(1e-6f), 0u);
+    // two strings side by side are a stream: wet, and under one layer's depth
+    for (int i = 0; i < 20; ++i) line.push(4.f + 2 * r * i, 5.f + r, 9.3f + 2 * r, 1.f, 0.f, 0.f, 0.f, std::uint32_t(20 + i));
+    g.computeSurface(line, r, V, h);
+    EXPECT_GT(g.wetCells(1e-6f), 0u);
+    for (std::size_t k = 0; k < g.wetIndices().size(); ++k) EXPECT_LT(g.wetDepthAt(k), 2 * r);
+}

@@ -373,3 +373,63 @@ TEST(BedFriction, ShearActsOnTheFirstLayerOverTheFloorAndTheTerrainOnly) {
     TerrainContact(slow).applyRebound(nullptr, box, r);
     EXPECT_GE(r.vx[0] + r.ax[0] * slow.step, -1e-7f);
 }
+
+// The Manning bed (terrain bed_friction "manning"): a sheet of 1, 2 or 4 particle layers sliding
+// down a 2 % slope at Manning's normal-flow speed u = h^(2/3) S^(1/2) / n for its depth h = k 2r
+// is held there: on every particle inside the sheet the bed's deceleration equals gravity's pull
+// along the slope, g S, to 1 % — the stress of the whole column shared by its particles, where
+// the law of the wall on the first layer left a one-layer sheet under-braked and a thick one
+// braked only at its base.
+TEST(BedFriction, ManningHoldsASheetOfAnyThicknessAtItsNormalFlowSpeed) {
+    const float slope = 0.02f, n = 0.03f, g = 9.81f, r = 0.25f, s = 2.f * r;
+    const Heightfield plane = planeTerrain(slope, 0.f, 1.f);
+    const Eigen::Vector3f down = Eigen::Vector3f(-1.f, -slope, 0.f).normalized();
+    const float S = -down.y();  // sin of the slope's angle: the energy slope
+    ContactParams cp = params(ContactParams::Model::Penalty);
+    cp.radius = r;
+    cp.bed.enabled = true;
+    cp.bed.manning = true;
+    cp.bed.layer = s;
+    cp.bed.gravity = g;
+    cp.bed.roughness = float(stricklerRoughness(n));
+    const TerrainContact tc(cp);
+    for (int layers : {1, 2, 4}) {
+        const float h = float(layers) * s, u = std::pow(h, 2.f / 3.f) * std::sqrt(S) / n;
+        Particles p;
+        std::uint32_t id = 0;
+        for (int i = 0; i < 40; ++i)
+            for (int k = 0; k < 28; ++k)
+                for (int j = 0; j < layers; ++j) {
+                    const float x = 10.f + (i + 0.5f) * s, z = 8.f + (k + 0.5f) * s;
+                    p.push(x, slope * x + 1.f + (j + 0.6f) * s, z, u * down.x(), u * down.y(), 0.f, 0, id++);
+                }
+        std::vector<float> depth;
+        columnDepths(p, s, double(s) * s * s, depth);
+        ContactParams run = cp;
+        run.columnDepth = depth.data();
+        tc.applyRebound(&plane, WallBox{}, p, run);
+        int inner = 0;
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            if (p.x[i] < 11.f || p.x[i] > 29.f || p.z[i] < 9.f || p.z[i] > 21.f) continue;  // off the sheet's edge
+            ++inner;
+            EXPECT_NEAR(depth[i], h, 1e-4f * h);
+            const Eigen::Vector3f a(p.ax[i], p.ay[i], p.az[i]);
+            EXPECT_NEAR(-a.dot(down), g * S, 0.01f * g * S) << layers << " layers, particle " << i;
+            EXPECT_NEAR((a + a.dot(-down) * down).norm(), 0.f, 1e-4f * g * S);  // along the flow only
+        }
+        EXPECT_GT(inner, 300);
+    }
+    // a lone particle stands for the thin film it would spread into: r / 2 deep, braked harder
+    Particles one;
+    one.push(20.f, slope * 20.f + 1.f + r, 15.f, 1.f, 0.f, 0.f, 0, 0);
+    std::vector<float> depth;
+    columnDepths(one, s, double(s) * s * s, depth);
+    EXPECT_NEAR(depth[0], 0.5f * r, 1e-6f);
+    // spray above the column's water feels no bed
+    Particles spray = one;
+    spray.y[0] += 3.f * s;
+    ContactParams run = cp;
+    run.columnDepth = depth.data();
+    tc.applyRebound(&plane, WallBox{}, spray, run);
+    EXPECT_EQ(spray.ax[0], 0.f);
+}

@@ -45,6 +45,22 @@ public:
     /// Cost O(particles + cells wet last time); the grid is never swept in full.
     void compute(const Particles& particles, float particleRadius, double particleVolume);
 
+    /// Recomputes depth from the SPH water surface, the way a flood model means depth: on a
+    /// lattice of columns (spacing the particle spacing 2r or less, a whole number of them to a
+    /// cell) the column's depth is the height above the ground up to which the interpolated
+    /// density ρ̂(η) = Σ_j V [W(|x - x_j|) + W(|x - x_j'|)] stays >= 1/2 (x_j' the particle
+    /// mirrored in the ground, the ground's share for the water actually present, as the
+    /// solver's boundary density counts a full lattice); the cell's depth is the mean of its
+    /// columns' depths. Water on the rest lattice reads its nominal surface (the top layer + r);
+    /// a lone particle (ρ̂ <= 0.46) and a one-particle-wide string (<= 0.49) read dry, a sheet one
+    /// particle thick reads about 2r. Heights are measured along the vertical from each particle's
+    /// own ground (terrain-following), spray detached from the ground's water does not count.
+    /// Velocity and volume as compute(). Cost O(particles) (the columns within h of a
+    /// particle), never a grid sweep.
+    /// @param supportRadius h of the cubic spline the solver uses (m)
+    void computeSurface(const Particles& particles, float particleRadius, double particleVolume,
+                        float supportRadius);
+
     int cols() const { return m_cols; }
     int rows() const { return m_rows; }
     std::size_t index(int col, int row) const { return std::size_t(row) * m_cols + col; }
@@ -79,8 +95,14 @@ private:
     struct Acc {
         double vol = 0, mx = 0, my = 0, mz = 0;  // volume, volume x velocity
     };
+    void splat(const Particles& p, float particleRadius, double particleVolume);
+    std::uint32_t slotOf(std::size_t cell);
+    void finish(bool surface);
+
+    const Heightfield* m_terrain = nullptr;
     int m_cols = 0, m_rows = 0;
     float m_dx = 1.f, m_dz = 1.f;
+    std::vector<double> m_surf;  // per wet cell: Σ column depth x column area (computeSurface)
     // Memory: 4 bytes a DEM cell (the slot), the rest per wet cell only.
     std::vector<std::uint32_t> m_slot;     // per cell: index into the per-wet-cell arrays, or kDry
     std::vector<std::uint32_t> m_touched;  // per wet cell: its cell index

@@ -21,7 +21,15 @@ struct Emitter {
     double start = 0.0;              ///< s
     double end = std::numeric_limits<double>::infinity();
     float elevation = std::numeric_limits<float>::quiet_NaN();  ///< nozzle height (m); NaN = above ground
-    int nozzle = 1;                  ///< n: particles per side of the nozzle
+    int nozzle = 1;                  ///< n: particles per side of the nozzle (of its bounding square)
+    float radius = 0.f;              ///< the disc's radius (m); 0: the whole n x n square
+    std::vector<std::uint8_t> mask;  ///< n x n (a * n + b): 1 where a disc has a column; empty: all
+    std::size_t columns() const {    ///< particles a layer
+        std::size_t k = 0;
+        for (std::uint8_t m : mask) k += m;
+        return mask.empty() ? std::size_t(nozzle) * std::size_t(nozzle) : k;
+    }
+    bool hasColumn(int a, int b) const { return mask.empty() || mask[std::size_t(a) * std::size_t(nozzle) + std::size_t(b)]; }
     float exitSpeed = 0.f;           ///< Q / (n^2 (2r)^2) (m/s)
     double owedVolume = 0.0;         ///< volume due but not yet released (m^3)
     double emittedVolume = 0.0;      ///< released so far (m^3)

@@ -84,6 +84,8 @@ struct SourceSpec {
     double start = 0.0;               ///< s
     double end = std::numeric_limits<double>::infinity();  ///< s
     double elevation = std::numeric_limits<double>::quiet_NaN();  ///< nozzle height (m); NaN: just above the ground
+    double radius = -1.0;             ///< m: the discharge enters over a disc of this radius; 0: the square
+                                      ///< nozzle (area Q / emission.speed); <0: one DEM cell for a DEM scene
     std::string hydrograph;           ///< CSV file (time_s,discharge_m3s) instead of a constant Q ("" = none)
     std::vector<double> hydroTime, hydroDischarge;  ///< its rows, read by gisfluid_io
     std::string label;                ///< how messages name it: "sources[i]" from the scene file,

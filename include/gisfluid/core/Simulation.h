@@ -35,6 +35,7 @@ struct SimulationConfig {
     NeighborSearch::Kind neighbors = NeighborSearch::Kind::CountingSort;
     int reorderEvery = 16;
     float emissionSpeed = 2.f;    ///< requested nozzle exit speed (m/s)
+    double sourceRadius = 0.0;    ///< a source's disc radius (m) unless it sets one; 0: the square nozzle
     double defaultDischarge = 1.0;  ///< m^3/s for sources without one
     float soundSpeed = 30.f;      ///< c of the EOS (m/s)
     std::size_t maxParticles = 4u << 20;  ///< emission stops there (with a note): memory stays bounded
@@ -125,12 +126,14 @@ public:
     /// elevation) inside the terrain. @return its index
     std::size_t addSource(const SourceSpec& spec, float elevation = std::numeric_limits<float>::quiet_NaN());
     /// The same in local metres.
+    /// `radius` > 0: the discharge enters over a disc of that radius (m), 0: the square nozzle of
+    /// area Q / emission speed, < 0: config.sourceRadius.
     /// A source that emits less than one particle a frame (config.frameDt) is noted (takeNotes),
     /// with the radius that would show it; `label` names it there ("" = "source <index>").
     std::size_t addSourceLocal(float x, float z, double discharge, double start = 0.0,
                                double end = std::numeric_limits<double>::infinity(),
                                float elevation = std::numeric_limits<float>::quiet_NaN(),
-                               const std::string& label = "");
+                               const std::string& label = "", double radius = -1.0);
     /// Removes the source nearest to local (x, z); false when there is none.
     bool removeNearestSource(float x, float z);
     const std::vector<Emitter>& sources() const { return m_sources; }
@@ -179,11 +182,17 @@ private:
     double freeFallSpeed();
     void noteSpeedClamps(std::uint64_t clamps, double bound);
     void emit(double t0, double t1);
+    /// The Manning bed's column depths of the particles (m_columnDepth), null without that bed.
+    const float* columnDepthsFor(const Particles& p);
     /// `layers` whole layers, then `partial` particles of one more on top (a release's last).
     void emitLayerStack(Emitter& e, int layers, std::size_t partial = 0);
     /// `count` particles of a source's first layer, from its `first`-th centre-most column on,
     /// each on top of what is in its own column (the first layer leaves particle by particle).
     void emitFirstLayerPart(Emitter& e, std::size_t first, std::size_t count);
+    /// The nozzle's columns (k = a n + b), centre-most first.
+    static std::vector<int> centreMostColumns(const Emitter& e);
+    /// A disc's per-column start heights into m_columnY (m_columnBase: each column's ground + s).
+    void discColumnStarts(const Emitter& e);
     void removeLost();
     void noteOnce(int key, const std::string& text);
 
@@ -199,7 +208,8 @@ private:
     StageTimes m_ms;
     std::uint32_t m_nextId = 0;
     std::vector<std::uint8_t> m_removeMask;
-    std::vector<float> m_columnY;
+    std::vector<float> m_columnY, m_columnBase;
+    std::vector<float> m_columnDepth;  // per particle, the Manning bed's column depth (columnDepths())
     std::vector<std::string> m_notes;
     std::uint32_t m_notedKeys = 0;
     float m_killY = -1.0e30f;

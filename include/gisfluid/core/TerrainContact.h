@@ -46,7 +46,25 @@ struct BedFriction {
                                   ///< replaces it where it has a value.
     float viscosity = 1.0e-6f;    ///< ν, the fluid's molecular kinematic viscosity (m^2/s)
     float layer = 1.f;            ///< s, the particle spacing: the first layer's thickness (m)
+    /// Over the terrain (not a box's floor), where k_s > 0: the depth-averaged Manning law on
+    /// the whole water column instead of the law of the wall on its first layer (terrain
+    /// bed_friction "manning", the default of a DEM scene). The bed's stress
+    /// τ = ρ g n² |u| u / h^(1/3) (n = k_s^(1/6) / 21.1, Strickler) is shared among the column's
+    /// particles by their mass, so each of them decelerates by a = g n² |u_t| u_t / h^(4/3), h
+    /// the column's depth at the particle (columnDepths()), u_t its own velocity along the bed:
+    /// a sheet of any thickness, one particle or many, feels the stress of the water it stands
+    /// for, and steady uniform flow on a slope S runs at Manning's u = h^(2/3) S^(1/2) / n.
+    bool manning = false;
+    float gravity = 9.81f;        ///< g (m/s^2), Manning's law
 };
+
+/// The water column's depth at each particle (m) for the Manning bed: the particles' rest
+/// volume V counted into square columns of side `spacing` (V / spacing² each), smoothed over
+/// the 3 x 3 neighbouring columns with weights (1 2 1) x (1 2 1) / 16, read at the particle's
+/// column. A sheet at rest spacing reads its thickness (k layers: 2 r k); a lone particle reads
+/// V / (4 spacing²) = r / 2 for V = (2r)³, the thin film it would be were it spread.
+/// Cost O(particles) (an open-addressing table of the occupied columns).
+void columnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth);
 
 /// Friction velocity u* (m/s) of the law of the wall for tangential speed ut (m/s) at distance
 /// y (m) from the bed.
@@ -67,6 +85,7 @@ struct ContactParams {
     float restitution = 0.3f; ///< guard: fraction of the normal speed kept after reflection
     BedFriction bed;
     float step = 0.f;         ///< the step (an upper bound of it) the friction acts over (s); 0: unbounded
+    const float* columnDepth = nullptr;  ///< per particle: columnDepths() for the Manning bed (null: the law of the wall)
 };
 
 /// Axis-aligned walls of a validation tank (the box's inside is the fluid's domain).
