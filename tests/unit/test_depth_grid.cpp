@@ -153,8 +153,8 @@ TEST(DepthGrid, ASettledSphPoolOfOneMetreReadsOneMetreOnAverageAndWithinThreePer
 
 // The depth a flood model means (computeSurface): the height above the ground up to which the
 // interpolated density stays >= rho0/2. A pool at rest spacing reads its nominal depth (its top
-// layer + r) in every cell it covers; a lone particle and a one-particle-wide string read dry
-// wherever they are, where counting their volume made every cell under them a few cm "wet".
+// layer + r) in every cell it covers; a lone particle reads dry wherever it is, where counting
+// its volume made every cell under it a few cm "wet".
 TEST(DepthGrid, TheSurfaceDepthOfAStillPoolIsItsDepthAndALoneParticleIsDry) {
     const Heightfield t = flatGrid(20.0, 2.0);
     const float r = 0.25f, h = 4.f * r;
@@ -189,13 +189,10 @@ TEST(DepthGrid, TheSurfaceDepthOfAStillPoolIsItsDepthAndALoneParticleIsDry) {
         g.compute(p, r, V);
         EXPECT_GT(g.wetCells(1e-3f), 0u);  // where the volume count makes it wet
     }
+    // a string of particles is a rivulet, water: wet, under one layer's depth
     Particles line;
     for (int i = 0; i < 20; ++i) line.push(4.f + 2 * r * i, 5.f + r, 9.3f, 1.f, 0.f, 0.f, 0.f, std::uint32_t(i));
     DepthGrid g(t);
-    g.computeSurface(line, r, V, h);
-    EXPECT_EQ(g.wetCells(1e-6f), 0u);
-    // two strings side by side are a stream: wet, and under one layer's depth
-    for (int i = 0; i < 20; ++i) line.push(4.f + 2 * r * i, 5.f + r, 9.3f + 2 * r, 1.f, 0.f, 0.f, 0.f, std::uint32_t(20 + i));
     g.computeSurface(line, r, V, h);
     EXPECT_GT(g.wetCells(1e-6f), 0u);
     for (std::size_t k = 0; k < g.wetIndices().size(); ++k) EXPECT_LT(g.wetDepthAt(k), 2 * r);

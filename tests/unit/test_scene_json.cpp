@@ -437,6 +437,19 @@ TEST_F(SceneJsonTest, SourceEndMustFollowStart) {
     EXPECT_ERROR_HAS(errorForScene(doc), "sources[0].start: must be in [0, 1e+12] (got -1)");
     doc["sources"] = {{{"x", 1}, {"y", 2}, {"discharge", 0}}};
     EXPECT_ERROR_HAS(errorForScene(doc), "sources[0].discharge: must be in (0, 10000000] (got 0)");
+    doc["sources"] = {{{"x", 1}, {"y", 2}, {"radius", -1}}};
+    EXPECT_ERROR_HAS(errorForScene(doc), "sources[0].radius: must be in [0, 100000] (got -1)");
+    doc["sources"] = {{{"x", 1}, {"y", 2}, {"radius", "wide"}}};
+    EXPECT_ERROR_HAS(errorForScene(doc), "sources[0].radius");
+}
+
+TEST_F(SceneJsonTest, SourceRadiusIsReadAndDefaultsToTheDemCell) {
+    json doc = minimal();
+    doc["sources"] = {{{"x", 1}, {"y", 2}, {"radius", 45.5}}, {{"x", 1}, {"y", 2}}};
+    const Scene sc = gio::sceneFromJson(doc, "mem.json");
+    ASSERT_EQ(sc.sources.size(), 2u);
+    EXPECT_DOUBLE_EQ(sc.sources[0].radius, 45.5);
+    EXPECT_LT(sc.sources[1].radius, 0.0);  // unset: one DEM cell for a DEM scene (resolveConfig)
 }
 
 TEST_F(SceneJsonTest, BlockAndBoxNeedMinBelowMax) {

@@ -226,6 +226,35 @@ TEST(Simulation, EmissionFollowsALargeDischargeWithAWiderNozzleAndStillMatchesVo
     EXPECT_EQ(sim.counters().nanParticles, 0u);
 }
 
+// sources[].radius: the discharge enters over a disc, each column on its own ground, and the
+// volume balance stays exact (whole layers of the disc's columns, the rest as the nearest whole
+// number of particles).
+TEST(Simulation, ADiscSourceSpreadsItsDischargeOverTheDiscAndKeepsTheVolumeExact) {
+    auto terrain = flat(60.0, 2.0);
+    SimulationConfig cfg = resolveConfig(sceneWithRadius(0.1), terrain.get());
+    EXPECT_EQ(cfg.sourceRadius, 0.0);  // no DEM file: the square nozzle unless the source says
+    Simulation sim(cfg, terrain);
+    const double q = 0.8, R = 1.5, s = 0.2, particle = s * s * s;
+    sim.addSourceLocal(30.f, 30.f, q, 0.0, 1.3, std::numeric_limits<float>::quiet_NaN(), "", R);
+    const Emitter& e = sim.sources()[0];
+    // the lattice's columns within the disc: pi (R/s)^2 = 177 to within its rim
+    EXPECT_NEAR(double(e.columns()), M_PI * (R / s) * (R / s), 2 * M_PI * R / s);
+    EXPECT_NEAR(e.exitSpeed, q / (double(e.columns()) * s * s), 1e-6);
+    sim.advance(0.1);
+    const Particles& p0 = sim.particles();
+    ASSERT_GT(p0.size(), 0u);
+    for (std::size_t i = 0; i < p0.size(); ++i)  // released over the disc, not a square nozzle
+        EXPECT_LE(std::hypot(p0.x[i] - 30.0, p0.z[i] - 30.0), R + 1e-4) << i;
+    for (int f = 0; f < 60; ++f) sim.advance(1.0 / 30.0);
+    EXPECT_NEAR(e.emittedVolume, q * 1.3, 0.5 * particle + 1e-9);
+    EXPECT_EQ(sim.counters().emitted, e.emittedParticles);
+    EXPECT_EQ(sim.counters().belowTerrain, 0u);
+    // a bad radius is refused, naming it
+    EXPECT_THROW(sim.addSourceLocal(30.f, 30.f, q, 0.0, 1.0, std::numeric_limits<float>::quiet_NaN(), "",
+                                    std::nan("")),
+                 InputError);
+}
+
 TEST(Simulation, SourceOutsideTheDemIsRejectedNamingItsPositionAndTheExtent) {
     auto terrain = flat();
     const Scene defaults;

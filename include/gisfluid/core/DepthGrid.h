@@ -52,8 +52,7 @@ public:
     /// mirrored in the ground, the ground's share for the water actually present, as the
     /// solver's boundary density counts a full lattice); the cell's depth is the mean of its
     /// columns' depths. Water on the rest lattice reads its nominal surface (the top layer + r);
-    /// a lone particle (ρ̂ <= 0.46) and a one-particle-wide string (<= 0.49) read dry, a sheet one
-    /// particle thick reads about 2r. Heights are measured along the vertical from each particle's
+    /// a lone particle (ρ̂ <= 0.46) reads dry, a sheet one particle thick about 2r. Heights are measured along the vertical from each particle's
     /// own ground (terrain-following), spray detached from the ground's water does not count.
     /// Velocity and volume as compute(). Cost O(particles) (the columns within h of a
     /// particle), never a grid sweep.
