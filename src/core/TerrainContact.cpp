@@ -68,13 +68,14 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
     for (std::size_t i = 0; i < n; ++i) {
         if (own[i] == kEmpty) continue;
         float sum = 0.f;
-        for (int dz = -1; dz <= 1; ++dz)
-            for (int dx = -1; dx <= 1; ++dx) {
+        constexpr float kW[5] = {1.f, 4.f, 6.f, 4.f, 1.f};
+        for (int dz = -2; dz <= 2; ++dz)
+            for (int dx = -2; dx <= 2; ++dx) {
                 const std::size_t h = slot(own[i] + dz * kStride + dx);
                 if (keys[h] == kEmpty) continue;
-                sum += float((2 - std::abs(dx)) * (2 - std::abs(dz))) * vals[h];
+                sum += kW[dx + 2] * kW[dz + 2] * vals[h];
             }
-        depth[i] = sum / 16.f;
+        depth[i] = sum / 256.f;
     }
 }
 
