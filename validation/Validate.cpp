@@ -704,11 +704,13 @@ struct Grid {
 
 // The bounds validation.quick holds the default flood row to (measured values in
 // docs/validation.md; set a margin below what was measured so that a regression fails).
-// The default row, r = 4.5 m, Manning's n = 0.03 (a DEM's default bed): IoU 0.538, wet area
-// 1.54 x ANUGA's, furthest wet 4670 m (smooth bed: 0.274, 3.24 x, 4790 m).
-constexpr double kFloodIouMin = 0.48;
-constexpr double kFloodAreaRatio[2] = {1.2, 1.9};
-constexpr double kFloodReach[2] = {3800.0, 5600.0};
+// The default row, r = 4.5 m, Manning's n = 0.03 over the water column (a DEM's default bed),
+// depth from the SPH surface, the source over a disc of one DEM cell: IoU 0.691, wet area
+// 1.18 x ANUGA's, furthest wet 4108 m. The reach's upper bound is the issue's: within 20 % of
+// the 45 m reference's 3874 m.
+constexpr double kFloodIouMin = 0.65;
+constexpr double kFloodAreaRatio[2] = {0.9, 1.3};
+constexpr double kFloodReach[2] = {3500.0, 4649.0};
 
 Grid readGrid(const std::string& path, double extraNodata = std::numeric_limits<double>::quiet_NaN()) {
     io::DemReadOptions o;
@@ -837,10 +839,13 @@ Row flood(double r, double manningN, const std::string& dir) {
     const long frames = std::lround(seconds / frameDt);
     // the wall time a user pays: the steps and the result rasters' per-frame depth
     const double t0 = now();
+    double depthWall = 0.0;  // of which the per-frame depth from the SPH surface (DepthGrid::computeSurface)
     rec.onFrame(0, sim);
     for (long f = 1; f <= frames; ++f) {
         sim.advance(frameDt);
+        const double d0 = now();
         rec.onFrame(f, sim);
+        depthWall += now() - d0;
     }
     const double wall = now() - t0;
     rec.finish(sim);
@@ -871,6 +876,8 @@ Row flood(double r, double manningN, const std::string& dir) {
                                 {"wet_area_ratio_01", cmp45["wet_area_ratio_01"]},
                                 {"ref_furthest_wet_m", cmp45["ref_furthest_wet_m"]},
                                 {"arrival_main_path", cmp45["arrival_main_path"]}};
+    row.extra["depth_ms_per_frame"] = 1e3 * depthWall / double(frames);
+    row.extra["depth_share_of_wall"] = depthWall / std::max(1e-9, wall);
     row.extra["volume_error"] = std::abs(inDomain + removed - c.emittedVolume) / std::max(1e-12, c.emittedVolume);
     row.extra["emitted_m3"] = c.emittedVolume;
     row.extra["integral_q_dt_m3"] = 20000.0 * 75.0;

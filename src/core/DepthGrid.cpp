@@ -182,9 +182,12 @@ void DepthGrid::computeSurface(const Particles& p, float particleRadius, double 
         if (x < 0.0 || z < 0.0 || x > extentX || z > extentZ) continue;
         float g;
         if (!m_terrain->sample(float(x), float(z), g)) continue;
-        // the particles within h across (horizontal distance², height above their ground)
+        // the particles within h across (height above their ground, horizontal distance²),
+        // sorted by height: a density at height η reads only those within h of η (and the
+        // images of those within h of the ground), so a deep column costs what a shallow one does
         thread_local std::vector<std::pair<float, float>> near;
         near.clear();
+        float ownTop = -1.f;  // the highest particle over this column's own square
         for (int dz = -reach; dz <= reach; ++dz)
             for (int dx = -reach; dx <= reach; ++dx) {
                 const std::int64_t k = cand[c] + dz * stride + dx;
@@ -193,21 +196,34 @@ void DepthGrid::computeSurface(const Particles& p, float particleRadius, double 
                 const std::size_t b = start[std::size_t(it - keys.begin())], e = start[std::size_t(it - keys.begin()) + 1];
                 for (std::size_t j = b; j < e; ++j) {
                     const double ex = items[j].x - x, ez = items[j].z - z, rho2 = ex * ex + ez * ez;
-                    if (rho2 < h * h) near.emplace_back(float(rho2), items[j].d);
+                    if (rho2 < h * h) near.emplace_back(items[j].d, float(rho2));
+                    if (dx == 0 && dz == 0) ownTop = std::max(ownTop, items[j].d);
                 }
             }
         if (near.empty()) continue;
+        // (a shallow column's few particles are cheaper read all than sorted)
+        const bool sorted = near.size() > 64;
+        if (sorted) std::sort(near.begin(), near.end());
         auto density = [&](double eta) {
             double sum = 0.0;
-            for (const auto& [rho2, d] : near) {
-                const double a = eta - d, b = eta + d;
-                sum += W.W(float(std::sqrt(rho2 + a * a))) + W.W(float(std::sqrt(rho2 + b * b)));
+            auto j = sorted ? std::lower_bound(near.begin(), near.end(), std::make_pair(float(eta - h), -1.f))
+                            : near.begin();
+            for (; j != near.end() && (!sorted || j->first < eta + h); ++j) {
+                const double a = eta - j->first;
+                sum += W.W(float(std::sqrt(j->second + a * a)));
+            }
+            for (auto m = near.begin(); m != near.end() && (!sorted || m->first < h - eta); ++m) {  // the images
+                const double b = eta + m->first;
+                sum += W.W(float(std::sqrt(m->second + b * b)));
             }
             return V * sum;
         };
-        // up from the ground while the water holds ρ̂ >= 1/2, in steps of r, then bisection
+        // up from the ground while the water holds ρ̂ >= 1/2, in steps of r, then bisection; a
+        // column standing to its highest particle starts its steps there
         if (density(0.0) < 0.5) continue;
-        double lo = 0.0, hi = r;
+        double lo = 0.0;
+        if (ownTop > r && density(ownTop) >= 0.5) lo = ownTop;
+        double hi = lo + r;
         while (density(hi) >= 0.5) {
             lo = hi;
             hi += r;

@@ -941,48 +941,39 @@ void Simulation::emitFirstLayerPart(Emitter& e, std::size_t first, std::size_t c
     const float half = 0.5f * float(n - 1) * s;
     // The nozzle's columns, centre-most first (as a release's last partial layer).
     const std::vector<int> order = centreMostColumns(e);
-    if (!e.mask.empty()) {
-        discColumnStarts(e);
-        const float t = float(m_counters.simTime);
-        for (std::size_t q = first; q < first + count && q < order.size(); ++q) {
-            const int k = order[q], a = k / n, b = k % n;
-            const float py = m_columnY[std::size_t(k)];
-            m_highestTop = std::max(m_highestTop, double(py) + s);
-            p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
+    const bool disc = !e.mask.empty();
+    float base = 0.f;
+    if (disc) {
+        discColumnStarts(e);  // m_columnY: each column's start height on its own ground or water
+    } else {
+        // Each new particle goes one spacing above the highest ground under the nozzle (as whole
+        // layers do) or on top of what is in its own column: the first layer's earlier particles
+        // stand in other columns, so they do not lift it (over the whole footprint they would, a
+        // spacing a step).
+        float groundTop = -std::numeric_limits<float>::infinity();
+        for (int a = 0; a < n; ++a)
+            for (int b = 0; b < n; ++b) {
+                float g;
+                if (m_terrain && m_terrain->sample(e.x - half + float(a) * s, e.z - half + float(b) * s, g))
+                    groundTop = std::max(groundTop, g);
+            }
+        if (!std::isfinite(groundTop)) groundTop = m_config.box.enabled ? m_config.box.min[1] : 0.f;
+        base = std::isnan(e.elevation) ? groundTop + s : e.elevation;
+        m_columnY.assign(std::size_t(n) * std::size_t(n), -std::numeric_limits<float>::infinity());
+        const Index count0 = Index(p.size());
+        for (Index i = 0; i < count0; ++i) {
+            if (p.y[i] < base - s) continue;
+            const long a = std::lround((p.x[i] - (e.x - half)) / s), b = std::lround((p.z[i] - (e.z - half)) / s);
+            if (a < 0 || b < 0 || a >= n || b >= n) continue;
+            float& top = m_columnY[std::size_t(a) * std::size_t(n) + std::size_t(b)];
+            top = std::max(top, p.y[i]);
         }
-        e.emittedParticles += count;
-        e.emittedVolume += double(count) * particleVolume();
-        m_counters.emitted += count;
-        m_counters.emittedVolume += double(count) * particleVolume();
-        return;
-    }
-    // Each new particle goes one spacing above the highest ground under the nozzle (as whole
-    // layers do) or on top of what is in its own column: the first layer's earlier particles
-    // stand in other columns, so they do not lift it (over the whole footprint they would, a
-    // spacing a step).
-    float groundTop = -std::numeric_limits<float>::infinity();
-    for (int a = 0; a < n; ++a)
-        for (int b = 0; b < n; ++b) {
-            float g;
-            if (m_terrain && m_terrain->sample(e.x - half + float(a) * s, e.z - half + float(b) * s, g))
-                groundTop = std::max(groundTop, g);
-        }
-    if (!std::isfinite(groundTop)) groundTop = m_config.box.enabled ? m_config.box.min[1] : 0.f;
-    const float base = std::isnan(e.elevation) ? groundTop + s : e.elevation;
-    m_columnY.assign(std::size_t(n) * std::size_t(n), -std::numeric_limits<float>::infinity());
-    const Index count0 = Index(p.size());
-    for (Index i = 0; i < count0; ++i) {
-        if (p.y[i] < base - s) continue;
-        const long a = std::lround((p.x[i] - (e.x - half)) / s), b = std::lround((p.z[i] - (e.z - half)) / s);
-        if (a < 0 || b < 0 || a >= n || b >= n) continue;
-        float& top = m_columnY[std::size_t(a) * std::size_t(n) + std::size_t(b)];
-        top = std::max(top, p.y[i]);
     }
     const float t = float(m_counters.simTime);
     p.reserve(p.size() + count);
     for (std::size_t q = first; q < first + count && q < order.size(); ++q) {
         const int k = order[q], a = k / n, b = k % n;
-        const float py = std::max(base, m_columnY[std::size_t(k)] + s);
+        const float py = disc ? m_columnY[std::size_t(k)] : std::max(base, m_columnY[std::size_t(k)] + s);
         m_highestTop = std::max(m_highestTop, double(py) + s);
         p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
     }
