@@ -363,6 +363,7 @@ std::size_t Simulation::addSourceLocal(float x, float z, double discharge, doubl
     // Nozzle area A = Q / speed = (n 2r)^2; n is capped so one layer stays a small part of the
     // particle budget (a larger Q then leaves faster instead of wider).
     const double s = 2.0 * m_config.particleRadius;
+    const bool asked = radius >= 0.0;  // the source's own radius (a default disc is capped without a note)
     if (radius < 0.0) radius = m_config.sourceRadius;
     if (!(radius >= 0.0) || !std::isfinite(radius)) throw InputError("radius must be >= 0 m (got " + fmt(radius) + ")");
     if (radius > 0.0) {
@@ -372,7 +373,8 @@ std::size_t Simulation::addSourceLocal(float x, float z, double discharge, doubl
         double rr = radius / s;
         if (M_PI * rr * rr > 4096.0) {
             rr = std::sqrt(4096.0 / M_PI);
-            m_notes.push_back((label.empty() ? "source " + std::to_string(m_sources.size()) : label) +
+            if (asked)
+                m_notes.push_back((label.empty() ? "source " + std::to_string(m_sources.size()) : label) +
                               ": radius " + fmt3(radius) + " m holds more than 4096 particle columns; it enters over " +
                               fmt3(rr * s) + " m at r = " + fmt3(m_config.particleRadius) + " m");
         }

@@ -167,12 +167,13 @@ TEST(DepthGrid, TheSurfaceDepthOfAStillPoolIsItsDepthAndALoneParticleIsDry) {
             for (int col = 0; col < t.cols(); ++col) {
                 const bool inside = col >= 2 && col <= 5 && row >= 2 && row <= 5;
                 const bool edge = inside && (col == 2 || col == 5 || row == 2 || row == 5);
-                if (inside && !edge)  // the pool's inner cells: its depth to 3 % of a layer's share
+                if (inside && !edge) {  // the pool's inner cells: its depth to 3 % of a layer's share
                     EXPECT_NEAR(g.depth(col, row), H, 0.03 * 2 * r) << "H " << H << " at " << col << "," << row;
-                else if (edge)  // the edge's density falls off over a support: within a layer
+                } else if (edge) {  // the edge's density falls off over a support: within a layer
                     EXPECT_NEAR(g.depth(col, row), H, 2 * r) << "H " << H << " at " << col << "," << row;
-                else if (col < 1 || col > 6 || row < 1 || row > 6)
+                } else if (col < 1 || col > 6 || row < 1 || row > 6) {
                     EXPECT_EQ(g.depth(col, row), 0.f) << col << "," << row;
+                }
             }
         EXPECT_NEAR(g.totalVolume(), double(p.size()) * V, 1e-9);  // the volume is still counted
     }

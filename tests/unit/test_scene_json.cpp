@@ -337,7 +337,7 @@ TEST_F(SceneJsonTest, OutOfRangeValuesAreRejected) {
         {"terrain.band=0", "terrain.band: must be >= 1 (got 0)"},
         {"terrain.cell_size_if_no_georef=0", "terrain.cell_size_if_no_georef: must be in (0, 1000000]"},
         {"terrain.contact=soft", "terrain.contact: unknown contact model 'soft'"},
-        {"terrain.bed_friction=manning", "terrain.bed_friction: unknown bed friction 'manning' (expected one of: log_law, none)"},
+        {"terrain.bed_friction=chezy", "terrain.bed_friction: unknown bed friction 'chezy' (expected one of: log_law, manning, none)"},
         {"terrain.manning_n=-0.01", "terrain.manning_n: must be in [0, 0.05] (got -0.01)"},
         {"terrain.manning_n=0.1", "terrain.manning_n: must be in [0, 0.05] (got 0.1)"},
         {"terrain.manning_raster=n.tif", "terrain.manning_raster: a roughness raster lies on a DEM: it needs terrain.dem"},

@@ -419,12 +419,13 @@ TEST(BedFriction, ManningHoldsASheetOfAnyThicknessAtItsNormalFlowSpeed) {
         }
         EXPECT_GT(inner, 300);
     }
-    // a lone particle stands for the thin film it would spread into: r / 2 deep, braked harder
+    // a lone particle stands for the thin film it would spread into over the kernel's support:
+    // (6/16)² of its column's 2r, 0.28 r deep, braked harder
     Particles one;
     one.push(20.f, slope * 20.f + 1.f + r, 15.f, 1.f, 0.f, 0.f, 0, 0);
     std::vector<float> depth;
     columnDepths(one, s, double(s) * s * s, depth);
-    EXPECT_NEAR(depth[0], 0.5f * r, 1e-6f);
+    EXPECT_NEAR(depth[0], 36.f / 256.f * 2.f * r, 1e-6f);
     // spray above the column's water feels no bed
     Particles spray = one;
     spray.y[0] += 3.f * s;

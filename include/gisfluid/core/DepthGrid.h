@@ -8,7 +8,9 @@
 /// grid's extent [0, (cols-1) dx] x [0, (rows-1) dz] for the border pixels, whose inside part is
 /// half or a quarter of a pixel).
 ///
-/// Method (volume per area): every particle stands for a column of water of its rest volume
+/// Two measures. computeSurface(), what the result rasters use: the height of the SPH water
+/// surface over the ground, averaged over the cell (see there). compute(), the volume count:
+/// every particle stands for a column of water of its rest volume
 /// V = (2r)^3 with a square footprint 2r x 2r centred under it. The footprint is split among the
 /// pixels it overlaps in proportion to the overlap area, so volume is conserved exactly; the
 /// depth of a pixel is the water volume over it divided by its (inside) area:

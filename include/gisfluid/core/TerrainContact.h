@@ -59,10 +59,10 @@ struct BedFriction {
 };
 
 /// The water column's depth at each particle (m) for the Manning bed: the particles' rest
-/// volume V counted into square columns of side `spacing` (V / spacing² each), smoothed over
-/// the 3 x 3 neighbouring columns with weights (1 2 1) x (1 2 1) / 16, read at the particle's
-/// column. A sheet at rest spacing reads its thickness (k layers: 2 r k); a lone particle reads
-/// V / (4 spacing²) = r / 2 for V = (2r)³, the thin film it would be were it spread.
+/// volume V counted into square columns of side `spacing` (V / spacing² each), smoothed over the 5 x 5
+/// columns around (the kernel's support) by binomial weights (1 4 6 4 1)² / 256, read at the particle's
+/// column. A sheet at rest spacing reads its thickness (k layers: 2 r k); a lone particle 36/256 of 2r,
+/// 0.28 r, the thin film it would be were it spread (3 x 3 columns read 0.5 r; docs/validation.md).
 /// Cost O(particles) (an open-addressing table of the occupied columns).
 void columnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth);
 
