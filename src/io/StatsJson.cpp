@@ -71,7 +71,7 @@ nlohmann::json runStats(const Simulation& sim, const RunInfo& run) {
     j["stiffness"] = cfg.solver.stiffness;
     j["k_stiff"] = cfg.contact.kStiff;
     j["k_damp"] = cfg.contact.kDamp;
-    j["bed_friction"] = cfg.contact.bed.enabled ? "log_law" : "none";
+    j["bed_friction"] = !cfg.contact.bed.enabled ? "none" : cfg.contact.bed.manning ? "manning" : "log_law";
     j["bed_roughness_m"] = cfg.contact.bed.enabled ? cfg.contact.bed.roughness : 0.f;
     const GridGeometry& g = sim.neighborSearch().geometry();
     j["grid"] = {{"cells_x", g.dimX}, {"cells_y", g.dimY}, {"cells_z", g.dimZ}, {"hashed", g.hashed},

@@ -47,7 +47,7 @@ case "$CASE" in
       echo "cellsize 810"; echo "NODATA_value -9999";
       for ((r = 0; r < 40; r++)); do line=""; for ((c = 0; c < 20; c++)); do line+="0.05 "; done; echo "$line"; done; } > "$TMP/n.asc"
     args=(data/scenes/jacksboro_utm.json --frames 60 --set "terrain.manning_raster=$TMP/n.asc")
-    want=(bed_friction=log_law bed_roughness_m=0.0643313 "terrain.manning_raster=$TMP/n.asc"
+    want=(bed_friction=manning bed_roughness_m=0.0643313 "terrain.manning_raster=$TMP/n.asc"
           terrain.bed_roughness_m_max=1.378843) ;;  # (21.1 x 0.05)^6 m
   quiet_bare_dem)   # -q: a DEM without a CRS and no source says nothing at all (the stats still come)
                     args=(data/volcano_maungawhau_10m.asc --frames 30 -q) ;;
