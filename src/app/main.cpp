@@ -348,6 +348,7 @@ int run(const Options& opt) {
     vs.surface = viewer::surfaceModeFromName(scene.render.surface);
     vs.isoFraction = scene.render.iso;
     vs.cellSize = scene.render.cellSize;
+    vs.surfaceKernel = scene.render.surfaceKernel == "isotropic" ? SurfaceKernel::Isotropic : SurfaceKernel::Anisotropic;
     vs.verticalScale = scene.terrain.verticalScale;
     vs.roughnessColours = scene.render.terrainColour == "roughness";
     vs.seaLevel = scene.terrain.seaLevel;

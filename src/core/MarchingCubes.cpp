@@ -226,6 +226,41 @@ inline void accumulateOne(const Cand& s, float* dens, const std::uint8_t* rowMas
     }
 }
 
+/// Adds one anisotropic kernel (Yu & Turk 2013, eq. 5) to a block's rows: mcp (h^2 - |G d|^2)^3
+/// with d the vertex relative to the kernel's centre, mcp = m * 315 / (64 pi h^9) * det G, on
+/// the rows of rowMask, 8 vertices of a row at once. G's radii are at most h, so the box of
+/// radius h (s.r) holds the whole support.
+inline void accumulateAniso(const Cand& s, float* dens, const std::uint8_t* rowMask, float cf, float h2,
+                            const float* g, float mcp) {
+    const V8i lane = {0, 1, 2, 3, 4, 5, 6, 7};
+    const V8f fl = {0.f, 1.f, 2.f, 3.f, 4.f, 5.f, 6.f, 7.f};
+    const V8f dx = fl * cf - s.qx;
+    const V8f gx0 = g[0] * dx, gx1 = g[1] * dx, gx2 = g[2] * dx;  // G's first column times dx
+    const V8i inX = (lane >= int(s.r[0])) & (lane <= int(s.r[1]));
+    const unsigned jRange = ((2u << s.r[3]) - 1u) & ~((1u << s.r[2]) - 1u);
+    for (int k = s.r[4]; k <= s.r[5]; ++k) {
+        const unsigned rows = jRange & rowMask[k];
+        if (rows == 0) continue;
+        const float dz = float(k) * cf - s.qz;
+        for (unsigned bits = rows; bits != 0; bits &= bits - 1) {
+            const int j = __builtin_ctz(bits);
+            const float dy = float(j) * cf - s.qy;
+            const V8f q0 = gx0 + (g[1] * dy + g[2] * dz);
+            const V8f q1 = gx1 + (g[3] * dy + g[4] * dz);
+            const V8f q2 = gx2 + (g[4] * dy + g[5] * dz);
+            const V8f d = h2 - (q0 * q0 + q1 * q1 + q2 * q2);
+            const V8i in = (d > 0.f) & inX;
+            if (moveMask8(in) == 0) continue;
+            float* dr = dens + (k * kBlock + j) * kBlock;
+            const V8f t = mcp * (d * d * d);
+            V8f row;
+            std::memcpy(&row, dr, sizeof row);
+            row += (V8f)((V8i)t & in);
+            std::memcpy(dr, &row, sizeof row);
+        }
+    }
+}
+
 #if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__AVX512DQ__)
 #define GISFLUID_MC_PAIR 1
 typedef float V16f __attribute__((vector_size(64)));
@@ -348,6 +383,7 @@ struct MarchingCubes::Impl {
     std::vector<std::uint8_t> needY;                 ///< per block layer k: bit j when row (k, j) is needed
     std::vector<std::vector<std::uint32_t>> threadNb;  ///< per thread: the blocks around a bin
     std::vector<std::vector<float>> threadScratch;  ///< per thread: padded kPad^3 densities
+    AnisotropicKernels aniso;             ///< per particle: smoothed centre, G, det G
     // steps 3-4
     std::vector<BlockOut> blocks;
     std::vector<std::size_t> refBase;     ///< block -> first index of its triangles in the mesh
@@ -397,6 +433,19 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
     if (!(kernel.coef > 0.f) || !std::isfinite(kernel.coef * mass)) return;  // h^9 out of float range
     const float h2 = kernel.h2;
     const double invC = 1.0 / c;
+    // Anisotropic kernels: the field is summed about the smoothed centres, each term with its
+    // own G (Yu & Turk 2013); the binning below runs on the centres unchanged (radii <= h).
+    const bool useAniso = m_settings.kernel == SurfaceKernel::Anisotropic;
+    // the reach of a particle's support (its box of vertices): h, or the anisotropic kernels'
+    // largest radius
+    const double reach = useAniso ? double(h) * m_settings.anisotropy.maxStretch : double(h);
+    if (useAniso) {
+        if (!validAnisotropySettings(m_settings.anisotropy) || reach / c > kMaxSupportCells) return;
+        computeAnisotropicKernels(x, y, z, n, h, m_settings.anisotropy, im.aniso);
+        x = im.aniso.cx.data();
+        y = im.aniso.cy.data();
+        z = im.aniso.cz.data();
+    }
     // Lower-bound radius a: the field summed over the particles within a of a vertex is a
     // lower bound of rho there (every term is >= 0). In the bulk it reaches ~80% of the full
     // sum for a = 0.65 h (poly6), so the deep interior is proved inside for a fraction of the
@@ -447,8 +496,8 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                 int cell[3], lo[3], hi[3], loA[3], hiA[3];
                 for (int a = 0; a < 3; ++a) {
                     cell[a] = int(std::floor(pos[a] * invC));
-                    lo[a] = int(std::ceil((pos[a] - h) * invC));
-                    hi[a] = int(std::floor((pos[a] + h) * invC));
+                    lo[a] = int(std::ceil((pos[a] - reach) * invC));
+                    hi[a] = int(std::floor((pos[a] + reach) * invC));
                     loA[a] = int(std::ceil((pos[a] - boundRadius) * invC));
                     hiA[a] = int(std::floor((pos[a] + boundRadius) * invC));
                     rH = std::max(rH, std::max(hi[a] - cell[a], cell[a] - lo[a]));
@@ -561,6 +610,7 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                     so.y = y[p];
                     so.z = z[p];
                     so.r = prec[p];
+                    so.pad[0] = std::int32_t(p);  // the particle's kernel (anisotropic)
                 }
             }
         }
@@ -767,7 +817,7 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                         const std::uint32_t nb = nbIdx[std::size_t(
                             ((bz - key.z + blockReach) * span + (by - key.y + blockReach)) * span + (bx - key.x + blockReach))];
 #ifdef GISFLUID_MC_PAIR
-                        if (bx < b1[0]) {  // blocks bx and bx + 1 in one 16-lane pass
+                        if (!useAniso && bx < b1[0]) {  // blocks bx and bx + 1 in one 16-lane pass
                             const std::uint32_t nb1 = nbIdx[std::size_t(((bz - key.z + blockReach) * span +
                                                                          (by - key.y + blockReach)) * span +
                                                                         (bx + 1 - key.x + blockReach))];
@@ -812,6 +862,10 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                         float* dens = density + std::size_t(nb) * kBlockVerts;
                         if (bound)
                             accumulateOne<true>(cd, dens, nullptr, cf, h2, cutBound, mc);
+                        else if (useAniso)
+                            accumulateAniso(cd, dens, im.needY.data() + std::size_t(nb) * kBlock, cf, h2,
+                                            im.aniso.g.data() + 6 * std::size_t(s.pad[0]),
+                                            mc * im.aniso.det[std::size_t(s.pad[0])]);
                         else
                             accumulateOne<false>(cd, dens, im.needY.data() + std::size_t(nb) * kBlock, cf, h2, 0.f, mc);
                     }
@@ -841,7 +895,7 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
     // particles at one cell a particle radius). Either way the mesh is the same.
     const double binRatio = double(nBins) / double(nBlocks);
     const double interior = std::pow(std::max(0.0, 2.0 * std::cbrt(binRatio) - 1.0), 3.0);
-    const bool narrow = m_settings.narrowBand && interior >= double(m_settings.narrowBandMinInterior);
+    const bool narrow = !useAniso && m_settings.narrowBand && interior >= double(m_settings.narrowBandMinInterior);
     // Margin for the proof: P and rho add the same terms in the same order, but rounding (or a
     // fused multiply-add in one loop and not the other) may differ by a few ulp a term.
     const float isoProof = iso * (1.f + 1e-4f);

@@ -25,8 +25,9 @@ const char* surfaceModeName(SurfaceMode mode) {
     return "mesh";
 }
 
-MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction, double cellSize) {
+MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction, double cellSize, SurfaceKernel kernel) {
     MarchingCubesSettings s;
+    s.kernel = kernel;
     s.cellSize = cellSize > 0.0 ? float(cellSize) : sim.particleRadius();
     s.supportRadius = sim.supportRadius();
     s.particleMass = sim.particleMass();

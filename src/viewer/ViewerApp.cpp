@@ -208,7 +208,7 @@ void ViewerApp::buildGraph() {
         m_fluid->setViewportHeight(float(m_settings.height));
         m_world->addChild(m_fluid.get());
         // the surface is built where the snapshot is taken, only while the mesh is shown
-        const MarchingCubesSettings mc = surfaceSettings(m_sim, m_settings.isoFraction, m_settings.cellSize);
+        const MarchingCubesSettings mc = surfaceSettings(m_sim, m_settings.isoFraction, m_settings.cellSize, m_settings.surfaceKernel);
         m_runner->setSurface(&mc);
         m_runner->setMeshWanted(m_settings.surface == SurfaceMode::Mesh);
     }

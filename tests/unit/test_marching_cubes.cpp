@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <map>
 #include <random>
 #include <set>
@@ -671,6 +672,151 @@ TEST(MarchingCubes, SparseBlocksMatchDenseBlocks) {
     EXPECT_TRUE(std::equal(ma.normals.begin(), ma.normals.end(), mab.normals.begin()));
     EXPECT_TRUE(std::equal(ma.indices.begin(), ma.indices.end(), mab.indices.begin()));
     expectSameAsFull(ab, s);
+}
+
+// ---- anisotropic kernels (Yu & Turk 2013) ----
+
+MarchingCubesSettings anisoSettings() {
+    MarchingCubesSettings s = fluidSettings();
+    s.kernel = SurfaceKernel::Anisotropic;
+    return s;
+}
+
+/// z range of the mesh's vertices within `margin` of the x/y bounding box of the cloud's interior
+std::pair<double, double> innerHeightRange(const SurfaceMesh& m, double x0, double x1, double y0, double y1, bool top) {
+    double lo = 1e30, hi = -1e30;
+    for (std::uint32_t v = 0; v < m.vertexCount(); ++v) {
+        const V3 p = pos(m, v);
+        if (p[0] < x0 || p[0] > x1 || p[1] < y0 || p[1] > y1) continue;
+        if ((m.normals[3 * v + 2] > 0.f) != top) continue;
+        lo = std::min(lo, p[2]);
+        hi = std::max(hi, p[2]);
+    }
+    return {lo, hi};
+}
+
+TEST(AnisotropicSurface, OneLayerSheetIsOneSlabHoldingItsWater) {
+    // One layer of particles (spacing 2r, the rest lattice) lying on a plane: each holds
+    // (2r)^3 of water, so the sheet holds a slab one spacing thick. The isotropic field breaks
+    // it into pieces or swells it to the support's reach; the anisotropic kernels flatten
+    // across the sheet and give one closed slab whose enclosed volume (divergence theorem)
+    // is that of the particles.
+    const int nx = 40, ny = 30;
+    const Cloud sheet = boxCloud({0.013, -0.4, 0.2}, nx, ny, 1, kSpacing);
+    const double water = double(nx) * ny * kSpacing * kSpacing * kSpacing;
+    MarchingCubes aniso(anisoSettings());
+    const SurfaceMesh a = extract(aniso, sheet);
+    ASSERT_GT(a.triangleCount(), 0u);
+    const Topology ta = topology(a);
+    EXPECT_EQ(ta.components, 1);
+    EXPECT_TRUE(ta.closedOriented);
+    const double va = volume(a, {0, 0, 0});
+    MarchingCubes iso(fluidSettings());
+    const SurfaceMesh b = extract(iso, sheet);
+    const double vb = volume(b, {0, 0, 0});
+    std::printf("sheet %dx%d: water %.5f m3, anisotropic %.5f (%.3f), isotropic %.5f (%.3f), components %d / %d\n", nx,
+                ny, water, va, va / water, vb, vb / water, ta.components, topology(b).components);
+    EXPECT_NEAR(va / water, 1.0, 0.1);  // measured 0.955 (isotropic: 0.745)
+    // flat on top and below, away from the edges (3 h in), to a fraction of a cell
+    const double x0 = 0.013 + 12 * kR, x1 = 0.013 + (nx - 1) * kSpacing - 12 * kR;
+    const double y0 = -0.4 + 12 * kR, y1 = -0.4 + (ny - 1) * kSpacing - 12 * kR;
+    const auto top = innerHeightRange(a, x0, x1, y0, y1, true), bottom = innerHeightRange(a, x0, x1, y0, y1, false);
+    std::printf("sheet top %.5f..%.5f bottom %.5f..%.5f (plane 0.2)\n", top.first, top.second, bottom.first, bottom.second);
+    EXPECT_LT(top.second - top.first, 0.1 * kR);
+    EXPECT_LT(bottom.second - bottom.first, 0.1 * kR);
+    // and no thicker than the water it holds: one spacing, within 15%
+    EXPECT_NEAR(top.first - bottom.second, kSpacing, 0.15 * kSpacing);
+}
+
+TEST(AnisotropicSurface, ThinStreamIsOneSheetNoThickerThanItsWater) {
+    // a stream three particles wide and one deep, down a 10% slope
+    Cloud c;
+    const int nx = 80, ny = 3;
+    for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) c.add(0.31 + i * kSpacing, -0.2 + j * kSpacing, 1.0 - 0.1 * i * kSpacing);
+    const double water = double(nx) * ny * kSpacing * kSpacing * kSpacing;
+    MarchingCubes aniso(anisoSettings());
+    const SurfaceMesh a = extract(aniso, c);
+    const Topology t = topology(a);
+    const double v = volume(a, {0, 0, 0});
+    MarchingCubes iso(fluidSettings());
+    const SurfaceMesh b = extract(iso, c);
+    std::printf("stream %dx%d: water %.5f, anisotropic %.5f (%.3f), isotropic %.5f (%.3f) components %d / %d\n", nx, ny,
+                water, v, v / water, volume(b, {0, 0, 0}), volume(b, {0, 0, 0}) / water, t.components,
+                topology(b).components);
+    EXPECT_EQ(t.components, 1);
+    EXPECT_TRUE(t.closedOriented);
+    // measured 0.80 of its water (isotropic: 0.36, the ends of each blob)
+    EXPECT_LT(v, 1.1 * water) << "the stream grew thicker than its water";
+    EXPECT_GT(v, 0.7 * water);
+}
+
+TEST(AnisotropicSurface, PoolSurfaceIsFlat) {
+    // a pool 30 x 30 particles wide and 8 deep, jittered by 0.1 r: its top, away from the
+    // walls, is flat to a stated fraction of the particle radius
+    const int nx = 30, ny = 30, nz = 8;
+    const Cloud pool = jittered(boxCloud({0.05, 0.07, 0.0}, nx, ny, nz, kSpacing), 0.1 * kR, 7);
+    MarchingCubes aniso(anisoSettings());
+    const SurfaceMesh a = extract(aniso, pool);
+    EXPECT_EQ(topology(a).components, 1);
+    const double x0 = 0.05 + 12 * kR, x1 = 0.05 + (nx - 1) * kSpacing - 12 * kR;
+    const double y0 = 0.07 + 12 * kR, y1 = 0.07 + (ny - 1) * kSpacing - 12 * kR;
+    const auto top = innerHeightRange(a, x0, x1, y0, y1, true);
+    MarchingCubes iso(fluidSettings());
+    const auto topIso = innerHeightRange(extract(iso, pool), x0, x1, y0, y1, true);
+    std::printf("pool top anisotropic %.5f..%.5f (%.3f r), isotropic %.5f..%.5f (%.3f r), top layer %.5f\n", top.first,
+                top.second, (top.second - top.first) / kR, topIso.first, topIso.second,
+                (topIso.second - topIso.first) / kR, (nz - 1) * kSpacing);
+    // measured 0.41 r (isotropic: 0.50 r); the particles' own heights spread +-0.3 r
+    EXPECT_LT(top.second - top.first, 0.45 * kR);
+    EXPECT_LT(top.second - top.first, topIso.second - topIso.first);
+}
+
+TEST(AnisotropicSurface, MatchesBruteForceField) {
+    // the mesh vertices lie on the iso level of the anisotropic field summed directly from the
+    // kernels (centres, G, det G) at the vertex: to the error of linear interpolation along a
+    // cell edge (largest at the lone drops, whose k_n kernel spans two cells: measured 0.28)
+    Cloud c = jittered(boxCloud({0.1, 0.2, 0.3}, 12, 9, 2, kSpacing), 0.3 * kR, 3);
+    for (int i = 0; i < 5; ++i) c.add(2.0 + i * 0.3, 2.0, 2.0);  // lone drops: the k_n kernel
+    const MarchingCubesSettings s = anisoSettings();
+    MarchingCubes mc(s);
+    const SurfaceMesh m = extract(mc, c);
+    AnisotropicKernels k;
+    computeAnisotropicKernels(c.x.data(), c.y.data(), c.z.data(), c.size(), s.supportRadius, s.anisotropy, k);
+    const Poly6Kernel W(s.supportRadius);
+    auto rho = [&](const V3& p) {
+        double sum = 0;
+        for (std::size_t j = 0; j < c.size(); ++j) {
+            const double d[3] = {p[0] - k.cx[j], p[1] - k.cy[j], p[2] - k.cz[j]};
+            const float* g = &k.g[6 * j];
+            const double q[3] = {g[0] * d[0] + g[1] * d[1] + g[2] * d[2], g[1] * d[0] + g[3] * d[1] + g[4] * d[2],
+                                 g[2] * d[0] + g[4] * d[1] + g[5] * d[2]};
+            sum += s.particleMass * k.det[j] * W.W(float(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]));
+        }
+        return sum;
+    };
+    ASSERT_GT(m.vertexCount(), 0u);
+    EXPECT_EQ(topology(m).components, 6) << "the sheet and five drops";
+    double worst = 0;
+    for (std::uint32_t v = 0; v < m.vertexCount(); ++v) worst = std::max(worst, std::abs(rho(pos(m, v)) / s.isoDensity - 1));
+    std::printf("worst |rho / iso - 1| on the vertices: %.4f\n", worst);
+    EXPECT_LT(worst, 0.3);
+}
+
+TEST(AnisotropicSurface, ResultDoesNotDependOnThreadCount) {
+    const Cloud c = jittered(sphereCloud(kCentre, 6 * kSpacing), 0.3 * kR, 9);
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(1);
+    MarchingCubes one(anisoSettings());
+    const SurfaceMesh a = extract(one, c);
+    omp_set_num_threads(3);
+    MarchingCubes three(anisoSettings());
+    const SurfaceMesh b = extract(three, c);
+    omp_set_num_threads(saved);
+    ASSERT_GT(a.triangleCount(), 0u);
+    EXPECT_EQ(a.positions, b.positions);
+    EXPECT_EQ(a.indices, b.indices);
+    expectClosedManifold(a, topology(a).euler, topology(a).components);
 }
 
 }  // namespace

@@ -9,12 +9,20 @@
 /// normals from central differences of the density, and every edge vertex is shared by the
 /// triangles around it (an indexed mesh, no duplicates). The density and the triangulation
 /// run in parallel with OpenMP; the result does not depend on the thread count.
+/// With SurfaceKernel::Anisotropic each particle's term is Yu & Turk's (2013) anisotropic kernel
+/// det(G) m W_poly6(|G (x - x_bar_j)|) about its smoothed centre x_bar_j (AnisotropicKernels.h):
+/// a one-layer sheet becomes one slab whose thickness follows the water it holds.
 #include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <vector>
 
+#include "gisfluid/core/AnisotropicKernels.h"
+
 namespace gisfluid {
+
+/// The kernel of the surface's density field (scene key render.surface_kernel).
+enum class SurfaceKernel { Isotropic, Anisotropic };
 
 /// An indexed triangle mesh: positions and normals as xyz triples, three indices a triangle,
 /// counter-clockwise seen from outside the fluid (normals point out of the fluid).
@@ -39,6 +47,10 @@ struct MarchingCubesSettings {
     /// The narrow band runs only when at least this fraction of the blocks is estimated to be
     /// interior (below it the bound costs more than it saves: thin or small fluids); 0: always.
     float narrowBandMinInterior = 0.3f;
+    /// Isotropic: eq. (2.1) as the paper has it. Anisotropic: Yu & Turk's kernels (the narrow
+    /// band's lower bound assumes the isotropic kernel, so it does not run).
+    SurfaceKernel kernel = SurfaceKernel::Isotropic;
+    AnisotropySettings anisotropy;
 };
 
 /// Reusable extractor: buffers are kept between calls (splashsurf's `_inplace` habit), so a

@@ -28,7 +28,8 @@ const char* surfaceModeName(SurfaceMode mode);
 
 /// Marching Cubes settings for a simulation: cell = `cellSize` (<= 0: the particle radius),
 /// support and mass from the solver, iso = isoFraction * rho_0 (paper eq. 5.1).
-MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction, double cellSize);
+MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction, double cellSize,
+                                      SurfaceKernel kernel = SurfaceKernel::Anisotropic);
 
 class FluidNode : public osg::Geode {
 public:

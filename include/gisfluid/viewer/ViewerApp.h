@@ -44,6 +44,7 @@ struct ViewerSettings {
     SurfaceMode surface = SurfaceMode::Mesh;
     double isoFraction = 0.5;       ///< render.iso
     double cellSize = -1.0;         ///< render.cell_size
+    SurfaceKernel surfaceKernel = SurfaceKernel::Anisotropic;  ///< render.surface_kernel
     double verticalScale = 1.0;     ///< terrain.vertical_scale (display only)
     double frameDt = 1.0 / 30.0;    ///< time.frame_dt
     double defaultDischarge = 1.0;  ///< for clicked sources (m^3/s)
