@@ -325,9 +325,10 @@ struct FrameCase {
     }
 };
 
-MarchingCubesSettings surfaceSettings(bool narrowBand) {
+MarchingCubesSettings surfaceSettings(bool narrowBand, SurfaceKernel kernel = SurfaceKernel::Isotropic) {
     MarchingCubesSettings s = surfaceSettings();
     s.narrowBand = narrowBand;
+    s.kernel = kernel;
     return s;
 }
 
@@ -336,8 +337,12 @@ struct SurfaceCase {
     MarchingCubes mc;
     SurfaceMesh mesh;
     /// narrowBand = false: the full extraction (every vertex near a particle summed), the
-    /// reference the narrow band is measured against (surface_full/...)
-    explicit SurfaceCase(long n, bool narrowBand = true) : mc(surfaceSettings(narrowBand)) { lattice(n, x, y, z); }
+    /// reference the narrow band is measured against (surface_full/...); kernel Anisotropic:
+    /// Yu & Turk's kernels (surface_aniso/..., the viewer's default; no narrow band)
+    explicit SurfaceCase(long n, bool narrowBand = true, SurfaceKernel kernel = SurfaceKernel::Isotropic)
+        : mc(surfaceSettings(narrowBand, kernel)) {
+        lattice(n, x, y, z);
+    }
     void run() { mc.extract(x.data(), y.data(), z.data(), x.size(), mesh); }
 };
 
@@ -509,11 +514,16 @@ void registerAll() {
     for (int t : {1, 2})
         if (t != maxT) step("wcsph", kThreadN, t);
 
-    for (const bool narrowBand : {true, false})
+    for (const int variant : {0, 1, 2})
     for (long n : kSizes) {
-        const std::string name = (narrowBand ? "surface/n:" : "surface_full/n:") + std::to_string(n);
-        benchmark::RegisterBenchmark(name.c_str(), [n, narrowBand](benchmark::State& st) {
-            SurfaceCase c(n, narrowBand);
+        // 0: isotropic narrow band, 1: isotropic full, 2: anisotropic (Yu & Turk)
+        const bool narrowBand = variant == 0;
+        const SurfaceKernel kernel = variant == 2 ? SurfaceKernel::Anisotropic : SurfaceKernel::Isotropic;
+        const std::string name =
+            std::string(variant == 0 ? "surface/n:" : variant == 1 ? "surface_full/n:" : "surface_aniso/n:") +
+            std::to_string(n);
+        benchmark::RegisterBenchmark(name.c_str(), [n, narrowBand, kernel](benchmark::State& st) {
+            SurfaceCase c(n, narrowBand, kernel);
             c.run();
             double t = 0.0;
             for (auto _ : st) {
@@ -772,6 +782,12 @@ int runSummary(const std::string& path) {
     }
     out["surface_ms"] = surf;
     out["surface_stats"] = tris;
+    json surfAniso;
+    for (long n : kSizes) {
+        SurfaceCase c(n, true, SurfaceKernel::Anisotropic);
+        surfAniso[key(n)] = bestTime([&] { c.run(); }, n >= 512000 ? 3 : 5, 0.1) * 1e3;
+    }
+    out["surface_aniso_ms"] = surfAniso;
     std::fprintf(stderr, "summary: surface done (%.0f s)\n", nowS() - tStart);
 
     // frames next to Table 1

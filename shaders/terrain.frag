@@ -6,11 +6,15 @@
 // ochre to dark green at n = 0.05, the roughest the law of the wall takes; no blue either.
 // Terrain at or below u_seaLevel (terrain.sea_level) is the sea: one flat grey-teal, unshaded
 // (the sea is level), bluish but not the water's blue (blue over green by less than 25/255, so
-// tests/render/pngstats.py never counts it as water).
+// tests/render/pngstats.py never counts it as water). With u_showImagery the colour is the
+// draped image (terrain.imagery), lightly hillshaded, the ramp where the image has no data.
 uniform float u_minHeight;
 uniform float u_maxHeight;
 uniform float u_showRoughness;
 uniform float u_seaLevel;
+uniform float u_showImagery;
+uniform sampler2D u_imagery;
+varying vec2 v_imageryUv;
 varying vec3 v_normal;
 varying float v_height;
 varying float v_manning;
@@ -49,5 +53,9 @@ void main() {
     float t = (v_height - u_minHeight) / (u_maxHeight - u_minHeight);
     vec3 base = u_showRoughness > 0.5 ? roughnessRamp(v_manning / 0.05) : ramp(t);
     vec3 colour = base * (0.22 + 1.05 * shade);
+    if (u_showImagery > 0.5) {
+        vec4 img = texture2D(u_imagery, v_imageryUv);
+        colour = mix(colour, img.rgb * (0.75 + 0.35 * shade), img.a);
+    }
     gl_FragColor = vec4(clamp(colour, 0.0, 1.0), 1.0);
 }

@@ -6,10 +6,14 @@ uniform float u_verticalScale;
 varying vec3 v_normal;   // world frame, exaggerated surface
 varying float v_height;  // true elevation (m)
 varying float v_manning; // the bed's Manning's n at the node (texture unit 0's s)
+uniform vec2 u_nodeCell;   // dx, dz (m)
+uniform vec2 u_nodeCount;  // cols, rows
+varying vec2 v_imageryUv;  // the draped image's coordinates: node (c, r) at ((c + 0.5) / cols, (r + 0.5) / rows)
 void main() {
     vec3 n = gl_Normal;
     v_normal = normalize(vec3(n.x * u_verticalScale, n.y, n.z * u_verticalScale));
     v_height = gl_Vertex.y;
     v_manning = gl_MultiTexCoord0.x;
+    v_imageryUv = (gl_Vertex.xz / u_nodeCell + 0.5) / u_nodeCount;
     gl_Position = gl_ModelViewProjectionMatrix * gl_Vertex;
 }

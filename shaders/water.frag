@@ -1,9 +1,13 @@
 #version 120
-// View-dependent water: deep blue seen from above, a Fresnel-like blend towards the sky colour
-// at grazing angles, diffuse sun light and a Blinn-Phong highlight.
+// View-dependent water coloured by depth: light where shallow, dark where deep (the ramp of
+// the HUD's "water depth" legend, 0 .. u_depthMax metres), a Fresnel-like blend towards the sky
+// colour at grazing angles, diffuse sun light and a Blinn-Phong highlight. Without a depth (no
+// terrain under the vertex) the colour follows the view angle only.
+uniform float u_depthMax;
 varying vec3 v_normal;
 varying vec3 v_eye;
 varying vec3 v_sun;
+varying float v_depth;
 void main() {
     vec3 n = normalize(v_normal);
     vec3 v = normalize(-v_eye);
@@ -14,6 +18,13 @@ void main() {
     const vec3 shallow = vec3(0.10, 0.48, 0.78);
     const vec3 sky = vec3(0.70, 0.84, 0.97);
     vec3 colour = mix(shallow, deep, ndv);
+    if (v_depth >= 0.0) {
+        // the legend's stops (Hud.cpp kDepthRamp): 0, 0.5, 1 of u_depthMax
+        float t = clamp(v_depth / u_depthMax, 0.0, 1.0);
+        const vec3 d0 = vec3(0.62, 0.88, 0.96), d1 = vec3(0.16, 0.52, 0.82), d2 = vec3(0.02, 0.12, 0.38);
+        colour = t < 0.5 ? mix(d0, d1, 2.0 * t) : mix(d1, d2, 2.0 * t - 1.0);
+        fresnel *= 0.5;  // the depth colour stays readable towards the horizon
+    }
     colour = mix(colour, sky, fresnel);
     colour *= 0.65 + 0.35 * max(dot(n, v_sun), 0.0);
     vec3 h = normalize(v_sun + v);

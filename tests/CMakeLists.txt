@@ -21,7 +21,9 @@ set(GISFLUID_BAD_INPUT_CASES
   one_by_five malformed_scene empty_scene unknown_key wrong_type out_of_range nan_value
   unknown_method scene_dem_missing source_outside source_in_terrain source_syntax
   source_negative_q bad_frames unknown_option no_input stats_unwritable dfsph_paper_lists
-  manning_missing manning_out_of_range manning_on_synthetic manning_class_codes)
+  manning_missing manning_out_of_range manning_on_synthetic manning_class_codes
+  imagery_missing imagery_not_a_raster imagery_no_georef imagery_fifo imagery_no_overlap imagery_is_an_output
+  imagery_on_synthetic)
 foreach(case ${GISFLUID_BAD_INPUT_CASES})
   add_test(NAME cli.bad_input.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${case} $<TARGET_FILE:gisfluid>
@@ -87,7 +89,7 @@ target_link_libraries(test_viewer_nodes PRIVATE gisfluid_viewer gisfluid_io gisf
 gtest_discover_tests(test_viewer_nodes TEST_PREFIX render. PROPERTIES LABELS render DISCOVERY_TIMEOUT 60)
 set(GISFLUID_RENDER_CASES not_blank source_differs click bad_options xvfb_window roughness_colours window_interrupt
     window_live window_wheel_zoom window_default_water sea_level big_dem_window hud_map_aids record_frames
-    record_bad_folder video_mp4 video_interrupt video_bad_paths window_record)
+    record_bad_folder video_mp4 video_interrupt video_bad_paths window_record imagery)
 foreach(case ${GISFLUID_RENDER_CASES})
   add_test(NAME render.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>

@@ -10,6 +10,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <new>
@@ -27,6 +28,7 @@
 #include "gisfluid/io/DemReader.h"
 #include "gisfluid/io/FileGuard.h"
 #include "gisfluid/io/LonLat.h"
+#include "gisfluid/io/ImageryRaster.h"
 #include "gisfluid/io/ManningRaster.h"
 #include "gisfluid/io/NumberList.h"
 #include "gisfluid/io/OutputFile.h"
@@ -38,6 +40,8 @@
 #include "gisfluid/viewer/PngWriter.h"
 #include "gisfluid/viewer/SimulationCallback.h"
 #include "gisfluid/viewer/ViewerApp.h"
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -65,6 +69,7 @@ struct Options {
     std::string recordDir;  ///< --record DIR ("" none)
     long recordEvery = 1;   ///< --record-every N
     std::string video;      ///< --video FILE.mp4 ("" none)
+    std::string imagery;    ///< --imagery FILE (terrain.imagery; "" none)
 };
 
 /// "--click PX,PY": two integers inside the image.
@@ -201,6 +206,9 @@ int run(const Options& opt) {
         scene.time.seconds = -1.0;
     }
     if (opt.seconds > 0.0) scene.time.seconds = opt.seconds;
+    if (!opt.imagery.empty()) scene.terrain.imagery = opt.imagery;  // as given: relative to the working directory
+    if (!scene.terrain.imagery.empty() && scene.terrain.dem.empty())
+        throw InputError("imagery raster '" + scene.terrain.imagery + "' lies on a DEM: it needs terrain.dem");
     const double frameDt = scene.time.frameDt;
     // The frame count in double first: 1e300 s must not overflow into a negative count.
     const double framesWanted = scene.time.seconds > 0.0 ? std::ceil(scene.time.seconds / frameDt - 1e-9)
@@ -225,6 +233,7 @@ int run(const Options& opt) {
         files.addInput(scene.path.empty() ? "DEM" : "scene", opt.input);
         files.addInput("terrain.dem", scene.terrain.dem);
         files.addInput("terrain.manning_raster", scene.terrain.manningRaster);
+        files.addInput("terrain.imagery", scene.terrain.imagery);
         for (std::size_t i = 0; i < scene.sources.size(); ++i)
             files.addInput("sources[" + std::to_string(i) + "].hydrograph", scene.sources[i].hydrograph);
         if (!opt.statsPath.empty()) files.addOutput("--stats", opt.statsPath, {".json"});
@@ -242,6 +251,10 @@ int run(const Options& opt) {
 
     std::shared_ptr<const Heightfield> terrain =
         loadTerrain(scene, opt.gis, opt.quiet, !opt.noSource && opt.click.empty());
+    // the draped image: read (and refused, exit 2) whether or not a frame is drawn
+    std::shared_ptr<const io::ImageryOnGrid> imagery;
+    if (terrain && !scene.terrain.imagery.empty())
+        imagery = std::make_shared<const io::ImageryOnGrid>(io::readImageryOnto(scene.terrain.imagery, *terrain));
     // --source-lonlat: scene sources too (after --source), so the default radius sees them.
     for (const std::string& text : opt.gis.sourceLonLat) {
         if (!terrain)
@@ -284,6 +297,7 @@ int run(const Options& opt) {
         if (!opt.quiet) progress.note(text);
     };
     for (const std::string& n : config.notes) note(n);
+    if (imagery) note(imagery->note);
     if (terrain && terrain->frame.crsWkt.empty() && !terrain->frame.geographic && !scene.terrain.synthetic)
         notes.push_back(terrain->sourceName + " has no CRS: its units are taken as metres");
     if (terrain && terrain->hasBedRoughness()) {
@@ -338,6 +352,47 @@ int run(const Options& opt) {
         frameHooks.push_back([&](long f) {
             if (f % opt.gis.checkpointEvery == 0 && !app::stopRequested()) gisRecorder.writeResults(sim);
         });
+    // Key o in the window: the GIS rasters named on the command line now, or, when none was
+    // named, max depth and arrival next to the scene (named after it), accumulated from here on.
+    io::GisOutputOptions saveOpts;
+    std::unique_ptr<app::GisRecorder> saveRecorder;
+    if (window && terrain && !opt.gis.anyGrid()) {
+        fs::path base(scene.path.empty() ? opt.input : scene.path);
+        base = fs::absolute(base.parent_path() / base.stem());
+        saveOpts.maxDepth = base.string() + "_max_depth.tif";
+        saveOpts.arrival = base.string() + "_arrival.tif";
+        saveRecorder = std::make_unique<app::GisRecorder>(saveOpts, sim, terrain.get(), nullptr);
+        saveRecorder->onFrame(0, sim);
+        frameHooks.push_back([&](long f) { saveRecorder->onFrame(f, sim); });
+    }
+    auto saveOutputs = [&](const Simulation& s) -> std::string {
+        std::string names;
+        auto add = [&](const std::string& p) {
+            if (!p.empty()) names += (names.empty() ? "" : ", ") + fs::absolute(p).string();
+        };
+        if (opt.gis.anyGrid() || !opt.gis.timeseries.empty()) {
+            gisRecorder.writeResults(s);
+            for (const std::string* p : {&opt.gis.maxDepth, &opt.gis.arrival, &opt.gis.maxSpeed, &opt.gis.maxDv,
+                                         &opt.gis.timeseries})
+                add(*p);
+        } else {
+            // the default names are checked as the named ones are: never over an input
+            io::RunFiles files;
+            files.addInput(scene.path.empty() ? "DEM" : "scene", opt.input);
+            files.addInput("terrain.dem", scene.terrain.dem);
+            files.addInput("terrain.manning_raster", scene.terrain.manningRaster);
+            files.addInput("terrain.imagery", scene.terrain.imagery);
+            files.addOutput("max depth", saveOpts.maxDepth, {".tif"});
+            files.addOutput("arrival", saveOpts.arrival, {".tif"});
+            files.check();
+            saveRecorder->writeResults(s);
+            add(saveOpts.maxDepth);
+            add(saveOpts.arrival);
+        }
+        char t[64];
+        std::snprintf(t, sizeof t, " (t = %.1f s)", s.time());
+        return "saved " + names + t;
+    };
     auto runHooks = [&](long f) {
         for (const auto& hook : frameHooks) hook(f);
     };
@@ -348,6 +403,10 @@ int run(const Options& opt) {
     vs.surface = viewer::surfaceModeFromName(scene.render.surface);
     vs.isoFraction = scene.render.iso;
     vs.cellSize = scene.render.cellSize;
+    vs.imagery = imagery;
+    if (terrain) vs.saveOutputs = saveOutputs;
+    // an image given is what the terrain shows, unless the roughness was asked for
+    vs.imageryColours = imagery && scene.render.terrainColour != "roughness";
     vs.surfaceKernel = scene.render.surfaceKernel == "isotropic" ? SurfaceKernel::Isotropic : SurfaceKernel::Anisotropic;
     vs.verticalScale = scene.terrain.verticalScale;
     vs.roughnessColours = scene.render.terrainColour == "roughness";
@@ -511,6 +570,8 @@ int main(int argc, char** argv) {
         ->type_name("DIR");
     cli.add_option("--record-every", opt.recordEvery, "record every N-th frame (default 1)")
         ->check(CLI::Range(1L, 1000000L));
+    cli.add_option("--imagery", opt.imagery, "drape this raster (1, 3 or 4 bands, any CRS) on the terrain (terrain.imagery)")
+        ->type_name("FILE");
     cli.add_option("--video", opt.video, "pipe the recorded frames to ffmpeg into this MP4 (H.264, or MPEG-4)")
         ->type_name("FILE.mp4");
     cli.add_flag("--no-source", opt.noSource,
@@ -526,7 +587,7 @@ int main(int argc, char** argv) {
         return 2;
     }
     // An output option given an empty path is a mistake, not "no output" (CLI11 stores "").
-    for (const char* name : {"--stats", "--screenshot", "--record", "--video", "--max-depth", "--arrival", "--max-speed", "--max-dv",
+    for (const char* name : {"--stats", "--screenshot", "--record", "--video", "--imagery", "--max-depth", "--arrival", "--max-speed", "--max-dv",
                              "--timeseries", "--export-particles", "--export-mesh", "--region", "--click"}) {
         if (cli.count(name) > 0) {
             const std::string value = cli.get_option(name)->as<std::string>();

@@ -102,7 +102,7 @@ const std::vector<Section>& sections() {
         {"", {"$schema", "comment", "description", "terrain", "fluid", "neighbors", "emission",
               "sources", "blocks", "box", "time", "render"}},
         {"terrain", {"dem", "synthetic", "band", "nodata", "cell_size_if_no_georef", "vertical_scale",
-                     "k_stiff", "k_damp", "contact", "bed_friction", "manning_n", "manning_raster", "sea_level"}},
+                     "k_stiff", "k_damp", "contact", "bed_friction", "manning_n", "manning_raster", "sea_level", "imagery"}},
         {"terrain.synthetic", {"type", "size_x", "size_z", "spacing", "elevation", "slope_deg", "depth"}},
         {"fluid", {"method", "particle_radius", "rest_density", "stiffness", "sound_speed",
                    "viscosity", "molecular_viscosity", "gravity", "max_density_error", "max_divergence_error", "max_iterations"}},
@@ -363,6 +363,10 @@ void readTerrain(const Validator& V, const json& t, TerrainSpec& out, bool& hasD
         if (!hasDem)
             V.fail("terrain.manning_raster", "a roughness raster lies on a DEM: it needs terrain.dem");
     }
+    if (V.string(t, P, "imagery", out.imagery)) {
+        if (trim(out.imagery).empty()) V.fail("terrain.imagery", "must not be empty");
+        if (!hasDem) V.fail("terrain.imagery", "an imagery raster lies on a DEM: it needs terrain.dem");
+    }
     if (hasDem && out.synthetic)
         V.fail(P, "give either terrain.dem or terrain.synthetic, not both");
 }
@@ -500,7 +504,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
         V.choice(r, P, "surface", sc.render.surface, {"mesh", "particles", "none"}, "surface");
         V.number(r, P, "iso", sc.render.iso, within(0, true, 10, true));
         V.number(r, P, "cell_size", sc.render.cellSize, within(0, true, 1000, false));
-        V.choice(r, P, "terrain_colour", sc.render.terrainColour, {"elevation", "roughness"}, "terrain colour");
+        V.choice(r, P, "terrain_colour", sc.render.terrainColour, {"elevation", "roughness", "imagery"}, "terrain colour");
         V.choice(r, P, "surface_kernel", sc.render.surfaceKernel, {"anisotropic", "isotropic"}, "surface kernel");
     }
 
@@ -516,6 +520,9 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
         const fs::path manning(sc.terrain.manningRaster);
         if (!sc.terrain.manningRaster.empty() && manning.is_relative() && !base.empty())
             sc.terrain.manningRaster = (base / manning).lexically_normal().string();
+        const fs::path imagery(sc.terrain.imagery);
+        if (!sc.terrain.imagery.empty() && imagery.is_relative() && !base.empty())
+            sc.terrain.imagery = (base / imagery).lexically_normal().string();
     }
     return sc;
 }

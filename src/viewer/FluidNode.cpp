@@ -3,6 +3,8 @@
 #include <osg/Point>
 #include <osg/PointSprite>
 #include <osg/StateSet>
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include "gisfluid/viewer/SceneFrame.h"
@@ -35,8 +37,16 @@ MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction,
     return s;
 }
 
+float depthRampMax(float particleRadius) {
+    const double v = std::max(1e-6, 10.0 * double(particleRadius));
+    const double p = std::pow(10.0, std::floor(std::log10(v)));
+    for (double m : {1.0, 2.0, 5.0, 10.0})
+        if (m * p >= v * (1.0 - 1e-9)) return float(m * p);
+    return float(10.0 * p);
+}
+
 FluidNode::FluidNode(const Simulation& sim, SurfaceMode mode)
-    : m_radius(sim.particleRadius()), m_shown(mode == SurfaceMode::None ? SurfaceMode::Mesh : mode) {
+    : m_radius(sim.particleRadius()), m_terrain(sim.terrain()), m_shown(mode == SurfaceMode::None ? SurfaceMode::Mesh : mode) {
     setName("fluid");
     setNodeMask(kFluidMask);
     setDataVariance(osg::Object::DYNAMIC);
@@ -59,8 +69,13 @@ void FluidNode::buildMeshGeometry() {
     m_meshGeom->setVertexArray(m_meshVerts.get());
     m_meshGeom->setNormalArray(m_meshNormals.get(), osg::Array::BIND_PER_VERTEX);
     m_meshGeom->addPrimitiveSet(m_meshIndices.get());
+    m_meshDepth = new osg::FloatArray;
+    m_meshGeom->setVertexAttribArray(kDepthAttrib, m_meshDepth.get(), osg::Array::BIND_PER_VERTEX);
     osg::StateSet* ss = m_meshGeom->getOrCreateStateSet();
-    ss->setAttributeAndModes(loadProgram("water").get(), osg::StateAttribute::ON);
+    osg::ref_ptr<osg::Program> program = loadProgram("water");
+    program->addBindAttribLocation("a_depth", kDepthAttrib);
+    ss->setAttributeAndModes(program.get(), osg::StateAttribute::ON);
+    ss->addUniform(new osg::Uniform("u_depthMax", depthRampMax(m_radius)));
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
     addDrawable(m_meshGeom.get());
     m_lastSerial = 0;
@@ -121,6 +136,14 @@ void FluidNode::updateMesh(const SurfaceMesh& mesh) {
         std::memcpy((*m_meshVerts)[0].ptr(), mesh.positions.data(), nv * 3 * sizeof(float));
         std::memcpy((*m_meshNormals)[0].ptr(), mesh.normals.data(), nv * 3 * sizeof(float));
     }
+    // depth per vertex: its height above the terrain under it (the shader's colour ramp)
+    m_meshDepth->resize(nv);
+    for (std::size_t i = 0; i < nv; ++i) {
+        float ground = 0.f;
+        const float* p = &mesh.positions[3 * i];
+        (*m_meshDepth)[i] = (m_terrain && m_terrain->sample(p[0], p[2], ground)) ? std::max(0.f, p[1] - ground) : -1.f;
+    }
+    m_meshDepth->dirty();
     m_meshIndices->resize(mesh.indices.size());
     if (!mesh.indices.empty())
         std::memcpy(&(*m_meshIndices)[0], mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));

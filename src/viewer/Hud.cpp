@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 
+#include "gisfluid/viewer/FluidNode.h"
 #include "gisfluid/viewer/PickHandler.h"
 #include "gisfluid/viewer/SceneFrame.h"
 
@@ -19,7 +20,8 @@ const char* helpText() {
            "        left drag: orbit   middle drag: pan   right drag / wheel: zoom\n"
            "keys    p pause/resume   n single step   r reset (sources stay)\n"
            "        m surface <-> particles   c screenshot   v record frames on/off   + / - vertical exaggeration\n"
-           "        g terrain colour: elevation <-> bed roughness (Manning's n)\n"
+           "        o save the GIS outputs now (those named, else max depth and arrival next to the scene)\n"
+           "        g terrain colour: elevation -> bed roughness (Manning's n) -> imagery (--imagery)\n"
            "        [ / ] slower / faster (a target of simulated s per wall s)\n"
            "        f look at the water   d start view   space home\n"
            "        h this help   Esc quit";
@@ -63,6 +65,9 @@ struct RampStop {
 const RampStop kElevationRamp[] = {{0.00f, {0.16f, 0.40f, 0.18f, 1.f}}, {0.25f, {0.46f, 0.60f, 0.26f, 1.f}},
                                    {0.50f, {0.80f, 0.74f, 0.42f, 1.f}}, {0.80f, {0.62f, 0.44f, 0.28f, 1.f}},
                                    {1.00f, {0.93f, 0.91f, 0.88f, 1.f}}};
+// shaders/water.frag's depth ramp, 0 .. depthRampMax(r) metres
+const RampStop kDepthRamp[] = {{0.0f, {0.62f, 0.88f, 0.96f, 1.f}}, {0.5f, {0.16f, 0.52f, 0.82f, 1.f}},
+                               {1.0f, {0.02f, 0.12f, 0.38f, 1.f}}};
 const RampStop kRoughnessRamp[] = {{0.0f, {0.92f, 0.90f, 0.84f, 1.f}}, {0.5f, {0.85f, 0.66f, 0.30f, 1.f}},
                                    {1.0f, {0.10f, 0.32f, 0.12f, 1.f}}};
 
@@ -73,6 +78,7 @@ const RampStop kRoughnessRamp[] = {{0.0f, {0.92f, 0.90f, 0.84f, 1.f}}, {0.5f, {0
 constexpr float kMargin = 24.f;
 constexpr float kArrowR = 20.f, kArrowY = 100.f;
 constexpr float kLegendW = 16.f, kLegendTop = 150.f, kLegendBottom = 330.f;
+constexpr float kDepthLegendDx = 110.f;  // the water's legend: this far left of the terrain's
 constexpr float kBarY = 36.f, kBarH = 8.f;
 
 const osg::Vec4 kBlack(0.f, 0.f, 0.f, 1.f), kWhite(1.f, 1.f, 1.f, 1.f), kRed(0.86f, 0.12f, 0.08f, 1.f);
@@ -185,6 +191,21 @@ void Hud::buildMapAids() {
     m_arrowGeom = makeGeometry("north arrow");
     m_elevLegend = makeGeometry("legend: elevation");
     m_roughLegend = makeGeometry("legend: Manning's n");
+    m_depthLegend = makeGeometry("legend: water depth");
+    m_depthTitle = makeText(13.f, kWhite);
+    m_depthTitle->setAlignment(osgText::Text::RIGHT_BOTTOM);
+    m_depthTitle->setText("water depth m");
+    for (auto* t : {&m_depthTop, &m_depthMid, &m_depthBottom}) {
+        *t = makeText(13.f, kWhite);
+        (*t)->setAlignment(osgText::Text::RIGHT_CENTER);
+    }
+    char label[32];
+    const double depthMax = depthRampMax(m_sim.particleRadius());
+    std::snprintf(label, sizeof label, ">= %g", depthMax);
+    m_depthTop->setText(label);
+    std::snprintf(label, sizeof label, "%g", 0.5 * depthMax);
+    m_depthMid->setText(label);
+    m_depthBottom->setText("0");
     m_barLabel = makeText(13.f, kWhite);
     m_barLabel->setAlignment(osgText::Text::CENTER_BOTTOM);
     m_arrowLabel = makeText(14.f, kWhite);
@@ -200,7 +221,8 @@ void Hud::buildMapAids() {
     g->setName("map aids");
     for (osg::Drawable* d : std::initializer_list<osg::Drawable*>{
              m_barGeom.get(), m_arrowGeom.get(), m_elevLegend.get(), m_roughLegend.get(), m_barLabel.get(),
-             m_arrowLabel.get(), m_legendTitle.get(), m_legendTop.get(), m_legendMid.get(), m_legendBottom.get()})
+             m_arrowLabel.get(), m_legendTitle.get(), m_legendTop.get(), m_legendMid.get(), m_legendBottom.get(),
+             m_depthLegend.get(), m_depthTitle.get(), m_depthTop.get(), m_depthMid.get(), m_depthBottom.get()})
         g->addDrawable(d);
     addChild(g.get());
     if (!m_sim.terrain()) g->setNodeMask(0);  // a tank: no map
@@ -209,23 +231,29 @@ void Hud::buildMapAids() {
 void Hud::placeMapAids() {
     const float w = float(m_width), h = float(m_height);
     const float x1 = w - kMargin, x0 = x1 - kLegendW, yTop = h - kLegendTop, yBottom = h - kLegendBottom;
-    auto legend = [&](osg::Geometry& g, const RampStop* stops, std::size_t n) {
+    auto legend = [&](osg::Geometry& g, const RampStop* stops, std::size_t n, float dx = 0.f) {
+        const float l0 = x0 - dx, l1 = x1 - dx;
         Tris t(g);
-        t.rect(x0 - 1.f, yBottom - 1.f, x1 + 1.f, yTop + 1.f, kBlack, kBlack);
+        t.rect(l0 - 1.f, yBottom - 1.f, l1 + 1.f, yTop + 1.f, kBlack, kBlack);
         for (std::size_t k = 0; k + 1 < n; ++k)
-            t.rect(x0, yBottom + stops[k].t * (yTop - yBottom), x1, yBottom + stops[k + 1].t * (yTop - yBottom),
+            t.rect(l0, yBottom + stops[k].t * (yTop - yBottom), l1, yBottom + stops[k + 1].t * (yTop - yBottom),
                    stops[k].colour, stops[k + 1].colour);
         t.done(g);
     };
     legend(*m_elevLegend, kElevationRamp, std::size(kElevationRamp));
     legend(*m_roughLegend, kRoughnessRamp, std::size(kRoughnessRamp));
+    legend(*m_depthLegend, kDepthRamp, std::size(kDepthRamp), kDepthLegendDx);
+    m_depthTitle->setPosition(osg::Vec3(x1 - kDepthLegendDx, yTop + 14.f, 0.f));
+    m_depthTop->setPosition(osg::Vec3(x0 - kDepthLegendDx - 6.f, yTop, 0.f));
+    m_depthMid->setPosition(osg::Vec3(x0 - kDepthLegendDx - 6.f, 0.5f * (yTop + yBottom), 0.f));
+    m_depthBottom->setPosition(osg::Vec3(x0 - kDepthLegendDx - 6.f, yBottom, 0.f));
     m_legendTitle->setPosition(osg::Vec3(x1, yTop + 14.f, 0.f));
     m_legendTop->setPosition(osg::Vec3(x0 - 6.f, yTop, 0.f));
     m_legendMid->setPosition(osg::Vec3(x0 - 6.f, 0.5f * (yTop + yBottom), 0.f));
     m_legendBottom->setPosition(osg::Vec3(x0 - 6.f, yBottom, 0.f));
 }
 
-void Hud::updateMapAids(const MapView& mv, bool roughnessShown) {
+void Hud::updateMapAids(const MapView& mv, bool roughnessShown, bool imageryShown) {
     if (!m_sim.terrain() || m_width <= 0 || m_height <= 0) return;
     const double w = m_width, h = m_height;
     const osg::Matrixd vp = mv.view * mv.projection;
@@ -284,12 +312,16 @@ void Hud::updateMapAids(const MapView& mv, bool roughnessShown) {
         m_arrowLabel->setPosition(osg::Vec3(std::min(n.x(), float(w) - 8.f), std::min(n.y(), float(h) - 8.f), 0.f));
     }
     // the legend of the ramp in use
-    if (roughnessShown != m_legendRoughness || m_legendTitle->getText().empty()) {
+    if (roughnessShown != m_legendRoughness || imageryShown != m_legendImagery || m_legendTitle->getText().empty()) {
         m_legendRoughness = roughnessShown;
-        m_elevLegend->setNodeMask(roughnessShown ? 0u : ~0u);
-        m_roughLegend->setNodeMask(roughnessShown ? ~0u : 0u);
+        m_legendImagery = imageryShown;
+        m_elevLegend->setNodeMask(roughnessShown || imageryShown ? 0u : ~0u);
+        m_roughLegend->setNodeMask(roughnessShown && !imageryShown ? ~0u : 0u);
         char top[32], mid[32], bottom[32];
-        if (roughnessShown) {
+        if (imageryShown) {
+            m_legendTitle->setText("imagery");
+            top[0] = mid[0] = bottom[0] = '\0';
+        } else if (roughnessShown) {
             m_legendTitle->setText("Manning's n");
             std::snprintf(top, sizeof top, "0.05");
             std::snprintf(mid, sizeof mid, "0.025");

@@ -9,7 +9,9 @@
 #include <map>
 #include <mutex>
 #include <osg/StateSet>
+#include <osg/Texture2D>
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 
 #include "gisfluid/core/TerrainContact.h"
@@ -221,6 +223,12 @@ TerrainNode::TerrainNode(const Heightfield& t, float fallbackManningN, std::size
     ss->addUniform(m_showRoughness.get());
     m_seaLevel = new osg::Uniform("u_seaLevel", -3.0e38f);  // no sea
     ss->addUniform(m_seaLevel.get());
+    m_showImagery = new osg::Uniform("u_showImagery", 0.0f);
+    ss->addUniform(m_showImagery.get());
+    // node (c, r) at world (c dx, r dz) -> texture ((c + 0.5) / cols, (r + 0.5) / rows)
+    ss->addUniform(new osg::Uniform("u_nodeCell", osg::Vec2(t.dx(), t.dz())));
+    ss->addUniform(new osg::Uniform("u_nodeCount", osg::Vec2(float(t.cols()), float(t.rows()))));
+    ss->addUniform(new osg::Uniform("u_imagery", 1));
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
 }
 
@@ -235,6 +243,27 @@ void TerrainNode::setVerticalScale(float s) { m_verticalScale->set(s); }
 
 void TerrainNode::setSeaLevel(double level) {
     m_seaLevel->set(std::isnan(level) ? -3.0e38f : float(level));
+}
+
+void TerrainNode::setImagery(const io::ImageryOnGrid& image) {
+    if (image.width <= 0 || image.height <= 0) return;
+    osg::ref_ptr<osg::Image> img = new osg::Image;
+    img->allocateImage(image.width, image.height, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+    std::memcpy(img->data(), image.rgba.data(), image.rgba.size());  // row 0 (north) at t = 0
+    osg::ref_ptr<osg::Texture2D> tex = new osg::Texture2D(img.get());
+    tex->setFilter(osg::Texture::MIN_FILTER, osg::Texture::LINEAR_MIPMAP_LINEAR);
+    tex->setFilter(osg::Texture::MAG_FILTER, osg::Texture::LINEAR);
+    tex->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
+    tex->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
+    tex->setResizeNonPowerOfTwoHint(false);
+    // the shader samples it; the fixed-function texture mode stays off
+    getOrCreateStateSet()->setTextureAttribute(1, tex.get(), osg::StateAttribute::ON);
+    m_hasImagery = true;
+}
+
+void TerrainNode::setImageryShown(bool shown) {
+    m_imageryShown = shown && m_hasImagery;
+    m_showImagery->set(m_imageryShown ? 1.0f : 0.0f);
 }
 
 void TerrainNode::setRoughnessShown(bool shown) {

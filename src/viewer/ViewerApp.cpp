@@ -120,6 +120,7 @@ public:
                 return true;
             }
             case 'v': m_app.toggleRecording(); return true;
+            case 'o': m_app.saveOutputs(); return true;
             case ']': m_app.changeRate(2.0); return true;
             case '[': m_app.changeRate(0.5); return true;
             case '+': case '=': case osgGA::GUIEventAdapter::KEY_KP_Add:
@@ -200,6 +201,10 @@ void ViewerApp::buildGraph() {
         m_terrain = new TerrainNode(*t, float(stricklerManningN(m_sim.config().contact.bed.roughness)));
         m_terrain->setVerticalScale(float(m_verticalScale));
         m_terrain->setRoughnessShown(m_settings.roughnessColours);
+        if (m_settings.imagery) {
+            m_terrain->setImagery(*m_settings.imagery);
+            m_terrain->setImageryShown(m_settings.imageryColours);
+        }
         m_terrain->setSeaLevel(m_settings.seaLevel);
         m_world->addChild(m_terrain.get());
     }
@@ -346,10 +351,38 @@ void ViewerApp::setVerticalScale(double s) {
 
 void ViewerApp::toggleRoughnessColours() {
     if (!m_terrain) return;
+    // elevation -> roughness -> imagery (when loaded) -> elevation
+    if (m_terrain->imageryShown()) {
+        m_terrain->setImageryShown(false);
+        return;
+    }
+    if (m_terrain->roughnessShown() && m_terrain->hasImagery()) {
+        m_terrain->setRoughnessShown(false);
+        m_terrain->setImageryShown(true);
+        return;
+    }
     m_terrain->setRoughnessShown(!m_terrain->roughnessShown());
     if (m_terrain->roughnessShown() && !m_sim.config().contact.bed.enabled)
         std::fprintf(stderr, "gisfluid: the bed friction is off (terrain.bed_friction none, or fluid.method "
                              "paper): the roughness shown does not act\n");
+}
+
+void ViewerApp::saveOutputs() {
+    if (!m_settings.saveOutputs) {
+        m_hud->setMessage("nothing to save: GIS outputs need a DEM");
+        return;
+    }
+    m_hud->setMessage("saving the GIS outputs ...");
+    m_runner->post([this](Simulation& sim) {
+        std::string text;
+        try {
+            text = m_settings.saveOutputs(sim);
+        } catch (const std::exception& e) {
+            text = std::string("not saved: ") + e.what();
+        }
+        std::lock_guard<std::mutex> lock(m_saveMutex);
+        m_saveMessage = text;
+    });
 }
 
 void ViewerApp::toggleSurface() {
@@ -439,6 +472,14 @@ void ViewerApp::changeRate(double factor) {
 }
 
 void ViewerApp::refreshHud() {
+    {
+        std::lock_guard<std::mutex> lock(m_saveMutex);
+        if (!m_saveMessage.empty()) {
+            std::fprintf(stderr, "gisfluid: %s\n", m_saveMessage.c_str());
+            m_hud->setMessage(m_saveMessage);
+            m_saveMessage.clear();
+        }
+    }
     // The map aids from the manipulator's camera of this frame (the viewer copies it into the
     // camera only after the update traversal, in which this runs).
     if (auto* orbit = dynamic_cast<osgGA::OrbitManipulator*>(m_viewer->getCameraManipulator())) {
@@ -447,11 +488,12 @@ void ViewerApp::refreshHud() {
         mv.projection = m_viewer->getCamera()->getProjectionMatrix();
         mv.centre = orbit->getCenter();
         mv.distance = orbit->getDistance();
-        m_hud->updateMapAids(mv, m_terrain && m_terrain->roughnessShown());
+        m_hud->updateMapAids(mv, m_terrain && m_terrain->roughnessShown() && !m_terrain->imageryShown(),
+                             m_terrain && m_terrain->imageryShown());
     }
     const char* shown = m_fluid ? surfaceModeName(m_fluid->shown()) : "none";
     m_hud->refresh(m_simCallback->shown().get(), m_fps, m_lastRenderMs, shown, m_simCallback->paused(),
-                   m_verticalScale, m_terrain && m_terrain->roughnessShown());
+                   m_verticalScale, m_terrain && m_terrain->roughnessShown() && !m_terrain->imageryShown());
 }
 
 double ViewerApp::timedFrame() {

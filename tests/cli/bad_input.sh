@@ -51,6 +51,15 @@ case "$CASE" in
       for r in 1 2 3 4; do echo "41 42 21 90"; done; } > "$TMP/lc.asc"
     args=("$UTM" --set "terrain.manning_raster=$TMP/lc.asc"); expect="land-cover class" ;;
   manning_on_synthetic) printf '{"terrain":{"synthetic":{"type":"flat"},"manning_raster":"n.tif"}}' > "$TMP/s.json"; args=("$TMP/s.json"); expect="terrain.manning_raster" ;;
+  imagery_missing)  args=("$UTM" --imagery "$TMP/no_such_image.tif"); expect="no_such_image.tif" ;;
+  imagery_not_a_raster) args=("$UTM" --imagery "$FIX/not_a_raster.txt"); expect="not_a_raster.txt" ;;
+  imagery_no_georef) args=("$UTM" --imagery "$FIX/no_georef.tif"); expect="no_georef.tif" ;;
+  imagery_fifo)     mkfifo "$TMP/image.fifo"; args=("$UTM" --set "terrain.imagery=$TMP/image.fifo"); expect="image.fifo" ;;
+  imagery_no_overlap)  # the crater's local metres are nowhere near the UTM DEM
+    gdal_translate -q -of GTiff -a_srs EPSG:32616 -a_ullr 0 610 870 0 "$SRC/data/volcano_maungawhau_10m.asc" "$TMP/far.tif"
+    args=("$UTM" --imagery "$TMP/far.tif"); expect="does not overlap" ;;
+  imagery_is_an_output) args=("$UTM" --imagery "$TMP/out.tif" --max-depth "$TMP/out.tif"); expect="out.tif" ;;
+  imagery_on_synthetic) printf '{"terrain":{"synthetic":{"type":"flat"},"imagery":"i.tif"}}' > "$TMP/s.json"; args=("$TMP/s.json"); expect="terrain.imagery" ;;
   *) echo "unknown case $CASE"; exit 1 ;;
 esac
 timeout 120 "$EXE" "${args[@]}" --headless >"$TMP/out" 2>"$TMP/err" </dev/null

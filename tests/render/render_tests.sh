@@ -387,6 +387,54 @@ assert abs(xr - wr) + abs(xg - wg) + abs(xb - wb) > 60, "the elevation colours l
 PY
     ;;
 
+  imagery)
+    # An RGB image in another CRS (geographic WGS84) over the UTM Jacksboro DEM: green with a red
+    # square on UTM 740..752 km E, 4047..4059 km N (made in UTM, then warped to lon/lat by
+    # gdalwarp). Draped (--imagery), the square is red on screen over those DEM cells, the
+    # terrain around it green; without the image that spot has the elevation ramp's colours.
+    UTM=data/jacksboro_utm16n_90m.tif
+    python3 - "$TMP/sq.ppm" <<'PY'
+import sys
+w, h = 344, 363  # 90 m pixels over the DEM's extent (730939 .. 761899 E, 4036556 .. 4069226 N)
+rows = []
+for r in range(h):
+    y = 4069226.162 - (r + 0.5) * 90.0
+    row = bytearray()
+    for c in range(w):
+        x = 730939.219 + (c + 0.5) * 90.0
+        row += bytes((230, 20, 20) if 740000 < x < 752000 and 4047000 < y < 4059000 else (40, 150, 60))
+    rows.append(bytes(row))
+open(sys.argv[1], "wb").write(b"P6 %d %d 255\n" % (w, h) + b"".join(rows))
+PY
+    gdal_translate -q -a_srs EPSG:32616 -a_ullr 730939.219 4069226.162 761899.219 4036556.162 "$TMP/sq.ppm" "$TMP/sq_utm.tif" ||
+      fail "gdal_translate"
+    gdalwarp -q -t_srs EPSG:4326 -r near "$TMP/sq_utm.tif" "$TMP/sq_ll.tif" || fail "gdalwarp"
+    gdalsrsinfo -o epsg "$TMP/sq_ll.tif" | grep -q 4326 || fail "the test image is not in EPSG:4326"
+    run img "$UTM" --headless --no-source --frames 0 --view dem --imagery "$TMP/sq_ll.tif" --screenshot "$TMP/img.png"
+    grep -q "imagery raster" "$TMP/img.err" || fail "no note about the imagery"
+    run elev "$UTM" --headless --no-source --frames 0 --view dem --screenshot "$TMP/elev.png"
+    keep img.png elev.png
+    # the square's screen position (the --view dem camera: the DEM's centre at the image's
+    # centre, north up: the square spans 29 .. 68 % of the DEM west to east and 31 .. 67 % north
+    # to south, about x 490 .. 770, y 260 .. 470 in this view) and two points of the DEM off it
+    read -r sr sg sb < <($PNG mean "$TMP/img.png" 630 365 8)
+    read -r wr wg wb < <($PNG mean "$TMP/img.png" 400 400 8)
+    read -r er eg eb < <($PNG mean "$TMP/img.png" 880 400 8)
+    read -r xr xg xb < <($PNG mean "$TMP/elev.png" 630 365 8)
+    echo "imagery: square $sr $sg $sb, west $wr $wg $wb, east $er $eg $eb; without it $xr $xg $xb"
+    python3 - "$sr" "$sg" "$sb" "$wr" "$wg" "$wb" "$er" "$eg" "$eb" "$xr" "$xg" "$xb" <<'PY' || fail "imagery colours"
+import sys
+sr, sg, sb, wr, wg, wb, er, eg, eb, xr, xg, xb = map(float, sys.argv[1:])
+assert sr > sg + 80 and sr > sb + 80, "the square is not red"
+assert wg > wr + 40 and eg > er + 40, "the image around the square is not green"
+assert not (xr > xg + 80 and xr > xb + 80), "the terrain is red without the image"
+PY
+    # the red pixels: a compact patch around that spot, none far from it
+    read -r n mx my x0 x1 < <($PNG where "$TMP/img.png" 0 0 1279 719 230 20 20 60)
+    echo "red pixels: $n, centre $mx $my, x $x0 .. $x1"
+    python3 -c "import sys; n, mx, my = map(float, sys.argv[1:4]); sys.exit(0 if n > 2000 and abs(mx - 630) < 50 and abs(my - 365) < 50 else 1)" \
+      "$n" "$mx" "$my" || fail "the red square is not where its DEM cells are" ;;
+
   bad_options)
     # Bad viewer options exit 2 with a message naming the value.
     check "--click" --click 12

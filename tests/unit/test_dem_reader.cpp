@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <sys/stat.h>
+
 // The GDAL C API, to write fixtures at test time (Debian puts the headers in /usr/include/gdal).
 #if __has_include(<gdal.h>)
 #include <cpl_conv.h>
@@ -29,6 +31,7 @@
 #include "gisfluid/core/Error.h"
 #include "gisfluid/core/Heightfield.h"
 #include "gisfluid/io/DemReader.h"
+#include "gisfluid/io/ImageryRaster.h"
 #include "gisfluid/io/ManningRaster.h"
 #include "gisfluid/core/SyntheticTerrain.h"
 
@@ -796,4 +799,114 @@ TEST(ManningRaster, RefusesWhatCannotBeARoughnessMapNamingTheFile) {
     gt[0] = -84.36;
     writeRaster(good, spec);
     expectInputError([&] { readManningOnto(good, synthetic); }, {good, "synthetic"});
+}
+
+// ---- terrain.imagery: an image draped on the DEM ----
+
+namespace {
+
+/// An RGB byte GeoTIFF in geographic WGS84 over the UTM Jacksboro DEM (another CRS): green,
+/// with a red square lon -84.30 .. -84.20, lat 36.55 .. 36.65 (pixels of 0.001 degree).
+void writeRedSquareLonLat(const std::string& path, double lon0 = -84.45, int bands = 3) {
+    GDALAllRegister();
+    const int cols = 420, rows = 340;
+    GDALDatasetH ds = GDALCreate(GDALGetDriverByName("GTiff"), path.c_str(), cols, rows, bands, GDT_Byte, nullptr);
+    ASSERT_NE(ds, nullptr);
+    double gt[6] = {lon0, 0.001, 0, 36.77, 0, -0.001};
+    ASSERT_EQ(GDALSetGeoTransform(ds, gt), CE_None);
+    ASSERT_EQ(GDALSetProjection(ds, epsgWkt(4326).c_str()), CE_None);
+    const unsigned char red[3] = {255, 0, 0}, green[3] = {40, 160, 60};
+    for (int b = 0; b < bands; ++b) {
+        std::vector<unsigned char> v(std::size_t(cols) * rows);
+        for (int r = 0; r < rows; ++r)
+            for (int c = 0; c < cols; ++c) {
+                const double lon = lon0 + (c + 0.5) * 0.001, lat = 36.77 - (r + 0.5) * 0.001;
+                const bool in = lon > -84.30 && lon < -84.20 && lat > 36.55 && lat < 36.65;
+                v[std::size_t(r) * cols + c] = (in ? red : green)[b % 3];
+            }
+        ASSERT_EQ(GDALRasterIO(GDALGetRasterBand(ds, b + 1), GF_Write, 0, 0, cols, rows, v.data(), cols, rows,
+                               GDT_Byte, 0, 0),
+                  CE_None);
+    }
+    GDALClose(ds);
+}
+
+}  // namespace
+
+TEST(ImageryRaster, DrapesAGeographicImageOnTheUtmDemWhereItBelongs) {
+    TempDir dir;
+    const std::string path = dir.file("red_square_ll.tif");
+    writeRedSquareLonLat(path);
+    const Heightfield dem = readDem(dataFile("jacksboro_utm16n_90m.tif"));
+    const gisfluid::io::ImageryOnGrid im = gisfluid::io::readImageryOnto(path, dem);
+    ASSERT_GE(im.width, dem.cols());
+    ASSERT_GE(im.height, dem.rows());
+    ASSERT_EQ(im.rgba.size(), std::size_t(im.width) * im.height * 4);
+    EXPECT_FALSE(im.downsampled);
+    // The texel under each node (the texture coordinates TerrainNode gives it), against the
+    // node's UTM position taken to lon/lat with OGR here, independently of the warper: red
+    // inside the square, green outside, leaving out 3 pixels (0.003 degree) around its edge.
+    OGRSpatialReferenceH utm = OSRNewSpatialReference(nullptr), ll = OSRNewSpatialReference(nullptr);
+    OSRImportFromEPSG(utm, 32616);
+    OSRImportFromEPSG(ll, 4326);
+    OSRSetAxisMappingStrategy(utm, OAMS_TRADITIONAL_GIS_ORDER);
+    OSRSetAxisMappingStrategy(ll, OAMS_TRADITIONAL_GIS_ORDER);
+    OGRCoordinateTransformationH toLl = OCTNewCoordinateTransformation(utm, ll);
+    ASSERT_NE(toLl, nullptr);
+    int red = 0, green = 0;
+    for (int r = 0; r < dem.rows(); r += 3)
+        for (int c = 0; c < dem.cols(); c += 3) {
+            double x = dem.frame.mapX(c * dem.dx()), y = dem.frame.mapY(r * dem.dz()), z = 0;
+            ASSERT_TRUE(OCTTransform(toLl, 1, &x, &y, &z));
+            const double m = 0.003;
+            const bool in = x > -84.30 + m && x < -84.20 - m && y > 36.55 + m && y < 36.65 - m;
+            const bool out = x < -84.30 - m || x > -84.20 + m || y < 36.55 - m || y > 36.65 + m;
+            if (!in && !out) continue;
+            const int px = int((c + 0.5) / dem.cols() * im.width), py = int((r + 0.5) / dem.rows() * im.height);
+            const std::uint8_t* t = &im.rgba[(std::size_t(py) * im.width + px) * 4];
+            EXPECT_EQ(t[3], 255) << c << "," << r;
+            if (in) {
+                EXPECT_TRUE(t[0] > 240 && t[1] < 15 && t[2] < 15) << c << "," << r << ": " << int(t[0]) << " " << int(t[1]);
+                ++red;
+            } else {
+                EXPECT_TRUE(t[0] < 55 && t[1] > 145) << c << "," << r << ": " << int(t[0]) << " " << int(t[1]);
+                ++green;
+            }
+        }
+    OCTDestroyCoordinateTransformation(toLl);
+    OSRDestroySpatialReference(utm);
+    OSRDestroySpatialReference(ll);
+    EXPECT_GT(red, 500);
+    EXPECT_GT(green, 5000);
+    // a single band is grey, and a texture limit below the image's size downsamples it (noted)
+    const gisfluid::io::ImageryOnGrid small = gisfluid::io::readImageryOnto(path, dem, 200);
+    EXPECT_TRUE(small.downsampled);
+    EXPECT_LE(std::max(small.width, small.height), 200);
+    EXPECT_NE(small.note.find("downsampled"), std::string::npos) << small.note;
+}
+
+TEST(ImageryRaster, RefusesWhatCannotBeAnImageNamingTheFile) {
+    TempDir dir;
+    const Heightfield dem = readDem(dataFile("jacksboro_utm16n_90m.tif"));
+    using gisfluid::io::readImageryOnto;
+    const std::string missing = dir.file("no_such_image.tif");
+    expectInputError([&] { readImageryOnto(missing, dem); }, {missing, "imagery raster", "no such file"});
+    const std::string text = fixture("not_a_raster.txt");
+    expectInputError([&] { readImageryOnto(text, dem); }, {text, "imagery raster"});
+    const std::string noGeoref = fixture("no_georef.tif");
+    expectInputError([&] { readImageryOnto(noGeoref, dem); }, {noGeoref, "georeference"});
+    const std::string two = dir.file("two_bands.tif");
+    writeRedSquareLonLat(two, -84.45, 2);
+    expectInputError([&] { readImageryOnto(two, dem); }, {two, "2 bands", "1 (grey), 3 (RGB) or 4 (RGBA)"});
+    const std::string far = dir.file("far.tif");
+    writeRedSquareLonLat(far, 120.0);
+    expectInputError([&] { readImageryOnto(far, dem); }, {far, "does not overlap the DEM"});
+    const std::string fifo = dir.file("image.fifo");
+    ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+    expectInputError([&] { readImageryOnto(fifo, dem); }, {fifo, "FIFO"});
+    gisfluid::SyntheticTerrain st;
+    const Heightfield synthetic = gisfluid::makeSyntheticTerrain(st);
+    const std::string good = dir.file("ok.tif");
+    writeRedSquareLonLat(good);
+    expectInputError([&] { readImageryOnto(good, synthetic); }, {good, "synthetic"});
 }

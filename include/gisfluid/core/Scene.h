@@ -36,6 +36,7 @@ struct TerrainSpec {
     std::string bedFriction;    ///< "log_law" | "none"; "": log_law, none for method paper
     double manningN = -1.0;     ///< bed roughness as Manning's n (s/m^(1/3)); 0 = hydraulically smooth;
                                 ///< <0: kDemManningN for a scene with a DEM, 0 otherwise (effectiveManningN)
+    std::string imagery;        ///< a raster (1, 3, 4 bands) draped on the DEM (display only)
     std::string manningRaster;  ///< a raster of Manning's n on the DEM (land cover); manningN
                                 ///< where it has none ("" = none)
     double seaLevel = std::numeric_limits<double>::quiet_NaN();  ///< display only: cells at or below
@@ -120,7 +121,7 @@ struct RenderSpec {
     std::string surface = "mesh";     ///< "mesh" | "particles" | "none"
     double iso = 0.5;                 ///< iso-surface density as a fraction of rho_0 (eq. 5.1)
     double cellSize = -1.0;           ///< marching cubes cell (m); <0: the particle radius
-    std::string terrainColour = "elevation";  ///< "elevation" | "roughness" (the bed's Manning's n)
+    std::string terrainColour = "elevation";  ///< "elevation" | "roughness" (the bed's Manning's n) | "imagery"
     /// "anisotropic" (Yu & Turk 2013 kernels: one continuous sheet from a thin layer) |
     /// "isotropic" (eq. 2.1's poly6 about each particle)
     std::string surfaceKernel = "anisotropic";

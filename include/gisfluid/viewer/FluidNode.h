@@ -31,6 +31,11 @@ const char* surfaceModeName(SurfaceMode mode);
 MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction, double cellSize,
                                       SurfaceKernel kernel = SurfaceKernel::Anisotropic);
 
+/// The water's depth colour ramp spans 0 .. depthRampMax(r) metres (light to dark; deeper: the
+/// darkest), the HUD's legend the same: ten particle radii (the surface resolves about one
+/// diameter, so the ramp spans about five layers of particles), rounded up to 1, 2 or 5 x 10^k.
+float depthRampMax(float particleRadius);
+
 class FluidNode : public osg::Geode {
 public:
     FluidNode(const Simulation& sim, SurfaceMode mode);
@@ -55,7 +60,10 @@ private:
     void updateMesh(const SurfaceMesh& mesh);
     void updatePoints(const SimulationSnapshot& s);
 
+    static constexpr unsigned kDepthAttrib = 6;  ///< a_depth (not a fixed-function alias in use)
     float m_radius;
+    const Heightfield* m_terrain;  ///< the terrain under the water (null: a tank)
+    osg::ref_ptr<osg::FloatArray> m_meshDepth;
     SurfaceMode m_shown;
     std::shared_ptr<const SimulationSnapshot> m_snapshot;
     std::size_t m_triangles = 0;

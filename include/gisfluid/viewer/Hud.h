@@ -52,7 +52,8 @@ public:
     bool helpShown() const { return m_helpShown; }
     /// Recomputes the scale bar and the north arrow from the camera, and shows the legend of the
     /// ramp in use (roughnessShown: Manning's n, else elevation).
-    void updateMapAids(const MapView& view, bool roughnessShown);
+    /// imageryShown: the terrain shows the draped image (no ramp: the terrain legend is hidden).
+    void updateMapAids(const MapView& view, bool roughnessShown, bool imageryShown = false);
     /// The scale bar last drawn (metres 0: none, e.g. no terrain).
     const ScaleBar& scaleBar() const { return m_bar; }
     /// The north arrow's direction on screen last drawn (radians from +x, counter-clockwise; pi/2 is up).
@@ -76,11 +77,13 @@ private:
     bool m_helpShown = false;
     void buildMapAids();
     void placeMapAids();
-    osg::ref_ptr<osg::Geometry> m_barGeom, m_arrowGeom, m_elevLegend, m_roughLegend;
+    osg::ref_ptr<osg::Geometry> m_barGeom, m_arrowGeom, m_elevLegend, m_roughLegend, m_depthLegend;
+    /// the water's depth legend (shaders/water.frag's ramp), left of the terrain's
+    osg::ref_ptr<osgText::Text> m_depthTitle, m_depthTop, m_depthMid, m_depthBottom;
     osg::ref_ptr<osgText::Text> m_barLabel, m_arrowLabel, m_legendTitle, m_legendTop, m_legendMid, m_legendBottom;
     ScaleBar m_bar;
     double m_northAngle = 1.5707963267948966;
-    bool m_legendRoughness = false;
+    bool m_legendRoughness = false, m_legendImagery = false;
     std::string m_message;
     double m_targetRate = 0.0;
     int m_width = 0;

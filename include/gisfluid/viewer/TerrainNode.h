@@ -10,14 +10,17 @@
 /// elevation colour ramp, or (setRoughnessShown) a ramp of the bed's Manning's n, from the
 /// terrain's roughness map where it has one and the scene's n elsewhere (0 pale, smooth; 0.05
 /// dark green, the roughest the law takes). With a sea level (terrain.sea_level) the terrain at
-/// or below it is drawn flat sea-coloured instead (display only). A k-d tree is built so that
-/// picking stays fast.
+/// or below it is drawn flat sea-coloured instead (display only). With an image (setImagery:
+/// terrain.imagery warped onto the DEM's extent) the terrain can show it instead, lightly
+/// hillshaded; texture coordinates come from the world position in the shader, so the one
+/// mesh and every paged tile take it alike. A k-d tree is built so that picking stays fast.
 #include <osg/Geode>
 #include <osg/Group>
 #include <osg/Geometry>
 #include <osg/Uniform>
 
 #include "gisfluid/core/Heightfield.h"
+#include "gisfluid/io/ImageryRaster.h"
 
 namespace gisfluid::viewer {
 
@@ -38,6 +41,13 @@ public:
     void setVerticalScale(float s);
     void setRoughnessShown(bool shown);
     bool roughnessShown() const { return m_roughnessShown; }
+    /// The image draped on the terrain (texture unit 1; OSG downsamples it further if the GPU's
+    /// GL_MAX_TEXTURE_SIZE is smaller still).
+    void setImagery(const io::ImageryOnGrid& image);
+    bool hasImagery() const { return m_hasImagery; }
+    /// The image instead of the colour ramps (needs setImagery).
+    void setImageryShown(bool shown);
+    bool imageryShown() const { return m_imageryShown; }
     /// Terrain at or below this height (m, true elevation) is drawn as sea; NaN: no sea.
     void setSeaLevel(double level);
     /// The one mesh's triangles (0 when paged).
@@ -50,8 +60,8 @@ public:
 
 private:
     osg::ref_ptr<osg::Geometry> m_geometry;
-    osg::ref_ptr<osg::Uniform> m_verticalScale, m_showRoughness, m_seaLevel;
-    bool m_roughnessShown = false;
+    osg::ref_ptr<osg::Uniform> m_verticalScale, m_showRoughness, m_seaLevel, m_showImagery;
+    bool m_roughnessShown = false, m_hasImagery = false, m_imageryShown = false;
     std::size_t m_triangles = 0;
     int m_source = 0, m_levels = 0;
 };

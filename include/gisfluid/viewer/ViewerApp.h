@@ -11,6 +11,8 @@
 #include <osg/MatrixTransform>
 #include <osgViewer/Viewer>
 #include <atomic>
+#include <functional>
+#include <mutex>
 #include <chrono>
 #include <limits>
 #include <memory>
@@ -18,6 +20,7 @@
 
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SimulationRunner.h"
+#include "gisfluid/io/ImageryRaster.h"
 #include "gisfluid/viewer/FluidNode.h"
 
 namespace gisfluid::viewer {
@@ -51,6 +54,12 @@ struct ViewerSettings {
     std::string title = "gisfluid";
     HomeView view = HomeView::Auto;
     bool roughnessColours = false;  ///< render.terrain_colour roughness: the terrain coloured by Manning's n
+    std::shared_ptr<const io::ImageryOnGrid> imagery;  ///< terrain.imagery on the DEM's extent (null: none)
+    bool imageryColours = false;    ///< the terrain shows the imagery
+    /// Key o: writes the GIS outputs now, on the simulation's thread between frames (where the
+    /// frame hooks that accumulate them run); returns what the HUD says (the paths written).
+    /// Empty: nothing to save (the HUD says so).
+    std::function<std::string(const Simulation&)> saveOutputs;
     double seaLevel = std::numeric_limits<double>::quiet_NaN();  ///< terrain.sea_level (display; NaN: none)
     const std::atomic<bool>* stop = nullptr;  ///< set (Ctrl-C): runWindow() returns after the frame
     bool quiet = false;  ///< -q: what the viewer says (recordings, rates) goes to the Hud only
@@ -109,7 +118,8 @@ public:
     /// The key handler's actions.
     void toggleSurface();
     void toggleHelp();
-    /// The terrain's colours: elevation <-> the bed's roughness (Manning's n).
+    /// The terrain's colours, in turn: elevation, the bed's roughness (Manning's n), the imagery
+    /// (when one is loaded).
     void toggleRoughnessColours();
     void requestScreenshot(const std::string& path);
 
@@ -126,6 +136,8 @@ public:
     void recordFrame();
     /// Key v: recording into the first free ./gisfluid-record-NNN/, or stops it.
     void toggleRecording();
+    /// Key o: ViewerSettings::saveOutputs on the simulation's thread; the HUD says the result.
+    void saveOutputs();
     /// Keys ] and [: the simulation's target rate (simulated s per wall s, SimulationRunner::
     /// setTargetRate) times @p factor; from the display's pace it starts at the rate measured now.
     void changeRate(double factor);
@@ -158,6 +170,8 @@ private:
     long m_framesDrawn = 0;
     double m_lastFrameTime = -1.0;
     int m_screenshotCount = 0;
+    std::mutex m_saveMutex;
+    std::string m_saveMessage;  ///< from the simulation's thread to the HUD (m_saveMutex)
     std::unique_ptr<FrameRecorder> m_recorder;
     void say(const std::string& text);
     double m_renderMsPending = 0.0;
