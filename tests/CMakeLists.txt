@@ -89,7 +89,7 @@ target_link_libraries(test_viewer_nodes PRIVATE gisfluid_viewer gisfluid_io gisf
 gtest_discover_tests(test_viewer_nodes TEST_PREFIX render. PROPERTIES LABELS render DISCOVERY_TIMEOUT 60)
 set(GISFLUID_RENDER_CASES not_blank source_differs click bad_options xvfb_window roughness_colours window_interrupt
     window_live window_wheel_zoom window_default_water sea_level big_dem_window hud_map_aids record_frames
-    record_bad_folder video_mp4 video_interrupt video_bad_paths window_record imagery)
+    record_bad_folder video_mp4 video_interrupt video_bad_paths window_record imagery window_save)
 foreach(case ${GISFLUID_RENDER_CASES})
   add_test(NAME render.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>
@@ -97,7 +97,8 @@ foreach(case ${GISFLUID_RENDER_CASES})
   set_tests_properties(render.${case} PROPERTIES LABELS render TIMEOUT 120)
 endforeach()
 set_tests_properties(render.xvfb_window render.window_interrupt render.window_live render.window_wheel_zoom
-                     render.window_default_water render.big_dem_window render.window_record PROPERTIES PROCESSORS 2)
+                     render.window_default_water render.big_dem_window render.window_record render.window_save
+                     PROPERTIES PROCESSORS 2)
 
 # GIS outputs: rasters in the DEM's CRS, exports, region crop, lon/lat sources (label "cli").
 set(GISFLUID_GIS_OUTPUT_CASES utm_rasters geographic_lonlat region_crop exports_every

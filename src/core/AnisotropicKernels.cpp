@@ -27,6 +27,7 @@ void computeAnisotropicKernels(const float* x, const float* y, const float* z, s
     out.cz.assign(z, z + n);
     out.g.assign(6 * n, 0.f);
     out.det.assign(n, 1.f);
+    out.reach.assign(n, 1.f);
     for (std::size_t i = 0; i < n; ++i) out.g[6 * i] = out.g[6 * i + 3] = out.g[6 * i + 5] = 1.f;
     if (n == 0 || !(h > 0.f) || !validAnisotropySettings(s)) return;
     // the neighbour grid takes finite positions only
@@ -49,25 +50,30 @@ void computeAnisotropicKernels(const float* x, const float* y, const float* z, s
 #pragma omp parallel for schedule(dynamic, 256)
     for (std::int64_t k = 0; k < m; ++k) {
         const std::size_t i = index[std::size_t(k)];
-        // eq. (11)-(12): w_ij = 1 - (|x_i - x_j| / r_i)^3, x_w = sum w x_j / sum w
-        double sw = 0, mx = 0, my = 0, mz = 0;
+        // eq. (11)-(13) in one pass over the neighbours: w_ij = 1 - (|x_i - x_j| / r_i)^3, the
+        // weighted mean x_w and covariance C = sum w (x_j - x_w)(x_j - x_w)^T / sum w, from the
+        // weighted moments of d = x_j - x_i (relative: no cancellation far from the origin)
+        double sw = 0, m1[3] = {0, 0, 0}, m2[6] = {0, 0, 0, 0, 0, 0};
         int count = 0;
-        grid.forEachNeighbor(std::uint32_t(k), [&](std::uint32_t j, float, float, float, float r2) {
+        grid.forEachNeighbor(std::uint32_t(k), [&](std::uint32_t, float dx, float dy, float dz, float r2) {
             const double q = std::sqrt(double(r2)) * invRi;
             const double w = 1.0 - q * q * q;
+            const double d[3] = {-double(dx), -double(dy), -double(dz)};  // x_j - x_i
             sw += w;
-            mx += w * fx[j];
-            my += w * fy[j];
-            mz += w * fz[j];
+            for (int a = 0; a < 3; ++a) m1[a] += w * d[a];
+            m2[0] += w * d[0] * d[0];
+            m2[1] += w * d[0] * d[1];
+            m2[2] += w * d[0] * d[2];
+            m2[3] += w * d[1] * d[1];
+            m2[4] += w * d[1] * d[2];
+            m2[5] += w * d[2] * d[2];
             ++count;
         });
-        mx /= sw;
-        my /= sw;
-        mz /= sw;
+        const double mean[3] = {m1[0] / sw, m1[1] / sw, m1[2] / sw};
         // eq. (6): the kernel centre moves towards the weighted mean (smooths the surface)
-        out.cx[i] = float((1.0 - lambda) * fx[std::size_t(k)] + lambda * mx);
-        out.cy[i] = float((1.0 - lambda) * fy[std::size_t(k)] + lambda * my);
-        out.cz[i] = float((1.0 - lambda) * fz[std::size_t(k)] + lambda * mz);
+        out.cx[i] = float(fx[std::size_t(k)] + lambda * mean[0]);
+        out.cy[i] = float(fy[std::size_t(k)] + lambda * mean[1]);
+        out.cz[i] = float(fz[std::size_t(k)] + lambda * mean[2]);
         float* g = &out.g[6 * i];
         if (count < s.minNeighbours) {
             // too few neighbours for a meaningful PCA (a splash drop): an isotropic kernel of
@@ -76,17 +82,16 @@ void computeAnisotropicKernels(const float* x, const float* y, const float* z, s
             g[0] = g[3] = g[5] = inv;
             g[1] = g[2] = g[4] = 0.f;
             out.det[i] = inv * inv * inv;
+            out.reach[i] = float(kn);
             continue;
         }
-        // eq. (13): weighted covariance about x_w
-        Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-        grid.forEachNeighbor(std::uint32_t(k), [&](std::uint32_t j, float, float, float, float r2) {
-            const double q = std::sqrt(double(r2)) * invRi;
-            const double w = 1.0 - q * q * q;
-            const Eigen::Vector3d d(fx[j] - mx, fy[j] - my, fz[j] - mz);
-            C.noalias() += w * d * d.transpose();
-        });
-        C /= sw;
+        Eigen::Matrix3d C;
+        C(0, 0) = m2[0] / sw - mean[0] * mean[0];
+        C(0, 1) = C(1, 0) = m2[1] / sw - mean[0] * mean[1];
+        C(0, 2) = C(2, 0) = m2[2] / sw - mean[0] * mean[2];
+        C(1, 1) = m2[3] / sw - mean[1] * mean[1];
+        C(1, 2) = C(2, 1) = m2[4] / sw - mean[1] * mean[2];
+        C(2, 2) = m2[5] / sw - mean[2] * mean[2];
         Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
         es.computeDirect(C);
         Eigen::Vector3d sig = es.eigenvalues().cwiseMax(0.0);  // ascending
@@ -109,6 +114,8 @@ void computeAnisotropicKernels(const float* x, const float* y, const float* z, s
         g[4] = float(G(1, 2));
         g[5] = float(G(2, 2));
         out.det[i] = float(inv[0] * inv[1] * inv[2]);
+        // the reach rounded up a little: |G r| < h holds within it whatever float rounding
+        out.reach[i] = float(1.0001 / std::min({inv[0], inv[1], inv[2]}));
     }
 }
 

@@ -436,15 +436,17 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
     // Anisotropic kernels: the field is summed about the smoothed centres, each term with its
     // own G (Yu & Turk 2013); the binning below runs on the centres unchanged (radii <= h).
     const bool useAniso = m_settings.kernel == SurfaceKernel::Anisotropic;
-    // the reach of a particle's support (its box of vertices): h, or the anisotropic kernels'
-    // largest radius
+    // the reach of a particle's support (its box of vertices): h, or its anisotropic kernel's
+    // largest radius (at most maxStretch h; a bulk particle's is about h)
     const double reach = useAniso ? double(h) * m_settings.anisotropy.maxStretch : double(h);
+    const float* reachOf = nullptr;
     if (useAniso) {
         if (!validAnisotropySettings(m_settings.anisotropy) || reach / c > kMaxSupportCells) return;
         computeAnisotropicKernels(x, y, z, n, h, m_settings.anisotropy, im.aniso);
         x = im.aniso.cx.data();
         y = im.aniso.cy.data();
         z = im.aniso.cz.data();
+        reachOf = im.aniso.reach.data();
     }
     // Lower-bound radius a: the field summed over the particles within a of a vertex is a
     // lower bound of rho there (every term is >= 0). In the bulk it reaches ~80% of the full
@@ -494,10 +496,11 @@ void MarchingCubes::extract(const float* x, const float* y, const float* z, std:
                 binOf[p] = kEmpty;
                 if (!ok) continue;  // skipped
                 int cell[3], lo[3], hi[3], loA[3], hiA[3];
+                const double rp = reachOf ? std::min(reach, double(h) * double(reachOf[p])) : reach;
                 for (int a = 0; a < 3; ++a) {
                     cell[a] = int(std::floor(pos[a] * invC));
-                    lo[a] = int(std::ceil((pos[a] - reach) * invC));
-                    hi[a] = int(std::floor((pos[a] + reach) * invC));
+                    lo[a] = int(std::ceil((pos[a] - rp) * invC));
+                    hi[a] = int(std::floor((pos[a] + rp) * invC));
                     loA[a] = int(std::ceil((pos[a] - boundRadius) * invC));
                     hiA[a] = int(std::floor((pos[a] + boundRadius) * invC));
                     rH = std::max(rH, std::max(hi[a] - cell[a], cell[a] - lo[a]));

@@ -299,6 +299,38 @@ PY
     [ ! -e "$TMP/v.mp4" ] && [ ! -e "$TMP/v.mp4.partial" ] || fail "no ffmpeg: a video file was left"
     echo "ok: no ffmpeg -> exit 2: $(head -1 "$TMP/e")" ;;
 
+  window_save)
+    # Key o writes the GIS outputs now: with none named, max depth and arrival next to the
+    # scene, named after it (the HUD and stderr say where); with --max-depth, that file, before
+    # the run ends.
+    start_xvfb
+    printf '{"terrain":{"dem":"%s"}}' "$SRC/$DEM" > "$TMP/pool.json"
+    (cd "$TMP" && exec timeout 100 "$EXE" "$TMP/pool.json" --frames 3000 --width 640 --height 400 \
+      >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
+    GPID=$!
+    wait_window
+    sleep 3
+    xdotool key --window "$wid" o; sleep 2
+    [ -s "$TMP/pool_max_depth.tif" ] && [ -s "$TMP/pool_arrival.tif" ] || { cat "$TMP/win.err"; fail "key o wrote no rasters next to the scene"; }
+    xdotool key --window "$wid" Escape
+    wait "$GPID"; GPID=""
+    cat "$TMP/win.err"
+    grep -q "saved $TMP/pool_max_depth.tif, $TMP/pool_arrival.tif" "$TMP/win.err" || fail "where they went was not said"
+    max=$(gdalinfo -stats "$TMP/pool_max_depth.tif" 2>/dev/null | sed -n 's/.*STATISTICS_MAXIMUM=//p' | head -1)
+    python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) > 0 else 1)" "${max:-0}" || fail "the saved max depth is dry ($max)"
+    (cd "$TMP" && exec timeout 100 "$EXE" "$TMP/pool.json" --frames 3000 --width 640 --height 400 --max-depth "$TMP/named.tif" \
+      >"$TMP/win2.out" 2>"$TMP/win2.err" </dev/null) &
+    GPID=$!
+    wait_window
+    sleep 3
+    xdotool key --window "$wid" o; sleep 2
+    [ -s "$TMP/named.tif" ] || { cat "$TMP/win2.err"; fail "key o did not write --max-depth"; }
+    xdotool key --window "$wid" Escape
+    wait "$GPID"; GPID=""
+    grep -q "saved $TMP/named.tif" "$TMP/win2.err" || fail "the named raster was not said"
+    [ -e "$TMP/pool_max_depth.tif.partial" ] && fail "a partial file was left"
+    echo "window save: max depth $max m" ;;
+
   window_record)
     # In the window, key v starts recording into ./gisfluid-record-001/ and says its full path;
     # v again stops it. Key c says the screenshot's full path.

@@ -39,6 +39,7 @@ struct AnisotropicKernels {
     std::vector<float> cx, cy, cz;
     std::vector<float> g;    ///< 6 floats a particle
     std::vector<float> det;  ///< det G
+    std::vector<float> reach;  ///< the largest principal radius / h (the support's reach)
     std::size_t size() const { return det.size(); }
 };
 
