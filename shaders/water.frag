@@ -21,7 +21,7 @@ void main() {
     if (v_depth >= 0.0) {
         // the legend's stops (Hud.cpp kDepthRamp): 0, 0.5, 1 of u_depthMax
         float t = clamp(v_depth / u_depthMax, 0.0, 1.0);
-        const vec3 d0 = vec3(0.62, 0.88, 0.96), d1 = vec3(0.16, 0.52, 0.82), d2 = vec3(0.02, 0.12, 0.38);
+        const vec3 d0 = vec3(0.42, 0.72, 0.95), d1 = vec3(0.16, 0.52, 0.82), d2 = vec3(0.02, 0.12, 0.38);
         colour = t < 0.5 ? mix(d0, d1, 2.0 * t) : mix(d1, d2, 2.0 * t - 1.0);
         fresnel *= 0.5;  // the depth colour stays readable towards the horizon
     }

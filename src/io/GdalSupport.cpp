@@ -25,6 +25,14 @@ std::string formatNumber(double v, int digits) {
     return text;
 }
 
+DatasetPtr openRasterForDem(const std::string& path, const std::string& noun, const Heightfield& dem) {
+    const double* gt = dem.frame.geoTransform;
+    if (gt[1] == 0.0 || gt[5] == 0.0)
+        throw InputError(noun + " " + quoted(path) + " needs a DEM with a georeference to lie on (terrain.dem), "
+                         "not a synthetic terrain");
+    return openRaster(path, noun);
+}
+
 DatasetPtr openRaster(const std::string& path, const std::string& noun) {
     const std::string q = quoted(path);
     checkInputFile(noun, path);  // a FIFO or a device would block or read forever

@@ -11,6 +11,8 @@
 #include <mutex>
 #include <string>
 
+#include "gisfluid/core/Heightfield.h"
+
 namespace gisfluid::io::detail {
 
 inline void registerGdalOnce() {
@@ -51,5 +53,10 @@ std::string formatNumber(double v, int digits);
 /// with no raster band (a container of subdatasets: naming the first). Call it under
 /// QuietGdalErrors.
 DatasetPtr openRaster(const std::string& path, const std::string& noun);
+
+/// openRaster() for a raster to be laid on `dem` (a roughness map, an image): first refuses a
+/// DEM without a geotransform (a synthetic terrain), naming the file. Call it under
+/// QuietGdalErrors.
+DatasetPtr openRasterForDem(const std::string& path, const std::string& noun, const Heightfield& dem);
 
 }  // namespace gisfluid::io::detail

@@ -23,10 +23,7 @@ ImageryOnGrid readImageryOnto(const std::string& path, const Heightfield& dem, i
     QuietGdalErrors quiet;
     const std::string noun = "imagery raster", q = quoted(path);
     const double* gt = dem.frame.geoTransform;
-    if (gt[1] == 0.0 || gt[5] == 0.0)
-        throw InputError(noun + " " + q + " needs a DEM with a georeference to lie on (terrain.dem), "
-                         "not a synthetic terrain");
-    DatasetPtr src = openRaster(path, noun);
+    DatasetPtr src = openRasterForDem(path, noun, dem);
     const int bands = src->GetRasterCount();
     if (bands != 1 && bands != 3 && bands != 4)
         throw InputError(noun + " " + q + " has " + std::to_string(bands) +

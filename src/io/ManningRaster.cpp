@@ -30,10 +30,7 @@ ManningOnGrid readManningOnto(const std::string& path, const Heightfield& dem) {
     QuietGdalErrors quiet;
     const std::string noun = "roughness raster", q = quoted(path);
     const double* gt = dem.frame.geoTransform;
-    if (gt[1] == 0.0 || gt[5] == 0.0)
-        throw InputError(noun + " " + q + " needs a DEM with a georeference to lie on (terrain.dem), "
-                         "not a synthetic terrain");
-    DatasetPtr src = openRaster(path, noun);
+    DatasetPtr src = openRasterForDem(path, noun, dem);
     if (src->GetRasterCount() != 1)
         throw InputError(noun + " " + q + " has " + std::to_string(src->GetRasterCount()) +
                          " bands; it must hold one, Manning's n");

@@ -66,7 +66,7 @@ const RampStop kElevationRamp[] = {{0.00f, {0.16f, 0.40f, 0.18f, 1.f}}, {0.25f, 
                                    {0.50f, {0.80f, 0.74f, 0.42f, 1.f}}, {0.80f, {0.62f, 0.44f, 0.28f, 1.f}},
                                    {1.00f, {0.93f, 0.91f, 0.88f, 1.f}}};
 // shaders/water.frag's depth ramp, 0 .. depthRampMax(r) metres
-const RampStop kDepthRamp[] = {{0.0f, {0.62f, 0.88f, 0.96f, 1.f}}, {0.5f, {0.16f, 0.52f, 0.82f, 1.f}},
+const RampStop kDepthRamp[] = {{0.0f, {0.42f, 0.72f, 0.95f, 1.f}}, {0.5f, {0.16f, 0.52f, 0.82f, 1.f}},
                                {1.0f, {0.02f, 0.12f, 0.38f, 1.f}}};
 const RampStop kRoughnessRamp[] = {{0.0f, {0.92f, 0.90f, 0.84f, 1.f}}, {0.5f, {0.85f, 0.66f, 0.30f, 1.f}},
                                    {1.0f, {0.10f, 0.32f, 0.12f, 1.f}}};

@@ -51,7 +51,13 @@ start_xvfb() {  # a private Xvfb display, exported as DISPLAY
   done
   cat "$TMP/xvfb.log"; fail "no Xvfb display could be started"
 }
-wait_window() {  # wait_window: the id of the gisfluid window of $GPID
+start_window() {  # start_window LOG ARGS...: gisfluid in a window from $TMP (GPID), its id in $wid
+  local log="$1"; shift
+  (cd "$TMP" && exec timeout 100 "$EXE" "$@" --width 640 --height 400 >"$TMP/$log.out" 2>"$TMP/$log.err" </dev/null) &
+  GPID=$!
+  wait_window "$log"
+}
+wait_window() {  # wait_window [LOG]: the id of the gisfluid window of $GPID (LOG.err said on failure)
   wid=""
   for _ in $(seq 150); do
     wid=$(xdotool search --name gisfluid 2>/dev/null | head -1)
@@ -59,7 +65,7 @@ wait_window() {  # wait_window: the id of the gisfluid window of $GPID
     kill -0 "$GPID" 2>/dev/null || break
     sleep 0.2
   done
-  [ -n "$wid" ] || { cat "$TMP/win.err"; fail "no gisfluid window appeared"; }
+  [ -n "$wid" ] || { cat "$TMP/${1:-win}.err"; fail "no gisfluid window appeared"; }
 }
 
 check() {  # check WANT_IN_STDERR ARGS...: one frame of $DEM with ARGS is refused (exit 2) naming WANT
@@ -305,10 +311,7 @@ PY
     # the run ends.
     start_xvfb
     printf '{"terrain":{"dem":"%s"}}' "$SRC/$DEM" > "$TMP/pool.json"
-    (cd "$TMP" && exec timeout 100 "$EXE" "$TMP/pool.json" --frames 3000 --width 640 --height 400 \
-      >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
-    GPID=$!
-    wait_window
+    start_window win "$TMP/pool.json" --frames 3000
     sleep 3
     xdotool key --window "$wid" o; sleep 2
     [ -s "$TMP/pool_max_depth.tif" ] && [ -s "$TMP/pool_arrival.tif" ] || { cat "$TMP/win.err"; fail "key o wrote no rasters next to the scene"; }
@@ -318,10 +321,7 @@ PY
     grep -q "saved $TMP/pool_max_depth.tif, $TMP/pool_arrival.tif" "$TMP/win.err" || fail "where they went was not said"
     max=$(gdalinfo -stats "$TMP/pool_max_depth.tif" 2>/dev/null | sed -n 's/.*STATISTICS_MAXIMUM=//p' | head -1)
     python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) > 0 else 1)" "${max:-0}" || fail "the saved max depth is dry ($max)"
-    (cd "$TMP" && exec timeout 100 "$EXE" "$TMP/pool.json" --frames 3000 --width 640 --height 400 --max-depth "$TMP/named.tif" \
-      >"$TMP/win2.out" 2>"$TMP/win2.err" </dev/null) &
-    GPID=$!
-    wait_window
+    start_window win2 "$TMP/pool.json" --frames 3000 --max-depth "$TMP/named.tif"
     sleep 3
     xdotool key --window "$wid" o; sleep 2
     [ -s "$TMP/named.tif" ] || { cat "$TMP/win2.err"; fail "key o did not write --max-depth"; }
@@ -335,10 +335,7 @@ PY
     # In the window, key v starts recording into ./gisfluid-record-001/ and says its full path;
     # v again stops it. Key c says the screenshot's full path.
     start_xvfb
-    (cd "$TMP" && exec timeout 100 "$EXE" "$SRC/$DEM" --frames 3000 --width 640 --height 400 \
-      >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
-    GPID=$!
-    wait_window
+    start_window win "$SRC/$DEM" --frames 3000
     sleep 1.5
     xdotool key --window "$wid" v; sleep 2
     xdotool key --window "$wid" v; sleep 0.5

@@ -691,6 +691,35 @@ TEST(DemReader, OpensAHugeSparseGeoTiffDownsampledWithinTheCellBudget) {
     }
 }
 
+namespace {
+
+/// UTM zone 16N (the Jacksboro DEM's CRS) to lon/lat with OGR, independently of the warper.
+class UtmToLonLat {
+public:
+    UtmToLonLat() {
+        OSRImportFromEPSG(m_utm, 32616);
+        OSRImportFromEPSG(m_ll, 4326);
+        OSRSetAxisMappingStrategy(m_utm, OAMS_TRADITIONAL_GIS_ORDER);
+        OSRSetAxisMappingStrategy(m_ll, OAMS_TRADITIONAL_GIS_ORDER);
+        m_tr = OCTNewCoordinateTransformation(m_utm, m_ll);
+    }
+    ~UtmToLonLat() {
+        if (m_tr) OCTDestroyCoordinateTransformation(m_tr);
+        OSRDestroySpatialReference(m_utm);
+        OSRDestroySpatialReference(m_ll);
+    }
+    UtmToLonLat(const UtmToLonLat&) = delete;
+    UtmToLonLat& operator=(const UtmToLonLat&) = delete;
+    bool ok() const { return m_tr != nullptr; }
+    bool operator()(double& x, double& y, double& z) const { return OCTTransform(m_tr, 1, &x, &y, &z); }
+
+private:
+    OGRSpatialReferenceH m_utm = OSRNewSpatialReference(nullptr), m_ll = OSRNewSpatialReference(nullptr);
+    OGRCoordinateTransformationH m_tr = nullptr;
+};
+
+}  // namespace
+
 // ---- terrain.manning_raster: a roughness map laid on the DEM's nodes ----
 
 /// A Manning's n map in geographic WGS84 over part of the UTM Jacksboro DEM (another CRS and
@@ -723,13 +752,8 @@ TEST(ManningRaster, LaysAGeographicMapOnTheUtmDemByNearestNeighbour) {
     ASSERT_EQ(m.n.size(), std::size_t(dem.cols()) * dem.rows());
     // Each node's value is the raster's pixel under it: the node's UTM centre taken to lon/lat
     // with OGR here, independently of the warper.
-    OGRSpatialReferenceH utm = OSRNewSpatialReference(nullptr), ll = OSRNewSpatialReference(nullptr);
-    OSRImportFromEPSG(utm, 32616);
-    OSRImportFromEPSG(ll, 4326);
-    OSRSetAxisMappingStrategy(utm, OAMS_TRADITIONAL_GIS_ORDER);
-    OSRSetAxisMappingStrategy(ll, OAMS_TRADITIONAL_GIS_ORDER);
-    OGRCoordinateTransformationH toLl = OCTNewCoordinateTransformation(utm, ll);
-    ASSERT_NE(toLl, nullptr);
+    const UtmToLonLat toLl;
+    ASSERT_TRUE(toLl.ok());
     int checked = 0, inside = 0, nodata = 0, outside = 0;
     std::size_t covered = 0;
     for (int r = 0; r < dem.rows(); ++r)
@@ -738,7 +762,7 @@ TEST(ManningRaster, LaysAGeographicMapOnTheUtmDemByNearestNeighbour) {
             if (!std::isnan(got)) ++covered;
             if ((r * 7 + c * 3) % 11) continue;  // a sample of the nodes
             double x = dem.frame.mapX(c * dem.dx()), y = dem.frame.mapY(r * dem.dz()), z = 0;
-            ASSERT_TRUE(OCTTransform(toLl, 1, &x, &y, &z));
+            ASSERT_TRUE(toLl(x, y, z));
             const double fc = (x - gt[0]) / gt[1], fr = (y - gt[3]) / gt[5];
             // a node within 2 % of a pixel's edge may fall either way (the warper's own
             // approximation of the transform); those are left out
@@ -757,9 +781,6 @@ TEST(ManningRaster, LaysAGeographicMapOnTheUtmDemByNearestNeighbour) {
                 ++inside;
             }
         }
-    OCTDestroyCoordinateTransformation(toLl);
-    OSRDestroySpatialReference(utm);
-    OSRDestroySpatialReference(ll);
     EXPECT_GT(inside, 1000);
     EXPECT_GT(nodata, 50);
     EXPECT_GT(outside, 1000);
@@ -846,18 +867,13 @@ TEST(ImageryRaster, DrapesAGeographicImageOnTheUtmDemWhereItBelongs) {
     // The texel under each node (the texture coordinates TerrainNode gives it), against the
     // node's UTM position taken to lon/lat with OGR here, independently of the warper: red
     // inside the square, green outside, leaving out 3 pixels (0.003 degree) around its edge.
-    OGRSpatialReferenceH utm = OSRNewSpatialReference(nullptr), ll = OSRNewSpatialReference(nullptr);
-    OSRImportFromEPSG(utm, 32616);
-    OSRImportFromEPSG(ll, 4326);
-    OSRSetAxisMappingStrategy(utm, OAMS_TRADITIONAL_GIS_ORDER);
-    OSRSetAxisMappingStrategy(ll, OAMS_TRADITIONAL_GIS_ORDER);
-    OGRCoordinateTransformationH toLl = OCTNewCoordinateTransformation(utm, ll);
-    ASSERT_NE(toLl, nullptr);
+    const UtmToLonLat toLl;
+    ASSERT_TRUE(toLl.ok());
     int red = 0, green = 0;
     for (int r = 0; r < dem.rows(); r += 3)
         for (int c = 0; c < dem.cols(); c += 3) {
             double x = dem.frame.mapX(c * dem.dx()), y = dem.frame.mapY(r * dem.dz()), z = 0;
-            ASSERT_TRUE(OCTTransform(toLl, 1, &x, &y, &z));
+            ASSERT_TRUE(toLl(x, y, z));
             const double m = 0.003;
             const bool in = x > -84.30 + m && x < -84.20 - m && y > 36.55 + m && y < 36.65 - m;
             const bool out = x < -84.30 - m || x > -84.20 + m || y < 36.55 - m || y > 36.65 + m;
@@ -873,9 +889,6 @@ TEST(ImageryRaster, DrapesAGeographicImageOnTheUtmDemWhereItBelongs) {
                 ++green;
             }
         }
-    OCTDestroyCoordinateTransformation(toLl);
-    OSRDestroySpatialReference(utm);
-    OSRDestroySpatialReference(ll);
     EXPECT_GT(red, 500);
     EXPECT_GT(green, 5000);
     // a single band is grey, and a texture limit below the image's size downsamples it (noted)

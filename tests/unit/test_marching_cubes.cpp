@@ -436,6 +436,19 @@ TEST(MarchingCubes, ReusedExtractorGivesIdenticalOutput) {
     EXPECT_EQ(a.indices, b.indices);
 }
 
+/// The meshes of `c` extracted with t1 and with t2 OpenMP threads (fresh extractors each).
+std::pair<SurfaceMesh, SurfaceMesh> extractWithThreads(const MarchingCubesSettings& s, const Cloud& c, int t1, int t2) {
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(t1);
+    MarchingCubes first(s);
+    SurfaceMesh a = extract(first, c);
+    omp_set_num_threads(t2);
+    MarchingCubes second(s);
+    SurfaceMesh b = extract(second, c);
+    omp_set_num_threads(saved);
+    return {std::move(a), std::move(b)};
+}
+
 TEST(MarchingCubes, ResultDoesNotDependOnThreadCount) {
     // The density is gathered block by block in a fixed order and the per-block results are
     // concatenated in sorted block order, so the mesh is bit-identical for any thread count.
@@ -447,14 +460,7 @@ TEST(MarchingCubes, ResultDoesNotDependOnThreadCount) {
         c.y[i] += float(jitter(rng));
         c.z[i] += float(jitter(rng));
     }
-    const int saved = omp_get_max_threads();
-    omp_set_num_threads(1);
-    MarchingCubes one(fluidSettings());
-    const SurfaceMesh a = extract(one, c);
-    omp_set_num_threads(4);
-    MarchingCubes four(fluidSettings());
-    const SurfaceMesh b = extract(four, c);
-    omp_set_num_threads(saved);
+    const auto [a, b] = extractWithThreads(fluidSettings(), c, 1, 4);
     ASSERT_GT(a.triangleCount(), 0u);
     EXPECT_EQ(a.positions, b.positions);
     EXPECT_EQ(a.normals, b.normals);
@@ -805,14 +811,7 @@ TEST(AnisotropicSurface, MatchesBruteForceField) {
 
 TEST(AnisotropicSurface, ResultDoesNotDependOnThreadCount) {
     const Cloud c = jittered(sphereCloud(kCentre, 6 * kSpacing), 0.3 * kR, 9);
-    const int saved = omp_get_max_threads();
-    omp_set_num_threads(1);
-    MarchingCubes one(anisoSettings());
-    const SurfaceMesh a = extract(one, c);
-    omp_set_num_threads(3);
-    MarchingCubes three(anisoSettings());
-    const SurfaceMesh b = extract(three, c);
-    omp_set_num_threads(saved);
+    const auto [a, b] = extractWithThreads(anisoSettings(), c, 1, 3);
     ASSERT_GT(a.triangleCount(), 0u);
     EXPECT_EQ(a.positions, b.positions);
     EXPECT_EQ(a.indices, b.indices);
