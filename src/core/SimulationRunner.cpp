@@ -181,6 +181,9 @@ void SimulationRunner::publish() {
     s->x.assign(p.x.begin(), p.x.end());
     s->y.assign(p.y.begin(), p.y.end());
     s->z.assign(p.z.begin(), p.z.end());
+    s->speed.resize(p.x.size());
+    for (std::size_t i = 0; i < s->speed.size(); ++i)
+        s->speed[i] = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
     s->sources = m_sim.sources();
     s->hasMesh = false;
     if (rebuildMc || (!m_mc && m_meshWanted.load())) m_mc = std::make_unique<MarchingCubes>(mc);

@@ -5,7 +5,9 @@
 #include <osg/StateSet>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <unordered_map>
 
 #include "gisfluid/viewer/SceneFrame.h"
 #include "gisfluid/viewer/Shaders.h"
@@ -37,13 +39,21 @@ MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction,
     return s;
 }
 
-float depthRampMax(float particleRadius) {
-    const double v = std::max(1e-6, 10.0 * double(particleRadius));
+float depthRampMax(float particleRadius);
+
+namespace {
+float niceAbove(double v) {
+    v = std::max(1e-6, v);
     const double p = std::pow(10.0, std::floor(std::log10(v)));
     for (double m : {1.0, 2.0, 5.0, 10.0})
         if (m * p >= v * (1.0 - 1e-9)) return float(m * p);
     return float(10.0 * p);
 }
+}  // namespace
+
+float depthRampMax(float particleRadius) { return niceAbove(10.0 * double(particleRadius)); }
+
+float speedRampMax(float particleRadius) { return niceAbove(std::sqrt(2.0 * 9.81 * 10.0 * double(particleRadius))); }
 
 FluidNode::FluidNode(const Simulation& sim, SurfaceMode mode)
     : m_radius(sim.particleRadius()), m_terrain(sim.terrain()), m_shown(mode == SurfaceMode::None ? SurfaceMode::Mesh : mode) {
@@ -73,9 +83,10 @@ void FluidNode::buildMeshGeometry() {
     m_meshGeom->setVertexAttribArray(kDepthAttrib, m_meshDepth.get(), osg::Array::BIND_PER_VERTEX);
     osg::StateSet* ss = m_meshGeom->getOrCreateStateSet();
     osg::ref_ptr<osg::Program> program = loadProgram("water");
-    program->addBindAttribLocation("a_depth", kDepthAttrib);
+    program->addBindAttribLocation("a_value", kDepthAttrib);
     ss->setAttributeAndModes(program.get(), osg::StateAttribute::ON);
-    ss->addUniform(new osg::Uniform("u_depthMax", depthRampMax(m_radius)));
+    m_valueMax = new osg::Uniform("u_valueMax", m_colour == WaterColour::Speed ? speedRampMax(m_radius) : depthRampMax(m_radius));
+    ss->addUniform(m_valueMax.get());
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
     addDrawable(m_meshGeom.get());
     m_lastSerial = 0;
@@ -120,14 +131,22 @@ void FluidNode::update(const std::shared_ptr<const SimulationSnapshot>& snapshot
     if (m_shown == SurfaceMode::Mesh) {
         // a snapshot without its surface (the view was just switched) keeps the last one drawn
         if (!snapshot->hasMesh) return;
-        updateMesh(snapshot->mesh);
+        updateMesh(*snapshot);
     } else {
         updatePoints(*snapshot);
     }
     m_lastSerial = snapshot->serial;
 }
 
-void FluidNode::updateMesh(const SurfaceMesh& mesh) {
+WaterColour FluidNode::toggleWaterColour() {
+    m_colour = m_colour == WaterColour::Depth ? WaterColour::Speed : WaterColour::Depth;
+    if (m_valueMax) m_valueMax->set(m_colour == WaterColour::Speed ? speedRampMax(m_radius) : depthRampMax(m_radius));
+    if (m_snapshot && m_shown == SurfaceMode::Mesh && m_snapshot->hasMesh) updateMesh(*m_snapshot);
+    return m_colour;
+}
+
+void FluidNode::updateMesh(const SimulationSnapshot& snap) {
+    const SurfaceMesh& mesh = snap.mesh;
     const std::size_t nv = mesh.vertexCount();
     m_triangles = mesh.triangleCount();
     m_meshVerts->resize(nv);
@@ -136,12 +155,41 @@ void FluidNode::updateMesh(const SurfaceMesh& mesh) {
         std::memcpy((*m_meshVerts)[0].ptr(), mesh.positions.data(), nv * 3 * sizeof(float));
         std::memcpy((*m_meshNormals)[0].ptr(), mesh.normals.data(), nv * 3 * sizeof(float));
     }
-    // depth per vertex: its height above the terrain under it (the shader's colour ramp)
     m_meshDepth->resize(nv);
-    for (std::size_t i = 0; i < nv; ++i) {
-        float ground = 0.f;
-        const float* p = &mesh.positions[3 * i];
-        (*m_meshDepth)[i] = (m_terrain && m_terrain->sample(p[0], p[2], ground)) ? std::max(0.f, p[1] - ground) : -1.f;
+    if (m_colour == WaterColour::Depth) {
+        // depth per vertex: its height above the terrain under it (the shader's colour ramp)
+        for (std::size_t i = 0; i < nv; ++i) {
+            float ground = 0.f;
+            const float* p = &mesh.positions[3 * i];
+            (*m_meshDepth)[i] = (m_terrain && m_terrain->sample(p[0], p[2], ground)) ? std::max(0.f, p[1] - ground) : -1.f;
+        }
+    } else {
+        // speed per vertex: the mean speed of the particles in its column (x, z cells of 4 r),
+        // or of the 3 x 3 columns around it where its own holds none
+        const float cell = 4.f * m_radius, inv = 1.f / cell;
+        auto key = [](std::int64_t cx, std::int64_t cz) { return (cx << 32) ^ (cz & 0xffffffff); };
+        std::unordered_map<std::int64_t, std::pair<float, int>> cols;
+        cols.reserve(snap.size());
+        for (std::size_t i = 0; i < snap.size() && i < snap.speed.size(); ++i) {
+            auto& c = cols[key(std::int64_t(std::floor(snap.x[i] * inv)), std::int64_t(std::floor(snap.z[i] * inv)))];
+            c.first += snap.speed[i];
+            ++c.second;
+        }
+        for (std::size_t i = 0; i < nv; ++i) {
+            const float* p = &mesh.positions[3 * i];
+            const std::int64_t cx = std::int64_t(std::floor(p[0] * inv)), cz = std::int64_t(std::floor(p[2] * inv));
+            float sum = 0.f;
+            int count = 0;
+            for (int ring = 0; ring <= 1 && count == 0; ++ring)
+                for (std::int64_t dz = -ring; dz <= ring; ++dz)
+                    for (std::int64_t dx = -ring; dx <= ring; ++dx) {
+                        const auto it = cols.find(key(cx + dx, cz + dz));
+                        if (it == cols.end()) continue;
+                        sum += it->second.first;
+                        count += it->second.second;
+                    }
+            (*m_meshDepth)[i] = count ? sum / float(count) : -1.f;
+        }
     }
     m_meshDepth->dirty();
     m_meshIndices->resize(mesh.indices.size());

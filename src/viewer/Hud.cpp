@@ -20,6 +20,7 @@ const char* helpText() {
            "        left drag: orbit   middle drag: pan   right drag / wheel: zoom\n"
            "keys    p pause/resume   n single step   r reset (sources stay)\n"
            "        m surface <-> particles   c screenshot   v record frames on/off   + / - vertical exaggeration\n"
+           "        u water colour: depth <-> speed\n"
            "        o save the GIS outputs now (those named, else max depth and arrival next to the scene)\n"
            "        g terrain colour: elevation -> bed roughness (Manning's n) -> imagery (--imagery)\n"
            "        [ / ] slower / faster (a target of simulated s per wall s)\n"
@@ -194,18 +195,12 @@ void Hud::buildMapAids() {
     m_depthLegend = makeGeometry("legend: water depth");
     m_depthTitle = makeText(13.f, kWhite);
     m_depthTitle->setAlignment(osgText::Text::RIGHT_BOTTOM);
-    m_depthTitle->setText("water depth m");
     for (auto* t : {&m_depthTop, &m_depthMid, &m_depthBottom}) {
         *t = makeText(13.f, kWhite);
         (*t)->setAlignment(osgText::Text::RIGHT_CENTER);
     }
-    char label[32];
-    const double depthMax = depthRampMax(m_sim.particleRadius());
-    std::snprintf(label, sizeof label, ">= %g", depthMax);
-    m_depthTop->setText(label);
-    std::snprintf(label, sizeof label, "%g", 0.5 * depthMax);
-    m_depthMid->setText(label);
-    m_depthBottom->setText("0");
+    setWaterLegend(false);
+    setWaterLegendShown(false);
     m_barLabel = makeText(13.f, kWhite);
     m_barLabel->setAlignment(osgText::Text::CENTER_BOTTOM);
     m_arrowLabel = makeText(14.f, kWhite);
@@ -226,6 +221,23 @@ void Hud::buildMapAids() {
         g->addDrawable(d);
     addChild(g.get());
     if (!m_sim.terrain()) g->setNodeMask(0);  // a tank: no map
+}
+
+void Hud::setWaterLegend(bool speed) {
+    const double top = speed ? speedRampMax(m_sim.particleRadius()) : depthRampMax(m_sim.particleRadius());
+    m_depthTitle->setText(speed ? "water speed m/s" : "water depth m");
+    char label[32];
+    std::snprintf(label, sizeof label, ">= %g", top);
+    m_depthTop->setText(label);
+    std::snprintf(label, sizeof label, "%g", 0.5 * top);
+    m_depthMid->setText(label);
+    m_depthBottom->setText("0");
+}
+
+void Hud::setWaterLegendShown(bool shown) {
+    for (osg::Drawable* d : std::initializer_list<osg::Drawable*>{m_depthLegend.get(), m_depthTitle.get(), m_depthTop.get(),
+                                                                  m_depthMid.get(), m_depthBottom.get()})
+        d->setNodeMask(shown ? ~0u : 0u);
 }
 
 void Hud::placeMapAids() {

@@ -121,6 +121,9 @@ public:
             }
             case 'v': m_app.toggleRecording(); return true;
             case 'o': m_app.saveOutputs(); return true;
+            case 'u':
+                if (m_app.m_fluid) m_app.m_hud->setWaterLegend(m_app.m_fluid->toggleWaterColour() == WaterColour::Speed);
+                return true;
             case ']': m_app.changeRate(2.0); return true;
             case '[': m_app.changeRate(0.5); return true;
             case '+': case '=': case osgGA::GUIEventAdapter::KEY_KP_Add:
@@ -472,6 +475,7 @@ void ViewerApp::changeRate(double factor) {
 }
 
 void ViewerApp::refreshHud() {
+    m_hud->setWaterLegendShown(m_fluid && m_fluid->shown() == SurfaceMode::Mesh && m_fluid->triangles() > 0);
     {
         std::lock_guard<std::mutex> lock(m_saveMutex);
         if (!m_saveMessage.empty()) {

@@ -266,7 +266,7 @@ TEST_F(SceneJsonTest, UnknownKeySuggestsTheNearestKey) {
 
     doc = minimal();
     doc["render"] = {{"zzzzzzzz", 1}};  // nothing close: the known keys are listed
-    EXPECT_ERROR_HAS(errorForScene(doc), "unknown key 'render.zzzzzzzz' (known keys in 'render': surface, iso, cell_size, terrain_colour)");
+    EXPECT_ERROR_HAS(errorForScene(doc), "unknown key 'render.zzzzzzzz' (known keys in 'render': surface, iso, cell_size, terrain_colour, surface_kernel)");
 }
 
 TEST_F(SceneJsonTest, WrongTypeNamesTheKeyPathAndTheValue) {
@@ -330,7 +330,8 @@ TEST_F(SceneJsonTest, OutOfRangeValuesAreRejected) {
         {"render.iso=10", "render.iso: must be in (0, 10) (got 10)"},
         {"render.cell_size=-2", "render.cell_size: must be in (0, 1000]"},
         {"render.surface=wireframe", "render.surface: unknown surface 'wireframe' (expected one of: mesh, particles, none)"},
-        {"render.terrain_colour=plaid", "render.terrain_colour: unknown terrain colour 'plaid' (expected one of: elevation, roughness)"},
+        {"render.terrain_colour=plaid", "render.terrain_colour: unknown terrain colour 'plaid' (expected one of: elevation, roughness, imagery)"},
+        {"render.surface_kernel=gaussian", "render.surface_kernel: unknown surface kernel 'gaussian' (expected one of: anisotropic, isotropic)"},
         {"terrain.k_stiff=0", "terrain.k_stiff: must be in (0, 1e+12]"},
         {"terrain.k_damp=-1", "terrain.k_damp: must be in [0, 1000000000]"},
         {"terrain.vertical_scale=0", "terrain.vertical_scale: must be in (0, 100]"},

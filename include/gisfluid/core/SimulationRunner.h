@@ -34,6 +34,7 @@ struct SimulationSnapshot {
     double time = 0.0;         ///< simulated time (s)
     std::uint64_t steps = 0;   ///< solver steps taken
     std::vector<float> x, y, z;  ///< particle positions (world metres)
+    std::vector<float> speed;    ///< particle speeds (m/s), for the water's speed colours
     bool hasMesh = false;        ///< the surface was built from exactly these particles
     SurfaceMesh mesh;
     std::vector<Emitter> sources;

@@ -35,6 +35,12 @@ MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction,
 /// darkest), the HUD's legend the same: ten particle radii (the surface resolves about one
 /// diameter, so the ramp spans about five layers of particles), rounded up to 1, 2 or 5 x 10^k.
 float depthRampMax(float particleRadius);
+/// The speed ramp (key u): 0 .. twice the speed of a free fall through ten particle radii,
+/// sqrt(2 g 10 r), rounded up to 1, 2 or 5 x 10^k m/s.
+float speedRampMax(float particleRadius);
+
+/// What the water's colour tells (key u): its depth (the default) or its speed.
+enum class WaterColour { Depth, Speed };
 
 class FluidNode : public osg::Geode {
 public:
@@ -49,6 +55,9 @@ public:
     /// The viewport height in pixels (sizes the particle sprites).
     void setViewportHeight(float px) { if (m_viewportHeight) m_viewportHeight->set(px); m_viewportPx = px; }
     std::size_t triangles() const { return m_triangles; }
+    /// Depth <-> speed colours (the shown snapshot is recoloured at once). @return the new one
+    WaterColour toggleWaterColour();
+    WaterColour waterColour() const { return m_colour; }
     /// The serial of the snapshot shown (0: none yet).
     std::uint64_t shownSerial() const { return m_lastSerial; }
     /// Geometry objects created so far (tests: stays constant across frames).
@@ -57,13 +66,15 @@ public:
 private:
     void buildMeshGeometry();
     void buildPointGeometry();
-    void updateMesh(const SurfaceMesh& mesh);
+    void updateMesh(const SimulationSnapshot& s);
     void updatePoints(const SimulationSnapshot& s);
 
-    static constexpr unsigned kDepthAttrib = 6;  ///< a_depth (not a fixed-function alias in use)
+    static constexpr unsigned kDepthAttrib = 6;  ///< a_value (not a fixed-function alias in use)
     float m_radius;
     const Heightfield* m_terrain;  ///< the terrain under the water (null: a tank)
-    osg::ref_ptr<osg::FloatArray> m_meshDepth;
+    osg::ref_ptr<osg::FloatArray> m_meshDepth;   ///< per vertex: depth or speed (a_value)
+    osg::ref_ptr<osg::Uniform> m_valueMax;       ///< u_valueMax: the ramp's top
+    WaterColour m_colour = WaterColour::Depth;
     SurfaceMode m_shown;
     std::shared_ptr<const SimulationSnapshot> m_snapshot;
     std::size_t m_triangles = 0;

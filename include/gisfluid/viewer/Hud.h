@@ -54,6 +54,10 @@ public:
     /// ramp in use (roughnessShown: Manning's n, else elevation).
     /// imageryShown: the terrain shows the draped image (no ramp: the terrain legend is hidden).
     void updateMapAids(const MapView& view, bool roughnessShown, bool imageryShown = false);
+    /// The water legend: depth (m) or, speed true, speed (m/s).
+    void setWaterLegend(bool speed);
+    /// The water legend is drawn only while a water surface is (its blue is the water's own).
+    void setWaterLegendShown(bool shown);
     /// The scale bar last drawn (metres 0: none, e.g. no terrain).
     const ScaleBar& scaleBar() const { return m_bar; }
     /// The north arrow's direction on screen last drawn (radians from +x, counter-clockwise; pi/2 is up).
