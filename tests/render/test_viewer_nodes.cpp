@@ -1,6 +1,7 @@
 // The viewer's scene graph without a GL context: the terrain mesh uses the solver's triangle
 // split (eq. 4.1) and skips nodata, the world-to-OSG map, and the fluid geometry updated in place
 // (the same osg::Geometry and arrays frame after frame).
+#include <algorithm>
 #include <gtest/gtest.h>
 
 #include <osgUtil/IntersectionVisitor>
@@ -142,6 +143,61 @@ TEST(FluidNode, MeshIsUpdatedInPlace) {
     fluid->toggle();
     EXPECT_EQ(fluid->geometriesCreated(), 2);
     EXPECT_EQ(fluid->shown(), SurfaceMode::Particles);
+}
+
+TEST(FluidNode, WaterIsColouredByDepthThenBySpeed) {
+    // a_value per vertex: its height above the terrain under it; after key u (toggle), the mean
+    // speed of the particles in its column, so between the slowest and the fastest particle
+    Scene scene;
+    scene.terrain.synthetic = true;
+    scene.terrain.syntheticSpec.type = "bowl";
+    scene.terrain.syntheticSpec.sizeX = 20;
+    scene.terrain.syntheticSpec.sizeZ = 20;
+    scene.terrain.syntheticSpec.depth = 4;
+    scene.fluid.particleRadius = 0.25;
+    auto terrain = std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
+    Simulation sim(resolveConfig(scene, terrain.get()), terrain);
+    BlockSpec b;
+    b.min[0] = 8; b.min[1] = 1; b.min[2] = 8;
+    b.max[0] = 12; b.max[1] = 3; b.max[2] = 12;
+    sim.addBlock(b);
+    osg::ref_ptr<FluidNode> fluid = new FluidNode(sim, SurfaceMode::Mesh);
+    SimulationRunner runner(sim, 1.0 / 30.0);
+    const MarchingCubesSettings mc = surfaceSettings(sim, 0.5, -1.0);
+    runner.setSurface(&mc);
+    for (int f = 0; f < 10; ++f) runner.advanceFrameNow();  // the block starts to fall: speeds > 0
+    runner.publishNow();
+    fluid->update(runner.latest());
+    osg::Geometry* g = fluid->getDrawable(0)->asGeometry();
+    ASSERT_NE(g, nullptr);
+    const SimulationSnapshot& s = *runner.latest();
+    const auto* values = dynamic_cast<const osg::FloatArray*>(g->getVertexAttribArray(6));
+    ASSERT_NE(values, nullptr);
+    ASSERT_EQ(values->size(), s.mesh.vertexCount());
+    ASSERT_GT(values->size(), 0u);
+    EXPECT_EQ(fluid->waterColour(), WaterColour::Depth);
+    int sampled = 0;
+    for (std::size_t i = 0; i < values->size(); ++i) {
+        const float* p = &s.mesh.positions[3 * i];
+        float ground = 0.f;
+        if (!terrain->sample(p[0], p[2], ground)) continue;
+        EXPECT_NEAR((*values)[i], std::max(0.f, p[1] - ground), 1e-4f);
+        ++sampled;
+    }
+    EXPECT_GT(sampled, 100);
+    EXPECT_EQ(fluid->toggleWaterColour(), WaterColour::Speed);
+    const auto [lo, hi] = std::minmax_element(s.speed.begin(), s.speed.end());
+    ASSERT_EQ(s.speed.size(), s.size());
+    EXPECT_GT(*hi, 0.1f);
+    int coloured = 0;
+    for (std::size_t i = 0; i < values->size(); ++i) {
+        if ((*values)[i] < 0.f) continue;  // no particle in or around its column
+        EXPECT_GE((*values)[i], *lo - 1e-4f);
+        EXPECT_LE((*values)[i], *hi + 1e-4f);
+        ++coloured;
+    }
+    EXPECT_GT(coloured, int(values->size()) / 2);
+    EXPECT_EQ(fluid->toggleWaterColour(), WaterColour::Depth);
 }
 
 TEST(FluidNode, ParticlesModeBuildsNoSurface) {
