@@ -926,13 +926,27 @@ void Simulation::discColumnStarts(const Emitter& e) {
                 base = g + s;
         }
     m_columnY = m_columnBase;
+    // A water particle blocks every column whose centre is closer than a spacing s to it, not
+    // only the column it rounds to: particles drift off the emission lattice, and a new one
+    // started beside a drifted one at less than s would be pushed out by the pressure of a
+    // compressed pair (the spray the crater's pool showed, 1.42 rho0 and 31 m/s). So a column
+    // starts at sqrt(s^2 - d^2) above each such particle (d: the horizontal distance), at least
+    // s from all of them.
     const Index count = Index(p.size());
+    const float s2 = s * s;
     for (Index i = 0; i < count; ++i) {
-        const long a = std::lround((p.x[i] - (e.x - half)) / s), b = std::lround((p.z[i] - (e.z - half)) / s);
-        if (a < 0 || b < 0 || a >= n || b >= n) continue;
-        const std::size_t k = std::size_t(a) * std::size_t(n) + std::size_t(b);
-        if (p.y[i] < m_columnBase[k] - s) continue;
-        m_columnY[k] = std::max(m_columnY[k], p.y[i] + s);
+        const float fa = (p.x[i] - (e.x - half)) / s, fb = (p.z[i] - (e.z - half)) / s;
+        if (fa < -1.f || fb < -1.f || fa > float(n) || fb > float(n)) continue;
+        const long a0 = std::lround(fa), b0 = std::lround(fb);
+        for (long a = a0 - 1; a <= a0 + 1; ++a)
+            for (long b = b0 - 1; b <= b0 + 1; ++b) {
+                if (a < 0 || b < 0 || a >= n || b >= n) continue;
+                const std::size_t k = std::size_t(a) * std::size_t(n) + std::size_t(b);
+                if (p.y[i] < m_columnBase[k] - s) continue;
+                const float dx = (fa - float(a)) * s, dz = (fb - float(b)) * s, d2 = dx * dx + dz * dz;
+                if (d2 >= s2) continue;
+                m_columnY[k] = std::max(m_columnY[k], p.y[i] + std::sqrt(s2 - d2));
+            }
     }
 }
 
