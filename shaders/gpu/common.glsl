@@ -20,6 +20,7 @@
 #define SSBO_BOUNDARY_TABLE layout(std430, binding = 22) buffer BoundaryTable { float PhiT[1025]; float SlopeT[1025]; };
 #define SSBO_BOUNDARY_ACC layout(std430, binding = 23) buffer BoundaryAccs { vec4 BAcc[]; };  /* the wall's pressure push */
 #define SSBO_RHO_TOTAL layout(std430, binding = 24) buffer RhoTotals { float RhoTotal[]; };  /* with the boundary's share */
+#define SSBO_STEP_MAX layout(std430, binding = 25) buffer StepMaxima { uint StepMax[8]; };  /* max |v|^2, |a|^2, rho bits; clamp counts */
 /* The 27-cell walk: the grid and the slot-order positions. */
 #define SSBO_GRID SSBO_CELL_COUNTS SSBO_CELL_STARTS SSBO_SORTED SSBO_SORTED_POS
 

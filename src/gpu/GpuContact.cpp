@@ -55,23 +55,31 @@ void GpuContact::setCommon(const ComputeProgram& p) const {
 
 void GpuContact::applyRebound(GpuParticleState& s) {
     s.bind();
-    setCommon(m_rebound);
-    m_rebound.set("n", unsigned(s.n));
-    m_rebound.set("kStiff", m_params.kStiff);
-    m_rebound.set("kDamp", m_params.kDamp);
-    m_rebound.set("paperModel", m_params.model == ContactParams::Model::Paper ? 1 : 0);
-    m_rebound.run(unsigned(s.n));
-    m_ctx.check("the rebound pass");
+    applyRebound(s.n);
 }
 
 std::uint32_t GpuContact::guard(GpuParticleState& s) {
     s.bind();
+    return guard(s.n);
+}
+
+void GpuContact::applyRebound(std::size_t n) {
+    setCommon(m_rebound);
+    m_rebound.set("n", unsigned(n));
+    m_rebound.set("kStiff", m_params.kStiff);
+    m_rebound.set("kDamp", m_params.kDamp);
+    m_rebound.set("paperModel", m_params.model == ContactParams::Model::Paper ? 1 : 0);
+    m_rebound.run(unsigned(n));
+    m_ctx.check("the rebound pass");
+}
+
+std::uint32_t GpuContact::guard(std::size_t n) {
     m_counter.zero(4);
     m_counter.bind(21);
     setCommon(m_guard);
-    m_guard.set("n", unsigned(s.n));
+    m_guard.set("n", unsigned(n));
     m_guard.set("restitution", m_params.restitution);
-    m_guard.run(unsigned(s.n));
+    m_guard.run(unsigned(n));
     std::vector<std::uint32_t> c;
     m_counter.download(c, 1);
     m_ctx.check("the guard pass");

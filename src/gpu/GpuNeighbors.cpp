@@ -103,6 +103,11 @@ std::vector<std::uint32_t> GpuNeighbors::cellStarts() const {
     m_cellStart.download(v, tableSize());
     return v;
 }
+void GpuNeighbors::downloadPositions(std::vector<float>& x, std::vector<float>& y, std::vector<float>& z) const {
+    m_x.download(x, m_n);
+    m_y.download(y, m_n);
+    m_z.download(z, m_n);
+}
 std::vector<std::uint32_t> GpuNeighbors::cellCounts() const {
     std::vector<std::uint32_t> v;
     m_cellCount.download(v, tableSize());

@@ -77,6 +77,22 @@ void GpuWcsph::computeAccelerations() {
     m_ctx.check("the wcsph passes");
 }
 
+void GpuWcsph::bindState() const {
+    m_grid.bindGrid();  // positions at 0-2
+    m_vx.bind(13); m_vy.bind(14); m_vz.bind(15);
+    m_ax.bind(17); m_ay.bind(18); m_az.bind(19);
+}
+
+void GpuWcsph::downloadState(Particles& p) const {
+    const std::size_t n = m_grid.size();
+    p.resize(n);
+    m_grid.downloadPositions(p.x, p.y, p.z);
+    m_vx.download(p.vx, n);
+    m_vy.download(p.vy, n);
+    m_vz.download(p.vz, n);
+    p.density = m_grid.densities();
+}
+
 void GpuWcsph::download(Particles& p) const {
     const std::size_t n = m_grid.size();
     p.density = m_grid.densities();

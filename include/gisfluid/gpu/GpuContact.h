@@ -39,6 +39,10 @@ public:
     void applyRebound(GpuParticleState& s);
     /// Puts particles below the terrain or outside the tank back. @return how many it corrected
     std::uint32_t guard(GpuParticleState& s);
+    /// The same on n particles whose buffers the caller has bound at GpuParticleState's
+    /// bindings (GpuWcsph::bindState()).
+    void applyRebound(std::size_t n);
+    std::uint32_t guard(std::size_t n);
 
 private:
     void setCommon(const ComputeProgram& p) const;

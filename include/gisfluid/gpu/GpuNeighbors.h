@@ -45,6 +45,8 @@ public:
     std::vector<std::uint32_t> sortedOrder() const;
     std::vector<std::uint32_t> cellStarts() const;
     std::vector<std::uint32_t> cellCounts() const;
+    /// The positions as the buffers hold them (a pass may have moved them since upload()).
+    void downloadPositions(std::vector<float>& x, std::vector<float>& y, std::vector<float>& z) const;
 
 private:
     ComputeContext& m_ctx;

@@ -26,6 +26,13 @@ public:
     /// Reads the densities, pressures and accelerations back into p (same size as uploaded).
     void download(Particles& p) const;
     const GpuNeighbors& neighbors() const { return m_grid; }
+    std::size_t size() const { return m_grid.size(); }
+    /// Binds the particles' positions (0-2), velocities (13-15) and accelerations (17-19), as
+    /// GpuParticleState::bind(): the contact and integration passes then work on these buffers,
+    /// so the particles stay on the GPU from step to step (GpuSimulation).
+    void bindState() const;
+    /// Reads positions, velocities and densities (the fluid's, eq. 2.1) back into p (resized).
+    void downloadState(Particles& p) const;
 
 private:
     ComputeContext& m_ctx;
