@@ -8,8 +8,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <vector>
 
+#include "gisfluid/core/Heightfield.h"
 #include "gisfluid/core/Scene.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/gpu/GpuSimulation.h"
@@ -135,6 +137,50 @@ TEST(GpuSimulation, ADamBreakFrontRunsAsTheCpusAndKeepsEveryParticle) {
         EXPECT_EQ(outsideTank(pg, cfg.box), 0u);
     }
     EXPECT_GT(front(cpu.particles()), 0.55);  // the column collapsed: the front moved
+}
+
+TEST(GpuSimulation, WaterPouredOnHillsStaysAboveThemAsOnTheCpu) {
+    // A block dropped onto a hilly 1 m x 1 m heightfield inside a tank: the terrain's rebound
+    // and guard on the GPU, checked against the terrain itself after every frame.
+    const int cols = 21, rows = 21;
+    std::vector<float> hts(cols * rows);
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) hts[r * cols + c] = 0.1f + 0.06f * std::sin(0.6f * c) * std::cos(0.45f * r);
+    auto hf = std::make_shared<const Heightfield>(cols, rows, 0.05f, 0.05f, hts);
+    Scene sc = tankScene(0.02, 1.0, 1.0, 0.4, 0.2, 0.05);
+    sc.box.max[1] = 2.0;
+    sc.blocks[0].min[0] = sc.blocks[0].min[2] = 0.3;
+    sc.blocks[0].max[0] = sc.blocks[0].max[2] = 0.7;
+    sc.blocks[0].min[1] = 0.3;
+    sc.blocks[0].max[1] = 0.5;
+    const SimulationConfig cfg = resolveConfig(sc, hf.get());
+    Simulation cpu(cfg, hf);
+    ComputeContext ctx;
+    GpuSimulation gpu(ctx, cfg, hf);
+    const std::size_t n = cpu.addBlock(sc.blocks[0]);
+    ASSERT_EQ(gpu.addBlock(sc.blocks[0]), n);
+    ASSERT_EQ(n, 10u * 5u * 10u);
+    const TerrainContact tc(cfg.contact);
+    for (int f = 0; f < 9; ++f) {  // 0.3 s: the block lands (it falls 0.2-0.4 m) and spreads
+        cpu.advance(1.0 / 30.0);
+        gpu.advance(1.0 / 30.0);
+        const Particles& pg = gpu.particles();
+        ASSERT_EQ(pg.size(), n);
+        ASSERT_TRUE(allFinite(pg)) << "frame " << f;
+        ASSERT_EQ(tc.countBelow(hf.get(), cfg.box, pg), 0u) << "frame " << f;
+    }
+    double yc = 0.0, yg = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        yc += cpu.particles().y[i];
+        yg += gpu.particles().y[i];
+    }
+    yc /= double(n);
+    yg /= double(n);
+    std::printf("mean height after 0.3 s: cpu %.4f m, gpu %.4f m; guard corrections cpu %llu, gpu %llu\n", yc, yg,
+                (unsigned long long)cpu.counters().guardCorrections,
+                (unsigned long long)gpu.counters().guardCorrections);
+    EXPECT_LT(yc, 0.3);  // it landed: the terrain held it, not the start height
+    EXPECT_NEAR(yg, yc, 0.02 * yc);
 }
 
 TEST(GpuSimulation, RefusesWhatIsNotOnTheGpuByName) {
