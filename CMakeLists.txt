@@ -96,7 +96,7 @@ target_link_libraries(gisfluid_gpu PUBLIC gisfluid_core PRIVATE ${GISFLUID_OSMES
 file(GLOB GISFLUID_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(gisfluid ${GISFLUID_APP_SOURCES})
 target_include_directories(gisfluid PRIVATE ${CMAKE_SOURCE_DIR}/src/app)
-target_link_libraries(gisfluid PRIVATE gisfluid_viewer gisfluid_io gisfluid_core gisfluid_warnings)
+target_link_libraries(gisfluid PRIVATE gisfluid_viewer gisfluid_gpu gisfluid_io gisfluid_core gisfluid_warnings)
 if(TARGET CLI11::CLI11)
   target_link_libraries(gisfluid PRIVATE CLI11::CLI11)
 endif()

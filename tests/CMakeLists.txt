@@ -32,7 +32,8 @@ set(GISFLUID_BAD_INPUT_CASES
   one_by_five malformed_scene empty_scene unknown_key wrong_type out_of_range nan_value
   unknown_method scene_dem_missing source_outside source_in_terrain source_syntax
   source_negative_q bad_frames unknown_option no_input stats_unwritable dfsph_paper_lists
-  manning_missing manning_out_of_range manning_on_synthetic manning_class_codes)
+  manning_missing manning_out_of_range manning_on_synthetic manning_class_codes
+  unknown_device gpu_dfsph gpu_bed_friction gpu_sources gpu_screenshot)
 foreach(case ${GISFLUID_BAD_INPUT_CASES})
   add_test(NAME cli.bad_input.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${case} $<TARGET_FILE:gisfluid>
@@ -41,7 +42,7 @@ foreach(case ${GISFLUID_BAD_INPUT_CASES})
 endforeach()
 set(GISFLUID_HEADLESS_CASES
   geographic_dem_300_frames utm_scene wgs84_scene volcano_scene ascii_grid_bare paper_method seconds
-  dfsph_method wcsph_method quiet_bare_dem manning_raster)
+  dfsph_method wcsph_method quiet_bare_dem manning_raster gpu_dam_break)
 foreach(case ${GISFLUID_HEADLESS_CASES})
   add_test(NAME cli.headless.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/headless_runs.sh ${case} $<TARGET_FILE:gisfluid>

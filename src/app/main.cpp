@@ -24,6 +24,8 @@
 #include "gisfluid/core/Error.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
+#include "gisfluid/core/TerrainContact.h"
+#include "gisfluid/gpu/GpuSimulation.h"
 #include "gisfluid/io/DemReader.h"
 #include "gisfluid/io/FileGuard.h"
 #include "gisfluid/io/LonLat.h"
@@ -51,6 +53,7 @@ struct Options {
     std::string input;
     app::GisOutputOptions gis;  ///< --max-depth, --arrival, ..., --region, --source-lonlat
     bool headless = false;
+    bool gpu = false;  ///< --gpu: fluid.device gpu
     long frames = -1;
     double seconds = -1.0;
     std::vector<std::string> sources;
@@ -196,6 +199,7 @@ int run(const Options& opt) {
     }
     Scene scene = endsWithJson(opt.input) ? io::loadScene(opt.input, opt.sets, extraSources)
                                           : io::sceneForDem(opt.input, opt.sets, extraSources);
+    if (opt.gpu) scene.fluid.device = "gpu";
     if (opt.frames >= 0) {
         scene.time.frames = int(opt.frames);
         scene.time.seconds = -1.0;
@@ -253,6 +257,22 @@ int run(const Options& opt) {
         scene.sources.push_back(s);
     }
     const SimulationConfig config = resolveConfig(scene, terrain.get());
+    const bool onGpu = scene.fluid.device == "gpu";
+    if (onGpu) {
+        // What GpuSimulation does not do yet is refused before anything runs (GpuSimulation.h).
+        const std::string why = "fluid.device gpu" + std::string(opt.gpu ? " (--gpu)" : "") + ": ";
+        if (window) throw InputError(why + "runs headless only for now (add --headless)");
+        if (!opt.screenshotPath.empty() || recording || clickGiven || opt.gis.any())
+            throw InputError(why + "no images, clicks or GIS outputs yet (--screenshot, --record, --video, --click, "
+                                   "--max-depth, ...): run them on the cpu device");
+        if (config.solver.method != "wcsph")
+            throw InputError(why + "runs fluid.method wcsph only, not '" + config.solver.method + "'");
+        if (config.contact.bed.enabled)
+            throw InputError(why + "has no bed friction yet: set terrain.bed_friction none");
+        if (!scene.sources.empty())
+            throw InputError(why + "has no sources yet (emission): water from blocks only");
+        if (scene.blocks.empty()) throw InputError(why + "needs water from blocks (no sources yet)");
+    }
     Simulation sim(config, terrain);
 
     for (std::size_t i = 0; i < scene.sources.size(); ++i) {
@@ -368,6 +388,8 @@ int run(const Options& opt) {
         }
     }
     long framesRun = frames;
+    std::unique_ptr<gpu::ComputeContext> gpuContext;
+    std::unique_ptr<gpu::GpuSimulation> gpuSim;
     if (window) {
         // Until the window is closed, unless --frames or --seconds bound the run.
         for (const auto& hook : frameHooks) app->simulation().addFrameHook(hook);
@@ -412,6 +434,22 @@ int run(const Options& opt) {
             app->renderFrame();
             app->writeScreenshot(opt.screenshotPath);
         }
+    } else if (onGpu) {
+        // The blocks as the CPU filled them, uploaded; every step on the GPU from here.
+        try {
+            gpuContext = std::make_unique<gpu::ComputeContext>();
+            gpuSim = std::make_unique<gpu::GpuSimulation>(*gpuContext, config, terrain);
+        } catch (const gpu::GpuError& e) {
+            throw InputError(std::string("fluid.device gpu: ") + e.what());
+        }
+        gpuSim->addParticles(sim.particles());
+        if (!opt.quiet) note(std::string("fluid.device gpu: ") + gpuContext->renderer() + " (" + gpuContext->kind() + ")");
+        framesRun = 0;
+        for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
+            gpuSim->advance(frameDt);
+            progress.update(f, gpuSim->time(), gpuSim->size(), f == frames);
+            framesRun = f;
+        }
     } else {
         framesRun = 0;
         for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
@@ -427,7 +465,17 @@ int run(const Options& opt) {
     progress.finish();
     if (opt.gis.any()) gisRecorder.finish(sim);
     const double wall = progress.elapsedSeconds();
-    const SimulationCounters& c = sim.counters();
+    SimulationCounters c = sim.counters();
+    std::size_t particleCount = sim.particles().size();
+    if (gpuSim) {
+        // The GPU run's counters; what it does not count per step is read from the final state.
+        c = gpuSim->counters();
+        const Particles& p = gpuSim->particles();
+        particleCount = p.size();
+        for (std::size_t i = 0; i < p.size(); ++i)
+            if (!std::isfinite(p.x[i] + p.y[i] + p.z[i] + p.vx[i] + p.vy[i] + p.vz[i])) ++c.nanParticles;
+        c.belowTerrain = TerrainContact(config.contact).countBelow(terrain.get(), config.box, p);
+    }
 
     if (!opt.statsPath.empty()) {
         io::RunInfo info;
@@ -445,7 +493,29 @@ int run(const Options& opt) {
                 info.firstFrameSeconds = std::chrono::duration<double>(app->firstFrameAt() - g_started).count();
         }
         info.interruptedBy = signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : interrupted ? "window closed" : "";
-        io::writeFileAtomically(opt.statsPath, io::runStats(sim, info).dump(2) + "\n");
+        nlohmann::json stats = io::runStats(sim, info);
+        stats["fluid"] = {{"device", onGpu ? "gpu" : "cpu"}};
+        if (gpuSim) {
+            // the keys runStats reads from the (idle) CPU simulation, from the GPU's run instead
+            stats["particles"] = particleCount;
+            stats["emitted"] = c.emitted;
+            stats["guard_corrections"] = c.guardCorrections;
+            stats["below_terrain"] = c.belowTerrain;
+            stats["nan_particles"] = c.nanParticles;
+            stats["max_density_ratio"] = c.maxDensityRatio;
+            stats["max_speed_m_s"] = c.maxSpeed;
+            stats["steps"] = c.steps;
+            stats["sim_time_s"] = c.simTime;
+            stats["dt_min_s"] = std::isfinite(c.dtMin) ? c.dtMin : 0.0;
+            stats["dt_max_s"] = c.dtMax;
+            for (int i = 0; i < int(StepLimit::Count); ++i) stats["step_limits"][stepLimitName(StepLimit(i))] = c.stepLimits[i];
+            stats["acceleration_clamps"] = c.accelerationClamps;
+            stats["speed_clamps"] = c.speedClamps;
+            stats["frames_cut"] = c.framesCut;
+            stats["neighbor_search"] = "gpu hashed grid";
+            stats["gpu"] = {{"renderer", gpuContext->renderer()}, {"context", gpuContext->kind()}};
+        }
+        io::writeFileAtomically(opt.statsPath, stats.dump(2) + "\n");
     }
     if (!opt.quiet && interrupted)
         std::printf("gisfluid: interrupted at t = %.4g s (%s), frame %ld of %ld; the results are written for that time\n",
@@ -456,7 +526,7 @@ int run(const Options& opt) {
                     framesRun, c.simTime, wall, static_cast<unsigned long long>(c.steps),
                     std::isfinite(c.dtMin) ? c.dtMin : 0.0, c.dtMax);
         std::printf("  particles %zu (emitted %llu, left the DEM %llu, drained into nodata %llu)\n",
-                    sim.particles().size(), static_cast<unsigned long long>(c.emitted),
+                    particleCount, static_cast<unsigned long long>(c.emitted),
                     static_cast<unsigned long long>(c.removedOutside),
                     static_cast<unsigned long long>(c.removedNodata));
         std::printf("  volume emitted %.4g m^3 of %.4g m^3 scheduled; max density %.3f rho0, max speed %.3g m/s\n",
@@ -482,6 +552,7 @@ int main(int argc, char** argv) {
     cli.add_option("input", opt.input, "a scene (.json) or a DEM raster (GeoTIFF, ASCII grid, HGT, ...)")
         ->required();
     cli.add_flag("--headless", opt.headless, "off-screen, no window");
+    cli.add_flag("--gpu", opt.gpu, "run the steps on the GPU (fluid.device gpu; headless, wcsph, blocks only for now)");
     cli.add_option("--frames", opt.frames, "frames to run (default: the scene's time.frames)")
         ->check(CLI::Range(0L, 10000000L));
     cli.add_option("--seconds", opt.seconds, "simulated seconds to run (instead of --frames)")

@@ -104,7 +104,7 @@ const std::vector<Section>& sections() {
         {"terrain", {"dem", "synthetic", "band", "nodata", "cell_size_if_no_georef", "vertical_scale",
                      "k_stiff", "k_damp", "contact", "bed_friction", "manning_n", "manning_raster", "sea_level"}},
         {"terrain.synthetic", {"type", "size_x", "size_z", "spacing", "elevation", "slope_deg", "depth"}},
-        {"fluid", {"method", "particle_radius", "rest_density", "stiffness", "sound_speed",
+        {"fluid", {"method", "device", "particle_radius", "rest_density", "stiffness", "sound_speed",
                    "viscosity", "molecular_viscosity", "gravity", "max_density_error", "max_divergence_error", "max_iterations"}},
         {"neighbors", {"method", "reorder_every"}},
         {"emission", {"default_discharge", "speed"}},
@@ -390,6 +390,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
         V.checkKeys(f, P, P);
         FluidSpec& o = sc.fluid;
         V.choice(f, P, "method", o.method, solverMethods(), "method");
+        V.choice(f, P, "device", o.device, {"cpu", "gpu"}, "device");
         V.number(f, P, "particle_radius", o.particleRadius, within(1e-4, false, 1000, false));
         V.number(f, P, "rest_density", o.restDensity, within(1, false, 1e5, false));
         V.number(f, P, "stiffness", o.stiffness, within(0, true, 1e12, false));

@@ -51,6 +51,11 @@ case "$CASE" in
       for r in 1 2 3 4; do echo "41 42 21 90"; done; } > "$TMP/lc.asc"
     args=("$UTM" --set "terrain.manning_raster=$TMP/lc.asc"); expect="land-cover class" ;;
   manning_on_synthetic) printf '{"terrain":{"synthetic":{"type":"flat"},"manning_raster":"n.tif"}}' > "$TMP/s.json"; args=("$TMP/s.json"); expect="terrain.manning_raster" ;;
+  unknown_device)   args=("$UTM" --set fluid.device=tpu); expect="fluid.device" ;;
+  gpu_dfsph)        args=("$SRC/data/scenes/dam_break_box.json" --gpu); expect="wcsph only" ;;
+  gpu_bed_friction) args=("$SRC/data/scenes/dam_break_box.json" --gpu --set fluid.method=wcsph); expect="bed_friction" ;;
+  gpu_sources)      args=("$UTM" --gpu --source 745834,4051181 --set fluid.method=wcsph --set terrain.bed_friction=none); expect="no sources" ;;
+  gpu_screenshot)   args=("$SRC/data/scenes/dam_break_box.json" --gpu --set fluid.method=wcsph --set terrain.bed_friction=none --screenshot "$TMP/x.png"); expect="--screenshot" ;;
   *) echo "unknown case $CASE"; exit 1 ;;
 esac
 timeout 120 "$EXE" "${args[@]}" --headless >"$TMP/out" 2>"$TMP/err" </dev/null

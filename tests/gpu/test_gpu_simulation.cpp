@@ -74,23 +74,37 @@ double front(const Particles& p) {
     return x[std::size_t(0.99 * double(x.size() - 1))];
 }
 
+/// The scene's first block on both devices, advanced frame by frame side by side.
+struct BothDevices {
+    BothDevices(const Scene& sc, std::shared_ptr<const Heightfield> terrain = nullptr)
+        : cfg(resolveConfig(sc, terrain.get())), cpu(cfg, terrain), gpu(ctx, cfg, terrain),
+          n(cpu.addBlock(sc.blocks[0])), gpuAdded(gpu.addBlock(sc.blocks[0])) {}
+    void advance(int frames) {
+        for (int f = 0; f < frames; ++f) {
+            cpu.advance(1.0 / 30.0);
+            gpu.advance(1.0 / 30.0);
+        }
+    }
+    SimulationConfig cfg;
+    Simulation cpu;
+    ComputeContext ctx;
+    GpuSimulation gpu;
+    std::size_t n, gpuAdded;
+};
+
 }  // namespace
 
 TEST(GpuSimulation, AHydrostaticColumnSettlesToTheCpusBottomPressure) {
     // 10 x 10 x 10 particles (r = 2 cm) in a 0.4 m wide tank, 0.4 m deep, 0.8 s with viscosity
     // to damp the start-up waves: rho_0 g H at the floor, H the settled depth.
-    const Scene sc = tankScene(0.02, 0.4, 0.4, 0.4, 0.4, 0.02);
-    const SimulationConfig cfg = resolveConfig(sc, nullptr);
-    Simulation cpu(cfg, nullptr);
-    ComputeContext ctx;
-    GpuSimulation gpu(ctx, cfg, nullptr);
-    const std::size_t n = cpu.addBlock(sc.blocks[0]);
-    ASSERT_EQ(gpu.addBlock(sc.blocks[0]), n);
+    BothDevices run(tankScene(0.02, 0.4, 0.4, 0.4, 0.4, 0.02));
+    const SimulationConfig& cfg = run.cfg;
+    Simulation& cpu = run.cpu;
+    GpuSimulation& gpu = run.gpu;
+    const std::size_t n = run.n;
+    ASSERT_EQ(run.gpuAdded, n);
     ASSERT_EQ(n, 10u * 10u * 10u);
-    for (int f = 0; f < 24; ++f) {
-        cpu.advance(1.0 / 30.0);
-        gpu.advance(1.0 / 30.0);
-    }
+    run.advance(24);
     const Particles& pc = cpu.particles();
     const double pCpu = bottomPressure(pc, pc.pressure, 2.f * cfg.particleRadius);
     const std::vector<float> pressure = gpu.pressures();
@@ -115,19 +129,15 @@ TEST(GpuSimulation, AHydrostaticColumnSettlesToTheCpusBottomPressure) {
 TEST(GpuSimulation, ADamBreakFrontRunsAsTheCpusAndKeepsEveryParticle) {
     // restingPoolScene's dam break (test_simulation.cpp), narrower: 10 x 12 x 5 particles
     // (r = 2 cm) released in a 1 m long tank; the front at 0.1, 0.2 and 0.3 s.
-    const Scene sc = tankScene(0.02, 1.0, 0.2, 0.4, 0.48, 0.05);
-    const SimulationConfig cfg = resolveConfig(sc, nullptr);
-    Simulation cpu(cfg, nullptr);
-    ComputeContext ctx;
-    GpuSimulation gpu(ctx, cfg, nullptr);
-    const std::size_t n = cpu.addBlock(sc.blocks[0]);
-    ASSERT_EQ(gpu.addBlock(sc.blocks[0]), n);
+    BothDevices run(tankScene(0.02, 1.0, 0.2, 0.4, 0.48, 0.05));
+    const SimulationConfig& cfg = run.cfg;
+    Simulation& cpu = run.cpu;
+    GpuSimulation& gpu = run.gpu;
+    const std::size_t n = run.n;
+    ASSERT_EQ(run.gpuAdded, n);
     ASSERT_EQ(n, 10u * 12u * 5u);
     for (int k = 1; k <= 3; ++k) {
-        for (int f = 0; f < 3; ++f) {
-            cpu.advance(1.0 / 30.0);
-            gpu.advance(1.0 / 30.0);
-        }
+        run.advance(3);
         const double fc = front(cpu.particles()), fg = front(gpu.particles());
         std::printf("t %.2f s: front cpu %.4f m, gpu %.4f m\n", cpu.time(), fc, fg);
         EXPECT_NEAR(fg, fc, 0.04 * fc) << "t " << cpu.time();
@@ -153,17 +163,16 @@ TEST(GpuSimulation, WaterPouredOnHillsStaysAboveThemAsOnTheCpu) {
     sc.blocks[0].max[0] = sc.blocks[0].max[2] = 0.7;
     sc.blocks[0].min[1] = 0.3;
     sc.blocks[0].max[1] = 0.5;
-    const SimulationConfig cfg = resolveConfig(sc, hf.get());
-    Simulation cpu(cfg, hf);
-    ComputeContext ctx;
-    GpuSimulation gpu(ctx, cfg, hf);
-    const std::size_t n = cpu.addBlock(sc.blocks[0]);
-    ASSERT_EQ(gpu.addBlock(sc.blocks[0]), n);
+    BothDevices run(sc, hf);
+    const SimulationConfig& cfg = run.cfg;
+    Simulation& cpu = run.cpu;
+    GpuSimulation& gpu = run.gpu;
+    const std::size_t n = run.n;
+    ASSERT_EQ(run.gpuAdded, n);
     ASSERT_EQ(n, 10u * 5u * 10u);
     const TerrainContact tc(cfg.contact);
     for (int f = 0; f < 9; ++f) {  // 0.3 s: the block lands (it falls 0.2-0.4 m) and spreads
-        cpu.advance(1.0 / 30.0);
-        gpu.advance(1.0 / 30.0);
+        run.advance(1);
         const Particles& pg = gpu.particles();
         ASSERT_EQ(pg.size(), n);
         ASSERT_TRUE(allFinite(pg)) << "frame " << f;
