@@ -98,55 +98,49 @@ TEST(GpuSimulation, AHydrostaticColumnSettlesToTheCpusBottomPressure) {
     // 10 x 10 x 10 particles (r = 2 cm) in a 0.4 m wide tank, 0.4 m deep, 0.8 s with viscosity
     // to damp the start-up waves: rho_0 g H at the floor, H the settled depth.
     BothDevices run(tankScene(0.02, 0.4, 0.4, 0.4, 0.4, 0.02));
-    const SimulationConfig& cfg = run.cfg;
-    Simulation& cpu = run.cpu;
-    GpuSimulation& gpu = run.gpu;
     const std::size_t n = run.n;
     ASSERT_EQ(run.gpuAdded, n);
     ASSERT_EQ(n, 10u * 10u * 10u);
     run.advance(24);
-    const Particles& pc = cpu.particles();
-    const double pCpu = bottomPressure(pc, pc.pressure, 2.f * cfg.particleRadius);
-    const std::vector<float> pressure = gpu.pressures();
-    const Particles& pg = gpu.particles();
-    const double pGpu = bottomPressure(pg, pressure, 2.f * cfg.particleRadius);
+    const Particles& pc = run.cpu.particles();
+    const double pCpu = bottomPressure(pc, pc.pressure, 2.f * run.cfg.particleRadius);
+    const std::vector<float> pressure = run.gpu.pressures();
+    const Particles& pg = run.gpu.particles();
+    const double pGpu = bottomPressure(pg, pressure, 2.f * run.cfg.particleRadius);
     // the analytic value at the bottom layer's centre (r over the floor), for the band
-    const double rhoGH = cfg.solver.restDensity * cfg.solver.gravity * (0.4 - cfg.particleRadius);
+    const double rhoGH = run.cfg.solver.restDensity * run.cfg.solver.gravity * (0.4 - run.cfg.particleRadius);
     const double cpuError = std::fabs(pCpu - rhoGH) / rhoGH;
     std::printf("bottom pressure: cpu %.1f Pa, gpu %.1f Pa, rho g H %.1f Pa (cpu off by %.1f %%); %llu cpu "
                 "steps, %llu gpu steps\n",
-                pCpu, pGpu, rhoGH, 100.0 * cpuError, (unsigned long long)cpu.counters().steps,
-                (unsigned long long)gpu.counters().steps);
+                pCpu, pGpu, rhoGH, 100.0 * cpuError, (unsigned long long)run.cpu.counters().steps,
+                (unsigned long long)run.gpu.counters().steps);
     EXPECT_GT(pCpu, 0.5 * rhoGH);  // the column stands on the floor: there is a pressure to compare
     EXPECT_LT(std::fabs(pGpu - rhoGH) / rhoGH, cpuError + 0.03);
     EXPECT_NEAR(pGpu, pCpu, 0.03 * pCpu);
     EXPECT_EQ(pg.size(), n);
     EXPECT_TRUE(allFinite(pg));
-    EXPECT_EQ(outsideTank(pg, cfg.box), 0u);
-    EXPECT_NEAR(gpu.time(), cpu.time(), 1e-9);
+    EXPECT_EQ(outsideTank(pg, run.cfg.box), 0u);
+    EXPECT_NEAR(run.gpu.time(), run.cpu.time(), 1e-9);
 }
 
 TEST(GpuSimulation, ADamBreakFrontRunsAsTheCpusAndKeepsEveryParticle) {
     // restingPoolScene's dam break (test_simulation.cpp), narrower: 10 x 12 x 5 particles
     // (r = 2 cm) released in a 1 m long tank; the front at 0.1, 0.2 and 0.3 s.
     BothDevices run(tankScene(0.02, 1.0, 0.2, 0.4, 0.48, 0.05));
-    const SimulationConfig& cfg = run.cfg;
-    Simulation& cpu = run.cpu;
-    GpuSimulation& gpu = run.gpu;
     const std::size_t n = run.n;
     ASSERT_EQ(run.gpuAdded, n);
     ASSERT_EQ(n, 10u * 12u * 5u);
     for (int k = 1; k <= 3; ++k) {
         run.advance(3);
-        const double fc = front(cpu.particles()), fg = front(gpu.particles());
-        std::printf("t %.2f s: front cpu %.4f m, gpu %.4f m\n", cpu.time(), fc, fg);
-        EXPECT_NEAR(fg, fc, 0.04 * fc) << "t " << cpu.time();
-        const Particles& pg = gpu.particles();
+        const double fc = front(run.cpu.particles()), fg = front(run.gpu.particles());
+        std::printf("t %.2f s: front cpu %.4f m, gpu %.4f m\n", run.cpu.time(), fc, fg);
+        EXPECT_NEAR(fg, fc, 0.04 * fc) << "t " << run.cpu.time();
+        const Particles& pg = run.gpu.particles();
         EXPECT_EQ(pg.size(), n);
         EXPECT_TRUE(allFinite(pg));
-        EXPECT_EQ(outsideTank(pg, cfg.box), 0u);
+        EXPECT_EQ(outsideTank(pg, run.cfg.box), 0u);
     }
-    EXPECT_GT(front(cpu.particles()), 0.55);  // the column collapsed: the front moved
+    EXPECT_GT(front(run.cpu.particles()), 0.55);  // the column collapsed: the front moved
 }
 
 TEST(GpuSimulation, WaterPouredOnHillsStaysAboveThemAsOnTheCpu) {
@@ -164,30 +158,28 @@ TEST(GpuSimulation, WaterPouredOnHillsStaysAboveThemAsOnTheCpu) {
     sc.blocks[0].min[1] = 0.3;
     sc.blocks[0].max[1] = 0.5;
     BothDevices run(sc, hf);
-    const SimulationConfig& cfg = run.cfg;
-    Simulation& cpu = run.cpu;
-    GpuSimulation& gpu = run.gpu;
     const std::size_t n = run.n;
     ASSERT_EQ(run.gpuAdded, n);
     ASSERT_EQ(n, 10u * 5u * 10u);
-    const TerrainContact tc(cfg.contact);
+    const TerrainContact tc(run.cfg.contact);
     for (int f = 0; f < 9; ++f) {  // 0.3 s: the block lands (it falls 0.2-0.4 m) and spreads
         run.advance(1);
-        const Particles& pg = gpu.particles();
+        const Particles& pg = run.gpu.particles();
         ASSERT_EQ(pg.size(), n);
         ASSERT_TRUE(allFinite(pg)) << "frame " << f;
-        ASSERT_EQ(tc.countBelow(hf.get(), cfg.box, pg), 0u) << "frame " << f;
+        ASSERT_EQ(tc.countBelow(hf.get(), run.cfg.box, pg), 0u) << "frame " << f;
     }
     double yc = 0.0, yg = 0.0;
+    const Particles &pc = run.cpu.particles(), &pg = run.gpu.particles();  // one read-back
     for (std::size_t i = 0; i < n; ++i) {
-        yc += cpu.particles().y[i];
-        yg += gpu.particles().y[i];
+        yc += pc.y[i];
+        yg += pg.y[i];
     }
     yc /= double(n);
     yg /= double(n);
     std::printf("mean height after 0.3 s: cpu %.4f m, gpu %.4f m; guard corrections cpu %llu, gpu %llu\n", yc, yg,
-                (unsigned long long)cpu.counters().guardCorrections,
-                (unsigned long long)gpu.counters().guardCorrections);
+                (unsigned long long)run.cpu.counters().guardCorrections,
+                (unsigned long long)run.gpu.counters().guardCorrections);
     EXPECT_LT(yc, 0.3);  // it landed: the terrain held it, not the start height
     EXPECT_NEAR(yg, yc, 0.02 * yc);
 }
