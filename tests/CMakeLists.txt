@@ -99,7 +99,7 @@ target_link_libraries(test_viewer_nodes PRIVATE gisfluid_viewer gisfluid_io gisf
 gtest_discover_tests(test_viewer_nodes TEST_PREFIX render. PROPERTIES LABELS render DISCOVERY_TIMEOUT 60)
 set(GISFLUID_RENDER_CASES not_blank source_differs click bad_options xvfb_window roughness_colours window_interrupt
     window_live window_wheel_zoom window_default_water sea_level big_dem_window hud_map_aids record_frames
-    record_bad_folder video_mp4 video_interrupt video_bad_paths window_record)
+    record_bad_folder video_mp4 video_interrupt video_bad_paths window_record gpu_window)
 foreach(case ${GISFLUID_RENDER_CASES})
   add_test(NAME render.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>

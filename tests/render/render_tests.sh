@@ -396,6 +396,16 @@ PY
     check "width" --width 0
     check "height" --height 100000 ;;
 
+  gpu_window)
+    # --gpu with a display and no --headless: refused (exit 2, naming --headless) before a window opens.
+    start_xvfb
+    timeout 30 "$EXE" data/scenes/dam_break_box.json --gpu --frames 2 --set fluid.method=wcsph \
+      --set terrain.bed_friction=none >"$TMP/o" 2>"$TMP/e" </dev/null
+    rc=$?
+    cat "$TMP/e"
+    [ "$rc" -eq 2 ] || fail "--gpu in a window: exit $rc, expected 2"
+    grep -q -- "--headless" "$TMP/e" || fail "the refusal does not name --headless" ;;
+
   xvfb_window)
     # A real window under Xvfb: it opens, a synthetic click on the terrain places a source, and
     # the window's screenshot then shows water (blue pixels that were not there before the click).
