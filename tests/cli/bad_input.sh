@@ -60,6 +60,11 @@ case "$CASE" in
     args=("$UTM" --imagery "$TMP/far.tif"); expect="does not overlap" ;;
   imagery_is_an_output) args=("$UTM" --imagery "$TMP/out.tif" --max-depth "$TMP/out.tif"); expect="out.tif" ;;
   imagery_on_synthetic) printf '{"terrain":{"synthetic":{"type":"flat"},"imagery":"i.tif"}}' > "$TMP/s.json"; args=("$TMP/s.json"); expect="terrain.imagery" ;;
+  unknown_device)   args=("$UTM" --set fluid.device=tpu); expect="fluid.device" ;;
+  gpu_dfsph)        args=("$SRC/data/scenes/dam_break_box.json" --gpu); expect="wcsph only" ;;
+  gpu_bed_friction) args=("$SRC/data/scenes/dam_break_box.json" --gpu --set fluid.method=wcsph); expect="bed_friction" ;;
+  gpu_sources)      args=("$UTM" --gpu --source 745834,4051181 --set fluid.method=wcsph --set terrain.bed_friction=none); expect="no sources" ;;
+  gpu_screenshot)   args=("$SRC/data/scenes/dam_break_box.json" --gpu --set fluid.method=wcsph --set terrain.bed_friction=none --screenshot "$TMP/x.png"); expect="--screenshot" ;;
   *) echo "unknown case $CASE"; exit 1 ;;
 esac
 timeout 120 "$EXE" "${args[@]}" --headless >"$TMP/out" 2>"$TMP/err" </dev/null
