@@ -255,6 +255,41 @@ TEST(Simulation, ADiscSourceSpreadsItsDischargeOverTheDiscAndKeepsTheVolumeExact
                  InputError);
 }
 
+// A disc over standing water: a new particle starts at least a spacing from every water particle
+// near its column, also from those that stand between two columns (off the emission lattice),
+// so a release into a pool is not pushed out as spray by a compressed pair.
+TEST(Simulation, ADiscSourceOverStandingWaterStartsEachNewParticleASpacingFromTheWater) {
+    auto terrain = flat(60.0, 2.0);
+    Simulation sim(resolveConfig(sceneWithRadius(0.1), terrain.get()), terrain);
+    const float s = 0.2f;
+    sim.addSourceLocal(30.f, 30.f, 50.0, 0.0, 10.0, std::numeric_limits<float>::quiet_NaN(), "", 1.0);
+    const Emitter& e = sim.sources()[0];
+    float g = 0.f;
+    ASSERT_TRUE(terrain->sample(30.f, 30.f, g));
+    // one layer of water whose particles sit half a spacing off the disc's columns in x and z
+    const double x0 = 30.0 - 0.5 * double(e.nozzle - 1) * s;
+    BlockSpec b;
+    b.min[0] = x0, b.min[1] = g, b.min[2] = x0;
+    b.max[0] = x0 + double(e.nozzle - 1) * s, b.max[1] = g + s, b.max[2] = b.max[0];
+    sim.addBlock(b);
+    const std::size_t old = sim.particles().size();
+    ASSERT_GT(old, 50u);
+    sim.advance(0.002);
+    const Particles& p = sim.particles();
+    ASSERT_GT(p.size(), old);  // the disc released into the pool
+    float nearest = 1e30f;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p.id[i] < old) continue;  // ids are in emission order: the block's come first
+        for (std::size_t j = 0; j < p.size(); ++j) {
+            if (p.id[j] >= old) continue;
+            const float dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+            nearest = std::min(nearest, std::sqrt(dx * dx + dy * dy + dz * dz));
+        }
+    }
+    // one step of 2 ms moves the water by far less than a per cent of s
+    EXPECT_GE(nearest, 0.99f * s);
+}
+
 TEST(Simulation, SourceOutsideTheDemIsRejectedNamingItsPositionAndTheExtent) {
     auto terrain = flat();
     const Scene defaults;
