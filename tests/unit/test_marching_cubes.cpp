@@ -722,7 +722,7 @@ TEST(AnisotropicSurface, OneLayerSheetIsOneSlabHoldingItsWater) {
     const double vb = volume(b, {0, 0, 0});
     std::printf("sheet %dx%d: water %.5f m3, anisotropic %.5f (%.3f), isotropic %.5f (%.3f), components %d / %d\n", nx,
                 ny, water, va, va / water, vb, vb / water, ta.components, topology(b).components);
-    EXPECT_NEAR(va / water, 1.0, 0.1);  // measured 0.955 (isotropic: 0.745)
+    EXPECT_NEAR(va / water, 1.0, 0.1);  // measured 0.940 (isotropic: 0.745)
     // flat on top and below, away from the edges (3 h in), to a fraction of a cell
     const double x0 = 0.013 + 12 * kR, x1 = 0.013 + (nx - 1) * kSpacing - 12 * kR;
     const double y0 = -0.4 + 12 * kR, y1 = -0.4 + (ny - 1) * kSpacing - 12 * kR;
@@ -752,9 +752,60 @@ TEST(AnisotropicSurface, ThinStreamIsOneSheetNoThickerThanItsWater) {
                 topology(b).components);
     EXPECT_EQ(t.components, 1);
     EXPECT_TRUE(t.closedOriented);
-    // measured 0.80 of its water (isotropic: 0.36, the ends of each blob)
+    // measured 0.755 of its water (isotropic: 0.36, the ends of each blob)
     EXPECT_LT(v, 1.1 * water) << "the stream grew thicker than its water";
     EXPECT_GT(v, 0.7 * water);
+}
+
+TEST(AnisotropicSurface, SparseChainOfClumpsIsOneSheetHoldingItsWater) {
+    // A thin stream as the solver leaves it at r = 4.5 m (h = 18 m; the bundled Jacksboro
+    // flood): clumps of 4 and 3 particles (a 2 x 2 square, a triangle, one spacing 2r apart)
+    // every 25 m down a 10% slope. Within r_i = h a clump sees only itself, under N_eps: its
+    // kernels stay small and round (k_n h) and the chain falls apart. Within the paper's
+    // r_i = 2h it sees the clumps next to it along the line, its kernel stretches along it and
+    // the chain is one sheet. Its enclosed volume depends on the iso level, as a sparse chain's
+    // must (the water between the clumps is spread thin or swollen): at the default iso
+    // (0.5 rho0) it holds less than its water, at the Jacksboro scene's 0.25 rho0 the low level
+    // swells it (within r_i = h, in 14 pieces, 0.87).
+    const double r = 4.5, sp = 2 * r, pitch = 25.0, slope = 0.1;
+    const int clumps = 16;
+    Cloud c;
+    for (int i = 0; i < clumps; ++i) {
+        const double x0 = 100.0 + i * pitch;
+        auto add = [&](double dx, double dy) { c.add(x0 + dx, 37.0 + dy, 500.0 - slope * (x0 + dx)); };
+        add(0, 0);
+        add(sp, 0);
+        add(0.5 * sp, sp);
+        if (i % 2 == 0) add(1.5 * sp, sp);
+    }
+    const double water = double(c.size()) * sp * sp * sp;
+    MarchingCubesSettings s;
+    s.kernel = SurfaceKernel::Anisotropic;
+    s.cellSize = float(r);
+    s.supportRadius = float(4 * r);
+    s.particleMass = float(kRho0 * sp * sp * sp);
+    struct Case {
+        double iso, lo, hi;  // iso / rho0, and the enclosed volume's bounds / the water
+    };
+    for (const Case& k : {Case{0.5, 0.35, 1.0}, Case{0.25, 1.0, 1.6}}) {  // measured 0.438, 1.509
+        s.isoDensity = float(k.iso * kRho0);
+        s.anisotropy.neighbourRadius = 2.f;
+        MarchingCubes mc(s);
+        const SurfaceMesh a = extract(mc, c);
+        const Topology t = topology(a);
+        const double v = volume(a, {100, 37, 480});
+        MarchingCubesSettings narrow = s;
+        narrow.anisotropy.neighbourRadius = 1.f;
+        MarchingCubes mcNarrow(narrow);
+        const int piecesNarrow = topology(extract(mcNarrow, c)).components;
+        std::printf("chain of %d clumps, iso %.2f rho0: water %.0f m3, r_i = 2h: %.0f (%.3f), components %d; r_i = h: "
+                    "components %d\n", clumps, k.iso, water, v, v / water, t.components, piecesNarrow);
+        EXPECT_EQ(t.components, 1) << "iso " << k.iso;
+        EXPECT_TRUE(t.closedOriented);
+        EXPECT_GT(piecesNarrow, clumps / 2) << "within h the clumps should not see each other";
+        EXPECT_GT(v / water, k.lo) << "iso " << k.iso;
+        EXPECT_LT(v / water, k.hi) << "iso " << k.iso << ": the chain grew thicker than its water";
+    }
 }
 
 TEST(AnisotropicSurface, PoolSurfaceIsFlat) {
@@ -773,20 +824,20 @@ TEST(AnisotropicSurface, PoolSurfaceIsFlat) {
     std::printf("pool top anisotropic %.5f..%.5f (%.3f r), isotropic %.5f..%.5f (%.3f r), top layer %.5f\n", top.first,
                 top.second, (top.second - top.first) / kR, topIso.first, topIso.second,
                 (topIso.second - topIso.first) / kR, (nz - 1) * kSpacing);
-    // measured 0.41 r (isotropic: 0.50 r); the particles' own heights spread +-0.3 r
-    EXPECT_LT(top.second - top.first, 0.45 * kR);
+    // measured 0.17 r (isotropic: 0.50 r); the particles' own heights spread +-0.3 r
+    EXPECT_LT(top.second - top.first, 0.25 * kR);
     EXPECT_LT(top.second - top.first, topIso.second - topIso.first);
 }
 
 TEST(AnisotropicSurface, MatchesBruteForceField) {
     // the mesh vertices lie on the iso level of the anisotropic field summed directly from the
-    // kernels (centres, G, det G) at the vertex: to the error of linear interpolation along a
-    // cell edge (largest at the lone drops, whose k_n kernel spans two cells: measured 0.28)
+    // kernels (centres, G, det G) at the vertex, to the error of linear interpolation along a
+    // cell edge: largest on the flattened slab's underside (its kernels 0.79 h thick across),
+    // and it falls with the cell as interpolation's error does (second order), which a wrong
+    // field would not. Measured 0.355 at cell r, 0.122 at r / 2.
     Cloud c = jittered(boxCloud({0.1, 0.2, 0.3}, 12, 9, 2, kSpacing), 0.3 * kR, 3);
     for (int i = 0; i < 5; ++i) c.add(2.0 + i * 0.3, 2.0, 2.0);  // lone drops: the k_n kernel
     const MarchingCubesSettings s = anisoSettings();
-    MarchingCubes mc(s);
-    const SurfaceMesh m = extract(mc, c);
     AnisotropicKernels k;
     computeAnisotropicKernels(c.x.data(), c.y.data(), c.z.data(), c.size(), s.supportRadius, s.anisotropy, k);
     const Poly6Kernel W(s.supportRadius);
@@ -801,12 +852,21 @@ TEST(AnisotropicSurface, MatchesBruteForceField) {
         }
         return sum;
     };
-    ASSERT_GT(m.vertexCount(), 0u);
-    EXPECT_EQ(topology(m).components, 6) << "the sheet and five drops";
-    double worst = 0;
-    for (std::uint32_t v = 0; v < m.vertexCount(); ++v) worst = std::max(worst, std::abs(rho(pos(m, v)) / s.isoDensity - 1));
-    std::printf("worst |rho / iso - 1| on the vertices: %.4f\n", worst);
-    EXPECT_LT(worst, 0.3);
+    double worst[2] = {0, 0};
+    for (int level = 0; level < 2; ++level) {
+        MarchingCubesSettings sl = s;
+        sl.cellSize = s.cellSize / float(1 << level);
+        MarchingCubes mc(sl);
+        const SurfaceMesh m = extract(mc, c);
+        ASSERT_GT(m.vertexCount(), 0u);
+        EXPECT_EQ(topology(m).components, 6) << "the sheet and five drops, cell " << sl.cellSize;
+        for (std::uint32_t v = 0; v < m.vertexCount(); ++v)
+            worst[level] = std::max(worst[level], std::abs(rho(pos(m, v)) / s.isoDensity - 1));
+    }
+    std::printf("worst |rho / iso - 1| on the vertices: %.4f at cell r, %.4f at r / 2\n", worst[0], worst[1]);
+    EXPECT_LT(worst[0], 0.4);
+    EXPECT_LT(worst[1], 0.15);
+    EXPECT_LT(worst[1], 0.45 * worst[0]) << "the error does not fall like interpolation's";
 }
 
 TEST(AnisotropicSurface, ResultDoesNotDependOnThreadCount) {

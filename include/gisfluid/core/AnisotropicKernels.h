@@ -17,7 +17,12 @@ namespace gisfluid {
 
 /// Parameters of Yu & Turk's construction (their names in brackets).
 struct AnisotropySettings {
-    float neighbourRadius = 1.0f;   ///< r_i / h: the PCA neighbourhood (their 2h; here h, the solver's support)
+    /// r_i / h: the PCA and smoothing neighbourhood, the paper's 2h. Within h a thin stream's
+    /// particle sees too few others (the bundled Jacksboro flood at 75 s: median 9, 17% under
+    /// N_eps, whose kernels shrink to k_n h), so the stream breaks into patches and holes;
+    /// within 2h (median 33, 0.9% under N_eps) it sees the stream beyond its gaps and its
+    /// kernel stretches along it: one connected sheet.
+    float neighbourRadius = 2.0f;
     float smoothing = 0.9f;         ///< lambda, eq. (6): x_bar = (1 - lambda) x + lambda x_w
     /// k_r, eq. (15): largest / smallest principal radius. The paper's 4 needs a lattice finer
     /// than one particle radius: at a cell of r a kernel 4 times thinner spans about one cell,
