@@ -1,7 +1,7 @@
 #version 120
 // Water surface (Marching Cubes mesh, world frame; normals point out of the fluid).
 uniform mat4 osg_ViewMatrix;
-attribute float a_value;  // the vertex's depth above the terrain under it (m) or speed (m/s); < 0: unknown
+attribute float a_value;  // the vertex's depth above the terrain under it, capped by its column's water (m), or speed (m/s); < 0: unknown
 varying vec3 v_normal;  // eye space
 varying vec3 v_eye;     // eye-space position
 varying vec3 v_sun;     // eye-space direction to the sun

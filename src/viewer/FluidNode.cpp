@@ -156,38 +156,54 @@ void FluidNode::updateMesh(const SimulationSnapshot& snap) {
         std::memcpy((*m_meshNormals)[0].ptr(), mesh.normals.data(), nv * 3 * sizeof(float));
     }
     m_meshDepth->resize(nv);
+    // the particles by column (x, z cells of 4 r): their count and summed speed
+    const float cell = 4.f * m_radius, inv = 1.f / cell;
+    auto key = [](std::int64_t cx, std::int64_t cz) { return (cx << 32) ^ (cz & 0xffffffff); };
+    std::unordered_map<std::int64_t, std::pair<float, int>> cols;
+    cols.reserve(snap.size());
+    for (std::size_t i = 0; i < snap.size(); ++i) {
+        auto& c = cols[key(std::int64_t(std::floor(snap.x[i] * inv)), std::int64_t(std::floor(snap.z[i] * inv)))];
+        if (i < snap.speed.size()) c.first += snap.speed[i];
+        ++c.second;
+    }
+    // the summed speed and count of the columns around a vertex: its own, or (ring 1, or
+    // always with `wide`) the 3 x 3 around it
+    auto around = [&](const float* p, bool wide, float& sum, int& count) {
+        const std::int64_t cx = std::int64_t(std::floor(p[0] * inv)), cz = std::int64_t(std::floor(p[2] * inv));
+        sum = 0.f;
+        count = 0;
+        for (int ring = wide ? 1 : 0; ring <= 1 && count == 0; ++ring)
+            for (std::int64_t dz = -ring; dz <= ring; ++dz)
+                for (std::int64_t dx = -ring; dx <= ring; ++dx) {
+                    const auto it = cols.find(key(cx + dx, cz + dz));
+                    if (it == cols.end()) continue;
+                    sum += it->second.first;
+                    count += it->second.second;
+                }
+    };
     if (m_colour == WaterColour::Depth) {
-        // depth per vertex: its height above the terrain under it (the shader's colour ramp)
+        // depth per vertex: its height above the terrain under it, capped by the water its
+        // column holds (the 3 x 3 columns' particles, (2r)^3 each, over their area): a spray
+        // drop high above the ground is one particle's water deep, not the height it flies at
+        const float spacing = 2.f * m_radius, perParticle = spacing * spacing * spacing / (9.f * cell * cell);
         for (std::size_t i = 0; i < nv; ++i) {
-            float ground = 0.f;
+            float ground = 0.f, sum = 0.f;
+            int count = 0;
             const float* p = &mesh.positions[3 * i];
-            (*m_meshDepth)[i] = (m_terrain && m_terrain->sample(p[0], p[2], ground)) ? std::max(0.f, p[1] - ground) : -1.f;
+            if (!m_terrain || !m_terrain->sample(p[0], p[2], ground)) {
+                (*m_meshDepth)[i] = -1.f;
+                continue;
+            }
+            around(p, true, sum, count);
+            (*m_meshDepth)[i] = std::min(std::max(0.f, p[1] - ground), float(count) * perParticle);
         }
     } else {
-        // speed per vertex: the mean speed of the particles in its column (x, z cells of 4 r),
-        // or of the 3 x 3 columns around it where its own holds none
-        const float cell = 4.f * m_radius, inv = 1.f / cell;
-        auto key = [](std::int64_t cx, std::int64_t cz) { return (cx << 32) ^ (cz & 0xffffffff); };
-        std::unordered_map<std::int64_t, std::pair<float, int>> cols;
-        cols.reserve(snap.size());
-        for (std::size_t i = 0; i < snap.size() && i < snap.speed.size(); ++i) {
-            auto& c = cols[key(std::int64_t(std::floor(snap.x[i] * inv)), std::int64_t(std::floor(snap.z[i] * inv)))];
-            c.first += snap.speed[i];
-            ++c.second;
-        }
+        // speed per vertex: the mean speed of the particles in its column, or of the 3 x 3
+        // columns around it where its own holds none
         for (std::size_t i = 0; i < nv; ++i) {
-            const float* p = &mesh.positions[3 * i];
-            const std::int64_t cx = std::int64_t(std::floor(p[0] * inv)), cz = std::int64_t(std::floor(p[2] * inv));
             float sum = 0.f;
             int count = 0;
-            for (int ring = 0; ring <= 1 && count == 0; ++ring)
-                for (std::int64_t dz = -ring; dz <= ring; ++dz)
-                    for (std::int64_t dx = -ring; dx <= ring; ++dx) {
-                        const auto it = cols.find(key(cx + dx, cz + dz));
-                        if (it == cols.end()) continue;
-                        sum += it->second.first;
-                        count += it->second.second;
-                    }
+            around(&mesh.positions[3 * i], false, sum, count);
             (*m_meshDepth)[i] = count ? sum / float(count) : -1.f;
         }
     }

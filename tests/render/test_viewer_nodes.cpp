@@ -146,7 +146,8 @@ TEST(FluidNode, MeshIsUpdatedInPlace) {
 }
 
 TEST(FluidNode, WaterIsColouredByDepthThenBySpeed) {
-    // a_value per vertex: its height above the terrain under it; after key u (toggle), the mean
+    // a_value per vertex: its height above the terrain under it, at most its column's water;
+    // after key u (toggle), the mean
     // speed of the particles in its column, so between the slowest and the fastest particle
     Scene scene;
     scene.terrain.synthetic = true;
@@ -176,15 +177,28 @@ TEST(FluidNode, WaterIsColouredByDepthThenBySpeed) {
     ASSERT_EQ(values->size(), s.mesh.vertexCount());
     ASSERT_GT(values->size(), 0u);
     EXPECT_EQ(fluid->waterColour(), WaterColour::Depth);
-    int sampled = 0;
+    // the depth is the height above the terrain, capped by the water of the 3 x 3 columns
+    // (x, z cells of 4 r) around the vertex: their particles' (2r)^3 each over their area,
+    // counted here particle by particle
+    const float r = sim.particleRadius(), cell = 4.f * r, spacing = 2.f * r;
+    int sampled = 0, capped = 0;
     for (std::size_t i = 0; i < values->size(); ++i) {
         const float* p = &s.mesh.positions[3 * i];
         float ground = 0.f;
         if (!terrain->sample(p[0], p[2], ground)) continue;
-        EXPECT_NEAR((*values)[i], std::max(0.f, p[1] - ground), 1e-4f);
+        const double cx = std::floor(p[0] / cell), cz = std::floor(p[2] / cell);
+        int count = 0;
+        for (std::size_t j = 0; j < s.size(); ++j)
+            if (std::abs(std::floor(s.x[j] / cell) - cx) <= 1 && std::abs(std::floor(s.z[j] / cell) - cz) <= 1) ++count;
+        const float column = float(count) * spacing * spacing * spacing / (9.f * cell * cell);
+        const float height = std::max(0.f, p[1] - ground);
+        EXPECT_NEAR((*values)[i], std::min(height, column), 1e-4f);
+        capped += column < height;
         ++sampled;
     }
     EXPECT_GT(sampled, 100);
+    // the block is still falling, in the air above the bowl: all of it reads its column's water
+    EXPECT_EQ(capped, sampled) << "the falling block reads as deep as the height it falls from";
     EXPECT_EQ(fluid->toggleWaterColour(), WaterColour::Speed);
     const auto [lo, hi] = std::minmax_element(s.speed.begin(), s.speed.end());
     ASSERT_EQ(s.speed.size(), s.size());
