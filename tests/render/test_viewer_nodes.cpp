@@ -38,6 +38,30 @@ Heightfield bumpy(bool withHole) {
     return Heightfield(cols, rows, 2.f, 3.f, h, valid);
 }
 
+/// The fluid node's test water: a 4 x 2 x 4 m block at r = 0.25 m in a bowl 20 m wide, 4 m deep.
+struct BowlWithBlock {
+    static Scene bowlScene() {
+        Scene scene;
+        scene.terrain.synthetic = true;
+        scene.terrain.syntheticSpec.type = "bowl";
+        scene.terrain.syntheticSpec.sizeX = 20;
+        scene.terrain.syntheticSpec.sizeZ = 20;
+        scene.terrain.syntheticSpec.depth = 4;
+        scene.fluid.particleRadius = 0.25;
+        return scene;
+    }
+    Scene scene = bowlScene();
+    std::shared_ptr<const Heightfield> terrain =
+        std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
+    Simulation sim{resolveConfig(scene, terrain.get()), terrain};
+    BowlWithBlock() {
+        BlockSpec b;
+        b.min[0] = 8; b.min[1] = 1; b.min[2] = 8;
+        b.max[0] = 12; b.max[1] = 3; b.max[2] = 12;
+        sim.addBlock(b);
+    }
+};
+
 /// The drawn height under (x, z); @p finest: on the finest tiles of a paged terrain (the LOD's
 /// last child at every level), else on what a view would draw.
 double heightUnder(osg::Node& node, double x, double z, bool& hit, bool finest = false) {
@@ -96,19 +120,8 @@ TEST(SceneFrame, WorldToOsgIsZUpAndScalesOnlyHeight) {
 }
 
 TEST(FluidNode, MeshIsUpdatedInPlace) {
-    Scene scene;
-    scene.terrain.synthetic = true;
-    scene.terrain.syntheticSpec.type = "bowl";
-    scene.terrain.syntheticSpec.sizeX = 20;
-    scene.terrain.syntheticSpec.sizeZ = 20;
-    scene.terrain.syntheticSpec.depth = 4;
-    scene.fluid.particleRadius = 0.25;
-    auto terrain = std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
-    Simulation sim(resolveConfig(scene, terrain.get()), terrain);
-    BlockSpec b;
-    b.min[0] = 8; b.min[1] = 1; b.min[2] = 8;
-    b.max[0] = 12; b.max[1] = 3; b.max[2] = 12;
-    sim.addBlock(b);
+    BowlWithBlock water;
+    Simulation& sim = water.sim;
     osg::ref_ptr<FluidNode> fluid = new FluidNode(sim, SurfaceMode::Mesh);
     SimulationRunner runner(sim, 1.0 / 30.0);  // synchronous: the surface is built on publish
     const MarchingCubesSettings mc = surfaceSettings(sim, 0.5, -1.0);
@@ -149,19 +162,9 @@ TEST(FluidNode, WaterIsColouredByDepthThenBySpeed) {
     // a_value per vertex: its height above the terrain under it, at most its column's water;
     // after key u (toggle), the mean
     // speed of the particles in its column, so between the slowest and the fastest particle
-    Scene scene;
-    scene.terrain.synthetic = true;
-    scene.terrain.syntheticSpec.type = "bowl";
-    scene.terrain.syntheticSpec.sizeX = 20;
-    scene.terrain.syntheticSpec.sizeZ = 20;
-    scene.terrain.syntheticSpec.depth = 4;
-    scene.fluid.particleRadius = 0.25;
-    auto terrain = std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
-    Simulation sim(resolveConfig(scene, terrain.get()), terrain);
-    BlockSpec b;
-    b.min[0] = 8; b.min[1] = 1; b.min[2] = 8;
-    b.max[0] = 12; b.max[1] = 3; b.max[2] = 12;
-    sim.addBlock(b);
+    BowlWithBlock water;
+    Simulation& sim = water.sim;
+    const std::shared_ptr<const Heightfield>& terrain = water.terrain;
     osg::ref_ptr<FluidNode> fluid = new FluidNode(sim, SurfaceMode::Mesh);
     SimulationRunner runner(sim, 1.0 / 30.0);
     const MarchingCubesSettings mc = surfaceSettings(sim, 0.5, -1.0);
