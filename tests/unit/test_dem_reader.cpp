@@ -843,7 +843,8 @@ void writeRedSquareLonLat(const std::string& path, double lon0 = -84.45, int ban
             for (int c = 0; c < cols; ++c) {
                 const double lon = lon0 + (c + 0.5) * 0.001, lat = 36.77 - (r + 0.5) * 0.001;
                 const bool in = lon > -84.30 && lon < -84.20 && lat > 36.55 && lat < 36.65;
-                v[std::size_t(r) * cols + c] = (in ? red : green)[b % 3];
+                const unsigned char* colour = in ? red : green;
+                v[std::size_t(r) * cols + c] = colour[b % 3];
             }
         ASSERT_EQ(GDALRasterIO(GDALGetRasterBand(ds, b + 1), GF_Write, 0, 0, cols, rows, v.data(), cols, rows,
                                GDT_Byte, 0, 0),
