@@ -824,7 +824,7 @@ void Simulation::removeLost() {
 
 const float* Simulation::columnDepthsFor(const Particles& p) {
     if (!m_terrain || !m_config.contact.bed.enabled || !m_config.contact.bed.manning) return nullptr;
-    columnDepths(p, 2.f * m_config.particleRadius, double(particleVolume()), m_columnDepth);
+    columnDepths(p, 2.f * m_config.particleRadius, double(particleVolume()), m_columnDepth, m_columnTable);
     return m_columnDepth.data();
 }
 

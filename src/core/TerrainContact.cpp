@@ -39,6 +39,12 @@ double stricklerRoughness(double manningN) { return std::pow(21.1 * manningN, 6.
 double stricklerManningN(double roughness) { return std::pow(roughness, 1.0 / 6.0) / 21.1; }
 
 void columnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth) {
+    ColumnDepthTable table;
+    columnDepths(p, spacing, particleVolume, depth, table);
+}
+
+void columnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth,
+                  ColumnDepthTable& table) {
     const std::size_t n = p.size();
     depth.assign(n, 0.f);
     if (n == 0 || !(spacing > 0.f)) return;
@@ -46,9 +52,12 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
     std::size_t cap = 16;
     while (cap < 2 * n) cap <<= 1;
     constexpr std::int64_t kEmpty = std::numeric_limits<std::int64_t>::min();
-    std::vector<std::int64_t> keys(cap, kEmpty);
-    std::vector<float> vals(cap, 0.f);
-    std::vector<std::int64_t> own(n, kEmpty);
+    std::vector<std::int64_t>& keys = table.keys;
+    std::vector<float>& vals = table.vals;
+    std::vector<std::int64_t>& own = table.own;
+    keys.assign(cap, kEmpty);  // assign keeps the capacity: no allocation once the table has grown
+    vals.assign(cap, 0.f);
+    own.assign(n, kEmpty);
     auto slot = [&](std::int64_t key) {
         std::size_t h = std::size_t((std::uint64_t(key) * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
         while (keys[h] != kEmpty && keys[h] != key) h = (h + 1) & (cap - 1);

@@ -210,6 +210,7 @@ private:
     std::vector<std::uint8_t> m_removeMask;
     std::vector<float> m_columnY, m_columnBase;
     std::vector<float> m_columnDepth;  // per particle, the Manning bed's column depth (columnDepths())
+    ColumnDepthTable m_columnTable;    // columnDepths()'s table, kept across steps
     std::vector<std::string> m_notes;
     std::uint32_t m_notedKeys = 0;
     float m_killY = -1.0e30f;

@@ -64,6 +64,14 @@ struct BedFriction {
 /// column. A sheet at rest spacing reads its thickness (k layers: 2 r k); a lone particle 36/256 of 2r,
 /// 0.28 r, the thin film it would be were it spread (3 x 3 columns read 0.5 r; docs/validation.md).
 /// Cost O(particles) (an open-addressing table of the occupied columns).
+/// The table columnDepths() fills, kept by the caller so that a step allocates nothing.
+struct ColumnDepthTable {
+    std::vector<std::int64_t> keys, own;
+    std::vector<float> vals;
+};
+void columnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth,
+                  ColumnDepthTable& table);
+/// The same with a table of its own (tests, one-off calls).
 void columnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth);
 
 /// Friction velocity u* (m/s) of the law of the wall for tangential speed ut (m/s) at distance
