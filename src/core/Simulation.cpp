@@ -217,6 +217,7 @@ SimulationConfig resolveConfig(const Scene& scene, const Heightfield* terrain) {
     // (TerrainContact.h), so a sheet one particle thick feels the stress of the water it stands for
     k.bed.manning = bedLaw == "manning" || (bedLaw.empty() && f.method != "paper" && !scene.terrain.dem.empty());
     k.bed.gravity = float(f.gravity);
+    k.bed.columnPressure = k.bed.manning && scene.terrain.sheetPressure != "none";
     if (f.method == "dfsph") {
         // DFSPH has no sound speed: the terrain is held off by its density map in the pressure
         // solve (Dfsph.h). The rebound is the last line of defence: it acts only within half a
@@ -532,6 +533,7 @@ double Simulation::step(double dtLimit) {
             ContactParams cp = m_contact.params();
             cp.step = float(std::min(m_config.maxDt, double(m_contact.stableDt())));
             cp.columnDepth = columnDepthsFor(p);
+            withColumnGradient(cp);
             m_contact.applyRebound(m_terrain.get(), m_config.box, p, cp);
         }
 
@@ -740,6 +742,7 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
         }
         cp.step = fdt;
         cp.columnDepth = columnDepthsFor(p);
+        withColumnGradient(cp);
         m_contact.applyRebound(terrain, m_config.box, p, cp);
     }
     ScopedTimer timer(m_ms.integrate);
@@ -824,8 +827,16 @@ void Simulation::removeLost() {
 
 const float* Simulation::columnDepthsFor(const Particles& p) {
     if (!m_terrain || !m_config.contact.bed.enabled || !m_config.contact.bed.manning) return nullptr;
-    columnDepths(p, 2.f * m_config.particleRadius, double(particleVolume()), m_columnDepth, m_columnTable);
+    const bool grad = m_config.contact.bed.columnPressure;
+    columnDepths(p, 2.f * m_config.particleRadius, double(particleVolume()), m_columnDepth, m_columnTable,
+                 grad ? &m_columnGradX : nullptr, grad ? &m_columnGradZ : nullptr);
     return m_columnDepth.data();
+}
+
+void Simulation::withColumnGradient(ContactParams& cp) const {
+    if (!cp.columnDepth || !m_config.contact.bed.columnPressure) return;
+    cp.columnGradX = m_columnGradX.data();
+    cp.columnGradZ = m_columnGradZ.data();
 }
 
 void Simulation::emit(double t0, double t1) {

@@ -44,9 +44,14 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
 }
 
 void columnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth,
-                  ColumnDepthTable& table) {
+                  ColumnDepthTable& table, std::vector<float>* gradX, std::vector<float>* gradZ) {
     const std::size_t n = p.size();
     depth.assign(n, 0.f);
+    const bool grad = gradX && gradZ;
+    if (grad) {
+        gradX->assign(n, 0.f);
+        gradZ->assign(n, 0.f);
+    }
     if (n == 0 || !(spacing > 0.f)) return;
     // open addressing over the occupied columns: key (column x, column z), the volume per area
     std::size_t cap = 16;
@@ -58,6 +63,8 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
     keys.assign(cap, kEmpty);  // assign keeps the capacity: no allocation once the table has grown
     vals.assign(cap, 0.f);
     own.assign(n, kEmpty);
+    // each occupied column's smoothed depth and gradient, computed once for all its particles
+    table.smoothed.assign(3 * cap, std::numeric_limits<float>::quiet_NaN());
     auto slot = [&](std::int64_t key) {
         std::size_t h = std::size_t((std::uint64_t(key) * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
         while (keys[h] != kEmpty && keys[h] != key) h = (h + 1) & (cap - 1);
@@ -74,17 +81,39 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
         keys[h] = key;
         vals[h] += share;
     }
+    // the binomial weights (1 4 6 4 1) / 16 at offsets -2..2, zero beyond
+    auto w = [](int k) {
+        constexpr float kW[5] = {1.f, 4.f, 6.f, 4.f, 1.f};
+        return k >= -2 && k <= 2 ? kW[k + 2] / 16.f : 0.f;
+    };
     for (std::size_t i = 0; i < n; ++i) {
         if (own[i] == kEmpty) continue;
-        float sum = 0.f;
-        constexpr float kW[5] = {1.f, 4.f, 6.f, 4.f, 1.f};
-        for (int dz = -2; dz <= 2; ++dz)
-            for (int dx = -2; dx <= 2; ++dx) {
-                const std::size_t h = slot(own[i] + dz * kStride + dx);
-                if (keys[h] == kEmpty) continue;
-                sum += kW[dx + 2] * kW[dz + 2] * vals[h];
-            }
-        depth[i] = sum / 256.f;
+        const std::size_t self = slot(own[i]);
+        float* out = &table.smoothed[3 * self];
+        if (std::isnan(out[0])) {
+            // H = the smoothed depth at the column; its gradient the central difference of H over
+            // the two neighbouring columns, (H(c+1) - H(c-1)) / 2s, i.e. the raw volumes weighed by
+            // w(k-1) - w(k+1) over offsets -3..3 along the axis and w across it
+            float sum = 0.f, gx = 0.f, gz = 0.f;
+            for (int dz = -3; dz <= 3; ++dz)
+                for (int dx = -3; dx <= 3; ++dx) {
+                    const float wx = w(dx), wz = w(dz), dwx = w(dx - 1) - w(dx + 1), dwz = w(dz - 1) - w(dz + 1);
+                    if (wx * wz == 0.f && (!grad || (dwx * wz == 0.f && wx * dwz == 0.f))) continue;
+                    const std::size_t h = slot(own[i] + dz * kStride + dx);
+                    if (keys[h] == kEmpty) continue;
+                    sum += wx * wz * vals[h];
+                    gx += dwx * wz * vals[h];
+                    gz += wx * dwz * vals[h];
+                }
+            out[0] = sum;
+            out[1] = gx * 0.5f * inv;
+            out[2] = gz * 0.5f * inv;
+        }
+        depth[i] = out[0];
+        if (grad) {
+            (*gradX)[i] = out[1];
+            (*gradZ)[i] = out[2];
+        }
     }
 }
 
@@ -114,8 +143,15 @@ void TerrainContact::applyRebound(const Heightfield* terrain, const WallBox& box
     const BedFriction& bed = params.bed;
     const float layer = bed.layer, step = params.step;
     const bool manning = bed.manning && params.columnDepth;
+    const bool columnPressure = manning && bed.columnPressure && params.columnGradX && params.columnGradZ;
     auto friction = [&](Index i, float d, float nx, float ny, float nz, float ks, bool overTerrain) {
         if (!bed.enabled) return;
+        if (columnPressure && overTerrain && d < layer) {
+            // the sheet's hydrostatic push, -g ∇h, on its bed particles (BedFriction::columnPressure)
+            const float wgt = std::clamp(2.f - params.columnDepth[i] / layer, 0.f, 1.f);
+            p.ax[i] -= wgt * bed.gravity * params.columnGradX[i];
+            p.az[i] -= wgt * bed.gravity * params.columnGradZ[i];
+        }
         const bool column = manning && overTerrain && ks > 0.f;
         const float hc = column ? std::max(params.columnDepth[i], 1e-3f * layer) : 0.f;
         // Manning acts on the column's water, not on spray above it (a jet falling from a nozzle)

@@ -102,7 +102,7 @@ const std::vector<Section>& sections() {
         {"", {"$schema", "comment", "description", "terrain", "fluid", "neighbors", "emission",
               "sources", "blocks", "box", "time", "render"}},
         {"terrain", {"dem", "synthetic", "band", "nodata", "cell_size_if_no_georef", "vertical_scale",
-                     "k_stiff", "k_damp", "contact", "bed_friction", "manning_n", "manning_raster", "sea_level", "imagery"}},
+                     "k_stiff", "k_damp", "contact", "bed_friction", "sheet_pressure", "manning_n", "manning_raster", "sea_level", "imagery"}},
         {"terrain.synthetic", {"type", "size_x", "size_z", "spacing", "elevation", "slope_deg", "depth"}},
         {"fluid", {"method", "device", "particle_radius", "rest_density", "stiffness", "sound_speed",
                    "viscosity", "molecular_viscosity", "gravity", "max_density_error", "max_divergence_error", "max_iterations"}},
@@ -354,6 +354,7 @@ void readTerrain(const Validator& V, const json& t, TerrainSpec& out, bool& hasD
     V.number(t, P, "k_damp", out.kDamp, within(0, false, 1e9, false));
     V.choice(t, P, "contact", out.contact, {"paper", "penalty"}, "contact model");
     V.choice(t, P, "bed_friction", out.bedFriction, {"log_law", "manning", "none"}, "bed friction");
+    V.choice(t, P, "sheet_pressure", out.sheetPressure, {"depth_averaged", "none"}, "sheet pressure");
     // Strickler's k_s = (21.1 n)^6 is a sand roughness: at n = 0.05 it is 1.4 m already
     V.number(t, P, "manning_n", out.manningN, within(0, false, kMaxManningN, false));
     // Display only (the sea is drawn, not simulated), in the DEM's height units: any finite value.

@@ -2,6 +2,7 @@
 // models, the non-penetration guard, box walls and the stable step.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -433,4 +434,76 @@ TEST(BedFriction, ManningHoldsASheetOfAnyThicknessAtItsNormalFlowSpeed) {
     run.columnDepth = depth.data();
     tc.applyRebound(&plane, WallBox{}, spray, run);
     EXPECT_EQ(spray.ax[0], 0.f);
+}
+
+// The sheet pressure's gradient (BedFriction::columnPressure): a sheet whose columns hold
+// 1, 2, ..., 12 particles along x has a depth linear in x, which the binomial smoothing keeps
+// and the central difference reads exactly: dh/dx = V / s² / s, and 0 across. Then on a flat
+// bed the pressure pushes each bed particle by -w g dh/dx, w = 1 below one layer, 0 from two.
+TEST(BedFriction, SheetPressurePushesFromDeepToShallowWater) {
+    const float r = 0.25f, s = 2.f * r, g = 9.81f;
+    const double V = 0.15 * double(s) * s * s;  // 0.15 of a layer a particle: 0.6 to 1.35 layers inside
+    Particles p;
+    std::uint32_t id = 0;
+    for (int i = 0; i < 12; ++i)
+        for (int k = 0; k < 12; ++k)
+            for (int c = 0; c <= i; ++c)  // column (i, k) holds i + 1 particles
+                p.push((i + 0.3f + 0.4f * float(c) / float(i + 1)) * s, 1.f + 0.2f * r, (k + 0.5f) * s, 0, 0, 0, 0, id++);
+    std::vector<float> depth, gx, gz;
+    ColumnDepthTable table;
+    columnDepths(p, s, V, depth, table, &gx, &gz);
+    const float slope = float(V) / (s * s) / s;  // dh/dx
+    int inner = 0;
+    for (std::size_t q = 0; q < p.size(); ++q) {
+        const int i = int(std::floor(p.x[q] / s)), k = int(std::floor(p.z[q] / s));
+        if (i < 3 || i > 8 || k < 3 || k > 8) continue;  // the stencil (7 x 7 columns) inside the sheet
+        ++inner;
+        EXPECT_NEAR(depth[q], float(i + 1) * float(V) / (s * s), 1e-5f) << q;
+        EXPECT_NEAR(gx[q], slope, 1e-4f * slope) << q;
+        EXPECT_NEAR(gz[q], 0.f, 1e-4f * slope) << q;
+    }
+    EXPECT_GT(inner, 200);
+    // the push on a flat bed (k_s > 0: the Manning bed's column regime)
+    const Heightfield flat = planeTerrain(0.f, 0.f, 1.f);
+    ContactParams cp = params(ContactParams::Model::Penalty);
+    cp.radius = 0.1f * r;  // no rebound: the particles stand 0.2 r above the bed
+    cp.bed.enabled = true;
+    cp.bed.manning = true;
+    cp.bed.columnPressure = true;
+    cp.bed.layer = s;
+    cp.bed.gravity = g;
+    cp.bed.roughness = float(stricklerRoughness(0.03));
+    cp.columnDepth = depth.data();
+    cp.columnGradX = gx.data();
+    cp.columnGradZ = gz.data();
+    const TerrainContact tc(cp);
+    Particles still = p;  // at rest: the Manning stress is zero, only the pressure acts
+    tc.applyRebound(&flat, WallBox{}, still, cp);
+    for (std::size_t q = 0; q < p.size(); ++q) {
+        const int i = int(std::floor(p.x[q] / s)), k = int(std::floor(p.z[q] / s));
+        if (i < 3 || i > 8 || k < 3 || k > 8) continue;
+        const float w = std::clamp(2.f - depth[q] / s, 0.f, 1.f);
+        EXPECT_NEAR(still.ax[q], -w * g * slope, 1e-4f * g * slope) << q;
+        EXPECT_NEAR(still.az[q], 0.f, 1e-4f * g * slope);
+        EXPECT_EQ(still.ay[q], 0.f);
+    }
+    // the blend is met on both sides: full below one layer (i = 3: 0.6 layers), partial above (i = 8: 1.35)
+    for (std::size_t q = 0; q < p.size(); ++q) {
+        const int i = int(std::floor(p.x[q] / s)), k = int(std::floor(p.z[q] / s));
+        if (k != 5) continue;
+        if (i == 3) EXPECT_NEAR(still.ax[q], -g * slope, 1e-4f * g * slope);
+        if (i == 8) EXPECT_NEAR(still.ax[q], -0.65f * g * slope, 1e-3f * g * slope);
+    }
+    // without it (sheet_pressure none), or above the bed's first layer, no push
+    ContactParams off = cp;
+    off.bed.columnPressure = false;
+    Particles none = p;
+    tc.applyRebound(&flat, WallBox{}, none, off);
+    Particles high = p;
+    for (float& y : high.y) y += 1.5f * s;
+    tc.applyRebound(&flat, WallBox{}, high, cp);
+    for (std::size_t q = 0; q < p.size(); ++q) {
+        EXPECT_EQ(none.ax[q], 0.f);
+        EXPECT_EQ(high.ax[q], 0.f);
+    }
 }

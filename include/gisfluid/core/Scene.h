@@ -34,6 +34,8 @@ struct TerrainSpec {
     double kDamp = -1.0;        ///< rebound damping (1/s, per unit mass); <0: critical-ish default
     std::string contact = "penalty";  ///< "paper" (eq. 4.2 as printed) | "penalty"
     std::string bedFriction;    ///< "log_law" | "none"; "": log_law, none for method paper
+    std::string sheetPressure = "depth_averaged";  ///< "depth_averaged" | "none": -g ∇h on sheets thinner
+                                ///< than two layers, with the manning bed (BedFriction::columnPressure)
     double manningN = -1.0;     ///< bed roughness as Manning's n (s/m^(1/3)); 0 = hydraulically smooth;
                                 ///< <0: kDemManningN for a scene with a DEM, 0 otherwise (effectiveManningN)
     std::string imagery;        ///< a raster (1, 3, 4 bands) draped on the DEM (display only)

@@ -184,6 +184,8 @@ private:
     void emit(double t0, double t1);
     /// The Manning bed's column depths of the particles (m_columnDepth), null without that bed.
     const float* columnDepthsFor(const Particles& p);
+    /// The column depth's gradient from the last columnDepthsFor() into cp (its columnPressure).
+    void withColumnGradient(ContactParams& cp) const;
     /// `layers` whole layers, then `partial` particles of one more on top (a release's last).
     void emitLayerStack(Emitter& e, int layers, std::size_t partial = 0);
     /// `count` particles of a source's first layer, from its `first`-th centre-most column on,
@@ -211,6 +213,7 @@ private:
     std::vector<float> m_columnY, m_columnBase;
     std::vector<float> m_columnDepth;  // per particle, the Manning bed's column depth (columnDepths())
     ColumnDepthTable m_columnTable;    // columnDepths()'s table, kept across steps
+    std::vector<float> m_columnGradX, m_columnGradZ;  // per particle, its gradient (columnPressure)
     std::vector<std::string> m_notes;
     std::uint32_t m_notedKeys = 0;
     float m_killY = -1.0e30f;

@@ -56,6 +56,15 @@ struct BedFriction {
     /// for, and steady uniform flow on a slope S runs at Manning's u = h^(2/3) S^(1/2) / n.
     bool manning = false;
     float gravity = 9.81f;        ///< g (m/s^2), Manning's law
+    /// With the Manning bed, over the terrain: the shallow-water equations' pressure term
+    /// a = -g ∇h (h the column depth, columnDepths()) on the bed's particles of a column thinner
+    /// than two layers. Such a sheet's particles all lie at its free surface: their kernel sums
+    /// stay below ρ0, the pressure solve leaves them at zero pressure (measured on the Jacksboro
+    /// flood at r = 4.5 m: 82 % of the particles), and nothing else pushes water from where it is
+    /// deep to where it is shallow. The bed's contact already gives -g ∇z_b, so the two make
+    /// -g ∇(z_b + h) (water at rest over a slope stays at rest). Weight 1 below one layer,
+    /// falling linearly to 0 at two, where the column's own SPH pressure carries its weight.
+    bool columnPressure = false;
 };
 
 /// The water column's depth at each particle (m) for the Manning bed: the particles' rest
@@ -68,9 +77,13 @@ struct BedFriction {
 struct ColumnDepthTable {
     std::vector<std::int64_t> keys, own;
     std::vector<float> vals;
+    std::vector<float> smoothed;  ///< per slot: the smoothed depth and its gradient (x, z), once a column
 };
+/// With gradX and gradZ, also the horizontal gradient of the smoothed depth at the particle's
+/// column (the central difference over the two neighbouring columns), for the depth-averaged
+/// pressure of a sheet thinner than a layer (BedFriction::columnPressure).
 void columnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth,
-                  ColumnDepthTable& table);
+                  ColumnDepthTable& table, std::vector<float>* gradX = nullptr, std::vector<float>* gradZ = nullptr);
 /// The same with a table of its own (tests, one-off calls).
 void columnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth);
 
@@ -94,6 +107,8 @@ struct ContactParams {
     BedFriction bed;
     float step = 0.f;         ///< the step (an upper bound of it) the friction acts over (s); 0: unbounded
     const float* columnDepth = nullptr;  ///< per particle: columnDepths() for the Manning bed (null: the law of the wall)
+    const float* columnGradX = nullptr;  ///< per particle: the column depth's gradient (x, z), for columnPressure
+    const float* columnGradZ = nullptr;
 };
 
 /// Axis-aligned walls of a validation tank (the box's inside is the fluid's domain).
