@@ -758,11 +758,11 @@ struct Grid {
 
 // The bounds validation.quick holds the default flood row to (measured values in
 // docs/validation.md; set a margin below what was measured so that a regression fails).
-// The default row, r = 4.5 m, Manning's n = 0.03 over the water column (a DEM's default bed),
-// depth from the SPH surface, the source over a disc of one DEM cell: IoU 0.689, wet area
-// 1.20 x ANUGA's, furthest wet 4108 m. The reach's upper bound is the issue's: within 20 % of
-// the 45 m reference's 3874 m.
-constexpr double kFloodIouMin = 0.65;
+// The default row, r = 4.5 m, Manning's n = 0.03 over the water column (a DEM's default bed) and
+// the sheet pressure -g grad(h), depth from the SPH surface, the source over a disc of one DEM
+// cell: IoU 0.705, wet area 1.21 x ANUGA's, furthest wet 3797 m. The reach's upper bound is the
+// issue's: within 20 % of the 45 m reference's 3874 m.
+constexpr double kFloodIouMin = 0.68;
 constexpr double kFloodAreaRatio[2] = {0.9, 1.3};
 constexpr double kFloodReach[2] = {3500.0, 4649.0};
 // The dam break's coarsest front against the next resolution's (self-convergence, --quick).

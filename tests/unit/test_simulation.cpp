@@ -675,3 +675,51 @@ TEST(Simulation, ARoughnessMapActsWhereItHasValues) {
     EXPECT_THROW(uniform->setBedRoughness(std::vector<float>(3, ksRough)), InputError);
     EXPECT_THROW(uniform->setBedRoughness(std::vector<float>(uniform->heights().size(), -1.f)), InputError);
 }
+
+// The sheet pressure (terrain.sheet_pressure, BedFriction::columnPressure) is what makes a sheet
+// thinner than a particle behave as shallow water: a dam of one layer (h0 = 2r, the column depth
+// of a sheet at rest spacing) on a flat, nearly frictionless bed collapses as Ritter's (1892) dam
+// break, the water at the dam's site running at (2/3) sqrt(g h0). Without it the sheet's
+// particles, all at its free surface, carry almost no pressure and the dam barely moves.
+// Measured (dfsph): 0.649 m/s at the dam against Ritter's 0.660 (0.262 without). The front lags
+// Ritter's 2 sqrt(g h0) t: 0.34 of its advance at 0.5 s, 0.48 at 1 s, 0.58 at 2 s, as the depth
+// smoothed over 5 columns cannot give the dam's first, infinitely steep, push.
+TEST(Simulation, ASheetThinnerThanAParticleCollapsesAsRittersDamBreak) {
+    const auto terrain = flat(20.0, 0.5);
+    const double r = 0.05, s = 2 * r, t = 0.5, g = 9.81;
+    const double ritterFront = 2.0 * std::sqrt(g * s) * t, ritterDam = 2.0 / 3.0 * std::sqrt(g * s);
+    double front[2] = {0, 0}, dam[2] = {0, 0};
+    for (int on = 0; on < 2; ++on) {
+        Scene sc = sceneWithRadius(r);
+        sc.fluid.method = "dfsph";
+        sc.terrain.bedFriction = "manning";
+        sc.terrain.manningN = 1e-4;  // the column regime with a bed that barely brakes
+        sc.terrain.sheetPressure = on ? "depth_averaged" : "none";
+        const SimulationConfig cfg = resolveConfig(sc, terrain.get());
+        Simulation sim(cfg, terrain);
+        const std::size_t n = sim.addBlock(blockOverGround(*terrain, 5.0, 9.0, 8.0, 12.0, 7.0, 10.0, 0.0, s));
+        ASSERT_EQ(n, 40u * 40u);  // one layer
+        sim.advance(t);
+        const Particles& p = sim.particles();
+        ASSERT_EQ(p.size(), n);
+        std::vector<float> xs;  // along the middle of the dam, away from its ends in z
+        double u = 0;
+        int atDam = 0;
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            if (!(p.z[i] > 9.f && p.z[i] < 11.f)) continue;
+            xs.push_back(p.x[i]);
+            if (std::abs(p.x[i] - 9.f) < 1.5f * float(s)) {
+                u += p.vx[i];
+                ++atDam;
+            }
+        }
+        ASSERT_GT(atDam, 10);
+        std::sort(xs.begin(), xs.end());
+        front[on] = double(xs[xs.size() - 1 - xs.size() / 100]) + r - 9.0;  // the leading 1 %
+        dam[on] = u / atDam;
+    }
+    EXPECT_NEAR(dam[1], ritterDam, 0.1 * ritterDam);
+    EXPECT_LT(dam[0], 0.5 * ritterDam);
+    EXPECT_GT(front[1], 2.0 * front[0]);
+    EXPECT_LT(front[1], ritterFront);
+}
