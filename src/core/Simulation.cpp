@@ -1090,4 +1090,29 @@ void Simulation::emitLayerStack(Emitter& e, int layers, std::size_t partial) {
     m_counters.emittedVolume += double(added) * particleVolume();
 }
 
+Particles Simulation::emitBeside(const Particles& nearby, std::size_t elsewhere, double t0, double t1) {
+    // emit() reads the particles only to stack new ones on water in a nozzle's columns, and
+    // their count against the limit: the limit lowered by those kept elsewhere leaves it the
+    // same room as step() has
+    m_particles = nearby;
+    const std::size_t limit = m_config.maxParticles;
+    m_config.maxParticles = limit > elsewhere ? limit - elsewhere : 0;
+    m_counters.simTime = t0;  // the birth time of what leaves
+    emit(t0, t1);
+    m_config.maxParticles = limit;
+    Particles out;
+    const std::size_t first = nearby.size(), n = m_particles.size();
+    out.reserve(n - first);
+    for (std::size_t i = first; i < n; ++i)
+        out.push(m_particles.x[i], m_particles.y[i], m_particles.z[i], m_particles.vx[i], m_particles.vy[i],
+                 m_particles.vz[i], m_particles.wetTime[i], m_particles.id[i]);
+    m_particles.clear();
+    return out;
+}
+
+void Simulation::loadState(const Particles& p, const SimulationCounters& c) {
+    m_particles = p;
+    m_counters = c;
+}
+
 }  // namespace gisfluid

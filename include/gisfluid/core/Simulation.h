@@ -137,6 +137,19 @@ public:
     /// Removes the source nearest to local (x, z); false when there is none.
     bool removeNearestSource(float x, float z);
     const std::vector<Emitter>& sources() const { return m_sources; }
+    /// The sources' emission over [t0, t1) as step() does it, for a device that keeps the
+    /// particles elsewhere (GpuSimulation): `nearby` holds at least the particles that may stand
+    /// in a source's columns (emission reads nothing else of the particles: any superset gives
+    /// the same new particles), `elsewhere` how many more there are (they count against
+    /// fluid.max_particles). The sources' state, the emission counters and highestTop() advance
+    /// as in step(); this Simulation's own particles are replaced by `nearby` and left empty.
+    /// @return the particles emitted, born at t0, as step() would have appended them
+    Particles emitBeside(const Particles& nearby, std::size_t elsewhere, double t0, double t1);
+    /// Replaces the particles and the counters with a state computed elsewhere (the GPU
+    /// device's read-back), so that the GIS outputs and the stats read it as a CPU run's.
+    void loadState(const Particles& p, const SimulationCounters& c);
+    /// The highest the fluid's top has been (m), where the free fall's bound starts.
+    double highestTop() const { return m_highestTop; }
 
     /// Fills a box (local metres) with particles at rest spacing, skipping points inside the
     /// terrain. Throws InputError when none is left. @return particles added
