@@ -29,7 +29,7 @@ namespace {
 /// What the passes cannot do yet is refused before anything is compiled.
 const ContactParams& supported(const ContactParams& params) {
     if (params.bed.enabled)
-        throw GpuError("the gpu device has no bed friction pass yet (terrain.bed_friction): run it on the cpu device");
+        throw GpuError("GpuContact has no bed friction (terrain.bed_friction): GpuBedFriction is the GPU's Manning bed");
     return params;
 }
 

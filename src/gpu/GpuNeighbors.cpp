@@ -32,6 +32,19 @@ void GpuNeighbors::upload(const float* x, const float* y, const float* z, std::s
     m_ctx.check("uploading the positions");
 }
 
+void GpuNeighbors::append(const float* x, const float* y, const float* z, std::size_t count) {
+    const std::size_t n = m_n + count;
+    if (n > std::size_t(1) << 30) throw GpuError("GPU grid: " + std::to_string(n) + " particles is over 2^30");
+    for (GpuBuffer* b : particleBuffers()) b->grow(n * 4);
+    m_x.uploadAt(m_n, x, count);
+    m_y.uploadAt(m_n, y, count);
+    m_z.uploadAt(m_n, z, count);
+    const std::vector<float> zeros(count, 0.f);  // a new particle's density, as Particles::push
+    m_rho.uploadAt(m_n, zeros.data(), count);
+    m_n = n;
+    m_ctx.check("appending positions");
+}
+
 void GpuNeighbors::build(float h, std::uint32_t tableSize) {
     m_h = h;
     const std::uint32_t table = nextPowerOfTwo(tableSize ? tableSize : std::max<std::uint64_t>(2 * m_n, 1));

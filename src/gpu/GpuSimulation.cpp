@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <stdexcept>
 #include <vector>
 
 namespace gisfluid::gpu {
@@ -20,6 +21,15 @@ const SimulationConfig& supported(const SimulationConfig& c) {
     return c;
 }
 
+/// The contact's rebound and guard (GpuContact); its bed is GpuBedFriction's.
+ContactParams withoutBed(ContactParams p) {
+    p.bed.enabled = false;
+    return p;
+}
+
+// the compaction's bindings (compact.glsl) and the inlets' boxes (box_flag.comp)
+constexpr GLuint kKeep = 26, kOffsets = 27, kSrc = 28, kDst = 29, kFlagCounts = 30, kBoxes = 31;
+
 float bitsToFloat(std::uint32_t b) {
     float f;
     static_assert(sizeof f == sizeof b);
@@ -31,37 +41,237 @@ float bitsToFloat(std::uint32_t b) {
 
 GpuSimulation::GpuSimulation(ComputeContext& ctx, const SimulationConfig& config,
                              std::shared_ptr<const Heightfield> terrain)
+    : GpuSimulation(ctx, config, std::move(terrain), static_cast<Simulation*>(nullptr)) {}
+
+GpuSimulation::GpuSimulation(ComputeContext& ctx, const SimulationConfig& config,
+                             std::shared_ptr<const Heightfield> terrain, Simulation& host)
+    : GpuSimulation(ctx, config, std::move(terrain), &host) {}
+
+GpuSimulation::GpuSimulation(ComputeContext& ctx, const SimulationConfig& config,
+                             std::shared_ptr<const Heightfield> terrain, Simulation* host)
     : m_ctx(ctx), m_config(supported(config)), m_terrain(std::move(terrain)), m_cpuContact(m_config.contact),
       m_wcsph(ctx, m_config.solver, m_terrain.get(), m_config.box),
-      m_contact(ctx, m_config.contact, m_terrain.get(), m_config.box),
-      m_max(ctx.gl(), "step_max.comp"), m_integrate(ctx.gl(), "integrate.comp"), m_stepMax(ctx.gl()) {
+      m_contact(ctx, withoutBed(m_config.contact), m_terrain.get(), m_config.box),
+      m_max(ctx.gl(), "step_max.comp"), m_integrate(ctx.gl(), "integrate.comp"), m_stepMax(ctx.gl()),
+      m_hostSim(host), m_heights(ctx.gl(), m_terrain.get()),
+      m_removeFlag(ctx.gl(), "remove_flag.comp"), m_boxFlag(ctx.gl(), "box_flag.comp"),
+      m_compact(ctx.gl(), "compact.comp"), m_scan(ctx.gl()), m_wet(ctx.gl()), m_id(ctx.gl()), m_flags(ctx.gl()),
+      m_offsets(ctx.gl()), m_flagCounts(ctx.gl()), m_boxes(ctx.gl()), m_scratch(ctx.gl()) {
+    if (m_config.contact.bed.enabled)
+        m_bed = std::make_unique<GpuBedFriction>(ctx, m_config.contact, m_terrain.get(), m_config.box, m_heights);
     m_stepMax.zero(8 * 4);
+    m_flagCounts.zero(4 * 4);
+    // Simulation's kill height: what falls this far below the lowest ground (or the tank's
+    // floor) has left the domain
+    const float h = m_config.solver.supportRadius;
+    if (m_terrain) m_killY = m_terrain->minHeight() - 100.f * h;
+    else if (m_config.box.enabled) m_killY = m_config.box.min[1] - 100.f * h;
+    if (!m_hostSim) {
+        m_ownHost = std::make_unique<Simulation>(m_config, m_terrain);
+        m_hostSim = m_ownHost.get();
+    } else {
+        // the host's blocks (and their counts) are this run's start
+        const SimulationCounters& c = m_hostSim->counters();
+        m_counters.emitted = c.emitted;
+        m_counters.emittedVolume = c.emittedVolume;
+        m_counters.scheduledVolume = c.scheduledVolume;
+        m_counters.emissionCapped = c.emissionCapped;
+        takeHostParticles();
+    }
     ctx.check("setting up the gpu simulation");
 }
 
+GpuSimulation::~GpuSimulation() = default;
+
 std::size_t GpuSimulation::addBlock(const BlockSpec& block, const std::string& name) {
     // The CPU's own fill (lattice, terrain skipping, refusals), so both devices start alike.
-    Simulation filler(m_config, m_terrain);
-    const std::size_t added = filler.addBlock(block, name);
-    addParticles(filler.particles());
+    const SimulationCounters before = m_hostSim->counters();
+    const std::size_t added = m_hostSim->addBlock(block, name);
+    addEmissionCounts(before);
+    takeHostParticles();
     return added;
+}
+
+void GpuSimulation::takeHostParticles() {
+    append(m_hostSim->particles());
+    m_hostSim->loadState(Particles{}, m_hostSim->counters());
+}
+
+void GpuSimulation::addEmissionCounts(const SimulationCounters& before) {
+    const SimulationCounters& after = m_hostSim->counters();
+    m_counters.emitted += after.emitted - before.emitted;
+    m_counters.emittedVolume += after.emittedVolume - before.emittedVolume;
+    m_counters.scheduledVolume += after.scheduledVolume - before.scheduledVolume;
+    m_counters.emissionCapped += after.emissionCapped - before.emissionCapped;
 }
 
 void GpuSimulation::addParticles(const Particles& p) {
     if (p.empty()) return;
-    if (m_n > 0) m_wcsph.downloadState(m_host);
-    else m_host.resize(0);
+    Particles staged;
+    staged.reserve(p.size());
     const float t = float(m_counters.simTime), g = m_config.solver.gravity;
     for (std::size_t i = 0; i < p.size(); ++i) {
-        m_host.push(p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], t, m_nextId++);
+        staged.push(p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], t, m_nextId++);
         const double v2 = double(p.vx[i]) * p.vx[i] + double(p.vy[i]) * p.vy[i] + double(p.vz[i]) * p.vz[i];
         m_highestTop = std::max(m_highestTop, double(p.y[i]) + (g > 0.f ? v2 / (2.0 * g) : 0.0));
-        m_lowestAdded = std::min(m_lowestAdded, double(p.y[i]));
     }
-    m_n = m_host.size();
-    m_wcsph.upload(m_host);
+    append(staged);
     m_counters.emitted += p.size();
     m_counters.emittedVolume += double(p.size()) * std::pow(2.0 * m_config.particleRadius, 3.0);
+}
+
+void GpuSimulation::append(const Particles& p) {
+    if (p.empty()) return;
+    const std::size_t n = m_n + p.size();
+    m_wcsph.append(p);
+    m_wet.grow(n * 4);
+    m_id.grow(n * 4);
+    m_wet.uploadAt(m_n, p.wetTime.data(), p.size());
+    m_id.uploadAt(m_n, p.id.data(), p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) m_lowestAdded = std::min(m_lowestAdded, double(p.y[i]));
+    m_n = n;
+    m_ctx.check("appending particles");
+}
+
+void GpuSimulation::mirrorToHost() { m_hostSim->loadState(particles(), m_counters); }
+
+std::vector<GpuBuffer*> GpuSimulation::particleBuffers() {
+    std::vector<GpuBuffer*> b = m_wcsph.particleBuffers();
+    b.push_back(&m_wet);
+    b.push_back(&m_id);
+    return b;
+}
+
+void GpuSimulation::scanFlags(std::size_t n) {
+    m_offsets.reserve(n * 4);
+    const GlApi& gl = m_ctx.gl();
+    gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
+    gl.CopyNamedBufferSubData(m_flags.id(), m_offsets.id(), 0, 0, GLsizeiptr(n * 4));
+    gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
+    m_scan.run(m_offsets, unsigned(n));
+}
+
+void GpuSimulation::scatter(const GpuBuffer& src, GpuBuffer& dst, std::size_t n) {
+    m_flags.bind(kKeep);
+    m_offsets.bind(kOffsets);
+    src.bind(kSrc);
+    dst.bind(kDst);
+    m_compact.set("n", unsigned(n));
+    m_compact.run(unsigned(n));
+}
+
+void GpuSimulation::compact(std::size_t kept) {
+    const std::size_t n = m_n;
+    scanFlags(n);
+    m_scratch.reserve(n * 4);
+    const GlApi& gl = m_ctx.gl();
+    for (GpuBuffer* b : particleBuffers()) {
+        scatter(*b, m_scratch, n);
+        gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
+        if (kept) gl.CopyNamedBufferSubData(m_scratch.id(), b->id(), 0, 0, GLsizeiptr(kept * 4));
+        gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
+    }
+    m_n = kept;
+    m_wcsph.setSize(kept);
+    m_ctx.check("the compaction");
+}
+
+void GpuSimulation::removeLost() {
+    if (m_n == 0) return;
+    const unsigned n = unsigned(m_n);
+    m_wcsph.bindState();
+    m_flags.reserve(m_n * 4);
+    m_flags.bind(kKeep);
+    const std::uint32_t zeros[4] = {0, 0, 0, 0};
+    m_flagCounts.upload(zeros, 4);
+    m_flagCounts.bind(kFlagCounts);
+    m_heights.use(m_removeFlag);
+    m_removeFlag.set("n", n);
+    m_removeFlag.set("hasTerrain", m_terrain ? 1 : 0);
+    m_removeFlag.set("killY", m_killY);
+    m_removeFlag.set("extentX", m_terrain ? m_terrain->extentX() : 0.f);
+    m_removeFlag.set("extentZ", m_terrain ? m_terrain->extentZ() : 0.f);
+    m_removeFlag.run(n);
+    std::vector<std::uint32_t> c;
+    m_flagCounts.download(c, 3);  // the removal's one read-back a step: nan, outside, nodata
+    const std::uint64_t removed = std::uint64_t(c[0]) + c[1] + c[2];
+    if (removed == 0) return;
+    compact(m_n - std::size_t(removed));
+    m_counters.nanParticles += c[0];
+    m_counters.removedOutside += c[1];
+    m_counters.removedNodata += c[2];
+}
+
+bool GpuSimulation::emissionDue(double t0, double t1) const {
+    // Simulation::emit's thresholds, one per source, met or passed: a particle leaves only when
+    // one of them is (the first layer particle by particle, then whole layers; at a release's
+    // end the nearest whole number); a threshold a millionth lower never misses one.
+    const double s = 2.0 * m_config.particleRadius, particle = s * s * s;
+    for (const Emitter& e : m_hostSim->sources()) {
+        const double due = e.scheduledVolume(t0, t1);
+        if (due <= 0.0) continue;
+        const double owed = e.owedVolume + due;
+        const std::size_t perLayer = e.columns();
+        const double threshold = t1 >= e.scheduleEnd() ? 0.5 * particle
+                                 : e.emittedParticles < perLayer ? particle : double(perLayer) * particle;
+        if (owed >= threshold * (1.0 - 1e-6)) return true;
+    }
+    return false;
+}
+
+Particles GpuSimulation::inletParticles() {
+    // each source's columns and one spacing around (what the emission looks at), a hair wider
+    std::vector<float> boxes;
+    const float s = 2.f * m_config.particleRadius;
+    for (const Emitter& e : m_hostSim->sources()) {
+        const float half = 0.5f * float(e.nozzle - 1) * s, reach = half + s * 1.001f;
+        boxes.insert(boxes.end(), {e.x - reach, e.x + reach, e.z - reach, e.z + reach});
+    }
+    const unsigned n = unsigned(m_n);
+    m_wcsph.bindState();
+    m_flags.reserve(m_n * 4);
+    m_flags.bind(kKeep);
+    const std::uint32_t zeros[4] = {0, 0, 0, 0};
+    m_flagCounts.upload(zeros, 4);
+    m_flagCounts.bind(kFlagCounts);
+    m_boxes.upload(boxes.data(), boxes.size());
+    m_boxes.bind(kBoxes);
+    m_boxFlag.set("n", n);
+    m_boxFlag.set("boxCount", unsigned(boxes.size() / 4));
+    m_boxFlag.run(n);
+    std::vector<std::uint32_t> c;
+    m_flagCounts.download(c, 1);
+    Particles near;
+    near.resize(c[0]);
+    if (c[0] == 0) return near;
+    scanFlags(m_n);
+    m_scratch.reserve(m_n * 4);
+    const std::vector<GpuBuffer*> pos = m_wcsph.particleBuffers();  // x, y, z first
+    std::vector<float>* out[3] = {&near.x, &near.y, &near.z};
+    for (int a = 0; a < 3; ++a) {
+        scatter(*pos[std::size_t(a)], m_scratch, m_n);
+        m_ctx.gl().MemoryBarrier(GL_ALL_BARRIER_BITS);
+        m_scratch.download(*out[a], c[0]);
+    }
+    m_ctx.check("reading the inlets' particles");
+    return near;
+}
+
+void GpuSimulation::emit(double t0, double t1) {
+    if (m_hostSim->sources().empty()) return;
+    const SimulationCounters before = m_hostSim->counters();
+    const bool due = emissionDue(t0, t1);
+    Particles near;
+    if (due && m_n > 0) {
+        near = inletParticles();
+        ++m_nearbyReads;
+    }
+    const Particles out = m_hostSim->emitBeside(near, m_n - near.size(), t0, t1);
+    addEmissionCounts(before);
+    if (!due && !out.empty())
+        throw std::logic_error("GpuSimulation: " + std::to_string(out.size()) +
+                               " particles left a source in a step emissionDue() said none would");
+    append(out);
 }
 
 void GpuSimulation::advance(double frameDt) {
@@ -82,7 +292,10 @@ double GpuSimulation::freeFallSpeed() const {
     const double s = 2.0 * m_config.particleRadius, g = std::max(0.f, m_config.solver.gravity);
     const double floorY = m_terrain ? double(m_terrain->minHeight())
                           : m_config.box.enabled ? double(m_config.box.min[1]) : m_lowestAdded;
-    return std::max(std::sqrt(2.0 * g * std::max(s, m_highestTop - floorY)), std::sqrt(9.81 * s));
+    const double top = std::max(m_highestTop, m_hostSim->highestTop());  // blocks and nozzles: the host's
+    double v = std::max(std::sqrt(2.0 * g * std::max(s, top - floorY)), std::sqrt(9.81 * s));
+    for (const Emitter& e : m_hostSim->sources()) v = std::max(v, double(e.exitSpeed));
+    return v;
 }
 
 double GpuSimulation::step(double dtLimit) {
@@ -102,6 +315,8 @@ double GpuSimulation::step(double dtLimit) {
         m_wcsph.computeAccelerations();
         m_wcsph.bindState();
         if (walls) m_contact.applyRebound(m_n);
+        // the bed's stop bound: the longest the step can be (it is not chosen yet), as on the CPU
+        if (m_bed) m_bed->apply(m_n, float(std::min(m_config.maxDt, double(m_cpuContact.stableDt()))));
 
         // the one read-back of the step: the maxima dt needs
         // the maxima restart each step; the clamp counts after them run on (cumulative)
@@ -142,6 +357,8 @@ double GpuSimulation::step(double dtLimit) {
     } else if (dt > m_config.maxDt) {
         dt = m_config.maxDt;
     }
+    removeLost();
+    emit(t0, t0 + dt);
     m_counters.simTime = t0 + dt;
     ++m_counters.steps;
     ++m_counters.stepLimits[int(limit)];
@@ -157,6 +374,8 @@ const Particles& GpuSimulation::particles() {
         m_counters.accelerationClamps = c[3];
         m_counters.speedClamps = c[4];
         m_wcsph.downloadState(m_host);
+        m_wet.download(m_host.wetTime, m_n);
+        m_id.download(m_host.id, m_n);
     } else {
         m_host.resize(0);
     }

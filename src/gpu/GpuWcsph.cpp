@@ -37,6 +37,22 @@ void GpuWcsph::upload(const Particles& p) {
     m_ctx.check("uploading the velocities");
 }
 
+void GpuWcsph::append(const Particles& p) {
+    const std::size_t first = m_grid.size(), n = first + p.size();
+    m_grid.append(p.x.data(), p.y.data(), p.z.data(), p.size());
+    for (GpuBuffer* b : {&m_vx, &m_vy, &m_vz, &m_p}) b->grow(n * 4);
+    m_vx.uploadAt(first, p.vx.data(), p.size());
+    m_vy.uploadAt(first, p.vy.data(), p.size());
+    m_vz.uploadAt(first, p.vz.data(), p.size());
+    m_ctx.check("appending velocities");
+}
+
+std::vector<GpuBuffer*> GpuWcsph::particleBuffers() {
+    std::vector<GpuBuffer*> b = m_grid.particleBuffers();
+    for (GpuBuffer* v : {&m_vx, &m_vy, &m_vz, &m_p}) b.push_back(v);
+    return b;
+}
+
 void GpuWcsph::computeAccelerations() {
     const std::size_t n = m_grid.size();
     m_grid.build(m_params.supportRadius);

@@ -27,7 +27,7 @@ Scene tankScene(double r, double bx, double bz, double wx, double wy, double vis
     sc.fluid.particleRadius = r;
     sc.fluid.method = "wcsph";
     sc.fluid.viscosity = viscosity;
-    sc.terrain.bedFriction = "none";  // no bed friction pass on the GPU yet: off on both devices
+    sc.terrain.bedFriction = "none";  // a box floor's law of the wall is not on the GPU: off on both devices
     sc.box.enabled = true;
     sc.box.min[0] = sc.box.min[1] = sc.box.min[2] = 0.0;
     sc.box.max[0] = bx;

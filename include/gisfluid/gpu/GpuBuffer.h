@@ -1,6 +1,7 @@
 #pragma once
 /// @file GpuBuffer.h
 /// A shader storage buffer that frees itself, with typed upload and read-back.
+#include <algorithm>
 #include <cstddef>
 #include <vector>
 
@@ -32,6 +33,24 @@ public:
         m_gl->CreateBuffers(1, &m_id);
         m_bytes = bytes > 0 ? bytes : 4;
         m_gl->NamedBufferData(m_id, GLsizeiptr(m_bytes), nullptr, GL_DYNAMIC_COPY);
+    }
+    /// Makes room for `bytes`, keeping the contents (a copy on the GPU into a new buffer of at
+    /// least twice the size, so n appends cost O(n) copies in all); never shrinks.
+    void grow(std::size_t bytes) {
+        if (bytes <= m_bytes && m_id) return;
+        const std::size_t keep = m_id ? m_bytes : 0, size = std::max({bytes, 2 * m_bytes, std::size_t(4)});
+        GLuint id = 0;
+        m_gl->CreateBuffers(1, &id);
+        m_gl->NamedBufferData(id, GLsizeiptr(size), nullptr, GL_DYNAMIC_COPY);
+        if (keep) m_gl->CopyNamedBufferSubData(m_id, id, 0, 0, GLsizeiptr(keep));
+        release();
+        m_id = id;
+        m_bytes = size;
+    }
+    /// Writes count values at element `first` (the buffer must hold first + count of them).
+    template <class T>
+    void uploadAt(std::size_t first, const T* data, std::size_t count) {
+        if (count) m_gl->NamedBufferSubData(m_id, GLintptr(first * sizeof(T)), GLsizeiptr(count * sizeof(T)), data);
     }
     template <class T>
     void upload(const T* data, std::size_t count) {

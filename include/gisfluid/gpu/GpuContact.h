@@ -3,8 +3,8 @@
 /// The terrain contact as compute passes, as TerrainContact (TerrainContact.h): the rebound of
 /// eq. (4.2) from the terrain under each particle (eq. 4.1; the heightfield in a buffer, nodata
 /// as NaN) and from the tank's walls (contact_rebound.comp), and the non-penetration guard after
-/// integration (contact_guard.comp). The bed friction is not a GPU pass yet (a scene with
-/// bed friction enabled is refused by the constructor).
+/// integration (contact_guard.comp). The bed friction is GpuBedFriction's (a ContactParams with
+/// the bed enabled is refused here).
 #include <cstddef>
 #include <cstdint>
 

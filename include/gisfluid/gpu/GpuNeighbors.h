@@ -25,6 +25,13 @@ public:
 
     /// Copies n positions to the GPU.
     void upload(const float* x, const float* y, const float* z, std::size_t n);
+    /// Appends count positions to those on the GPU: the buffers grow keeping what they hold
+    /// (the densities' too, so a read-back before the next step has a value for each particle).
+    void append(const float* x, const float* y, const float* z, std::size_t count);
+    /// The per-particle buffers that carry state from step to step (positions, densities), for
+    /// a pass that compacts them; setSize() then says how many particles are left.
+    std::vector<GpuBuffer*> particleBuffers() { return {&m_x, &m_y, &m_z, &m_rho}; }
+    void setSize(std::size_t n) { m_n = n; }
     /// The counting sort for support h. tableSize 0: the next power of two >= 2 n (few
     /// collisions); a given size is rounded up to a power of two.
     void build(float h, std::uint32_t tableSize = 0);

@@ -8,14 +8,17 @@
 /// sound + flow speed, force, viscosity, contact spring, frame split, floor), and the guard's
 /// count. Positions and velocities come back only when particles() asks.
 ///
-/// Built from the same SimulationConfig and terrain as Simulation. What it does not do yet, so
-/// refuses or leaves out (GpuError from the constructor where refused):
-///  - dfsph and "paper" (only wcsph is on the GPU), bed friction (GpuContact);
-///  - sources: particles come from blocks or addParticles(), filled on the CPU (Simulation's
-///    own addBlock) and uploaded with the particles already on the GPU (one round trip per
-///    addition, none per step);
-///  - removal: nothing is removed (Simulation removes particles that leave the DEM or turn
-///    non-finite); the particle count is what was added.
+/// Built from the same SimulationConfig and terrain as Simulation, with a CPU Simulation beside
+/// it (host()) for what the CPU decides: the sources (the Emitter and Simulation's own emission
+/// code, emitBeside(): the same particles the CPU run would emit, stacked on the water standing
+/// in the nozzle's columns, which a compact GPU query reads back: only the particles over the
+/// inlets, only in a step in which a particle leaves), the blocks' fill, and, read back when
+/// asked (mirrorToHost()), the state the GIS outputs and the stats read. New particles are
+/// appended to the resident buffers (one upload per addition). After the guard the particles
+/// that left the DEM, stand over nodata or turned non-finite are flagged and the particle arrays
+/// compacted on the GPU (a prefix sum of the keep flags), counted as removeLost counts them.
+/// The bed friction is depth-averaged Manning over a DEM (GpuBedFriction). Refused (GpuError from
+/// the constructor): dfsph and "paper" (only wcsph is on the GPU), the law of the wall.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -25,7 +28,9 @@
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/TerrainContact.h"
 #include "gisfluid/gpu/ComputeContext.h"
+#include "gisfluid/gpu/GpuBedFriction.h"
 #include "gisfluid/gpu/GpuContact.h"
+#include "gisfluid/gpu/GpuScan.h"
 #include "gisfluid/gpu/GpuWcsph.h"
 
 namespace gisfluid::gpu {
@@ -34,6 +39,18 @@ class GpuSimulation {
 public:
     /// terrain may be null (a box-only scene). Throws GpuError for what is not on the GPU yet.
     GpuSimulation(ComputeContext& ctx, const SimulationConfig& config, std::shared_ptr<const Heightfield> terrain);
+    /// The same beside the caller's CPU Simulation `host` (built from the same config and
+    /// terrain), whose sources emit into this run and whose particles (blocks filled there) move
+    /// to the GPU now; host outlives this.
+    GpuSimulation(ComputeContext& ctx, const SimulationConfig& config, std::shared_ptr<const Heightfield> terrain,
+                  Simulation& host);
+    ~GpuSimulation();
+
+    /// The CPU Simulation beside this one: add sources to it (addSource, addSourceLocal).
+    Simulation& host() { return *m_hostSim; }
+    /// Reads the particles back once and loads them with the counters into host()
+    /// (Simulation::loadState), so the GIS outputs and stats read host() as a CPU run.
+    void mirrorToHost();
 
     /// Fills a box with particles at rest spacing as Simulation::addBlock (on the CPU) and
     /// uploads them. Throws InputError as that does. @return particles added
@@ -72,6 +89,45 @@ private:
     std::uint32_t m_nextId = 0;
     SimulationCounters m_counters;
     double m_highestTop = -1.0e30, m_lowestAdded = 1.0e30;
+
+    // sources, removal, bed friction
+    GpuSimulation(ComputeContext& ctx, const SimulationConfig& config, std::shared_ptr<const Heightfield> terrain,
+                  Simulation* host);
+    /// Appends particles (positions, velocities, wet times, ids as given) to the GPU's.
+    void append(const Particles& p);
+    /// Moves the host's particles (a block's fill) to the GPU, with its emission counters.
+    void takeHostParticles();
+    /// Adds what the host's emission counted between two of its counter states.
+    void addEmissionCounts(const SimulationCounters& before);
+    /// removeLost on the GPU: flags, counts, and the compaction when something left.
+    void removeLost();
+    /// The sources' emission for [t0, t1) (Simulation::emitBeside), reading back the particles
+    /// over the inlets only when a particle is due (emissionDue()).
+    void emit(double t0, double t1);
+    bool emissionDue(double t0, double t1) const;
+    /// Keeps the particles whose flag (binding 26) is set, in order, in every particle array;
+    /// kept of them stay. Scans the flags into the offsets.
+    void compact(std::size_t kept);
+    /// The flags' exclusive scan into the offsets (binding 27), for n particles.
+    void scanFlags(std::size_t n);
+    /// src's kept values, in order, into dst (both of n or more values).
+    void scatter(const GpuBuffer& src, GpuBuffer& dst, std::size_t n);
+    /// The particles over the sources' footprints (positions only; the rest of the arrays sized).
+    Particles inletParticles();
+    std::vector<GpuBuffer*> particleBuffers();
+    std::unique_ptr<Simulation> m_ownHost;
+    Simulation* m_hostSim = nullptr;
+    GpuTerrain m_heights;  ///< the removal's and the bed's terrain
+    std::unique_ptr<GpuBedFriction> m_bed;
+    ComputeProgram m_removeFlag, m_boxFlag, m_compact;
+    GpuScan m_scan;
+    GpuBuffer m_wet, m_id, m_flags, m_offsets, m_flagCounts, m_boxes, m_scratch;
+    float m_killY = -1.0e30f;
+    std::uint64_t m_nearbyReads = 0;  ///< steps that read the inlets' particles back (tests)
+
+public:
+    /// How many steps read back the particles over the inlets (emission needed them).
+    std::uint64_t inletReadBacks() const { return m_nearbyReads; }
 };
 
 }  // namespace gisfluid::gpu

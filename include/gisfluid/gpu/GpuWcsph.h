@@ -21,6 +21,12 @@ public:
              const WallBox& box = WallBox{});
     /// Copies the positions and velocities of p to the GPU.
     void upload(const Particles& p);
+    /// Appends the positions and velocities of p to those on the GPU (GpuNeighbors::append).
+    void append(const Particles& p);
+    /// The per-particle buffers that carry state from step to step: positions, densities,
+    /// velocities, pressures (a compaction moves them all; then setSize()).
+    std::vector<GpuBuffer*> particleBuffers();
+    void setSize(std::size_t n) { m_grid.setSize(n); }
     /// Grid, density (2.1), EOS, accelerations (2.2) for what upload() gave.
     void computeAccelerations();
     /// Reads the densities, pressures and accelerations back into p (same size as uploaded).

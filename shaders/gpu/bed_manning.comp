@@ -1,0 +1,62 @@
+// The bed's friction over a DEM, depth-averaged Manning (TerrainContact::applyRebound's column
+// branch, TerrainContact.h): the column depth h at the particle, its column's and the 24 around
+// it smoothed by the binomial weights (1 4 6 4 1)^2 / 256 (columnDepths), then on a particle
+// within h + s of the ground a = g n^2 |u_t| u_t / h^(4/3) against its velocity along the bed,
+// n^2 = k_s^(1/3) / 21.1^2 (Strickler), never more than stops it within `stepBound`.
+layout(local_size_x = 128) in;
+SSBO_POSITIONS SSBO_VELOCITIES SSBO_ACCELERATIONS
+#include "terrain.glsl"
+#include "columns.glsl"
+layout(std430, binding = 34) buffer ColumnDepthOut { float DepthOut[]; };  /* depthOnly: the depths (tests) */
+uniform uint n;
+uniform int depthOnly;
+uniform float share, layer, roughness, gravity, stepBound;
+
+float columnCount(uint key) {
+    uint h = columnSlot(key);
+    for (;;) {
+        uint k = ColKey[h];
+        if (k == key) return float(ColCount[h]);
+        if (k == 0u) return 0.0;
+        h = (h + 1u) & colMask;
+    }
+}
+
+void main() {
+    uint i = globalIndex();
+    if (i >= n) return;
+    vec3 p = vec3(X[i], Y[i], Z[i]);
+    uint key = columnKey(p.x, p.z);
+    float depth = 0.0;
+    if (key != 0u) {
+        uint cx = (key - 1u) % colWidth, cz = (key - 1u) / colWidth;
+        const float w[5] = float[5](1.0, 4.0, 6.0, 4.0, 1.0);
+        float sum = 0.0;
+        for (int dz = -2; dz <= 2; ++dz)
+            for (int dx = -2; dx <= 2; ++dx) {
+                int x = int(cx) + dx, z = int(cz) + dz;
+                if (x < 0 || z < 0 || x >= int(colWidth) || z >= int(colHeight)) continue;
+                sum += w[dx + 2] * w[dz + 2] * columnCount(uint(z) * colWidth + uint(x) + 1u);
+            }
+        depth = share * sum / 256.0;
+    }
+    if (depthOnly != 0) {
+        DepthOut[i] = depth;
+        return;
+    }
+    float ground;
+    vec3 nrm;
+    if (key == 0u || !terrainSample(p.x, p.z, ground, nrm)) return;  // no bed under it
+    float hc = max(depth, 1e-3 * layer);
+    float d = p.y - ground;
+    if (!(d < hc + layer)) return;  // spray above the column: Manning acts on the column's water
+    vec3 v = vec3(VX[i], VY[i], VZ[i]);
+    vec3 t = v - dot(v, nrm) * nrm;
+    float ut = length(t);
+    if (!(ut > 0.0)) return;
+    float a = gravity * pow(roughness, 1.0 / 3.0) / (21.1 * 21.1) * ut * ut / (hc * pow(hc, 1.0 / 3.0));
+    if (stepBound > 0.0) a = min(a, ut / stepBound);
+    AX[i] -= a * t.x / ut;
+    AY[i] -= a * t.y / ut;
+    AZ[i] -= a * t.z / ut;
+}
