@@ -35,7 +35,7 @@ set(GISFLUID_BAD_INPUT_CASES
   manning_missing manning_out_of_range manning_on_synthetic manning_class_codes
   imagery_missing imagery_not_a_raster imagery_no_georef imagery_fifo imagery_no_overlap imagery_is_an_output
   imagery_on_synthetic
-  unknown_device gpu_dfsph gpu_bed_friction gpu_sources gpu_screenshot)
+  unknown_device gpu_dfsph gpu_bed_friction gpu_log_law gpu_screenshot)
 foreach(case ${GISFLUID_BAD_INPUT_CASES})
   add_test(NAME cli.bad_input.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${case} $<TARGET_FILE:gisfluid>
@@ -44,13 +44,18 @@ foreach(case ${GISFLUID_BAD_INPUT_CASES})
 endforeach()
 set(GISFLUID_HEADLESS_CASES
   geographic_dem_300_frames utm_scene wgs84_scene volcano_scene ascii_grid_bare paper_method seconds
-  dfsph_method wcsph_method quiet_bare_dem manning_raster gpu_dam_break)
+  dfsph_method wcsph_method quiet_bare_dem manning_raster gpu_dam_break gpu_source)
 foreach(case ${GISFLUID_HEADLESS_CASES})
   add_test(NAME cli.headless.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/headless_runs.sh ${case} $<TARGET_FILE:gisfluid>
                    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
   set_tests_properties(cli.headless.${case} PROPERTIES LABELS cli TIMEOUT 300)
 endforeach()
+
+# The Jacksboro release on both devices: particle count, volume, wetted area (label "gpu").
+add_test(NAME gpu.jacksboro
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gpu_jacksboro.sh $<TARGET_FILE:gisfluid> ${CMAKE_SOURCE_DIR})
+set_tests_properties(gpu.jacksboro PROPERTIES LABELS "gpu;cli" TIMEOUT 900)
 
 # Nothing lost (issue 18): outputs never touch an input, special files are never replaced, inputs
 # that are not files are refused at once, Ctrl-C / SIGTERM keep the results (label "cli"; the

@@ -275,16 +275,15 @@ int run(const Options& opt) {
         // What GpuSimulation does not do yet is refused before anything runs (GpuSimulation.h).
         const std::string why = "fluid.device gpu" + std::string(opt.gpu ? " (--gpu)" : "") + ": ";
         if (window) throw InputError(why + "runs headless only for now (add --headless)");
-        if (!opt.screenshotPath.empty() || recording || clickGiven || opt.gis.any())
-            throw InputError(why + "no images, clicks or GIS outputs yet (--screenshot, --record, --video, --click, "
-                                   "--max-depth, ...): run them on the cpu device");
+        if (!opt.screenshotPath.empty() || recording || clickGiven)
+            throw InputError(why + "no images or clicks yet (--screenshot, --record, --video, --click): run them on "
+                                   "the cpu device");
         if (config.solver.method != "wcsph")
             throw InputError(why + "runs fluid.method wcsph only, not '" + config.solver.method + "'");
-        if (config.contact.bed.enabled)
-            throw InputError(why + "has no bed friction yet: set terrain.bed_friction none");
-        if (!scene.sources.empty())
-            throw InputError(why + "has no sources yet (emission): water from blocks only");
-        if (scene.blocks.empty()) throw InputError(why + "needs water from blocks (no sources yet)");
+        std::string bed;
+        if (!gpu::GpuBedFriction::supported(config.contact, terrain.get(), config.box, bed))
+            throw InputError(why + "its terrain.bed_friction is depth-averaged Manning over a DEM only, not " + bed +
+                             ": set terrain.bed_friction none, or run it on the cpu device");
     }
     Simulation sim(config, terrain);
 
@@ -495,21 +494,31 @@ int run(const Options& opt) {
             app->writeScreenshot(opt.screenshotPath);
         }
     } else if (onGpu) {
-        // The blocks as the CPU filled them, uploaded; every step on the GPU from here.
+        // The blocks as the CPU filled them, uploaded; every step on the GPU from here, the
+        // sources' emission decided by the CPU (GpuSimulation.h).
         try {
             gpuContext = std::make_unique<gpu::ComputeContext>();
-            gpuSim = std::make_unique<gpu::GpuSimulation>(*gpuContext, config, terrain);
+            // the scene's sources stay on the CPU Simulation and emit into the GPU's; its blocks move there
+            gpuSim = std::make_unique<gpu::GpuSimulation>(*gpuContext, config, terrain, sim);
         } catch (const gpu::GpuError& e) {
             throw InputError(std::string("fluid.device gpu: ") + e.what());
         }
-        gpuSim->addParticles(sim.particles());
         if (!opt.quiet) note(std::string("fluid.device gpu: ") + gpuContext->renderer() + " (" + gpuContext->kind() + ")");
         framesRun = 0;
+        const bool sampled = opt.gis.any() || opt.gis.checkpointEvery > 0;
         for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
             gpuSim->advance(frameDt);
-            progress.update(f, gpuSim->time(), gpuSim->size(), f == frames);
+            if (sampled) {
+                // a frame the GIS outputs record reads the particles back, once
+                gpuSim->mirrorToHost();
+                runHooks(f);
+            } else {
+                for (const std::string& n : sim.takeNotes()) note(n);
+                progress.update(f, gpuSim->time(), gpuSim->size(), f == frames);
+            }
             framesRun = f;
         }
+        gpuSim->mirrorToHost();  // the final state, for the outputs and the stats
     } else {
         framesRun = 0;
         for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
@@ -530,7 +539,7 @@ int run(const Options& opt) {
     if (gpuSim) {
         // The GPU run's counters; what it does not count per step is read from the final state.
         c = gpuSim->counters();
-        const Particles& p = gpuSim->particles();
+        const Particles& p = sim.particles();  // the GPU's, mirrored after the last frame
         particleCount = p.size();
         for (std::size_t i = 0; i < p.size(); ++i)
             if (!std::isfinite(p.x[i] + p.y[i] + p.z[i] + p.vx[i] + p.vy[i] + p.vz[i])) ++c.nanParticles;
@@ -612,7 +621,7 @@ int main(int argc, char** argv) {
     cli.add_option("input", opt.input, "a scene (.json) or a DEM raster (GeoTIFF, ASCII grid, HGT, ...)")
         ->required();
     cli.add_flag("--headless", opt.headless, "off-screen, no window");
-    cli.add_flag("--gpu", opt.gpu, "run the steps on the GPU (fluid.device gpu; headless, wcsph, blocks only for now)");
+    cli.add_flag("--gpu", opt.gpu, "run the steps on the GPU (fluid.device gpu; headless, wcsph)");
     cli.add_option("--frames", opt.frames, "frames to run (default: the scene's time.frames)")
         ->check(CLI::Range(0L, 10000000L));
     cli.add_option("--seconds", opt.seconds, "simulated seconds to run (instead of --frames)")

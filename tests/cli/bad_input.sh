@@ -63,7 +63,7 @@ case "$CASE" in
   unknown_device)   args=("$UTM" --set fluid.device=tpu); expect="fluid.device" ;;
   gpu_dfsph)        args=("$SRC/data/scenes/dam_break_box.json" --gpu); expect="wcsph only" ;;
   gpu_bed_friction) args=("$SRC/data/scenes/dam_break_box.json" --gpu --set fluid.method=wcsph); expect="bed_friction" ;;
-  gpu_sources)      args=("$UTM" --gpu --source 745834,4051181 --set fluid.method=wcsph --set terrain.bed_friction=none); expect="no sources" ;;
+  gpu_log_law)      args=("$UTM" --gpu --source 745834,4051181 --set fluid.method=wcsph --set terrain.bed_friction=log_law); expect="law of the wall" ;;
   gpu_screenshot)   args=("$SRC/data/scenes/dam_break_box.json" --gpu --set fluid.method=wcsph --set terrain.bed_friction=none --screenshot "$TMP/x.png"); expect="--screenshot" ;;
   *) echo "unknown case $CASE"; exit 1 ;;
 esac

@@ -56,6 +56,11 @@ case "$CASE" in
     args=(data/scenes/dam_break_box.json --frames 10 --gpu --set fluid.method=wcsph
           --set fluid.particle_radius=0.02 --set terrain.bed_friction=none)
     want=(fluid.device=gpu method=wcsph sim_time_s=0.2) ;;
+  gpu_source)       # --gpu with a --source on the UTM DEM: the CPU's emission, the Manning bed, removal
+    export LP_NUM_THREADS=2
+    args=(data/jacksboro_utm16n_90m.tif --source 745834,4051181,20000 --frames 20 --gpu --set fluid.method=wcsph
+          --set terrain.nodata=0)
+    want=(fluid.device=gpu method=wcsph sim_time_s=0.6666666) ;;
   *) echo "unknown case $CASE"; exit 1 ;;
 esac
 timeout 280 "$EXE" "${args[@]}" --headless --stats "$TMP/stats.json" >"$TMP/out" 2>"$TMP/err" </dev/null

@@ -58,7 +58,7 @@ inline double effectiveManningN(const TerrainSpec& t) {
 
 struct FluidSpec {
     std::string method = "dfsph";     ///< "paper" | "wcsph" | "dfsph" (default: where it wins, docs/validation.md)
-    std::string device = "cpu";       ///< "cpu" | "gpu" (GpuSimulation: wcsph, headless, blocks only)
+    std::string device = "cpu";       ///< "cpu" | "gpu" (GpuSimulation: wcsph, headless)
     double particleRadius = -1.0;     ///< r (m); rest spacing 2r; <0: from the DEM cell and the
                                       ///< sources' discharges (resolveConfig)
     double restDensity = 1000.0;      ///< rho_0 (kg/m^3)

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# The Jacksboro release on both devices (issue 22, "What it must show"): the bundled UTM scene
+# with fluid.method wcsph (the GPU's method) at the default radius (r = 4.5 m), its 300 frames of
+# 0.25 s (75 s), once on the cpu device and once with --gpu (llvmpipe without a GPU).
+#  - the particle count and the emitted count equal: the GPU's emission is the CPU's code;
+#  - the GPU's volume balance exact: emitted = in the domain + removed (outside, nodata, NaN);
+#  - nothing below the terrain, nothing non-finite on the GPU;
+#  - the wetted area, the cells whose maximum depth (--max-depth) passed 0.1 m, within 10 % of
+#    the CPU's. Measured under load (llvmpipe, LP_NUM_THREADS=2): 61 cells on the GPU, 59 on the
+#    CPU (3.4 %). Why 10 %: the two runs drift apart (float sums in another order, the GPU's
+#    atomics in another order each run) and the front breaks into droplets whose path is chaotic;
+#    a cell is 1.7 % of the area, the fringe's cells come and go by a few, and the same release
+#    from the DEM in degrees and in metres agrees to 10 % (gis_outputs.sh, degrees_vs_metres).
+#    A GPU bed without friction, or an emission off by a layer, moves it by more (free-slip ran the
+#    front 18 % further, docs/architecture.md).
+# usage: gpu_jacksboro.sh GISFLUID SOURCE_DIR
+set -uo pipefail
+EXE="$1"; SRC="$2"
+TMP="$(mktemp -d)"; trap 'rm -rf "$TMP"' EXIT
+cd "$SRC"
+export LP_NUM_THREADS=2
+fail() { echo "FAIL: $*"; exit 1; }
+for d in cpu gpu; do
+  flag=(); [ "$d" = gpu ] && flag=(--gpu)
+  start=$(date +%s)
+  timeout 500 "$EXE" data/scenes/jacksboro_utm.json --headless "${flag[@]}" --set fluid.method=wcsph \
+      --max-depth "$TMP/$d.tif" --stats "$TMP/$d.json" >"$TMP/$d.out" 2>"$TMP/$d.err" </dev/null
+  rc=$?
+  cat "$TMP/$d.out" "$TMP/$d.err"
+  [ "$rc" -eq 0 ] || fail "$d run: exit $rc"
+  echo "$d run: $(( $(date +%s) - start )) s wall"
+  gdal_translate -q -of XYZ "$TMP/$d.tif" "$TMP/$d.xyz" || fail "$d: max depth raster unreadable"
+done
+python3 - "$TMP" <<'PY' || fail "the devices disagree"
+import json, sys
+tmp = sys.argv[1]
+def wet_cells(path):
+    n = 0
+    for line in open(path):
+        z = float(line.split()[2])
+        n += z > 0.1 and z != -9999.0
+    return n
+s = {d: json.load(open("%s/%s.json" % (tmp, d))) for d in ("cpu", "gpu")}
+w = {d: wet_cells("%s/%s.xyz" % (tmp, d)) for d in ("cpu", "gpu")}
+g, c = s["gpu"], s["cpu"]
+print("particles cpu %d, gpu %d; emitted cpu %d, gpu %d; wetted cells (max depth > 0.1 m) cpu %d, gpu %d (%.1f %%)"
+      % (c["particles"], g["particles"], c["emitted"], g["emitted"], w["cpu"], w["gpu"],
+         100.0 * abs(w["gpu"] - w["cpu"]) / max(1, w["cpu"])))
+assert g["fluid"]["device"] == "gpu" and c["fluid"]["device"] == "cpu"
+assert g["sim_time_s"] == c["sim_time_s"] and abs(g["sim_time_s"] - 75.0) < 1e-6, (g["sim_time_s"], c["sim_time_s"])
+assert g["particles"] == c["particles"] and g["emitted"] == c["emitted"], "particle counts differ"
+removed = g["removed_outside"] + g["removed_nodata"] + g["nan_particles"]
+assert g["emitted"] == g["particles"] + removed, "the GPU's volume balance is off"
+assert g["below_terrain"] == 0 and g["nan_particles"] == 0, (g["below_terrain"], g["nan_particles"])
+assert w["cpu"] >= 30, "the CPU's flood wetted only %d cells" % w["cpu"]
+assert abs(w["gpu"] - w["cpu"]) <= 0.10 * w["cpu"], "wetted areas differ by more than 10 %"
+PY
+echo ok
