@@ -176,15 +176,19 @@ void GpuSimulation::compact(std::size_t kept) {
     m_ctx.check("the compaction");
 }
 
-void GpuSimulation::removeLost() {
-    if (m_n == 0) return;
-    const unsigned n = unsigned(m_n);
+void GpuSimulation::startFlagPass() {
     m_wcsph.bindState();
     m_flags.reserve(m_n * 4);
     m_flags.bind(kKeep);
     const std::uint32_t zeros[4] = {0, 0, 0, 0};
     m_flagCounts.upload(zeros, 4);
     m_flagCounts.bind(kFlagCounts);
+}
+
+void GpuSimulation::removeLost() {
+    if (m_n == 0) return;
+    const unsigned n = unsigned(m_n);
+    startFlagPass();
     m_heights.use(m_removeFlag);
     m_removeFlag.set("n", n);
     m_removeFlag.set("hasTerrain", m_terrain ? 1 : 0);
@@ -228,12 +232,7 @@ Particles GpuSimulation::inletParticles() {
         boxes.insert(boxes.end(), {e.x - reach, e.x + reach, e.z - reach, e.z + reach});
     }
     const unsigned n = unsigned(m_n);
-    m_wcsph.bindState();
-    m_flags.reserve(m_n * 4);
-    m_flags.bind(kKeep);
-    const std::uint32_t zeros[4] = {0, 0, 0, 0};
-    m_flagCounts.upload(zeros, 4);
-    m_flagCounts.bind(kFlagCounts);
+    startFlagPass();
     m_boxes.upload(boxes.data(), boxes.size());
     m_boxes.bind(kBoxes);
     m_boxFlag.set("n", n);

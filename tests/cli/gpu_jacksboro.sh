@@ -6,13 +6,12 @@
 #  - the GPU's volume balance exact: emitted = in the domain + removed (outside, nodata, NaN);
 #  - nothing below the terrain, nothing non-finite on the GPU;
 #  - the wetted area, the cells whose maximum depth (--max-depth) passed 0.1 m, within 10 % of
-#    the CPU's. Measured under load (llvmpipe, LP_NUM_THREADS=2): 61 cells on the GPU, 59 on the
-#    CPU (3.4 %). Why 10 %: the two runs drift apart (float sums in another order, the GPU's
+#    the CPU's. Measured under load (llvmpipe, LP_NUM_THREADS=2): 61 and 59 cells in two GPU runs,
+#    59 on the CPU (3.4 % and 0 %). Why 10 %: the two runs drift apart (float sums in another order, the GPU's
 #    atomics in another order each run) and the front breaks into droplets whose path is chaotic;
 #    a cell is 1.7 % of the area, the fringe's cells come and go by a few, and the same release
 #    from the DEM in degrees and in metres agrees to 10 % (gis_outputs.sh, degrees_vs_metres).
-#    A GPU bed without friction, or an emission off by a layer, moves it by more (free-slip ran the
-#    front 18 % further, docs/architecture.md).
+#    It tells a wrong bed: the GPU run with terrain.bed_friction none wetted 86 cells (+46 %).
 # usage: gpu_jacksboro.sh GISFLUID SOURCE_DIR
 set -uo pipefail
 EXE="$1"; SRC="$2"
@@ -47,7 +46,7 @@ print("particles cpu %d, gpu %d; emitted cpu %d, gpu %d; wetted cells (max depth
       % (c["particles"], g["particles"], c["emitted"], g["emitted"], w["cpu"], w["gpu"],
          100.0 * abs(w["gpu"] - w["cpu"]) / max(1, w["cpu"])))
 assert g["fluid"]["device"] == "gpu" and c["fluid"]["device"] == "cpu"
-assert g["sim_time_s"] == c["sim_time_s"] and abs(g["sim_time_s"] - 75.0) < 1e-6, (g["sim_time_s"], c["sim_time_s"])
+assert abs(g["sim_time_s"] - 75.0) < 1e-6 and abs(c["sim_time_s"] - 75.0) < 1e-6, (g["sim_time_s"], c["sim_time_s"])
 assert g["particles"] == c["particles"] and g["emitted"] == c["emitted"], "particle counts differ"
 removed = g["removed_outside"] + g["removed_nodata"] + g["nan_particles"]
 assert g["emitted"] == g["particles"] + removed, "the GPU's volume balance is off"

@@ -108,6 +108,8 @@ private:
     /// Keeps the particles whose flag (binding 26) is set, in order, in every particle array;
     /// kept of them stay. Scans the flags into the offsets.
     void compact(std::size_t kept);
+    /// Binds the particles, the keep flags (sized) and the flag counts (zeroed) for a flag pass.
+    void startFlagPass();
     /// The flags' exclusive scan into the offsets (binding 27), for n particles.
     void scanFlags(std::size_t n);
     /// src's kept values, in order, into dst (both of n or more values).
