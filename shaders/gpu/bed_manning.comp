@@ -2,14 +2,17 @@
 // branch, TerrainContact.h): the column depth h at the particle, its column's and the 24 around
 // it smoothed by the binomial weights (1 4 6 4 1)^2 / 256 (columnDepths), then on a particle
 // within h + s of the ground a = g n^2 |u_t| u_t / h^(4/3) against its velocity along the bed,
-// n^2 = k_s^(1/3) / 21.1^2 (Strickler), never more than stops it within `stepBound`.
+// n^2 = k_s^(1/3) / 21.1^2 (Strickler), never more than stops it within `stepBound`. With
+// columnPressure, first the sheet pressure -w g grad(h) on a particle within a layer of the
+// ground (BedFriction::columnPressure): grad(h) the central difference of the smoothed depth
+// over the two neighbouring columns, w = clamp(2 - h / s, 0, 1).
 layout(local_size_x = 128) in;
 SSBO_POSITIONS SSBO_VELOCITIES SSBO_ACCELERATIONS
 #include "terrain.glsl"
 #include "columns.glsl"
 layout(std430, binding = 34) buffer ColumnDepthOut { float DepthOut[]; };  /* depthOnly: the depths (tests) */
 uniform uint n;
-uniform int depthOnly;
+uniform int depthOnly, columnPressure;
 uniform float share, layer, roughness, gravity, stepBound;
 
 float columnCount(uint key) {
@@ -22,23 +25,30 @@ float columnCount(uint key) {
     }
 }
 
+// the column's depth smoothed over the 5 x 5 columns around it, (1 4 6 4 1)^2 / 256
+float smoothedDepth(int cx, int cz) {
+    const float w[5] = float[5](1.0, 4.0, 6.0, 4.0, 1.0);
+    float sum = 0.0;
+    for (int dz = -2; dz <= 2; ++dz)
+        for (int dx = -2; dx <= 2; ++dx) {
+            int x = cx + dx, z = cz + dz;
+            if (x < 0 || z < 0 || x >= int(colWidth) || z >= int(colHeight)) continue;
+            sum += w[dx + 2] * w[dz + 2] * columnCount(uint(z) * colWidth + uint(x) + 1u);
+        }
+    return share * sum / 256.0;
+}
+
 void main() {
     uint i = globalIndex();
     if (i >= n) return;
     vec3 p = vec3(X[i], Y[i], Z[i]);
     uint key = columnKey(p.x, p.z);
     float depth = 0.0;
+    int cx = 0, cz = 0;
     if (key != 0u) {
-        uint cx = (key - 1u) % colWidth, cz = (key - 1u) / colWidth;
-        const float w[5] = float[5](1.0, 4.0, 6.0, 4.0, 1.0);
-        float sum = 0.0;
-        for (int dz = -2; dz <= 2; ++dz)
-            for (int dx = -2; dx <= 2; ++dx) {
-                int x = int(cx) + dx, z = int(cz) + dz;
-                if (x < 0 || z < 0 || x >= int(colWidth) || z >= int(colHeight)) continue;
-                sum += w[dx + 2] * w[dz + 2] * columnCount(uint(z) * colWidth + uint(x) + 1u);
-            }
-        depth = share * sum / 256.0;
+        cx = int((key - 1u) % colWidth);
+        cz = int((key - 1u) / colWidth);
+        depth = smoothedDepth(cx, cz);
     }
     if (depthOnly != 0) {
         DepthOut[i] = depth;
@@ -49,6 +59,13 @@ void main() {
     if (key == 0u || !terrainSample(p.x, p.z, ground, nrm)) return;  // no bed under it
     float hc = max(depth, 1e-3 * layer);
     float d = p.y - ground;
+    if (columnPressure != 0 && d < layer) {
+        float gx = (smoothedDepth(cx + 1, cz) - smoothedDepth(cx - 1, cz)) * 0.5 * invSpacing;
+        float gz = (smoothedDepth(cx, cz + 1) - smoothedDepth(cx, cz - 1)) * 0.5 * invSpacing;
+        float wgt = clamp(2.0 - depth / layer, 0.0, 1.0);
+        AX[i] -= wgt * gravity * gx;
+        AZ[i] -= wgt * gravity * gz;
+    }
     if (!(d < hc + layer)) return;  // spray above the column: Manning acts on the column's water
     vec3 v = vec3(VX[i], VY[i], VZ[i]);
     vec3 t = v - dot(v, nrm) * nrm;

@@ -84,6 +84,7 @@ void GpuBedFriction::apply(std::size_t n, float stepBound) {
     setColumns(m_manning);
     m_manning.set("n", unsigned(n));
     m_manning.set("depthOnly", 0);
+    m_manning.set("columnPressure", m_bed.columnPressure ? 1 : 0);
     m_manning.set("share", m_bed.layer);  // V / s^2 = s^3 / s^2
     m_manning.set("layer", m_bed.layer);
     m_manning.set("roughness", m_bed.roughness);
@@ -104,6 +105,7 @@ std::vector<float> GpuBedFriction::columnDepths(std::size_t n) {
     setColumns(m_manning);
     m_manning.set("n", unsigned(n));
     m_manning.set("depthOnly", 1);
+    m_manning.set("columnPressure", 0);
     m_manning.set("share", m_bed.layer);
     m_manning.set("layer", m_bed.layer);
     m_manning.set("roughness", m_bed.roughness);

@@ -186,8 +186,10 @@ TEST(GpuBedFriction, ColumnDepthsAndTheManningFrictionAreTheCpus) {
         }
     ASSERT_GT(p.size(), 1000u);
     const double volume = double(s) * s * s;
-    std::vector<float> depthCpu;
-    columnDepths(p, s, volume, depthCpu);
+    std::vector<float> depthCpu, gradX, gradZ;
+    ColumnDepthTable table;
+    columnDepths(p, s, volume, depthCpu, table, &gradX, &gradZ);
+    ASSERT_TRUE(cfg.contact.bed.columnPressure);  // a DEM scene's default: the sheet pressure too
 
     ComputeContext ctx;
     GpuTerrain heights(ctx.gl(), hf.get());
@@ -211,6 +213,8 @@ TEST(GpuBedFriction, ColumnDepthsAndTheManningFrictionAreTheCpus) {
     ContactParams withBed = cfg.contact, rebound = cfg.contact;
     withBed.step = stepBound;
     withBed.columnDepth = depthCpu.data();
+    withBed.columnGradX = gradX.data();
+    withBed.columnGradZ = gradZ.data();
     rebound.bed.enabled = false;
     Particles cpuBed = p, cpuRebound = p;
     const TerrainContact tc(cfg.contact);
