@@ -65,8 +65,12 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
     own.assign(n, kEmpty);
     // each occupied column's smoothed depth and gradient, computed once for all its particles
     table.smoothed.assign(3 * cap, std::numeric_limits<float>::quiet_NaN());
+    int bits = 0;
+    while ((std::size_t(1) << bits) < cap) ++bits;
+    // Fibonacci hashing: the product's top bits, which both halves of the key (cz << 32 | cx)
+    // reach (its middle bits see only cx: every column of one cx shared a slot's probe chain)
     auto slot = [&](std::int64_t key) {
-        std::size_t h = std::size_t((std::uint64_t(key) * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
+        std::size_t h = std::size_t((std::uint64_t(key) * 0x9E3779B97F4A7C15ull) >> (64 - bits));
         while (keys[h] != kEmpty && keys[h] != key) h = (h + 1) & (cap - 1);
         return h;
     };
