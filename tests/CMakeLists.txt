@@ -35,7 +35,7 @@ set(GISFLUID_BAD_INPUT_CASES
   manning_missing manning_out_of_range manning_on_synthetic manning_class_codes
   imagery_missing imagery_not_a_raster imagery_no_georef imagery_fifo imagery_no_overlap imagery_is_an_output
   imagery_on_synthetic
-  unknown_device gpu_dfsph gpu_bed_friction gpu_sources gpu_screenshot)
+  unknown_device gpu_dfsph gpu_bed_friction gpu_sources gpu_recording)
 foreach(case ${GISFLUID_BAD_INPUT_CASES})
   add_test(NAME cli.bad_input.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${case} $<TARGET_FILE:gisfluid>
@@ -107,6 +107,13 @@ foreach(case ${GISFLUID_RENDER_CASES})
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>
                    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
   set_tests_properties(render.${case} PROPERTIES LABELS render TIMEOUT 120)
+endforeach()
+# The GPU solver's water drawn from its buffers (label "gpu" too: it runs the compute passes).
+foreach(case gpu_particles_screenshot)
+  add_test(NAME render.${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  set_tests_properties(render.${case} PROPERTIES LABELS "render;gpu" TIMEOUT 200 ENVIRONMENT LP_NUM_THREADS=2)
 endforeach()
 set_tests_properties(render.xvfb_window render.window_interrupt render.window_live render.window_wheel_zoom
                      render.window_default_water render.big_dem_window render.window_record render.window_save

@@ -27,6 +27,8 @@
 #include "gisfluid/core/SyntheticTerrain.h"
 #include "gisfluid/core/TerrainContact.h"
 #include "gisfluid/gpu/GpuSimulation.h"
+#include "gisfluid/viewer/GpuWater.h"
+#include "gisfluid/viewer/OffscreenContext.h"
 #include "gisfluid/io/DemReader.h"
 #include "gisfluid/io/FileGuard.h"
 #include "gisfluid/io/LonLat.h"
@@ -193,6 +195,38 @@ bool zeroNextToNodata(const Heightfield& t) {
     return false;
 }
 
+/// A box that holds all the water a GPU run may have (its positions stay on the GPU): the tank,
+/// or the DEM's extent up to twice its relief above its top, with the blocks as filled.
+osg::BoundingBox gpuWaterBox(const Simulation& sim) {
+    osg::BoundingBox box;
+    const SimulationConfig& c = sim.config();
+    if (c.box.enabled) {
+        box.expandBy(osg::Vec3(c.box.min[0], c.box.min[1], c.box.min[2]));
+        box.expandBy(osg::Vec3(c.box.max[0], c.box.max[1], c.box.max[2]));
+    }
+    if (const Heightfield* t = sim.terrain()) {
+        const float relief = std::max(1.f, t->maxHeight() - t->minHeight());
+        box.expandBy(osg::Vec3(0.f, t->minHeight(), 0.f));
+        box.expandBy(osg::Vec3(float(t->extentX()), t->maxHeight() + 2.f * relief, float(t->extentZ())));
+    }
+    const Particles& p = sim.particles();
+    for (std::size_t i = 0; i < p.size(); ++i) box.expandBy(osg::Vec3(p.x[i], p.y[i], p.z[i]));
+    return box;
+}
+
+/// The GPU run's water into the next off-screen frame: its passes finished in the solver's
+/// context, then the buffers' names handed to the viewer's GpuFluidNode (no read-back).
+void drawGpuWater(viewer::ViewerApp& app, gpu::ComputeContext& ctx, gpu::GpuSimulation& gpuSim, const Simulation& sim) {
+    ctx.makeCurrent();
+    viewer::GpuWaterBuffers b;
+    b.x = gpuSim.positionBuffer(0);
+    b.y = gpuSim.positionBuffer(1);
+    b.z = gpuSim.positionBuffer(2);
+    b.count = std::uint32_t(gpuSim.size());
+    ctx.finish();  // complete before the viewer's context binds the buffers
+    app.setGpuWater(b, gpuWaterBox(sim));
+}
+
 int run(const Options& opt) {
     // ---- the scene ----
     // --source entries are scene sources, appended after the scene's own before the --set
@@ -275,8 +309,8 @@ int run(const Options& opt) {
         // What GpuSimulation does not do yet is refused before anything runs (GpuSimulation.h).
         const std::string why = "fluid.device gpu" + std::string(opt.gpu ? " (--gpu)" : "") + ": ";
         if (window) throw InputError(why + "runs headless only for now (add --headless)");
-        if (!opt.screenshotPath.empty() || recording || clickGiven || opt.gis.any())
-            throw InputError(why + "no images, clicks or GIS outputs yet (--screenshot, --record, --video, --click, "
+        if (recording || clickGiven || opt.gis.any())
+            throw InputError(why + "no recordings, clicks or GIS outputs yet (--record, --video, --click, "
                                    "--max-depth, ...): run them on the cpu device");
         if (config.solver.method != "wcsph")
             throw InputError(why + "runs fluid.method wcsph only, not '" + config.solver.method + "'");
@@ -465,6 +499,39 @@ int run(const Options& opt) {
             std::printf("gisfluid: window: %ld frames drawn in %.3g s (%.3g FPS) while the simulation ran %ld frames\n",
                         app->windowFramesDrawn(), app->windowSeconds(),
                         double(app->windowFramesDrawn()) / app->windowSeconds(), framesRun);
+    } else if (onGpu) {
+        // The blocks as the CPU filled them, uploaded; every step on the GPU from here. With
+        // --screenshot the solver's context shares its buffers with the viewer's (GpuWater.h),
+        // and the image is drawn from them: no particle comes back to the CPU for it.
+        const bool image = !opt.screenshotPath.empty();
+        if (image) {
+            vs.offscreen = true;
+            vs.gpuWater = true;
+            app = std::make_unique<viewer::ViewerApp>(sim, vs);
+            app->simulation().setAutoAdvance(false);  // the CPU simulation stays as filled
+        }
+        try {
+            gpuContext = image ? std::make_unique<gpu::ComputeContext>(
+                                     gpu::ComputeContext::ShareOsMesa{app->offscreen()->handle()})
+                               : std::make_unique<gpu::ComputeContext>();
+            gpuSim = std::make_unique<gpu::GpuSimulation>(*gpuContext, config, terrain);
+        } catch (const gpu::GpuError& e) {
+            throw InputError(std::string("fluid.device gpu: ") + e.what());
+        }
+        gpuSim->addParticles(sim.particles());
+        if (!opt.quiet) note(std::string("fluid.device gpu: ") + gpuContext->renderer() + " (" + gpuContext->kind() + ")");
+        framesRun = 0;
+        for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
+            gpuSim->advance(frameDt);
+            progress.update(f, gpuSim->time(), gpuSim->size(), f == frames);
+            framesRun = f;
+        }
+        if (image) {
+            drawGpuWater(*app, *gpuContext, *gpuSim, sim);
+            if (vs.view == viewer::HomeView::Auto) app->focusOnWater();  // on the blocks: the GPU's are not read back
+            app->renderFrame();
+            app->writeScreenshot(opt.screenshotPath);
+        }
     } else if (!opt.screenshotPath.empty() || clickGiven || recording) {
         // Off-screen: draw the first frame only when a click needs the camera, the last only for
         // the screenshot, and the recorded frames (--record, --video); the frames between are
@@ -494,22 +561,6 @@ int run(const Options& opt) {
             app->renderFrame();
             app->writeScreenshot(opt.screenshotPath);
         }
-    } else if (onGpu) {
-        // The blocks as the CPU filled them, uploaded; every step on the GPU from here.
-        try {
-            gpuContext = std::make_unique<gpu::ComputeContext>();
-            gpuSim = std::make_unique<gpu::GpuSimulation>(*gpuContext, config, terrain);
-        } catch (const gpu::GpuError& e) {
-            throw InputError(std::string("fluid.device gpu: ") + e.what());
-        }
-        gpuSim->addParticles(sim.particles());
-        if (!opt.quiet) note(std::string("fluid.device gpu: ") + gpuContext->renderer() + " (" + gpuContext->kind() + ")");
-        framesRun = 0;
-        for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
-            gpuSim->advance(frameDt);
-            progress.update(f, gpuSim->time(), gpuSim->size(), f == frames);
-            framesRun = f;
-        }
     } else {
         framesRun = 0;
         for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
@@ -527,9 +578,11 @@ int run(const Options& opt) {
     const double wall = progress.elapsedSeconds();
     SimulationCounters c = sim.counters();
     std::size_t particleCount = sim.particles().size();
+    std::uint64_t gpuReadbacks = 0;
     if (gpuSim) {
         // The GPU run's counters; what it does not count per step is read from the final state.
         c = gpuSim->counters();
+        gpuReadbacks = gpuSim->readbacks();  // the run's and the image's; not the one just below
         const Particles& p = gpuSim->particles();
         particleCount = p.size();
         for (std::size_t i = 0; i < p.size(); ++i)
@@ -541,6 +594,7 @@ int run(const Options& opt) {
         io::RunInfo info;
         info.frames = framesRun;
         if (app && app->fluid()) info.surfaceTriangles = app->fluid()->triangles();
+        if (app && app->gpuFluid()) info.surfaceTriangles = app->gpuFluid()->triangles();
         info.wallSeconds = wall;
         info.scenePath = scene.path;
         info.description = scene.description;
@@ -573,7 +627,8 @@ int run(const Options& opt) {
             stats["speed_clamps"] = c.speedClamps;
             stats["frames_cut"] = c.framesCut;
             stats["neighbor_search"] = "gpu hashed grid";
-            stats["gpu"] = {{"renderer", gpuContext->renderer()}, {"context", gpuContext->kind()}};
+            stats["gpu"] = {{"renderer", gpuContext->renderer()}, {"context", gpuContext->kind()},
+                            {"readbacks", gpuReadbacks}};
         }
         io::writeFileAtomically(opt.statsPath, stats.dump(2) + "\n");
     }

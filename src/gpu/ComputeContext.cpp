@@ -51,16 +51,24 @@ ComputeContext::ComputeContext(Kind kind) {
     finishSetup();
 }
 
-void ComputeContext::createOsMesa() {
+ComputeContext::ComputeContext(ShareOsMesa share) {
+    if (!share.context) throw GpuError("ComputeContext: no OSMesa context to share objects with");
+    createOsMesa(share.context);
+    finishSetup();
+}
+
+void ComputeContext::createOsMesa(void* share) {
     // A core 4.5 context: compute shaders and SSBOs are core there; nothing to draw into but a
     // pixel (OSMesa needs a buffer to make a context current).
     const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_STENCIL_BITS, 0,
                            OSMESA_ACCUM_BITS, 0, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
                            OSMESA_CONTEXT_MAJOR_VERSION, 4, OSMESA_CONTEXT_MINOR_VERSION, 5, 0};
-    m_ctx = OSMesaCreateContextAttribs(attribs, nullptr);
+    m_ctx = OSMesaCreateContextAttribs(attribs, static_cast<OSMesaContext>(share));
     if (!m_ctx)
-        throw GpuError("the gpu device needs an OpenGL 4.5 core context with compute shaders; OSMesa "
-                       "could not create one (Mesa older than 20, or a GL without 4.5)");
+        throw GpuError(std::string("the gpu device needs an OpenGL 4.5 core context with compute shaders; OSMesa "
+                                   "could not create one") +
+                       (share ? " sharing objects with the viewer's context" : "") +
+                       " (Mesa older than 20, or a GL without 4.5)");
     m_kind = Kind::OsMesa;
     makeCurrent();
     m_gl.load(reinterpret_cast<GlApi::GetProc>(&OSMesaGetProcAddress));

@@ -51,6 +51,7 @@ void GpuSimulation::addParticles(const Particles& p) {
     if (p.empty()) return;
     if (m_n > 0) m_wcsph.downloadState(m_host);
     else m_host.resize(0);
+    if (m_n > 0) ++m_readbacks;  // the particles already on the GPU came back to be appended to
     const float t = float(m_counters.simTime), g = m_config.solver.gravity;
     for (std::size_t i = 0; i < p.size(); ++i) {
         m_host.push(p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], t, m_nextId++);
@@ -157,6 +158,7 @@ const Particles& GpuSimulation::particles() {
         m_counters.accelerationClamps = c[3];
         m_counters.speedClamps = c[4];
         m_wcsph.downloadState(m_host);
+        ++m_readbacks;
     } else {
         m_host.resize(0);
     }
@@ -167,6 +169,7 @@ std::vector<float> GpuSimulation::pressures() {
     Particles p;
     p.resize(m_n);
     m_wcsph.download(p);
+    ++m_readbacks;
     return p.pressure;
 }
 

@@ -49,12 +49,14 @@ std::string shaderDirectory() {
     return candidates.front();
 }
 
-osg::ref_ptr<osg::Program> loadProgram(const std::string& name) {
+osg::ref_ptr<osg::Program> loadProgram(const std::string& name) { return loadProgram(name, name); }
+
+osg::ref_ptr<osg::Program> loadProgram(const std::string& vert, const std::string& frag) {
     static const std::string dir = shaderDirectory();
     osg::ref_ptr<osg::Program> program = new osg::Program;
-    program->setName(name);
-    program->addShader(new osg::Shader(osg::Shader::VERTEX, readText(dir + "/" + name + ".vert")));
-    program->addShader(new osg::Shader(osg::Shader::FRAGMENT, readText(dir + "/" + name + ".frag")));
+    program->setName(vert == frag ? vert : vert + "+" + frag);
+    program->addShader(new osg::Shader(osg::Shader::VERTEX, readText(dir + "/" + vert + ".vert")));
+    program->addShader(new osg::Shader(osg::Shader::FRAGMENT, readText(dir + "/" + frag + ".frag")));
     return program;
 }
 

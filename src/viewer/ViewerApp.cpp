@@ -16,6 +16,7 @@
 
 #include "gisfluid/core/Error.h"
 #include "gisfluid/viewer/FrameRecorder.h"
+#include "gisfluid/viewer/GpuWater.h"
 #include "gisfluid/viewer/Hud.h"
 #include "gisfluid/viewer/OffscreenContext.h"
 #include "gisfluid/viewer/PickHandler.h"
@@ -186,6 +187,7 @@ ViewerApp::~ViewerApp() {
     if (m_runner) m_runner->stop();
     if (m_capture) m_capture->recorder = nullptr;
     m_recorder.reset();  // unfinished (an error on the way): its partial video is removed
+    if (m_offscreen) m_offscreen->makeCurrent();  // a GPU solver's context may be current (GpuWater.h)
     if (m_viewer) {
         m_viewer->setSceneData(nullptr);
         m_viewer = nullptr;  // the viewer releases its GL objects while the OSMesa context lives
@@ -211,7 +213,12 @@ void ViewerApp::buildGraph() {
         m_terrain->setSeaLevel(m_settings.seaLevel);
         m_world->addChild(m_terrain.get());
     }
-    if (m_settings.surface != SurfaceMode::None) {
+    if (m_settings.gpuWater && m_settings.surface != SurfaceMode::None) {
+        if (!m_settings.offscreen) throw std::logic_error("ViewerSettings::gpuWater: off-screen only");
+        m_gpuFluid = new GpuFluidNode(m_sim.particleRadius(), m_settings.surface);
+        m_gpuFluid->setViewportHeight(float(m_settings.height));
+        m_world->addChild(m_gpuFluid.get());
+    } else if (m_settings.surface != SurfaceMode::None) {
         m_fluid = new FluidNode(m_sim, m_settings.surface);
         m_fluid->setViewportHeight(float(m_settings.height));
         m_world->addChild(m_fluid.get());
@@ -495,7 +502,9 @@ void ViewerApp::refreshHud() {
         m_hud->updateMapAids(mv, m_terrain && m_terrain->roughnessShown() && !m_terrain->imageryShown(),
                              m_terrain && m_terrain->imageryShown());
     }
-    const char* shown = m_fluid ? surfaceModeName(m_fluid->shown()) : "none";
+    const char* shown = m_fluid      ? surfaceModeName(m_fluid->shown())
+                        : m_gpuFluid ? surfaceModeName(m_gpuFluid->shown())
+                                     : "none";
     m_hud->refresh(m_simCallback->shown().get(), m_fps, m_lastRenderMs, shown, m_simCallback->paused(),
                    m_verticalScale, m_terrain && m_terrain->roughnessShown() && !m_terrain->imageryShown());
 }
@@ -535,6 +544,10 @@ void ViewerApp::renderFrame() {
             timedFrame();
         }
     }
+}
+
+void ViewerApp::setGpuWater(const GpuWaterBuffers& buffers, const osg::BoundingBox& box) {
+    if (m_gpuFluid) m_gpuFluid->setBuffers(buffers, box);
 }
 
 void ViewerApp::click(int px, int py) {

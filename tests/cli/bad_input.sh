@@ -64,7 +64,7 @@ case "$CASE" in
   gpu_dfsph)        args=("$SRC/data/scenes/dam_break_box.json" --gpu); expect="wcsph only" ;;
   gpu_bed_friction) args=("$SRC/data/scenes/dam_break_box.json" --gpu --set fluid.method=wcsph); expect="bed_friction" ;;
   gpu_sources)      args=("$UTM" --gpu --source 745834,4051181 --set fluid.method=wcsph --set terrain.bed_friction=none); expect="no sources" ;;
-  gpu_screenshot)   args=("$SRC/data/scenes/dam_break_box.json" --gpu --set fluid.method=wcsph --set terrain.bed_friction=none --screenshot "$TMP/x.png"); expect="--screenshot" ;;
+  gpu_recording)    args=("$SRC/data/scenes/dam_break_box.json" --gpu --set fluid.method=wcsph --set terrain.bed_friction=none --record "$TMP/rec"); expect="--record" ;;
   *) echo "unknown case $CASE"; exit 1 ;;
 esac
 timeout 120 "$EXE" "${args[@]}" --headless >"$TMP/out" 2>"$TMP/err" </dev/null

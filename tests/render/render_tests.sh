@@ -196,6 +196,39 @@ PY
       ! ls "$TMP"/*.partial >/dev/null 2>&1 || fail "$how: a .partial was left"
     done ;;
 
+  gpu_particles_screenshot)
+    # --headless --gpu --screenshot: the particles drawn straight from the GPU solver's buffers
+    # (GpuWater.h). A 700-particle dam break in its tank, 15 frames (0.3 s) on each device, the
+    # same camera rule (focusOnWater; its radius is the 60 r floor in both): the GPU image has
+    # the CPU's water within 10 % (measured 10233 vs 10513 px on llvmpipe), the water has moved
+    # (its pixels' x extent 30 px or more wider than the GPU image at t = 0, which shows the
+    # blocks as filled: 143 vs 83 px measured), and nothing came back from the GPU for the
+    # frames or the image (gpu.readbacks 0).
+    A=(data/scenes/dam_break_box.json --headless --set fluid.method=wcsph --set fluid.particle_radius=0.02
+       --set terrain.bed_friction=none --width 480 --height 320)
+    run gpu "${A[@]}" --gpu --frames 15 --screenshot "$TMP/gpu.png" --stats "$TMP/gpu.json"
+    run gpu0 "${A[@]}" --gpu --frames 0 --screenshot "$TMP/gpu0.png"
+    run cpu "${A[@]}" --frames 15 --screenshot "$TMP/cpu.png"
+    keep gpu.png gpu0.png cpu.png
+    python3 - "$TMP/gpu.json" <<'PY' || fail "stats"
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s["fluid"]["device"] == "gpu", s["fluid"]
+assert s["gpu"]["readbacks"] == 0, "particle read-backs: %s" % s["gpu"]["readbacks"]
+assert s["particles"] == 700 and s["nan_particles"] == 0 and s["below_terrain"] == 0, s
+PY
+    g=$($PNG where "$TMP/gpu.png" 0 0 479 319 25 90 215 60); c=$($PNG where "$TMP/cpu.png" 0 0 479 319 25 90 215 60)
+    z=$($PNG where "$TMP/gpu0.png" 0 0 479 319 25 90 215 60)
+    echo "water-blue pixels (count mean_x mean_y min_x max_x): gpu $g | cpu $c | gpu at t = 0 $z"
+    python3 - $g $c $z <<'PY' || fail "the GPU image does not show the CPU's water"
+import sys
+g, c, z = [list(map(float, sys.argv[1 + 5 * k:6 + 5 * k])) for k in range(3)]
+assert c[0] > 2000, "the CPU image has little water: %s" % c
+assert abs(g[0] - c[0]) <= 0.10 * c[0], "gpu %d vs cpu %d water pixels" % (g[0], c[0])
+assert (g[4] - g[3]) >= (z[4] - z[3]) + 30, "the water did not move: x extent %d vs %d at t = 0" % (g[4] - g[3], z[4] - z[3])
+PY
+    ;;
+
   not_blank)
     # A bundled projected DEM, the whole of it in view: terrain colours vary across the image.
     run shot data/jacksboro_utm16n_90m.tif --headless --frames 0 --view dem --screenshot "$TMP/dem.png"

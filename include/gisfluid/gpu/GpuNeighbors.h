@@ -45,6 +45,9 @@ public:
     std::vector<std::uint32_t> sortedOrder() const;
     std::vector<std::uint32_t> cellStarts() const;
     std::vector<std::uint32_t> cellCounts() const;
+    /// The buffer of the x (axis 0), y (1) or z (2) positions, in upload order: what the
+    /// drawing binds as vertex attributes (GpuSimulation::positionBuffer).
+    const GpuBuffer& positions(int axis) const { return axis == 0 ? m_x : axis == 1 ? m_y : m_z; }
     /// The positions as the buffers hold them (a pass may have moved them since upload()).
     void downloadPositions(std::vector<float>& x, std::vector<float>& y, std::vector<float>& z) const;
 

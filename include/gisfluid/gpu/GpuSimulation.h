@@ -57,6 +57,23 @@ public:
     const SimulationCounters& counters() const { return m_counters; }
     const SimulationConfig& config() const { return m_config; }
 
+    /// The buffer ids of the x (axis 0), y (1) and z (2) positions, n = size() floats each in
+    /// the order the particles were added, in the ComputeContext (and the contexts sharing its
+    /// objects): the drawing binds them as vertex attributes, with no read-back. An id changes
+    /// when an addition grows the buffers.
+    GLuint positionBuffer(int axis) const { return m_wcsph.neighbors().positions(axis).id(); }
+    /// The neighbour grid rebuilt on the positions as they are now, and bound (bindings 0-2,
+    /// 5-10) for a pass that walks neighbours of the current particles (GpuSurface).
+    const GpuNeighbors& currentGrid() {
+        m_wcsph.rebuildGrid();
+        m_wcsph.neighbors().bindGrid();
+        return m_wcsph.neighbors();
+    }
+    /// How many times particle data came back to the CPU (particles(), pressures(), an addition
+    /// to particles already on the GPU): the stats' gpu.readbacks. The step's reduction (a few
+    /// words for dt) is not counted.
+    std::uint64_t readbacks() const { return m_readbacks; }
+
 private:
     double freeFallSpeed() const;
     ComputeContext& m_ctx;
@@ -72,6 +89,7 @@ private:
     std::uint32_t m_nextId = 0;
     SimulationCounters m_counters;
     double m_highestTop = -1.0e30, m_lowestAdded = 1.0e30;
+    std::uint64_t m_readbacks = 0;
 };
 
 }  // namespace gisfluid::gpu

@@ -31,6 +31,9 @@ public:
     /// GpuParticleState::bind(): the contact and integration passes then work on these buffers,
     /// so the particles stay on the GPU from step to step (GpuSimulation).
     void bindState() const;
+    /// The counting sort again on the positions as they are now (after integration moved them):
+    /// the grid a pass over the current particles walks (GpuSurface).
+    void rebuildGrid() { m_grid.build(m_params.supportRadius); }
     /// Reads positions, velocities and densities (the fluid's, eq. 2.1) back into p (resized).
     void downloadState(Particles& p) const;
 

@@ -27,6 +27,9 @@ public:
     const unsigned char* pixels() const { return m_buffer.data(); }
     /// GL_RENDERER of the context (e.g. "llvmpipe (LLVM 15.0.6, 256 bits)").
     std::string renderer() const;
+    /// The OSMesaContext, for a context that shares its objects (gpu::ComputeContext's
+    /// ShareOsMesa: the GPU solver's buffers drawn by OSG without a copy).
+    OSMesaContext handle() const { return m_ctx; }
 
 private:
     int m_width, m_height;

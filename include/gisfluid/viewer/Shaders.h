@@ -14,5 +14,8 @@ std::string shaderDirectory();
 /// A program from <dir>/<name>.vert and <dir>/<name>.frag. Throws std::runtime_error naming the
 /// file when one is missing.
 osg::ref_ptr<osg::Program> loadProgram(const std::string& name);
+/// A program from <dir>/<vert>.vert and <dir>/<frag>.frag (one fragment shader for two
+/// vertex shaders: the GPU water's, GpuWater.h).
+osg::ref_ptr<osg::Program> loadProgram(const std::string& vert, const std::string& frag);
 
 }  // namespace gisfluid::viewer

@@ -33,6 +33,8 @@ class Hud;
 class OffscreenContext;
 class CaptureCallback;
 class FrameRecorder;
+class GpuFluidNode;
+struct GpuWaterBuffers;
 
 /// Where the camera starts (and returns with the manipulator's home key, space):
 /// Dem the whole DEM from the south, every corner of it in the frame; Sources centred on the
@@ -63,6 +65,9 @@ struct ViewerSettings {
     double seaLevel = std::numeric_limits<double>::quiet_NaN();  ///< terrain.sea_level (display; NaN: none)
     const std::atomic<bool>* stop = nullptr;  ///< set (Ctrl-C): runWindow() returns after the frame
     bool quiet = false;  ///< -q: what the viewer says (recordings, rates) goes to the Hud only
+    /// fluid.device gpu (off-screen only): the water is a GpuFluidNode drawn from the GPU
+    /// solver's buffers (setGpuWater), not a FluidNode of the (idle) CPU simulation's snapshots.
+    bool gpuWater = false;
 };
 
 /// True when $DISPLAY is set and an X server answers there.
@@ -81,6 +86,12 @@ public:
     const ViewerSettings& settings() const { return m_settings; }
 
     // ---- off-screen ----
+    /// The OSMesa context the frames are drawn in (null in a window): a GPU solver's context
+    /// shares its objects with it (OffscreenContext::handle).
+    OffscreenContext* offscreen() { return m_offscreen.get(); }
+    /// ViewerSettings::gpuWater: the buffers and the box of the water the next frame draws.
+    void setGpuWater(const GpuWaterBuffers& buffers, const osg::BoundingBox& box);
+    GpuFluidNode* gpuFluid() { return m_gpuFluid.get(); }
     /// One viewer.frame() (event, update, draw) then glFinish(). The render time goes to
     /// stageMs().render (the simulation's own time inside the update is not counted there).
     void renderFrame();
@@ -160,6 +171,7 @@ private:
     osg::ref_ptr<osg::MatrixTransform> m_world;
     osg::ref_ptr<TerrainNode> m_terrain;
     osg::ref_ptr<FluidNode> m_fluid;
+    osg::ref_ptr<GpuFluidNode> m_gpuFluid;
     osg::ref_ptr<SourceMarkers> m_markers;
     osg::ref_ptr<SimulationCallback> m_simCallback;
     osg::ref_ptr<PickHandler> m_picker;

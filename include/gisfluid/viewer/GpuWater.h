@@ -1,0 +1,94 @@
+#pragma once
+/// @file GpuWater.h
+/// The GPU solver's water drawn straight from its buffers (fluid.device gpu, off-screen): no
+/// particle comes back to the CPU for a frame. The buffers are GL names of the solver's
+/// context (gpu::ComputeContext), which shares its objects with the viewer's OSMesa context
+/// (OffscreenContext::handle), so OSG's context binds them as vertex arrays:
+///   GpuParticleDrawable  the x, y, z position buffers (three float arrays, structure of arrays
+///                        as the solver keeps them) as three float attributes, drawn as point
+///                        sprites with FluidNode's particle look (particles.frag);
+///   GpuSurfaceDrawable   the GPU Marching Cubes' triangles (gpu::GpuSurface: position and
+///                        normal, 6 floats a vertex, 3 vertices a triangle) with the water
+///                        shading of the CPU surface (water.frag), coloured by the view angle
+///                        (no depth per vertex: that needs the particles' columns).
+/// Neither keeps the buffers alive; whoever fills them (the app) calls setBuffers() with the
+/// names and counts of the frame to draw, after the solver's context has finished its passes.
+#include <osg/Drawable>
+#include <osg/Geode>
+#include <osg/Uniform>
+#include <cstdint>
+
+#include "gisfluid/viewer/FluidNode.h"
+
+namespace gisfluid::viewer {
+
+/// What the GPU solver holds for a frame (GL buffer names; 0: none).
+struct GpuWaterBuffers {
+    unsigned x = 0, y = 0, z = 0;   ///< positions, `count` floats each
+    std::uint32_t count = 0;        ///< particles
+    unsigned surface = 0;           ///< triangles: 6 floats a vertex (position, normal)
+    std::uint32_t surfaceVertices = 0;
+};
+
+/// A drawable whose draw binds buffers it does not own; its bound is set by the caller (the
+/// positions are not on the CPU).
+class GpuBufferDrawable : public osg::Drawable {
+public:
+    GpuBufferDrawable();
+    void setBox(const osg::BoundingBox& box) { m_box = box; dirtyBound(); }
+    osg::BoundingBox computeBoundingBox() const override { return m_box; }
+
+protected:
+    osg::BoundingBox m_box;
+};
+
+class GpuParticleDrawable : public GpuBufferDrawable {
+public:
+    GpuParticleDrawable() = default;
+    GpuParticleDrawable(const GpuParticleDrawable& o, const osg::CopyOp& op) : GpuBufferDrawable(o) { (void)op; }
+    META_Object(gisfluid, GpuParticleDrawable)
+    void set(unsigned x, unsigned y, unsigned z, std::uint32_t count) { m_x = x; m_y = y; m_z = z; m_count = count; }
+    void drawImplementation(osg::RenderInfo& ri) const override;
+    /// The vertex attribute locations of x, y and z (gpu_particles.vert): x at 0, since a
+    /// compatibility context draws only when attribute 0 (gl_Vertex's) is enabled.
+    static constexpr unsigned kAttribX = 0, kAttribY = 10, kAttribZ = 11;
+
+private:
+    unsigned m_x = 0, m_y = 0, m_z = 0;
+    std::uint32_t m_count = 0;
+};
+
+class GpuSurfaceDrawable : public GpuBufferDrawable {
+public:
+    GpuSurfaceDrawable() = default;
+    GpuSurfaceDrawable(const GpuSurfaceDrawable& o, const osg::CopyOp& op) : GpuBufferDrawable(o) { (void)op; }
+    META_Object(gisfluid, GpuSurfaceDrawable)
+    void set(unsigned vertices, std::uint32_t count) { m_vbo = vertices; m_count = count; }
+    void drawImplementation(osg::RenderInfo& ri) const override;
+    static constexpr unsigned kAttribPosition = 0, kAttribNormal = 10;  ///< gpu_water.vert
+
+private:
+    unsigned m_vbo = 0;
+    std::uint32_t m_count = 0;
+};
+
+/// The water node of a GPU run: the particles or the surface, as `render.surface` says (the
+/// surface mode draws the surface only; particles the sprites only).
+class GpuFluidNode : public osg::Geode {
+public:
+    GpuFluidNode(float particleRadius, SurfaceMode mode);
+    /// The frame to draw, and a box that holds all of it (world frame).
+    void setBuffers(const GpuWaterBuffers& b, const osg::BoundingBox& box);
+    void setViewportHeight(float px) { m_viewportHeight->set(px); }
+    SurfaceMode shown() const { return m_mode; }
+    std::uint32_t triangles() const { return m_triangles; }
+
+private:
+    SurfaceMode m_mode;
+    osg::ref_ptr<GpuParticleDrawable> m_points;
+    osg::ref_ptr<GpuSurfaceDrawable> m_surface;
+    osg::ref_ptr<osg::Uniform> m_viewportHeight;
+    std::uint32_t m_triangles = 0;
+};
+
+}  // namespace gisfluid::viewer
