@@ -65,7 +65,7 @@
 #include <immintrin.h>
 #endif
 
-#include "MarchingCubesTables.h"
+#include "gisfluid/core/MarchingCubesTables.h"
 #include "gisfluid/core/Kernels.h"
 
 namespace gisfluid {

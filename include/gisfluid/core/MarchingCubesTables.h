@@ -1,7 +1,8 @@
 #pragma once
 /// @file MarchingCubesTables.h
 /// The 256-case marching-cubes tables (Lorensen & Cline 1987; numbering of Bourke 1994,
-/// "Polygonising a scalar field"), private to src/core/MarchingCubes.cpp.
+/// "Polygonising a scalar field"), of src/core/MarchingCubes.cpp; public so that the GPU surface
+/// (gpu::GpuSurface) uploads the very same tables.
 ///
 /// Corner and edge numbering (z up, x to the right, y into the page):
 ///

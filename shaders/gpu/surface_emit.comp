@@ -1,0 +1,46 @@
+// GPU surface, pass 5: each cube's triangles at its offset (the scanned counts), 3 vertices a
+// triangle, 6 floats a vertex. As MarchingCubes.cpp: the crossing by linear interpolation kept
+// off the corners (1e-4), the normal -grad rho from central differences at the edge's two
+// ends, interpolated along it and normalised (the edge's own direction where it vanishes).
+layout(local_size_x = 128) in;
+#include "surface.glsl"
+SSBO_SURFACE_FIELD SSBO_SURFACE_COUNTS SSBO_SURFACE_TABLES SSBO_SURFACE_VERTICES
+uniform uint nCubes;
+uniform float iso;
+
+float at(ivec3 v) { return Field[vertexIndex(uvec3(clamp(v, ivec3(0), ivec3(dims) - 1)))]; }
+vec3 gradient(ivec3 v) {
+    return vec3(at(v + ivec3(1, 0, 0)) - at(v - ivec3(1, 0, 0)), at(v + ivec3(0, 1, 0)) - at(v - ivec3(0, 1, 0)),
+                at(v + ivec3(0, 0, 1)) - at(v - ivec3(0, 0, 1)));
+}
+
+void main() {
+    uint c = globalIndex();
+    if (c >= nCubes) return;
+    uint first = Counts[c], tris = Counts[c + 1u] - first;
+    if (tris == 0u) return;
+    ivec3 q = ivec3(c % (dims.x - 1u), (c / (dims.x - 1u)) % (dims.y - 1u), c / ((dims.x - 1u) * (dims.y - 1u)));
+    uint index = 0u;
+    for (int k = 0; k < 8; ++k)
+        if (at(q + ivec3(Corner[3 * k], Corner[3 * k + 1], Corner[3 * k + 2])) >= iso) index |= 1u << k;
+    for (uint t = 0u; t < 3u * tris; ++t) {
+        int e = Tri[int(index) * 16 + int(t)];
+        int l = EdgeLower[e], axis = EdgeAxis[e];
+        ivec3 v0 = q + ivec3(Corner[3 * l], Corner[3 * l + 1], Corner[3 * l + 2]);
+        ivec3 step = ivec3(axis == 0 ? 1 : 0, axis == 1 ? 1 : 0, axis == 2 ? 1 : 0);
+        ivec3 v1 = v0 + step;
+        float d0 = at(v0), d1 = at(v1);
+        float s = clamp((iso - d0) / (d1 - d0), 1e-4, 1.0 - 1e-4);
+        vec3 p = (vec3(v0 + lo) + s * vec3(step)) * cell;
+        vec3 nrm = -((1.0 - s) * gradient(v0) + s * gradient(v1));
+        float len = length(nrm);
+        if (!(len > 0.0) || isinf(len)) {
+            nrm = vec3(step) * (d0 > d1 ? 1.0 : -1.0);
+            len = 1.0;
+        }
+        nrm /= len;
+        uint o = 6u * (3u * first + t);
+        Verts[o] = p.x; Verts[o + 1u] = p.y; Verts[o + 2u] = p.z;
+        Verts[o + 3u] = nrm.x; Verts[o + 4u] = nrm.y; Verts[o + 5u] = nrm.z;
+    }
+}
