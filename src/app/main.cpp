@@ -27,6 +27,7 @@
 #include "gisfluid/core/SyntheticTerrain.h"
 #include "gisfluid/core/TerrainContact.h"
 #include "gisfluid/gpu/GpuSimulation.h"
+#include "gisfluid/gpu/GpuSurface.h"
 #include "gisfluid/viewer/GpuWater.h"
 #include "gisfluid/viewer/OffscreenContext.h"
 #include "gisfluid/io/DemReader.h"
@@ -216,13 +217,23 @@ osg::BoundingBox gpuWaterBox(const Simulation& sim) {
 
 /// The GPU run's water into the next off-screen frame: its passes finished in the solver's
 /// context, then the buffers' names handed to the viewer's GpuFluidNode (no read-back).
-void drawGpuWater(viewer::ViewerApp& app, gpu::ComputeContext& ctx, gpu::GpuSimulation& gpuSim, const Simulation& sim) {
+/// With a surface (render.surface mesh), GpuSurface extracts it from the buffers first.
+void drawGpuWater(viewer::ViewerApp& app, gpu::ComputeContext& ctx, gpu::GpuSimulation& gpuSim,
+                  gpu::GpuSurface* surface, const Simulation& sim, const std::function<void(const std::string&)>& note) {
     ctx.makeCurrent();
     viewer::GpuWaterBuffers b;
     b.x = gpuSim.positionBuffer(0);
     b.y = gpuSim.positionBuffer(1);
     b.z = gpuSim.positionBuffer(2);
     b.count = std::uint32_t(gpuSim.size());
+    if (surface) {
+        b.surfaceVertices = 3 * surface->extract(gpuSim);
+        b.surface = surface->vertexBuffer();
+        if (surface->skipped())
+            note("the GPU surface is not drawn: the water's box needs " + std::to_string(surface->latticeVertices()) +
+                 " lattice vertices, over the dense lattice's " + std::to_string(gpu::GpuSurface::kMaxVertices) +
+                 " (render.cell_size larger, or the cpu device)");
+    }
     ctx.finish();  // complete before the viewer's context binds the buffers
     app.setGpuWater(b, gpuWaterBox(sim));
 }
@@ -484,6 +495,7 @@ int run(const Options& opt) {
     long framesRun = frames;
     std::unique_ptr<gpu::ComputeContext> gpuContext;
     std::unique_ptr<gpu::GpuSimulation> gpuSim;
+    std::unique_ptr<gpu::GpuSurface> gpuSurface;
     if (window) {
         // Until the window is closed, unless --frames or --seconds bound the run.
         for (const auto& hook : frameHooks) app->simulation().addFrameHook(hook);
@@ -515,6 +527,14 @@ int run(const Options& opt) {
                                      gpu::ComputeContext::ShareOsMesa{app->offscreen()->handle()})
                                : std::make_unique<gpu::ComputeContext>();
             gpuSim = std::make_unique<gpu::GpuSimulation>(*gpuContext, config, terrain);
+            if (image && vs.surface == viewer::SurfaceMode::Mesh) {
+                // the GPU's surface has the isotropic kernel only (GpuSurface.h)
+                if (vs.surfaceKernel != SurfaceKernel::Isotropic)
+                    note("fluid.device gpu: the surface is drawn with the isotropic kernel (render.surface_kernel "
+                         "anisotropic is the cpu device's)");
+                gpuSurface = std::make_unique<gpu::GpuSurface>(
+                    *gpuContext, viewer::surfaceSettings(sim, vs.isoFraction, vs.cellSize, SurfaceKernel::Isotropic));
+            }
         } catch (const gpu::GpuError& e) {
             throw InputError(std::string("fluid.device gpu: ") + e.what());
         }
@@ -527,7 +547,7 @@ int run(const Options& opt) {
             framesRun = f;
         }
         if (image) {
-            drawGpuWater(*app, *gpuContext, *gpuSim, sim);
+            drawGpuWater(*app, *gpuContext, *gpuSim, gpuSurface.get(), sim, note);
             if (vs.view == viewer::HomeView::Auto) app->focusOnWater();  // on the blocks: the GPU's are not read back
             app->renderFrame();
             app->writeScreenshot(opt.screenshotPath);

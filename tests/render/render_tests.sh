@@ -229,6 +229,33 @@ assert (g[4] - g[3]) >= (z[4] - z[3]) + 30, "the water did not move: x extent %d
 PY
     ;;
 
+  gpu_surface_screenshot)
+    # --headless --gpu --screenshot with render.surface mesh: the GPU's Marching Cubes
+    # (GpuSurface) drawn from its triangle buffer with the water shading. The same dam break as
+    # gpu_particles_screenshot; the CPU draws its isotropic surface of the same scene. The GPU
+    # image's water within 10 % of the CPU's (measured 9957 vs 10249 px on llvmpipe), the
+    # triangle counts (surface_triangles) within 3 % (measured equal, 5036), no particle
+    # read-back (gpu.readbacks 0).
+    A=(data/scenes/dam_break_box.json --headless --set fluid.method=wcsph --set fluid.particle_radius=0.02
+       --set terrain.bed_friction=none --width 480 --height 320 --frames 15 --set render.surface=mesh
+       --set render.surface_kernel=isotropic)
+    run gpu "${A[@]}" --gpu --screenshot "$TMP/gpu.png" --stats "$TMP/gpu.json"
+    run cpu "${A[@]}" --screenshot "$TMP/cpu.png" --stats "$TMP/cpu.json"
+    keep gpu.png cpu.png
+    python3 - "$TMP/gpu.json" "$TMP/cpu.json" <<'PY' || fail "stats"
+import json, sys
+g, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert g["gpu"]["readbacks"] == 0, "particle read-backs: %s" % g["gpu"]["readbacks"]
+print("surface triangles: gpu %d cpu %d" % (g["surface_triangles"], c["surface_triangles"]))
+assert c["surface_triangles"] > 1000, c["surface_triangles"]
+assert abs(g["surface_triangles"] - c["surface_triangles"]) <= 0.03 * c["surface_triangles"]
+PY
+    gw=$($PNG info "$TMP/gpu.png" | sed 's/.*water_pixels //'); cw=$($PNG info "$TMP/cpu.png" | sed 's/.*water_pixels //')
+    echo "water pixels: gpu $gw cpu $cw"
+    python3 -c "import sys; g, c = int(sys.argv[1]), int(sys.argv[2]); assert c > 2000 and abs(g - c) <= 0.10 * c, (g, c)" \
+      "$gw" "$cw" || fail "the GPU surface does not show the CPU's water"
+    ;;
+
   not_blank)
     # A bundled projected DEM, the whole of it in view: terrain colours vary across the image.
     run shot data/jacksboro_utm16n_90m.tif --headless --frames 0 --view dem --screenshot "$TMP/dem.png"
