@@ -4,7 +4,8 @@
 //   gisfluid-bench --benchmark_filter=neighbors/grid_ranges   one family
 //   gisfluid-bench --summary FILE.json  a short run of everything, headline figures as JSON
 //   gisfluid-bench --gpu-summary FILE.json [--gpu-sizes 128000,1000000,4000000,16000000]
-//                                       the GPU path's passes (GpuWcsph) beside the CPU solver's
+//                                       the GPU path's passes (GpuWcsph) beside the CPU solver's,
+//                                       and a whole GPU frame with its surface (GpuSurface)
 //
 // Setup shared by every case: particle radius r = 0.05 m, rest spacing s = 2r, support h = 4r
 // = 2s (about 33 neighbours on the lattice, self included), rest density 1000 kg/m^3, mass
@@ -43,6 +44,8 @@
 #include "gisfluid/core/Solver.h"
 #ifdef GISFLUID_BENCH_HAVE_GPU
 #include "gisfluid/gpu/ComputeContext.h"
+#include "gisfluid/gpu/GpuSimulation.h"
+#include "gisfluid/gpu/GpuSurface.h"
 #include "gisfluid/gpu/GpuWcsph.h"
 #endif
 #ifdef GISFLUID_BENCH_HAVE_IO
@@ -116,8 +119,8 @@ void lattice(long n, std::vector<float>& x, std::vector<float>& y, std::vector<f
     }
 }
 
-/// A tank holding a block of about n particles at rest spacing (addBlock), method `method`.
-std::unique_ptr<Simulation> makeTank(long n, const std::string& method) {
+/// A tank holding a block of about n particles at rest spacing (the block is sc.blocks[0]).
+Scene tankScene(long n, const std::string& method) {
     const long a = std::max(1L, std::lround(std::cbrt(double(n))));
     const long ny = std::max(1L, std::lround(double(n) / double(a * a)));
     Scene sc;
@@ -130,9 +133,16 @@ std::unique_ptr<Simulation> makeTank(long n, const std::string& method) {
     BlockSpec b;
     b.max[0] = b.max[2] = double(a) * kSpacing;
     b.max[1] = double(ny) * kSpacing;
+    sc.blocks.push_back(b);
+    return sc;
+}
+
+/// tankScene's block in its tank (addBlock), method `method`.
+std::unique_ptr<Simulation> makeTank(long n, const std::string& method) {
+    const Scene sc = tankScene(n, method);
     SimulationConfig cfg = resolveConfig(sc, nullptr);
     auto sim = std::make_unique<Simulation>(cfg, nullptr);
-    sim->addBlock(b);
+    sim->addBlock(sc.blocks[0]);
     return sim;
 }
 
@@ -893,8 +903,8 @@ int runSummary(const std::string& path) {
 /// --gpu-summary: wcsph's densities, pressures and accelerations (grid build, density, EOS,
 /// forces: GpuWcsph, no boundary) on the GPU for a lattice block of each size, and the CPU
 /// solver's computeAccelerations (with its grid build, the same block, no boundary) beside it
-/// up to 1M. Not yet a whole step: terrain contact, time step and integration are not GPU
-/// passes yet. Times are wall-clock after glFinish (the read-back of one float makes the
+/// up to 1M; then a whole frame (GpuSimulation) and its surface (GpuSurface) for each size.
+/// Times are wall-clock after glFinish (the read-back of one float makes the
 /// GPU finish).
 int runGpuSummary(const std::string& path, const std::vector<long>& sizes) {
     using nlohmann::json;
@@ -944,6 +954,59 @@ int runGpuSummary(const std::string& path, const std::vector<long>& sizes) {
     out["gpu_wcsph_accelerations_ns_per_particle"] = g;
     out["cpu_wcsph_accelerations_ns_per_particle"] = c;
     out["cpu_over_gpu"] = ratio;
+    // A frame with the surface: tankScene's column of n particles settling (wcsph, whole GPU
+    // steps: GpuSimulation::advance of one 1/30 s frame), then the GPU Marching Cubes of it
+    // (GpuSurface, cell = r, iso = rho_0 / 2, isotropic), each after glFinish; the best of 3
+    // successive frames after one warm-up frame.
+    json frame, surface, both, steps, tris;
+    for (long n : sizes) {
+        Scene sc = tankScene(n, "wcsph");
+        sc.terrain.bedFriction = "none";  // no terrain: the tank's walls only
+        const SimulationConfig cfg = resolveConfig(sc, nullptr);
+        gpu::GpuSimulation sim(ctx, cfg, nullptr);
+        sim.addBlock(sc.blocks[0]);
+        MarchingCubesSettings ms;
+        ms.kernel = SurfaceKernel::Isotropic;
+        ms.cellSize = cfg.particleRadius;
+        ms.supportRadius = cfg.solver.supportRadius;
+        ms.particleMass = cfg.solver.particleMass;
+        ms.isoDensity = 0.5f * cfg.solver.restDensity;
+        gpu::GpuSurface mc(ctx, ms);
+        const double frameDt = 1.0 / 30.0;
+        double tf = 1e30, ts = 1e30;
+        std::uint64_t s0 = 0;
+        for (int rep = 0; rep < 4; ++rep) {
+            s0 = sim.counters().steps;
+            const double t0 = nowS();
+            sim.advance(frameDt);
+            ctx.finish();
+            const double t1 = nowS();
+            mc.extract(sim);
+            ctx.finish();
+            const double t2 = nowS();
+            if (rep > 0) {
+                tf = std::min(tf, t1 - t0);
+                ts = std::min(ts, t2 - t1);
+            }
+        }
+        const std::string key = std::to_string(sim.size());
+        frame[key] = tf * 1e3;
+        steps[key] = sim.counters().steps - s0;
+        if (mc.skipped()) {
+            surface[key] = nullptr;  // the dense lattice over its cap (GpuSurface::kMaxVertices)
+            both[key] = nullptr;
+        } else {
+            surface[key] = ts * 1e3;
+            both[key] = (tf + ts) * 1e3;
+        }
+        tris[key] = mc.triangles();
+        std::fprintf(stderr, "gpu summary: frame with surface, n = %zu done (%.0f s)\n", sim.size(), nowS() - tStart);
+    }
+    out["gpu_frame_ms"] = frame;
+    out["gpu_frame_steps"] = steps;
+    out["gpu_surface_ms"] = surface;
+    out["gpu_frame_with_surface_ms"] = both;
+    out["gpu_surface_triangles"] = tris;
     return writeSummary(out, path, tStart, "gpu summary");
 }
 #endif

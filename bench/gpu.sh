@@ -4,7 +4,9 @@
 # builds gisfluid-bench (Release, no tests) into build-gpu/, checks which OpenGL renderer the
 # compute context gets (EGL on the GPU's driver; OSMesa's llvmpipe where there is none), and
 # runs `gisfluid-bench --gpu-summary` (default sizes 128k, 1M, 4M, 16M: wcsph's accelerations on
-# the GPU, the CPU solver beside it up to 1M). Fits a few minutes on an H100/H200 with 16 cores.
+# the GPU, the CPU solver beside it up to 1M; then a whole GPU frame of 1/30 s of a column of
+# that many particles settling in its tank, and the GPU Marching Cubes surface of it: the frame
+# with the surface). Fits a few minutes on an H100/H200 with 16 cores.
 # Writes OUT.json (default bench/results/gpu-<date>.json) and prints it.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -30,5 +32,11 @@ g, c = d["gpu_wcsph_accelerations_ns_per_particle"], d["cpu_wcsph_accelerations_
 print("particles   gpu ns/particle   cpu ns/particle")
 for n in sorted(g, key=int):
     print(f"{int(n):>9}   {g[n]:>15.2f}   {c.get(n, float('nan')):>15.2f}")
+f, st, su, t = d["gpu_frame_ms"], d["gpu_frame_steps"], d["gpu_surface_ms"], d["gpu_surface_triangles"]
+print("particles   frame ms (steps)   surface ms (triangles)   frame with surface ms   ns/particle-step")
+for n in sorted(f, key=int):
+    surf = "skipped (lattice cap)" if su[n] is None else f"{su[n]:.1f} ({t[n]})"
+    both = "-" if su[n] is None else f"{f[n] + su[n]:.1f}"
+    print(f"{int(n):>9}   {f[n]:>8.1f} ({st[n]:>3})   {surf:>22}   {both:>21}   {f[n] * 1e6 / (int(n) * max(1, st[n])):>16.2f}")
 PY
 echo "gpu.sh: wrote $OUT ($(( $(date +%s) - T0 )) s in all)" >&2
