@@ -219,7 +219,8 @@ osg::BoundingBox gpuWaterBox(const Simulation& sim) {
 /// context, then the buffers' names handed to the viewer's GpuFluidNode (no read-back).
 /// With a surface (render.surface mesh), GpuSurface extracts it from the buffers first.
 void drawGpuWater(viewer::ViewerApp& app, gpu::ComputeContext& ctx, gpu::GpuSimulation& gpuSim,
-                  gpu::GpuSurface* surface, const Simulation& sim, const std::function<void(const std::string&)>& note) {
+                  gpu::GpuSurface* surface, const Simulation& sim, long frame,
+                  const std::function<void(const std::string&)>& note) {
     ctx.makeCurrent();
     viewer::GpuWaterBuffers b;
     b.x = gpuSim.positionBuffer(0);
@@ -235,7 +236,7 @@ void drawGpuWater(viewer::ViewerApp& app, gpu::ComputeContext& ctx, gpu::GpuSimu
                  " (render.cell_size larger, or the cpu device)");
     }
     ctx.finish();  // complete before the viewer's context binds the buffers
-    app.setGpuWater(b, gpuWaterBox(sim));
+    app.setGpuWater(b, gpuWaterBox(sim), gpuSim.time(), frame, gpuSim.counters());
 }
 
 int run(const Options& opt) {
@@ -547,7 +548,7 @@ int run(const Options& opt) {
             framesRun = f;
         }
         if (image) {
-            drawGpuWater(*app, *gpuContext, *gpuSim, gpuSurface.get(), sim, note);
+            drawGpuWater(*app, *gpuContext, *gpuSim, gpuSurface.get(), sim, framesRun, note);
             if (vs.view == viewer::HomeView::Auto) app->focusOnWater();  // on the blocks: the GPU's are not read back
             app->renderFrame();
             app->writeScreenshot(opt.screenshotPath);

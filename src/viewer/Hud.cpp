@@ -391,7 +391,8 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
                           "FPS %s%s   particles %zu   t = %.2f s%s\n"
                           "ms/frame: neighbours %.1f  density %.1f  pressure %.1f  forces %.1f  terrain %.1f  surface %.1f  render %.1f\n"
                           "%s   sources %zu   surface: %s   vertical x%.2g%s",
-                          fps >= 0 ? (std::to_string(int(fps + 0.5))).c_str() : "-", rate, sn.size(),
+                          fps >= 0 ? (std::to_string(int(fps + 0.5))).c_str() : "-", rate,
+                          m_particleCountSet ? m_particleCount : sn.size(),
                           sn.time, paused ? "   (paused)" : "",
                           d(ms.neighbors, m_lastMs.neighbors), d(ms.density, m_lastMs.density),
                           d(ms.pressure, m_lastMs.pressure),  // wcsph/paper: fused into density (0); dfsph: its solves

@@ -505,7 +505,7 @@ void ViewerApp::refreshHud() {
     const char* shown = m_fluid      ? surfaceModeName(m_fluid->shown())
                         : m_gpuFluid ? surfaceModeName(m_gpuFluid->shown())
                                      : "none";
-    m_hud->refresh(m_simCallback->shown().get(), m_fps, m_lastRenderMs, shown, m_simCallback->paused(),
+    m_hud->refresh(m_gpuShown ? m_gpuShown.get() : m_simCallback->shown().get(), m_fps, m_lastRenderMs, shown, m_simCallback->paused(),
                    m_verticalScale, m_terrain && m_terrain->roughnessShown() && !m_terrain->imageryShown());
 }
 
@@ -546,8 +546,16 @@ void ViewerApp::renderFrame() {
     }
 }
 
-void ViewerApp::setGpuWater(const GpuWaterBuffers& buffers, const osg::BoundingBox& box) {
+void ViewerApp::setGpuWater(const GpuWaterBuffers& buffers, const osg::BoundingBox& box, double time, long frame,
+                            const SimulationCounters& counters) {
     if (m_gpuFluid) m_gpuFluid->setBuffers(buffers, box);
+    auto shown = std::make_shared<SimulationSnapshot>();
+    shown->time = time;
+    shown->frame = frame;
+    shown->steps = counters.steps;
+    shown->counters = counters;
+    m_gpuShown = shown;
+    m_hud->showParticleCount(buffers.count);
 }
 
 void ViewerApp::click(int px, int py) {

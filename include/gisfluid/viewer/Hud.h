@@ -66,6 +66,9 @@ public:
     void setMessage(const std::string& text) { m_message = text; }
     /// The simulation's target rate (keys [ ]; <= 0: none, the display's pace), shown beside its rate.
     void setTargetRate(double r) { m_targetRate = r; }
+    /// The particle count shown instead of the snapshot's (a GPU run: its particles stay on the
+    /// GPU, the snapshot it shows carries none).
+    void showParticleCount(std::size_t n) { m_particleCount = n; m_particleCountSet = true; }
     /// Refreshes the text; fps < 0 when unknown. Stage times are shown per simulated frame since
     /// the last refresh; renderMs is the last frame's draw time.
     /// roughnessShown: the terrain is coloured by Manning's n (the status line gives the scale).
@@ -74,6 +77,8 @@ public:
                  bool paused, double verticalScale, bool roughnessShown = false);
 
 private:
+    std::size_t m_particleCount = 0;
+    bool m_particleCountSet = false;
     const Simulation& m_sim;
     const PickHandler* m_picker;
     osg::ref_ptr<osgText::Text> m_stats, m_hint, m_help;

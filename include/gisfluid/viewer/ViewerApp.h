@@ -89,8 +89,10 @@ public:
     /// The OSMesa context the frames are drawn in (null in a window): a GPU solver's context
     /// shares its objects with it (OffscreenContext::handle).
     OffscreenContext* offscreen() { return m_offscreen.get(); }
-    /// ViewerSettings::gpuWater: the buffers and the box of the water the next frame draws.
-    void setGpuWater(const GpuWaterBuffers& buffers, const osg::BoundingBox& box);
+    /// ViewerSettings::gpuWater: the buffers and the box of the water the next frame draws, and
+    /// the GPU run's time, frames and counters for the Hud (instead of the idle CPU simulation's).
+    void setGpuWater(const GpuWaterBuffers& buffers, const osg::BoundingBox& box, double time, long frame,
+                     const SimulationCounters& counters);
     GpuFluidNode* gpuFluid() { return m_gpuFluid.get(); }
     /// One viewer.frame() (event, update, draw) then glFinish(). The render time goes to
     /// stageMs().render (the simulation's own time inside the update is not counted there).
@@ -172,6 +174,7 @@ private:
     osg::ref_ptr<TerrainNode> m_terrain;
     osg::ref_ptr<FluidNode> m_fluid;
     osg::ref_ptr<GpuFluidNode> m_gpuFluid;
+    std::shared_ptr<const SimulationSnapshot> m_gpuShown;  ///< the GPU run's state for the Hud (no particles)
     osg::ref_ptr<SourceMarkers> m_markers;
     osg::ref_ptr<SimulationCallback> m_simCallback;
     osg::ref_ptr<PickHandler> m_picker;
