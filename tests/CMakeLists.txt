@@ -21,7 +21,9 @@ file(GLOB GISFLUID_GPU_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gpu/*
 foreach(test_src ${GISFLUID_GPU_TESTS})
   get_filename_component(test_name ${test_src} NAME_WE)
   add_executable(${test_name} ${test_src})
-  target_link_libraries(${test_name} PRIVATE gisfluid_gpu gisfluid_core GTest::gtest_main gisfluid_warnings)
+  # OSMesa too: a test makes the viewer's kind of context to share objects with
+  target_link_libraries(${test_name} PRIVATE gisfluid_gpu gisfluid_core ${GISFLUID_OSMESA_LIBRARY} GTest::gtest_main
+                        gisfluid_warnings)
   gtest_discover_tests(${test_name} PROPERTIES LABELS gpu ENVIRONMENT LP_NUM_THREADS=2 DISCOVERY_TIMEOUT 60)
 endforeach()
 

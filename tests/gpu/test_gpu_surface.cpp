@@ -67,7 +67,9 @@ TEST(GpuSurface, MatchesTheCpuIsotropicSurfaceOnTheSameParticles) {
     GpuSimulation sim(ctx, cfg, nullptr);
     sim.addBlock(sc.blocks[0]);
     for (int f = 0; f < 6; ++f) sim.advance(0.02);  // 0.12 s: the column slumps, a front runs
+    EXPECT_EQ(sim.readbacks(), 0u);  // the steps keep the particles on the GPU
     const Particles& p = sim.particles();
+    EXPECT_EQ(sim.readbacks(), 1u);
     ASSERT_EQ(p.size(), sim.size());
 
     MarchingCubesSettings ms;
@@ -89,6 +91,7 @@ TEST(GpuSurface, MatchesTheCpuIsotropicSurfaceOnTheSameParticles) {
     GpuSurface gpu(ctx, ms);
     const std::uint32_t tris = gpu.extract(sim);
     EXPECT_FALSE(gpu.skipped());
+    EXPECT_EQ(sim.readbacks(), 1u);  // the surface reads no particle back (only its box and count)
     const std::vector<float> v = gpu.downloadVertices();
     ASSERT_EQ(v.size(), std::size_t(tris) * 18);
     Measure gm;

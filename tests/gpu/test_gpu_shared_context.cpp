@@ -1,0 +1,62 @@
+// One GL object space for the solver and the drawing (GpuWater.h, ComputeContext's
+// ShareOsMesa): a compute pass in the solver's core 4.5 context writes a buffer, and the
+// viewer's kind of context (OSMesa, compatibility profile, RGBA + depth + stencil, as
+// OffscreenContext makes it) reads the same buffer by its name, with no copy. Also what that
+// drawing context is on llvmpipe: a 4.5 compatibility context (so the passes could run in it
+// too; GpuWater.h says why they run in a context of their own).
+#include <gtest/gtest.h>
+
+#include <GL/osmesa.h>
+
+#include <string>
+#include <vector>
+
+#include "gisfluid/gpu/ComputeContext.h"
+#include "gisfluid/gpu/ComputeProgram.h"
+#include "gisfluid/gpu/GpuBuffer.h"
+
+using namespace gisfluid::gpu;
+
+TEST(GpuSharedContext, APassWritesWhatTheDrawingContextReads) {
+    std::vector<unsigned char> pixels(64 * 64 * 4);
+    const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_STENCIL_BITS, 8,
+                           OSMESA_ACCUM_BITS, 0, OSMESA_PROFILE, OSMESA_COMPAT_PROFILE, 0};
+    OSMesaContext draw = OSMesaCreateContextAttribs(attribs, nullptr);
+    ASSERT_NE(draw, nullptr);
+    ASSERT_TRUE(OSMesaMakeCurrent(draw, pixels.data(), GL_UNSIGNED_BYTE, 64, 64));
+    auto getString = reinterpret_cast<PFNGLGETSTRINGPROC>(OSMesaGetProcAddress("glGetString"));
+    const std::string version = reinterpret_cast<const char*>(getString(GL_VERSION));
+    std::printf("drawing context: %s\n", version.c_str());
+    EXPECT_NE(version.find("Compatibility"), std::string::npos) << version;
+    {
+        ComputeContext ctx(ComputeContext::ShareOsMesa{draw});
+        EXPECT_NE(ctx.version().find("Core"), std::string::npos) << ctx.version();
+        GpuBuffer buffer(ctx.gl());
+        buffer.zero(1000 * sizeof(float));
+        const ComputeProgram fill(ctx.gl(), "fill (test)",
+                                  "layout(local_size_x = 128) in;\n"
+                                  "layout(std430, binding = 0) buffer Values { float V[]; };\n"
+                                  "uniform uint n;\n"
+                                  "void main() { uint i = globalIndex(); if (i < n) V[i] = 0.5 * float(i) + 1.0; }\n");
+        buffer.bind(0);
+        fill.set("n", 1000u);
+        fill.run(1000);
+        ctx.finish();
+        ctx.check("the fill pass");
+
+        ASSERT_TRUE(OSMesaMakeCurrent(draw, pixels.data(), GL_UNSIGNED_BYTE, 64, 64));
+        auto isBuffer = reinterpret_cast<PFNGLISBUFFERPROC>(OSMesaGetProcAddress("glIsBuffer"));
+        auto read = reinterpret_cast<PFNGLGETNAMEDBUFFERSUBDATAPROC>(OSMesaGetProcAddress("glGetNamedBufferSubData"));
+        ASSERT_TRUE(isBuffer && read);
+        EXPECT_TRUE(isBuffer(buffer.id()));
+        std::vector<float> seen(1000, -1.f);
+        read(buffer.id(), 0, GLsizeiptr(seen.size() * sizeof(float)), seen.data());
+        for (std::size_t i = 0; i < seen.size(); ++i) ASSERT_EQ(seen[i], 0.5f * float(i) + 1.f) << i;
+        ctx.makeCurrent();  // the buffer and the program go with the context that made them
+    }
+    OSMesaDestroyContext(draw);
+}
+
+TEST(GpuSharedContext, RefusesNoContextToShareWith) {
+    EXPECT_THROW(ComputeContext(ComputeContext::ShareOsMesa{nullptr}), GpuError);
+}
