@@ -965,13 +965,7 @@ int runGpuSummary(const std::string& path, const std::vector<long>& sizes) {
         const SimulationConfig cfg = resolveConfig(sc, nullptr);
         gpu::GpuSimulation sim(ctx, cfg, nullptr);
         sim.addBlock(sc.blocks[0]);
-        MarchingCubesSettings ms;
-        ms.kernel = SurfaceKernel::Isotropic;
-        ms.cellSize = cfg.particleRadius;
-        ms.supportRadius = cfg.solver.supportRadius;
-        ms.particleMass = cfg.solver.particleMass;
-        ms.isoDensity = 0.5f * cfg.solver.restDensity;
-        gpu::GpuSurface mc(ctx, ms);
+        gpu::GpuSurface mc(ctx, gpu::GpuSurface::settingsFor(cfg));
         const double frameDt = 1.0 / 30.0;
         double tf = 1e30, ts = 1e30;
         std::uint64_t s0 = 0;

@@ -43,6 +43,16 @@ void setLattice(const GlApi& gl, const ComputeProgram& p, const int lo[3], const
 
 }  // namespace
 
+MarchingCubesSettings GpuSurface::settingsFor(const SimulationConfig& config, float isoFraction) {
+    MarchingCubesSettings ms;
+    ms.kernel = SurfaceKernel::Isotropic;
+    ms.cellSize = config.particleRadius;
+    ms.supportRadius = config.solver.supportRadius;
+    ms.particleMass = config.solver.particleMass;
+    ms.isoDensity = isoFraction * config.solver.restDensity;
+    return ms;
+}
+
 GpuSurface::GpuSurface(ComputeContext& ctx, const MarchingCubesSettings& settings)
     : m_ctx(ctx), m_settings(supported(settings)), m_box(ctx.gl(), "surface_box.comp"),
       m_field(ctx.gl(), "surface_field.comp"), m_cases(ctx.gl(), "surface_cases.comp"),

@@ -72,12 +72,7 @@ TEST(GpuSurface, MatchesTheCpuIsotropicSurfaceOnTheSameParticles) {
     EXPECT_EQ(sim.readbacks(), 1u);
     ASSERT_EQ(p.size(), sim.size());
 
-    MarchingCubesSettings ms;
-    ms.kernel = SurfaceKernel::Isotropic;
-    ms.cellSize = cfg.particleRadius;
-    ms.supportRadius = cfg.solver.supportRadius;
-    ms.particleMass = cfg.solver.particleMass;
-    ms.isoDensity = 0.5f * cfg.solver.restDensity;
+    const MarchingCubesSettings ms = GpuSurface::settingsFor(cfg);  // isotropic, cell r, iso rho_0 / 2
     MarchingCubes cpu(ms);
     SurfaceMesh mesh;
     cpu.extract(p.x.data(), p.y.data(), p.z.data(), p.size(), mesh);

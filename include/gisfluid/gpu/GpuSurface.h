@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "gisfluid/core/MarchingCubes.h"
+#include "gisfluid/core/Simulation.h"
 #include "gisfluid/gpu/ComputeContext.h"
 #include "gisfluid/gpu/ComputeProgram.h"
 #include "gisfluid/gpu/GpuBuffer.h"
@@ -37,6 +38,10 @@ class GpuSurface {
 public:
     /// Dense lattices larger than this many vertices are skipped (a float and a word each).
     static constexpr std::uint64_t kMaxVertices = std::uint64_t(1) << 26;
+
+    /// The isotropic surface of a simulation's particles: cell = the particle radius, support
+    /// and mass the solver's, iso = isoFraction rho_0 (as viewer::surfaceSettings's defaults).
+    static MarchingCubesSettings settingsFor(const SimulationConfig& config, float isoFraction = 0.5f);
 
     /// Throws GpuError for settings the GPU does not extract (the anisotropic kernel) or that
     /// are not positive and finite.
