@@ -602,6 +602,7 @@ int run(const Options& opt) {
     std::uint64_t gpuReadbacks = 0;
     if (gpuSim) {
         // The GPU run's counters; what it does not count per step is read from the final state.
+        gpuContext->makeCurrent();  // after an image the viewer's context is current
         c = gpuSim->counters();
         gpuReadbacks = gpuSim->readbacks();  // the run's and the image's; not the one just below
         const Particles& p = gpuSim->particles();
