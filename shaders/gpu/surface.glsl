@@ -4,7 +4,17 @@
 #define SSBO_SURFACE_FIELD layout(std430, binding = 27) buffer SurfaceField { float Field[]; };  /* per lattice vertex */
 #define SSBO_SURFACE_COUNTS layout(std430, binding = 11) buffer SurfaceCounts { uint Counts[]; };  /* per cube; GpuScan's ScanValues */
 #define SSBO_SURFACE_TABLES layout(std430, binding = 28) buffer SurfaceTables { int Tri[4096]; int Corner[24]; int EdgeLower[12]; int EdgeAxis[12]; };
-#define SSBO_SURFACE_VERTICES layout(std430, binding = 29) buffer SurfaceVertices { float Verts[]; };  /* 6 floats a vertex */
+#define SSBO_SURFACE_VERTICES layout(std430, binding = 29) buffer SurfaceVertices { float Verts[]; };  /* 7 floats a vertex */
+#define SSBO_SURFACE_COLUMNS layout(std430, binding = 30) buffer SurfaceColumns { uint Columns[]; };  /* particles per column */
+
+// The water's columns for the depth colours: x, z cells of edge columnEdge (4 r), hashed with
+// the grid's primes into columnMask + 1 buckets; d offsets the column.
+uniform float columnEdge;
+uniform uint columnMask;
+uint columnKey(float x, float z, ivec2 d) {
+    ivec2 c = ivec2(floor(vec2(x, z) / columnEdge)) + d;
+    return ((uint(c.x) * 73856093u) ^ (uint(c.y) * 83492791u)) & columnMask;
+}
 
 // A float's bits as a uint that orders as the floats do (negative ones included), so that
 // atomicMin/atomicMax find the box; GpuSurface::extract turns them back.

@@ -1,12 +1,28 @@
 // GPU surface, pass 5: each cube's triangles at its offset (the scanned counts), 3 vertices a
-// triangle, 6 floats a vertex. As MarchingCubes.cpp: the crossing by linear interpolation kept
+// triangle, 7 floats a vertex. As MarchingCubes.cpp: the crossing by linear interpolation kept
 // off the corners (1e-4), the normal -grad rho from central differences at the edge's two
 // ends, interpolated along it and normalised (the edge's own direction where it vanishes).
+// The 7th float is the vertex's depth for the water's colours, as FluidNode::updateMesh: its
+// height above the terrain under it, capped by the water of the 3 x 3 columns around it
+// (perParticle = (2r)^3 / (9 columnEdge^2) a particle); -1 without terrain there.
 layout(local_size_x = 128) in;
 #include "surface.glsl"
-SSBO_SURFACE_FIELD SSBO_SURFACE_COUNTS SSBO_SURFACE_TABLES SSBO_SURFACE_VERTICES
+#include "terrain.glsl"
+SSBO_SURFACE_FIELD SSBO_SURFACE_COUNTS SSBO_SURFACE_TABLES SSBO_SURFACE_VERTICES SSBO_SURFACE_COLUMNS
 uniform uint nCubes;
 uniform float iso;
+uniform int hasTerrain;
+uniform float perParticle;
+
+float depthAt(vec3 p) {
+    float ground;
+    vec3 normal;
+    if (hasTerrain == 0 || !terrainSample(p.x, p.z, ground, normal)) return -1.0;
+    uint count = 0u;
+    for (int dz = -1; dz <= 1; ++dz)
+        for (int dx = -1; dx <= 1; ++dx) count += Columns[columnKey(p.x, p.z, ivec2(dx, dz))];
+    return min(max(0.0, p.y - ground), float(count) * perParticle);
+}
 
 float at(ivec3 v) { return Field[vertexIndex(uvec3(clamp(v, ivec3(0), ivec3(dims) - 1)))]; }
 vec3 gradient(ivec3 v) {
@@ -39,8 +55,9 @@ void main() {
             len = 1.0;
         }
         nrm /= len;
-        uint o = 6u * (3u * first + t);
+        uint o = 7u * (3u * first + t);
         Verts[o] = p.x; Verts[o + 1u] = p.y; Verts[o + 2u] = p.z;
         Verts[o + 3u] = nrm.x; Verts[o + 4u] = nrm.y; Verts[o + 5u] = nrm.z;
+        Verts[o + 6u] = depthAt(p);
     }
 }

@@ -534,7 +534,8 @@ int run(const Options& opt) {
                     note("fluid.device gpu: the surface is drawn with the isotropic kernel (render.surface_kernel "
                          "anisotropic is the cpu device's)");
                 gpuSurface = std::make_unique<gpu::GpuSurface>(
-                    *gpuContext, viewer::surfaceSettings(sim, vs.isoFraction, vs.cellSize, SurfaceKernel::Isotropic));
+                    *gpuContext, viewer::surfaceSettings(sim, vs.isoFraction, vs.cellSize, SurfaceKernel::Isotropic),
+                    terrain.get(), sim.particleRadius());
             }
         } catch (const gpu::GpuError& e) {
             throw InputError(std::string("fluid.device gpu: ") + e.what());

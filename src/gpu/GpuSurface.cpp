@@ -53,11 +53,13 @@ MarchingCubesSettings GpuSurface::settingsFor(const SimulationConfig& config, fl
     return ms;
 }
 
-GpuSurface::GpuSurface(ComputeContext& ctx, const MarchingCubesSettings& settings)
-    : m_ctx(ctx), m_settings(supported(settings)), m_box(ctx.gl(), "surface_box.comp"),
-      m_field(ctx.gl(), "surface_field.comp"), m_cases(ctx.gl(), "surface_cases.comp"),
-      m_emit(ctx.gl(), "surface_emit.comp"), m_scan(ctx.gl()), m_bounds(ctx.gl()), m_tables(ctx.gl()),
-      m_density(ctx.gl()), m_counts(ctx.gl()), m_vertices(ctx.gl()) {
+GpuSurface::GpuSurface(ComputeContext& ctx, const MarchingCubesSettings& settings, const Heightfield* terrain,
+                       float particleRadius)
+    : m_ctx(ctx), m_settings(supported(settings)), m_radius(particleRadius > 0.f ? particleRadius : settings.cellSize),
+      m_box(ctx.gl(), "surface_box.comp"), m_field(ctx.gl(), "surface_field.comp"),
+      m_cases(ctx.gl(), "surface_cases.comp"), m_columns(ctx.gl(), "surface_columns.comp"),
+      m_emit(ctx.gl(), "surface_emit.comp"), m_scan(ctx.gl()), m_terrain(ctx.gl(), terrain), m_bounds(ctx.gl()),
+      m_tables(ctx.gl()), m_density(ctx.gl()), m_counts(ctx.gl()), m_columnCounts(ctx.gl()), m_vertices(ctx.gl()) {
     // the CPU's tables, as surface.glsl's SurfaceTables lays them out
     std::vector<std::int32_t> t;
     t.reserve(4096 + 24 + 24);
@@ -145,9 +147,23 @@ std::uint32_t GpuSurface::extract(const GpuNeighbors& grid) {
     m_scan.run(m_counts, cubes + 1);
     std::uint32_t tris = 0;
     m_ctx.gl().GetNamedBufferSubData(m_counts.id(), GLintptr(cubes) * 4, 4, &tris);
-    // 5. the triangles
+    // 5. the triangles, with the particles per column first for their depth (FluidNode's
+    // columns of 4 r; a table of >= 2 n buckets)
     if (tris > 0) {
-        m_vertices.reserve(std::size_t(tris) * 3 * 6 * 4);
+        const float columnEdge = 4.f * m_radius;
+        std::uint32_t buckets = 1;
+        while (buckets < 2u * n) buckets <<= 1;
+        if (!m_terrain.present()) buckets = 1;
+        m_columnCounts.zero(std::size_t(buckets) * 4);
+        m_columnCounts.bind(30);
+        if (m_terrain.present()) {
+            grid.bindGrid();  // the positions at 0-2
+            m_columns.set("n", n);
+            m_columns.set("columnEdge", columnEdge);
+            m_columns.set("columnMask", buckets - 1u);
+            m_columns.run(n);
+        }
+        m_vertices.reserve(std::size_t(tris) * 3 * kFloatsPerVertex * 4);
         m_density.bind(27);
         m_counts.bind(11);
         m_tables.bind(28);
@@ -155,6 +171,12 @@ std::uint32_t GpuSurface::extract(const GpuNeighbors& grid) {
         setLattice(m_ctx.gl(), m_emit, lo, dims, c);
         m_emit.set("iso", m_settings.isoDensity);
         m_emit.set("nCubes", cubes);
+        m_terrain.use(m_emit);
+        m_emit.set("hasTerrain", m_terrain.present() ? 1 : 0);
+        const float s = 2.f * m_radius;
+        m_emit.set("perParticle", s * s * s / (9.f * columnEdge * columnEdge));
+        m_emit.set("columnEdge", columnEdge);
+        m_emit.set("columnMask", buckets - 1u);
         m_emit.run(cubes);
     }
     m_ctx.check("the gpu surface");
@@ -164,7 +186,7 @@ std::uint32_t GpuSurface::extract(const GpuNeighbors& grid) {
 
 std::vector<float> GpuSurface::downloadVertices() const {
     std::vector<float> v;
-    m_vertices.download(v, std::size_t(m_triangles) * 18);
+    m_vertices.download(v, std::size_t(m_triangles) * 3 * kFloatsPerVertex);
     return v;
 }
 

@@ -51,10 +51,11 @@ void GpuParticleDrawable::drawImplementation(osg::RenderInfo& ri) const {
 void GpuSurfaceDrawable::drawImplementation(osg::RenderInfo& ri) const {
     if (m_count == 0 || !m_vbo) return;
     const osg::GLExtensions* ext = takeVertexArrays(*ri.getState());
-    attribute(ext, kAttribPosition, m_vbo, 3, 6 * sizeof(float), 0);
-    attribute(ext, kAttribNormal, m_vbo, 3, 6 * sizeof(float), 3 * sizeof(float));
+    attribute(ext, kAttribPosition, m_vbo, 3, kStride, 0);
+    attribute(ext, kAttribNormal, m_vbo, 3, kStride, 3 * sizeof(float));
+    attribute(ext, kAttribValue, m_vbo, 1, kStride, 6 * sizeof(float));
     glDrawArrays(GL_TRIANGLES, 0, GLsizei(m_count));
-    giveBack(ext, {kAttribPosition, kAttribNormal});
+    giveBack(ext, {kAttribPosition, kAttribNormal, kAttribValue});
 }
 
 GpuFluidNode::GpuFluidNode(float particleRadius, SurfaceMode mode) : m_mode(mode == SurfaceMode::Mesh ? mode : SurfaceMode::Particles) {
@@ -78,12 +79,13 @@ GpuFluidNode::GpuFluidNode(float particleRadius, SurfaceMode mode) : m_mode(mode
         ss->addUniform(m_viewportHeight.get());
         addDrawable(m_points.get());
     } else {
-        // FluidNode::buildMeshGeometry's shading (water.frag), without the depth ramp
+        // FluidNode::buildMeshGeometry's shading (water.frag) and depth ramp
         m_surface = new GpuSurfaceDrawable;
         m_surface->setName("water surface (gpu)");
         osg::ref_ptr<osg::Program> program = loadProgram("gpu_water", "water");
         program->addBindAttribLocation("a_position", GpuSurfaceDrawable::kAttribPosition);
         program->addBindAttribLocation("a_normal", GpuSurfaceDrawable::kAttribNormal);
+        program->addBindAttribLocation("a_value", GpuSurfaceDrawable::kAttribValue);
         osg::StateSet* ss = m_surface->getOrCreateStateSet();
         ss->setAttributeAndModes(program.get(), osg::StateAttribute::ON);
         ss->addUniform(new osg::Uniform("u_valueMax", depthRampMax(particleRadius)));

@@ -482,7 +482,8 @@ void ViewerApp::changeRate(double factor) {
 }
 
 void ViewerApp::refreshHud() {
-    m_hud->setWaterLegendShown(m_fluid && m_fluid->shown() == SurfaceMode::Mesh && m_fluid->triangles() > 0);
+    m_hud->setWaterLegendShown((m_fluid && m_fluid->shown() == SurfaceMode::Mesh && m_fluid->triangles() > 0) ||
+                               (m_gpuFluid && m_gpuFluid->shown() == SurfaceMode::Mesh && m_gpuFluid->triangles() > 0));
     {
         std::lock_guard<std::mutex> lock(m_saveMutex);
         if (!m_saveMessage.empty()) {

@@ -88,13 +88,14 @@ TEST(GpuSurface, MatchesTheCpuIsotropicSurfaceOnTheSameParticles) {
     EXPECT_FALSE(gpu.skipped());
     EXPECT_EQ(sim.readbacks(), 1u);  // the surface reads no particle back (only its box and count)
     const std::vector<float> v = gpu.downloadVertices();
-    ASSERT_EQ(v.size(), std::size_t(tris) * 18);
+    ASSERT_EQ(v.size(), std::size_t(tris) * 3 * GpuSurface::kFloatsPerVertex);
     Measure gm;
     std::size_t outward = 0;
     for (std::uint32_t t = 0; t < tris; ++t) {
         Vec c[3], nsum{0, 0, 0};
         for (int k = 0; k < 3; ++k) {
-            const float* q = &v[(3 * std::size_t(t) + std::size_t(k)) * 6];
+            const float* q = &v[(3 * std::size_t(t) + std::size_t(k)) * GpuSurface::kFloatsPerVertex];
+            EXPECT_EQ(q[6], -1.f);  // no terrain: no depth
             c[k] = {q[0], q[1], q[2]};
             for (int a = 0; a < 3; ++a) nsum[a] += q[3 + a];
         }

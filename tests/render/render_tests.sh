@@ -256,6 +256,34 @@ PY
       "$gw" "$cw" || fail "the GPU surface does not show the CPU's water"
     ;;
 
+  gpu_terrain_surface_screenshot)
+    # The GPU surface on a DEM, with the depth colours (GpuSurface's 7th float: the height above
+    # the terrain capped by the columns' water, FluidNode's rule) and the water legend: a block
+    # of 1125 particles dropped into Maunga Whau's crater, 1 s, on both devices. The water-blue
+    # pixels within 10 % (measured 6046 vs 6095 on llvmpipe; coloured by the view angle only,
+    # the GPU's water read 3185), the triangle counts within 3 % (measured equal), no read-back.
+    printf '{"terrain": {"dem": "%s/data/volcano_maungawhau_10m.asc", "bed_friction": "none"},
+      "fluid": {"method": "wcsph", "particle_radius": 1.0},
+      "blocks": [{"min": [280, 175, 310], "max": [310, 185, 340]}],
+      "time": {"frame_dt": 0.1, "frames": 10},
+      "render": {"surface": "mesh", "surface_kernel": "isotropic"}}' "$SRC" > "$TMP/crater.json"
+    run gpu "$TMP/crater.json" --headless --gpu --width 640 --height 400 --screenshot "$TMP/gpu.png" --stats "$TMP/gpu.json"
+    run cpu "$TMP/crater.json" --headless --width 640 --height 400 --screenshot "$TMP/cpu.png" --stats "$TMP/cpu.json"
+    keep gpu.png cpu.png
+    python3 - "$TMP/gpu.json" "$TMP/cpu.json" <<'PY' || fail "stats"
+import json, sys
+g, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert g["gpu"]["readbacks"] == 0 and g["below_terrain"] == 0 and g["nan_particles"] == 0, g
+print("surface triangles: gpu %d cpu %d" % (g["surface_triangles"], c["surface_triangles"]))
+assert c["surface_triangles"] > 1000, c["surface_triangles"]
+assert abs(g["surface_triangles"] - c["surface_triangles"]) <= 0.03 * c["surface_triangles"]
+PY
+    gw=$($PNG info "$TMP/gpu.png" | sed 's/.*water_pixels //'); cw=$($PNG info "$TMP/cpu.png" | sed 's/.*water_pixels //')
+    echo "water pixels: gpu $gw cpu $cw"
+    python3 -c "import sys; g, c = int(sys.argv[1]), int(sys.argv[2]); assert c > 2000 and abs(g - c) <= 0.10 * c, (g, c)" \
+      "$gw" "$cw" || fail "the GPU surface does not show the CPU's water"
+    ;;
+
   not_blank)
     # A bundled projected DEM, the whole of it in view: terrain colours vary across the image.
     run shot data/jacksboro_utm16n_90m.tif --headless --frames 0 --view dem --screenshot "$TMP/dem.png"

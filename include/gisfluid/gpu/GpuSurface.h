@@ -11,9 +11,12 @@
 ///  3. surface_cases.comp: each cube's case (corner >= iso is inside) and its triangle count
 ///     from the CPU's own tables (MarchingCubesTables.h, uploaded);
 ///  4. GpuScan: the exclusive prefix sum of the counts, the total read back (one word);
-///  5. surface_emit.comp: each cube's triangles at their offsets, 3 vertices a triangle, 6
+///  5. surface_emit.comp: each cube's triangles at their offsets, 3 vertices a triangle, 7
 ///     floats a vertex: the edge crossing by linear interpolation, the normal -grad rho from
-///     central differences at both ends of the edge, interpolated (MarchingCubes.cpp's rule).
+///     central differences at both ends of the edge, interpolated (MarchingCubes.cpp's rule),
+///     and the depth for the water's colours (FluidNode's rule: the height above the terrain,
+///     capped by the water of the 3 x 3 columns of 4 r around the vertex, counted by
+///     surface_columns.comp in a hashed table; -1 without terrain).
 /// Unlike the CPU's mesh the vertices are not shared (a triangle soup); the triangles are the
 /// same cases of the same tables on the same field, summed in another order (float): their
 /// count, area and enclosed volume agree with the CPU's (tests/gpu/test_gpu_surface.cpp).
@@ -29,6 +32,7 @@
 #include "gisfluid/gpu/GpuBuffer.h"
 #include "gisfluid/gpu/GpuNeighbors.h"
 #include "gisfluid/gpu/GpuScan.h"
+#include "gisfluid/gpu/GpuTerrain.h"
 
 namespace gisfluid::gpu {
 
@@ -45,7 +49,10 @@ public:
 
     /// Throws GpuError for settings the GPU does not extract (the anisotropic kernel) or that
     /// are not positive and finite.
-    GpuSurface(ComputeContext& ctx, const MarchingCubesSettings& settings);
+    /// terrain (may be null; its heights are copied) and particleRadius (<= 0: the cell size)
+    /// give the depth colours.
+    GpuSurface(ComputeContext& ctx, const MarchingCubesSettings& settings, const Heightfield* terrain = nullptr,
+               float particleRadius = 0.f);
     /// The surface of the simulation's particles as they are now (its grid rebuilt on them).
     /// @return triangles
     std::uint32_t extract(GpuSimulation& sim);
@@ -53,7 +60,9 @@ public:
     /// the current positions with a cell edge >= the settings' support radius.
     std::uint32_t extract(const GpuNeighbors& grid);
 
-    /// The triangles: 3 x triangles() vertices of 6 floats (x, y, z, nx, ny, nz), world frame.
+    /// The triangles: 3 x triangles() vertices of kFloatsPerVertex floats (x, y, z, nx, ny, nz,
+    /// depth), world frame.
+    static constexpr unsigned kFloatsPerVertex = 7;
     GLuint vertexBuffer() const { return m_vertices.id(); }
     std::uint32_t triangles() const { return m_triangles; }
     /// The fluid's box needed more than kMaxVertices lattice vertices: nothing was extracted.
@@ -66,9 +75,11 @@ public:
 private:
     ComputeContext& m_ctx;
     MarchingCubesSettings m_settings;
-    ComputeProgram m_box, m_field, m_cases, m_emit;
+    float m_radius;
+    ComputeProgram m_box, m_field, m_cases, m_columns, m_emit;
     GpuScan m_scan;
-    GpuBuffer m_bounds, m_tables, m_density, m_counts, m_vertices;
+    GpuTerrain m_terrain;
+    GpuBuffer m_bounds, m_tables, m_density, m_counts, m_columnCounts, m_vertices;
     std::uint32_t m_triangles = 0;
     std::uint64_t m_latticeVertices = 0;
     bool m_skipped = false;

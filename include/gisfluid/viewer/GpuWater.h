@@ -7,10 +7,9 @@
 ///   GpuParticleDrawable  the x, y, z position buffers (three float arrays, structure of arrays
 ///                        as the solver keeps them) as three float attributes, drawn as point
 ///                        sprites with FluidNode's particle look (particles.frag);
-///   GpuSurfaceDrawable   the GPU Marching Cubes' triangles (gpu::GpuSurface: position and
-///                        normal, 6 floats a vertex, 3 vertices a triangle) with the water
-///                        shading of the CPU surface (water.frag), coloured by the view angle
-///                        (no depth per vertex: that needs the particles' columns).
+///   GpuSurfaceDrawable   the GPU Marching Cubes' triangles (gpu::GpuSurface: position,
+///                        normal and depth, 7 floats a vertex, 3 vertices a triangle) with the
+///                        water shading and depth colours of the CPU surface (water.frag).
 /// Neither keeps the buffers alive; whoever fills them (the app) calls setBuffers() with the
 /// names and counts of the frame to draw, after the solver's context has finished its passes.
 #include <osg/Drawable>
@@ -26,7 +25,7 @@ namespace gisfluid::viewer {
 struct GpuWaterBuffers {
     unsigned x = 0, y = 0, z = 0;   ///< positions, `count` floats each
     std::uint32_t count = 0;        ///< particles
-    unsigned surface = 0;           ///< triangles: 6 floats a vertex (position, normal)
+    unsigned surface = 0;           ///< triangles: 7 floats a vertex (position, normal, depth)
     std::uint32_t surfaceVertices = 0;
 };
 
@@ -65,7 +64,8 @@ public:
     META_Object(gisfluid, GpuSurfaceDrawable)
     void set(unsigned vertices, std::uint32_t count) { m_vbo = vertices; m_count = count; }
     void drawImplementation(osg::RenderInfo& ri) const override;
-    static constexpr unsigned kAttribPosition = 0, kAttribNormal = 10;  ///< gpu_water.vert
+    static constexpr unsigned kAttribPosition = 0, kAttribNormal = 10, kAttribValue = 12;  ///< gpu_water.vert
+    static constexpr int kStride = 7 * sizeof(float);
 
 private:
     unsigned m_vbo = 0;
