@@ -5,12 +5,15 @@
 // count, the area and the enclosed volume; the GPU's normals point out of the fluid.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <vector>
 
+#include "gisfluid/core/Heightfield.h"
 #include "gisfluid/core/MarchingCubes.h"
 #include "gisfluid/core/Scene.h"
 #include "gisfluid/core/Simulation.h"
@@ -140,4 +143,58 @@ TEST(GpuSurface, RefusesTheAnisotropicKernel) {
     MarchingCubesSettings ms;
     ms.kernel = SurfaceKernel::Anisotropic;
     EXPECT_THROW(GpuSurface(ctx, ms), GpuError);
+}
+
+TEST(GpuSurface, DepthPerVertexFollowsTheCpuRuleOverATerrain) {
+    // Water settling on hills in a tank: each GPU vertex's depth against FluidNode's rule
+    // computed here from the particles read back (an exact column map, Heightfield::sample):
+    // its height above the ground, capped by the water of the 3 x 3 columns of 4 r around it.
+    // The GPU's column table is hashed (two columns may share a bucket and add up), so nearly
+    // every vertex, not every one, must agree.
+    const int cols = 21, rows = 21;
+    std::vector<float> hts(cols * rows);
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) hts[r * cols + c] = 0.1f + 0.06f * std::sin(0.6f * c) * std::cos(0.45f * r);
+    auto hf = std::make_shared<const Heightfield>(cols, rows, 0.05f, 0.05f, hts);
+    Scene sc = damBreak(0.02);
+    sc.box.max[0] = sc.box.max[2] = 1.0;
+    sc.box.max[1] = 2.0;
+    sc.blocks[0].min[0] = sc.blocks[0].min[2] = 0.3;
+    sc.blocks[0].max[0] = sc.blocks[0].max[2] = 0.7;
+    sc.blocks[0].min[1] = 0.3;
+    sc.blocks[0].max[1] = 0.5;
+    ComputeContext ctx;
+    const SimulationConfig cfg = resolveConfig(sc, hf.get());
+    GpuSimulation sim(ctx, cfg, hf);
+    sim.addBlock(sc.blocks[0]);
+    for (int f = 0; f < 6; ++f) sim.advance(1.0 / 30.0);
+    const Particles& p = sim.particles();
+    const float r = cfg.particleRadius, cell = 4.f * r, s = 2.f * r;
+    const float perParticle = s * s * s / (9.f * cell * cell);
+    std::map<std::pair<long, long>, int> columns;
+    for (std::size_t i = 0; i < p.size(); ++i) ++columns[{long(std::floor(p.x[i] / cell)), long(std::floor(p.z[i] / cell))}];
+
+    GpuSurface gpu(ctx, GpuSurface::settingsFor(cfg), hf.get(), r);
+    const std::uint32_t tris = gpu.extract(sim);
+    ASSERT_GT(tris, 100u);
+    const std::vector<float> v = gpu.downloadVertices();
+    std::size_t agree = 0, wet = 0;
+    for (std::size_t k = 0; k < std::size_t(tris) * 3; ++k) {
+        const float* q = &v[k * GpuSurface::kFloatsPerVertex];
+        float ground = 0.f;
+        ASSERT_TRUE(hf->sample(q[0], q[2], ground));
+        const long cx = long(std::floor(q[0] / cell)), cz = long(std::floor(q[2] / cell));
+        int count = 0;
+        for (long dz = -1; dz <= 1; ++dz)
+            for (long dx = -1; dx <= 1; ++dx) {
+                const auto it = columns.find({cx + dx, cz + dz});
+                if (it != columns.end()) count += it->second;
+            }
+        const float want = std::min(std::max(0.f, q[1] - ground), float(count) * perParticle);
+        agree += std::abs(q[6] - want) <= 1e-4f + 1e-4f * want ? 1 : 0;
+        wet += want > 0.f ? 1 : 0;
+    }
+    std::printf("depth: %zu of %u vertices as the CPU rule, %zu above the ground\n", agree, 3 * tris, wet);
+    EXPECT_GE(double(agree), 0.99 * 3.0 * double(tris));
+    EXPECT_GT(double(wet), 0.5 * 3.0 * double(tris));
 }
