@@ -79,6 +79,24 @@ check() {  # check WANT_IN_STDERR ARGS...: one frame of $DEM with ARGS is refuse
 video_frames() {  # video_frames FILE.mp4: the frames ffprobe decodes
   ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$1"
 }
+gpu_surface_like_cpu() {  # $TMP/gpu.{png,json} against $TMP/cpu.{png,json}: a GPU image's surface
+  # drawn from its buffers (no particle read-back, nothing non-finite or below the terrain), its
+  # triangle count within 3 % of the CPU's, its water-blue pixels within 10 %
+  python3 - "$TMP/gpu.json" "$TMP/cpu.json" <<'PY' || fail "stats"
+import json, sys
+g, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert g["gpu"]["readbacks"] == 0 and g["below_terrain"] == 0 and g["nan_particles"] == 0, g
+print("surface triangles: gpu %d cpu %d" % (g["surface_triangles"], c["surface_triangles"]))
+assert c["surface_triangles"] > 1000, c["surface_triangles"]
+assert abs(g["surface_triangles"] - c["surface_triangles"]) <= 0.03 * c["surface_triangles"]
+PY
+  local gw cw
+  gw=$($PNG info "$TMP/gpu.png" | sed 's/.*water_pixels //'); cw=$($PNG info "$TMP/cpu.png" | sed 's/.*water_pixels //')
+  echo "water pixels: gpu $gw cpu $cw"
+  python3 -c "import sys; g, c = int(sys.argv[1]), int(sys.argv[2]); assert c > 2000 and abs(g - c) <= 0.10 * c, (g, c)" \
+    "$gw" "$cw" || fail "the GPU surface does not show the CPU's water"
+}
+
 case "$CASE" in
   big_dem_window)
     # A DEM far over the cell budget opens in the window (issue 19): a 20000 x 20000 raster made
@@ -242,18 +260,7 @@ PY
     run gpu "${A[@]}" --gpu --screenshot "$TMP/gpu.png" --stats "$TMP/gpu.json"
     run cpu "${A[@]}" --screenshot "$TMP/cpu.png" --stats "$TMP/cpu.json"
     keep gpu.png cpu.png
-    python3 - "$TMP/gpu.json" "$TMP/cpu.json" <<'PY' || fail "stats"
-import json, sys
-g, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-assert g["gpu"]["readbacks"] == 0, "particle read-backs: %s" % g["gpu"]["readbacks"]
-print("surface triangles: gpu %d cpu %d" % (g["surface_triangles"], c["surface_triangles"]))
-assert c["surface_triangles"] > 1000, c["surface_triangles"]
-assert abs(g["surface_triangles"] - c["surface_triangles"]) <= 0.03 * c["surface_triangles"]
-PY
-    gw=$($PNG info "$TMP/gpu.png" | sed 's/.*water_pixels //'); cw=$($PNG info "$TMP/cpu.png" | sed 's/.*water_pixels //')
-    echo "water pixels: gpu $gw cpu $cw"
-    python3 -c "import sys; g, c = int(sys.argv[1]), int(sys.argv[2]); assert c > 2000 and abs(g - c) <= 0.10 * c, (g, c)" \
-      "$gw" "$cw" || fail "the GPU surface does not show the CPU's water"
+    gpu_surface_like_cpu
     ;;
 
   gpu_terrain_surface_screenshot)
@@ -270,18 +277,7 @@ PY
     run gpu "$TMP/crater.json" --headless --gpu --width 640 --height 400 --screenshot "$TMP/gpu.png" --stats "$TMP/gpu.json"
     run cpu "$TMP/crater.json" --headless --width 640 --height 400 --screenshot "$TMP/cpu.png" --stats "$TMP/cpu.json"
     keep gpu.png cpu.png
-    python3 - "$TMP/gpu.json" "$TMP/cpu.json" <<'PY' || fail "stats"
-import json, sys
-g, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-assert g["gpu"]["readbacks"] == 0 and g["below_terrain"] == 0 and g["nan_particles"] == 0, g
-print("surface triangles: gpu %d cpu %d" % (g["surface_triangles"], c["surface_triangles"]))
-assert c["surface_triangles"] > 1000, c["surface_triangles"]
-assert abs(g["surface_triangles"] - c["surface_triangles"]) <= 0.03 * c["surface_triangles"]
-PY
-    gw=$($PNG info "$TMP/gpu.png" | sed 's/.*water_pixels //'); cw=$($PNG info "$TMP/cpu.png" | sed 's/.*water_pixels //')
-    echo "water pixels: gpu $gw cpu $cw"
-    python3 -c "import sys; g, c = int(sys.argv[1]), int(sys.argv[2]); assert c > 2000 and abs(g - c) <= 0.10 * c, (g, c)" \
-      "$gw" "$cw" || fail "the GPU surface does not show the CPU's water"
+    gpu_surface_like_cpu
     ;;
 
   not_blank)
