@@ -235,14 +235,16 @@ assert s["fluid"]["device"] == "gpu", s["fluid"]
 assert s["gpu"]["readbacks"] == 0, "particle read-backs: %s" % s["gpu"]["readbacks"]
 assert s["particles"] == 700 and s["nan_particles"] == 0 and s["below_terrain"] == 0, s
 PY
-    g=$($PNG where "$TMP/gpu.png" 0 0 479 319 25 90 215 60); c=$($PNG where "$TMP/cpu.png" 0 0 479 319 25 90 215 60)
-    z=$($PNG where "$TMP/gpu0.png" 0 0 479 319 25 90 215 60)
-    echo "water-blue pixels (count mean_x mean_y min_x max_x): gpu $g | cpu $c | gpu at t = 0 $z"
-    python3 - $g $c $z <<'PY' || fail "the GPU image does not show the CPU's water"
+    # water pixels (pngstats' rule), and the sprites' blue (within 60 of 25,90,215) for the extent
+    gw=$($PNG info "$TMP/gpu.png" | sed 's/.*water_pixels //'); cw=$($PNG info "$TMP/cpu.png" | sed 's/.*water_pixels //')
+    g=$($PNG where "$TMP/gpu.png" 0 0 479 319 25 90 215 60); z=$($PNG where "$TMP/gpu0.png" 0 0 479 319 25 90 215 60)
+    echo "water pixels: gpu $gw cpu $cw; sprite-blue (count mean_x mean_y min_x max_x): gpu $g | gpu at t = 0 $z"
+    python3 - $gw $cw $g $z <<'PY' || fail "the GPU image does not show the CPU's water"
 import sys
-g, c, z = [list(map(float, sys.argv[1 + 5 * k:6 + 5 * k])) for k in range(3)]
-assert c[0] > 2000, "the CPU image has little water: %s" % c
-assert abs(g[0] - c[0]) <= 0.10 * c[0], "gpu %d vs cpu %d water pixels" % (g[0], c[0])
+gw, cw = int(sys.argv[1]), int(sys.argv[2])
+g, z = [list(map(float, sys.argv[3 + 5 * k:8 + 5 * k])) for k in range(2)]
+assert cw > 2000, "the CPU image has little water: %d" % cw
+assert abs(gw - cw) <= 0.10 * cw, "gpu %d vs cpu %d water pixels" % (gw, cw)
 assert (g[4] - g[3]) >= (z[4] - z[3]) + 30, "the water did not move: x extent %d vs %d at t = 0" % (g[4] - g[3], z[4] - z[3])
 PY
     ;;
