@@ -21,7 +21,9 @@ file(GLOB GISFLUID_GPU_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gpu/*
 foreach(test_src ${GISFLUID_GPU_TESTS})
   get_filename_component(test_name ${test_src} NAME_WE)
   add_executable(${test_name} ${test_src})
-  target_link_libraries(${test_name} PRIVATE gisfluid_gpu gisfluid_core GTest::gtest_main gisfluid_warnings)
+  # OSMesa too: a test makes the viewer's kind of context to share objects with
+  target_link_libraries(${test_name} PRIVATE gisfluid_gpu gisfluid_core ${GISFLUID_OSMESA_LIBRARY} GTest::gtest_main
+                        gisfluid_warnings)
   gtest_discover_tests(${test_name} PROPERTIES LABELS gpu ENVIRONMENT LP_NUM_THREADS=2 DISCOVERY_TIMEOUT 60)
 endforeach()
 
@@ -35,7 +37,7 @@ set(GISFLUID_BAD_INPUT_CASES
   manning_missing manning_out_of_range manning_on_synthetic manning_class_codes
   imagery_missing imagery_not_a_raster imagery_no_georef imagery_fifo imagery_no_overlap imagery_is_an_output
   imagery_on_synthetic
-  unknown_device gpu_dfsph gpu_bed_friction gpu_log_law gpu_screenshot)
+  unknown_device gpu_dfsph gpu_bed_friction gpu_log_law gpu_recording)
 foreach(case ${GISFLUID_BAD_INPUT_CASES})
   add_test(NAME cli.bad_input.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${case} $<TARGET_FILE:gisfluid>
@@ -112,6 +114,13 @@ foreach(case ${GISFLUID_RENDER_CASES})
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>
                    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
   set_tests_properties(render.${case} PROPERTIES LABELS render TIMEOUT 120)
+endforeach()
+# The GPU solver's water drawn from its buffers (label "gpu" too: it runs the compute passes).
+foreach(case gpu_particles_screenshot gpu_surface_screenshot gpu_terrain_surface_screenshot)
+  add_test(NAME render.${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  set_tests_properties(render.${case} PROPERTIES LABELS "render;gpu" TIMEOUT 200 ENVIRONMENT LP_NUM_THREADS=2)
 endforeach()
 set_tests_properties(render.xvfb_window render.window_interrupt render.window_live render.window_wheel_zoom
                      render.window_default_water render.big_dem_window render.window_record render.window_save

@@ -27,6 +27,9 @@
 #include "gisfluid/core/SyntheticTerrain.h"
 #include "gisfluid/core/TerrainContact.h"
 #include "gisfluid/gpu/GpuSimulation.h"
+#include "gisfluid/gpu/GpuSurface.h"
+#include "gisfluid/viewer/GpuWater.h"
+#include "gisfluid/viewer/OffscreenContext.h"
 #include "gisfluid/io/DemReader.h"
 #include "gisfluid/io/FileGuard.h"
 #include "gisfluid/io/LonLat.h"
@@ -193,6 +196,49 @@ bool zeroNextToNodata(const Heightfield& t) {
     return false;
 }
 
+/// A box that holds all the water a GPU run may have (its positions stay on the GPU): the tank,
+/// or the DEM's extent up to twice its relief above its top, with the blocks as filled.
+osg::BoundingBox gpuWaterBox(const Simulation& sim) {
+    osg::BoundingBox box;
+    const SimulationConfig& c = sim.config();
+    if (c.box.enabled) {
+        box.expandBy(osg::Vec3(c.box.min[0], c.box.min[1], c.box.min[2]));
+        box.expandBy(osg::Vec3(c.box.max[0], c.box.max[1], c.box.max[2]));
+    }
+    if (const Heightfield* t = sim.terrain()) {
+        const float relief = std::max(1.f, t->maxHeight() - t->minHeight());
+        box.expandBy(osg::Vec3(0.f, t->minHeight(), 0.f));
+        box.expandBy(osg::Vec3(float(t->extentX()), t->maxHeight() + 2.f * relief, float(t->extentZ())));
+    }
+    const Particles& p = sim.particles();
+    for (std::size_t i = 0; i < p.size(); ++i) box.expandBy(osg::Vec3(p.x[i], p.y[i], p.z[i]));
+    return box;
+}
+
+/// The GPU run's water into the next off-screen frame: its passes finished in the solver's
+/// context, then the buffers' names handed to the viewer's GpuFluidNode (no read-back).
+/// With a surface (render.surface mesh), GpuSurface extracts it from the buffers first.
+void drawGpuWater(viewer::ViewerApp& app, gpu::ComputeContext& ctx, gpu::GpuSimulation& gpuSim,
+                  gpu::GpuSurface* surface, const Simulation& sim, long frame,
+                  const std::function<void(const std::string&)>& note) {
+    ctx.makeCurrent();
+    viewer::GpuWaterBuffers b;
+    b.x = gpuSim.positionBuffer(0);
+    b.y = gpuSim.positionBuffer(1);
+    b.z = gpuSim.positionBuffer(2);
+    b.count = std::uint32_t(gpuSim.size());
+    if (surface) {
+        b.surfaceVertices = 3 * surface->extract(gpuSim);
+        b.surface = surface->vertexBuffer();
+        if (surface->skipped())
+            note("the GPU surface is not drawn: the water's box needs " + std::to_string(surface->latticeVertices()) +
+                 " lattice vertices, over the dense lattice's " + std::to_string(gpu::GpuSurface::kMaxVertices) +
+                 " (render.cell_size larger, or the cpu device)");
+    }
+    ctx.finish();  // complete before the viewer's context binds the buffers
+    app.setGpuWater(b, gpuWaterBox(sim), gpuSim.time(), frame, gpuSim.counters());
+}
+
 int run(const Options& opt) {
     // ---- the scene ----
     // --source entries are scene sources, appended after the scene's own before the --set
@@ -275,9 +321,9 @@ int run(const Options& opt) {
         // What GpuSimulation does not do yet is refused before anything runs (GpuSimulation.h).
         const std::string why = "fluid.device gpu" + std::string(opt.gpu ? " (--gpu)" : "") + ": ";
         if (window) throw InputError(why + "runs headless only for now (add --headless)");
-        if (!opt.screenshotPath.empty() || recording || clickGiven)
-            throw InputError(why + "no images or clicks yet (--screenshot, --record, --video, --click): run them on "
-                                   "the cpu device");
+        if (recording || clickGiven)
+            throw InputError(why + "no recordings or clicks yet (--record, --video, --click): run them on the cpu "
+                                   "device");
         if (config.solver.method != "wcsph")
             throw InputError(why + "runs fluid.method wcsph only, not '" + config.solver.method + "'");
         std::string bed;
@@ -449,6 +495,8 @@ int run(const Options& opt) {
     long framesRun = frames;
     std::unique_ptr<gpu::ComputeContext> gpuContext;
     std::unique_ptr<gpu::GpuSimulation> gpuSim;
+    std::unique_ptr<gpu::GpuSurface> gpuSurface;
+    std::uint64_t gpuReadbacks = 0;  // particle read-backs of a GPU run (stats gpu.readbacks)
     if (window) {
         // Until the window is closed, unless --frames or --seconds bound the run.
         for (const auto& hook : frameHooks) app->simulation().addFrameHook(hook);
@@ -464,6 +512,62 @@ int run(const Options& opt) {
             std::printf("gisfluid: window: %ld frames drawn in %.3g s (%.3g FPS) while the simulation ran %ld frames\n",
                         app->windowFramesDrawn(), app->windowSeconds(),
                         double(app->windowFramesDrawn()) / app->windowSeconds(), framesRun);
+    } else if (onGpu) {
+        // The blocks as the CPU filled them, uploaded; every step on the GPU from here. With
+        // --screenshot the solver's context shares its buffers with the viewer's (GpuWater.h),
+        // and the image is drawn from them: no particle comes back to the CPU for it.
+        const bool image = !opt.screenshotPath.empty();
+        if (image) {
+            vs.offscreen = true;
+            vs.gpuWater = true;
+            app = std::make_unique<viewer::ViewerApp>(sim, vs);
+            app->simulation().setAutoAdvance(false);  // the CPU simulation stays as filled
+        }
+        const Particles filled = sim.particles();  // the blocks, before they move to the GPU
+        try {
+            gpuContext = image ? std::make_unique<gpu::ComputeContext>(
+                                     gpu::ComputeContext::ShareOsMesa{app->offscreen()->handle()})
+                               : std::make_unique<gpu::ComputeContext>();
+            // the scene's sources stay on the CPU Simulation and emit into the GPU's; its blocks move there
+            gpuSim = std::make_unique<gpu::GpuSimulation>(*gpuContext, config, terrain, sim);
+            if (image && vs.surface == viewer::SurfaceMode::Mesh) {
+                // the GPU's surface has the isotropic kernel only (GpuSurface.h)
+                if (vs.surfaceKernel != SurfaceKernel::Isotropic)
+                    note("fluid.device gpu: the surface is drawn with the isotropic kernel (render.surface_kernel "
+                         "anisotropic is the cpu device's)");
+                gpuSurface = std::make_unique<gpu::GpuSurface>(
+                    *gpuContext, viewer::surfaceSettings(sim, vs.isoFraction, vs.cellSize, SurfaceKernel::Isotropic),
+                    terrain.get(), sim.particleRadius());
+            }
+        } catch (const gpu::GpuError& e) {
+            throw InputError(std::string("fluid.device gpu: ") + e.what());
+        }
+        if (!opt.quiet) note(std::string("fluid.device gpu: ") + gpuContext->renderer() + " (" + gpuContext->kind() + ")");
+        framesRun = 0;
+        const bool sampled = opt.gis.any() || opt.gis.checkpointEvery > 0;
+        for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
+            gpuSim->advance(frameDt);
+            if (sampled) {
+                // a frame the GIS outputs record reads the particles back, once
+                gpuSim->mirrorToHost();
+                runHooks(f);
+            } else {
+                for (const std::string& n : sim.takeNotes()) note(n);
+                progress.update(f, gpuSim->time(), gpuSim->size(), f == frames);
+            }
+            framesRun = f;
+        }
+        if (image) {
+            // the camera aims at the blocks as filled (or the last recorded frame's water): the
+            // image itself needs no read-back
+            if (!sampled) sim.loadState(filled, sim.counters());
+            drawGpuWater(*app, *gpuContext, *gpuSim, gpuSurface.get(), sim, framesRun, note);
+            if (vs.view == viewer::HomeView::Auto) app->focusOnWater();  // on the blocks: the GPU's are not read back
+            app->renderFrame();
+            app->writeScreenshot(opt.screenshotPath);
+        }
+        gpuReadbacks = gpuSim->readbacks();  // the run's and the image's; not the final state's below
+        gpuSim->mirrorToHost();              // the final state, for the outputs and the stats
     } else if (!opt.screenshotPath.empty() || clickGiven || recording) {
         // Off-screen: draw the first frame only when a click needs the camera, the last only for
         // the screenshot, and the recorded frames (--record, --video); the frames between are
@@ -493,32 +597,6 @@ int run(const Options& opt) {
             app->renderFrame();
             app->writeScreenshot(opt.screenshotPath);
         }
-    } else if (onGpu) {
-        // The blocks as the CPU filled them, uploaded; every step on the GPU from here, the
-        // sources' emission decided by the CPU (GpuSimulation.h).
-        try {
-            gpuContext = std::make_unique<gpu::ComputeContext>();
-            // the scene's sources stay on the CPU Simulation and emit into the GPU's; its blocks move there
-            gpuSim = std::make_unique<gpu::GpuSimulation>(*gpuContext, config, terrain, sim);
-        } catch (const gpu::GpuError& e) {
-            throw InputError(std::string("fluid.device gpu: ") + e.what());
-        }
-        if (!opt.quiet) note(std::string("fluid.device gpu: ") + gpuContext->renderer() + " (" + gpuContext->kind() + ")");
-        framesRun = 0;
-        const bool sampled = opt.gis.any() || opt.gis.checkpointEvery > 0;
-        for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
-            gpuSim->advance(frameDt);
-            if (sampled) {
-                // a frame the GIS outputs record reads the particles back, once
-                gpuSim->mirrorToHost();
-                runHooks(f);
-            } else {
-                for (const std::string& n : sim.takeNotes()) note(n);
-                progress.update(f, gpuSim->time(), gpuSim->size(), f == frames);
-            }
-            framesRun = f;
-        }
-        gpuSim->mirrorToHost();  // the final state, for the outputs and the stats
     } else {
         framesRun = 0;
         for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
@@ -538,6 +616,7 @@ int run(const Options& opt) {
     std::size_t particleCount = sim.particles().size();
     if (gpuSim) {
         // The GPU run's counters; what it does not count per step is read from the final state.
+        gpuContext->makeCurrent();  // after an image the viewer's context is current
         c = gpuSim->counters();
         const Particles& p = sim.particles();  // the GPU's, mirrored after the last frame
         particleCount = p.size();
@@ -550,6 +629,7 @@ int run(const Options& opt) {
         io::RunInfo info;
         info.frames = framesRun;
         if (app && app->fluid()) info.surfaceTriangles = app->fluid()->triangles();
+        if (app && app->gpuFluid()) info.surfaceTriangles = app->gpuFluid()->triangles();
         info.wallSeconds = wall;
         info.scenePath = scene.path;
         info.description = scene.description;
@@ -582,7 +662,8 @@ int run(const Options& opt) {
             stats["speed_clamps"] = c.speedClamps;
             stats["frames_cut"] = c.framesCut;
             stats["neighbor_search"] = "gpu hashed grid";
-            stats["gpu"] = {{"renderer", gpuContext->renderer()}, {"context", gpuContext->kind()}};
+            stats["gpu"] = {{"renderer", gpuContext->renderer()}, {"context", gpuContext->kind()},
+                            {"readbacks", gpuReadbacks}};
         }
         io::writeFileAtomically(opt.statsPath, stats.dump(2) + "\n");
     }

@@ -375,6 +375,7 @@ const Particles& GpuSimulation::particles() {
         m_wcsph.downloadState(m_host);
         m_wet.download(m_host.wetTime, m_n);
         m_id.download(m_host.id, m_n);
+        ++m_readbacks;
     } else {
         m_host.resize(0);
     }
@@ -385,6 +386,7 @@ std::vector<float> GpuSimulation::pressures() {
     Particles p;
     p.resize(m_n);
     m_wcsph.download(p);
+    ++m_readbacks;
     return p.pressure;
 }
 

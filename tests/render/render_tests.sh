@@ -79,6 +79,24 @@ check() {  # check WANT_IN_STDERR ARGS...: one frame of $DEM with ARGS is refuse
 video_frames() {  # video_frames FILE.mp4: the frames ffprobe decodes
   ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 "$1"
 }
+gpu_surface_like_cpu() {  # $TMP/gpu.{png,json} against $TMP/cpu.{png,json}: a GPU image's surface
+  # drawn from its buffers (no particle read-back, nothing non-finite or below the terrain), its
+  # triangle count within 3 % of the CPU's, its water-blue pixels within 10 %
+  python3 - "$TMP/gpu.json" "$TMP/cpu.json" <<'PY' || fail "stats"
+import json, sys
+g, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert g["gpu"]["readbacks"] == 0 and g["below_terrain"] == 0 and g["nan_particles"] == 0, g
+print("surface triangles: gpu %d cpu %d" % (g["surface_triangles"], c["surface_triangles"]))
+assert c["surface_triangles"] > 1000, c["surface_triangles"]
+assert abs(g["surface_triangles"] - c["surface_triangles"]) <= 0.03 * c["surface_triangles"]
+PY
+  local gw cw
+  gw=$($PNG info "$TMP/gpu.png" | sed 's/.*water_pixels //'); cw=$($PNG info "$TMP/cpu.png" | sed 's/.*water_pixels //')
+  echo "water pixels: gpu $gw cpu $cw"
+  python3 -c "import sys; g, c = int(sys.argv[1]), int(sys.argv[2]); assert c > 2000 and abs(g - c) <= 0.10 * c, (g, c)" \
+    "$gw" "$cw" || fail "the GPU surface does not show the CPU's water"
+}
+
 case "$CASE" in
   big_dem_window)
     # A DEM far over the cell budget opens in the window (issue 19): a 20000 x 20000 raster made
@@ -195,6 +213,74 @@ PY
         "$TMP/s.json" "$by" || fail "$how: the stats do not say interrupted by $by"
       ! ls "$TMP"/*.partial >/dev/null 2>&1 || fail "$how: a .partial was left"
     done ;;
+
+  gpu_particles_screenshot)
+    # --headless --gpu --screenshot: the particles drawn straight from the GPU solver's buffers
+    # (GpuWater.h). A 700-particle dam break in its tank, 15 frames (0.3 s) on each device, the
+    # same camera rule (focusOnWater; its radius is the 60 r floor in both): the GPU image has
+    # the CPU's water within 10 % (measured 10233 vs 10513 px on llvmpipe), the water has moved
+    # (its pixels' x extent 30 px or more wider than the GPU image at t = 0, which shows the
+    # blocks as filled: 143 vs 83 px measured), and nothing came back from the GPU for the
+    # frames or the image (gpu.readbacks 0).
+    A=(data/scenes/dam_break_box.json --headless --set fluid.method=wcsph --set fluid.particle_radius=0.02
+       --set terrain.bed_friction=none --width 480 --height 320)
+    run gpu "${A[@]}" --gpu --frames 15 --screenshot "$TMP/gpu.png" --stats "$TMP/gpu.json"
+    run gpu0 "${A[@]}" --gpu --frames 0 --screenshot "$TMP/gpu0.png"
+    run cpu "${A[@]}" --frames 15 --screenshot "$TMP/cpu.png"
+    keep gpu.png gpu0.png cpu.png
+    python3 - "$TMP/gpu.json" <<'PY' || fail "stats"
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s["fluid"]["device"] == "gpu", s["fluid"]
+assert s["gpu"]["readbacks"] == 0, "particle read-backs: %s" % s["gpu"]["readbacks"]
+assert s["particles"] == 700 and s["nan_particles"] == 0 and s["below_terrain"] == 0, s
+PY
+    # water pixels (pngstats' rule), and the sprites' blue (within 60 of 25,90,215) for the extent
+    gw=$($PNG info "$TMP/gpu.png" | sed 's/.*water_pixels //'); cw=$($PNG info "$TMP/cpu.png" | sed 's/.*water_pixels //')
+    g=$($PNG where "$TMP/gpu.png" 0 0 479 319 25 90 215 60); z=$($PNG where "$TMP/gpu0.png" 0 0 479 319 25 90 215 60)
+    echo "water pixels: gpu $gw cpu $cw; sprite-blue (count mean_x mean_y min_x max_x): gpu $g | gpu at t = 0 $z"
+    python3 - $gw $cw $g $z <<'PY' || fail "the GPU image does not show the CPU's water"
+import sys
+gw, cw = int(sys.argv[1]), int(sys.argv[2])
+g, z = [list(map(float, sys.argv[3 + 5 * k:8 + 5 * k])) for k in range(2)]
+assert cw > 2000, "the CPU image has little water: %d" % cw
+assert abs(gw - cw) <= 0.10 * cw, "gpu %d vs cpu %d water pixels" % (gw, cw)
+assert (g[4] - g[3]) >= (z[4] - z[3]) + 30, "the water did not move: x extent %d vs %d at t = 0" % (g[4] - g[3], z[4] - z[3])
+PY
+    ;;
+
+  gpu_surface_screenshot)
+    # --headless --gpu --screenshot with render.surface mesh: the GPU's Marching Cubes
+    # (GpuSurface) drawn from its triangle buffer with the water shading. The same dam break as
+    # gpu_particles_screenshot; the CPU draws its isotropic surface of the same scene. The GPU
+    # image's water within 10 % of the CPU's (measured 9957 vs 10249 px on llvmpipe), the
+    # triangle counts (surface_triangles) within 3 % (measured equal, 5036), no particle
+    # read-back (gpu.readbacks 0).
+    A=(data/scenes/dam_break_box.json --headless --set fluid.method=wcsph --set fluid.particle_radius=0.02
+       --set terrain.bed_friction=none --width 480 --height 320 --frames 15 --set render.surface=mesh
+       --set render.surface_kernel=isotropic)
+    run gpu "${A[@]}" --gpu --screenshot "$TMP/gpu.png" --stats "$TMP/gpu.json"
+    run cpu "${A[@]}" --screenshot "$TMP/cpu.png" --stats "$TMP/cpu.json"
+    keep gpu.png cpu.png
+    gpu_surface_like_cpu
+    ;;
+
+  gpu_terrain_surface_screenshot)
+    # The GPU surface on a DEM, with the depth colours (GpuSurface's 7th float: the height above
+    # the terrain capped by the columns' water, FluidNode's rule) and the water legend: a block
+    # of 1125 particles dropped into Maunga Whau's crater, 1 s, on both devices. The water-blue
+    # pixels within 10 % (measured 6046 vs 6095 on llvmpipe; coloured by the view angle only,
+    # the GPU's water read 3185), the triangle counts within 3 % (measured equal), no read-back.
+    printf '{"terrain": {"dem": "%s/data/volcano_maungawhau_10m.asc", "bed_friction": "none"},
+      "fluid": {"method": "wcsph", "particle_radius": 1.0},
+      "blocks": [{"min": [280, 175, 310], "max": [310, 185, 340]}],
+      "time": {"frame_dt": 0.1, "frames": 10},
+      "render": {"surface": "mesh", "surface_kernel": "isotropic"}}' "$SRC" > "$TMP/crater.json"
+    run gpu "$TMP/crater.json" --headless --gpu --width 640 --height 400 --screenshot "$TMP/gpu.png" --stats "$TMP/gpu.json"
+    run cpu "$TMP/crater.json" --headless --width 640 --height 400 --screenshot "$TMP/cpu.png" --stats "$TMP/cpu.json"
+    keep gpu.png cpu.png
+    gpu_surface_like_cpu
+    ;;
 
   not_blank)
     # A bundled projected DEM, the whole of it in view: terrain colours vary across the image.

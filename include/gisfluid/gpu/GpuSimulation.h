@@ -74,6 +74,23 @@ public:
     const SimulationCounters& counters() const { return m_counters; }
     const SimulationConfig& config() const { return m_config; }
 
+    /// The buffer ids of the x (axis 0), y (1) and z (2) positions, n = size() floats each in
+    /// the order the particles were added, in the ComputeContext (and the contexts sharing its
+    /// objects): the drawing binds them as vertex attributes, with no read-back. An id changes
+    /// when an addition grows the buffers.
+    GLuint positionBuffer(int axis) const { return m_wcsph.neighbors().positions(axis).id(); }
+    /// The neighbour grid rebuilt on the positions as they are now, and bound (bindings 0-2,
+    /// 5-10) for a pass that walks neighbours of the current particles (GpuSurface).
+    const GpuNeighbors& currentGrid() {
+        m_wcsph.rebuildGrid();
+        m_wcsph.neighbors().bindGrid();
+        return m_wcsph.neighbors();
+    }
+    /// How many times particle data came back to the CPU (particles(), pressures(), an addition
+    /// to particles already on the GPU): the stats' gpu.readbacks. The step's reduction (a few
+    /// words for dt) is not counted.
+    std::uint64_t readbacks() const { return m_readbacks; }
+
 private:
     double freeFallSpeed() const;
     ComputeContext& m_ctx;
@@ -126,6 +143,8 @@ private:
     GpuBuffer m_wet, m_id, m_flags, m_offsets, m_flagCounts, m_boxes, m_scratch;
     float m_killY = -1.0e30f;
     std::uint64_t m_nearbyReads = 0;  ///< steps that read the inlets' particles back (tests)
+
+    std::uint64_t m_readbacks = 0;
 
 public:
     /// How many steps read back the particles over the inlets (emission needed them).
