@@ -250,6 +250,10 @@ struct DamSetup {
     double viscosity = 1e-5; ///< fluid.viscosity (m^2/s)
     double densityErrorPercent = 0.05;  ///< fluid.max_density_error (dfsph)
     double until = 10.0;     ///< stop after this T (the early collapse alone)
+    /// The slab's two faces across its thickness: "walls" (free-slip walls, the density map's
+    /// share) or "periodic" (no walls: the flow repeats across the thickness, read through
+    /// ghost particles, SimulationConfig::periodicAxis), truly 2-D in effect.
+    std::string slab = "walls";
 };
 
 Row damBreak(const std::string& method, int across, const std::string& dir, const DamSetup& setup = {}) {
@@ -265,7 +269,12 @@ Row damBreak(const std::string& method, int across, const std::string& dir, cons
     b.max[0] = a;
     b.max[1] = 2 * a;
     b.max[2] = depth;
-    const SimulationConfig cfg = resolveConfig(sc, nullptr);
+    SimulationConfig cfg = resolveConfig(sc, nullptr);
+    if (setup.slab == "periodic") {
+        cfg.periodicAxis = 2;
+        cfg.periodicMin = 0.f;
+        cfg.periodicMax = float(depth);
+    }
     Simulation sim(cfg, nullptr);
     const std::size_t n = sim.addBlock(b);
     const double tScale = std::sqrt(a / (2 * kG));  // t = T sqrt(a / 2g)
@@ -384,7 +393,7 @@ Row damBreak(const std::string& method, int across, const std::string& dir, cons
                  {"solver_density_error_avg", c.steps ? c.densityErrorSum / double(c.steps) : 0.0},
                  {"density_iterations_avg", c.steps ? double(c.densityIterations) / double(c.steps) : 0.0},
                  {"max_density_ratio", sim.counters().maxDensityRatio},
-                 {"slab_layers", setup.layers}, {"cfl", sc.time.cfl},
+                 {"slab_layers", setup.layers}, {"slab", setup.slab}, {"cfl", sc.time.cfl},
                  {"speed_clamps", sim.counters().speedClamps},
                  {"nan_particles", sim.counters().nanParticles}};
     if (!dir.empty()) writeCsv(dir + "/dam_break_" + method + "_" + std::to_string(across) + ".csv", "T,Z_over_a,H_over_a,Z_any_over_a", curve);
@@ -1032,6 +1041,9 @@ int main(int argc, char** argv) {
                    "dam break fluid.max_density_error (%, default 0.05)")->check(CLI::Range(0.001, 10.0));
     app.add_option("--dam-until", damSetup.until, "dam break: stop after this T (default: T = 3.33)")
         ->check(CLI::Range(0.1, 10.0));
+    app.add_option("--dam-slab", damSetup.slab,
+                   "dam break slab faces: walls (free-slip) | periodic (no walls, periodic across the thickness)")
+        ->check(CLI::IsMember({"walls", "periodic"}));
     int repeats = 0;
     app.add_option("--repeats", repeats,
                    "rounds of the timed cases (hydrostatic, dam_break), wall time the fastest (default 5; --quick: 1)")

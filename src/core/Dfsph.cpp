@@ -151,6 +151,19 @@ void DfsphSolver::prepare(const Particles& p, const CountingSortGrid& grid, cons
     m_grid = &grid;
     const std::size_t n = p.size();
     m_n = n;
+    // periodic ghosts: which slots they hold and whose values they show
+    m_ghostSlot.clear();
+    m_pairV.clear();
+    m_nReal = n;
+    if (m_ghostSource && m_realCount < n) {
+        GhostSlots gs;
+        gs.build(grid, n, m_realCount, m_ghostSource);
+        m_ghostSlot.swap(gs.isGhost);
+        m_slotSource.resize(n);
+        for (std::size_t k = 0; k < n; ++k) m_slotSource[k] = std::uint32_t(k);
+        for (std::size_t q = 0; q < gs.ghost.size(); ++q) m_slotSource[gs.ghost[q]] = gs.source[q];
+        m_nReal = n - gs.ghost.size();
+    }
     for (auto* a : {&m_vx, &m_vy, &m_vz, &m_rho, &m_rhoFluid, &m_alpha, &m_gbx, &m_gby, &m_gbz, &m_nbr, &m_kSum, &m_kvSum,
                     &m_kap, &m_err, &m_ax, &m_ay, &m_az})
         resizePadded(*a, n);
@@ -165,6 +178,10 @@ void DfsphSolver::prepare(const Particles& p, const CountingSortGrid& grid, cons
     std::uint32_t* J = m_pairJ.data();
     float *PX = m_pgx.data(), *PY = m_pgy.data(), *PZ = m_pgz.data();
     forEachSlotParallel(grid, n, [&](std::uint32_t s, const std::uint32_t (*rng)[2], int nr) {
+        if (ghost(s)) {  // not solved for: no list (countPairs), no density, no factor
+            RHO[s] = RHOF[s] = AL[s] = NB[s] = GBX[s] = GBY[s] = GBZ[s] = 0.f;
+            return;
+        }
         const float k_ = kk;
         const float xi = X[s], yi = Y[s], zi = Z[s];
         alignas(64) float Lw[kLanes] = {}, Lgx[kLanes] = {}, Lgy[kLanes] = {}, Lgz[kLanes] = {},
@@ -212,6 +229,15 @@ void DfsphSolver::prepare(const Particles& p, const CountingSortGrid& grid, cons
         GBZ[s] = bz;
     }, true);
 
+    if (!m_ghostSlot.empty()) {  // the neighbours' values through their sources' slots
+        m_pairV.resize(m_pairJ.size());
+        const Index np = Index(m_pairJ.size());
+        const std::uint32_t* SRC = m_slotSource.data();
+        std::uint32_t* JV = m_pairV.data();
+#pragma omp parallel for schedule(static) if (np >= 65536)
+        for (Index k = 0; k < np; ++k) JV[k] = SRC[J[k]];
+    }
+
     // gather velocities and warm starts; the largest density ratio
     float *VX = m_vx.data(), *VY = m_vy.data(), *VZ = m_vz.data(), *KS = m_kSum.data(), *KV = m_kvSum.data();
     const Index nn = Index(n);
@@ -240,6 +266,10 @@ void DfsphSolver::countPairs(const CountingSortGrid& grid) {
     const float *X = grid.sortedX(), *Y = grid.sortedY(), *Z = grid.sortedZ();
     std::uint32_t* START = m_pairStart.data();
     forEachSlotParallel(grid, n, [&](std::uint32_t s, const std::uint32_t (*rng)[2], int nr) {
+        if (ghost(s)) {  // a ghost has no list of its own
+            START[s + 1] = 0;
+            return;
+        }
         const float h2 = c.h2, tiny2 = c.tiny2;
         const float xi = X[s], yi = Y[s], zi = Z[s];
         int count = 0;
@@ -277,7 +307,7 @@ void DfsphSolver::divergencePass(Reduce&& perSlot) {
     const float V = m_params.particleMass / m_params.restDensity;
     const float *VX = m_vx.data(), *VY = m_vy.data(), *VZ = m_vz.data();
     const float *GBX = m_gbx.data(), *GBY = m_gby.data(), *GBZ = m_gbz.data();
-    const std::uint32_t* J = m_pairJ.data();
+    const std::uint32_t* J = valueJ();
     const float *PX = m_pgx.data(), *PY = m_pgy.data(), *PZ = m_pgz.data();
     forEachSlotOfList([&](std::uint32_t s, std::uint32_t b, std::uint32_t e) {
         const float vxi = VX[s], vyi = VY[s], vzi = VZ[s];
@@ -300,7 +330,7 @@ void DfsphSolver::velocityPass(const float* K) {
     const float V = m_params.particleMass / m_params.restDensity;
     float *VX = m_vx.data(), *VY = m_vy.data(), *VZ = m_vz.data();
     const float *GBX = m_gbx.data(), *GBY = m_gby.data(), *GBZ = m_gbz.data();
-    const std::uint32_t* J = m_pairJ.data();
+    const std::uint32_t* J = valueJ();
     const float *PX = m_pgx.data(), *PY = m_pgy.data(), *PZ = m_pgz.data();
     forEachSlotOfList([&](std::uint32_t s, std::uint32_t b, std::uint32_t e) {
         const float ki = K[s];
@@ -345,8 +375,8 @@ DfsphSolveStats DfsphSolver::solveDivergence(double dt, double speedScale, Stage
         });
         double sum = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : sum) if (n >= 4096)
-        for (Index s = 0; s < n; ++s) sum += ERR[s];
-        return float(sum / double(n)) * fdt;
+        for (Index s = 0; s < n; ++s) sum += ERR[s];  // ghosts: 0
+        return float(sum / double(m_nReal)) * fdt;
     };
     st.error = residuals();
     // warm start: half the last step's sum, where the field is compressing now (SPlisHSPlasH)
@@ -386,7 +416,7 @@ float DfsphSolver::maxSpeed() const {
 #pragma omp parallel for schedule(static) reduction(max : v2) if (n >= 4096)
     for (Index s = 0; s < n; ++s) {
         const float q = VX[s] * VX[s] + VY[s] * VY[s] + VZ[s] * VZ[s];
-        if (std::isfinite(q)) v2 = std::max(v2, q);
+        if (std::isfinite(q) && !ghost(std::uint32_t(s))) v2 = std::max(v2, q);  // a ghost's is stale
     }
     return std::sqrt(v2);
 }
@@ -419,7 +449,8 @@ void DfsphSolver::viscosityWeights() {
     const float h = m_params.supportRadius, eps = 0.01f * h * h;
     const CountingSortGrid& grid = *m_grid;
     const float *X = grid.sortedX(), *Y = grid.sortedY(), *Z = grid.sortedZ(), *RHO = m_rho.data();
-    const std::uint32_t* J = m_pairJ.data();
+    const std::uint32_t* J = m_pairJ.data();  // positions (a ghost's own)
+    const std::uint32_t* JV = valueJ();       // values (a ghost's source's)
     const float *PX = m_pgx.data(), *PY = m_pgy.data(), *PZ = m_pgz.data();
     m_pw.resize(m_pairJ.size());
     float* PW = m_pw.data();
@@ -427,6 +458,7 @@ void DfsphSolver::viscosityWeights() {
         const float xi = X[s], yi = Y[s], zi = Z[s], eps_ = eps;
         for (std::uint32_t k0 = b; k0 < e; k0 += kLanes) {
             const std::uint32_t* Jr = J + k0;
+            const std::uint32_t* JVr = JV + k0;
             const float *Pxr = PX + k0, *Pyr = PY + k0, *Pzr = PZ + k0;
             float* Wr = PW + k0;
 #pragma omp simd
@@ -435,7 +467,7 @@ void DfsphSolver::viscosityWeights() {
                 const float dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
                 const float r2 = dx * dx + dy * dy + dz * dz;
                 const float gx = Pxr[l] * dx + Pyr[l] * dy + Pzr[l] * dz;  // G r²
-                const float den = gx * (r2 + eps_) * RHO[j];
+                const float den = gx * (r2 + eps_) * RHO[int(JVr[l])];
                 Wr[l] = gx != 0.f ? r2 / den : 0.f;
             }
         }
@@ -455,23 +487,27 @@ void DfsphSolver::viscosityPass(float fdt) {
     float *AX = m_ax.data(), *AY = m_ay.data(), *AZ = m_az.data();
     const CountingSortGrid& grid = *m_grid;
     const float *X = grid.sortedX(), *Y = grid.sortedY(), *Z = grid.sortedZ(), *RHO = m_rho.data();
-    const std::uint32_t* J = m_pairJ.data();
+    const std::uint32_t* J = m_pairJ.data();  // positions (a ghost's own)
+    const std::uint32_t* JV = valueJ();       // values (a ghost's source's)
     const float *PX = m_pgx.data(), *PY = m_pgy.data(), *PZ = m_pgz.data(), *PW = m_pw.data();
     forEachSlotOfList([&](std::uint32_t s, std::uint32_t b, std::uint32_t e) {
         const float xi = X[s], yi = Y[s], zi = Z[s], vxi = VX[s], vyi = VY[s], vzi = VZ[s], eps_ = eps;
         alignas(64) float Lx[kLanes] = {}, Ly[kLanes] = {}, Lz[kLanes] = {};
         for (std::uint32_t k0 = b; k0 < e; k0 += kLanes) {
             const std::uint32_t* Jr = J + k0;
+            const std::uint32_t* JVr = JV + k0;
+            (void)Jr;  // read only without stored weights
             const float *Pxr = PX + k0, *Pyr = PY + k0, *Pzr = PZ + k0;
 #pragma omp simd
             for (int l = 0; l < kLanes; ++l) {
-                const int j = int(Jr[l]);
+                const int j = int(JVr[l]);
                 float f;
                 if constexpr (kStoredWeights) {
                     f = PW[k0 + std::uint32_t(l)] *
                         ((vxi - VX[j]) * Pxr[l] + (vyi - VY[j]) * Pyr[l] + (vzi - VZ[j]) * Pzr[l]);
                 } else {
-                    const float dx = xi - X[j], dy = yi - Y[j], dz = zi - Z[j];
+                    const int jp = int(Jr[l]);
+                    const float dx = xi - X[jp], dy = yi - Y[jp], dz = zi - Z[jp];
                     const float r2 = dx * dx + dy * dy + dz * dz;
                     const float vd = (vxi - VX[j]) * dx + (vyi - VY[j]) * dy + (vzi - VZ[j]) * dz;
                     f = vd / ((r2 + eps_) * RHO[j]);
@@ -521,8 +557,8 @@ DfsphSolveStats DfsphSolver::solveDensity(double dt, double speedScale, StageTim
         });
         double sum = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : sum) if (n >= 4096)
-        for (Index s = 0; s < n; ++s) sum += ERR[s];
-        return float(sum / double(n));
+        for (Index s = 0; s < n; ++s) sum += ERR[s];  // ghosts: 0
+        return float(sum / double(m_nReal));
     };
     st.error = residuals();
 #pragma omp parallel for schedule(static) reduction(| : capped) if (n >= 4096)

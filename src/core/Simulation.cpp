@@ -261,7 +261,22 @@ Simulation::Simulation(const SimulationConfig& config, std::shared_ptr<const Hei
         throw InputError("fluid.method 'dfsph' (the default) needs neighbors.method 'grid': its passes run in "
                          "the counting-sort grid's cell order (the paper's per-cell lists have none); with the "
                          "paper's lists set fluid.method 'wcsph' or 'paper'");
-    m_solver->setBoundary(m_terrain.get(), m_config.box);
+    m_walls = m_config.box;
+    if (m_config.periodicAxis >= 0) {
+        const int ax = m_config.periodicAxis;
+        const double L = double(m_config.periodicMax) - double(m_config.periodicMin);
+        if (ax > 2)
+            throw InputError("periodic axis " + std::to_string(ax) + ": expected 0 (x), 1 (y) or 2 (z)");
+        if (!(L >= double(m_config.solver.supportRadius)))
+            throw InputError("periodic axis " + std::to_string(ax) + ": the period " + fmt(L) +
+                             " m must be at least the kernel support h = " + fmt(m_config.solver.supportRadius) + " m");
+        if (config.neighbors != NeighborSearch::Kind::CountingSort)
+            throw InputError("a periodic axis needs neighbors.method 'grid' (its ghosts are read in the grid's slot order)");
+        // open walls: planes this far away are never within h (DensityMap, the rebound, the guard)
+        m_walls.min[ax] = -1.0e30f;
+        m_walls.max[ax] = 1.0e30f;
+    }
+    m_solver->setBoundary(m_terrain.get(), m_walls);
     // Whatever falls this far below the lowest ground (or the tank's floor) has left the domain.
     const float h = m_config.solver.supportRadius;
     if (m_terrain)
@@ -511,28 +526,19 @@ double Simulation::step(double dtLimit) {
     };
 
     if (!p.empty()) {
-        {
-            ScopedTimer timer(m_ms.neighbors);
-            m_neighbors.build(p, h);
-            if (m_neighbors.canReorder() && m_config.reorderEvery > 0 &&
-                m_counters.steps % std::uint64_t(m_config.reorderEvery) == 0) {
-                // Permute every particle array into cell order (CompactNSearch's z-sort idea with
-                // the grid's own order): neighbours become neighbours in memory.
-                p.permute(m_neighbors.sortedOrder());
-                m_neighbors.markReordered(p);
-            }
-        }
+        buildNeighbors();
         if (m_solver->asDfsph()) {
             stepDfsph(dtLimit, dt, limit);
         } else {
         m_solver->computeAccelerations(p, m_neighbors, m_ms);
+        dropGhosts();
         if (m_terrain || m_config.box.enabled) {
             ScopedTimer timer(m_ms.terrain);
             // the step is not chosen yet: the friction's stop bound takes the longest it can be
             ContactParams cp = m_contact.params();
             cp.step = float(std::min(m_config.maxDt, double(m_contact.stableDt())));
             cp.columnDepth = columnDepthsFor(p);
-            m_contact.applyRebound(m_terrain.get(), m_config.box, p, cp);
+            m_contact.applyRebound(m_terrain.get(), m_walls, p, cp);
         }
 
         ScopedTimer timer(m_ms.integrate);
@@ -621,10 +627,11 @@ double Simulation::step(double dtLimit) {
         if (dt > m_config.maxDt) dt = m_config.maxDt;
     }
 
+    wrapPeriodic();
     if (!p.empty() && (m_terrain || m_config.box.enabled)) {
         ScopedTimer timer(m_ms.terrain);
-        m_counters.guardCorrections += m_contact.guard(m_terrain.get(), m_config.box, p);
-        m_counters.belowTerrain += m_contact.countBelow(m_terrain.get(), m_config.box, p);
+        m_counters.guardCorrections += m_contact.guard(m_terrain.get(), m_walls, p);
+        m_counters.belowTerrain += m_contact.countBelow(m_terrain.get(), m_walls, p);
     }
     removeLost();
     {
@@ -638,6 +645,45 @@ double Simulation::step(double dtLimit) {
     m_counters.dtMax = std::max(m_counters.dtMax, dt);
     m_lastDt = dt;
     return dt;
+}
+
+void Simulation::buildNeighbors() {
+    Particles& p = m_particles;
+    ScopedTimer timer(m_ms.neighbors);
+    const float h = m_config.solver.supportRadius;
+    m_neighbors.build(p, h);
+    if (m_neighbors.canReorder() && m_config.reorderEvery > 0 &&
+        m_counters.steps % std::uint64_t(m_config.reorderEvery) == 0) {
+        // Permute every particle array into cell order (CompactNSearch's z-sort idea with
+        // the grid's own order): neighbours become neighbours in memory.
+        p.permute(m_neighbors.sortedOrder());
+        m_neighbors.markReordered(p);
+    }
+    m_realCount = p.size();
+    if (m_config.periodicAxis < 0) return;
+    // The ghosts go after the real particles (the reorder above sorted those alone) and the
+    // grid is built again over both: the slot passes then find a ghost like any neighbour and
+    // read its values from its source (Solver::setGhosts), so they need no minimum image.
+    appendPeriodicGhosts(p, m_config.periodicAxis, m_config.periodicMin, m_config.periodicMax, h, m_ghostSource);
+    m_solver->setGhosts(m_realCount, &m_ghostSource);
+    m_neighbors.build(p, h);
+}
+
+void Simulation::dropGhosts() {
+    if (m_config.periodicAxis < 0 || m_particles.size() == m_realCount) return;
+    m_particles.resize(m_realCount);
+}
+
+void Simulation::wrapPeriodic() {
+    if (m_config.periodicAxis < 0) return;
+    std::vector<float>& c = m_config.periodicAxis == 0 ? m_particles.x
+                            : m_config.periodicAxis == 1 ? m_particles.y : m_particles.z;
+    const float lo = m_config.periodicMin, hi = m_config.periodicMax, L = hi - lo;
+    for (float& v : c) {
+        if (v >= hi) v -= L;
+        else if (v < lo) v += L;
+        if (!(v < hi)) v = lo;  // float rounding of lo - tiny + L
+    }
 }
 
 double Simulation::freeFallSpeed() {
@@ -672,7 +718,7 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
         if constexpr (std::is_same_v<std::decay_t<decltype(gr)>, CountingSortGrid>) grid = &gr;
     });
     const Heightfield* terrain = m_terrain.get();
-    df.prepare(p, *grid, terrain, m_config.box, m_ms);
+    df.prepare(p, *grid, terrain, m_walls, m_ms);
     m_counters.maxDensityRatio = std::max(m_counters.maxDensityRatio, double(df.maxDensityRatio()));
 
     // From rest the CFL condition on velocity gives no bound: gravity does. A step moves a
@@ -723,6 +769,7 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
                                       " %; the step went on (raise fluid.max_iterations or lower time.cfl)");
     }
     df.finish(p);
+    dropGhosts();
 
     // the rebound of eq. (4.2), as a last line of defence, then positions (symplectic Euler)
     const Index n = Index(p.size());
@@ -740,7 +787,7 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
         }
         cp.step = fdt;
         cp.columnDepth = columnDepthsFor(p);
-        m_contact.applyRebound(terrain, m_config.box, p, cp);
+        m_contact.applyRebound(terrain, m_walls, p, cp);
     }
     ScopedTimer timer(m_ms.integrate);
     // No water is let go faster than kSpeedCapOverFreeFall x the free fall over the scene: the

@@ -72,6 +72,38 @@ void forEachSlotParallel(const CountingSortGrid& g, std::size_t n, F&& f, bool p
         g.forEachSlotWithStencil(std::size_t(b) * kSlotBlock, std::min(n, std::size_t(b + 1) * kSlotBlock), f, prune);
 }
 
+/// Ghost slots (Solver::setGhosts): which slots hold periodic ghosts and the slot of each one's
+/// source, so a pass can copy the values its neighbours read into the ghost slots, or read them
+/// from the source slot by index. Empty (any() false) without ghosts.
+struct GhostSlots {
+    std::vector<std::uint32_t> ghost, source;  ///< ghost slots and their sources' slots
+    std::vector<std::uint8_t> isGhost;         ///< per slot (empty without ghosts)
+    std::vector<std::uint32_t> slotOf;         ///< scratch: particle -> slot
+    bool any() const { return !ghost.empty(); }
+    void build(const CountingSortGrid& g, std::size_t n, std::size_t realCount,
+               const std::vector<std::uint32_t>* ghostSource) {
+        ghost.clear();
+        source.clear();
+        isGhost.clear();
+        if (!ghostSource || realCount >= n) return;
+        slotOf.resize(n);
+        for (std::size_t k = 0; k < n; ++k) slotOf[g.particleOf(std::uint32_t(k))] = std::uint32_t(k);
+        isGhost.assign(n + CountingSortGrid::kSlotPad, 0);
+        for (std::size_t k = 0; k < n; ++k) {
+            const std::uint32_t i = g.particleOf(std::uint32_t(k));
+            if (i < realCount) continue;
+            ghost.push_back(std::uint32_t(k));
+            source.push_back(slotOf[(*ghostSource)[i - realCount]]);
+            isGhost[k] = 1;
+        }
+    }
+    bool ghostSlot(std::uint32_t s) const { return !isGhost.empty() && isGhost[s]; }
+    /// a[ghost] = a[source] for every ghost slot.
+    void copy(float* a) const {
+        for (std::size_t q = 0; q < ghost.size(); ++q) a[ghost[q]] = a[source[q]];
+    }
+};
+
 /// A per-slot float array padded like the grid's sorted positions (masked lanes may read past n).
 inline void resizePadded(std::vector<float>& a, std::size_t n) { a.resize(n + CountingSortGrid::kSlotPad, 0.f); }
 

@@ -138,11 +138,16 @@ private:
                 SVY[s] = p.vy[i];
                 SVZ[s] = p.vz[i];
             }, kPruneDensity);
+            // periodic ghosts: the neighbours' values are their sources'
+            m_ghosts.build(grid, n, m_realCount, m_ghostSource);
+            m_ghosts.copy(SP);
+            m_ghosts.copy(SIR);
         }
         {  // forces (2.2): symmetric spiky pressure gradient, viscosity Laplacian, gravity
             ScopedTimer t(ms.forces);
             const float nu = m_params.viscosity, g = m_params.gravity;
             forEachSlotParallel(grid, n, [&](std::uint32_t s, const std::uint32_t (*rng)[2], int nr) {
+                if (m_ghosts.ghostSlot(s)) return;  // a ghost is not integrated
                 const float xi = X[s], yi = Y[s], zi = Z[s];
                 const float vxi = SVX[s], vyi = SVY[s], vzi = SVZ[s];
                 const float pi = SP[s], cp = -0.5f * m * SIR[s], cv = nu * m * lap;
@@ -195,6 +200,7 @@ private:
     SpikyKernel m_spiky;
     ViscosityKernel m_visc;
     SlotScratch m_slots;
+    GhostSlots m_ghosts;
 };
 
 /// Method "wcsph": Becker & Teschner 2007.
@@ -360,11 +366,17 @@ private:
                 SVY[s] = p.vy[i];
                 SVZ[s] = p.vz[i];
             }, kPruneDensity);
+            // periodic ghosts: the neighbours' values are their sources' (a ghost's own sum
+            // misses the particles beyond its band)
+            m_ghosts.build(grid, n, m_realCount, m_ghostSource);
+            m_ghosts.copy(SPR);
+            m_ghosts.copy(SVR);
         }
         {  // forces: pressure (B&T eq. 6), laminar viscosity (Morris 1997), gravity
             ScopedTimer t(ms.forces);
             const float gl = lk * invH;
             forEachSlotParallel(grid, n, [&](std::uint32_t s, const std::uint32_t (*rng)[2], int nr) {
+                if (m_ghosts.ghostSlot(s)) return;  // a ghost is not integrated
                 // captured constants as locals: invariant registers, not loads in the loop
                 const float h2_ = h2, tiny2_ = tiny2, tinyR_ = tinyR, invH_ = invH, gl_ = gl, eps_ = eps, m_ = m;
                 const float xi = X[s], yi = Y[s], zi = Z[s];
@@ -422,6 +434,7 @@ private:
     CubicSplineKernel m_kernel;
     HalfSpaceDensity m_phi;
     SlotScratch m_slots;
+    GhostSlots m_ghosts;
     std::vector<float> m_rho;                ///< per particle: the density with the boundary's share (lists path)
     std::vector<float> m_bax, m_bay, m_baz;  ///< the boundary's pressure push (per slot, or per particle)
 };
@@ -431,6 +444,30 @@ private:
 const std::vector<std::string>& solverMethods() {
     static const std::vector<std::string> methods = {"paper", "wcsph", "dfsph"};
     return methods;
+}
+
+std::size_t appendPeriodicGhosts(Particles& p, int axis, float lo, float hi, float h,
+                                 std::vector<std::uint32_t>& ghostSource) {
+    ghostSource.clear();
+    const std::size_t n = p.size();
+    const float L = hi - lo;
+    const std::vector<float>& c = axis == 0 ? p.x : axis == 1 ? p.y : p.z;
+    // the band within h of the low face is copied beyond the high face (+L), then the band
+    // within h of the high face beyond the low one (-L)
+    for (std::size_t i = 0; i < n; ++i)
+        if (c[i] < lo + h) ghostSource.push_back(std::uint32_t(i));
+    const std::size_t up = ghostSource.size();
+    for (std::size_t i = 0; i < n; ++i)
+        if (c[i] >= hi - h) ghostSource.push_back(std::uint32_t(i));
+    const std::size_t g = ghostSource.size();
+    auto copy = [&](auto& a) {
+        a.resize(n + g);
+        for (std::size_t k = 0; k < g; ++k) a[n + k] = a[ghostSource[k]];
+    };
+    p.forEachArray(copy, copy);
+    std::vector<float>& cc = axis == 0 ? p.x : axis == 1 ? p.y : p.z;
+    for (std::size_t k = 0; k < g; ++k) cc[n + k] += k < up ? L : -L;
+    return g;
 }
 
 std::unique_ptr<Solver> makeSolver(const SolverParams& params) {

@@ -130,6 +130,17 @@ private:
     std::vector<std::uint32_t> m_pairStart, m_pairJ;  ///< slot s: pairs [start[s], start[s+1])
     std::vector<float> m_pgx, m_pgy, m_pgz;  ///< ∇W_ij of each pair
     std::vector<float> m_pw;                 ///< the viscosity's pair weight (viscosityWeights())
+    // Periodic ghosts (Solver::setGhosts): a ghost slot has no list of its own and is never
+    // solved for; a pair to a ghost keeps the ghost's slot in m_pairJ (its position: the
+    // viscosity reads x_ij) and its source's slot in m_pairV, through which every value of the
+    // neighbour (v, κ, ρ̂) is read, so the Jacobi iterations see the source's current values
+    // with nothing to copy between them. Without ghosts m_pairV is empty and m_pairJ serves both.
+    std::vector<std::uint32_t> m_pairV;
+    std::vector<std::uint32_t> m_slotSource;  ///< slot -> the slot whose values it shows
+    std::vector<std::uint8_t> m_ghostSlot;    ///< per slot: a ghost (empty without ghosts)
+    std::size_t m_nReal = 0;                  ///< slots that are not ghosts (the averages' count)
+    bool ghost(std::uint32_t s) const { return !m_ghostSlot.empty() && m_ghostSlot[s]; }
+    const std::uint32_t* valueJ() const { return m_pairV.empty() ? m_pairJ.data() : m_pairV.data(); }
 };
 
 }  // namespace gisfluid

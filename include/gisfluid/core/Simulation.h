@@ -42,6 +42,13 @@ struct SimulationConfig {
     int maxSubstepsPerFrame = 20000;      ///< a frame ends there (with a note): a stiff setting never hangs
     bool contactFollowsStep = false;      ///< dfsph: rebound stiffness set from each step (resolveConfig)
     double frameDt = 1.0 / 30.0;          ///< time.frame_dt: a source under one particle a frame is noted
+    /// A periodic axis (0 x, 1 y, 2 z; -1 none): the flow repeats with period periodicMax -
+    /// periodicMin along it, the box's two walls on that axis are open, positions are wrapped
+    /// into [periodicMin, periodicMax) after each step, and the solver sees the particles within
+    /// h of either face once more across the other as read-only ghosts (appendPeriodicGhosts).
+    /// The period must be at least h; wcsph, dfsph and paper on the counting-sort grid.
+    int periodicAxis = -1;
+    float periodicMin = 0.f, periodicMax = 0.f;
     std::string particleRadiusRule = "scene";  ///< why r is what it is (defaultParticleRadius)
     std::vector<std::string> notes;       ///< what resolving the defaults has to say (the app prints them)
 };
@@ -195,8 +202,16 @@ private:
     void discColumnStarts(const Emitter& e);
     void removeLost();
     void noteOnce(int key, const std::string& text);
+    /// The neighbour search of a step (with the periodic ghosts appended, when there is an axis).
+    void buildNeighbors();
+    /// Drops the periodic ghosts (after the solver) and wraps positions (after integration).
+    void dropGhosts();
+    void wrapPeriodic();
 
     SimulationConfig m_config;
+    WallBox m_walls;  ///< the box the boundary sees: config.box with a periodic axis's walls open
+    std::size_t m_realCount = 0;                ///< particles before the ghosts (periodic axis)
+    std::vector<std::uint32_t> m_ghostSource;   ///< ghost g copies particle m_ghostSource[g]
     const std::atomic<bool>* m_stop = nullptr;
     std::shared_ptr<const Heightfield> m_terrain;
     std::unique_ptr<Solver> m_solver;

@@ -108,13 +108,33 @@ public:
         m_terrain = terrain;
         m_box = box;
     }
+    /// Periodic ghosts (appendPeriodicGhosts): the particles from `realCount` on are read-only
+    /// copies, particle realCount + g of particle ghostSource[g]. They enter the density and the
+    /// forces of the real particles as neighbours, and every value a pass reads from a
+    /// neighbour (pressure, density, the DFSPH factors and pressure sums, velocities) is read
+    /// from the ghost's source, so a periodic flow needs no minimum image in the slot passes.
+    /// Their own outputs are left undefined (the caller drops them). realCount = SIZE_MAX (the
+    /// default): no ghosts. The vector must outlive the next computeAccelerations()/prepare().
+    void setGhosts(std::size_t realCount, const std::vector<std::uint32_t>* ghostSource) {
+        m_realCount = realCount;
+        m_ghostSource = ghostSource;
+    }
 
 protected:
     explicit Solver(const SolverParams& params) : m_params(params) {}
     SolverParams m_params;
     const Heightfield* m_terrain = nullptr;
     WallBox m_box;
+    std::size_t m_realCount = std::size_t(-1);
+    const std::vector<std::uint32_t>* m_ghostSource = nullptr;
 };
+
+/// A periodic axis (SimulationConfig::periodicAxis): ghost copies of the particles within h of
+/// its two faces, shifted by the period L = hi - lo across the opposite face, appended to p (all
+/// arrays copied). ghostSource[g] is the particle that ghost n + g copies (n: p.size() before). Requires
+/// L >= h (one image on each side is then every image within h). @return the ghosts appended
+std::size_t appendPeriodicGhosts(Particles& p, int axis, float lo, float hi, float h,
+                                 std::vector<std::uint32_t>& ghostSource);
 
 /// Throws InputError for an unknown method, naming `fluid.method` and the value.
 std::unique_ptr<Solver> makeSolver(const SolverParams& params);
