@@ -75,6 +75,13 @@ if(TARGET gisfluid-validate)
   add_test(NAME validation.quick
            COMMAND gisfluid-validate --quick --check --out ${CMAKE_BINARY_DIR}/validation-quick)
   set_tests_properties(validation.quick PROPERTIES LABELS validation TIMEOUT 300)
+  # The dam break in a slab periodic across its thickness (no side walls: ghost particles,
+  # docs/validation.md), held to the same bounds at a/2r = 16 and 24 (at 10 the two methods'
+  # periodic fronts are 2.9 points apart, at the edge of the pair's 3-point bound).
+  add_test(NAME validation.dam_periodic
+           COMMAND gisfluid-validate --quick --check --cases dam_break --methods dfsph wcsph --dam-across 16 24
+                   --dam-slab periodic --out ${CMAKE_BINARY_DIR}/validation-dam-periodic)
+  set_tests_properties(validation.dam_periodic PROPERTIES LABELS validation TIMEOUT 300)
 endif()
 
 # The fast rows of the stability matrix (docs/stability.md): no NaN, nothing below the terrain.
