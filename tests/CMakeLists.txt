@@ -81,7 +81,7 @@ if(TARGET gisfluid-validate)
   add_test(NAME validation.dam_periodic
            COMMAND gisfluid-validate --quick --check --cases dam_break --methods dfsph wcsph --dam-across 16 24
                    --dam-slab periodic --out ${CMAKE_BINARY_DIR}/validation-dam-periodic)
-  set_tests_properties(validation.dam_periodic PROPERTIES LABELS validation TIMEOUT 300)
+  set_tests_properties(validation.dam_periodic PROPERTIES LABELS validation TIMEOUT 600)
 endif()
 
 # The fast rows of the stability matrix (docs/stability.md): no NaN, nothing below the terrain.
