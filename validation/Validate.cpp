@@ -254,6 +254,10 @@ struct DamSetup {
     /// share) or "periodic" (no walls: the flow repeats across the thickness, read through
     /// ghost particles, SimulationConfig::periodicAxis), truly 2-D in effect.
     std::string slab = "walls";
+    /// The particle mass over the one that gives the rest lattice rho_0 (1). SPlisHSPlasH gives
+    /// its particles 0.8 rho_0 (2r)^d ("slightly reduced to prevent pressure at the beginning",
+    /// FluidModel::initMasses): 0.8 runs our column as the reference solver runs its own.
+    double massFactor = 1.0;
 };
 
 Row damBreak(const std::string& method, int across, const std::string& dir, const DamSetup& setup = {}) {
@@ -275,6 +279,7 @@ Row damBreak(const std::string& method, int across, const std::string& dir, cons
         cfg.periodicMin = 0.f;
         cfg.periodicMax = float(depth);
     }
+    cfg.solver.particleMass *= float(setup.massFactor);
     Simulation sim(cfg, nullptr);
     const std::size_t n = sim.addBlock(b);
     const double tScale = std::sqrt(a / (2 * kG));  // t = T sqrt(a / 2g)
@@ -393,7 +398,7 @@ Row damBreak(const std::string& method, int across, const std::string& dir, cons
                  {"solver_density_error_avg", c.steps ? c.densityErrorSum / double(c.steps) : 0.0},
                  {"density_iterations_avg", c.steps ? double(c.densityIterations) / double(c.steps) : 0.0},
                  {"max_density_ratio", sim.counters().maxDensityRatio},
-                 {"slab_layers", setup.layers}, {"slab", setup.slab}, {"cfl", sc.time.cfl},
+                 {"slab_layers", setup.layers}, {"slab", setup.slab}, {"mass_factor", setup.massFactor}, {"cfl", sc.time.cfl},
                  {"speed_clamps", sim.counters().speedClamps},
                  {"nan_particles", sim.counters().nanParticles}};
     if (!dir.empty()) writeCsv(dir + "/dam_break_" + method + "_" + std::to_string(across) + ".csv", "T,Z_over_a,H_over_a,Z_any_over_a", curve);
@@ -1044,6 +1049,9 @@ int main(int argc, char** argv) {
     app.add_option("--dam-slab", damSetup.slab,
                    "dam break slab faces: walls (free-slip) | periodic (no walls, periodic across the thickness)")
         ->check(CLI::IsMember({"walls", "periodic"}));
+    app.add_option("--dam-mass-factor", damSetup.massFactor,
+                   "dam break particle mass over the rest lattice's (default 1; SPlisHSPlasH's is 0.8)")
+        ->check(CLI::Range(0.5, 1.5));
     int repeats = 0;
     app.add_option("--repeats", repeats,
                    "rounds of the timed cases (hydrostatic, dam_break), wall time the fastest (default 5; --quick: 1)")
