@@ -25,17 +25,29 @@ float columnCount(uint key) {
     }
 }
 
-// the column's depth smoothed over the 5 x 5 columns around it, (1 4 6 4 1)^2 / 256
-float smoothedDepth(int cx, int cz) {
+// the binomial weights (1 4 6 4 1) / 16 at offsets -2..2, zero beyond
+float binomial(int k) {
     const float w[5] = float[5](1.0, 4.0, 6.0, 4.0, 1.0);
-    float sum = 0.0;
-    for (int dz = -2; dz <= 2; ++dz)
-        for (int dx = -2; dx <= 2; ++dx) {
+    return abs(k) <= 2 ? w[k + 2] / 16.0 : 0.0;
+}
+
+// The column's depth smoothed over the 5 x 5 columns around it (xyz.x), and with `grad` its
+// gradient (y, z): the central difference of the smoothed depth over the two neighbouring
+// columns, the raw counts weighed by w(k-1) - w(k+1) over offsets -3..3 (columnDepths' stencil).
+vec3 smoothedDepth(int cx, int cz, bool grad) {
+    vec3 sum = vec3(0.0);
+    int reach = grad ? 3 : 2;
+    for (int dz = -reach; dz <= reach; ++dz)
+        for (int dx = -reach; dx <= reach; ++dx) {
             int x = cx + dx, z = cz + dz;
             if (x < 0 || z < 0 || x >= int(colWidth) || z >= int(colHeight)) continue;
-            sum += w[dx + 2] * w[dz + 2] * columnCount(uint(z) * colWidth + uint(x) + 1u);
+            float wx = binomial(dx), wz = binomial(dz);
+            float dwx = binomial(dx - 1) - binomial(dx + 1), dwz = binomial(dz - 1) - binomial(dz + 1);
+            if (wx * wz == 0.0 && dwx * wz == 0.0 && wx * dwz == 0.0) continue;
+            float c = columnCount(uint(z) * colWidth + uint(x) + 1u);
+            sum += c * vec3(wx * wz, dwx * wz, wx * dwz);
         }
-    return share * sum / 256.0;
+    return share * sum * vec3(1.0, 0.5 * invSpacing, 0.5 * invSpacing);
 }
 
 void main() {
@@ -43,13 +55,10 @@ void main() {
     if (i >= n) return;
     vec3 p = vec3(X[i], Y[i], Z[i]);
     uint key = columnKey(p.x, p.z);
-    float depth = 0.0;
-    int cx = 0, cz = 0;
-    if (key != 0u) {
-        cx = int((key - 1u) % colWidth);
-        cz = int((key - 1u) / colWidth);
-        depth = smoothedDepth(cx, cz);
-    }
+    vec3 column = vec3(0.0);  // the smoothed depth and its gradient (x, z)
+    if (key != 0u) column = smoothedDepth(int((key - 1u) % colWidth), int((key - 1u) / colWidth),
+                                          columnPressure != 0 && depthOnly == 0);
+    float depth = column.x;
     if (depthOnly != 0) {
         DepthOut[i] = depth;
         return;
@@ -60,11 +69,9 @@ void main() {
     float hc = max(depth, 1e-3 * layer);
     float d = p.y - ground;
     if (columnPressure != 0 && d < layer) {
-        float gx = (smoothedDepth(cx + 1, cz) - smoothedDepth(cx - 1, cz)) * 0.5 * invSpacing;
-        float gz = (smoothedDepth(cx, cz + 1) - smoothedDepth(cx, cz - 1)) * 0.5 * invSpacing;
         float wgt = clamp(2.0 - depth / layer, 0.0, 1.0);
-        AX[i] -= wgt * gravity * gx;
-        AZ[i] -= wgt * gravity * gz;
+        AX[i] -= wgt * gravity * column.y;
+        AZ[i] -= wgt * gravity * column.z;
     }
     if (!(d < hc + layer)) return;  // spray above the column: Manning acts on the column's water
     vec3 v = vec3(VX[i], VY[i], VZ[i]);

@@ -523,7 +523,8 @@ int run(const Options& opt) {
             app = std::make_unique<viewer::ViewerApp>(sim, vs);
             app->simulation().setAutoAdvance(false);  // the CPU simulation stays as filled
         }
-        const Particles filled = sim.particles();  // the blocks, before they move to the GPU
+        Particles filled;  // the blocks, before they move to the GPU: where the image's camera aims
+        if (image) filled = sim.particles();
         try {
             gpuContext = image ? std::make_unique<gpu::ComputeContext>(
                                      gpu::ComputeContext::ShareOsMesa{app->offscreen()->handle()})

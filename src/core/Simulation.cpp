@@ -51,6 +51,41 @@ enum NoteKey : int {
 
 }  // namespace
 
+WcsphStepChoice chooseWcsphStep(const SimulationConfig& c, double dtLimit, double vmax, double amax,
+                                double contactStableDt) {
+    const double s = 2.0 * c.particleRadius, h = c.solver.supportRadius;
+    WcsphStepChoice out;
+    out.dt = std::min(dtLimit, c.maxDt);
+    out.limit = dtLimit < c.maxDt ? StepLimit::Frame : StepLimit::MaxDt;
+    out.accelerationCap = std::numeric_limits<float>::infinity();
+    auto tighten = [&](double candidate, StepLimit why) {
+        if (candidate < out.dt) {
+            out.dt = candidate;
+            out.limit = why;
+        }
+    };
+    // The step limits (Monaghan 1992; Becker & Teschner 2007 §5): sound crossing a spacing,
+    // a particle accelerating across a quarter spacing, viscous diffusion over h, and the
+    // contact spring of eq. (4.2).
+    tighten(c.cfl * s / (c.soundSpeed + vmax), StepLimit::Cfl);
+    if (amax > 0.0) tighten(0.25 * std::sqrt(s / amax), StepLimit::Force);
+    if (c.solver.viscosity > 0.f)
+        // in the smoothing length h/2 (Monaghan 1992): with the support radius the limit
+        // is 4x too long and the explicit viscous pass goes unstable (dfsph showed it)
+        tighten(0.125 * 0.25 * h * h / c.solver.viscosity, StepLimit::Viscosity);
+    tighten(contactStableDt, StepLimit::Contact);
+    // A frame's last piece is split in two halves rather than leaving a sliver step.
+    if (out.dt < dtLimit && out.dt > 0.5 * dtLimit) out.dt = 0.5 * dtLimit;
+    if (out.dt < c.dtFloor) {
+        // Stiffer than the floor step allows: keep the floor and cut accelerations to the
+        // force limit at that step, so the run stays finite and says so.
+        out.dt = c.dtFloor;
+        out.limit = StepLimit::Floor;
+        out.accelerationCap = float(s / (16.0 * out.dt * out.dt));
+    }
+    return out;
+}
+
 const char* stepLimitName(StepLimit limit) {
     switch (limit) {
         case StepLimit::MaxDt: return "max_dt";
@@ -515,16 +550,9 @@ void Simulation::advance(double frameDt) {
 
 double Simulation::step(double dtLimit) {
     Particles& p = m_particles;
-    const float r = m_config.particleRadius, s = 2.f * r, h = m_config.solver.supportRadius;
     const double t0 = m_counters.simTime;
     double dt = std::min(dtLimit, m_config.maxDt);
     StepLimit limit = dtLimit < m_config.maxDt ? StepLimit::Frame : StepLimit::MaxDt;
-    auto tighten = [&](double candidate, StepLimit why) {
-        if (candidate < dt) {
-            dt = candidate;
-            limit = why;
-        }
-    };
 
     if (!p.empty()) {
         buildNeighbors();
@@ -538,8 +566,7 @@ double Simulation::step(double dtLimit) {
             // the step is not chosen yet: the friction's stop bound takes the longest it can be
             ContactParams cp = m_contact.params();
             cp.step = float(std::min(m_config.maxDt, double(m_contact.stableDt())));
-            cp.columnDepth = columnDepthsFor(p);
-            withColumnGradient(cp);
+            setColumnDepths(p, cp);
             m_contact.applyRebound(m_terrain.get(), m_walls, p, cp);
         }
 
@@ -565,31 +592,16 @@ double Simulation::step(double dtLimit) {
         m_counters.maxDensityRatio =
             std::max(m_counters.maxDensityRatio, double(rhoMax) / m_config.solver.restDensity);
 
-        // The step limits (Monaghan 1992; Becker & Teschner 2007 §5): sound crossing a spacing,
-        // a particle accelerating across a quarter spacing, viscous diffusion over h, and the
-        // contact spring of eq. (4.2).
-        tighten(m_config.cfl * s / (m_config.soundSpeed + vmax), StepLimit::Cfl);
-        if (amax > 0.0) tighten(0.25 * std::sqrt(s / amax), StepLimit::Force);
-        if (m_config.solver.viscosity > 0.f)
-            // in the smoothing length h/2 (Monaghan 1992): with the support radius the limit
-            // is 4x too long and the explicit viscous pass goes unstable (dfsph showed it)
-            tighten(0.125 * 0.25 * double(h) * h / m_config.solver.viscosity, StepLimit::Viscosity);
-        if (m_terrain || m_config.box.enabled) tighten(m_contact.stableDt(), StepLimit::Contact);
-        // A frame's last piece is split in two halves rather than leaving a sliver step.
-        if (dt < dtLimit && dt > 0.5 * dtLimit) {
-            dt = 0.5 * dtLimit;
-        }
-        float aCap = std::numeric_limits<float>::infinity();
-        if (dt < m_config.dtFloor) {
-            // Stiffer than the floor step allows: keep the floor and cut accelerations to the
-            // force limit at that step, so the run stays finite and says so.
-            dt = m_config.dtFloor;
-            limit = StepLimit::Floor;
-            aCap = float(s / (16.0 * dt * dt));
+        const WcsphStepChoice choice = chooseWcsphStep(
+            m_config, dtLimit, vmax, amax,
+            m_terrain || m_config.box.enabled ? double(m_contact.stableDt()) : std::numeric_limits<double>::infinity());
+        dt = choice.dt;
+        limit = choice.limit;
+        const float aCap = choice.accelerationCap;
+        if (limit == StepLimit::Floor)
             noteOnce(kNoteFloor, "the stable step fell below time floor " + fmt(m_config.dtFloor) +
                                      " s (sound speed " + fmt(m_config.soundSpeed) +
                                      " m/s); accelerations are clamped there");
-        }
         // Symplectic Euler: v(t+dt) = v + a dt, x(t+dt) = x + v(t+dt) dt.
         const float fdt = float(dt);
         std::uint64_t clamps = 0, speedClamps = 0;
@@ -788,8 +800,7 @@ void Simulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
             cp.kDamp = omega;
         }
         cp.step = fdt;
-        cp.columnDepth = columnDepthsFor(p);
-        withColumnGradient(cp);
+        setColumnDepths(p, cp);
         m_contact.applyRebound(terrain, m_walls, p, cp);
     }
     ScopedTimer timer(m_ms.integrate);
@@ -872,18 +883,16 @@ void Simulation::removeLost() {
         noteOnce(kNoteNan, std::to_string(nan) + " particle(s) had a non-finite state and were removed");
 }
 
-const float* Simulation::columnDepthsFor(const Particles& p) {
-    if (!m_terrain || !m_config.contact.bed.enabled || !m_config.contact.bed.manning) return nullptr;
+void Simulation::setColumnDepths(const Particles& p, ContactParams& cp) {
+    if (!m_terrain || !m_config.contact.bed.enabled || !m_config.contact.bed.manning) return;
     const bool grad = m_config.contact.bed.columnPressure;
     columnDepths(p, 2.f * m_config.particleRadius, double(particleVolume()), m_columnDepth, m_columnTable,
                  grad ? &m_columnGradX : nullptr, grad ? &m_columnGradZ : nullptr);
-    return m_columnDepth.data();
-}
-
-void Simulation::withColumnGradient(ContactParams& cp) const {
-    if (!cp.columnDepth || !m_config.contact.bed.columnPressure) return;
-    cp.columnGradX = m_columnGradX.data();
-    cp.columnGradZ = m_columnGradZ.data();
+    cp.columnDepth = m_columnDepth.data();
+    if (grad) {
+        cp.columnGradX = m_columnGradX.data();
+        cp.columnGradZ = m_columnGradZ.data();
+    }
 }
 
 void Simulation::emit(double t0, double t1) {

@@ -99,10 +99,11 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
             // the two neighbouring columns, (H(c+1) - H(c-1)) / 2s, i.e. the raw volumes weighed by
             // w(k-1) - w(k+1) over offsets -3..3 along the axis and w across it
             float sum = 0.f, gx = 0.f, gz = 0.f;
-            for (int dz = -3; dz <= 3; ++dz)
-                for (int dx = -3; dx <= 3; ++dx) {
+            const int reach = grad ? 3 : 2;
+            for (int dz = -reach; dz <= reach; ++dz)
+                for (int dx = -reach; dx <= reach; ++dx) {
                     const float wx = w(dx), wz = w(dz), dwx = w(dx - 1) - w(dx + 1), dwz = w(dz - 1) - w(dz + 1);
-                    if (wx * wz == 0.f && (!grad || (dwx * wz == 0.f && wx * dwz == 0.f))) continue;
+                    if (wx * wz == 0.f && dwx * wz == 0.f && wx * dwz == 0.f) continue;
                     const std::size_t h = slot(own[i] + dz * kStride + dx);
                     if (keys[h] == kEmpty) continue;
                     sum += wx * wz * vals[h];

@@ -298,16 +298,9 @@ double GpuSimulation::freeFallSpeed() const {
 }
 
 double GpuSimulation::step(double dtLimit) {
-    const float r = m_config.particleRadius, s = 2.f * r, h = m_config.solver.supportRadius;
     const double t0 = m_counters.simTime;
     double dt = std::min(dtLimit, m_config.maxDt);
     StepLimit limit = dtLimit < m_config.maxDt ? StepLimit::Frame : StepLimit::MaxDt;
-    auto tighten = [&](double candidate, StepLimit why) {
-        if (candidate < dt) {
-            dt = candidate;
-            limit = why;
-        }
-    };
     const bool walls = m_terrain || m_config.box.enabled;
     const unsigned n = unsigned(m_n);
     if (n > 0) {
@@ -333,19 +326,12 @@ double GpuSimulation::step(double dtLimit) {
         m_counters.maxDensityRatio =
             std::max(m_counters.maxDensityRatio, double(bitsToFloat(bits[2])) / m_config.solver.restDensity);
 
-        // Simulation::step's limits (Monaghan 1992; Becker & Teschner 2007 §5)
-        tighten(m_config.cfl * s / (m_config.soundSpeed + vmax), StepLimit::Cfl);
-        if (amax > 0.0) tighten(0.25 * std::sqrt(s / amax), StepLimit::Force);
-        if (m_config.solver.viscosity > 0.f)
-            tighten(0.125 * 0.25 * double(h) * h / m_config.solver.viscosity, StepLimit::Viscosity);
-        if (walls) tighten(m_cpuContact.stableDt(), StepLimit::Contact);
-        if (dt < dtLimit && dt > 0.5 * dtLimit) dt = 0.5 * dtLimit;
-        float aCap = std::numeric_limits<float>::infinity();
-        if (dt < m_config.dtFloor) {
-            dt = m_config.dtFloor;
-            limit = StepLimit::Floor;
-            aCap = float(s / (16.0 * dt * dt));
-        }
+        const WcsphStepChoice choice = chooseWcsphStep(
+            m_config, dtLimit, vmax, amax,
+            walls ? double(m_cpuContact.stableDt()) : std::numeric_limits<double>::infinity());
+        dt = choice.dt;
+        limit = choice.limit;
+        const float aCap = choice.accelerationCap;
         m_integrate.set("n", n);
         m_integrate.set("dt", float(dt));
         m_integrate.set("aCap", aCap);

@@ -173,8 +173,6 @@ struct Range {
 };
 
 Range anyValue() { return {}; }
-Range gt(double lo) { return {lo, true, kInf, false}; }
-Range ge(double lo) { return {lo, false, kInf, false}; }
 Range within(double lo, bool loOpen, double hi, bool hiOpen) { return {lo, loOpen, hi, hiOpen}; }
 
 /// Reads and checks values of one document; every failure is one line naming file and key.

@@ -40,14 +40,15 @@ Heightfield bumpy(bool withHole) {
 
 /// The fluid node's test water: a 4 x 2 x 4 m block at r = 0.25 m in a bowl 20 m wide, 4 m deep.
 struct BowlWithBlock {
-    static Scene bowlScene() {
+    /// A synthetic bowl `size` m wide and `depth` m deep, water of radius r.
+    static Scene bowlScene(double size = 20, double depth = 4, double r = 0.25) {
         Scene scene;
         scene.terrain.synthetic = true;
         scene.terrain.syntheticSpec.type = "bowl";
-        scene.terrain.syntheticSpec.sizeX = 20;
-        scene.terrain.syntheticSpec.sizeZ = 20;
-        scene.terrain.syntheticSpec.depth = 4;
-        scene.fluid.particleRadius = 0.25;
+        scene.terrain.syntheticSpec.sizeX = size;
+        scene.terrain.syntheticSpec.sizeZ = size;
+        scene.terrain.syntheticSpec.depth = depth;
+        scene.fluid.particleRadius = r;
         return scene;
     }
     Scene scene = bowlScene();
@@ -314,13 +315,7 @@ TEST(Hud, ScaleBarIsARoundLengthSpanningAFifthOfTheView) {
 // orbit's centre, and the north arrow points up the screen for a camera looking north (from the
 // south, as the start view) and to the left for a camera looking west.
 TEST(Hud, MapAidsFollowTheCamera) {
-    Scene scene;
-    scene.terrain.synthetic = true;
-    scene.terrain.syntheticSpec.type = "bowl";
-    scene.terrain.syntheticSpec.sizeX = 2000;
-    scene.terrain.syntheticSpec.sizeZ = 2000;
-    scene.terrain.syntheticSpec.depth = 40;
-    scene.fluid.particleRadius = 2.0;
+    const Scene scene = BowlWithBlock::bowlScene(2000, 40, 2.0);
     auto terrain = std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
     Simulation sim(resolveConfig(scene, terrain.get()), terrain);
     osg::ref_ptr<Hud> hud = new Hud(sim, nullptr, 1280, 720);

@@ -95,6 +95,20 @@ double restLatticeKernelSum(const std::string& method, float h, float spacing);
 enum class StepLimit { MaxDt, Frame, Cfl, Force, Viscosity, Contact, Floor, Count };
 const char* stepLimitName(StepLimit limit);
 
+/// A wcsph / paper step's length and what bounded it, from the step's largest speed and
+/// acceleration: Simulation::step's limits, shared with the GPU's step (GpuSimulation). Sound
+/// crossing a spacing (CFL), a particle accelerating across a quarter spacing, viscous diffusion
+/// over h/2, the contact spring (contactStableDt; infinity without terrain or tank), the frame's
+/// last piece halved, and the floor, below which the accelerations are capped (accelerationCap).
+struct WcsphStepChoice {
+    double dt = 0.0;
+    StepLimit limit = StepLimit::MaxDt;
+    float accelerationCap = 0.f;  ///< infinity unless the floor binds
+};
+struct SimulationConfig;
+WcsphStepChoice chooseWcsphStep(const SimulationConfig& c, double dtLimit, double vmax, double amax,
+                                double contactStableDt);
+
 struct SimulationCounters {
     std::uint64_t steps = 0;
     std::uint64_t emitted = 0;            ///< particles released by sources and blocks
@@ -202,10 +216,9 @@ private:
     double freeFallSpeed();
     void noteSpeedClamps(std::uint64_t clamps, double bound);
     void emit(double t0, double t1);
-    /// The Manning bed's column depths of the particles (m_columnDepth), null without that bed.
-    const float* columnDepthsFor(const Particles& p);
-    /// The column depth's gradient from the last columnDepthsFor() into cp (its columnPressure).
-    void withColumnGradient(ContactParams& cp) const;
+    /// The Manning bed's column depths of the particles (m_columnDepth) and, for the sheet
+    /// pressure, their gradient into cp; nothing without that bed.
+    void setColumnDepths(const Particles& p, ContactParams& cp);
     /// `layers` whole layers, then `partial` particles of one more on top (a release's last).
     void emitLayerStack(Emitter& e, int layers, std::size_t partial = 0);
     /// `count` particles of a source's first layer, from its `first`-th centre-most column on,
