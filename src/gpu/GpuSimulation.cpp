@@ -344,11 +344,7 @@ double GpuSimulation::step(double dtLimit) {
     }
     removeLost();
     emit(t0, t0 + dt);
-    m_counters.simTime = t0 + dt;
-    ++m_counters.steps;
-    ++m_counters.stepLimits[int(limit)];
-    m_counters.dtMin = std::min(m_counters.dtMin, dt);
-    m_counters.dtMax = std::max(m_counters.dtMax, dt);
+    m_counters.countStep(t0, dt, limit);
     return dt;
 }
 

@@ -7,6 +7,7 @@
 /// Only what a scene uses runs: no terrain pass without terrain, no wall pass without a box; the
 /// grid covers the fluid's bounding box. Surface extraction is not here (MarchingCubes), so a run
 /// that shows no surface never builds one.
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <limits>
@@ -135,6 +136,14 @@ struct SimulationCounters {
     double dtMin = std::numeric_limits<double>::infinity();
     double dtMax = 0.0;
     std::uint64_t stepLimits[int(StepLimit::Count)] = {};
+    /// A step of dt from t0, bounded by `limit`, counted (the CPU's and the GPU's steps alike).
+    void countStep(double t0, double dt, StepLimit limit) {
+        simTime = t0 + dt;
+        ++steps;
+        ++stepLimits[int(limit)];
+        dtMin = std::min(dtMin, dt);
+        dtMax = std::max(dtMax, dt);
+    }
 };
 
 class Simulation {
