@@ -11,6 +11,16 @@ endif()
 
 option(GISFLUID_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GISFLUID_NATIVE "Tune for this CPU (-march=native); off for a portable build" ON)
+# gisfluid-bench's GPU summary alone, for a GPU machine that has a compiler and a GL driver but
+# no GDAL, OpenSceneGraph, Mesa or X11 (bench/device_bundle.sh builds it here, and carries it
+# there with the few libraries it needs): the core, the scene loader (no GDAL), the gpu library
+# on EGL alone; the Jacksboro DEM comes as the terrain file `gisfluid-bench --write-flood-terrain`
+# writes from the full build.
+option(GISFLUID_DEVICE_BENCH "Build only gisfluid-bench for a GPU machine (EGL, no GDAL/OSG/Mesa/X11)" OFF)
+if(GISFLUID_DEVICE_BENCH)
+  set(GISFLUID_BUILD_TESTS OFF CACHE BOOL "" FORCE)
+  set(GISFLUID_BUILD_VALIDATION OFF CACHE BOOL "" FORCE)
+endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
@@ -18,9 +28,11 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED)
-find_package(GDAL REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(CLI11 CONFIG QUIET)
+if(NOT GISFLUID_DEVICE_BENCH)
+  find_package(GDAL REQUIRED)
+  find_package(CLI11 CONFIG QUIET)
+endif()
 
 # Warnings live in an interface target (as pbrt-v4's pbrt_warnings), not in global flags.
 add_library(gisfluid_warnings INTERFACE)
@@ -45,6 +57,16 @@ endif()
 
 # ---- io: GDAL rasters, scene JSON, stats JSON, exporters. ----
 file(GLOB GISFLUID_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/io/*.cpp)
+if(GISFLUID_DEVICE_BENCH)
+  # the scene loader and what it calls, none of which reads a raster
+  set(GISFLUID_IO_SOURCES ${CMAKE_SOURCE_DIR}/src/io/SceneJson.cpp ${CMAKE_SOURCE_DIR}/src/io/Hydrograph.cpp
+      ${CMAKE_SOURCE_DIR}/src/io/NumberList.cpp ${CMAKE_SOURCE_DIR}/src/io/FileGuard.cpp
+      ${CMAKE_SOURCE_DIR}/src/io/MeshExport.cpp ${CMAKE_SOURCE_DIR}/src/io/OutputFile.cpp)
+  add_library(gisfluid_scene STATIC ${GISFLUID_IO_SOURCES})
+  target_include_directories(gisfluid_scene PUBLIC ${CMAKE_SOURCE_DIR}/include)
+  target_link_libraries(gisfluid_scene PUBLIC gisfluid_core nlohmann_json::nlohmann_json
+                        PRIVATE gisfluid_warnings gisfluid_tuning)
+else()
 add_library(gisfluid_io STATIC ${GISFLUID_IO_SOURCES})
 target_include_directories(gisfluid_io PUBLIC ${CMAKE_SOURCE_DIR}/include)
 if(TARGET GDAL::GDAL)
@@ -55,10 +77,12 @@ else()
 endif()
 target_link_libraries(gisfluid_io PUBLIC gisfluid_core nlohmann_json::nlohmann_json
                       PRIVATE ${GISFLUID_GDAL_TARGET} gisfluid_warnings gisfluid_tuning)
+endif()
 
 # ---- viewer: the OpenSceneGraph scene (terrain, water, picking, Hud), in a window or off-screen
 # through OSMesa. -lOSMesa goes ahead of the OSG libraries so that an OSMesa context gets the GL
 # entry points (shared/DESIGN.md, "Known to work here").
+if(NOT GISFLUID_DEVICE_BENCH)
 find_package(OpenSceneGraph REQUIRED COMPONENTS osgViewer osgGA osgUtil osgText osgDB)
 find_package(X11 REQUIRED)
 find_package(ZLIB REQUIRED)
@@ -71,6 +95,7 @@ target_compile_definitions(gisfluid_viewer PRIVATE GISFLUID_SHADER_DIR="${CMAKE_
 target_link_libraries(gisfluid_viewer PUBLIC gisfluid_io gisfluid_core ${GISFLUID_OSMESA_LIBRARY}
                       ${OPENSCENEGRAPH_LIBRARIES} ${X11_LIBRARIES} ZLIB::ZLIB
                       PRIVATE gisfluid_warnings gisfluid_tuning)
+endif()
 
 # ---- gpu: the solver's passes as OpenGL 4.5 compute shaders on shader storage buffers. GL lives
 # here only (core stays free of it). The context comes from EGL on a GPU device, else OSMesa
@@ -80,8 +105,10 @@ target_link_libraries(gisfluid_viewer PUBLIC gisfluid_io gisfluid_core ${GISFLUI
 # In a window the context is GLX, on the share list of the window's: glvnd's libGLX only (not
 # libOpenGL, whose gl* symbols must not come ahead of libOSMesa's).
 find_library(GISFLUID_EGL_LIBRARY EGL REQUIRED)
-set(OpenGL_GL_PREFERENCE GLVND)
-find_package(OpenGL REQUIRED COMPONENTS GLX)
+if(NOT GISFLUID_DEVICE_BENCH)
+  set(OpenGL_GL_PREFERENCE GLVND)
+  find_package(OpenGL REQUIRED COMPONENTS GLX)
+endif()
 file(GLOB GISFLUID_GPU_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/gpu/*.cpp)
 file(GLOB GISFLUID_GPU_SHADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/gpu/*.glsl
      ${CMAKE_SOURCE_DIR}/shaders/gpu/*.comp)
@@ -92,17 +119,26 @@ add_custom_command(OUTPUT ${GISFLUID_GPU_EMBEDDED}
                    DEPENDS ${GISFLUID_GPU_SHADERS} ${CMAKE_SOURCE_DIR}/cmake/EmbedShaders.cmake
                    COMMENT "Embedding the GPU compute shaders")
 add_library(gisfluid_gpu STATIC ${GISFLUID_GPU_SOURCES} ${GISFLUID_GPU_EMBEDDED})
-target_include_directories(gisfluid_gpu PUBLIC ${CMAKE_SOURCE_DIR}/include PRIVATE ${X11_INCLUDE_DIR})
+target_include_directories(gisfluid_gpu PUBLIC ${CMAKE_SOURCE_DIR}/include)
+if(GISFLUID_DEVICE_BENCH)
+  target_compile_definitions(gisfluid_gpu PRIVATE GISFLUID_GPU_EGL_ONLY=1)
+  target_link_libraries(gisfluid_gpu PUBLIC gisfluid_core PRIVATE ${GISFLUID_EGL_LIBRARY} gisfluid_warnings
+                        gisfluid_tuning)
+else()
+target_include_directories(gisfluid_gpu PRIVATE ${X11_INCLUDE_DIR})
 target_link_libraries(gisfluid_gpu PUBLIC gisfluid_core PRIVATE ${GISFLUID_OSMESA_LIBRARY} ${GISFLUID_EGL_LIBRARY}
                       ${OPENGL_glx_LIBRARY} ${X11_LIBRARIES} gisfluid_warnings gisfluid_tuning)
+endif()
 
 # ---- the command-line application ----
+if(NOT GISFLUID_DEVICE_BENCH)
 file(GLOB GISFLUID_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(gisfluid ${GISFLUID_APP_SOURCES})
 target_include_directories(gisfluid PRIVATE ${CMAKE_SOURCE_DIR}/src/app)
 target_link_libraries(gisfluid PRIVATE gisfluid_viewer gisfluid_gpu gisfluid_io gisfluid_core gisfluid_warnings)
 if(TARGET CLI11::CLI11)
   target_link_libraries(gisfluid PRIVATE CLI11::CLI11)
+endif()
 endif()
 
 

@@ -12,6 +12,12 @@ if(TARGET gisfluid_io AND NOT GISFLUID_BENCH_BASELINE)
   target_link_libraries(gisfluid-bench PRIVATE gisfluid_io)
   target_compile_definitions(gisfluid-bench PRIVATE GISFLUID_BENCH_HAVE_IO=1
                              GISFLUID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+elseif(GISFLUID_DEVICE_BENCH)
+  # the scene loader without GDAL: the DEM comes as --flood-terrain FILE (written by the full
+  # build's --write-flood-terrain); the scene's path is relative to the working directory
+  target_link_libraries(gisfluid-bench PRIVATE gisfluid_scene)
+  target_compile_definitions(gisfluid-bench PRIVATE GISFLUID_BENCH_HAVE_IO=1 GISFLUID_BENCH_TERRAIN_FILE_ONLY=1
+                             GISFLUID_SOURCE_DIR=".")
 endif()
 # The GPU path's passes (--gpu-summary).
 if(TARGET gisfluid_gpu AND NOT GISFLUID_BENCH_BASELINE)
@@ -29,6 +35,14 @@ if(GISFLUID_BUILD_TESTS)
            COMMAND gisfluid-bench --benchmark_filter=^neighbors/grid/n:2000/threads:1/
                    --benchmark_min_time=0.01)
   set_tests_properties(bench.smoke PROPERTIES LABELS bench TIMEOUT 20)
+  # The flood's DEM as the terrain file a build without GDAL reads (bench/device_bundle.sh):
+  # written, read back bit for bit; a cut file is refused by name with exit code 2.
+  if(TARGET gisfluid_io)
+    add_test(NAME bench.flood_terrain
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/flood_terrain_test.sh $<TARGET_FILE:gisfluid-bench>
+                     ${CMAKE_BINARY_DIR}/bench_flood_terrain)
+    set_tests_properties(bench.flood_terrain PROPERTIES LABELS "bench;gpu" TIMEOUT 90 ENVIRONMENT LP_NUM_THREADS=2)
+  endif()
   # The GPU summary on 2000 particles (llvmpipe here): it runs and writes its JSON.
   if(TARGET gisfluid_gpu)
     add_test(NAME bench.gpu_smoke

@@ -51,8 +51,11 @@
 #endif
 #ifdef GISFLUID_BENCH_HAVE_IO
 #include "gisfluid/core/Heightfield.h"
-#include "gisfluid/io/DemReader.h"
+#include "gisfluid/io/OutputFile.h"
 #include "gisfluid/io/SceneJson.h"
+#ifndef GISFLUID_BENCH_TERRAIN_FILE_ONLY
+#include "gisfluid/io/DemReader.h"
+#endif
 #endif
 
 using namespace gisfluid;
@@ -364,6 +367,144 @@ struct SurfaceCase {
 };
 
 #ifdef GISFLUID_BENCH_HAVE_IO
+/// --flood-terrain FILE: the flood's DEM as --write-flood-terrain wrote it (a build without GDAL
+/// reads only this; a full build reads it instead of the DEM when given).
+std::string g_floodTerrainFile;
+
+constexpr const char* kFloodTerrainFormat = "gisfluid flood terrain 1";
+
+#ifndef GISFLUID_BENCH_TERRAIN_FILE_ONLY
+/// The grid as readDem gave it, with its map frame, as CBOR (nlohmann::json::to_cbor): the
+/// heights and the nodata mask as raw bytes (little-endian float32, uint8), so that every value,
+/// NaN included, comes back bit for bit.
+std::vector<std::uint8_t> floodTerrainBytes(const Heightfield& t) {
+    using nlohmann::json;
+    const auto& h = t.heights();
+    const auto* hb = reinterpret_cast<const std::uint8_t*>(h.data());
+    json j = {{"format", kFloodTerrainFormat},
+              {"cols", t.cols()}, {"rows", t.rows()}, {"dx", t.dx()}, {"dz", t.dz()},
+              {"heights", json::binary(std::vector<std::uint8_t>(hb, hb + h.size() * sizeof(float)))},
+              {"valid", json::binary(std::vector<std::uint8_t>(t.validMask().begin(), t.validMask().end()))},
+              {"origin_x", t.frame.originX}, {"origin_y", t.frame.originY},
+              {"units_per_metre_x", t.frame.unitsPerMetreX}, {"units_per_metre_y", t.frame.unitsPerMetreY},
+              {"geographic", t.frame.geographic}, {"crs_wkt", t.frame.crsWkt},
+              {"geotransform", std::vector<double>(t.frame.geoTransform, t.frame.geoTransform + 6)},
+              {"source", t.sourceName}};
+    return json::to_cbor(j);
+}
+#endif
+
+/// Reads what floodTerrainBytes wrote; throws naming the file and what is wrong.
+Heightfield readFloodTerrain(const std::string& path) {
+    using nlohmann::json;
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw std::runtime_error(path + ": cannot open the flood terrain file");
+    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    json j;
+    try {
+        j = json::from_cbor(bytes);
+    } catch (const std::exception& e) {
+        throw std::runtime_error(path + ": not a flood terrain file (" + e.what() + ")");
+    }
+    if (!j.is_object() || j.value("format", "") != kFloodTerrainFormat)
+        throw std::runtime_error(path + ": not a flood terrain file (format is not '" + kFloodTerrainFormat + "')");
+    try {
+        const int cols = j.at("cols").get<int>(), rows = j.at("rows").get<int>();
+        const auto& hb = j.at("heights").get_binary();
+        const auto& vb = j.at("valid").get_binary();
+        const std::size_t nodes = std::size_t(std::max(cols, 0)) * std::size_t(std::max(rows, 0));
+        if (cols < 2 || rows < 2 || hb.size() != nodes * sizeof(float) || vb.size() != nodes)
+            throw std::runtime_error("sizes do not match cols x rows");
+        std::vector<float> h(nodes);
+        std::memcpy(h.data(), hb.data(), hb.size());
+        Heightfield t(cols, rows, j.at("dx").get<float>(), j.at("dz").get<float>(), std::move(h),
+                      std::vector<std::uint8_t>(vb.begin(), vb.end()));
+        t.frame.originX = j.at("origin_x").get<double>();
+        t.frame.originY = j.at("origin_y").get<double>();
+        t.frame.unitsPerMetreX = j.at("units_per_metre_x").get<double>();
+        t.frame.unitsPerMetreY = j.at("units_per_metre_y").get<double>();
+        t.frame.geographic = j.at("geographic").get<bool>();
+        t.frame.crsWkt = j.at("crs_wkt").get<std::string>();
+        const auto gt = j.at("geotransform").get<std::vector<double>>();
+        if (gt.size() != 6) throw std::runtime_error("geotransform has not 6 numbers");
+        std::copy(gt.begin(), gt.end(), t.frame.geoTransform);
+        t.sourceName = j.at("source").get<std::string>();
+        return t;
+    } catch (const std::exception& e) {
+        throw std::runtime_error(path + ": a broken flood terrain file (" + e.what() + ")");
+    }
+}
+
+/// The scene's DEM: from --flood-terrain when given, else (a build with GDAL) readDem.
+Heightfield floodTerrain(const Scene& sc) {
+    if (!sc.terrain.manningRaster.empty())
+        throw std::runtime_error("the flood case reads no roughness raster (terrain.manning_raster)");
+    if (!g_floodTerrainFile.empty()) return readFloodTerrain(g_floodTerrainFile);
+#ifdef GISFLUID_BENCH_TERRAIN_FILE_ONLY
+    throw std::runtime_error("this build of gisfluid-bench has no DEM reader: give --flood-terrain FILE "
+                             "(written by a full build's --write-flood-terrain FILE)");
+#else
+    io::DemReadOptions opt;
+    opt.band = sc.terrain.band;
+    opt.cellSizeIfNoGeoref = sc.terrain.cellSizeIfNoGeoref;
+    opt.extraNodata = sc.terrain.nodata;
+    return io::readDem(sc.terrain.dem, opt);
+#endif
+}
+
+Scene floodScene() { return io::loadScene(std::string(GISFLUID_SOURCE_DIR) + "/data/scenes/jacksboro_utm.json"); }
+
+#ifndef GISFLUID_BENCH_TERRAIN_FILE_ONLY
+/// --write-flood-terrain FILE: the bundled flood's DEM as read here (GDAL), for a build without it.
+int writeFloodTerrain(const std::string& path) {
+    try {
+        const Scene sc = floodScene();
+        g_floodTerrainFile.clear();
+        const std::vector<std::uint8_t> b = floodTerrainBytes(floodTerrain(sc));
+        io::writeFileAtomically(path, std::string(b.begin(), b.end()));
+        std::fprintf(stderr, "gisfluid-bench: wrote %s (%zu bytes, the DEM of %s)\n", path.c_str(), b.size(),
+                     sc.terrain.dem.c_str());
+        return 0;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "gisfluid-bench: --write-flood-terrain: %s\n", e.what());
+        return 2;
+    }
+}
+
+/// --check-flood-terrain FILE: 0 when FILE holds the flood's DEM exactly as GDAL reads it here
+/// (every height bit for bit, the mask, the frame); else 1, saying what differs.
+int checkFloodTerrain(const std::string& path) {
+    try {
+        const Scene sc = floodScene();
+        g_floodTerrainFile.clear();
+        const Heightfield a = floodTerrain(sc), b = readFloodTerrain(path);
+        std::string diff;
+        if (a.cols() != b.cols() || a.rows() != b.rows() || a.dx() != b.dx() || a.dz() != b.dz()) diff += " size/spacing";
+        if (a.heights().size() != b.heights().size() ||
+            std::memcmp(a.heights().data(), b.heights().data(), a.heights().size() * sizeof(float)) != 0)
+            diff += " heights";
+        if (a.validMask() != b.validMask()) diff += " mask";
+        if (a.frame.originX != b.frame.originX || a.frame.originY != b.frame.originY ||
+            a.frame.unitsPerMetreX != b.frame.unitsPerMetreX || a.frame.unitsPerMetreY != b.frame.unitsPerMetreY ||
+            a.frame.geographic != b.frame.geographic || a.frame.crsWkt != b.frame.crsWkt ||
+            !std::equal(a.frame.geoTransform, a.frame.geoTransform + 6, b.frame.geoTransform))
+            diff += " frame";
+        if (a.minHeight() != b.minHeight() || a.maxHeight() != b.maxHeight() || a.validNodes() != b.validNodes())
+            diff += " range";
+        if (!diff.empty()) {
+            std::fprintf(stderr, "gisfluid-bench: %s differs from the DEM in:%s\n", path.c_str(), diff.c_str());
+            return 1;
+        }
+        std::fprintf(stderr, "gisfluid-bench: %s holds the DEM (%d x %d nodes, %zu valid) exactly\n", path.c_str(),
+                     a.cols(), a.rows(), a.validNodes());
+        return 0;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "gisfluid-bench: --check-flood-terrain: %s\n", e.what());
+        return 2;
+    }
+}
+#endif
+
 /// The bundled Jacksboro flood (data/scenes/jacksboro_utm.json: its DEM, source and defaults)
 /// holding about n particles: a lake at rest within 1 km of the source (addBlock skips the
 /// points inside the terrain), its level bisected until it holds about n particles; the source
@@ -378,14 +519,10 @@ struct FloodCase {
     /// lies within +-halfWidth (m) of the source.
     explicit FloodCase(long target, const std::string& method = "wcsph", double radius = -1.0, bool warmUp = true,
                        double halfWidth = 1000.0) {
-        Scene sc = io::loadScene(std::string(GISFLUID_SOURCE_DIR) + "/data/scenes/jacksboro_utm.json");
+        Scene sc = floodScene();
         sc.fluid.method = method;
         if (radius > 0.0) sc.fluid.particleRadius = radius;
-        io::DemReadOptions opt;
-        opt.band = sc.terrain.band;
-        opt.cellSizeIfNoGeoref = sc.terrain.cellSizeIfNoGeoref;
-        opt.extraNodata = sc.terrain.nodata;
-        terrain = std::make_shared<const Heightfield>(io::readDem(sc.terrain.dem, opt));
+        terrain = std::make_shared<const Heightfield>(floodTerrain(sc));
         cfg = resolveConfig(sc, terrain.get());
         sim = std::make_unique<Simulation>(cfg, terrain);
         const float lx = float(terrain->frame.localX(sc.sources.at(0).x));
@@ -944,40 +1081,33 @@ int runSummary(const std::string& path) {
 }
 
 #ifdef GISFLUID_BENCH_HAVE_GPU
-/// --gpu-summary's dfsph frames: tankScene's column of n particles settling with dfsph (whole GPU
-/// steps, GpuDfsph's passes: GpuSimulation::advance of one 1/30 s frame), timed after glFinish,
-/// the best of 3 successive frames after one warm-up frame; with the frame's steps and the
-/// density solve's iterations a step (each iteration reads back its residual's 4 words).
-void gpuDfsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, nlohmann::json& out, double tStart) {
-    using nlohmann::json;
-    json frame, steps, iterations;
-    for (long n : sizes) {
-        Scene sc = tankScene(n, "dfsph");
-        sc.terrain.bedFriction = "none";  // no terrain: the tank's walls only, as the wcsph frames
-        const SimulationConfig cfg = resolveConfig(sc, nullptr);
-        gpu::GpuSimulation sim(ctx, cfg, nullptr);
-        sim.addBlock(sc.blocks[0]);
-        double tf = 1e30;
-        std::uint64_t s0 = 0, i0 = 0;
-        for (int rep = 0; rep < 4; ++rep) {
-            s0 = sim.counters().steps;
-            i0 = sim.counters().densityIterations;
-            const double t0 = nowS();
-            sim.advance(1.0 / 30.0);
-            ctx.finish();
-            if (rep > 0) tf = std::min(tf, nowS() - t0);
-        }
-        const std::string key = std::to_string(sim.size());
-        const std::uint64_t st = sim.counters().steps - s0;
-        frame[key] = tf * 1e3;
-        steps[key] = st;
-        iterations[key] = double(sim.counters().densityIterations - i0) / double(std::max<std::uint64_t>(1, st));
-        std::fprintf(stderr, "gpu summary: dfsph frame, n = %zu done (%.0f s)\n", sim.size(), nowS() - tStart);
+/// --gpu-summary's state: the JSON so far, written whole (io::writeFileAtomically) after every
+/// size of every section, so that a run stopped at its time limit or by a failure still leaves
+/// every figure it measured; a size is skipped (and said so in "skipped") once the budget's
+/// seconds have passed, or when it fails (its error in "errors"), and the others go on.
+struct GpuSummary {
+    nlohmann::json out;
+    std::string path;
+    double tStart = 0.0, budgetS = 1e30;
+    /// false (and noted) when the budget is spent: the caller skips this size
+    bool withinBudget(const std::string& what, long n) {
+        if (nowS() - tStart <= budgetS) return true;
+        char budget[32];
+        std::snprintf(budget, sizeof(budget), "%g", budgetS);
+        out["skipped"].push_back(what + " n = " + std::to_string(n) + ": past --gpu-budget-s " + budget);
+        return false;
     }
-    out["gpu_dfsph_frame_ms"] = frame;
-    out["gpu_dfsph_frame_steps"] = steps;
-    out["gpu_dfsph_density_iterations_per_step"] = iterations;
-}
+    void failed(const std::string& what, long n, const std::exception& e) {
+        out["errors"].push_back(what + " n = " + std::to_string(n) + ": " + e.what());
+        std::fprintf(stderr, "gpu summary: %s, n = %ld failed: %s\n", what.c_str(), n, e.what());
+    }
+    void save(const char* done, std::size_t n) {
+        out["machine"]["load1_end"] = load1();
+        out["machine"]["summary_seconds"] = nowS() - tStart;
+        io::writeFileAtomically(path, out.dump(2) + "\n");
+        std::fprintf(stderr, "gpu summary: %s, n = %zu done (%.0f s)\n", done, n, nowS() - tStart);
+    }
+};
 
 /// The best of 3 GPU frames (each advanced by frameDt, then surfaced, each after glFinish) after
 /// one warm-up frame: the frame's and its surface's wall times (s) and the step count before the
@@ -1005,145 +1135,264 @@ GpuFrameTimes timeGpuFrames(gpu::ComputeContext& ctx, gpu::GpuSimulation& sim, g
     return t;
 }
 
-/// --gpu-summary: wcsph's densities, pressures and accelerations (grid build, density, EOS,
-/// forces: GpuWcsph, no boundary) on the GPU for a lattice block of each size, and the CPU
-/// solver's computeAccelerations (with its grid build, the same block, no boundary) beside it
-/// up to 1M; then a whole frame (GpuSimulation) and its surface (GpuSurface) for each size.
-/// Times are wall-clock after glFinish (the read-back of one float makes the
-/// GPU finish).
-int runGpuSummary(const std::string& path, const std::vector<long>& sizes) {
-    using nlohmann::json;
-    const double tStart = nowS();
-    json out;
-    gpu::ComputeContext ctx;
-    out["machine"] = {{"cpu", cpuModel()}, {"threads", std::max(1, omp_get_max_threads())},
-                      {"load1_start", load1()}, {"gpu_renderer", ctx.renderer()},
-                      {"gpu_version", ctx.version()}, {"gpu_context", ctx.kind()}};
-    out["setup"] = {{"particle_radius_m", kRadius}, {"support_radius_m", kH},
-                    {"what", "wcsph accelerations: grid build + density + EOS + forces, no boundary"},
-                    {"timing", "best (minimum) of >= 3 runs after one warm-up"}};
+/// The run's state after its timed frames, read back once, so that a speed is never reported for
+/// a run that blew up: particles with a non-finite position or velocity, the largest speed, the
+/// clamps the steps applied, and (with a terrain) the particles below the ground by more than r.
+nlohmann::json gpuRunSanity(gpu::GpuSimulation& sim, const Heightfield* terrain) {
+    const Particles& p = sim.particles();
+    std::size_t nonFinite = 0, below = 0;
+    double vmax = 0.0;
+    const float r = float(sim.config().particleRadius);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const float v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
+        if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]) || !std::isfinite(v2)) {
+            ++nonFinite;
+            continue;
+        }
+        vmax = std::max(vmax, double(v2));
+        float g;
+        if (terrain && terrain->sample(p.x[i], p.z[i], g) && p.y[i] < g - r) ++below;
+    }
+    const SimulationCounters& c = sim.counters();
+    nlohmann::json j = {{"particles", p.size()}, {"nonfinite", nonFinite}, {"max_speed_m_s", std::sqrt(vmax)},
+                        {"speed_clamps", c.speedClamps}, {"acceleration_clamps", c.accelerationClamps},
+                        {"max_density_ratio", c.maxDensityRatio}, {"sim_time_s", c.simTime}};
+    if (terrain) j["below_terrain"] = below;
+    return j;
+}
+
+/// A frame with the surface: tankScene's column of n particles settling (wcsph, whole GPU steps:
+/// GpuSimulation::advance of one 1/30 s frame), then the GPU Marching Cubes of it (GpuSurface,
+/// cell = r, iso = rho_0 / 2, isotropic), each after glFinish; the best of 3 successive frames
+/// after one warm-up frame.
+void gpuWcsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, GpuSummary& S) {
+    auto& out = S.out;
+    for (long n : sizes) {
+        if (!S.withinBudget("wcsph frame", n)) continue;
+        try {
+            Scene sc = tankScene(n, "wcsph");
+            sc.terrain.bedFriction = "none";  // no terrain: the tank's walls only
+            const SimulationConfig cfg = resolveConfig(sc, nullptr);
+            gpu::GpuSimulation sim(ctx, cfg, nullptr);
+            sim.addBlock(sc.blocks[0]);
+            gpu::GpuSurface mc(ctx, gpu::GpuSurface::settingsFor(cfg));
+            const GpuFrameTimes ft = timeGpuFrames(ctx, sim, mc, 1.0 / 30.0);
+            const std::string key = std::to_string(sim.size());
+            out["gpu_frame_ms"][key] = ft.frame * 1e3;
+            out["gpu_frame_steps"][key] = sim.counters().steps - ft.stepsBefore;
+            if (mc.skipped()) {
+                out["gpu_surface_ms"][key] = nullptr;  // the sparse lattice over its cap (GpuSurface::kMaxActiveBricks)
+                out["gpu_frame_with_surface_ms"][key] = nullptr;
+            } else {
+                out["gpu_surface_ms"][key] = ft.surface * 1e3;
+                out["gpu_frame_with_surface_ms"][key] = (ft.frame + ft.surface) * 1e3;
+            }
+            out["gpu_surface_triangles"][key] = mc.triangles();
+            out["gpu_surface_lattice"][key] = {{"active_bricks", mc.activeBricks()},
+                                               {"lattice_vertices", mc.latticeVertices()},
+                                               {"box_vertices", mc.boxVertices()}};
+            out["gpu_frame_state"][key] = gpuRunSanity(sim, nullptr);
+            S.save("frame with surface", sim.size());
+        } catch (const std::exception& e) {
+            S.failed("wcsph frame", n, e);
+        }
+    }
+}
+
+#ifdef GISFLUID_BENCH_HAVE_IO
+/// The Jacksboro flood on the GPU with its surface, for the sizes up to 1M: FloodCase's lake at
+/// rest within 1 km of the source (the bundled scene, wcsph, its Manning bed and source) with
+/// particles of r = 1 m (the issue's flood fidelity: a metre on the 90 m DEM), so that about n
+/// particles are a flood a few metres deep over kilometres of valley, moved to the GPU
+/// (GpuSimulation beside the CPU Simulation: the source emits into it). Frames of 1/30 s (the
+/// viewer's rate) and the sparse-lattice surface of each (cell r, iso rho_0 / 2), each after
+/// glFinish, the best of 3 after a warm-up frame; the real-time factor with the surface is
+/// 1/30 s over their sum.
+void gpuFloodFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, GpuSummary& S) {
+    for (long n : sizes) {
+        if (n > 1000000 || !S.withinBudget("Jacksboro flood", n)) continue;
+        try {
+            // +-1 km at 1M (one layer of 2 m spacings over it holds 1M), narrower for fewer
+            FloodCase fc(n, "wcsph", 1.0, false, std::min(1000.0, std::sqrt(double(n))));
+            const SimulationConfig& cfg = fc.sim->config();
+            gpu::GpuSimulation sim(ctx, cfg, fc.terrain, *fc.sim);
+            gpu::GpuSurface mc(ctx, gpu::GpuSurface::settingsFor(cfg), fc.terrain.get(), cfg.particleRadius);
+            const double frameDt = 1.0 / 30.0;
+            const GpuFrameTimes ft = timeGpuFrames(ctx, sim, mc, frameDt);
+            nlohmann::json f = {{"particles", sim.size()}, {"particle_radius_m", cfg.particleRadius},
+                                {"frame_ms", ft.frame * 1e3}, {"frame_steps", sim.counters().steps - ft.stepsBefore},
+                                {"realtime_factor", frameDt / ft.frame}, {"surface_triangles", mc.triangles()},
+                                {"active_bricks", mc.activeBricks()}, {"lattice_vertices", mc.latticeVertices()},
+                                {"box_vertices", mc.boxVertices()}};
+            if (mc.skipped()) {
+                f["surface_ms"] = nullptr;
+                f["surface_skipped"] = mc.skipReason();
+                f["realtime_factor_with_surface"] = nullptr;
+            } else {
+                f["surface_ms"] = ft.surface * 1e3;
+                f["realtime_factor_with_surface"] = frameDt / (ft.frame + ft.surface);
+            }
+            f["state"] = gpuRunSanity(sim, fc.terrain.get());
+            S.out["gpu_jacksboro_flood"][std::to_string(n)] = f;
+            S.save("Jacksboro flood with surface", sim.size());
+        } catch (const std::exception& e) {
+            S.failed("Jacksboro flood", n, e);
+        }
+    }
+}
+#endif
+
+/// wcsph's densities, pressures and accelerations (grid build, density, EOS, forces: GpuWcsph,
+/// no boundary) on the GPU for a lattice block of each size, and the CPU solver's
+/// computeAccelerations (with its grid build, the same block, no boundary) beside it up to 1M.
+/// Times are wall-clock after glFinish.
+void gpuWcsphAccelerations(gpu::ComputeContext& ctx, const std::vector<long>& sizes, GpuSummary& S) {
     SolverParams sp;
     sp.method = "wcsph";
     sp.supportRadius = kH;
     sp.particleMass = 1000.f * kSpacing * kSpacing * kSpacing;
     sp.stiffness = 1000.f * 30.f * 30.f / 7.f;
     sp.viscosity = 1e-6f;
-    json g, c, ratio;
     for (long n : sizes) {
-        Particles p;
-        std::vector<float> x, y, z;
-        lattice(n, x, y, z);
-        p.resize(std::size_t(n));
-        p.x = x; p.y = y; p.z = z;
-        gpu::GpuWcsph w(ctx, sp);
-        w.upload(p);
-        const double tg = bestTime([&] {
-            w.computeAccelerations();
-            ctx.gl().Finish();
-        }, 3, 0.2, 20);
-        g[std::to_string(n)] = tg * 1e9 / double(n);
-        if (n <= 1000000) {
-            auto solver = makeSolver(sp);
-            solver->setBoundary(nullptr, WallBox{});
-            NeighborSearch ns;
-            StageTimes ms;
-            const double tc = bestTime([&] {
-                ns.build(p, sp.supportRadius);
-                solver->computeAccelerations(p, ns, ms);
+        if (!S.withinBudget("wcsph accelerations", n)) continue;
+        try {
+            Particles p;
+            std::vector<float> x, y, z;
+            lattice(n, x, y, z);
+            p.resize(std::size_t(n));
+            p.x = x; p.y = y; p.z = z;
+            gpu::GpuWcsph w(ctx, sp);
+            w.upload(p);
+            const double tg = bestTime([&] {
+                w.computeAccelerations();
+                ctx.gl().Finish();
             }, 3, 0.2, 20);
-            c[std::to_string(n)] = tc * 1e9 / double(n);
-            ratio[std::to_string(n)] = tc / tg;
+            const std::string key = std::to_string(n);
+            S.out["gpu_wcsph_accelerations_ns_per_particle"][key] = tg * 1e9 / double(n);
+            if (n <= 1000000) {
+                auto solver = makeSolver(sp);
+                solver->setBoundary(nullptr, WallBox{});
+                NeighborSearch ns;
+                StageTimes ms;
+                const double tc = bestTime([&] {
+                    ns.build(p, sp.supportRadius);
+                    solver->computeAccelerations(p, ns, ms);
+                }, 3, 0.2, 20);
+                S.out["cpu_wcsph_accelerations_ns_per_particle"][key] = tc * 1e9 / double(n);
+                S.out["cpu_over_gpu"][key] = tc / tg;
+            }
+            S.save("wcsph accelerations", std::size_t(n));
+        } catch (const std::exception& e) {
+            S.failed("wcsph accelerations", n, e);
         }
-        std::fprintf(stderr, "gpu summary: n = %ld done (%.0f s)\n", n, nowS() - tStart);
     }
-    out["gpu_wcsph_accelerations_ns_per_particle"] = g;
-    out["cpu_wcsph_accelerations_ns_per_particle"] = c;
-    out["cpu_over_gpu"] = ratio;
-    // A frame with the surface: tankScene's column of n particles settling (wcsph, whole GPU
-    // steps: GpuSimulation::advance of one 1/30 s frame), then the GPU Marching Cubes of it
-    // (GpuSurface, cell = r, iso = rho_0 / 2, isotropic), each after glFinish; the best of 3
-    // successive frames after one warm-up frame.
-    json frame, surface, both, steps, tris, lattice;
+}
+
+/// dfsph frames: tankScene's column of n particles settling with dfsph (whole GPU steps,
+/// GpuDfsph's passes: GpuSimulation::advance of one 1/30 s frame), timed after glFinish, the
+/// best of 3 successive frames after one warm-up frame; with the frame's steps and the density
+/// solve's iterations a step (each iteration reads back its residual's 4 words).
+void gpuDfsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, GpuSummary& S) {
     for (long n : sizes) {
-        Scene sc = tankScene(n, "wcsph");
-        sc.terrain.bedFriction = "none";  // no terrain: the tank's walls only
-        const SimulationConfig cfg = resolveConfig(sc, nullptr);
-        gpu::GpuSimulation sim(ctx, cfg, nullptr);
-        sim.addBlock(sc.blocks[0]);
-        gpu::GpuSurface mc(ctx, gpu::GpuSurface::settingsFor(cfg));
-        const double frameDt = 1.0 / 30.0;
-        const GpuFrameTimes ft = timeGpuFrames(ctx, sim, mc, frameDt);
-        const double tf = ft.frame, ts = ft.surface;
-        const std::uint64_t s0 = ft.stepsBefore;
-        const std::string key = std::to_string(sim.size());
-        frame[key] = tf * 1e3;
-        steps[key] = sim.counters().steps - s0;
-        if (mc.skipped()) {
-            surface[key] = nullptr;  // the sparse lattice over its cap (GpuSurface::kMaxActiveBricks)
-            both[key] = nullptr;
-        } else {
-            surface[key] = ts * 1e3;
-            both[key] = (tf + ts) * 1e3;
+        if (!S.withinBudget("dfsph frame", n)) continue;
+        try {
+            Scene sc = tankScene(n, "dfsph");
+            sc.terrain.bedFriction = "none";  // no terrain: the tank's walls only, as the wcsph frames
+            const SimulationConfig cfg = resolveConfig(sc, nullptr);
+            gpu::GpuSimulation sim(ctx, cfg, nullptr);
+            sim.addBlock(sc.blocks[0]);
+            double tf = 1e30;
+            std::uint64_t s0 = 0, i0 = 0;
+            for (int rep = 0; rep < 4; ++rep) {
+                s0 = sim.counters().steps;
+                i0 = sim.counters().densityIterations;
+                const double t0 = nowS();
+                sim.advance(1.0 / 30.0);
+                ctx.finish();
+                if (rep > 0) tf = std::min(tf, nowS() - t0);
+            }
+            const std::string key = std::to_string(sim.size());
+            const std::uint64_t st = sim.counters().steps - s0;
+            S.out["gpu_dfsph_frame_ms"][key] = tf * 1e3;
+            S.out["gpu_dfsph_frame_steps"][key] = st;
+            S.out["gpu_dfsph_density_iterations_per_step"][key] =
+                double(sim.counters().densityIterations - i0) / double(std::max<std::uint64_t>(1, st));
+            S.out["gpu_dfsph_frame_state"][key] = gpuRunSanity(sim, nullptr);
+            S.save("dfsph frame", sim.size());
+        } catch (const std::exception& e) {
+            S.failed("dfsph frame", n, e);
         }
-        tris[key] = mc.triangles();
-        lattice[key] = {{"active_bricks", mc.activeBricks()}, {"lattice_vertices", mc.latticeVertices()},
-                        {"box_vertices", mc.boxVertices()}};
-        std::fprintf(stderr, "gpu summary: frame with surface, n = %zu done (%.0f s)\n", sim.size(), nowS() - tStart);
     }
-    out["gpu_frame_ms"] = frame;
-    out["gpu_frame_steps"] = steps;
-    out["gpu_surface_ms"] = surface;
-    out["gpu_frame_with_surface_ms"] = both;
-    out["gpu_surface_triangles"] = tris;
-    out["gpu_surface_lattice"] = lattice;
-    gpuDfsphFrames(ctx, sizes, out, tStart);
+}
+
+/// --gpu-summary: in the order of what issue 22 must show, so that a run cut short keeps the
+/// headline figures: the wcsph frame with its surface for the sizes up to 1M (in the order
+/// given), the Jacksboro flood's real-time factor for them, then the frames of the larger sizes,
+/// then wcsph's accelerations beside the CPU's, then the dfsph frames.
+int runGpuSummary(const std::string& path, const std::vector<long>& sizes, double budgetS) {
+    GpuSummary S;
+    S.path = path;
+    S.tStart = nowS();
+    S.budgetS = budgetS;
+    gpu::ComputeContext ctx;
+    S.out["machine"] = {{"cpu", cpuModel()}, {"threads", std::max(1, omp_get_max_threads())},
+                        {"load1_start", load1()}, {"gpu_renderer", ctx.renderer()},
+                        {"gpu_version", ctx.version()}, {"gpu_context", ctx.kind()}};
+    S.out["setup"] = {{"particle_radius_m", kRadius}, {"support_radius_m", kH},
+                      {"what", "wcsph accelerations: grid build + density + EOS + forces, no boundary"},
+                      {"timing", "best (minimum) of >= 3 runs after one warm-up"},
+                      {"sizes", sizes}, {"budget_s", budgetS}};
+    S.out["skipped"] = nlohmann::json::array();
+    S.out["errors"] = nlohmann::json::array();
+    std::fprintf(stderr, "gpu summary: %s (%s), %s\n", ctx.renderer().c_str(), ctx.kind(), ctx.version().c_str());
+    S.save("context", 0);
+    std::vector<long> upTo1M, above1M;
+    for (long n : sizes) (n <= 1000000 ? upTo1M : above1M).push_back(n);
+    gpuWcsphFrames(ctx, upTo1M, S);
 #ifdef GISFLUID_BENCH_HAVE_IO
-    // The Jacksboro flood on the GPU with its surface, for the sizes up to 1M: FloodCase's lake
-    // at rest within 1 km of the source (the bundled scene, wcsph, its Manning bed and source)
-    // with particles of r = 1 m (the issue's flood fidelity: a metre on the 90 m DEM), so that
-    // about n particles are a flood a few metres deep over kilometres of valley, moved to the
-    // GPU (GpuSimulation beside the CPU Simulation: the source emits into it). Frames of 1/30 s
-    // (the viewer's rate) and the sparse-lattice surface of each (cell r, iso rho_0 / 2), each
-    // after glFinish, the best of 3 after a warm-up frame; the real-time factor with the
-    // surface is 1/30 s over their sum.
-    json flood;
-    for (long n : sizes) {
-        if (n > 1000000) continue;
-        // +-1 km at 1M (one layer of 2 m spacings over it holds 1M), narrower for fewer
-        FloodCase fc(n, "wcsph", 1.0, false, std::min(1000.0, std::sqrt(double(n))));
-        const SimulationConfig& cfg = fc.sim->config();
-        gpu::GpuSimulation sim(ctx, cfg, fc.terrain, *fc.sim);
-        gpu::GpuSurface mc(ctx, gpu::GpuSurface::settingsFor(cfg), fc.terrain.get(), cfg.particleRadius);
-        const double frameDt = 1.0 / 30.0;
-        const GpuFrameTimes ft = timeGpuFrames(ctx, sim, mc, frameDt);
-        const double tf = ft.frame, ts = ft.surface;
-        const std::uint64_t s0 = ft.stepsBefore;
-        json f = {{"particles", sim.size()}, {"particle_radius_m", cfg.particleRadius}, {"frame_ms", tf * 1e3},
-                  {"frame_steps", sim.counters().steps - s0}, {"realtime_factor", frameDt / tf},
-                  {"surface_triangles", mc.triangles()}, {"active_bricks", mc.activeBricks()},
-                  {"lattice_vertices", mc.latticeVertices()}, {"box_vertices", mc.boxVertices()}};
-        if (mc.skipped()) {
-            f["surface_ms"] = nullptr;
-            f["surface_skipped"] = mc.skipReason();
-            f["realtime_factor_with_surface"] = nullptr;
-        } else {
-            f["surface_ms"] = ts * 1e3;
-            f["realtime_factor_with_surface"] = frameDt / (tf + ts);
-        }
-        flood[std::to_string(n)] = f;
-        std::fprintf(stderr, "gpu summary: Jacksboro flood with surface, n = %zu done (%.0f s)\n", sim.size(),
-                     nowS() - tStart);
-    }
-    out["gpu_jacksboro_flood"] = flood;
+    gpuFloodFrames(ctx, upTo1M, S);
 #endif
-    return writeSummary(out, path, tStart, "gpu summary");
+    gpuWcsphFrames(ctx, above1M, S);
+    gpuWcsphAccelerations(ctx, sizes, S);
+    gpuDfsphFrames(ctx, sizes, S);
+    S.save("all", 0);
+    return S.out["errors"].empty() ? 0 : 1;
 }
 #endif
 
 }  // namespace
 
+/// A number of seconds for --gpu-budget-s (finite, > 0); false when it is not one.
+static bool parseSeconds(const std::string& v, double& out) {
+    char* end = nullptr;
+    out = std::strtod(v.c_str(), &end);
+    return !v.empty() && *end == '\0' && std::isfinite(out) && out > 0.0;
+}
+
 int main(int argc, char** argv) {
     io::reexecWithPassiveOpenMp(argv);  // OpenMP threads wait passively (PassiveOpenMp.h)
+    // --flood-terrain FILE applies to every mode (the flood cases' DEM); taken out of argv here
+    std::vector<char*> rest;
+    for (int i = 0; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--flood-terrain") {
+#ifdef GISFLUID_BENCH_HAVE_IO
+            if (i + 1 >= argc) {
+                std::fprintf(stderr, "gisfluid-bench: --flood-terrain needs a file name\n");
+                return 2;
+            }
+            g_floodTerrainFile = argv[++i];
+            continue;
+#else
+            std::fprintf(stderr, "gisfluid-bench: built without the scene loader (no flood cases)\n");
+            return 2;
+#endif
+        }
+        rest.push_back(argv[i]);
+    }
+    argc = int(rest.size());
+    rest.push_back(nullptr);
+    argv = rest.data();
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--summary") {
@@ -1154,6 +1403,18 @@ int main(int argc, char** argv) {
             return runSummary(argv[i + 1]);
         }
         if (a.rfind("--summary=", 0) == 0) return runSummary(a.substr(10));
+        if (a == "--write-flood-terrain" || a == "--check-flood-terrain") {
+#if defined(GISFLUID_BENCH_HAVE_IO) && !defined(GISFLUID_BENCH_TERRAIN_FILE_ONLY)
+            if (i + 1 >= argc) {
+                std::fprintf(stderr, "gisfluid-bench: %s needs a file name\n", a.c_str());
+                return 2;
+            }
+            return a == "--write-flood-terrain" ? writeFloodTerrain(argv[i + 1]) : checkFloodTerrain(argv[i + 1]);
+#else
+            std::fprintf(stderr, "gisfluid-bench: %s: this build has no DEM reader (GDAL)\n", a.c_str());
+            return 2;
+#endif
+        }
         if (a == "--gpu-summary") {
 #ifdef GISFLUID_BENCH_HAVE_GPU
             if (i + 1 >= argc) {
@@ -1161,15 +1422,25 @@ int main(int argc, char** argv) {
                 return 2;
             }
             std::vector<long> sizes = {128000, 1000000, 4000000, 16000000};
+            double budget = 1e30;
             for (int j = i + 2; j < argc; j += 2) {
                 const std::string flag = argv[j];
-                if (flag != "--gpu-sizes") {
+                if (flag != "--gpu-sizes" && flag != "--gpu-budget-s") {
                     std::fprintf(stderr, "gisfluid-bench: --gpu-summary: unknown option '%s'\n", flag.c_str());
                     return 2;
                 }
                 if (j + 1 >= argc) {
-                    std::fprintf(stderr, "gisfluid-bench: --gpu-sizes needs a list, e.g. 128000,1000000\n");
+                    std::fprintf(stderr, "gisfluid-bench: %s needs a value (--gpu-sizes 128000,1000000; --gpu-budget-s 300)\n",
+                                 flag.c_str());
                     return 2;
+                }
+                if (flag == "--gpu-budget-s") {
+                    if (!parseSeconds(argv[j + 1], budget)) {
+                        std::fprintf(stderr, "gisfluid-bench: --gpu-budget-s: '%s' is not a number of seconds > 0\n",
+                                     argv[j + 1]);
+                        return 2;
+                    }
+                    continue;
                 }
                 sizes.clear();
                 const std::string list = argv[j + 1];
@@ -1189,7 +1460,7 @@ int main(int argc, char** argv) {
                 }
             }
             try {
-                return runGpuSummary(argv[i + 1], sizes);
+                return runGpuSummary(argv[i + 1], sizes, budget);
             } catch (const std::exception& e) {
                 std::fprintf(stderr, "gisfluid-bench: %s\n", e.what());
                 return 2;

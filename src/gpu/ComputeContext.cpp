@@ -2,11 +2,13 @@
 
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
+#ifndef GISFLUID_GPU_EGL_ONLY
 #include <GL/osmesa.h>
 // after GL/osmesa.h (it includes GL/gl.h, which GL/glx.h needs first)
 #include <GL/glx.h>
 #include <GL/glxext.h>
 #include <X11/Xlib.h>
+#endif
 
 #include <cstdio>
 #include <cstdlib>
@@ -31,6 +33,7 @@ std::string eglCode() {
     return code;
 }
 
+#ifndef GISFLUID_GPU_EGL_ONLY
 /// X errors while the GLX context is made (a BadMatch, a GLXBadFBConfig) are caught here
 /// instead of Xlib's default handler, which ends the process.
 int g_xError = 0;
@@ -38,6 +41,7 @@ int recordXError(Display*, XErrorEvent* e) {
     g_xError = e->error_code;
     return 0;
 }
+#endif
 
 }  // namespace
 
@@ -53,6 +57,26 @@ ComputeContext::ComputeContext(Kind kind) {
             throw GpuError("GISFLUID_GPU_CONTEXT: '" + v + "' is not one of auto, egl, osmesa");
     }
     std::string why;
+#ifdef GISFLUID_GPU_EGL_ONLY
+    // The device benchmark's build (GISFLUID_DEVICE_BENCH): no OSMesa, no GLX, so it carries no
+    // Mesa and no X11 to a GPU machine; a hardware EGL device first, else any (llvmpipe here).
+    if (kind == Kind::OsMesa)
+        throw GpuError("GISFLUID_GPU_CONTEXT=osmesa: this build of the gpu device has EGL only (GISFLUID_DEVICE_BENCH)");
+    std::string whyAny;
+    if (!createEgl(true, why) && !createEgl(false, whyAny))
+        throw GpuError("the gpu device needs an OpenGL 4.5 core context with compute shaders; EGL gave none (" +
+                       whyAny + ")");
+    finishSetup();
+}
+
+ComputeContext::ComputeContext(ShareOsMesa) {
+    throw GpuError("ComputeContext: this build of the gpu device has EGL only (no OSMesa context to share)");
+}
+
+ComputeContext::ComputeContext(ShareGlx) {
+    throw GpuError("ComputeContext: this build of the gpu device has EGL only (no GLX context to share)");
+}
+#else
     if (kind == Kind::Egl) {
         if (!createEgl(false, why))
             throw GpuError("the gpu device needs an OpenGL 4.5 core context with compute shaders; EGL gave none (" +
@@ -166,6 +190,7 @@ void ComputeContext::createOsMesa(void* share) {
     makeCurrent();
     m_gl.load(reinterpret_cast<GlApi::GetProc>(&OSMesaGetProcAddress));
 }
+#endif  // GISFLUID_GPU_EGL_ONLY
 
 bool ComputeContext::createEgl(bool hardwareOnly, std::string& why) {
     auto queryDevices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
@@ -231,7 +256,9 @@ ComputeContext::~ComputeContext() {
         eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(m_display, m_ctx);
         eglTerminate(m_display);
-    } else if (m_kind == Kind::Glx) {
+    }
+#ifndef GISFLUID_GPU_EGL_ONLY
+    else if (m_kind == Kind::Glx) {
         Display* dpy = static_cast<Display*>(m_display);
         if (glXGetCurrentContext() == static_cast<GLXContext>(m_ctx)) glXMakeContextCurrent(dpy, None, None, nullptr);
         glXDestroyContext(dpy, static_cast<GLXContext>(m_ctx));
@@ -239,9 +266,11 @@ ComputeContext::~ComputeContext() {
     } else {
         OSMesaDestroyContext(static_cast<OSMesaContext>(m_ctx));
     }
+#endif
 }
 
 void ComputeContext::makeCurrent() {
+#ifndef GISFLUID_GPU_EGL_ONLY
     if (m_kind == Kind::Glx) {
         GLXContext ctx = static_cast<GLXContext>(m_ctx);
         GLXContext was = glXGetCurrentContext();
@@ -255,16 +284,20 @@ void ComputeContext::makeCurrent() {
             throw GpuError("GLX: cannot make the compute context current");
         return;
     }
+#endif
     if (m_kind == Kind::Egl) {
         if (!eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, m_ctx))
             throw GpuError("EGL: cannot make the compute context current (" + eglCode() + ")");
         return;
     }
+#ifndef GISFLUID_GPU_EGL_ONLY
     if (!OSMesaMakeCurrent(static_cast<OSMesaContext>(m_ctx), m_pixel, GL_UNSIGNED_BYTE, 1, 1))
         throw GpuError("OSMesa: cannot make the compute context current");
+#endif
 }
 
 void ComputeContext::releaseCurrent() {
+#ifndef GISFLUID_GPU_EGL_ONLY
     if (m_kind != Kind::Glx || glXGetCurrentContext() != static_cast<GLXContext>(m_ctx)) return;
     if (m_prevContext)
         glXMakeContextCurrent(static_cast<Display*>(m_prevDisplay), m_prevDraw, m_prevRead,
@@ -272,6 +305,7 @@ void ComputeContext::releaseCurrent() {
     else
         glXMakeContextCurrent(static_cast<Display*>(m_display), None, None, nullptr);
     m_prevContext = nullptr;
+#endif
 }
 
 void ComputeContext::check(const char* what) const {

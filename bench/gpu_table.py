@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""Prints the tables of a `gisfluid-bench --gpu-summary` JSON (bench/gpu.sh, bench/device_run.sh).
+
+Every section may be missing or partial (a run cut short by its --gpu-budget-s or its time limit
+keeps what it measured); what was skipped or failed is printed at the end.
+    python3 bench/gpu_table.py SUMMARY.json
+"""
+import json
+import sys
+
+
+def by_size(d):
+    return sorted(d, key=int)
+
+
+def main(path):
+    d = json.load(open(path))
+    m = d.get("machine", {})
+    print(f"renderer: {m.get('gpu_renderer')} ({m.get('gpu_context')}), {m.get('gpu_version')}; "
+          f"cpu: {m.get('cpu')} x {m.get('threads')}; load {m.get('load1_start')} -> {m.get('load1_end')}; "
+          f"{m.get('summary_seconds', 0):.0f} s")
+    if "llvmpipe" in str(m.get("gpu_renderer")):
+        print("NOTE: llvmpipe is Mesa's CPU renderer, not a GPU: these are not GPU figures")
+    f, st = d.get("gpu_frame_ms", {}), d.get("gpu_frame_steps", {})
+    su, t = d.get("gpu_surface_ms", {}), d.get("gpu_surface_triangles", {})
+    state = d.get("gpu_frame_state", {})
+    if f:
+        print("wcsph column settling, frames of 1/30 s:")
+        print("particles   frame ms (steps)   ns/particle-step   steps/s   surface ms (triangles)   "
+              "frame with surface ms   max speed m/s, non-finite")
+        for n in by_size(f):
+            steps = max(1, st.get(n, 1))
+            surf = "skipped (lattice cap)" if su.get(n) is None else f"{su[n]:.1f} ({t.get(n)})"
+            both = "-" if su.get(n) is None else f"{f[n] + su[n]:.1f}"
+            s = state.get(n, {})
+            print(f"{int(n):>9}   {f[n]:>8.1f} ({steps:>3})   {f[n] * 1e6 / (int(n) * steps):>16.2f}   "
+                  f"{steps * 1e3 / f[n]:>7.0f}   {surf:>22}   {both:>21}   "
+                  f"{s.get('max_speed_m_s', float('nan')):.2f}, {s.get('nonfinite')}")
+    fl = d.get("gpu_jacksboro_flood", {})
+    if fl:
+        print("Jacksboro flood, r = 1 m, frames of 1/30 s with the surface (sparse lattice):")
+        print("particles   frame ms (steps)   ns/particle-step   surface ms (triangles)   active bricks   "
+              "real-time factor: alone, with surface   max speed m/s, non-finite, below terrain")
+        for k in by_size(fl):
+            e = fl[k]
+            surf = "skipped" if e.get("surface_ms") is None else f"{e['surface_ms']:.1f} ({e['surface_triangles']})"
+            rts = "-" if e.get("realtime_factor_with_surface") is None else f"{e['realtime_factor_with_surface']:.2f}"
+            s = e.get("state", {})
+            steps = max(1, e["frame_steps"])
+            print(f"{e['particles']:>9}   {e['frame_ms']:>8.1f} ({steps:>3})   "
+                  f"{e['frame_ms'] * 1e6 / (e['particles'] * steps):>16.2f}   {surf:>22}   {e['active_bricks']:>13}   "
+                  f"{e['realtime_factor']:.2f}, {rts}   {s.get('max_speed_m_s', float('nan')):.2f}, "
+                  f"{s.get('nonfinite')}, {s.get('below_terrain')}")
+    g = d.get("gpu_wcsph_accelerations_ns_per_particle", {})
+    c = d.get("cpu_wcsph_accelerations_ns_per_particle", {})
+    if g:
+        print("wcsph accelerations (grid + density + EOS + forces, no boundary):")
+        print("particles   gpu ns/particle   cpu ns/particle   cpu/gpu")
+        for n in by_size(g):
+            cn = c.get(n)
+            print(f"{int(n):>9}   {g[n]:>15.2f}   {cn if cn is None else round(cn, 2)!s:>15}   "
+                  f"{'-' if cn is None else f'{cn / g[n]:.1f}'}")
+    df = d.get("gpu_dfsph_frame_ms", {})
+    dst = d.get("gpu_dfsph_frame_steps", {})
+    dit = d.get("gpu_dfsph_density_iterations_per_step", {})
+    if df:
+        print("dfsph column settling, frames of 1/30 s:")
+        print("particles   frame ms (steps)   density iterations/step   ns/particle-step")
+        for n in by_size(df):
+            steps = max(1, dst.get(n, 1))
+            print(f"{int(n):>9}   {df[n]:>8.1f} ({steps:>3})   {dit.get(n, float('nan')):>23.2f}   "
+                  f"{df[n] * 1e6 / (int(n) * steps):>16.2f}")
+    for p in d.get("gpu_pass_profiles", []):
+        print(f"GPU pass times of {p.get('what')} (n = {p.get('particles')}, {p.get('steps')} steps):")
+        for row in sorted(p.get("passes", []), key=lambda r: -r["ms"]):
+            print(f"  {row['name']:<24} {row['ms']:>10.2f} ms  {row['calls']:>7} calls")
+    for what in ("skipped", "errors"):
+        for line in d.get(what, []):
+            print(f"{what}: {line}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
