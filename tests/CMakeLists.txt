@@ -37,7 +37,7 @@ set(GISFLUID_BAD_INPUT_CASES
   manning_missing manning_out_of_range manning_on_synthetic manning_class_codes
   imagery_missing imagery_not_a_raster imagery_no_georef imagery_fifo imagery_no_overlap imagery_is_an_output
   imagery_on_synthetic
-  unknown_device gpu_paper gpu_recording gpu_click_headless)
+  unknown_device gpu_paper gpu_click_headless)
 foreach(case ${GISFLUID_BAD_INPUT_CASES})
   add_test(NAME cli.bad_input.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh ${case} $<TARGET_FILE:gisfluid>
@@ -141,7 +141,7 @@ foreach(case ${GISFLUID_RENDER_CASES})
 endforeach()
 # The GPU solver's water drawn from its buffers (label "gpu" too: it runs the compute passes).
 foreach(case gpu_particles_screenshot gpu_surface_screenshot gpu_speed_colours gpu_terrain_surface_screenshot
-         gpu_source_framed)
+         gpu_source_framed gpu_recording)
   add_test(NAME render.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>
                    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})

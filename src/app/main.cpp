@@ -278,8 +278,9 @@ int run(const Options& opt) {
     if (onGpu) {
         // What GpuSimulation does not do yet is refused before anything runs (GpuSimulation.h).
         const std::string why = "fluid.device gpu" + std::string(opt.gpu ? " (--gpu)" : "") + ": ";
-        if (recording)
-            throw InputError(why + "no recordings yet (--record, --video): run them on the cpu device");
+        if (recording && window)
+            throw InputError(why + "the window records no frames on the gpu device (--record, --video): record "
+                                   "them with --headless, or on the cpu device");
         if (clickGiven && !window)
             throw InputError(why + "--click places a source in the window only (no --headless), or run it on the "
                                    "cpu device");
@@ -518,9 +519,10 @@ int run(const Options& opt) {
                         double(app->windowFramesDrawn()) / app->windowSeconds(), framesRun);
     } else if (onGpu) {
         // The blocks as the CPU filled them, uploaded; every step on the GPU from here. With
-        // --screenshot the solver's context shares its buffers with the viewer's (GpuWater.h),
-        // and the image is drawn from them: no particle comes back to the CPU for it.
-        const bool image = !opt.screenshotPath.empty();
+        // --screenshot, --record or --video the solver's context shares its buffers with the
+        // viewer's (GpuWater.h), and the images are drawn from them: no particle comes back to
+        // the CPU for them.
+        const bool image = !opt.screenshotPath.empty() || recording;
         if (image) {
             vs.offscreen = true;
             vs.gpuWater = true;
@@ -550,6 +552,15 @@ int run(const Options& opt) {
         if (!opt.quiet) note(std::string("fluid.device gpu: ") + gpuContext->renderer() + " (" + gpuContext->kind() + ")");
         framesRun = 0;
         const bool sampled = opt.gis.any() || opt.gis.checkpointEvery > 0;
+        if (image) app->setDeviceLabel(std::string("gpu: ") + gpuContext->renderer() + ", " + gpuContext->kind());
+        if (recording) {
+            // as on the cpu device: the start view (or the scene's), a video in real time
+            app->startRecording(opt.recordDir, opt.video, opt.recordEvery,
+                                std::clamp(1.0 / (frameDt * double(opt.recordEvery)), 1.0, 120.0));
+            // the host holds the blocks as filled between the GIS outputs' read-backs: the
+            // drawable's bound covers them
+            if (!sampled) sim.loadState(filled, sim.counters());
+        }
         for (long f = 1; f <= frames && !app::stopRequested(); ++f) {
             gpuSim->advance(frameDt);
             if (sampled) {
@@ -561,12 +572,19 @@ int run(const Options& opt) {
                 progress.update(f, gpuSim->time(), gpuSim->size(), f == frames);
             }
             framesRun = f;
+            if (recording && f % opt.recordEvery == 0) {
+                // drawn from the GPU's buffers (its surface extracted there), no read-back
+                app::drawGpuWater(*app, *gpuContext, *gpuSim, gpuSurface.get(), sim, f, note);
+                app->renderFrame();
+                app->recordFrame();
+                gpuContext->makeCurrent();  // the next steps' passes, after the viewer's context
+            }
         }
-        if (image) {
+        if (recording) app->stopRecording();  // Ctrl-C too: what was recorded is kept
+        if (!opt.screenshotPath.empty()) {
             // the host holds the blocks as filled (or the last recorded frame's water): the
             // drawable's bound covers them; the image itself needs no read-back
             if (!sampled) sim.loadState(filled, sim.counters());
-            app->setDeviceLabel(std::string("gpu: ") + gpuContext->renderer() + ", " + gpuContext->kind());
             app::drawGpuWater(*app, *gpuContext, *gpuSim, gpuSurface.get(), sim, framesRun, note);
             if (vs.view == viewer::HomeView::Auto) {
                 // on the water where it is now: a strided sample of 4096 positions from the GPU

@@ -62,7 +62,6 @@ case "$CASE" in
   imagery_on_synthetic) printf '{"terrain":{"synthetic":{"type":"flat"},"imagery":"i.tif"}}' > "$TMP/s.json"; args=("$TMP/s.json"); expect="terrain.imagery" ;;
   unknown_device)   args=("$UTM" --set fluid.device=tpu); expect="fluid.device" ;;
   gpu_paper)        args=("$SRC/data/scenes/dam_break_box.json" --gpu --set fluid.method=paper); expect="wcsph and dfsph only, not 'paper'" ;;
-  gpu_recording)    args=("$SRC/data/scenes/dam_break_box.json" --gpu --set fluid.method=wcsph --set terrain.bed_friction=none --record "$TMP/rec"); expect="--record" ;;
   gpu_click_headless) args=("$SRC/data/scenes/dam_break_box.json" --gpu --set fluid.method=wcsph --set terrain.bed_friction=none --click 10,10); expect="--click" ;;
   *) echo "unknown case $CASE"; exit 1 ;;
 esac

@@ -249,6 +249,52 @@ assert (g[4] - g[3]) >= (z[4] - z[3]) + 30, "the water did not move: x extent %d
 PY
     ;;
 
+  gpu_recording)
+    # --headless --gpu --record / --video: each recorded frame drawn from the GPU solver's buffers
+    # (the surface extracted there), no read-back. The dam break of gpu_particles_screenshot, 15
+    # frames, every 5th recorded: 3 PNGs on each device from the same start view; the GPU's
+    # frames hold the CPU's water within 15 % each, and the water has moved between the first and
+    # the last (its sprite-blue x extent 2 px wider or more: the start view is wide); a video of
+    # the same 3 frames decodes to 3 frames.
+    A=(data/scenes/dam_break_box.json --headless --set fluid.method=wcsph --set fluid.particle_radius=0.02
+       --set terrain.bed_friction=none --width 480 --height 320 --frames 15 --record-every 5)
+    run gpu "${A[@]}" --gpu --record "$TMP/gpu" --stats "$TMP/gpu.json"
+    run cpu "${A[@]}" --record "$TMP/cpu"
+    grep -q "recorded 3 frames to $TMP/gpu/" "$TMP/gpu.err" || fail "the GPU recording's path was not said"
+    for k in 1 2 3; do
+      [ -s "$TMP/gpu/frame_00000$k.png" ] || fail "no GPU frame $k"
+      cp "$TMP/gpu/frame_00000$k.png" "$TMP/gpu$k.png"
+    done
+    [ ! -e "$TMP/gpu/frame_000004.png" ] || fail "more than 3 frames recorded"
+    keep gpu1.png gpu3.png
+    python3 - "$TMP/gpu.json" <<'PY' || fail "stats"
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s["fluid"]["device"] == "gpu" and s["gpu"]["readbacks"] == 0, s["gpu"]
+assert s["particles"] == 700 and s["nan_particles"] == 0, s
+PY
+    for k in 1 2 3; do
+      gw=$($PNG info "$TMP/gpu/frame_00000$k.png" | sed 's/.*water_pixels //')
+      cw=$($PNG info "$TMP/cpu/frame_00000$k.png" | sed 's/.*water_pixels //')
+      echo "frame $k water pixels: gpu $gw cpu $cw"
+      python3 -c "import sys; g, c = int(sys.argv[1]), int(sys.argv[2]); assert c > 30 and abs(g - c) <= 0.15 * c, (g, c)" \
+        "$gw" "$cw" || fail "GPU frame $k does not show the CPU's water"
+    done
+    g1=$($PNG where "$TMP/gpu/frame_000001.png" 0 0 479 319 25 90 215 60); g3=$($PNG where "$TMP/gpu/frame_000003.png" 0 0 479 319 25 90 215 60)
+    echo "sprite-blue (count mean_x mean_y min_x max_x): frame 1 $g1 | frame 3 $g3"
+    python3 - $g1 $g3 <<'PY' || fail "the water did not move between the recorded frames"
+import sys
+a, b = [list(map(float, sys.argv[1 + 5 * k:6 + 5 * k])) for k in range(2)]
+assert (b[4] - b[3]) >= (a[4] - a[3]) + 2, "x extent %d then %d" % (a[4] - a[3], b[4] - b[3])
+PY
+    if command -v ffmpeg >/dev/null; then
+      run vid "${A[@]}" --gpu --video "$TMP/gpu.mp4"
+      n=$(video_frames "$TMP/gpu.mp4")
+      echo "GPU video: $n frames"
+      [ "$n" -eq 3 ] || fail "expected 3 frames in the GPU video, read $n"
+    fi
+    ;;
+
   gpu_surface_screenshot)
     # --headless --gpu --screenshot with render.surface mesh: the GPU's Marching Cubes
     # (GpuSurface) drawn from its triangle buffer with the water shading. The same dam break as
