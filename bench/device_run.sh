@@ -24,6 +24,10 @@ fi
 if ! ls /usr/share/glvnd/egl_vendor.d/*nvidia* >/dev/null 2>&1 && [ -f /usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json ]; then
   export __EGL_VENDOR_LIBRARY_FILENAMES=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
 fi
+# the driver's libraries (libEGL_nvidia, which the vendor file names) where the image keeps them
+for d in /usr/local/nvidia/lib64 /usr/local/nvidia/lib; do
+  [ -d "$d" ] && export LD_LIBRARY_PATH="${LD_LIBRARY_PATH:+$LD_LIBRARY_PATH:}$d"
+done
 # only the carried libraries this image does not have (its own newer ones stay first)
 mkdir -p /tmp/gisfluid-lib
 for name in $(ldd .device/bin/gisfluid-bench | awk '/not found/{print $1}'); do

@@ -1138,11 +1138,9 @@ GpuFrameTimes timeGpuFrames(gpu::ComputeContext& ctx, gpu::GpuSimulation& sim, g
 /// The run's state after its timed frames, read back once, so that a speed is never reported for
 /// a run that blew up: particles with a non-finite position or velocity, the largest speed, the
 /// clamps the steps applied, and (with a terrain) the particles below the ground by more than r.
-nlohmann::json gpuRunSanity(gpu::GpuSimulation& sim, const Heightfield* terrain) {
-    const Particles& p = sim.particles();
+nlohmann::json runState(const Particles& p, const SimulationCounters& c, float r, const Heightfield* terrain) {
     std::size_t nonFinite = 0, below = 0;
-    double vmax = 0.0;
-    const float r = float(sim.config().particleRadius);
+    double vmax = 0.0, ySum = 0.0;
     for (std::size_t i = 0; i < p.size(); ++i) {
         const float v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i];
         if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]) || !std::isfinite(v2)) {
@@ -1150,15 +1148,30 @@ nlohmann::json gpuRunSanity(gpu::GpuSimulation& sim, const Heightfield* terrain)
             continue;
         }
         vmax = std::max(vmax, double(v2));
+        ySum += p.y[i];
         float g;
         if (terrain && terrain->sample(p.x[i], p.z[i], g) && p.y[i] < g - r) ++below;
     }
-    const SimulationCounters& c = sim.counters();
     nlohmann::json j = {{"particles", p.size()}, {"nonfinite", nonFinite}, {"max_speed_m_s", std::sqrt(vmax)},
-                        {"speed_clamps", c.speedClamps}, {"acceleration_clamps", c.accelerationClamps},
-                        {"max_density_ratio", c.maxDensityRatio}, {"sim_time_s", c.simTime}};
+                        {"mean_height_m", p.size() > nonFinite ? ySum / double(p.size() - nonFinite) : 0.0},
+                        {"steps", c.steps}, {"speed_clamps", c.speedClamps},
+                        {"acceleration_clamps", c.accelerationClamps}, {"max_density_ratio", c.maxDensityRatio},
+                        {"sim_time_s", c.simTime}};
     if (terrain) j["below_terrain"] = below;
     return j;
+}
+nlohmann::json gpuRunSanity(gpu::GpuSimulation& sim, const Heightfield* terrain) {
+    return runState(sim.particles(), sim.counters(), float(sim.config().particleRadius), terrain);
+}
+
+/// The same frames on the CPU Simulation (the reference), for a size small enough to cost
+/// little: the GPU's state beside it says whether this GPU's driver computes what llvmpipe and
+/// the CPU do (mean height, largest speed, steps), on a machine where no test runs.
+nlohmann::json cpuReferenceState(const Scene& sc, const SimulationConfig& cfg, int frames, double frameDt) {
+    Simulation cpu(cfg, nullptr);
+    cpu.addBlock(sc.blocks[0]);
+    for (int f = 0; f < frames; ++f) cpu.advance(frameDt);
+    return runState(cpu.particles(), cpu.counters(), float(cfg.particleRadius), nullptr);
 }
 
 /// A frame with the surface: tankScene's column of n particles settling (wcsph, whole GPU steps:
@@ -1192,6 +1205,8 @@ void gpuWcsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
                                                {"lattice_vertices", mc.latticeVertices()},
                                                {"box_vertices", mc.boxVertices()}};
             out["gpu_frame_state"][key] = gpuRunSanity(sim, nullptr);
+            // timeGpuFrames ran 4 frames of 1/30 s
+            if (n <= 200000) out["cpu_frame_state"][key] = cpuReferenceState(sc, cfg, 4, 1.0 / 30.0);
             S.save("frame with surface", sim.size());
         } catch (const std::exception& e) {
             S.failed("wcsph frame", n, e);
@@ -1318,6 +1333,7 @@ void gpuDfsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
             S.out["gpu_dfsph_density_iterations_per_step"][key] =
                 double(sim.counters().densityIterations - i0) / double(std::max<std::uint64_t>(1, st));
             S.out["gpu_dfsph_frame_state"][key] = gpuRunSanity(sim, nullptr);
+            if (n <= 200000) S.out["cpu_dfsph_frame_state"][key] = cpuReferenceState(sc, cfg, 4, 1.0 / 30.0);
             S.save("dfsph frame", sim.size());
         } catch (const std::exception& e) {
             S.failed("dfsph frame", n, e);

@@ -70,6 +70,17 @@ def main(path):
             steps = max(1, dst.get(n, 1))
             print(f"{int(n):>9}   {df[n]:>8.1f} ({steps:>3})   {dit.get(n, float('nan')):>23.2f}   "
                   f"{df[n] * 1e6 / (int(n) * steps):>16.2f}")
+    for gk, ck, what in (("gpu_frame_state", "cpu_frame_state", "wcsph"),
+                         ("gpu_dfsph_frame_state", "cpu_dfsph_frame_state", "dfsph")):
+        g, c = d.get(gk, {}), d.get(ck, {})
+        if c:
+            print(f"{what} column after 4 frames, this GPU against the CPU (the same scene and frames):")
+            print("particles   mean height m: gpu, cpu   max speed m/s: gpu, cpu   steps: gpu, cpu   non-finite gpu")
+            for n in by_size(c):
+                a, b = g.get(n, {}), c[n]
+                print(f"{int(n):>9}   {a.get('mean_height_m', float('nan')):>10.4f}, {b['mean_height_m']:.4f}   "
+                      f"{a.get('max_speed_m_s', float('nan')):>12.3f}, {b['max_speed_m_s']:.3f}   "
+                      f"{a.get('steps')!s:>9}, {b['steps']}   {a.get('nonfinite')}")
     for p in d.get("gpu_pass_profiles", []):
         print(f"GPU pass times of {p.get('what')} (n = {p.get('particles')}, {p.get('steps')} steps):")
         for row in sorted(p.get("passes", []), key=lambda r: -r["ms"]):
