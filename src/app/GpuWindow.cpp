@@ -114,4 +114,18 @@ void GpuWindowSolver::update(viewer::ViewerApp& app, bool reset, bool advance) {
     ctx.releaseCurrent();  // the window's context (or none) as OSG left it
 }
 
+bool GpuWindowSolver::waterSample(std::vector<float>& x, std::vector<float>& y, std::vector<float>& z) {
+    if (!m_run.sim || m_run.sim->size() == 0) return false;
+    gpu::ComputeContext& ctx = *m_run.context;
+    ctx.makeCurrent();
+    try {
+        m_run.sim->positionSample(4096, x, y, z);
+    } catch (...) {
+        ctx.releaseCurrent();
+        throw;
+    }
+    ctx.releaseCurrent();  // the window's context, as OSG left it
+    return !x.empty();
+}
+
 }  // namespace gisfluid::app

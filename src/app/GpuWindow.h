@@ -72,6 +72,9 @@ public:
     void update(viewer::ViewerApp& app, bool reset, bool advance) override;
     long framesAdvanced() const override { return m_frames; }
     bool finished() const override;
+    /// Key f: GpuSimulation::positionSample of at most 4096 positions (as the headless image's
+    /// camera), in the solver's context.
+    bool waterSample(std::vector<float>& x, std::vector<float>& y, std::vector<float>& z) override;
 
 private:
     void makeSimulation();

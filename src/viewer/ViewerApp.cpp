@@ -334,6 +334,11 @@ std::vector<Emitter> ViewerApp::currentSources() const {
 }
 
 bool ViewerApp::focusOnWater() {
+    if (m_windowSolver) {
+        // the water is the solver's (fluid.device gpu), not the CPU Simulation's snapshots
+        std::vector<float> x, y, z;
+        return m_windowSolver->waterSample(x, y, z) && focusOn(x, y, z);
+    }
     if (!m_runner->running()) m_runner->publishNow();
     const std::shared_ptr<const SimulationSnapshot> snap = m_runner->latest();
     if (!snap || snap->size() == 0) return false;

@@ -706,12 +706,22 @@ PY
       sleep 1; shot resumed
       if $PNG water "$TMP/resumed.png" $AROUND --min 20 >/dev/null; then resumed=$i; break; fi
     done
+    # f aims the camera at the water from a sample of the GPU's positions: paused, the same
+    # water fills more of the view (the whole-DEM view's water legend, right of x = 720, left out)
+    WIDE="400 270 300"
+    xdotool key --window "$wid" p; sleep 1.5; shot unfocused
+    xdotool key --window "$wid" f; sleep 1.5; shot focused
+    xdotool key --window "$wid" p
+    u0=$($PNG water "$TMP/unfocused.png" $WIDE | sed 's/water pixels: \([0-9]*\).*/\1/')
+    f0=$($PNG water "$TMP/focused.png" $WIDE | sed 's/water pixels: \([0-9]*\).*/\1/')
     xdotool key --window "$wid" c
     for _ in $(seq 50); do [ -s "$TMP/gisfluid-screenshot-001.png" ] && break; sleep 0.2; done
     xdotool key --window "$wid" Escape
     wait "$GPID"; rc=$?; GPID=""
     cat "$TMP/win.out" "$TMP/win.err" | sed 's/^/[window] /'
-    keep before.png after.png paused1.png reset.png resumed.png gisfluid-screenshot-001.png
+    keep before.png after.png paused1.png reset.png resumed.png unfocused.png focused.png gisfluid-screenshot-001.png
+    echo "water pixels before f $u0, after f $f0"
+    [ "$f0" -ge $((3 * u0)) ] && [ "$f0" -gt 200 ] || fail "f did not aim the camera at the water ($u0 then $f0 pixels)"
     echo "water pixels: paused $p1 then $p2; after r (paused) $r0; again ${resumed:-never} s after p"
     [ "$rc" -eq 0 ] || fail "the viewer exited $rc"
     [ "$p1" -gt 0 ] && [ "$p1" -eq "$p2" ] || fail "p did not pause the water ($p1 vs $p2 pixels)"

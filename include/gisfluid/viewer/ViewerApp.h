@@ -100,6 +100,9 @@ public:
     virtual long framesAdvanced() const = 0;
     /// The window's --frames / --seconds reached: no more frames advance.
     virtual bool finished() const = 0;
+    /// Key f: at most a few thousand of the water's positions as they are now (a sample, not
+    /// the particles), for ViewerApp::focusOn; false when there is no water.
+    virtual bool waterSample(std::vector<float>& x, std::vector<float>& y, std::vector<float>& z) = 0;
 };
 
 /// True when $DISPLAY is set and an X server answers there.
