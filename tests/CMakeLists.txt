@@ -153,6 +153,11 @@ add_test(NAME render.gpu_window
                  ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(render.gpu_window PROPERTIES LABELS "render;gpu" TIMEOUT 240 ENVIRONMENT LP_NUM_THREADS=2
                      PROCESSORS 2)
+add_test(NAME render.gpu_window_record
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh gpu_window_record $<TARGET_FILE:gisfluid>
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(render.gpu_window_record PROPERTIES LABELS "render;gpu" TIMEOUT 240 ENVIRONMENT LP_NUM_THREADS=2
+                     PROCESSORS 2)
 set_tests_properties(render.xvfb_window render.window_interrupt render.window_live render.window_wheel_zoom
                      render.window_default_water render.big_dem_window render.window_record render.window_save
                      PROPERTIES PROCESSORS 2)

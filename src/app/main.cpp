@@ -278,9 +278,6 @@ int run(const Options& opt) {
     if (onGpu) {
         // What GpuSimulation does not do yet is refused before anything runs (GpuSimulation.h).
         const std::string why = "fluid.device gpu" + std::string(opt.gpu ? " (--gpu)" : "") + ": ";
-        if (recording && window)
-            throw InputError(why + "the window records no frames on the gpu device (--record, --video): record "
-                                   "them with --headless, or on the cpu device");
         if (clickGiven && !window)
             throw InputError(why + "--click places a source in the window only (no --headless), or run it on the "
                                    "cpu device");

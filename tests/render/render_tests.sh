@@ -657,6 +657,37 @@ PY
     check "width" --width 0
     check "height" --height 100000 ;;
 
+  gpu_window_record)
+    # --gpu --record in a real window under Xvfb: each drawn frame of the GPU's water (drawn from
+    # its buffers in the GLX window) is recorded, as on the cpu device; the window ends after
+    # --frames. 30 frames of the dam break: 30 PNGs, water in the first and the last, and the
+    # water has moved between them (its sprite-blue x extent 20 px wider or more).
+    start_xvfb
+    (cd "$TMP" && LP_NUM_THREADS=2 exec timeout 120 "$EXE" "$SRC/data/scenes/dam_break_box.json" --gpu \
+      --set fluid.method=wcsph --set fluid.particle_radius=0.02 --set terrain.bed_friction=none \
+      --width 640 --height 400 --frames 30 --record "$TMP/rec" --stats "$TMP/win.json" >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
+    GPID=$!
+    wait "$GPID"; rc=$?; GPID=""
+    cat "$TMP/win.err" | sed 's/^/[window] /'
+    [ "$rc" -eq 0 ] || fail "the viewer exited $rc"
+    grep -q "glx, sharing the window's objects" "$TMP/win.err" || fail "the run was not in a GPU window"
+    grep -q "recorded 30 frames to $TMP/rec/" "$TMP/win.err" || fail "the window did not record 30 frames"
+    n=$(ls "$TMP/rec" | grep -c '^frame_.*\.png$')
+    [ "$n" -eq 30 ] || fail "expected 30 frames, found $n"
+    cp "$TMP/rec/frame_000001.png" "$TMP/first.png"; cp "$TMP/rec/frame_000030.png" "$TMP/last.png"
+    keep first.png last.png
+    a=$($PNG where "$TMP/first.png" 0 0 639 399 25 90 215 60); b=$($PNG where "$TMP/last.png" 0 0 639 399 25 90 215 60)
+    echo "sprite-blue (count mean_x mean_y min_x max_x): frame 1 $a | frame 30 $b"
+    python3 - $a $b <<'PY' || fail "the recorded frames do not show the water moving"
+import sys
+a, b = [list(map(float, sys.argv[1 + 5 * k:6 + 5 * k])) for k in range(2)]
+assert a[0] > 500 and b[0] > 500, "little water: %d, %d px" % (a[0], b[0])
+assert (b[4] - b[3]) >= (a[4] - a[3]) + 20, "x extent %d then %d" % (a[4] - a[3], b[4] - b[3])
+PY
+    python3 -c "import json,sys; s=json.load(open(sys.argv[1])); assert s['gpu']['context']=='glx' and s['gpu']['readbacks']==0 and s['particles']==700, s['gpu']" \
+      "$TMP/win.json" || fail "stats"
+    ;;
+
   gpu_window)
     # --gpu in a real window under Xvfb (GpuWindow.h): the steps run in a GLX core 4.5 context on
     # the window's share list (llvmpipe here), the water is drawn from the solver's buffers. A
