@@ -87,13 +87,17 @@ find_package(OpenSceneGraph REQUIRED COMPONENTS osgViewer osgGA osgUtil osgText 
 find_package(X11 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_library(GISFLUID_OSMESA_LIBRARY OSMesa REQUIRED)
+# EGL: the off-screen context on a GPU device (OffscreenContext's Egl backend); libEGL exports
+# no gl* symbols, so it does not come between OSG and libOSMesa's
+find_library(GISFLUID_VIEWER_EGL_LIBRARY EGL REQUIRED)
 file(GLOB GISFLUID_VIEWER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/viewer/*.cpp)
 add_library(gisfluid_viewer STATIC ${GISFLUID_VIEWER_SOURCES})
 target_include_directories(gisfluid_viewer PUBLIC ${CMAKE_SOURCE_DIR}/include ${OPENSCENEGRAPH_INCLUDE_DIRS}
                            PRIVATE ${X11_INCLUDE_DIR})
 target_compile_definitions(gisfluid_viewer PRIVATE GISFLUID_SHADER_DIR="${CMAKE_SOURCE_DIR}/shaders")
 target_link_libraries(gisfluid_viewer PUBLIC gisfluid_io gisfluid_core ${GISFLUID_OSMESA_LIBRARY}
-                      ${OPENSCENEGRAPH_LIBRARIES} ${X11_LIBRARIES} ZLIB::ZLIB
+                      ${OPENSCENEGRAPH_LIBRARIES} ${GISFLUID_VIEWER_EGL_LIBRARY} ${X11_LIBRARIES} ZLIB::ZLIB
+                      ${CMAKE_DL_LIBS}
                       PRIVATE gisfluid_warnings gisfluid_tuning)
 endif()
 

@@ -21,9 +21,9 @@ file(GLOB GISFLUID_GPU_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gpu/*
 foreach(test_src ${GISFLUID_GPU_TESTS})
   get_filename_component(test_name ${test_src} NAME_WE)
   add_executable(${test_name} ${test_src})
-  # OSMesa too: a test makes the viewer's kind of context to share objects with
-  target_link_libraries(${test_name} PRIVATE gisfluid_gpu gisfluid_core ${GISFLUID_OSMESA_LIBRARY} GTest::gtest_main
-                        gisfluid_warnings)
+  # OSMesa and EGL too: a test makes the viewer's kinds of context to share objects with
+  target_link_libraries(${test_name} PRIVATE gisfluid_gpu gisfluid_core ${GISFLUID_OSMESA_LIBRARY}
+                        ${GISFLUID_EGL_LIBRARY} GTest::gtest_main gisfluid_warnings)
   gtest_discover_tests(${test_name} PROPERTIES LABELS gpu ENVIRONMENT LP_NUM_THREADS=2 DISCOVERY_TIMEOUT 60)
 endforeach()
 
@@ -130,6 +130,13 @@ add_executable(test_viewer_nodes ${CMAKE_CURRENT_SOURCE_DIR}/render/test_viewer_
 target_link_libraries(test_viewer_nodes PRIVATE gisfluid_viewer gisfluid_io gisfluid_core GTest::gtest_main
                       gisfluid_warnings)
 gtest_discover_tests(test_viewer_nodes TEST_PREFIX render. PROPERTIES LABELS render DISCOVERY_TIMEOUT 60)
+# The off-screen context's EGL backend against its OSMesa one: the same scene, the same pixels
+# (label "gpu" too: the EGL device's context, as a GPU run with images uses).
+add_executable(test_offscreen_context ${CMAKE_CURRENT_SOURCE_DIR}/render/test_offscreen_context.cpp)
+target_link_libraries(test_offscreen_context PRIVATE gisfluid_viewer gisfluid_io gisfluid_core GTest::gtest_main
+                      gisfluid_warnings)
+gtest_discover_tests(test_offscreen_context TEST_PREFIX render. PROPERTIES LABELS "render;gpu"
+                     ENVIRONMENT LP_NUM_THREADS=2 DISCOVERY_TIMEOUT 60)
 set(GISFLUID_RENDER_CASES not_blank source_differs click bad_options xvfb_window roughness_colours window_interrupt
     window_live window_wheel_zoom window_default_water sea_level big_dem_window hud_map_aids record_frames
     record_bad_folder video_mp4 video_interrupt video_bad_paths window_record imagery window_save)

@@ -45,17 +45,44 @@ int recordXError(Display*, XErrorEvent* e) {
 
 }  // namespace
 
+ComputeContext::Kind ComputeContext::requestedKind() {
+    const char* env = std::getenv("GISFLUID_GPU_CONTEXT");
+    const std::string v = env ? env : "";
+    if (v == "egl") return Kind::Egl;
+    if (v == "osmesa") return Kind::OsMesa;
+    if (!v.empty() && v != "auto") throw GpuError("GISFLUID_GPU_CONTEXT: '" + v + "' is not one of auto, egl, osmesa");
+    return Kind::Auto;
+}
+
+ComputeContext::ComputeContext(ShareEgl share) {
+    if (!share.display || !share.context) throw GpuError("ComputeContext: no EGL context to share objects with");
+    const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
+                              EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+    EGLDisplay dpy = static_cast<EGLDisplay>(share.display);
+    EGLContext ctx = EGL_NO_CONTEXT;
+    if (eglBindAPI(EGL_OPENGL_API))  // no config, as the drawing context (EGL_KHR_no_config_context)
+        ctx = eglCreateContext(dpy, EGL_NO_CONFIG_KHR, static_cast<EGLContext>(share.context), attribs);
+    if (ctx == EGL_NO_CONTEXT)
+        throw GpuError("the gpu device needs an OpenGL 4.5 core context sharing the off-screen drawing context's "
+                       "objects; EGL could not create one (" + eglCode() + ")");
+    if (!eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx)) {
+        const std::string code = eglCode();
+        eglDestroyContext(dpy, ctx);
+        throw GpuError("EGL: cannot make the compute context sharing the drawing context's objects current (" + code +
+                       ")");
+    }
+    m_kind = Kind::Egl;
+    m_display = dpy;
+    m_ctx = ctx;
+    m_ownsDisplay = false;
+    m_gl.load(reinterpret_cast<GlApi::GetProc>(&eglGetProcAddress));
+    finishSetup();
+}
+
 ComputeContext::ComputeContext(Kind kind) {
     if (kind == Kind::Glx)
         throw GpuError("ComputeContext: a glx context shares a window's objects: it is made with ShareGlx");
-    if (kind == Kind::Auto) {
-        const char* env = std::getenv("GISFLUID_GPU_CONTEXT");
-        const std::string v = env ? env : "";
-        if (v == "egl") kind = Kind::Egl;
-        else if (v == "osmesa") kind = Kind::OsMesa;
-        else if (!v.empty() && v != "auto")
-            throw GpuError("GISFLUID_GPU_CONTEXT: '" + v + "' is not one of auto, egl, osmesa");
-    }
+    if (kind == Kind::Auto) kind = requestedKind();
     std::string why;
 #ifdef GISFLUID_GPU_EGL_ONLY
     // The device benchmark's build (GISFLUID_DEVICE_BENCH): no OSMesa, no GLX, so it carries no
@@ -255,7 +282,7 @@ ComputeContext::~ComputeContext() {
     if (m_kind == Kind::Egl) {
         eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(m_display, m_ctx);
-        eglTerminate(m_display);
+        if (m_ownsDisplay) eglTerminate(m_display);
     }
 #ifndef GISFLUID_GPU_EGL_ONLY
     else if (m_kind == Kind::Glx) {

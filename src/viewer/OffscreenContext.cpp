@@ -1,34 +1,253 @@
 #include "gisfluid/viewer/OffscreenContext.h"
 
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
 #include <GL/osmesa.h>
+#include <GL/glext.h>
+#include <dlfcn.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <stdexcept>
 
 namespace gisfluid::viewer {
+namespace {
 
-OffscreenContext::OffscreenContext(int width, int height)
-    : m_width(width), m_height(height), m_buffer(std::size_t(width) * std::size_t(height) * 4, 0) {
+std::string eglCode() {
+    char code[16];
+    std::snprintf(code, sizeof(code), "0x%04x", unsigned(eglGetError()));
+    return code;
+}
+
+bool softwareRenderer(const std::string& r) {
+    return r.find("llvmpipe") != std::string::npos || r.find("softpipe") != std::string::npos ||
+           r.find("swrast") != std::string::npos;
+}
+
+// GL 1.x calls, which glext.h has no pointer types for
+using GetStringFn = const GLubyte*(APIENTRYP)(GLenum);
+using FinishFn = void(APIENTRYP)();
+using ReadPixelsFn = void(APIENTRYP)(GLint, GLint, GLsizei, GLsizei, GLenum, GLenum, void*);
+using ReadBufferFn = void(APIENTRYP)(GLenum);
+using PixelStoreiFn = void(APIENTRYP)(GLenum, GLint);
+
+template <class F>
+F eglProc(const char* name) {
+    return reinterpret_cast<F>(eglGetProcAddress(name));
+}
+
+}  // namespace
+
+struct OffscreenContext::EglGl {
+    GetStringFn GetString = eglProc<GetStringFn>("glGetString");
+    FinishFn Finish = eglProc<FinishFn>("glFinish");
+    PFNGLGENFRAMEBUFFERSPROC GenFramebuffers = eglProc<PFNGLGENFRAMEBUFFERSPROC>("glGenFramebuffers");
+    PFNGLDELETEFRAMEBUFFERSPROC DeleteFramebuffers = eglProc<PFNGLDELETEFRAMEBUFFERSPROC>("glDeleteFramebuffers");
+    PFNGLBINDFRAMEBUFFERPROC BindFramebuffer = eglProc<PFNGLBINDFRAMEBUFFERPROC>("glBindFramebuffer");
+    PFNGLFRAMEBUFFERRENDERBUFFERPROC FramebufferRenderbuffer =
+        eglProc<PFNGLFRAMEBUFFERRENDERBUFFERPROC>("glFramebufferRenderbuffer");
+    PFNGLCHECKFRAMEBUFFERSTATUSPROC CheckFramebufferStatus =
+        eglProc<PFNGLCHECKFRAMEBUFFERSTATUSPROC>("glCheckFramebufferStatus");
+    PFNGLGENRENDERBUFFERSPROC GenRenderbuffers = eglProc<PFNGLGENRENDERBUFFERSPROC>("glGenRenderbuffers");
+    PFNGLDELETERENDERBUFFERSPROC DeleteRenderbuffers = eglProc<PFNGLDELETERENDERBUFFERSPROC>("glDeleteRenderbuffers");
+    PFNGLBINDRENDERBUFFERPROC BindRenderbuffer = eglProc<PFNGLBINDRENDERBUFFERPROC>("glBindRenderbuffer");
+    PFNGLRENDERBUFFERSTORAGEPROC RenderbufferStorage = eglProc<PFNGLRENDERBUFFERSTORAGEPROC>("glRenderbufferStorage");
+    ReadPixelsFn ReadPixels = eglProc<ReadPixelsFn>("glReadPixels");
+    ReadBufferFn ReadBuffer = eglProc<ReadBufferFn>("glReadBuffer");
+    PixelStoreiFn PixelStorei = eglProc<PixelStoreiFn>("glPixelStorei");
+    PFNGLBINDBUFFERPROC BindBuffer = eglProc<PFNGLBINDBUFFERPROC>("glBindBuffer");
+    bool complete() const {
+        return GetString && Finish && GenFramebuffers && DeleteFramebuffers && BindFramebuffer &&
+               FramebufferRenderbuffer && CheckFramebufferStatus && GenRenderbuffers && DeleteRenderbuffers &&
+               BindRenderbuffer && RenderbufferStorage && ReadPixels && ReadBuffer && PixelStorei && BindBuffer;
+    }
+};
+
+namespace {
+
+/// Mesa's libglapi (loaded with libOSMesa): the gl* symbols libOSMesa exports, which OSG's calls
+/// bind to (-lOSMesa goes ahead of the OSG libraries), dispatch through libglapi's per-thread
+/// table. Mesa's EGL sets that table when its context is made current; another vendor's EGL
+/// (NVIDIA's) does not, and OSG's calls would reach no context. Then a table of this context's
+/// own entry points (eglGetProcAddress: glvnd's, which dispatch to the current EGL context) is
+/// set in libglapi instead.
+struct Glapi {
+    unsigned (*tableSize)() = nullptr;
+    const char* (*procName)(unsigned) = nullptr;
+    void* (*newNopTable)(unsigned) = nullptr;
+    void (*setDispatch)(void*) = nullptr;
+    Glapi() {
+        tableSize = reinterpret_cast<unsigned (*)()>(dlsym(RTLD_DEFAULT, "_glapi_get_dispatch_table_size"));
+        procName = reinterpret_cast<const char* (*)(unsigned)>(dlsym(RTLD_DEFAULT, "_glapi_get_proc_name"));
+        newNopTable = reinterpret_cast<void* (*)(unsigned)>(dlsym(RTLD_DEFAULT, "_glapi_new_nop_table"));
+        setDispatch = reinterpret_cast<void (*)(void*)>(dlsym(RTLD_DEFAULT, "_glapi_set_dispatch"));
+    }
+    bool present() const { return tableSize && procName && newNopTable && setDispatch; }
+};
+
+const Glapi& glapi() {
+    static const Glapi g;
+    return g;
+}
+
+/// GL_RENDERER as the linked glGetString (OSG's) sees it in the current context ("" for none).
+std::string linkedRenderer() {
+    const GLubyte* r = glGetString(GL_RENDERER);
+    return r ? reinterpret_cast<const char*>(r) : "";
+}
+
+}  // namespace
+
+OffscreenContext::OffscreenContext(int width, int height, Kind kind, bool hardwareOnly)
+    : m_width(width), m_height(height), m_kind(kind), m_buffer(std::size_t(width) * std::size_t(height) * 4, 0) {
+    if (kind == Kind::Egl) createEgl(hardwareOnly);
+    else createOsMesa();
+}
+
+void OffscreenContext::createOsMesa() {
     const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_STENCIL_BITS, 8,
                            OSMESA_ACCUM_BITS, 0, OSMESA_PROFILE, OSMESA_COMPAT_PROFILE, 0};
     m_ctx = OSMesaCreateContextAttribs(attribs, nullptr);
     if (!m_ctx) throw std::runtime_error("OSMesa: cannot create an off-screen GL context");
     makeCurrent();
+    m_renderer = linkedRenderer();
+    if (m_renderer.empty()) m_renderer = "unknown";
+}
+
+void OffscreenContext::createEgl(bool hardwareOnly) {
+    auto queryDevices = eglProc<PFNEGLQUERYDEVICESEXTPROC>("eglQueryDevicesEXT");
+    auto platformDisplay = eglProc<PFNEGLGETPLATFORMDISPLAYEXTPROC>("eglGetPlatformDisplayEXT");
+    EGLDeviceEXT devices[16];
+    EGLint count = 0;
+    if (!queryDevices || !platformDisplay || !queryDevices(16, devices, &count) || count == 0)
+        throw std::runtime_error("EGL: no device to draw the off-screen images on (EGL_EXT_device_enumeration)");
+    // no version asked: the highest compatibility profile the driver has (4.5 on llvmpipe)
+    const EGLint attribs[] = {EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT, EGL_NONE};
+    std::string why;
+    for (EGLint d = 0; d < count && !m_ctx; ++d) {
+        EGLDisplay dpy = platformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[d], nullptr);
+        EGLint major = 0, minor = 0;
+        if (dpy == EGL_NO_DISPLAY || !eglInitialize(dpy, &major, &minor)) {
+            why += "device " + std::to_string(d) + ": no display " + eglCode() + "; ";
+            continue;
+        }
+        EGLContext ctx = EGL_NO_CONTEXT;
+        if (eglBindAPI(EGL_OPENGL_API))  // no config, no surface (EGL_KHR_no_config_context, surfaceless)
+            ctx = eglCreateContext(dpy, EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, attribs);
+        if (ctx == EGL_NO_CONTEXT || !eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx)) {
+            why += "device " + std::to_string(d) + ": no compatibility-profile context " + eglCode() + "; ";
+            if (ctx != EGL_NO_CONTEXT) eglDestroyContext(dpy, ctx);
+            eglTerminate(dpy);
+            continue;
+        }
+        auto getString = eglProc<GetStringFn>("glGetString");
+        const GLubyte* r = getString ? getString(GL_RENDERER) : nullptr;
+        const std::string renderer = r ? reinterpret_cast<const char*>(r) : "";
+        if (hardwareOnly && softwareRenderer(renderer)) {
+            why += "device " + std::to_string(d) + ": " + renderer + " (software); ";
+            eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+            eglDestroyContext(dpy, ctx);
+            eglTerminate(dpy);
+            continue;
+        }
+        m_display = dpy;
+        m_ctx = ctx;
+        m_renderer = renderer;
+    }
+    if (!m_ctx)
+        throw std::runtime_error(std::string("EGL: no ") + (hardwareOnly ? "hardware " : "") +
+                                 "device gave an off-screen compatibility-profile GL context (" + why + ")");
+    m_gl = new EglGl;
+    if (!m_gl->complete()) throw std::runtime_error("EGL: " + m_renderer + " lacks the framebuffer object calls (GL 3.0)");
+    // OSG's calls go through the linked entry points: they must reach this context
+    if (linkedRenderer() != m_renderer) {
+        const Glapi& g = glapi();
+        if (!g.present())
+            throw std::runtime_error("EGL: OSG's GL calls do not reach the context on " + m_renderer +
+                                     " and Mesa's libglapi is not there to forward them");
+        const unsigned n = g.tableSize();
+        void** table = static_cast<void**>(g.newNopTable(n));
+        for (unsigned i = 0; i < n; ++i) {
+            const char* name = g.procName(i);
+            if (!name) continue;
+            if (void* f = reinterpret_cast<void*>(eglGetProcAddress(name))) table[i] = f;
+        }
+        m_forwardTable = table;
+        g.setDispatch(table);
+        if (linkedRenderer() != m_renderer)
+            throw std::runtime_error("EGL: OSG's GL calls do not reach the context on " + m_renderer +
+                                     " even through a forwarding table (they see '" + linkedRenderer() + "')");
+    }
+    m_gl->GenFramebuffers(1, &m_fbo);
+    m_gl->BindFramebuffer(GL_FRAMEBUFFER, m_fbo);
+    m_gl->GenRenderbuffers(1, &m_colour);
+    m_gl->BindRenderbuffer(GL_RENDERBUFFER, m_colour);
+    m_gl->RenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, m_width, m_height);
+    m_gl->FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, m_colour);
+    m_gl->GenRenderbuffers(1, &m_depth);
+    m_gl->BindRenderbuffer(GL_RENDERBUFFER, m_depth);
+    m_gl->RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH24_STENCIL8, m_width, m_height);
+    m_gl->FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, m_depth);
+    m_gl->BindRenderbuffer(GL_RENDERBUFFER, 0);
+    const GLenum status = m_gl->CheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (status != GL_FRAMEBUFFER_COMPLETE) {
+        char code[16];
+        std::snprintf(code, sizeof(code), "0x%04x", unsigned(status));
+        throw std::runtime_error("EGL: the off-screen framebuffer (" + std::to_string(m_width) + " x " +
+                                 std::to_string(m_height) + ") is incomplete on " + m_renderer + " (" + code + ")");
+    }
 }
 
 OffscreenContext::~OffscreenContext() {
-    if (m_ctx) OSMesaDestroyContext(m_ctx);
+    if (!m_ctx) return;
+    if (m_kind == Kind::OsMesa) {
+        OSMesaDestroyContext(static_cast<OSMesaContext>(m_ctx));
+        return;
+    }
+    if (eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, m_ctx) && m_gl) {
+        if (m_fbo) m_gl->DeleteFramebuffers(1, &m_fbo);
+        if (m_colour) m_gl->DeleteRenderbuffers(1, &m_colour);
+        if (m_depth) m_gl->DeleteRenderbuffers(1, &m_depth);
+    }
+    eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    if (m_forwardTable) {
+        glapi().setDispatch(nullptr);  // libglapi's no-op table again
+        std::free(m_forwardTable);
+    }
+    eglDestroyContext(m_display, m_ctx);
+    eglTerminate(m_display);
+    delete m_gl;
 }
 
 void OffscreenContext::makeCurrent() {
-    if (!OSMesaMakeCurrent(m_ctx, m_buffer.data(), GL_UNSIGNED_BYTE, m_width, m_height))
-        throw std::runtime_error("OSMesa: cannot bind the off-screen buffer (" + std::to_string(m_width) + " x " +
-                                 std::to_string(m_height) + ")");
+    if (m_kind == Kind::OsMesa) {
+        if (!OSMesaMakeCurrent(static_cast<OSMesaContext>(m_ctx), m_buffer.data(), GL_UNSIGNED_BYTE, m_width, m_height))
+            throw std::runtime_error("OSMesa: cannot bind the off-screen buffer (" + std::to_string(m_width) + " x " +
+                                     std::to_string(m_height) + ")");
+        return;
+    }
+    if (!eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, m_ctx))
+        throw std::runtime_error("EGL: cannot make the off-screen context current (" + eglCode() + ")");
+    if (m_forwardTable) glapi().setDispatch(m_forwardTable);  // per thread; a Mesa context may have set its own
+    if (m_fbo) m_gl->BindFramebuffer(GL_FRAMEBUFFER, m_fbo);
 }
 
-void OffscreenContext::finish() { glFinish(); }
-
-std::string OffscreenContext::renderer() const {
-    const GLubyte* r = glGetString(GL_RENDERER);
-    return r ? reinterpret_cast<const char*>(r) : "unknown";
+void OffscreenContext::finish() {
+    if (m_kind == Kind::OsMesa) {
+        glFinish();
+        return;
+    }
+    // the frame's colour, bottom row first as OSMesa keeps it; no pack buffer, tight rows
+    m_gl->BindFramebuffer(GL_FRAMEBUFFER, m_fbo);
+    m_gl->BindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+    m_gl->ReadBuffer(GL_COLOR_ATTACHMENT0);
+    m_gl->PixelStorei(GL_PACK_ALIGNMENT, 1);
+    m_gl->PixelStorei(GL_PACK_ROW_LENGTH, 0);
+    m_gl->PixelStorei(GL_PACK_SKIP_ROWS, 0);
+    m_gl->PixelStorei(GL_PACK_SKIP_PIXELS, 0);
+    m_gl->ReadPixels(0, 0, m_width, m_height, GL_RGBA, GL_UNSIGNED_BYTE, m_buffer.data());
+    m_gl->Finish();
 }
 
 }  // namespace gisfluid::viewer

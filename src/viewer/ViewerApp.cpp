@@ -1,5 +1,6 @@
 #include "gisfluid/viewer/ViewerApp.h"
 
+#include <osg/FrameBufferObject>
 #include <osg/GL>
 #include <osg/NodeCallback>
 #include <osg/Viewport>
@@ -156,8 +157,19 @@ ViewerApp::ViewerApp(Simulation& sim, const ViewerSettings& settings)
     m_viewer->setKeyEventSetsDone(m_settings.offscreen ? 0 : osgGA::GUIEventAdapter::KEY_Escape);
     const double aspect = double(m_settings.width) / double(m_settings.height);
     if (m_settings.offscreen) {
-        m_offscreen = std::make_unique<OffscreenContext>(m_settings.width, m_settings.height);
+        m_offscreen = std::make_unique<OffscreenContext>(
+            m_settings.width, m_settings.height,
+            m_settings.offscreenEgl ? OffscreenContext::Kind::Egl : OffscreenContext::Kind::OsMesa,
+            m_settings.offscreenHardwareOnly);
         m_viewer->setUpViewerAsEmbeddedInWindow(0, 0, m_settings.width, m_settings.height);
+        if (m_offscreen->defaultFbo()) {
+            // EGL: no window system framebuffer; OSG draws into the context's FBO (bound by
+            // makeCurrent) and binds it where it would bind framebuffer 0
+            osg::Camera* cam = m_viewer->getCamera();
+            cam->getGraphicsContext()->setDefaultFboId(m_offscreen->defaultFbo());
+            cam->setDrawBuffer(GL_COLOR_ATTACHMENT0_EXT);
+            cam->setReadBuffer(GL_COLOR_ATTACHMENT0_EXT);
+        }
     } else {
         osg::ref_ptr<osg::GraphicsContext::Traits> traits = new osg::GraphicsContext::Traits;
         traits->readDISPLAY();

@@ -16,6 +16,13 @@
 /// keeps its own GL state (bindings, program), so the passes never disturb OSG's state cache.
 /// Always OSMesa (llvmpipe): a context shares objects only with one of the same driver.
 ///
+/// Shared with an EGL drawing context (ShareEgl): an EGL core 4.5 context on the same EGLDisplay
+/// (a device's, EGL_EXT_platform_device), on the share list of the viewer's EGL off-screen
+/// context (OffscreenContext's Egl backend, compatibility profile, drawing into its own FBO), so
+/// a headless GPU run with images keeps its passes on the device's driver (the GPU's, where
+/// there is one) and OSG draws the buffers they wrote. The display is the drawing context's:
+/// this one does not terminate it. Available in the EGL-only build too.
+///
 /// Shared with a window (ShareGlx): a GLX core 4.5 context (glXCreateContextAttribsARB) on the
 /// share list of the viewer window's GLX context, of the window's own GLXFBConfig, so the
 /// window's driver (Mesa's, NVIDIA's) runs the passes and OSG draws the buffers they wrote.
@@ -42,6 +49,17 @@ public:
     /// An OSMesa core 4.5 context sharing buffers and programs with share.context. Throws
     /// GpuError when OSMesa cannot make one.
     explicit ComputeContext(ShareOsMesa share);
+    /// An EGL context (an EGLDisplay and an EGLContext, opaque here) to share objects with.
+    struct ShareEgl {
+        void* display;
+        void* context;
+    };
+    /// An EGL core 4.5 context on share.display sharing buffers and programs with share.context.
+    /// Throws GpuError (with EGL's error code) when the display's driver cannot make one.
+    explicit ComputeContext(ShareEgl share);
+    /// GISFLUID_GPU_CONTEXT as a Kind: Egl for "egl", OsMesa for "osmesa", Auto when unset or
+    /// "auto"; throws GpuError naming the value otherwise.
+    static Kind requestedKind();
     /// A window's GLX context (an X11 Display* and a GLXContext, opaque here) to share with.
     struct ShareGlx {
         void* display;
@@ -79,6 +97,7 @@ private:
     bool createEgl(bool hardwareOnly, std::string& why);
     void createGlx(const ShareGlx& share);
     void finishSetup();
+    bool m_ownsDisplay = true;  ///< Egl: false for ShareEgl (the drawing context's display)
     Kind m_kind = Kind::OsMesa;
     void* m_ctx = nullptr;  ///< OSMesaContext or EGLContext (opaque: no platform header in the API)
     void* m_display = nullptr;  ///< EGLDisplay, or the X11 Display* (Glx)

@@ -46,6 +46,10 @@ enum class HomeView { Auto, Dem, Sources };
 struct ViewerSettings {
     int width = 1280, height = 720;
     bool offscreen = false;
+    /// Off-screen: the drawing context's backend (OffscreenContext.h): OSMesa, or EGL on a device
+    /// (offscreenHardwareOnly: the first with a hardware renderer, else the first of any).
+    bool offscreenEgl = false;
+    bool offscreenHardwareOnly = false;
     SurfaceMode surface = SurfaceMode::Mesh;
     double isoFraction = 0.5;       ///< render.iso
     double cellSize = -1.0;         ///< render.cell_size
@@ -110,7 +114,8 @@ bool displayAvailable();
 
 class ViewerApp {
 public:
-    /// Builds the graph; offscreen also creates the OSMesa context (std::runtime_error if not).
+    /// Builds the graph; offscreen also creates the off-screen context, OSMesa or EGL
+    /// (std::runtime_error if not).
     ViewerApp(Simulation& sim, const ViewerSettings& settings);
     ~ViewerApp();
 
@@ -121,8 +126,8 @@ public:
     const ViewerSettings& settings() const { return m_settings; }
 
     // ---- off-screen ----
-    /// The OSMesa context the frames are drawn in (null in a window): a GPU solver's context
-    /// shares its objects with it (OffscreenContext::handle).
+    /// The off-screen context the frames are drawn in (null in a window): a GPU solver's context
+    /// shares its objects with it (OffscreenContext::handle, eglDisplay/eglContext).
     OffscreenContext* offscreen() { return m_offscreen.get(); }
     /// ViewerSettings::gpuWater: the buffers and the box of the water the next frame draws, and
     /// the GPU run's time, frames and counters for the Hud (instead of the idle CPU simulation's).

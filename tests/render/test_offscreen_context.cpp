@@ -1,0 +1,121 @@
+// The off-screen drawing context's two backends (OffscreenContext.h): the same scene drawn by
+// the viewer through OSMesa (client memory) and through EGL (a device display, surfaceless, the
+// context's own framebuffer object, read back with glReadPixels) gives the same image. Here the
+// EGL device is Mesa's software one, so both run llvmpipe: what differs is only the path the
+// pixels take (the FBO, setDefaultFboId, the read-back), which is what is tested.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <vector>
+
+#include "gisfluid/core/Scene.h"
+#include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/SyntheticTerrain.h"
+#include "gisfluid/viewer/OffscreenContext.h"
+#include "gisfluid/viewer/SimulationCallback.h"
+#include "gisfluid/viewer/ViewerApp.h"
+
+using namespace gisfluid;
+using namespace gisfluid::viewer;
+
+namespace {
+
+/// A synthetic bowl 20 m wide and 4 m deep with a 4 x 2 x 4 m block of water (r = 0.25 m).
+struct BowlWithBlock {
+    static Scene bowlScene() {
+        Scene scene;
+        scene.terrain.synthetic = true;
+        scene.terrain.syntheticSpec.type = "bowl";
+        scene.terrain.syntheticSpec.sizeX = 20;
+        scene.terrain.syntheticSpec.sizeZ = 20;
+        scene.terrain.syntheticSpec.depth = 4;
+        scene.fluid.particleRadius = 0.25;
+        return scene;
+    }
+    Scene scene = bowlScene();
+    std::shared_ptr<const Heightfield> terrain =
+        std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
+    Simulation sim{resolveConfig(scene, terrain.get()), terrain};
+    BowlWithBlock() {
+        BlockSpec b;
+        b.min[0] = 8; b.min[1] = 1; b.min[2] = 8;
+        b.max[0] = 12; b.max[1] = 3; b.max[2] = 12;
+        sim.addBlock(b);
+    }
+};
+
+struct Drawn {
+    std::vector<unsigned char> pixels;
+    std::string kind, renderer;
+};
+
+/// The bowl and its water (the CPU's Marching Cubes surface) drawn off-screen, 320 x 200, the
+/// water in view (focusOnWater), one frame.
+Drawn draw(bool egl) {
+    BowlWithBlock w;
+    ViewerSettings vs;
+    vs.offscreen = true;
+    vs.offscreenEgl = egl;
+    vs.width = 320;
+    vs.height = 200;
+    vs.quiet = true;
+    ViewerApp app(w.sim, vs);
+    app.simulation().setAutoAdvance(false);
+    app.focusOnWater();
+    app.renderFrame();
+    const OffscreenContext& ctx = *app.offscreen();
+    Drawn d;
+    d.pixels.assign(ctx.pixels(), ctx.pixels() + std::size_t(vs.width) * vs.height * 4);
+    d.kind = ctx.kind();
+    d.renderer = ctx.renderer();
+    return d;
+}
+
+}  // namespace
+
+TEST(OffscreenContext, EglDrawsTheImageOsMesaDraws) {
+    const Drawn os = draw(false);
+    const Drawn egl = draw(true);
+    EXPECT_EQ(os.kind, "osmesa");
+    EXPECT_EQ(egl.kind, "egl");
+    std::printf("osmesa: %s; egl: %s\n", os.renderer.c_str(), egl.renderer.c_str());
+    ASSERT_EQ(os.pixels.size(), egl.pixels.size());
+    const std::size_t n = os.pixels.size() / 4;
+    // the image is a scene, not the clear colour: terrain and water cover much of it
+    const unsigned char* c = os.pixels.data();
+    std::size_t notClear = 0, differ = 0, alphaDiffer = 0;
+    double sumDiff = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        int maxDiff = 0;
+        bool clear = true;
+        for (int k = 0; k < 3; ++k) {
+            maxDiff = std::max(maxDiff, std::abs(int(os.pixels[4 * i + k]) - int(egl.pixels[4 * i + k])));
+            sumDiff += std::abs(int(os.pixels[4 * i + k]) - int(egl.pixels[4 * i + k]));
+            if (std::abs(int(c[4 * i + k]) - int(c[k])) > 2) clear = false;  // pixel 0: a corner, the clear colour
+        }
+        if (!clear) ++notClear;
+        if (maxDiff > 8) ++differ;
+        if (std::abs(int(os.pixels[4 * i + 3]) - int(egl.pixels[4 * i + 3])) > 8) ++alphaDiffer;
+    }
+    const double meanDiff = sumDiff / double(3 * n);
+    std::printf("%zu pixels: %zu not the clear colour; osmesa vs egl: %zu differ by more than 8 in a channel, mean "
+                "channel difference %.4f; alpha differs by more than 8 at %zu\n",
+                n, notClear, differ, meanDiff, alphaDiffer);
+    EXPECT_GT(notClear, n / 5) << "the scene is not in the image";
+    EXPECT_LE(differ, n / 200) << "more than 0.5 % of the pixels differ";
+    EXPECT_LT(meanDiff, 0.5);
+    EXPECT_LE(alphaDiffer, n / 200);  // the FBO's RGBA8 read back whole, alpha as OSMesa's buffer keeps it
+}
+
+TEST(OffscreenContext, EglHardwareOnlyRefusesASoftwareDeviceOrDrawsOnHardware) {
+    // hardwareOnly is the app's Auto rule: here (llvmpipe only) no device qualifies
+    try {
+        OffscreenContext ctx(64, 48, OffscreenContext::Kind::Egl, true);
+        EXPECT_EQ(ctx.renderer().find("llvmpipe"), std::string::npos) << ctx.renderer();
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("software"), std::string::npos) << e.what();
+    }
+}
