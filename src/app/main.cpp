@@ -519,19 +519,50 @@ int run(const Options& opt) {
         // --screenshot, --record or --video the solver's context shares its buffers with the
         // viewer's (GpuWater.h), and the images are drawn from them: no particle comes back to
         // the CPU for them.
+        // The images' drawing context is the one the passes' context can share with: EGL on the
+        // device ComputeContext's Auto rule would take (a hardware renderer), or on any EGL
+        // device when GISFLUID_GPU_CONTEXT=egl asks; else OSMesa (llvmpipe), as the cpu device's.
         const bool image = !opt.screenshotPath.empty() || recording;
         if (image) {
             vs.offscreen = true;
             vs.gpuWater = true;
-            app = std::make_unique<viewer::ViewerApp>(sim, vs);
+            gpu::ComputeContext::Kind wanted = gpu::ComputeContext::Kind::Auto;
+            try {
+                wanted = gpu::ComputeContext::requestedKind();
+            } catch (const gpu::GpuError& e) {
+                throw InputError(std::string("fluid.device gpu: ") + e.what());
+            }
+            if (wanted == gpu::ComputeContext::Kind::Egl) {
+                vs.offscreenEgl = true;
+            } else if (wanted == gpu::ComputeContext::Kind::Auto) {
+                try {
+                    viewer::OffscreenContext probe(16, 16, viewer::OffscreenContext::Kind::Egl, true);
+                    vs.offscreenEgl = vs.offscreenHardwareOnly = true;
+                } catch (const std::runtime_error&) {
+                    // no hardware EGL device: the images and the passes on OSMesa's llvmpipe
+                }
+            }
+            try {
+                app = std::make_unique<viewer::ViewerApp>(sim, vs);
+            } catch (const InputError&) {
+                throw;
+            } catch (const std::runtime_error& e) {
+                if (!vs.offscreenEgl) throw;
+                throw InputError(std::string("fluid.device gpu: the images' EGL drawing context") +
+                                 (wanted == gpu::ComputeContext::Kind::Egl ? " (GISFLUID_GPU_CONTEXT=egl)" : "") +
+                                 ": " + e.what());
+            }
             app->simulation().setAutoAdvance(false);  // the CPU simulation stays as filled
         }
         Particles filled;  // the blocks, before they move to the GPU: the host shows them to the image
         if (image) filled = sim.particles();
         try {
-            gpuContext = image ? std::make_unique<gpu::ComputeContext>(
-                                     gpu::ComputeContext::ShareOsMesa{app->offscreen()->handle()})
-                               : std::make_unique<gpu::ComputeContext>();
+            viewer::OffscreenContext* draw = image ? app->offscreen() : nullptr;
+            gpuContext = !image ? std::make_unique<gpu::ComputeContext>()
+                         : vs.offscreenEgl
+                             ? std::make_unique<gpu::ComputeContext>(
+                                   gpu::ComputeContext::ShareEgl{draw->eglDisplay(), draw->eglContext()})
+                             : std::make_unique<gpu::ComputeContext>(gpu::ComputeContext::ShareOsMesa{draw->handle()});
             // the scene's sources stay on the CPU Simulation and emit into the GPU's; its blocks move there
             gpuSim = std::make_unique<gpu::GpuSimulation>(*gpuContext, config, terrain, sim);
             if (image && vs.surface == viewer::SurfaceMode::Mesh) {
@@ -546,10 +577,14 @@ int run(const Options& opt) {
         } catch (const gpu::GpuError& e) {
             throw InputError(std::string("fluid.device gpu: ") + e.what());
         }
-        if (!opt.quiet) note(std::string("fluid.device gpu: ") + gpuContext->renderer() + " (" + gpuContext->kind() + ")");
+        if (!opt.quiet)
+            note(std::string("fluid.device gpu: ") + gpuContext->renderer() + " (" + gpuContext->kind() + ")" +
+                 (image ? std::string(", images drawn through ") + app->offscreen()->kind() : std::string()));
         framesRun = 0;
         const bool sampled = opt.gis.any() || opt.gis.checkpointEvery > 0;
-        if (image) app->setDeviceLabel(std::string("gpu: ") + gpuContext->renderer() + ", " + gpuContext->kind());
+        if (image)
+            app->setDeviceLabel(std::string("gpu: ") + gpuContext->renderer() + ", " + gpuContext->kind() +
+                                "; draw " + app->offscreen()->kind());
         if (recording) {
             // as on the cpu device: the start view (or the scene's), a video in real time
             app->startRecording(opt.recordDir, opt.video, opt.recordEvery,
@@ -693,6 +728,12 @@ int run(const Options& opt) {
             stats["gpu"] = {{"renderer", gpuContext->renderer()}, {"context", gpuContext->kind()},
                             {"readbacks", gpuReadbacks}, {"inlet_reads", gpuSim->inletReadBacks()},
                             {"position_samples", gpuSim->positionSamples()}};
+            // the images' drawing context (headless): "egl" | "osmesa", and its renderer; the
+            // window's is its GLX context's (gpu.context glx)
+            if (app && app->offscreen()) {
+                stats["gpu"]["draw_context"] = app->offscreen()->kind();
+                stats["gpu"]["draw_renderer"] = app->offscreen()->renderer();
+            }
         }
         io::writeFileAtomically(opt.statsPath, stats.dump(2) + "\n");
     }

@@ -249,6 +249,57 @@ assert (g[4] - g[3]) >= (z[4] - z[3]) + 30, "the water did not move: x extent %d
 PY
     ;;
 
+  gpu_egl_screenshot)
+    # --headless --gpu --screenshot and --record with the images drawn through EGL (a device's
+    # compatibility-profile context, surfaceless, drawing into its own FBO; OffscreenContext.h)
+    # and the passes in a core context on its share list (ComputeContext's ShareEgl):
+    # GISFLUID_GPU_CONTEXT=egl forces both here (Mesa's EGL device, llvmpipe). The dam break of
+    # gpu_particles_screenshot against the same run drawn through OSMesa (GISFLUID_GPU_CONTEXT=
+    # osmesa): the stats say egl for both contexts, nothing came back from the GPU (gpu.readbacks
+    # 0), the water pixels are within 10 % of OSMesa's (measured equal: 10513 and 10513) and at
+    # most 1 % of the pixels below the Hud's text differ; the 3 recorded frames likewise.
+    A=(data/scenes/dam_break_box.json --headless --set fluid.method=wcsph --set fluid.particle_radius=0.02
+       --set terrain.bed_friction=none --width 480 --height 320 --frames 15)
+    GISFLUID_GPU_CONTEXT=egl run egl "${A[@]}" --gpu --screenshot "$TMP/egl.png" --stats "$TMP/egl.json"
+    GISFLUID_GPU_CONTEXT=osmesa run osmesa "${A[@]}" --gpu --screenshot "$TMP/osmesa.png" --stats "$TMP/osmesa.json"
+    GISFLUID_GPU_CONTEXT=egl run eglrec "${A[@]}" --gpu --record-every 5 --record "$TMP/eglrec"
+    GISFLUID_GPU_CONTEXT=osmesa run osmesarec "${A[@]}" --gpu --record-every 5 --record "$TMP/osmesarec"
+    keep egl.png osmesa.png
+    grep -q "images drawn through egl" "$TMP/egl.err" || fail "the run did not say it draws through egl"
+    python3 - "$TMP/egl.json" "$TMP/osmesa.json" <<'PY' || fail "stats"
+import json, sys
+e, o = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+print("egl run: gpu %s" % e["gpu"])
+print("osmesa run: gpu %s" % o["gpu"])
+assert e["fluid"]["device"] == "gpu" and e["gpu"]["context"] == "egl" and e["gpu"]["draw_context"] == "egl", e["gpu"]
+assert e["gpu"]["renderer"] == e["gpu"]["draw_renderer"], e["gpu"]  # one display, one driver
+assert o["gpu"]["context"] == "osmesa" and o["gpu"]["draw_context"] == "osmesa", o["gpu"]
+assert e["gpu"]["readbacks"] == 0 and o["gpu"]["readbacks"] == 0, (e["gpu"], o["gpu"])
+assert e["particles"] == 700 and e["nan_particles"] == 0 and e["below_terrain"] == 0, e
+PY
+    for pair in "egl.png osmesa.png" "eglrec/frame_000001.png osmesarec/frame_000001.png" \
+                "eglrec/frame_000002.png osmesarec/frame_000002.png" "eglrec/frame_000003.png osmesarec/frame_000003.png"; do
+      set -- $pair
+      [ -s "$TMP/$1" ] && [ -s "$TMP/$2" ] || fail "no $1 or $2"
+      python3 - "$SRC/tests/render" "$TMP/$1" "$TMP/$2" <<'PY' || fail "$1 does not show $2's water"
+import sys
+sys.path.insert(0, sys.argv[1])
+from pngstats import read_png, water_count
+a, b = read_png(sys.argv[2]), read_png(sys.argv[3])
+w, h, pa = a
+assert (w, h) == (b[0], b[1])
+pb = b[2]
+wa, wb = water_count(a), water_count(b)
+rows = range(70, h - 30)  # below the Hud's text (its device line differs: egl vs osmesa)
+differ = sum(1 for y in rows for x in range(w) if sum(abs(i - j) for i, j in zip(pa[y][x], pb[y][x])) > 30)
+total = len(rows) * w
+print("%s: water pixels egl %d osmesa %d; %d of %d pixels below the Hud differ" % (sys.argv[2].split("/")[-1], wa, wb, differ, total))
+assert wb > 30 and abs(wa - wb) <= 0.10 * wb, (wa, wb)
+assert differ <= 0.01 * total, differ
+PY
+    done
+    ;;
+
   gpu_recording)
     # --headless --gpu --record / --video: each recorded frame drawn from the GPU solver's buffers
     # (the surface extracted there), no read-back. The dam break of gpu_particles_screenshot, 15
