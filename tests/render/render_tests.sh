@@ -258,14 +258,23 @@ PY
     # osmesa): the stats say egl for both contexts, nothing came back from the GPU (gpu.readbacks
     # 0), the water pixels are within 10 % of OSMesa's (measured equal: 10513 and 10513) and at
     # most 1 % of the pixels below the Hud's text differ; the 3 recorded frames likewise.
-    A=(data/scenes/dam_break_box.json --headless --set fluid.method=wcsph --set fluid.particle_radius=0.02
-       --set terrain.bed_friction=none --width 480 --height 320 --frames 15)
+    B=(data/scenes/dam_break_box.json --headless --set fluid.method=wcsph --set fluid.particle_radius=0.02
+       --set terrain.bed_friction=none --width 480 --height 320)
+    A=("${B[@]}" --frames 15)
     GISFLUID_GPU_CONTEXT=egl run egl "${A[@]}" --gpu --screenshot "$TMP/egl.png" --stats "$TMP/egl.json"
     GISFLUID_GPU_CONTEXT=osmesa run osmesa "${A[@]}" --gpu --screenshot "$TMP/osmesa.png" --stats "$TMP/osmesa.json"
     GISFLUID_GPU_CONTEXT=egl run eglrec "${A[@]}" --gpu --record-every 5 --record "$TMP/eglrec"
     GISFLUID_GPU_CONTEXT=osmesa run osmesarec "${A[@]}" --gpu --record-every 5 --record "$TMP/osmesarec"
     keep egl.png osmesa.png
     grep -q "images drawn through egl" "$TMP/egl.err" || fail "the run did not say it draws through egl"
+    # EGL asked where it has no device (glvnd given no vendor): one message, exit 2; unasked, OSMesa
+    __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json GISFLUID_GPU_CONTEXT=egl timeout 50 "$EXE" "${B[@]}" --frames 1 --gpu \
+      --screenshot "$TMP/none.png" >"$TMP/none.out" 2>"$TMP/none.err" </dev/null
+    rc=$?; cat "$TMP/none.err"
+    [ "$rc" -eq 2 ] && grep -q "EGL drawing context (GISFLUID_GPU_CONTEXT=egl): EGL: no device" "$TMP/none.err" \
+      || fail "no EGL device: exit $rc, not the refusal"
+    __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json GISFLUID_GPU_CONTEXT=auto run noegl "${B[@]}" --frames 1 --gpu --screenshot "$TMP/noegl.png"
+    grep -q "images drawn through osmesa" "$TMP/noegl.err" || fail "without EGL the images are not drawn through OSMesa"
     python3 - "$TMP/egl.json" "$TMP/osmesa.json" <<'PY' || fail "stats"
 import json, sys
 e, o = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
