@@ -101,8 +101,13 @@ std::string linkedRenderer() {
 
 OffscreenContext::OffscreenContext(int width, int height, Kind kind, bool hardwareOnly)
     : m_width(width), m_height(height), m_kind(kind), m_buffer(std::size_t(width) * std::size_t(height) * 4, 0) {
-    if (kind == Kind::Egl) createEgl(hardwareOnly);
-    else createOsMesa();
+    try {
+        if (kind == Kind::Egl) createEgl(hardwareOnly);
+        else createOsMesa();
+    } catch (...) {
+        release();  // a context made before the failure (the caller may fall back to another)
+        throw;
+    }
 }
 
 void OffscreenContext::createOsMesa() {
@@ -199,10 +204,17 @@ void OffscreenContext::createEgl(bool hardwareOnly) {
     }
 }
 
-OffscreenContext::~OffscreenContext() {
-    if (!m_ctx) return;
+OffscreenContext::~OffscreenContext() { release(); }
+
+void OffscreenContext::release() {
+    if (!m_ctx) {
+        delete m_gl;
+        m_gl = nullptr;
+        return;
+    }
     if (m_kind == Kind::OsMesa) {
         OSMesaDestroyContext(static_cast<OSMesaContext>(m_ctx));
+        m_ctx = nullptr;
         return;
     }
     if (eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, m_ctx) && m_gl) {
@@ -214,10 +226,14 @@ OffscreenContext::~OffscreenContext() {
     if (m_forwardTable) {
         glapi().setDispatch(nullptr);  // libglapi's no-op table again
         std::free(m_forwardTable);
+        m_forwardTable = nullptr;
     }
     eglDestroyContext(m_display, m_ctx);
     eglTerminate(m_display);
+    m_ctx = m_display = nullptr;
+    m_fbo = m_colour = m_depth = 0;
     delete m_gl;
+    m_gl = nullptr;
 }
 
 void OffscreenContext::makeCurrent() {

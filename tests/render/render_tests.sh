@@ -257,7 +257,8 @@ PY
     # gpu_particles_screenshot against the same run drawn through OSMesa (GISFLUID_GPU_CONTEXT=
     # osmesa): the stats say egl for both contexts, nothing came back from the GPU (gpu.readbacks
     # 0), the water pixels are within 10 % of OSMesa's (measured equal: 10513 and 10513) and at
-    # most 1 % of the pixels below the Hud's text differ; the 3 recorded frames likewise.
+    # most 1 % of the pixels below the Hud's text differ (measured 0; 10 % where EGL's device is
+    # a GPU, another rasteriser); the 3 recorded frames likewise.
     B=(data/scenes/dam_break_box.json --headless --set fluid.method=wcsph --set fluid.particle_radius=0.02
        --set terrain.bed_friction=none --width 480 --height 320)
     A=("${B[@]}" --frames 15)
@@ -290,9 +291,11 @@ PY
                 "eglrec/frame_000002.png osmesarec/frame_000002.png" "eglrec/frame_000003.png osmesarec/frame_000003.png"; do
       set -- $pair
       [ -s "$TMP/$1" ] && [ -s "$TMP/$2" ] || fail "no $1 or $2"
-      python3 - "$SRC/tests/render" "$TMP/$1" "$TMP/$2" <<'PY' || fail "$1 does not show $2's water"
-import sys
+      python3 - "$SRC/tests/render" "$TMP/$1" "$TMP/$2" "$TMP/egl.json" "$TMP/osmesa.json" <<'PY' || fail "$1 does not show $2's water"
+import json, sys
 sys.path.insert(0, sys.argv[1])
+# one rasteriser both ways (llvmpipe here): only the pixels' path differs, 1 %; EGL on a GPU: 10 %
+same = json.load(open(sys.argv[4]))["gpu"]["draw_renderer"] == json.load(open(sys.argv[5]))["gpu"]["draw_renderer"]
 from pngstats import read_png, water_count
 a, b = read_png(sys.argv[2]), read_png(sys.argv[3])
 w, h, pa = a
@@ -304,7 +307,7 @@ differ = sum(1 for y in rows for x in range(w) if sum(abs(i - j) for i, j in zip
 total = len(rows) * w
 print("%s: water pixels egl %d osmesa %d; %d of %d pixels below the Hud differ" % (sys.argv[2].split("/")[-1], wa, wb, differ, total))
 assert wb > 30 and abs(wa - wb) <= 0.10 * wb, (wa, wb)
-assert differ <= 0.01 * total, differ
+assert differ <= (0.01 if same else 0.10) * total, differ
 PY
     done
     ;;

@@ -105,9 +105,15 @@ TEST(OffscreenContext, EglDrawsTheImageOsMesaDraws) {
                 "channel difference %.4f; alpha differs by more than 8 at %zu\n",
                 n, notClear, differ, meanDiff, alphaDiffer);
     EXPECT_GT(notClear, n / 5) << "the scene is not in the image";
-    EXPECT_LE(differ, n / 200) << "more than 0.5 % of the pixels differ";
-    EXPECT_LT(meanDiff, 0.5);
-    EXPECT_LE(alphaDiffer, n / 200);  // the FBO's RGBA8 read back whole, alpha as OSMesa's buffer keeps it
+    if (egl.renderer == os.renderer) {
+        // one rasteriser (llvmpipe both ways): only the pixels' path differs
+        EXPECT_LE(differ, n / 200) << "more than 0.5 % of the pixels differ";
+        EXPECT_LT(meanDiff, 0.5);
+    } else {
+        // EGL's first device is a GPU: another rasteriser, the same scene (edges may differ)
+        EXPECT_LE(differ, n / 10) << "more than 10 % of the pixels differ from llvmpipe's";
+    }
+    EXPECT_LE(alphaDiffer, egl.renderer == os.renderer ? n / 200 : n / 10);  // RGBA8 read back whole
 }
 
 TEST(OffscreenContext, EglHardwareOnlyRefusesASoftwareDeviceOrDrawsOnHardware) {

@@ -2,8 +2,9 @@
 /// @file GpuWater.h
 /// The GPU solver's water drawn straight from its buffers (fluid.device gpu, off-screen): no
 /// particle comes back to the CPU for a frame. The buffers are GL names of the solver's
-/// context (gpu::ComputeContext), which shares its objects with the viewer's OSMesa context
-/// (OffscreenContext::handle), so OSG's context binds them as vertex arrays:
+/// context (gpu::ComputeContext), which shares its objects with the viewer's off-screen
+/// context, OSMesa or EGL (OffscreenContext::handle, eglContext), so OSG's context binds them
+/// as vertex arrays:
 ///   GpuParticleDrawable  the x, y, z position buffers (three float arrays, structure of arrays
 ///                        as the solver keeps them) as three float attributes, drawn as point
 ///                        sprites with FluidNode's particle look (particles.frag);

@@ -60,6 +60,7 @@ public:
 private:
     void createOsMesa();
     void createEgl(bool hardwareOnly);
+    void release();  ///< the context and its FBO destroyed (the destructor; a failed constructor)
     struct EglGl;  ///< the GL calls this class makes in its EGL context, from eglGetProcAddress
     int m_width, m_height;
     Kind m_kind;

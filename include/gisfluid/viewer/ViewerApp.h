@@ -3,8 +3,8 @@
 /// The viewer put together: the scene graph (terrain, fluid, source marks under the
 /// world-to-OSG transform, see SceneFrame.h; the Hud beside it), the simulation callback, the
 /// pick and key handlers, and a camera (osgGA::TerrainManipulator) homed on the DEM. The same
-/// graph is drawn in a window (runWindow) or off-screen through OSMesa (the offscreen flag:
-/// renderFrame / click / screenshot).
+/// graph is drawn in a window (runWindow) or off-screen through OSMesa or EGL (the offscreen
+/// flag, OffscreenContext.h: renderFrame / click / screenshot).
 ///
 /// Keys: p pause/resume, n single step (while paused), r reset, m mesh/particles, g terrain colours (elevation / Manning's n), c screenshot,
 /// v start/stop recording (./gisfluid-record-NNN/), [ / ] run slower / faster (a target of simulated s per wall s), h help, + / - vertical exaggeration, f look at the water, d back to the start view, Esc quit.
