@@ -276,6 +276,16 @@ PY
       || fail "no EGL device: exit $rc, not the refusal"
     __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json GISFLUID_GPU_CONTEXT=auto run noegl "${B[@]}" --frames 1 --gpu --screenshot "$TMP/noegl.png"
     grep -q "images drawn through osmesa" "$TMP/noegl.err" || fail "without EGL the images are not drawn through OSMesa"
+    # not asked, with EGL's devices: the passes and the images on one driver, EGL for a hardware one
+    GISFLUID_GPU_CONTEXT=auto run auto "${B[@]}" --frames 1 --gpu --screenshot "$TMP/auto.png" --stats "$TMP/auto.json"
+    python3 - "$TMP/auto.json" <<'PY' || fail "auto: the drawing context is not the passes' kind"
+import json, sys
+g = json.load(open(sys.argv[1]))["gpu"]
+print("auto run: gpu %s" % g)
+software = any(k in g["renderer"] for k in ("llvmpipe", "softpipe", "swrast"))
+assert g["draw_context"] == g["context"] == ("osmesa" if software else "egl"), g
+assert g["draw_renderer"] == g["renderer"], g
+PY
     python3 - "$TMP/egl.json" "$TMP/osmesa.json" <<'PY' || fail "stats"
 import json, sys
 e, o = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
