@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "gisfluid/gpu/GpuProfiler.h"
 #include "gisfluid/gpu/ShaderSources.h"
 
 namespace gisfluid::gpu {
@@ -85,6 +86,43 @@ ComputeProgram::ComputeProgram(const GlApi& gl, const std::string& name, const s
         m_id = 0;
         throw GpuError("GPU shader " + name + " does not link:\n" + log);
     }
+    readResources();
+}
+
+void ComputeProgram::readResources() {
+    const GlApi& gl = *m_gl;
+    GLint size[3] = {0, 0, 0};
+    gl.GetProgramiv(m_id, GL_COMPUTE_WORK_GROUP_SIZE, size);
+    m_localSize = unsigned(size[0]) * unsigned(size[1]) * unsigned(size[2]);
+    // The storage blocks the linked pass uses, and their bindings, against this context's
+    // limits: llvmpipe allows more than some drivers, and a pass over a limit would otherwise
+    // fail (or bind nothing) only on the machine that has the smaller one.
+    GLint blocks = 0, maxBlocks = 0, maxBindings = 0;
+    gl.GetProgramInterfaceiv(m_id, GL_SHADER_STORAGE_BLOCK, GL_ACTIVE_RESOURCES, &blocks);
+    gl.GetIntegerv(GL_MAX_COMPUTE_SHADER_STORAGE_BLOCKS, &maxBlocks);
+    gl.GetIntegerv(GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS, &maxBindings);
+    m_storageBlocks = blocks;
+    m_largestBinding = -1;
+    std::string over;
+    for (GLint i = 0; i < blocks; ++i) {
+        const GLenum prop = GL_BUFFER_BINDING;
+        GLint binding = -1;
+        gl.GetProgramResourceiv(m_id, GL_SHADER_STORAGE_BLOCK, GLuint(i), 1, &prop, 1, nullptr, &binding);
+        m_largestBinding = std::max(m_largestBinding, int(binding));
+        if (binding >= maxBindings) over += (over.empty() ? "" : ", ") + std::to_string(binding);
+    }
+    if (blocks > maxBlocks || !over.empty()) {
+        gl.DeleteProgram(m_id);
+        m_id = 0;
+        throw GpuError("GPU shader " + m_name + ": " +
+                       (blocks > maxBlocks ? std::to_string(blocks) + " shader storage blocks, over the context's " +
+                                                 std::to_string(maxBlocks) + " (GL_MAX_COMPUTE_SHADER_STORAGE_BLOCKS)"
+                                           : std::string()) +
+                       (blocks > maxBlocks && !over.empty() ? "; " : "") +
+                       (!over.empty() ? "binding " + over + " at or over the context's " + std::to_string(maxBindings) +
+                                            " (GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS)"
+                                      : std::string()));
+    }
 }
 
 ComputeProgram::~ComputeProgram() {
@@ -97,6 +135,10 @@ ComputeProgram& ComputeProgram::operator=(ComputeProgram&& o) noexcept {
         m_gl = o.m_gl;
         m_id = o.m_id;
         m_name = std::move(o.m_name);
+        m_timedName = std::move(o.m_timedName);
+        m_storageBlocks = o.m_storageBlocks;
+        m_largestBinding = o.m_largestBinding;
+        m_localSize = o.m_localSize;
         o.m_id = 0;
     }
     return *this;
@@ -121,6 +163,7 @@ void ComputeProgram::run(unsigned invocations, unsigned localSize) const {
     // shaders' globalIndex() (common.glsl) unfolds them.
     const unsigned groups = (invocations + localSize - 1) / localSize;
     const unsigned gx = std::min(groups, 65535u), gy = (groups + gx - 1) / gx;
+    const GpuProfiler::Scope timed(m_gl->profiler, timedName());  // nothing when the profiler is off
     m_gl->UseProgram(m_id);
     m_gl->DispatchCompute(gx, gy, 1);
     m_gl->MemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);

@@ -19,7 +19,7 @@ std::uint32_t nextPowerOfTwo(std::uint64_t v) {
 GpuNeighbors::GpuNeighbors(ComputeContext& ctx)
     : m_ctx(ctx), m_gl(ctx.gl()),
       m_count(m_gl, "grid_count.comp"), m_scatter(m_gl, "grid_scatter.comp"),
-      m_density(m_gl, "density.comp"), m_scan(m_gl),
+      m_density(m_gl, "density.comp"), m_scan(m_gl, "grid"),
       m_x(m_gl), m_y(m_gl), m_z(m_gl), m_keys(m_gl), m_rank(m_gl), m_cellCount(m_gl),
       m_cellStart(m_gl), m_sorted(m_gl), m_spos(m_gl), m_rho(m_gl), m_nbrs(m_gl) {}
 
@@ -54,7 +54,10 @@ void GpuNeighbors::build(float h, std::uint32_t tableSize) {
     m_rank.reserve(n * 4);
     m_sorted.reserve(n * 4);
     m_spos.reserve(n * 16);
-    m_cellCount.zero(std::size_t(table) * 4);
+    {
+        const GpuProfiler::Scope timed(m_gl.profiler, "clear cell counts (grid)");
+        m_cellCount.zero(std::size_t(table) * 4);
+    }
     m_cellStart.reserve(std::size_t(table) * 4);
     m_x.bind(0); m_y.bind(1); m_z.bind(2);
     m_keys.bind(3); m_rank.bind(4); m_cellCount.bind(5);
@@ -64,8 +67,11 @@ void GpuNeighbors::build(float h, std::uint32_t tableSize) {
     m_count.run(unsigned(n));
     // The starts are the exclusive scan of the counts; the counts stay (a bucket's end is its
     // start plus its count).
-    m_gl.CopyNamedBufferSubData(m_cellCount.id(), m_cellStart.id(), 0, 0, GLsizeiptr(table) * 4);
-    m_gl.MemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+    {
+        const GpuProfiler::Scope timed(m_gl.profiler, "copy cell counts (grid)");
+        m_gl.CopyNamedBufferSubData(m_cellCount.id(), m_cellStart.id(), 0, 0, GLsizeiptr(table) * 4);
+        m_gl.MemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+    }
     m_scan.run(m_cellStart, table);
     m_cellStart.bind(6);
     m_sorted.bind(7);

@@ -5,8 +5,13 @@ namespace {
 constexpr unsigned kBlock = 256;  // scan_blocks.comp's local size
 }
 
-GpuScan::GpuScan(const GlApi& gl)
-    : m_gl(&gl), m_blocks(gl, "scan_blocks.comp"), m_add(gl, "scan_add.comp") {}
+GpuScan::GpuScan(const GlApi& gl, const std::string& user)
+    : m_gl(&gl), m_blocks(gl, "scan_blocks.comp"), m_add(gl, "scan_add.comp") {
+    if (!user.empty()) {
+        m_blocks.timeAs("scan_blocks.comp (" + user + ")");
+        m_add.timeAs("scan_add.comp (" + user + ")");
+    }
+}
 
 void GpuScan::run(GpuBuffer& values, unsigned count) {
     if (count > 0) level(values, count, 0);

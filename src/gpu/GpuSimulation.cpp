@@ -55,7 +55,7 @@ GpuSimulation::GpuSimulation(ComputeContext& ctx, const SimulationConfig& config
       m_max(ctx.gl(), "step_max.comp"), m_integrate(ctx.gl(), "integrate.comp"), m_stepMax(ctx.gl()),
       m_hostSim(host), m_heights(ctx.gl(), m_terrain.get()),
       m_removeFlag(ctx.gl(), "remove_flag.comp"), m_boxFlag(ctx.gl(), "box_flag.comp"),
-      m_compact(ctx.gl(), "compact.comp"), m_scan(ctx.gl()), m_wet(ctx.gl()), m_id(ctx.gl()), m_flags(ctx.gl()),
+      m_compact(ctx.gl(), "compact.comp"), m_scan(ctx.gl(), "compaction"), m_wet(ctx.gl()), m_id(ctx.gl()), m_flags(ctx.gl()),
       m_offsets(ctx.gl()), m_flagCounts(ctx.gl()), m_boxes(ctx.gl()), m_scratch(ctx.gl()),
       m_sample(ctx.gl(), "sample_positions.comp"), m_samples(ctx.gl()) {
     if (m_config.contact.bed.enabled)
@@ -151,9 +151,12 @@ std::vector<GpuBuffer*> GpuSimulation::particleBuffers() {
 void GpuSimulation::scanFlags(std::size_t n) {
     m_offsets.reserve(n * 4);
     const GlApi& gl = m_ctx.gl();
-    gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
-    gl.CopyNamedBufferSubData(m_flags.id(), m_offsets.id(), 0, 0, GLsizeiptr(n * 4));
-    gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
+    {
+        const GpuProfiler::Scope timed(gl.profiler, "copy flags (compaction)");
+        gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
+        gl.CopyNamedBufferSubData(m_flags.id(), m_offsets.id(), 0, 0, GLsizeiptr(n * 4));
+        gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
+    }
     m_scan.run(m_offsets, unsigned(n));
 }
 
@@ -173,6 +176,7 @@ void GpuSimulation::compact(std::size_t kept) {
     const GlApi& gl = m_ctx.gl();
     for (GpuBuffer* b : particleBuffers()) {
         scatter(*b, m_scratch, n);
+        const GpuProfiler::Scope timed(gl.profiler, "copy kept values (compaction)");
         gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
         if (kept) gl.CopyNamedBufferSubData(m_scratch.id(), b->id(), 0, 0, GLsizeiptr(kept * 4));
         gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
@@ -396,6 +400,45 @@ void GpuSimulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
     m_counters.maxSpeed = std::max(m_counters.maxSpeed, std::sqrt(double(bitsToFloat(bits[0]))));
     if (walls) m_counters.guardCorrections += m_contact.guard(m_n);
     m_ctx.check("the gpu dfsph step");
+}
+
+const char* GpuSimulation::stageOfPass(const std::string& pass) {
+    const auto starts = [&](const char* prefix) { return pass.rfind(prefix, 0) == 0; };
+    const auto ends = [&](const char* suffix) {
+        const std::string s = suffix;
+        return pass.size() >= s.size() && pass.compare(pass.size() - s.size(), s.size(), s) == 0;
+    };
+    if (starts("grid_") || ends("(grid)")) return "neighbors";
+    if (pass == "density.comp" || pass == "dfsph_prepare.comp") return "density";
+    if (pass == "wcsph_pressure.comp" || pass == "dfsph_residual.comp" || pass == "dfsph_reduce.comp" ||
+        pass == "dfsph_velocity.comp" || pass == "dfsph_warm.comp" || pass == "dfsph_finish.comp")
+        return "pressure";
+    if (pass == "wcsph_forces.comp" || pass == "dfsph_viscosity.comp" || pass == "dfsph_kick.comp") return "forces";
+    if (starts("contact_") || pass == "bed_friction.comp" || pass == "column_count.comp" ||
+        pass == "remove_flag.comp" || pass == "compact.comp" || ends("(compaction)"))
+        return "terrain";
+    if (pass == "integrate.comp" || pass == "step_max.comp") return "integrate";
+    if (pass == "box_flag.comp") return "emit";
+    if (starts("surface_") || ends("(surface)")) return "surface";
+    return "";
+}
+
+StageTimes GpuSimulation::stageTimes(const std::vector<PassTime>& passes) {
+    StageTimes t;
+    for (const PassTime& p : passes) {
+        const std::string stage = stageOfPass(p.name);
+        double* into = stage == "neighbors" ? &t.neighbors
+                       : stage == "density"  ? &t.density
+                       : stage == "pressure" ? &t.pressure
+                       : stage == "forces"   ? &t.forces
+                       : stage == "terrain"  ? &t.terrain
+                       : stage == "integrate" ? &t.integrate
+                       : stage == "emit"     ? &t.emit
+                       : stage == "surface"  ? &t.surface
+                                             : nullptr;
+        if (into) *into += p.ms;
+    }
+    return t;
 }
 
 const Particles& GpuSimulation::particles() {

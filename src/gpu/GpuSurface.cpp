@@ -72,7 +72,7 @@ GpuSurface::GpuSurface(ComputeContext& ctx, const MarchingCubesSettings& setting
       m_lattice(lattice), m_box(ctx.gl(), "surface_box.comp"), m_bricks(ctx.gl(), "surface_bricks.comp"),
       m_field(ctx.gl(), "surface_field.comp"),
       m_cases(ctx.gl(), "surface_cases.comp"), m_columns(ctx.gl(), "surface_columns.comp"),
-      m_emit(ctx.gl(), "surface_emit.comp"), m_scan(ctx.gl()), m_terrain(ctx.gl(), terrain), m_bounds(ctx.gl()),
+      m_emit(ctx.gl(), "surface_emit.comp"), m_scan(ctx.gl(), "surface"), m_terrain(ctx.gl(), terrain), m_bounds(ctx.gl()),
       m_brickTable(ctx.gl()), m_tables(ctx.gl()), m_density(ctx.gl()), m_counts(ctx.gl()), m_columnCounts(ctx.gl()), m_vertices(ctx.gl()) {
     // the CPU's tables, as surface.glsl's SurfaceTables lays them out
     std::vector<std::int32_t> t;
@@ -168,7 +168,10 @@ std::uint32_t GpuSurface::extract(const GpuNeighbors& grid, const GpuVelocityBuf
         lat.brickMask = entries - 1u;
         m_brickTable.reserve(std::size_t(entries) * 8);
         const std::uint32_t empty = 0xffffffffu;
-        gl.ClearNamedBufferData(m_brickTable.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &empty);
+        {
+            const GpuProfiler::Scope timed(gl.profiler, "clear brick table (surface)");
+            gl.ClearNamedBufferData(m_brickTable.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &empty);
+        }
         grid.bindGrid();  // the positions at 0-2
         m_bounds.bind(26);
         m_brickTable.bind(31);

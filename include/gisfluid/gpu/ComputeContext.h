@@ -27,6 +27,7 @@
 #include <string>
 
 #include "gisfluid/gpu/GlApi.h"
+#include "gisfluid/gpu/GpuProfiler.h"
 
 namespace gisfluid::gpu {
 
@@ -59,6 +60,10 @@ public:
     /// OsMesa, Egl: nothing (those contexts stay current, as they always have).
     void releaseCurrent();
     const GlApi& gl() const { return m_gl; }
+    /// The GPU time of the passes run in this context, pass by pass (GpuProfiler.h); off
+    /// unless enabled.
+    GpuProfiler& profiler() { return m_profiler; }
+    const GpuProfiler& profiler() const { return m_profiler; }
     /// GL_RENDERER, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)": the stats' gpu.renderer.
     const std::string& renderer() const { return m_renderer; }
     /// GL_VERSION, e.g. "4.5 (Core Profile) Mesa 22.3.6".
@@ -89,6 +94,7 @@ private:
     unsigned long m_prevDraw = 0, m_prevRead = 0;
     unsigned char m_pixel[4] = {0, 0, 0, 0};
     GlApi m_gl;
+    GpuProfiler m_profiler{m_gl};  ///< after m_gl: it sets m_gl.profiler
     std::string m_renderer, m_version;
 };
 

@@ -5,6 +5,9 @@
 /// the driver's log, whose line numbers are the pass's own (from 1) or, from 10001 on,
 /// common.glsl's (10001 is its line 1) or, from 20001 on, a file the pass includes with a line
 /// `#include "file.glsl"` (GLSL has none; ComputeProgram expands it from the embedded files).
+/// A linked pass with more active shader storage blocks than GL_MAX_COMPUTE_SHADER_STORAGE_BLOCKS,
+/// or a block bound at or over GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS, throws GpuError naming
+/// the pass, the count or binding, and the limit. run() reports to the context's GpuProfiler.
 #include <string>
 
 #include "gisfluid/gpu/GlApi.h"
@@ -26,6 +29,10 @@ public:
 
     GLuint id() const { return m_id; }
     const std::string& name() const { return m_name; }
+    /// The name the profiler sums this pass's time under: name(), unless timeAs() gave another
+    /// (a pass that serves several callers, e.g. the scan: "scan_blocks.comp (grid)").
+    const std::string& timedName() const { return m_timedName.empty() ? m_name : m_timedName; }
+    void timeAs(std::string label) { m_timedName = std::move(label); }
     /// The uniform's location; throws GpuError naming the pass when the shader has none (a
     /// misspelt or optimised-away uniform would otherwise be set silently nowhere).
     GLint uniform(const char* name) const;
@@ -37,10 +44,20 @@ public:
     /// next pass sees what this one wrote.
     void run(unsigned invocations, unsigned localSize = 128) const;
 
+    /// The linked pass's active shader storage blocks (GL_ACTIVE_RESOURCES of
+    /// GL_SHADER_STORAGE_BLOCK), the largest GL_BUFFER_BINDING among them (-1: none), and its
+    /// work group's invocations (the product of GL_COMPUTE_WORK_GROUP_SIZE).
+    int storageBlocks() const { return m_storageBlocks; }
+    int largestBinding() const { return m_largestBinding; }
+    unsigned localSize() const { return m_localSize; }
+
 private:
+    void readResources();
     const GlApi* m_gl = nullptr;
     GLuint m_id = 0;
-    std::string m_name;
+    std::string m_name, m_timedName;
+    int m_storageBlocks = 0, m_largestBinding = -1;
+    unsigned m_localSize = 0;
 };
 
 }  // namespace gisfluid::gpu

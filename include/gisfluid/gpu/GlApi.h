@@ -49,12 +49,25 @@ public:
     X(PFNGLCOPYNAMEDBUFFERSUBDATAPROC, CopyNamedBufferSubData)      \
     X(PFNGLBINDBUFFERBASEPROC, BindBufferBase)                      \
     X(PFNGLDISPATCHCOMPUTEPROC, DispatchCompute)                    \
-    X(PFNGLMEMORYBARRIERPROC, MemoryBarrier)
+    X(PFNGLMEMORYBARRIERPROC, MemoryBarrier)                        \
+    X(PFNGLGETPROGRAMINTERFACEIVPROC, GetProgramInterfaceiv)        \
+    X(PFNGLGETPROGRAMRESOURCEIVPROC, GetProgramResourceiv)          \
+    X(PFNGLGENQUERIESPROC, GenQueries)                              \
+    X(PFNGLDELETEQUERIESPROC, DeleteQueries)                        \
+    X(PFNGLQUERYCOUNTERPROC, QueryCounter)                          \
+    X(PFNGLGETQUERYIVPROC, GetQueryiv)                              \
+    X(PFNGLGETQUERYOBJECTUI64VPROC, GetQueryObjectui64v)
+
+class GpuProfiler;
 
 struct GlApi {
 #define GISFLUID_GL_DECLARE(type, name) type name = nullptr;
     GISFLUID_GL_FUNCTIONS(GISFLUID_GL_DECLARE)
 #undef GISFLUID_GL_DECLARE
+    /// The context's pass profiler (ComputeContext::profiler()), which ComputeProgram::run and
+    /// the timed copies report to when it is enabled; null for a table with no context's
+    /// profiler. Kept here because the passes hold the table, not the context.
+    GpuProfiler* profiler = nullptr;
 
     using GetProc = void (*(*)(const char*))();
     /// Loads every entry point through getProc ("gl" + name); throws GpuError naming the first

@@ -12,7 +12,9 @@ namespace gisfluid::gpu {
 
 class GpuScan {
 public:
-    explicit GpuScan(const GlApi& gl);
+    /// user: whose scan it is ("grid", "compaction", "surface"): the profiler times its passes
+    /// as "scan_blocks.comp (user)" and "scan_add.comp (user)" (plain names when empty).
+    explicit GpuScan(const GlApi& gl, const std::string& user = "");
     /// values[0..count) := their exclusive prefix sums. Binds ScanValues and ScanBlockSums.
     void run(GpuBuffer& values, unsigned count);
 

@@ -53,6 +53,21 @@ public:
                   Simulation& host);
     ~GpuSimulation();
 
+    /// The StageTimes key (Solver.h; the stats' stage_ms) a timed pass (GpuProfiler's name)
+    /// belongs to, as the CPU's step times its parts: "neighbors" the counting sort (grid_count,
+    /// its clear and copy, the grid's scan, grid_scatter), "density" density.comp and
+    /// dfsph_prepare, "pressure" wcsph_pressure (the EOS) and the dfsph solves (residual,
+    /// reduce, velocity, warm, finish), "forces" wcsph_forces and dfsph's non-pressure forces
+    /// (viscosity, kick), "terrain" the contact (rebound, guard, the bed's columns and friction)
+    /// and the removal (remove_flag, the compaction: the CPU leaves its removal untimed),
+    /// "integrate" integrate and step_max (the CPU's integration loop takes the maxima), "emit"
+    /// box_flag (the inlets' particles), "surface" the surface's passes and scan. "" for a pass
+    /// in none (sample_positions: the image's camera).
+    static const char* stageOfPass(const std::string& pass);
+    /// The passes' GPU times summed per stage (stageOfPass); render and the passes in no stage
+    /// stay 0.
+    static StageTimes stageTimes(const std::vector<PassTime>& passes);
+
     /// The fluid.method values the GPU runs (wcsph, dfsph; the constructor refuses others).
     static bool runsMethod(const std::string& method) { return method == "wcsph" || method == "dfsph"; }
     /// The CPU Simulation beside this one: add sources to it (addSource, addSourceLocal).
