@@ -3,6 +3,9 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <map>
+#include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -92,4 +95,124 @@ TEST(GpuContext, AMissingUniformIsAnError) {
     ComputeProgram p(ctx.gl(), "scan_add.comp");
     EXPECT_NO_THROW(p.uniform("count"));
     EXPECT_THROW(p.uniform("no_such_uniform"), GpuError);
+}
+
+namespace {
+
+/// Bytes of the `shared` variables a pass declares (its own lines, its #include files and
+/// common.glsl), each vec3 counted as 16 (the layout of shared memory is the driver's; 16 is
+/// the most a vec3 takes). A `shared` line this does not understand fails the test.
+std::size_t sharedBytes(const std::string& pass) {
+    std::vector<std::string> files = {pass, "common.glsl"};
+    std::size_t total = 0;
+    for (std::size_t f = 0; f < files.size(); ++f) {
+        std::istringstream text(shaderSource(files[f]));
+        std::string line;
+        while (std::getline(text, line)) {
+            const std::size_t first = line.find_first_not_of(" \t");
+            if (first == std::string::npos) continue;
+            line = line.substr(first);
+            const std::string inc = "#include \"";
+            if (line.rfind(inc, 0) == 0) {
+                files.push_back(line.substr(inc.size(), line.find('"', inc.size()) - inc.size()));
+                continue;
+            }
+            if (line.rfind("shared ", 0) != 0) continue;
+            static const std::regex decl(R"(shared\s+(\w+)\s+\w+\s*(\[\s*(\d+)\s*\])?\s*;.*)");
+            std::smatch m;
+            if (!std::regex_match(line, m, decl)) {
+                ADD_FAILURE() << files[f] << ": a shared declaration the test cannot size: " << line;
+                continue;
+            }
+            static const std::map<std::string, std::size_t> size = {
+                {"float", 4}, {"int", 4}, {"uint", 4}, {"vec2", 8}, {"ivec2", 8}, {"uvec2", 8},
+                {"vec3", 16}, {"ivec3", 16}, {"uvec3", 16}, {"vec4", 16}, {"ivec4", 16}, {"uvec4", 16}};
+            const auto s = size.find(m[1].str());
+            if (s == size.end()) {
+                ADD_FAILURE() << files[f] << ": shared of type " << m[1].str() << " (not sized by the test)";
+                continue;
+            }
+            total += s->second * (m[3].matched ? std::stoul(m[3].str()) : 1ul);
+        }
+    }
+    return total;
+}
+
+}  // namespace
+
+TEST(GpuContext, EveryPassFitsTheStorageBlockAndWorkGroupLimitsOfEveryDriver) {
+    // llvmpipe allows more than the GL's minimums; a pass over NVIDIA's or Mesa's hardware
+    // limits would fail only there. Per compute stage: at most 16 active storage blocks
+    // (NVIDIA's and Mesa's limit; the GL's minimum is 8), the GL 4.5 minimums of 1024
+    // invocations a work group and 32768 bytes of shared memory.
+    ComputeContext ctx;
+    GLint maxBlocks = 0, maxBindings = 0, maxInvocations = 0, maxShared = 0;
+    ctx.gl().GetIntegerv(GL_MAX_COMPUTE_SHADER_STORAGE_BLOCKS, &maxBlocks);
+    ctx.gl().GetIntegerv(GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS, &maxBindings);
+    ctx.gl().GetIntegerv(GL_MAX_COMPUTE_WORK_GROUP_INVOCATIONS, &maxInvocations);
+    ctx.gl().GetIntegerv(GL_MAX_COMPUTE_SHARED_MEMORY_SIZE, &maxShared);
+    std::printf("%s: %d storage blocks a compute pass, %d bindings, %d invocations a group, %d bytes shared\n",
+                ctx.renderer().c_str(), maxBlocks, maxBindings, maxInvocations, maxShared);
+    EXPECT_GE(maxInvocations, 1024);
+    EXPECT_GE(maxShared, 32768);
+    std::string mostBlocks, highestBinding, mostShared;
+    int blocks = -1, binding = -1, passes = 0;
+    std::size_t shared = 0;
+    for (const ShaderSource& s : embeddedShaders()) {
+        const std::string name = s.name;
+        if (name.size() < 5 || name.substr(name.size() - 5) != ".comp") continue;
+        ++passes;
+        const ComputeProgram p(ctx.gl(), name);
+        EXPECT_LE(p.storageBlocks(), 16) << name;
+        EXPECT_LT(p.largestBinding(), maxBindings) << name;
+        EXPECT_GE(p.storageBlocks(), 1) << name << ": a pass that writes no buffer";
+        EXPECT_GT(p.localSize(), 0u) << name;
+        EXPECT_LE(p.localSize(), 1024u) << name;
+        const std::size_t bytes = sharedBytes(name);
+        EXPECT_LE(bytes, 32768u) << name;
+        if (p.storageBlocks() > blocks) blocks = p.storageBlocks(), mostBlocks = name;
+        if (p.largestBinding() > binding) binding = p.largestBinding(), highestBinding = name;
+        if (bytes > shared) shared = bytes, mostShared = name;
+    }
+    EXPECT_GE(passes, 30);
+    std::printf("%d passes: most storage blocks %d (%s), highest binding %d (%s), most shared memory %zu bytes (%s)\n",
+                passes, blocks, mostBlocks.c_str(), binding, highestBinding.c_str(), shared, mostShared.c_str());
+    // the shared-memory count sees the passes that use it
+    EXPECT_EQ(sharedBytes("scan_blocks.comp"), 256u * 4u);
+    EXPECT_EQ(sharedBytes("step_max.comp"), 128u * 16u);
+}
+
+TEST(GpuContext, APassOverTheContextsStorageBlockLimitIsRefusedByName) {
+    // one more block than the context allows a compute pass, each written: refused with the
+    // pass's name (by the driver's linker or, where it lets it through, by ComputeProgram)
+    ComputeContext ctx;
+    GLint maxBlocks = 0;
+    ctx.gl().GetIntegerv(GL_MAX_COMPUTE_SHADER_STORAGE_BLOCKS, &maxBlocks);
+    std::string text = "layout(local_size_x = 64) in;\n";
+    for (int b = 0; b <= maxBlocks; ++b)
+        text += "layout(std430, binding = " + std::to_string(b) + ") buffer B" + std::to_string(b) + " { uint v" +
+                std::to_string(b) + "[]; };\n";
+    text += "void main() {\n";
+    for (int b = 0; b <= maxBlocks; ++b) text += "  v" + std::to_string(b) + "[gl_GlobalInvocationID.x] = 1u;\n";
+    text += "}\n";
+    try {
+        ComputeProgram p(ctx.gl(), "too_many_blocks.comp", text);
+        FAIL() << "a pass of " << maxBlocks + 1 << " storage blocks was accepted";
+    } catch (const GpuError& e) {
+        const std::string what = e.what();
+        std::printf("%s\n", what.c_str());
+        EXPECT_NE(what.find("too_many_blocks.comp"), std::string::npos) << what;
+    }
+    // at the limit: accepted, and counted
+    std::string fits = "layout(local_size_x = 64) in;\n";
+    for (int b = 0; b < maxBlocks; ++b)
+        fits += "layout(std430, binding = " + std::to_string(b) + ") buffer B" + std::to_string(b) + " { uint v" +
+                std::to_string(b) + "[]; };\n";
+    fits += "void main() {\n";
+    for (int b = 0; b < maxBlocks; ++b) fits += "  v" + std::to_string(b) + "[gl_GlobalInvocationID.x] = 1u;\n";
+    fits += "}\n";
+    const ComputeProgram p(ctx.gl(), "at_the_limit.comp", fits);
+    EXPECT_EQ(p.storageBlocks(), maxBlocks);
+    EXPECT_EQ(p.largestBinding(), maxBlocks - 1);
+    EXPECT_EQ(p.localSize(), 64u);
 }
