@@ -61,6 +61,8 @@ void GpuWindowSolver::windowOpened(const viewer::WindowGlContext& gl) {
         throw InputError("fluid.device gpu: the window is not an X11 GLX window; run it with --headless");
     try {
         m_run.context = std::make_unique<gpu::ComputeContext>(gpu::ComputeContext::ShareGlx{gl.display, gl.glxContext});
+        if (m_settings.timePasses && !m_run.context->profiler().enable(true))
+            m_note("--stats: the GPU passes are not timed (" + m_run.context->profiler().unavailableReason() + ")");
         makeSimulation();
         if (m_settings.surface)
             m_run.surface = std::make_unique<gpu::GpuSurface>(*m_run.context, m_settings.surfaceSettings,

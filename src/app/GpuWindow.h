@@ -58,6 +58,7 @@ struct GpuWindowSettings {
     bool surface = false;      ///< render.surface mesh: GpuSurface
     MarchingCubesSettings surfaceSettings;
     bool quiet = false;
+    bool timePasses = false;   ///< --stats: the context's GpuProfiler on (the stats' gpu_pass_ms)
 };
 
 class GpuWindowSolver : public viewer::WindowSolver {

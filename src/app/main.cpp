@@ -474,6 +474,7 @@ int run(const Options& opt) {
             ws.maxFrames = maxFrames;
             ws.maxSeconds = maxSeconds;
             ws.quiet = opt.quiet;
+            ws.timePasses = !opt.statsPath.empty();
             ws.surface = vs.surface == viewer::SurfaceMode::Mesh;
             if (ws.surface) {
                 if (vs.surfaceKernel != SurfaceKernel::Isotropic)
@@ -547,6 +548,10 @@ int run(const Options& opt) {
             throw InputError(std::string("fluid.device gpu: ") + e.what());
         }
         if (!opt.quiet) note(std::string("fluid.device gpu: ") + gpuContext->renderer() + " (" + gpuContext->kind() + ")");
+        // --stats times the passes on the GPU (GL_TIMESTAMP queries, GpuProfiler.h); without
+        // it nothing is timed and no query is made
+        if (!opt.statsPath.empty() && !gpuContext->profiler().enable(true))
+            note("--stats: the GPU passes are not timed (" + gpuContext->profiler().unavailableReason() + ")");
         framesRun = 0;
         const bool sampled = opt.gis.any() || opt.gis.checkpointEvery > 0;
         if (image) app->setDeviceLabel(std::string("gpu: ") + gpuContext->renderer() + ", " + gpuContext->kind());
@@ -693,6 +698,33 @@ int run(const Options& opt) {
             stats["gpu"] = {{"renderer", gpuContext->renderer()}, {"context", gpuContext->kind()},
                             {"readbacks", gpuReadbacks}, {"inlet_reads", gpuSim->inletReadBacks()},
                             {"position_samples", gpuSim->positionSamples()}};
+            // the passes' GPU time (the context is current: made so above), per pass and per
+            // stage as the CPU's step times its parts (GpuSimulation::stageOfPass); render
+            // stays the viewer's
+            gpu::GpuProfiler& prof = gpuContext->profiler();
+            prof.collect();
+            nlohmann::json passMs = nlohmann::json::object(), passCalls = nlohmann::json::object();
+            const std::vector<gpu::PassTime> passes = prof.totals();
+            for (const gpu::PassTime& p : passes) {
+                passMs[p.name] = p.ms;
+                passCalls[p.name] = p.calls;
+            }
+            stats["gpu_pass_ms"] = passMs;
+            stats["gpu_pass_calls"] = passCalls;
+            stats["gpu"]["timed"] = prof.enabled();
+            stats["gpu"]["timestamp_bits"] = prof.counterBits();
+            if (prof.enabled()) {
+                const StageTimes st = gpu::GpuSimulation::stageTimes(passes);
+                nlohmann::json& sm = stats["stage_ms"];
+                sm["neighbors"] = st.neighbors;
+                sm["density"] = st.density;
+                sm["pressure"] = st.pressure;
+                sm["forces"] = st.forces;
+                sm["terrain"] = st.terrain;
+                sm["integrate"] = st.integrate;
+                sm["emit"] = st.emit;
+                sm["surface"] = st.surface;
+            }
         }
         io::writeFileAtomically(opt.statsPath, stats.dump(2) + "\n");
     }

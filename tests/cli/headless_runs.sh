@@ -80,6 +80,35 @@ else
   grep -q "particles" "$TMP/out" || { echo "FAIL: no summary"; exit 1; }
 fi
 python3 -c "$check" "$TMP/stats.json" "${want[@]}" || { echo "FAIL: stats"; cat "$TMP/stats.json"; exit 1; }
+case "$CASE" in gpu_*)
+  # the GPU's passes timed on the GPU (GL_TIMESTAMP, GpuProfiler): the density pass counted
+  # once a step with water, nonzero stage_ms where the step has passes, the passes' sum within the run's
+  # wall time, and the stages the sum of the passes in them (sample_positions is in none)
+  python3 -c 'import json,sys
+s=json.load(open(sys.argv[1])); case=sys.argv[2]
+assert s["gpu"]["timed"] is True, "the gpu run was not timed: %s" % s["gpu"]
+assert s["gpu"]["timestamp_bits"] > 0
+ms, calls, st = s["gpu_pass_ms"], s["gpu_pass_calls"], s["stage_ms"]
+assert set(ms) == set(calls) and ms, "gpu_pass_ms %s, gpu_pass_calls %s" % (ms, calls)
+assert all(v >= 0 for v in ms.values()), ms
+assert all(c > 0 for c in calls.values()), calls
+dens = "dfsph_prepare.comp" if s["method"] == "dfsph" else "density.comp"
+# once a step with water (the source case: none in the steps before its first particle)
+if case == "gpu_source":
+    assert 0 < calls.get(dens, 0) < s["steps"], "%s ran %s times in %d steps" % (dens, calls.get(dens), s["steps"])
+else:
+    assert calls.get(dens) == s["steps"], "%s ran %s times in %d steps" % (dens, calls.get(dens), s["steps"])
+keys = ["neighbors","density","terrain","integrate","pressure"] + (["emit"] if case == "gpu_source" else [])
+for k in keys:
+    assert st[k] > 0, "stage_ms.%s = %s on the gpu" % (k, st[k])
+total = sum(ms.values())
+assert total <= 1000.0 * s["wall_s"], "%.1f ms of passes in a %.3f s run" % (total, s["wall_s"])
+staged = sum(st[k] for k in ["neighbors","density","pressure","forces","terrain","integrate","emit","surface"])
+assert abs(staged - total) <= 1e-6 * total, "stages %.6f ms, passes %.6f ms" % (staged, total)
+top = sorted(ms.items(), key=lambda kv: -kv[1])[:4]
+print("gpu timed: %.1f ms of passes in %.3f s wall; most:" % (total, s["wall_s"]), ", ".join("%s %.1f ms" % kv for kv in top))' \
+    "$TMP/stats.json" "$CASE" || { echo "FAIL: gpu pass times"; exit 1; } ;;
+esac
 if [ "$CASE" = gpu_dam_break_dfsph ]; then
   # the solves ran on the GPU and were counted as the CPU counts them (at least the density
   # solve's two iterations a step, SPlisHSPlasH's minimum)
