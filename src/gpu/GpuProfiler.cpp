@@ -11,6 +11,10 @@ void GpuProfiler::readLimits() {
     GLint bits = 0;
     m_gl->GetQueryiv(GL_TIMESTAMP, GL_QUERY_COUNTER_BITS, &bits);
     m_bits = bits;
+    const GLubyte* r = m_gl->GetString(GL_RENDERER);
+    const std::string renderer = r ? reinterpret_cast<const char*>(r) : "";
+    m_waitsForEachPass = renderer.find("llvmpipe") != std::string::npos ||
+                         renderer.find("softpipe") != std::string::npos || renderer.find("swrast") != std::string::npos;
     if (m_bits <= 0)
         m_why = "the context's GL_TIMESTAMP counter has " + std::to_string(m_bits) +
                 " bits (GL_QUERY_COUNTER_BITS): it keeps no GPU time";
@@ -29,6 +33,11 @@ const std::string& GpuProfiler::unavailableReason() {
 int GpuProfiler::counterBits() {
     readLimits();
     return m_bits;
+}
+
+bool GpuProfiler::waitsForEachPass() {
+    readLimits();
+    return m_waitsForEachPass;
 }
 
 bool GpuProfiler::enable(bool on) {
@@ -58,7 +67,9 @@ GpuProfiler::Open GpuProfiler::open(const std::string& pass) {
     o.pass = it->second;
     o.start = take();
     // GL 4.5 core, 4.3: the timestamp is recorded once every command before it has completed
+    // (a software renderer: when the glFinish after it makes it so, waitsForEachPass())
     m_gl->QueryCounter(o.start, GL_TIMESTAMP);
+    if (m_waitsForEachPass) m_gl->Finish();
     return o;
 }
 
@@ -66,6 +77,7 @@ void GpuProfiler::close(const Open& o) {
     if (o.pass < 0) return;
     const GLuint end = take();
     m_gl->QueryCounter(end, GL_TIMESTAMP);
+    if (m_waitsForEachPass) m_gl->Finish();
     m_pending.push_back(Interval{o.pass, o.start, end});
     if (++m_sincePoll >= kPollEvery) poll();
 }

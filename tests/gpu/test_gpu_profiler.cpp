@@ -5,6 +5,7 @@
 // steps measured around them with glFinish.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <map>
@@ -116,6 +117,56 @@ TEST(GpuProfiler, TheTimestampCounterIsReadAndAnUnavailableOneStaysOff) {
     if (ctx.renderer().find("llvmpipe") != std::string::npos) {
         EXPECT_GT(bits, 0);
     }
+}
+
+TEST(GpuProfiler, APassIntervalIsThePassesWallTime) {
+    // A pass long enough to time by the wall clock (glFinish before and after): its interval
+    // between the two timestamps is that time, less only the few calls around the dispatch.
+    // (On llvmpipe without the glFinish after each timestamp, waitsForEachPass(), the interval
+    // was 0.04 ms of a 2 ms dispatch: the timestamps were written after it had run.)
+    ComputeContext ctx;
+    GpuProfiler& prof = ctx.profiler();
+    if (!prof.enable(true)) FAIL() << prof.unavailableReason();
+    const std::string text =
+        "layout(local_size_x = 64) in;\n"
+        "layout(std430, binding = 0) buffer Out { float o[]; };\n"
+        "uniform uint iters;\n"
+        "void main() {\n"
+        "  float x = float(gl_GlobalInvocationID.x);\n"
+        "  for (uint k = 0u; k < iters; ++k) x = x * 0.999 + 0.5;\n"
+        "  o[gl_GlobalInvocationID.x] = x;\n"
+        "}\n";
+    const ComputeProgram loop(ctx.gl(), "loop.comp", text);
+    constexpr unsigned kInvocations = 16384;
+    GpuBuffer out(ctx.gl());
+    out.reserve(kInvocations * 4);
+    out.bind(0);
+    unsigned iters = 256;
+    double wall = 0.0, best = 0.0;
+    for (int attempt = 0; attempt < 24; ++attempt) {
+        loop.set("iters", iters);
+        best = 0.0;
+        for (int rep = 0; rep < 3; ++rep) {
+            prof.reset();
+            ctx.finish();
+            const double t0 = nowMs();
+            loop.run(kInvocations, 64);
+            ctx.finish();
+            wall = nowMs() - t0;
+            prof.collect();
+            ASSERT_EQ(prof.totals().size(), 1u);
+            EXPECT_EQ(prof.totals()[0].name, "loop.comp");
+            EXPECT_EQ(prof.totals()[0].calls, 1u);
+            EXPECT_LE(prof.totalMs(), wall + 0.05);
+            best = std::max(best, prof.totalMs() / wall);
+        }
+        if (wall >= 20.0) break;
+        iters *= 2;
+    }
+    std::printf("%u iterations: %.2f ms wall, the interval at best %.1f %% of it (waits for each pass: %d)\n", iters,
+                wall, 100.0 * best, int(prof.waitsForEachPass()));
+    ASSERT_GE(wall, 20.0) << "the pass never took 20 ms";
+    EXPECT_GE(best, 0.8);
 }
 
 TEST(GpuProfiler, ItsTotalsAreEveryDispatchOfTheStepsWithinTheirWallTime) {

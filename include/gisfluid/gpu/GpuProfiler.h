@@ -12,7 +12,8 @@
 /// what the driver does in between (no Begin/End pair that some drivers serialise around).
 ///
 /// Off by default, and costing nothing then: ComputeProgram::run tests one pointer and one
-/// flag. On, it never stalls a dispatch: the queries come from a pool, are read only once
+/// flag. On, it never stalls a dispatch on a hardware driver (a software renderer: see
+/// waitsForEachPass()): the queries come from a pool, are read only once
 /// their GL_QUERY_RESULT_AVAILABLE says so (poll(), which the profiler runs itself every
 /// kPollEvery intervals, a few words read back then), or all at once, waiting, at collect().
 /// The timestamps of the first pass of a step include nothing of the CPU's work between steps:
@@ -56,6 +57,16 @@ public:
     const std::string& unavailableReason();
     /// GL_QUERY_COUNTER_BITS of GL_TIMESTAMP (read with available()).
     int counterBits();
+    /// Whether the profiler glFinish()es after each of its glQueryCounter calls: on a software
+    /// renderer (llvmpipe, softpipe, swrast). llvmpipe runs a dispatch inside the
+    /// glDispatchCompute call but writes a timestamp only when its draw queue is flushed, which
+    /// a dispatch does not do: measured, a 48000-particle wcsph_pressure dispatch took 2.0 to
+    /// 3.4 ms in the call while its two timestamps were 0.04 to 0.08 ms apart, the first
+    /// written after the dispatch had run. A glFinish after each glQueryCounter writes it then
+    /// (the same dispatch: 2.34 ms between them, 2.33 ms by glGetInteger64v(GL_TIMESTAMP)), at
+    /// about 0.07 ms a query. A hardware driver's timestamps follow the GL (recorded once the
+    /// commands before have completed, on the GPU's own clock): no wait there.
+    bool waitsForEachPass();
     /// Turns the timing on (when available()) or off. @return whether it is on now
     bool enable(bool on);
     bool enabled() const { return m_enabled; }
@@ -115,6 +126,7 @@ private:
     const GlApi* m_gl;
     bool m_enabled = false;
     bool m_limitsRead = false;
+    bool m_waitsForEachPass = false;
     int m_bits = 0;
     std::string m_why;
     std::vector<GLuint> m_free;      ///< the pool: queries made and not in use
