@@ -1,6 +1,7 @@
 // The GL 4.5 compute context without a window, and the embedded shaders.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <map>
@@ -157,6 +158,7 @@ TEST(GpuContext, EveryPassFitsTheStorageBlockAndWorkGroupLimitsOfEveryDriver) {
     EXPECT_GE(maxShared, 32768);
     std::string mostBlocks, highestBinding, mostShared;
     int blocks = -1, binding = -1, passes = 0;
+    unsigned invocations = 0;
     std::size_t shared = 0;
     for (const ShaderSource& s : embeddedShaders()) {
         const std::string name = s.name;
@@ -173,10 +175,13 @@ TEST(GpuContext, EveryPassFitsTheStorageBlockAndWorkGroupLimitsOfEveryDriver) {
         if (p.storageBlocks() > blocks) blocks = p.storageBlocks(), mostBlocks = name;
         if (p.largestBinding() > binding) binding = p.largestBinding(), highestBinding = name;
         if (bytes > shared) shared = bytes, mostShared = name;
+        invocations = std::max(invocations, p.localSize());
     }
     EXPECT_GE(passes, 30);
-    std::printf("%d passes: most storage blocks %d (%s), highest binding %d (%s), most shared memory %zu bytes (%s)\n",
-                passes, blocks, mostBlocks.c_str(), binding, highestBinding.c_str(), shared, mostShared.c_str());
+    std::printf("%d passes: most storage blocks %d (%s), highest binding %d (%s), most shared memory %zu bytes (%s), "
+                "largest work group %u invocations\n",
+                passes, blocks, mostBlocks.c_str(), binding, highestBinding.c_str(), shared, mostShared.c_str(),
+                invocations);
     // the shared-memory count sees the passes that use it
     EXPECT_EQ(sharedBytes("scan_blocks.comp"), 256u * 4u);
     EXPECT_EQ(sharedBytes("step_max.comp"), 128u * 16u);
