@@ -64,7 +64,7 @@ public:
     /// 3.4 ms in the call while its two timestamps were 0.04 to 0.08 ms apart, the first
     /// written after the dispatch had run. A glFinish after each glQueryCounter writes it then
     /// (the same dispatch: 2.34 ms between them, 2.33 ms by glGetInteger64v(GL_TIMESTAMP)), at
-    /// about 0.07 ms a query. A hardware driver's timestamps follow the GL (recorded once the
+    /// 0.07 to 0.15 ms a query. A hardware driver's timestamps follow the GL (recorded once the
     /// commands before have completed, on the GPU's own clock): no wait there.
     bool waitsForEachPass();
     /// Turns the timing on (when available()) or off. @return whether it is on now
