@@ -45,6 +45,7 @@
 #include "gisfluid/core/Solver.h"
 #ifdef GISFLUID_BENCH_HAVE_GPU
 #include "gisfluid/gpu/ComputeContext.h"
+#include "gisfluid/gpu/GpuProfiler.h"
 #include "gisfluid/gpu/GpuSimulation.h"
 #include "gisfluid/gpu/GpuSurface.h"
 #include "gisfluid/gpu/GpuWcsph.h"
@@ -1174,6 +1175,37 @@ nlohmann::json cpuReferenceState(const Scene& sc, const SimulationConfig& cfg, i
     return runState(cpu.particles(), cpu.counters(), float(cfg.particleRadius), nullptr);
 }
 
+/// One more frame (and its surface, when mc is given) with the passes timed on the GPU
+/// (GpuProfiler: GL_TIMESTAMP queries, no wait on a hardware driver), for gpu_pass_profiles:
+/// where a frame's time goes, pass by pass. Not part of the timed frames above.
+void profileGpuFrame(gpu::ComputeContext& ctx, gpu::GpuSimulation& sim, gpu::GpuSurface* mc, double frameDt,
+                     const std::string& what, GpuSummary& S) {
+    gpu::GpuProfiler& prof = ctx.profiler();
+    if (!prof.enable(true)) {
+        S.out["gpu_pass_profiles_unavailable"] = prof.unavailableReason();
+        return;
+    }
+    prof.reset();
+    const std::uint64_t s0 = sim.counters().steps;
+    const double t0 = nowS();
+    sim.advance(frameDt);
+    if (mc) mc->extract(sim);
+    ctx.finish();
+    const double wall = nowS() - t0;
+    prof.collect();
+    nlohmann::json passes = nlohmann::json::array();
+    double sum = 0.0;
+    for (const gpu::PassTime& p : prof.totals()) {
+        passes.push_back({{"name", p.name}, {"ms", p.ms}, {"calls", p.calls}});
+        sum += p.ms;
+    }
+    S.out["gpu_pass_profiles"].push_back({{"what", what}, {"particles", sim.size()},
+                                          {"steps", sim.counters().steps - s0}, {"wall_ms", wall * 1e3},
+                                          {"passes_ms", sum}, {"waits_for_each_pass", prof.waitsForEachPass()},
+                                          {"passes", passes}});
+    prof.enable(false);
+}
+
 /// A frame with the surface: tankScene's column of n particles settling (wcsph, whole GPU steps:
 /// GpuSimulation::advance of one 1/30 s frame), then the GPU Marching Cubes of it (GpuSurface,
 /// cell = r, iso = rho_0 / 2, isotropic), each after glFinish; the best of 3 successive frames
@@ -1204,6 +1236,7 @@ void gpuWcsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
             out["gpu_surface_lattice"][key] = {{"active_bricks", mc.activeBricks()},
                                                {"lattice_vertices", mc.latticeVertices()},
                                                {"box_vertices", mc.boxVertices()}};
+            profileGpuFrame(ctx, sim, &mc, 1.0 / 30.0, "wcsph frame with surface", S);
             out["gpu_frame_state"][key] = gpuRunSanity(sim, nullptr);
             // timeGpuFrames ran 4 frames of 1/30 s
             if (n <= 200000) out["cpu_frame_state"][key] = cpuReferenceState(sc, cfg, 4, 1.0 / 30.0);
@@ -1247,6 +1280,7 @@ void gpuFloodFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
                 f["surface_ms"] = ft.surface * 1e3;
                 f["realtime_factor_with_surface"] = frameDt / (ft.frame + ft.surface);
             }
+            profileGpuFrame(ctx, sim, &mc, frameDt, "Jacksboro flood frame with surface", S);
             f["state"] = gpuRunSanity(sim, fc.terrain.get());
             S.out["gpu_jacksboro_flood"][std::to_string(n)] = f;
             S.save("Jacksboro flood with surface", sim.size());
@@ -1332,6 +1366,7 @@ void gpuDfsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
             S.out["gpu_dfsph_frame_steps"][key] = st;
             S.out["gpu_dfsph_density_iterations_per_step"][key] =
                 double(sim.counters().densityIterations - i0) / double(std::max<std::uint64_t>(1, st));
+            profileGpuFrame(ctx, sim, nullptr, 1.0 / 30.0, "dfsph frame", S);
             S.out["gpu_dfsph_frame_state"][key] = gpuRunSanity(sim, nullptr);
             if (n <= 200000) S.out["cpu_dfsph_frame_state"][key] = cpuReferenceState(sc, cfg, 4, 1.0 / 30.0);
             S.save("dfsph frame", sim.size());
@@ -1358,6 +1393,7 @@ int runGpuSummary(const std::string& path, const std::vector<long>& sizes, doubl
                       {"what", "wcsph accelerations: grid build + density + EOS + forces, no boundary"},
                       {"timing", "best (minimum) of >= 3 runs after one warm-up"},
                       {"sizes", sizes}, {"budget_s", budgetS}};
+    S.out["gpu_pass_profiles"] = nlohmann::json::array();
     S.out["skipped"] = nlohmann::json::array();
     S.out["errors"] = nlohmann::json::array();
     std::fprintf(stderr, "gpu summary: %s (%s), %s\n", ctx.renderer().c_str(), ctx.kind(), ctx.version().c_str());

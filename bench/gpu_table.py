@@ -82,9 +82,11 @@ def main(path):
                       f"{a.get('max_speed_m_s', float('nan')):>12.3f}, {b['max_speed_m_s']:.3f}   "
                       f"{a.get('steps')!s:>9}, {b['steps']}   {a.get('nonfinite')}")
     for p in d.get("gpu_pass_profiles", []):
-        print(f"GPU pass times of {p.get('what')} (n = {p.get('particles')}, {p.get('steps')} steps):")
+        print(f"GPU pass times of one {p.get('what')} (n = {p.get('particles')}, {p.get('steps')} steps; "
+              f"passes {p.get('passes_ms', 0):.1f} of {p.get('wall_ms', 0):.1f} ms wall"
+              f"{', each pass waited for' if p.get('waits_for_each_pass') else ''}):")
         for row in sorted(p.get("passes", []), key=lambda r: -r["ms"]):
-            print(f"  {row['name']:<24} {row['ms']:>10.2f} ms  {row['calls']:>7} calls")
+            print(f"  {row['name']:<32} {row['ms']:>10.2f} ms  {row['calls']:>7} calls")
     for what in ("skipped", "errors"):
         for line in d.get(what, []):
             print(f"{what}: {line}")
