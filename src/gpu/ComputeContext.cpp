@@ -240,11 +240,34 @@ bool ComputeContext::createEgl(bool hardwareOnly, std::string& why) {
             continue;
         }
         EGLContext ctx = EGL_NO_CONTEXT;
-        if (eglBindAPI(EGL_OPENGL_API))  // no config: surfaceless (EGL_KHR_no_config_context)
+        EGLSurface surface = EGL_NO_SURFACE;
+        // No config, no surface (EGL_KHR_no_config_context, EGL_KHR_surfaceless_context); where
+        // a driver has no config-less contexts, a config of its own with a 1 x 1 pbuffer if it
+        // cannot go surfaceless either. GISFLUID_EGL_CONFIG=1 takes the second way (its test).
+        const char* forceConfig = std::getenv("GISFLUID_EGL_CONFIG");
+        const bool withConfig = forceConfig && std::string(forceConfig) == "1";
+        if (eglBindAPI(EGL_OPENGL_API) && !withConfig)
             ctx = eglCreateContext(dpy, EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, attribs);
-        if (ctx == EGL_NO_CONTEXT || !eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx)) {
+        bool current = ctx != EGL_NO_CONTEXT && eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx);
+        if (!current) {
+            if (ctx != EGL_NO_CONTEXT) eglDestroyContext(dpy, ctx);
+            ctx = EGL_NO_CONTEXT;
+            const EGLint pick[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_NONE};
+            EGLConfig config = nullptr;
+            EGLint found = 0;
+            if (eglChooseConfig(dpy, pick, &config, 1, &found) && found > 0)
+                ctx = eglCreateContext(dpy, config, EGL_NO_CONTEXT, attribs);
+            current = ctx != EGL_NO_CONTEXT && eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx);
+            if (ctx != EGL_NO_CONTEXT && !current) {
+                const EGLint size[] = {EGL_WIDTH, 1, EGL_HEIGHT, 1, EGL_NONE};
+                surface = eglCreatePbufferSurface(dpy, config, size);
+                current = surface != EGL_NO_SURFACE && eglMakeCurrent(dpy, surface, surface, ctx);
+            }
+        }
+        if (!current) {
             why += "device " + std::to_string(d) + ": no 4.5 core context " + eglCode() + "; ";
             if (ctx != EGL_NO_CONTEXT) eglDestroyContext(dpy, ctx);
+            if (surface != EGL_NO_SURFACE) eglDestroySurface(dpy, surface);
             eglTerminate(dpy);
             continue;
         }
@@ -255,12 +278,14 @@ bool ComputeContext::createEgl(bool hardwareOnly, std::string& why) {
             why += "device " + std::to_string(d) + ": " + renderer + " (software); ";
             eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
             eglDestroyContext(dpy, ctx);
+            if (surface != EGL_NO_SURFACE) eglDestroySurface(dpy, surface);
             eglTerminate(dpy);
             continue;
         }
         m_kind = Kind::Egl;
         m_display = dpy;
         m_ctx = ctx;
+        m_eglSurface = surface;
         m_gl.load(reinterpret_cast<GlApi::GetProc>(&eglGetProcAddress));
         return true;
     }
@@ -282,6 +307,7 @@ ComputeContext::~ComputeContext() {
     if (m_kind == Kind::Egl) {
         eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(m_display, m_ctx);
+        if (m_eglSurface) eglDestroySurface(m_display, m_eglSurface);
         if (m_ownsDisplay) eglTerminate(m_display);
     }
 #ifndef GISFLUID_GPU_EGL_ONLY
@@ -313,7 +339,7 @@ void ComputeContext::makeCurrent() {
     }
 #endif
     if (m_kind == Kind::Egl) {
-        if (!eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, m_ctx))
+        if (!eglMakeCurrent(m_display, m_eglSurface, m_eglSurface, m_ctx))
             throw GpuError("EGL: cannot make the compute context current (" + eglCode() + ")");
         return;
     }

@@ -52,6 +52,25 @@ TEST(GpuContext, EglAndOsMesaBothGiveA45Context) {
     }
 }
 
+TEST(GpuContext, EglWithAConfigOfItsOwnRunsThePasses) {
+    // the way for a driver without config-less contexts (GISFLUID_EGL_CONFIG=1 forces it here):
+    // a chosen config, surfaceless or on a 1 x 1 pbuffer; made current again after another context
+    setenv("GISFLUID_EGL_CONFIG", "1", 1);
+    {
+        ComputeContext ctx(ComputeContext::Kind::Egl);
+        ComputeContext other(ComputeContext::Kind::OsMesa);  // current now
+        ctx.makeCurrent();
+        EXPECT_STREQ(ctx.kind(), "egl");
+        GpuBuffer b(ctx.gl());
+        std::vector<unsigned> ones(300, 1u), got;
+        b.upload(ones.data(), ones.size());
+        GpuScan(ctx.gl()).run(b, 300);
+        b.download(got, 300);
+        for (unsigned i = 0; i < 300; ++i) ASSERT_EQ(got[i], i);
+    }
+    unsetenv("GISFLUID_EGL_CONFIG");
+}
+
 TEST(GpuContext, ABadContextVariableIsRefusedByName) {
     setenv("GISFLUID_GPU_CONTEXT", "vulkan", 1);
     try {

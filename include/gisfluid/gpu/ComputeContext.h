@@ -107,6 +107,7 @@ private:
     void* m_ctx = nullptr;  ///< OSMesaContext or EGLContext (opaque: no platform header in the API)
     void* m_display = nullptr;  ///< EGLDisplay, or the X11 Display* (Glx)
     unsigned long m_pbuffer = 0;  ///< Glx: the 1 x 1 GLXPbuffer made current (0: no drawable)
+    void* m_eglSurface = nullptr;  ///< Egl: the 1 x 1 pbuffer where the driver cannot go surfaceless
     /// Glx: what was current before makeCurrent() (display, context, draw and read drawables)
     void* m_prevDisplay = nullptr;
     void* m_prevContext = nullptr;
