@@ -42,7 +42,12 @@ viewer::GpuWaterBuffers drawGpuWater(viewer::ViewerApp& app, gpu::ComputeContext
             note("the GPU surface is not drawn: " + surface->skipReason() + " (render.cell_size larger, or the cpu device)");
     }
     ctx.finish();  // complete before the viewer's context binds the buffers
-    app.setGpuWater(b, gpuWaterBox(host), gpuSim.time(), frame, gpuSim.counters(), host.sources());
+    StageTimes stageMs;
+    if (ctx.profiler().enabled()) {
+        ctx.profiler().collect();  // after the glFinish: nothing left to wait for
+        stageMs = gpu::GpuSimulation::stageTimes(ctx.profiler().totals());
+    }
+    app.setGpuWater(b, gpuWaterBox(host), gpuSim.time(), frame, gpuSim.counters(), host.sources(), stageMs);
     return b;
 }
 
@@ -61,8 +66,13 @@ void GpuWindowSolver::windowOpened(const viewer::WindowGlContext& gl) {
         throw InputError("fluid.device gpu: the window is not an X11 GLX window; run it with --headless");
     try {
         m_run.context = std::make_unique<gpu::ComputeContext>(gpu::ComputeContext::ShareGlx{gl.display, gl.glxContext});
-        if (m_settings.timePasses && !m_run.context->profiler().enable(true))
-            m_note("--stats: the GPU passes are not timed (" + m_run.context->profiler().unavailableReason() + ")");
+        // timed for --stats, and for the Hud's stage times wherever the timing costs no wait (a
+        // hardware driver; llvmpipe waits for each pass: GpuProfiler::waitsForEachPass)
+        gpu::GpuProfiler& prof = m_run.context->profiler();
+        if (m_settings.timePasses && !prof.enable(true))
+            m_note("--stats: the GPU passes are not timed (" + prof.unavailableReason() + ")");
+        else if (!m_settings.timePasses && prof.available() && !prof.waitsForEachPass())
+            prof.enable(true);
         makeSimulation();
         if (m_settings.surface)
             m_run.surface = std::make_unique<gpu::GpuSurface>(*m_run.context, m_settings.surfaceSettings,

@@ -21,6 +21,7 @@
 
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/gpu/ComputeContext.h"
+#include "gisfluid/gpu/GpuProfiler.h"
 #include "gisfluid/gpu/GpuSimulation.h"
 #include "gisfluid/gpu/GpuSurface.h"
 #include "gisfluid/viewer/GpuWater.h"
@@ -36,10 +37,12 @@ osg::BoundingBox gpuWaterBox(const Simulation& sim);
 /// The GPU run's water into the next frame: its passes finished in the solver's context (made
 /// current here), then the buffers' names handed to the viewer's GpuFluidNode (no read-back),
 /// with the host's sources for the Hud. With a surface, GpuSurface extracts it from the buffers
-/// first; `note` says once why a surface is too large to draw. @return what was handed over
+/// first; `note` says once why a surface is too large to draw. When the context's GpuProfiler
+/// is on, the Hud's stage times are the GPU's (the run's totals so far, as the CPU's snapshots
+/// carry theirs; the Hud shows their growth a frame). @return what was handed over
 viewer::GpuWaterBuffers drawGpuWater(viewer::ViewerApp& app, gpu::ComputeContext& ctx, gpu::GpuSimulation& gpuSim,
-                  gpu::GpuSurface* surface, const Simulation& host, long frame,
-                  const std::function<void(const std::string&)>& note);
+                                     gpu::GpuSurface* surface, const Simulation& host, long frame,
+                                     const std::function<void(const std::string&)>& note);
 
 /// The objects of a GPU run that the window makes (owned by the caller, who reads the stats
 /// from them after the window closes).

@@ -588,7 +588,8 @@ void ViewerApp::renderFrame() {
 }
 
 void ViewerApp::setGpuWater(const GpuWaterBuffers& buffers, const osg::BoundingBox& box, double time, long frame,
-                            const SimulationCounters& counters, const std::vector<Emitter>& sources) {
+                            const SimulationCounters& counters, const std::vector<Emitter>& sources,
+                            const StageTimes& stageMs) {
     if (m_gpuFluid) m_gpuFluid->setBuffers(buffers, box);
     auto shown = std::make_shared<SimulationSnapshot>();
     shown->time = time;
@@ -596,6 +597,7 @@ void ViewerApp::setGpuWater(const GpuWaterBuffers& buffers, const osg::BoundingB
     shown->steps = counters.steps;
     shown->counters = counters;
     shown->sources = sources;  // the Hud's count: the GPU run's host's sources, not the idle CPU snapshot's
+    shown->stageMs = stageMs;  // the GPU's run so far (GpuProfiler), or zero where its passes are not timed
     m_gpuShown = shown;
     m_hud->showParticleCount(buffers.count);
 }

@@ -132,7 +132,7 @@ public:
     /// ViewerSettings::gpuWater: the buffers and the box of the water the next frame draws, and
     /// the GPU run's time, frames and counters for the Hud (instead of the idle CPU simulation's).
     void setGpuWater(const GpuWaterBuffers& buffers, const osg::BoundingBox& box, double time, long frame,
-                     const SimulationCounters& counters, const std::vector<Emitter>& sources);
+                     const SimulationCounters& counters, const std::vector<Emitter>& sources, const StageTimes& stageMs = {});
     /// The Hud's device after the method, e.g. "gpu: llvmpipe (LLVM 15.0.6, 256 bits), glx".
     void setDeviceLabel(const std::string& label);
     Hud& hud() { return *m_hud; }
