@@ -4,7 +4,6 @@
 #include <EGL/eglext.h>
 #include <GL/osmesa.h>
 #include <GL/glext.h>
-#include <dlfcn.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -66,36 +65,8 @@ struct OffscreenContext::EglGl {
 
 namespace {
 
-/// Mesa's libglapi (loaded with libOSMesa): the gl* symbols libOSMesa exports, which OSG's calls
-/// bind to (-lOSMesa goes ahead of the OSG libraries), dispatch through libglapi's per-thread
-/// table. Mesa's EGL sets that table when its context is made current; another vendor's EGL
-/// (NVIDIA's) does not, and OSG's calls would reach no context. Then a table of this context's
-/// own entry points (eglGetProcAddress: glvnd's, which dispatch to the current EGL context) is
-/// set in libglapi instead.
-struct Glapi {
-    unsigned (*tableSize)() = nullptr;
-    const char* (*procName)(unsigned) = nullptr;
-    void* (*newNopTable)(unsigned) = nullptr;
-    void (*setDispatch)(void*) = nullptr;
-    Glapi() {
-        tableSize = reinterpret_cast<unsigned (*)()>(dlsym(RTLD_DEFAULT, "_glapi_get_dispatch_table_size"));
-        procName = reinterpret_cast<const char* (*)(unsigned)>(dlsym(RTLD_DEFAULT, "_glapi_get_proc_name"));
-        newNopTable = reinterpret_cast<void* (*)(unsigned)>(dlsym(RTLD_DEFAULT, "_glapi_new_nop_table"));
-        setDispatch = reinterpret_cast<void (*)(void*)>(dlsym(RTLD_DEFAULT, "_glapi_set_dispatch"));
-    }
-    bool present() const { return tableSize && procName && newNopTable && setDispatch; }
-};
-
-const Glapi& glapi() {
-    static const Glapi g;
-    return g;
-}
-
-/// GL_RENDERER as the linked glGetString (OSG's) sees it in the current context ("" for none).
-std::string linkedRenderer() {
-    const GLubyte* r = glGetString(GL_RENDERER);
-    return r ? reinterpret_cast<const char*>(r) : "";
-}
+/// eglGetProcAddress as a GlProcAddress.
+void* eglProcAddress(const char* name) { return reinterpret_cast<void*>(eglGetProcAddress(name)); }
 
 }  // namespace
 
@@ -116,7 +87,7 @@ void OffscreenContext::createOsMesa() {
     m_ctx = OSMesaCreateContextAttribs(attribs, nullptr);
     if (!m_ctx) throw std::runtime_error("OSMesa: cannot create an off-screen GL context");
     makeCurrent();
-    m_renderer = linkedRenderer();
+    m_renderer = linkedGlRenderer();
     if (m_renderer.empty()) m_renderer = "unknown";
 }
 
@@ -165,25 +136,12 @@ void OffscreenContext::createEgl(bool hardwareOnly) {
                                  "device gave an off-screen compatibility-profile GL context (" + why + ")");
     m_gl = new EglGl;
     if (!m_gl->complete()) throw std::runtime_error("EGL: " + m_renderer + " lacks the framebuffer object calls (GL 3.0)");
-    // OSG's calls go through the linked entry points: they must reach this context
-    if (linkedRenderer() != m_renderer) {
-        const Glapi& g = glapi();
-        if (!g.present())
-            throw std::runtime_error("EGL: OSG's GL calls do not reach the context on " + m_renderer +
-                                     " and Mesa's libglapi is not there to forward them");
-        const unsigned n = g.tableSize();
-        void** table = static_cast<void**>(g.newNopTable(n));
-        for (unsigned i = 0; i < n; ++i) {
-            const char* name = g.procName(i);
-            if (!name) continue;
-            if (void* f = reinterpret_cast<void*>(eglGetProcAddress(name))) table[i] = f;
-        }
-        m_forwardTable = table;
-        g.setDispatch(table);
-        if (linkedRenderer() != m_renderer)
-            throw std::runtime_error("EGL: OSG's GL calls do not reach the context on " + m_renderer +
-                                     " even through a forwarding table (they see '" + linkedRenderer() + "')");
-    }
+    // OSG's calls go through the linked entry points: they must reach this context (Mesa's EGL
+    // sets libglapi's table itself; another vendor's does not, GlDispatch.h)
+    if (m_forward.install(eglProcAddress, "eglGetProcAddress", glForwardingForced()) ==
+        GlForwarding::Outcome::Impossible)
+        throw std::runtime_error("EGL: OSG's GL calls do not reach the context on " + m_renderer + ": " +
+                                 m_forward.reason());
     m_gl->GenFramebuffers(1, &m_fbo);
     m_gl->BindFramebuffer(GL_FRAMEBUFFER, m_fbo);
     m_gl->GenRenderbuffers(1, &m_colour);
@@ -223,11 +181,7 @@ void OffscreenContext::release() {
         if (m_depth) m_gl->DeleteRenderbuffers(1, &m_depth);
     }
     eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-    if (m_forwardTable) {
-        glapi().setDispatch(nullptr);  // libglapi's no-op table again
-        std::free(m_forwardTable);
-        m_forwardTable = nullptr;
-    }
+    m_forward.release();
     eglDestroyContext(m_display, m_ctx);
     eglTerminate(m_display);
     m_ctx = m_display = nullptr;
@@ -245,7 +199,7 @@ void OffscreenContext::makeCurrent() {
     }
     if (!eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, m_ctx))
         throw std::runtime_error("EGL: cannot make the off-screen context current (" + eglCode() + ")");
-    if (m_forwardTable) glapi().setDispatch(m_forwardTable);  // per thread; a Mesa context may have set its own
+    m_forward.apply();  // per thread; a Mesa context made current here may have set its own
     if (m_fbo) m_gl->BindFramebuffer(GL_FRAMEBUFFER, m_fbo);
 }
 

@@ -6,6 +6,8 @@
 #include <osg/Viewport>
 #include <osgDB/DatabasePager>
 #include <osgGA/TerrainManipulator>
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -17,6 +19,7 @@
 
 #include "gisfluid/core/Error.h"
 #include "gisfluid/viewer/FrameRecorder.h"
+#include "gisfluid/viewer/GlDispatch.h"
 #include "gisfluid/viewer/GpuWater.h"
 #include "gisfluid/viewer/Hud.h"
 #include "gisfluid/viewer/OffscreenContext.h"
@@ -46,6 +49,37 @@ public:
 
 private:
     ViewerApp& m_app;
+};
+
+/// glXGetProcAddressARB as a GlProcAddress, looked up at run time (glvnd's libGLX, loaded with
+/// OSG's libosgViewer): the viewer links no GLX library itself, and no Xlib header here.
+void* glxProcAddress(const char* name) {
+    using Fn = void* (*)(const unsigned char*);
+    static const Fn getProc = reinterpret_cast<Fn>(dlsym(RTLD_DEFAULT, "glXGetProcAddressARB"));
+    return getProc ? getProc(reinterpret_cast<const unsigned char*>(name)) : nullptr;
+}
+
+/// Initial draw callback of the main camera where OSG's GL calls are forwarded to the window's
+/// context (GlDispatch.h): the table set again at the start of each frame's draw, on the drawing
+/// thread (SingleThreaded: this one), since a context made current here in between (the GPU
+/// solver's, in the update traversal) may have replaced it on Mesa. Counts how often it had;
+/// as the post-draw callback (after the scene and the Hud), how often it was still set there.
+class ForwardingCallback : public osg::Camera::DrawCallback {
+public:
+    ForwardingCallback(GlForwarding& f, bool atStart, long* counts) : m_forward(f), m_atStart(atStart), m_counts(counts) {}
+    void operator()(osg::RenderInfo&) const override {
+        if (m_atStart) {
+            ++m_counts[0];
+            if (m_forward.apply()) ++m_counts[1];
+        } else if (m_forward.current()) {
+            ++m_counts[2];
+        }
+    }
+
+private:
+    GlForwarding& m_forward;
+    bool m_atStart;
+    long* m_counts;  ///< draws, set again at the start, still set at the end (ViewerApp's)
 };
 
 /// Final draw callback of the main camera: reads the frame back (after the Hud is drawn) into
@@ -161,6 +195,9 @@ ViewerApp::ViewerApp(Simulation& sim, const ViewerSettings& settings)
             m_settings.width, m_settings.height,
             m_settings.offscreenEgl ? OffscreenContext::Kind::Egl : OffscreenContext::Kind::OsMesa,
             m_settings.offscreenHardwareOnly);
+        if (m_offscreen->forwarding().active() && !m_settings.quiet)
+            std::fprintf(stderr, "gisfluid: OSG's GL calls forwarded to the %s drawing context (%s): %s\n",
+                         m_offscreen->kind(), m_offscreen->renderer().c_str(), m_offscreen->forwarding().how().c_str());
         m_viewer->setUpViewerAsEmbeddedInWindow(0, 0, m_settings.width, m_settings.height);
         if (m_offscreen->defaultFbo()) {
             // EGL: no window system framebuffer; OSG draws into the context's FBO (bound by
@@ -213,6 +250,8 @@ ViewerApp::~ViewerApp() {
         m_viewer->setSceneData(nullptr);
         m_viewer = nullptr;  // the viewer releases its GL objects while the OSMesa context lives
     }
+    m_forwardCallback = nullptr;
+    m_windowForward.reset();  // after the viewer: its GL objects went through the table
     m_offscreen.reset();
 }
 
@@ -651,11 +690,40 @@ void ViewerApp::writeScreenshot(const std::string& path) {
     }
 }
 
+void ViewerApp::forwardWindowGl() {
+    // OSG's direct gl* calls are libOSMesa's, dispatched through libglapi: on Mesa's GLX they reach
+    // the window's context, on another vendor's (NVIDIA's) they reach none unless forwarded.
+    osg::GraphicsContext* gc = m_viewer->getCamera()->getGraphicsContext();
+    if (!gc || !gc->makeCurrent()) return;  // SingleThreaded: this thread draws, the context stays current
+    if (!m_windowForward) m_windowForward = std::make_unique<GlForwarding>();
+    switch (m_windowForward->install(glxProcAddress, "glXGetProcAddressARB", glForwardingForced())) {
+        case GlForwarding::Outcome::NotNeeded: return;
+        case GlForwarding::Outcome::Forwarded:
+            if (!m_settings.quiet)
+                std::fprintf(stderr, "gisfluid: OSG's GL calls forwarded to the window's context (%s): %s\n",
+                             m_windowForward->renderer().c_str(), m_windowForward->how().c_str());
+            if (!m_forwardCallback) {
+                m_forwardCallback = new ForwardingCallback(*m_windowForward, true, m_forwardCounts);
+                m_viewer->getCamera()->setInitialDrawCallback(m_forwardCallback.get());
+                m_viewer->getCamera()->setPostDrawCallback(new ForwardingCallback(*m_windowForward, false, m_forwardCounts));
+            }
+            return;
+        case GlForwarding::Outcome::Impossible: {
+            const std::string text = "OSG's GL calls do not reach this window's context (" +
+                                     m_windowForward->renderer() + "): " + m_windowForward->reason();
+            std::fprintf(stderr, "gisfluid: %s\n", text.c_str());
+            m_hud->setMessage(text);
+            return;
+        }
+    }
+}
+
 long ViewerApp::runWindow(long maxFrames, double maxSimSeconds, const std::string& screenshotPath) {
     if (m_offscreen) throw std::logic_error("runWindow: off-screen");
     m_capture->keepLast = !screenshotPath.empty();
     m_viewer->realize();
     if (!m_viewer->isRealized()) throw std::runtime_error("cannot open the viewer window");
+    forwardWindowGl();
     if (m_windowSolver) {
         // fluid.device gpu: the solver's context shares the window's objects (WindowSolver);
         // it is advanced in the update traversal, its limits its own (the app's)
@@ -702,6 +770,10 @@ long ViewerApp::runWindow(long maxFrames, double maxSimSeconds, const std::strin
     m_renderMsPending = 0.0;
     m_windowSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     m_windowFrames = frames;
+    if (m_forwardCallback && !m_settings.quiet)
+        std::fprintf(stderr, "gisfluid: GL forwarding: %ld draws; the table was set again at the start of %ld, "
+                             "and was still set at the end of %ld\n",
+                     m_forwardCounts[0], m_forwardCounts[1], m_forwardCounts[2]);
     if (!screenshotPath.empty()) writeScreenshot(screenshotPath);
     return frames;
 }

@@ -21,6 +21,8 @@
 #include <string>
 #include <vector>
 
+#include "gisfluid/viewer/GlDispatch.h"
+
 typedef struct osmesa_context* OSMesaContext;
 
 namespace gisfluid::viewer {
@@ -56,6 +58,8 @@ public:
     void* eglContext() const { return m_kind == Kind::Egl ? m_ctx : nullptr; }
     /// Egl: the framebuffer object OSG draws into (for GraphicsContext::setDefaultFboId). OsMesa: 0.
     unsigned defaultFbo() const { return m_fbo; }
+    /// Egl: whether OSG's GL calls are forwarded to this context (GlDispatch.h). OsMesa: never.
+    const GlForwarding& forwarding() const { return m_forward; }
 
 private:
     void createOsMesa();
@@ -69,10 +73,9 @@ private:
     void* m_display = nullptr;  ///< EGLDisplay
     unsigned m_fbo = 0, m_colour = 0, m_depth = 0;
     EglGl* m_gl = nullptr;
-    /// Egl: the linked GL entry points (libOSMesa's, which OSG's calls bind to) forward to this
-    /// context through a dispatch table of its own (see OffscreenContext.cpp); null when they
-    /// reach it already (Mesa's EGL: one libglapi for both).
-    void* m_forwardTable = nullptr;
+    /// Egl: the linked GL entry points (libOSMesa's, which OSG's calls bind to) forwarded to this
+    /// context (GlDispatch.h); no table where they reach it already (Mesa's EGL: one libglapi).
+    GlForwarding m_forward;
     std::string m_renderer;
 };
 

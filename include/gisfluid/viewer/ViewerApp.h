@@ -35,6 +35,8 @@ class CaptureCallback;
 class FrameRecorder;
 class GpuFluidNode;
 struct GpuWaterBuffers;
+class GlForwarding;
+class ForwardingCallback;
 
 /// Where the camera starts (and returns with the manipulator's home key, space):
 /// Dem the whole DEM from the south, every corner of it in the frame; Sources centred on the
@@ -206,6 +208,13 @@ public:
 private:
     void buildGraph();
     void setUpCamera();
+    /// After realize, the window's context current: OSG's GL calls made to reach it where they
+    /// do not (another vendor's GLX) or GISFLUID_GL_FORWARD=1 (GlDispatch.h); says when they
+    /// cannot (stderr and the Hud).
+    void forwardWindowGl();
+    std::unique_ptr<GlForwarding> m_windowForward;
+    osg::ref_ptr<ForwardingCallback> m_forwardCallback;
+    long m_forwardCounts[3] = {0, 0, 0};  ///< the window's draws; the table set again at their start; still set at their end
     void refreshHud();
     void pushClick(int px, int py);
     double timedFrame();
