@@ -76,10 +76,14 @@ GlForwarding::Outcome GlForwarding::install(GlProcAddress proc, const char* proc
     void** table = static_cast<void**>(g.newNopTable(n));
     unsigned filled = 0;
     if (independent) {
+        std::string name;
         for (unsigned i = 0; i < n; ++i) {
-            const char* name = g.procName(i);
-            if (!name) continue;
-            if (void* f = proc(name)) {
+            // libglapi names its entries without the prefix ("GetString"); GetProcAddress wants
+            // it (glvnd answers any name with a stub of its own, which would reach nothing)
+            const char* bare = g.procName(i);
+            if (!bare) continue;
+            name = std::strncmp(bare, "gl", 2) == 0 ? bare : std::string("gl") + bare;
+            if (void* f = proc(name.c_str())) {
                 table[i] = f;
                 ++filled;
             }

@@ -14,7 +14,11 @@
 #include "gisfluid/core/Scene.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
+#include "gisfluid/viewer/GlDispatch.h"
 #include "gisfluid/viewer/OffscreenContext.h"
+
+#include <GL/osmesa.h>
+#include <dlfcn.h>
 #include "gisfluid/viewer/SimulationCallback.h"
 #include "gisfluid/viewer/ViewerApp.h"
 
@@ -50,6 +54,8 @@ struct BowlWithBlock {
 struct Drawn {
     std::vector<unsigned char> pixels;
     std::string kind, renderer;
+    bool forwarded = false;
+    std::string forwardedHow;
 };
 
 /// The bowl and its water (the CPU's Marching Cubes surface) drawn off-screen, 320 x 200, the
@@ -71,6 +77,8 @@ Drawn draw(bool egl) {
     d.pixels.assign(ctx.pixels(), ctx.pixels() + std::size_t(vs.width) * vs.height * 4);
     d.kind = ctx.kind();
     d.renderer = ctx.renderer();
+    d.forwarded = ctx.forwarding().active();
+    d.forwardedHow = ctx.forwarding().how();
     return d;
 }
 
@@ -124,4 +132,94 @@ TEST(OffscreenContext, EglHardwareOnlyRefusesASoftwareDeviceOrDrawsOnHardware) {
     } catch (const std::runtime_error& e) {
         EXPECT_NE(std::string(e.what()).find("software"), std::string::npos) << e.what();
     }
+}
+
+// GISFLUID_GL_FORWARD=1 (GlDispatch.h): OSG's calls go through a forwarding table set in
+// libglapi for the EGL context; the image is the one drawn without it, pixel for pixel (one
+// context, one rasteriser: only the path of the calls differs).
+TEST(OffscreenContext, EglForcedForwardingDrawsTheSameImage) {
+    const Drawn plain = draw(true);
+    setenv("GISFLUID_GL_FORWARD", "1", 1);
+    const Drawn forced = draw(true);
+    unsetenv("GISFLUID_GL_FORWARD");
+    if (plain.renderer.find("llvmpipe") != std::string::npos) {  // Mesa's EGL sets libglapi's table itself
+        EXPECT_FALSE(plain.forwarded) << "a table without GISFLUID_GL_FORWARD on Mesa's EGL: " << plain.forwardedHow;
+    }
+    ASSERT_TRUE(forced.forwarded) << "GISFLUID_GL_FORWARD=1 installed no table";
+    std::printf("forced: %s\n", forced.forwardedHow.c_str());
+    ASSERT_EQ(plain.pixels.size(), forced.pixels.size());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < plain.pixels.size(); ++i) differ += plain.pixels[i] != forced.pixels[i];
+    std::printf("%zu of %zu channel values differ with the forwarding table\n", differ, plain.pixels.size());
+    EXPECT_EQ(differ, 0u);
+}
+
+namespace {
+void* osmesaProc(const char* name) { return reinterpret_cast<void*>(OSMesaGetProcAddress(name)); }
+}  // namespace
+
+// On Mesa the linked calls reach an OSMesa context by themselves: nothing is installed unless
+// forced; forced, the context's own entry points are found to dispatch through libglapi (a
+// table of them would call itself), so the table is a copy of the context's; a makeCurrent of
+// the context replaces it (Mesa sets its own) and apply() sets it again.
+TEST(GlForwarding, OnMesaNothingUnlessForcedThenACopyThatApplyRestores) {
+    OffscreenContext ctx(64, 48);
+    GlForwarding f;
+    EXPECT_EQ(f.install(osmesaProc, "OSMesaGetProcAddress", false), GlForwarding::Outcome::NotNeeded);
+    EXPECT_FALSE(f.active());
+    EXPECT_EQ(f.renderer(), ctx.renderer());
+    ASSERT_EQ(f.install(osmesaProc, "OSMesaGetProcAddress", true), GlForwarding::Outcome::Forwarded) << f.reason();
+    std::printf("forced: %s\n", f.how().c_str());
+    EXPECT_TRUE(f.active());
+    EXPECT_TRUE(f.current());
+    EXPECT_NE(f.how().find("a copy of the context's own libglapi table"), std::string::npos) << f.how();
+    EXPECT_EQ(linkedGlRenderer(), ctx.renderer());  // through the table
+    EXPECT_FALSE(f.apply()) << "apply() set a table that was current already";
+    ctx.makeCurrent();  // OSMesa sets the context's own table
+    EXPECT_FALSE(f.current());
+    EXPECT_TRUE(f.apply());
+    EXPECT_TRUE(f.current());
+    EXPECT_EQ(linkedGlRenderer(), ctx.renderer());
+    f.release();
+    EXPECT_FALSE(f.active());
+    ctx.makeCurrent();
+    EXPECT_EQ(linkedGlRenderer(), ctx.renderer());
+}
+
+namespace {
+/// A GetProcAddress whose functions do not dispatch through libglapi, as another vendor's
+/// (NVIDIA's) do not: the functions in the OSMesa context's own libglapi table, taken once.
+void** g_ownTable = nullptr;
+void* ownTableProc(const char* name) {
+    static auto offset = reinterpret_cast<int (*)(const char*)>(dlsym(RTLD_DEFAULT, "_glapi_get_proc_offset"));
+    const int i = offset ? offset(name) : -1;
+    return i >= 0 && g_ownTable ? g_ownTable[i] : nullptr;
+}
+}  // namespace
+
+// The other vendor's case: the context's entry points answer with libglapi's table set to
+// no-ops, so the table holds them (by name, libglapi's index for each); OSG's calls (the linked
+// glClear, glClearColor, glFinish) reach the context through it: the buffer is cleared to red.
+TEST(GlForwarding, EntriesThatBypassLibglapiAreForwardedByName) {
+    OffscreenContext ctx(64, 48);
+    auto getDispatch = reinterpret_cast<void** (*)()>(dlsym(RTLD_DEFAULT, "_glapi_get_dispatch"));
+    ASSERT_NE(getDispatch, nullptr);
+    g_ownTable = getDispatch();
+    GlForwarding f;
+    ASSERT_EQ(f.install(ownTableProc, "the context's own functions", true), GlForwarding::Outcome::Forwarded)
+        << f.reason();
+    std::printf("forwarded: %s\n", f.how().c_str());
+    EXPECT_NE(f.how().find(" entries from the context's own functions"), std::string::npos) << f.how();
+    EXPECT_TRUE(f.current());
+    EXPECT_EQ(linkedGlRenderer(), ctx.renderer());
+    glClearColor(1.f, 0.f, 0.f, 1.f);
+    glClear(GL_COLOR_BUFFER_BIT);
+    ctx.finish();
+    const unsigned char* p = ctx.pixels() + 4 * (24 * 64 + 32);
+    EXPECT_EQ(int(p[0]), 255);
+    EXPECT_EQ(int(p[1]), 0);
+    EXPECT_EQ(int(p[2]), 0);
+    EXPECT_TRUE(f.current()) << "the table was replaced during the calls";
+    f.release();
+    g_ownTable = nullptr;
 }
