@@ -148,7 +148,7 @@ foreach(case ${GISFLUID_RENDER_CASES})
 endforeach()
 # The GPU solver's water drawn from its buffers (label "gpu" too: it runs the compute passes).
 foreach(case gpu_particles_screenshot gpu_surface_screenshot gpu_speed_colours gpu_terrain_surface_screenshot
-         gpu_source_framed gpu_recording gpu_egl_screenshot)
+         gpu_source_framed gpu_recording gpu_egl_screenshot gpu_egl_gl_forwarding)
   add_test(NAME render.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>
                    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
@@ -165,6 +165,17 @@ add_test(NAME render.gpu_window_record
                  ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(render.gpu_window_record PROPERTIES LABELS "render;gpu" TIMEOUT 240 ENVIRONMENT LP_NUM_THREADS=2
                      PROCESSORS 2)
+# OSG's GL calls through a forwarding table, forced (GISFLUID_GL_FORWARD=1), in the window and
+# the GPU window under Xvfb: the same images as without it (GlDispatch.h).
+add_test(NAME render.window_gl_forwarding
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh window_gl_forwarding $<TARGET_FILE:gisfluid>
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(render.window_gl_forwarding PROPERTIES LABELS render TIMEOUT 120 PROCESSORS 2)
+add_test(NAME render.gpu_window_gl_forwarding
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh gpu_window_gl_forwarding $<TARGET_FILE:gisfluid>
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(render.gpu_window_gl_forwarding PROPERTIES LABELS "render;gpu" TIMEOUT 240
+                     ENVIRONMENT LP_NUM_THREADS=2 PROCESSORS 2)
 set_tests_properties(render.xvfb_window render.window_interrupt render.window_live render.window_wheel_zoom
                      render.window_default_water render.big_dem_window render.window_record render.window_save
                      PROPERTIES PROCESSORS 2)

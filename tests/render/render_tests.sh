@@ -97,6 +97,32 @@ PY
     "$gw" "$cw" || fail "the GPU surface does not show the CPU's water"
 }
 
+same_image() {  # same_image A B X0 Y0 X1 Y1 FRAC: in the box (X1, Y1 excluded) of PNGs A and B at most FRAC
+  # of the pixels differ (by more than 30 summed over the channels), the water pixels within 1 %,
+  # and A is a scene there (its luminance spread above 10), not one colour
+  python3 - "$SRC/tests/render" "$@" <<'PY'
+import sys
+sys.path.insert(0, sys.argv[1])
+from pngstats import read_png, is_water, lum
+a, b = read_png(sys.argv[2]), read_png(sys.argv[3])
+x0, y0, x1, y1 = map(int, sys.argv[4:8])
+frac = float(sys.argv[8])
+pa, pb = a[2], b[2]
+box = [(x, y) for y in range(y0, y1) for x in range(x0, x1)]
+differ = sum(1 for x, y in box if sum(abs(i - j) for i, j in zip(pa[y][x][:3], pb[y][x][:3])) > 30)
+wa = sum(1 for x, y in box if is_water(pa[y][x][:3]))
+wb = sum(1 for x, y in box if is_water(pb[y][x][:3]))
+ls = [lum(pa[y][x]) for x, y in box]
+m = sum(ls) / len(ls)
+sd = (sum((v - m) ** 2 for v in ls) / len(ls)) ** 0.5
+print("%s vs %s: %d of %d pixels differ; water pixels %d and %d; luminance spread %.1f"
+      % (sys.argv[2].split("/")[-1], sys.argv[3].split("/")[-1], differ, len(box), wa, wb, sd))
+assert sd > 10, "one colour: nothing drawn"
+assert differ <= frac * len(box), differ
+assert abs(wa - wb) <= 0.01 * max(wb, 1), (wa, wb)
+PY
+}
+
 case "$CASE" in
   big_dem_window)
     # A DEM far over the cell budget opens in the window (issue 19): a 20000 x 20000 raster made
@@ -729,6 +755,96 @@ PY
     check "/no/such/folder/x.png" --screenshot /no/such/folder/x.png
     check "width" --width 0
     check "height" --height 100000 ;;
+
+  window_gl_forwarding)
+    # GISFLUID_GL_FORWARD=1 (GlDispatch.h): the window's OSG calls go through a libglapi table of
+    # ours, set after realize and again at each draw (here, on Mesa's GLX, a copy of the
+    # window context's own table: glvnd's glXGetProcAddress entries dispatch through libglapi
+    # themselves). The window on the DEM with and without it: the same terrain on the screen
+    # (import of the root window; below the Hud's text, whose FPS line differs, at most 0.5 % of
+    # the pixels differ, measured 0), the forced run says it forwarded and that the table was
+    # still set at the end of every draw; the plain run installs none.
+    start_xvfb
+    for mode in plain forced; do
+      if [ "$mode" = forced ]; then export GISFLUID_GL_FORWARD=1; else unset GISFLUID_GL_FORWARD; fi
+      start_window $mode "$SRC/$DEM" --no-source --frames 3000 --view dem
+      sleep 3
+      import -window root -depth 8 "PNG24:$TMP/$mode.png" || fail "import ($mode) failed"
+      xdotool key --window "$wid" Escape
+      wait "$GPID"; rc=$?; GPID=""
+      cat "$TMP/$mode.out" "$TMP/$mode.err" | grep -v '^  ' | sed "s/^/[$mode] /"
+      [ "$rc" -eq 0 ] || fail "the $mode window exited $rc"
+      for _ in $(seq 50); do xdotool search --name gisfluid >/dev/null 2>&1 || break; sleep 0.1; done
+    done
+    unset GISFLUID_GL_FORWARD
+    keep plain.png forced.png
+    grep -q "OSG's GL calls forwarded to the window's context" "$TMP/forced.err" || fail "the forced run did not forward"
+    grep -q "OSG's GL calls forwarded" "$TMP/plain.err" && fail "the plain run forwarded (Mesa's GLX needs no table)"
+    line=$(grep "GL forwarding: " "$TMP/forced.err") || fail "the forced run did not count its draws"
+    python3 - "$line" <<'PY' || fail "the table was not set through the draws"
+import re, sys
+draws, again, end = map(int, re.search(r"(\d+) draws; .* start of (\d+), .* end of (\d+)", sys.argv[1]).groups())
+assert draws > 10 and end == draws, (draws, again, end)
+PY
+    same_image "$TMP/forced.png" "$TMP/plain.png" 0 70 640 370 0.005 || fail "the forced window does not show the plain one's terrain"
+    ;;
+
+  gpu_window_gl_forwarding)
+    # The GPU window (GLX passes on the window's share list, made current in each update
+    # traversal) with GISFLUID_GL_FORWARD=1 and without: 10 recorded frames of the dam break
+    # each; frames 1, 5 and 10 show the same water (pixels below the Hud's text, whose recording
+    # line names another folder: at most 0.5 % differ, measured 0; water within 1 %, measured
+    # equal). The forced run set its table again at the start of every draw (the passes' context
+    # replaced it) and it was still set at their end.
+    start_xvfb
+    for mode in plain forced; do
+      (cd "$TMP" && if [ "$mode" = forced ]; then export GISFLUID_GL_FORWARD=1; fi
+       LP_NUM_THREADS=2 exec timeout 120 "$EXE" "$SRC/data/scenes/dam_break_box.json" --gpu \
+        --set fluid.method=wcsph --set fluid.particle_radius=0.02 --set terrain.bed_friction=none \
+        --width 640 --height 400 --frames 10 --record "$TMP/$mode" --stats "$TMP/$mode.json" >"$TMP/$mode.out" 2>"$TMP/$mode.err" </dev/null) &
+      GPID=$!
+      wait "$GPID"; rc=$?; GPID=""
+      sed "s/^/[$mode] /" "$TMP/$mode.err"
+      [ "$rc" -eq 0 ] || fail "the $mode gpu window exited $rc"
+      grep -q "glx, sharing the window's objects" "$TMP/$mode.err" || fail "the $mode run was not in a GPU window"
+      grep -q "recorded 10 frames to $TMP/$mode/" "$TMP/$mode.err" || fail "the $mode window did not record 10 frames"
+    done
+    grep -q "OSG's GL calls forwarded to the window's context" "$TMP/forced.err" || fail "the forced run did not forward"
+    grep -q "OSG's GL calls forwarded" "$TMP/plain.err" && fail "the plain run forwarded"
+    line=$(grep "GL forwarding: " "$TMP/forced.err") || fail "the forced run did not count its draws"
+    python3 - "$line" <<'PY' || fail "the table was not set through the draws"
+import re, sys
+draws, again, end = map(int, re.search(r"(\d+) draws; .* start of (\d+), .* end of (\d+)", sys.argv[1]).groups())
+assert draws >= 10 and end == draws, (draws, again, end)
+PY
+    for k in 000001 000005 000010; do
+      cp "$TMP/forced/frame_$k.png" "$TMP/forced_$k.png"; cp "$TMP/plain/frame_$k.png" "$TMP/plain_$k.png"
+      keep forced_$k.png plain_$k.png
+      same_image "$TMP/forced_$k.png" "$TMP/plain_$k.png" 0 90 640 370 0.005 || fail "frame $k: the forced window's water is not the plain one's"
+      w=$($PNG water "$TMP/forced_$k.png" | sed 's/water pixels: \([0-9]*\).*/\1/')
+      [ "$w" -gt 500 ] || fail "frame $k: little water with forwarding forced ($w pixels)"
+    done
+    python3 -c "import json,sys; s=json.load(open(sys.argv[1])); assert s['gpu']['context']=='glx' and s['gpu']['readbacks']==0 and s['particles']==700, s['gpu']" \
+      "$TMP/forced.json" || fail "stats"
+    ;;
+
+  gpu_egl_gl_forwarding)
+    # The headless EGL drawing context (GISFLUID_GPU_CONTEXT=egl, as gpu_egl_screenshot) with
+    # GISFLUID_GL_FORWARD=1 and without: the forced run says its table is set (on Mesa's EGL a copy
+    # of the context's own), and its screenshot is the plain one's (measured 0 of 153600 pixels
+    # differ; at most 0.5 %; water within 1 %, measured equal: 10513).
+    B=(data/scenes/dam_break_box.json --headless --set fluid.method=wcsph --set fluid.particle_radius=0.02
+       --set terrain.bed_friction=none --width 480 --height 320 --frames 15 --gpu)
+    GISFLUID_GPU_CONTEXT=egl run plain "${B[@]}" --screenshot "$TMP/plain.png"
+    GISFLUID_GPU_CONTEXT=egl GISFLUID_GL_FORWARD=1 run forced "${B[@]}" --screenshot "$TMP/forced.png"
+    keep plain.png forced.png
+    grep -q "OSG's GL calls forwarded to the egl drawing context" "$TMP/forced.err" || fail "the forced run did not forward"
+    grep -q "OSG's GL calls forwarded" "$TMP/plain.err" && fail "the plain run forwarded (Mesa's EGL needs no table)"
+    grep -q "images drawn through egl" "$TMP/forced.err" || fail "the forced run did not draw through egl"
+    same_image "$TMP/forced.png" "$TMP/plain.png" 0 0 480 320 0.005 || fail "the forced EGL image is not the plain one"
+    w=$($PNG water "$TMP/forced.png" | sed 's/water pixels: \([0-9]*\).*/\1/')
+    [ "$w" -gt 1000 ] || fail "little water with forwarding forced ($w pixels)"
+    ;;
 
   gpu_window_record)
     # --gpu --record in a real window under Xvfb: each drawn frame of the GPU's water (drawn from
