@@ -56,6 +56,11 @@ GlForwarding::Outcome GlForwarding::install(GlProcAddress proc, const char* proc
     m_how.clear();
     m_reason.clear();
     const auto ownGetString = reinterpret_cast<GetStringFn>(proc("glGetString"));
+    if (!ownGetString) {
+        m_renderer.clear();
+        m_reason = std::string(procName) + " gives no glGetString: the context's renderer cannot be checked";
+        return m_outcome = Outcome::Impossible;
+    }
     m_renderer = rendererOf(ownGetString);
     const std::string linked = linkedGlRenderer();
     if (linked == m_renderer && !force) return m_outcome = Outcome::NotNeeded;

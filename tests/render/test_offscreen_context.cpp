@@ -223,3 +223,15 @@ TEST(GlForwarding, EntriesThatBypassLibglapiAreForwardedByName) {
     f.release();
     g_ownTable = nullptr;
 }
+
+// A GetProcAddress that finds nothing: the context's renderer cannot be checked, which is said
+// (the window says it on stderr and the Hud), and no table is set.
+TEST(GlForwarding, AGetProcAddressWithoutGlGetStringIsImpossibleWithAReason) {
+    OffscreenContext ctx(64, 48);
+    GlForwarding f;
+    EXPECT_EQ(f.install([](const char*) -> void* { return nullptr; }, "nothing", true),
+              GlForwarding::Outcome::Impossible);
+    EXPECT_FALSE(f.active());
+    EXPECT_NE(f.reason().find("nothing gives no glGetString"), std::string::npos) << f.reason();
+    EXPECT_EQ(linkedGlRenderer(), ctx.renderer());  // the context's own table untouched
+}
