@@ -14,6 +14,7 @@
 #include "gisfluid/core/Scene.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
+#include "BowlWithBlock.h"
 #include "gisfluid/viewer/GlDispatch.h"
 #include "gisfluid/viewer/OffscreenContext.h"
 
@@ -24,32 +25,10 @@
 
 using namespace gisfluid;
 using namespace gisfluid::viewer;
+using gisfluid::test::BowlWithBlock;
 
 namespace {
 
-/// A synthetic bowl 20 m wide and 4 m deep with a 4 x 2 x 4 m block of water (r = 0.25 m).
-struct BowlWithBlock {
-    static Scene bowlScene() {
-        Scene scene;
-        scene.terrain.synthetic = true;
-        scene.terrain.syntheticSpec.type = "bowl";
-        scene.terrain.syntheticSpec.sizeX = 20;
-        scene.terrain.syntheticSpec.sizeZ = 20;
-        scene.terrain.syntheticSpec.depth = 4;
-        scene.fluid.particleRadius = 0.25;
-        return scene;
-    }
-    Scene scene = bowlScene();
-    std::shared_ptr<const Heightfield> terrain =
-        std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
-    Simulation sim{resolveConfig(scene, terrain.get()), terrain};
-    BowlWithBlock() {
-        BlockSpec b;
-        b.min[0] = 8; b.min[1] = 1; b.min[2] = 8;
-        b.max[0] = 12; b.max[1] = 3; b.max[2] = 12;
-        sim.addBlock(b);
-    }
-};
 
 struct Drawn {
     std::vector<unsigned char> pixels;
