@@ -19,6 +19,26 @@
 
 using namespace gisfluid::gpu;
 
+namespace {
+
+/// 1000 floats V[i] = `formula` (GLSL, of i) written by a pass in ctx, finished: what the drawing
+/// context then reads by the buffer's name.
+void fillInContext(ComputeContext& ctx, GpuBuffer& buffer, const std::string& formula) {
+    buffer.zero(1000 * sizeof(float));
+    const ComputeProgram fill(ctx.gl(), "fill (test)",
+                              "layout(local_size_x = 128) in;\n"
+                              "layout(std430, binding = 0) buffer Values { float V[]; };\n"
+                              "uniform uint n;\n"
+                              "void main() { uint i = globalIndex(); if (i < n) V[i] = " + formula + "; }\n");
+    buffer.bind(0);
+    fill.set("n", 1000u);
+    fill.run(1000);
+    ctx.finish();
+    ctx.check("the fill pass");
+}
+
+}  // namespace
+
 TEST(GpuSharedContext, APassWritesWhatTheDrawingContextReads) {
     std::vector<unsigned char> pixels(64 * 64 * 4);
     const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_STENCIL_BITS, 8,
@@ -34,17 +54,7 @@ TEST(GpuSharedContext, APassWritesWhatTheDrawingContextReads) {
         ComputeContext ctx(ComputeContext::ShareOsMesa{draw});
         EXPECT_NE(ctx.version().find("Core"), std::string::npos) << ctx.version();
         GpuBuffer buffer(ctx.gl());
-        buffer.zero(1000 * sizeof(float));
-        const ComputeProgram fill(ctx.gl(), "fill (test)",
-                                  "layout(local_size_x = 128) in;\n"
-                                  "layout(std430, binding = 0) buffer Values { float V[]; };\n"
-                                  "uniform uint n;\n"
-                                  "void main() { uint i = globalIndex(); if (i < n) V[i] = 0.5 * float(i) + 1.0; }\n");
-        buffer.bind(0);
-        fill.set("n", 1000u);
-        fill.run(1000);
-        ctx.finish();
-        ctx.check("the fill pass");
+        fillInContext(ctx, buffer, "0.5 * float(i) + 1.0");
 
         ASSERT_TRUE(OSMesaMakeCurrent(draw, pixels.data(), GL_UNSIGNED_BYTE, 64, 64));
         auto isBuffer = reinterpret_cast<PFNGLISBUFFERPROC>(OSMesaGetProcAddress("glIsBuffer"));
@@ -99,17 +109,7 @@ TEST(GpuSharedContext, APassWritesWhatTheEglDrawingContextReads) {
         EXPECT_EQ(ctx.renderer(), renderer);  // one display, one driver
         EXPECT_NE(ctx.version().find("Core"), std::string::npos) << ctx.version();
         GpuBuffer buffer(ctx.gl());
-        buffer.zero(1000 * sizeof(float));
-        const ComputeProgram fill(ctx.gl(), "fill (test)",
-                                  "layout(local_size_x = 128) in;\n"
-                                  "layout(std430, binding = 0) buffer Values { float V[]; };\n"
-                                  "uniform uint n;\n"
-                                  "void main() { uint i = globalIndex(); if (i < n) V[i] = 0.25 * float(i) - 3.0; }\n");
-        buffer.bind(0);
-        fill.set("n", 1000u);
-        fill.run(1000);
-        ctx.finish();
-        ctx.check("the fill pass");
+        fillInContext(ctx, buffer, "0.25 * float(i) - 3.0");
 
         ASSERT_TRUE(eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, draw));
         auto isBuffer = reinterpret_cast<PFNGLISBUFFERPROC>(eglGetProcAddress("glIsBuffer"));
