@@ -436,11 +436,11 @@ Heightfield readFloodTerrain(const std::string& path) {
     }
 }
 
-/// The scene's DEM: from --flood-terrain when given, else (a build with GDAL) readDem.
-Heightfield floodTerrain(const Scene& sc) {
+/// The scene's DEM: from `file` (--flood-terrain) when given, else (a build with GDAL) readDem.
+Heightfield floodTerrain(const Scene& sc, const std::string& file) {
     if (!sc.terrain.manningRaster.empty())
         throw std::runtime_error("the flood case reads no roughness raster (terrain.manning_raster)");
-    if (!g_floodTerrainFile.empty()) return readFloodTerrain(g_floodTerrainFile);
+    if (!file.empty()) return readFloodTerrain(file);
 #ifdef GISFLUID_BENCH_TERRAIN_FILE_ONLY
     throw std::runtime_error("this build of gisfluid-bench has no DEM reader: give --flood-terrain FILE "
                              "(written by a full build's --write-flood-terrain FILE)");
@@ -460,8 +460,7 @@ Scene floodScene() { return io::loadScene(std::string(GISFLUID_SOURCE_DIR) + "/d
 int writeFloodTerrain(const std::string& path) {
     try {
         const Scene sc = floodScene();
-        g_floodTerrainFile.clear();
-        const std::vector<std::uint8_t> b = floodTerrainBytes(floodTerrain(sc));
+        const std::vector<std::uint8_t> b = floodTerrainBytes(floodTerrain(sc, ""));
         io::writeFileAtomically(path, std::string(b.begin(), b.end()));
         std::fprintf(stderr, "gisfluid-bench: wrote %s (%zu bytes, the DEM of %s)\n", path.c_str(), b.size(),
                      sc.terrain.dem.c_str());
@@ -477,8 +476,7 @@ int writeFloodTerrain(const std::string& path) {
 int checkFloodTerrain(const std::string& path) {
     try {
         const Scene sc = floodScene();
-        g_floodTerrainFile.clear();
-        const Heightfield a = floodTerrain(sc), b = readFloodTerrain(path);
+        const Heightfield a = floodTerrain(sc, ""), b = readFloodTerrain(path);
         std::string diff;
         if (a.cols() != b.cols() || a.rows() != b.rows() || a.dx() != b.dx() || a.dz() != b.dz()) diff += " size/spacing";
         if (a.heights().size() != b.heights().size() ||
@@ -523,7 +521,7 @@ struct FloodCase {
         Scene sc = floodScene();
         sc.fluid.method = method;
         if (radius > 0.0) sc.fluid.particleRadius = radius;
-        terrain = std::make_shared<const Heightfield>(floodTerrain(sc));
+        terrain = std::make_shared<const Heightfield>(floodTerrain(sc, g_floodTerrainFile));
         cfg = resolveConfig(sc, terrain.get());
         sim = std::make_unique<Simulation>(cfg, terrain);
         const float lx = float(terrain->frame.localX(sc.sources.at(0).x));

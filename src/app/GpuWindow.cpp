@@ -45,7 +45,7 @@ viewer::GpuWaterBuffers drawGpuWater(viewer::ViewerApp& app, gpu::ComputeContext
     StageTimes stageMs;
     if (ctx.profiler().enabled()) {
         ctx.profiler().collect();  // after the glFinish: nothing left to wait for
-        stageMs = gpu::GpuSimulation::stageTimes(ctx.profiler().totals());
+        stageMs = gpu::GpuSimulation::stageTimes(ctx.profiler().passes());
     }
     app.setGpuWater(b, gpuWaterBox(host), gpuSim.time(), frame, gpuSim.counters(), host.sources(), stageMs);
     return b;

@@ -694,6 +694,14 @@ int run(const Options& opt) {
     }
 
     if (!opt.statsPath.empty()) {
+        if (gpuSim && gpuContext->profiler().enabled()) {
+            // the GPU run's stage times (its passes, GpuSimulation::stageOfPass) where runStats
+            // reads the CPU's; render stays the viewer's
+            gpuContext->profiler().collect();
+            StageTimes st = gpu::GpuSimulation::stageTimes(gpuContext->profiler().passes());
+            st.render = sim.stageMs().render;
+            sim.stageMs() = st;
+        }
         io::RunInfo info;
         info.frames = framesRun;
         if (app && app->fluid()) info.surfaceTriangles = app->fluid()->triangles();
@@ -739,14 +747,10 @@ int run(const Options& opt) {
                 stats["gpu"]["draw_context"] = app->offscreen()->kind();
                 stats["gpu"]["draw_renderer"] = app->offscreen()->renderer();
             }
-            // the passes' GPU time (the context is current: made so above), per pass and per
-            // stage as the CPU's step times its parts (GpuSimulation::stageOfPass); render
-            // stays the viewer's
+            // the passes' GPU time per pass (collected above; stage_ms has them by stage)
             gpu::GpuProfiler& prof = gpuContext->profiler();
-            prof.collect();
             nlohmann::json passMs = nlohmann::json::object(), passCalls = nlohmann::json::object();
-            const std::vector<gpu::PassTime> passes = prof.totals();
-            for (const gpu::PassTime& p : passes) {
+            for (const gpu::PassTime& p : prof.totals()) {
                 passMs[p.name] = p.ms;
                 passCalls[p.name] = p.calls;
             }
@@ -754,18 +758,6 @@ int run(const Options& opt) {
             stats["gpu_pass_calls"] = passCalls;
             stats["gpu"]["timed"] = prof.enabled();
             stats["gpu"]["timestamp_bits"] = prof.counterBits();
-            if (prof.enabled()) {
-                const StageTimes st = gpu::GpuSimulation::stageTimes(passes);
-                nlohmann::json& sm = stats["stage_ms"];
-                sm["neighbors"] = st.neighbors;
-                sm["density"] = st.density;
-                sm["pressure"] = st.pressure;
-                sm["forces"] = st.forces;
-                sm["terrain"] = st.terrain;
-                sm["integrate"] = st.integrate;
-                sm["emit"] = st.emit;
-                sm["surface"] = st.surface;
-            }
         }
         io::writeFileAtomically(opt.statsPath, stats.dump(2) + "\n");
     }

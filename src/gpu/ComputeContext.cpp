@@ -1,4 +1,5 @@
 #include "gisfluid/gpu/ComputeContext.h"
+#include "gisfluid/gpu/SoftwareRenderer.h"
 
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
@@ -20,11 +21,6 @@ namespace {
 std::string glString(const GlApi& gl, GLenum e) {
     const GLubyte* s = gl.GetString(e);
     return s ? reinterpret_cast<const char*>(s) : "";
-}
-
-bool softwareRenderer(const std::string& r) {
-    return r.find("llvmpipe") != std::string::npos || r.find("softpipe") != std::string::npos ||
-           r.find("swrast") != std::string::npos;
 }
 
 std::string eglCode() {
@@ -274,7 +270,7 @@ bool ComputeContext::createEgl(bool hardwareOnly, std::string& why) {
         auto getString = reinterpret_cast<PFNGLGETSTRINGPROC>(eglGetProcAddress("glGetString"));
         const GLubyte* r = getString ? getString(GL_RENDERER) : nullptr;
         const std::string renderer = r ? reinterpret_cast<const char*>(r) : "";
-        if (hardwareOnly && softwareRenderer(renderer)) {
+        if (hardwareOnly && isSoftwareRenderer(renderer)) {
             why += "device " + std::to_string(d) + ": " + renderer + " (software); ";
             eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
             eglDestroyContext(dpy, ctx);

@@ -163,7 +163,7 @@ void ComputeProgram::run(unsigned invocations, unsigned localSize) const {
     // shaders' globalIndex() (common.glsl) unfolds them.
     const unsigned groups = (invocations + localSize - 1) / localSize;
     const unsigned gx = std::min(groups, 65535u), gy = (groups + gx - 1) / gx;
-    const GpuProfiler::Scope timed(m_gl->profiler, timedName());  // nothing when the profiler is off
+    const GpuProfiler::Scope timed(m_gl->profiler, timedName().c_str());  // nothing when the profiler is off
     m_gl->UseProgram(m_id);
     m_gl->DispatchCompute(gx, gy, 1);
     m_gl->MemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);

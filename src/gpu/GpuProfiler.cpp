@@ -1,4 +1,5 @@
 #include "gisfluid/gpu/GpuProfiler.h"
+#include "gisfluid/gpu/SoftwareRenderer.h"
 
 namespace gisfluid::gpu {
 namespace {
@@ -13,8 +14,7 @@ void GpuProfiler::readLimits() {
     m_bits = bits;
     const GLubyte* r = m_gl->GetString(GL_RENDERER);
     const std::string renderer = r ? reinterpret_cast<const char*>(r) : "";
-    m_waitsForEachPass = renderer.find("llvmpipe") != std::string::npos ||
-                         renderer.find("softpipe") != std::string::npos || renderer.find("swrast") != std::string::npos;
+    m_waitsForEachPass = isSoftwareRenderer(renderer);
     if (m_bits <= 0)
         m_why = "the context's GL_TIMESTAMP counter has " + std::to_string(m_bits) +
                 " bits (GL_QUERY_COUNTER_BITS): it keeps no GPU time";
@@ -56,13 +56,14 @@ GLuint GpuProfiler::take() {
     return q;
 }
 
-GpuProfiler::Open GpuProfiler::open(const std::string& pass) {
+GpuProfiler::Open GpuProfiler::open(const char* pass) {
     Open o;
     if (!m_enabled) return o;
-    auto it = m_index.find(pass);
+    const std::string name(pass);
+    auto it = m_index.find(name);
     if (it == m_index.end()) {
-        it = m_index.emplace(pass, int(m_passes.size())).first;
-        m_passes.push_back(PassTime{pass, 0.0, 0});
+        it = m_index.emplace(name, int(m_passes.size())).first;
+        m_passes.push_back(PassTime{name, 0.0, 0});
     }
     o.pass = it->second;
     o.start = take();

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 #include <stdexcept>
+#include <string_view>
 #include <vector>
 
 namespace gisfluid::gpu {
@@ -404,8 +405,7 @@ void GpuSimulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
 
 const char* GpuSimulation::stageOfPass(const std::string& pass) {
     const auto starts = [&](const char* prefix) { return pass.rfind(prefix, 0) == 0; };
-    const auto ends = [&](const char* suffix) {
-        const std::string s = suffix;
+    const auto ends = [&](std::string_view s) {
         return pass.size() >= s.size() && pass.compare(pass.size() - s.size(), s.size(), s) == 0;
     };
     if (starts("grid_") || ends("(grid)")) return "neighbors";
@@ -426,7 +426,7 @@ const char* GpuSimulation::stageOfPass(const std::string& pass) {
 StageTimes GpuSimulation::stageTimes(const std::vector<PassTime>& passes) {
     StageTimes t;
     for (const PassTime& p : passes) {
-        const std::string stage = stageOfPass(p.name);
+        const std::string_view stage = stageOfPass(p.name);
         double* into = stage == "neighbors" ? &t.neighbors
                        : stage == "density"  ? &t.density
                        : stage == "pressure" ? &t.pressure

@@ -1,4 +1,5 @@
 #include "gisfluid/viewer/OffscreenContext.h"
+#include "gisfluid/gpu/SoftwareRenderer.h"
 
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
@@ -17,11 +18,6 @@ std::string eglCode() {
     char code[16];
     std::snprintf(code, sizeof(code), "0x%04x", unsigned(eglGetError()));
     return code;
-}
-
-bool softwareRenderer(const std::string& r) {
-    return r.find("llvmpipe") != std::string::npos || r.find("softpipe") != std::string::npos ||
-           r.find("swrast") != std::string::npos;
 }
 
 // GL 1.x calls, which glext.h has no pointer types for
@@ -120,7 +116,7 @@ void OffscreenContext::createEgl(bool hardwareOnly) {
         auto getString = eglProc<GetStringFn>("glGetString");
         const GLubyte* r = getString ? getString(GL_RENDERER) : nullptr;
         const std::string renderer = r ? reinterpret_cast<const char*>(r) : "";
-        if (hardwareOnly && softwareRenderer(renderer)) {
+        if (hardwareOnly && gpu::isSoftwareRenderer(renderer)) {
             why += "device " + std::to_string(d) + ": " + renderer + " (software); ";
             eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
             eglDestroyContext(dpy, ctx);

@@ -76,14 +76,14 @@ public:
         int pass = -1;  ///< index of the pass's name; -1: not timed (the profiler is off)
         GLuint start = 0;
     };
-    Open open(const std::string& pass);
+    Open open(const char* pass);
     void close(const Open& o);
 
     /// Brackets what runs in its lifetime (a dispatch, a copy) under `pass`. A null or disabled
-    /// profiler: nothing (no GL call).
+    /// profiler: nothing (no GL call, and no string made: a step's dispatches allocate nothing).
     class Scope {
     public:
-        Scope(GpuProfiler* p, const std::string& pass) : m_p(p && p->enabled() ? p : nullptr) {
+        Scope(GpuProfiler* p, const char* pass) : m_p(p && p->enabled() ? p : nullptr) {
             if (m_p) m_open = m_p->open(pass);
         }
         ~Scope() {
@@ -104,6 +104,9 @@ public:
     /// The totals read so far (collect() first for all of them), in the order the passes were
     /// first timed. Every entry has calls > 0.
     std::vector<PassTime> totals() const;
+    /// The same without the copy (for a per-frame reader): every pass timed since reset(),
+    /// one whose intervals are not read yet with 0 ms and 0 calls.
+    const std::vector<PassTime>& passes() const { return m_passes; }
     /// Sum of totals()' ms.
     double totalMs() const;
     /// Intervals issued and not yet read (collect() makes it 0).
