@@ -16,7 +16,7 @@
 #define SSBO_PRESSURE layout(std430, binding = 16) buffer Pressures { float Pressure[]; };
 #define SSBO_ACCELERATIONS layout(std430, binding = 17) buffer AccX { float AX[]; }; layout(std430, binding = 18) buffer AccY { float AY[]; }; layout(std430, binding = 19) buffer AccZ { float AZ[]; };
 #define SSBO_TERRAIN layout(std430, binding = 20) buffer TerrainHeights { float TerrainH[]; };  /* row-major, NaN = nodata */
-#define SSBO_COUNTER layout(std430, binding = 21) buffer Counter { uint CounterValue; };
+#define SSBO_GUARD_COUNTS layout(std430, binding = 21) buffer GuardCounts { uint Corrected; uint StillOutside; };  /* contact_guard.comp */
 #define SSBO_BOUNDARY_TABLE layout(std430, binding = 22) buffer BoundaryTable { float PhiT[1025]; float SlopeT[1025]; };
 #define SSBO_BOUNDARY_ACC layout(std430, binding = 23) buffer BoundaryAccs { vec4 BAcc[]; };  /* the wall's pressure push */
 #define SSBO_RHO_TOTAL layout(std430, binding = 24) buffer RhoTotals { float RhoTotal[]; };  /* with the boundary's share */

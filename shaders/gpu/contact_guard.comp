@@ -1,8 +1,10 @@
 // The non-penetration guard after integration, as TerrainContact::guard: a particle outside the
 // tank or below the terrain is put back a small lift inside, the velocity's component into the
-// surface reflected and damped by the restitution e; each corrected particle counted once.
+// surface reflected and damped by the restitution e; each corrected particle counted once. Then
+// the particles still outside the tank or under the terrain are counted, as
+// TerrainContact::countBelow after the CPU's guard (Simulation's below_terrain, summed per step).
 layout(local_size_x = 128) in;
-SSBO_POSITIONS SSBO_VELOCITIES SSBO_COUNTER
+SSBO_POSITIONS SSBO_VELOCITIES SSBO_GUARD_COUNTS
 #include "terrain.glsl"
 uniform uint n;
 uniform int hasTerrain, hasBox;
@@ -40,7 +42,8 @@ void main() {
     }
     float ground;
     vec3 nrm;
-    if (hasTerrain != 0 && terrainSample(p.x, p.z, ground, nrm) && p.y < ground) {
+    bool onTerrain = hasTerrain != 0 && terrainSample(p.x, p.z, ground, nrm);
+    if (onTerrain && p.y < ground) {
         p.y = ground + liftAbove(ground);
         v = reflectInto(v, nrm);
         corrected = true;
@@ -48,6 +51,9 @@ void main() {
     if (corrected) {
         X[i] = p.x; Y[i] = p.y; Z[i] = p.z;
         VX[i] = v.x; VY[i] = v.y; VZ[i] = v.z;
-        atomicAdd(CounterValue, 1u);
+        atomicAdd(Corrected, 1u);
     }
+    // x and z are final before the terrain's sample, so its ground is the one at p
+    bool outside = hasBox != 0 && (any(lessThan(p, boxMin)) || any(greaterThan(p, boxMax)));
+    if (outside || (onTerrain && p.y < ground)) atomicAdd(StillOutside, 1u);
 }

@@ -26,7 +26,6 @@
 #include "gisfluid/core/Error.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
-#include "gisfluid/core/TerrainContact.h"
 #include "gisfluid/gpu/GpuSimulation.h"
 #include "gisfluid/gpu/GpuSurface.h"
 #include "gisfluid/viewer/GpuWater.h"
@@ -683,14 +682,14 @@ int run(const Options& opt) {
     SimulationCounters c = sim.counters();
     std::size_t particleCount = sim.particles().size();
     if (gpuSim) {
-        // The GPU run's counters; what it does not count per step is read from the final state.
+        // The GPU run's counters (below_terrain summed per step by its guard pass, as the CPU's);
+        // the non-finite particles, which its passes do not remove, are read from the final state.
         gpuContext->makeCurrent();  // after an image the viewer's context is current
         c = gpuSim->counters();
         const Particles& p = sim.particles();  // the GPU's, mirrored after the last frame
         particleCount = p.size();
         for (std::size_t i = 0; i < p.size(); ++i)
             if (!std::isfinite(p.x[i] + p.y[i] + p.z[i] + p.vx[i] + p.vy[i] + p.vz[i])) ++c.nanParticles;
-        c.belowTerrain = TerrainContact(config.contact).countBelow(terrain.get(), config.box, p);
     }
 
     if (!opt.statsPath.empty()) {

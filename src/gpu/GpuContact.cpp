@@ -40,7 +40,7 @@ GpuContact::GpuContact(ComputeContext& ctx, const ContactParams& params, const H
     : m_ctx(ctx), m_params(supported(params)), m_box(box),
       m_rebound(ctx.gl(), "contact_rebound.comp"), m_guard(ctx.gl(), "contact_guard.comp"),
       m_terrain(ctx.gl(), terrain), m_counter(ctx.gl()) {
-    m_counter.zero(4);
+    m_counter.zero(8);
     ctx.check("uploading the terrain");
 }
 
@@ -58,7 +58,7 @@ void GpuContact::applyRebound(GpuParticleState& s) {
     applyRebound(s.n);
 }
 
-std::uint32_t GpuContact::guard(GpuParticleState& s) {
+GuardCounts GpuContact::guard(GpuParticleState& s) {
     s.bind();
     return guard(s.n);
 }
@@ -75,17 +75,17 @@ void GpuContact::applyRebound(std::size_t n, float kStiff, float kDamp) {
     m_ctx.check("the rebound pass");
 }
 
-std::uint32_t GpuContact::guard(std::size_t n) {
-    m_counter.zero(4);
+GuardCounts GpuContact::guard(std::size_t n) {
+    m_counter.zero(8);
     m_counter.bind(21);
     setCommon(m_guard);
     m_guard.set("n", unsigned(n));
     m_guard.set("restitution", m_params.restitution);
     m_guard.run(unsigned(n));
-    std::vector<std::uint32_t> c;
-    m_counter.download(c, 1);
+    m_counts.reserve(2);  // kept: no allocation a step
+    m_counter.download(m_counts, 2);
     m_ctx.check("the guard pass");
-    return c[0];
+    return GuardCounts{m_counts[0], m_counts[1]};
 }
 
 }  // namespace gisfluid::gpu

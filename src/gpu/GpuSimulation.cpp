@@ -341,7 +341,7 @@ double GpuSimulation::step(double dtLimit) {
         m_integrate.set("aCap", aCap);
         m_integrate.set("vCap", float(kSpeedCapOverFreeFall * freeFallSpeed()));
         m_integrate.run(n);
-        if (walls) m_counters.guardCorrections += m_contact.guard(m_n);
+        if (walls) countGuard(m_contact.guard(m_n));
         m_ctx.check("the gpu step");
     } else if (dt > m_config.maxDt) {
         dt = m_config.maxDt;
@@ -399,7 +399,7 @@ void GpuSimulation::stepDfsph(double dtLimit, double& dt, StepLimit& limit) {
     // the speeds the step leaves (what max_speed_m_s reports) and the clamp counts
     const std::vector<std::uint32_t>& bits = readStepMax(n);
     m_counters.maxSpeed = std::max(m_counters.maxSpeed, std::sqrt(double(bitsToFloat(bits[0]))));
-    if (walls) m_counters.guardCorrections += m_contact.guard(m_n);
+    if (walls) countGuard(m_contact.guard(m_n));
     m_ctx.check("the gpu dfsph step");
 }
 
@@ -455,6 +455,11 @@ const Particles& GpuSimulation::particles() {
         m_host.resize(0);
     }
     return m_host;
+}
+
+void GpuSimulation::countGuard(const GuardCounts& g) {
+    m_counters.guardCorrections += g.corrected;
+    m_counters.belowTerrain += g.stillOutside;  // as Simulation's, after the guard, summed per step
 }
 
 const std::vector<std::uint32_t>& GpuSimulation::readStepMax(unsigned n) {

@@ -101,10 +101,11 @@ TEST(GpuContact, ReboundAndGuardMatchTerrainContact) {
 
         // the guard, on the same particles as they are
         const std::size_t cpuFixed = tc.guard(&hf, box, cpu);
-        const std::uint32_t gpuFixed = gc.guard(state);
+        const GuardCounts gpuGuard = gc.guard(state);
         state.download(gpu);
         EXPECT_GT(cpuFixed, cpu.size() / 10);
-        EXPECT_NEAR(double(gpuFixed), double(cpuFixed), 2.0);
+        EXPECT_NEAR(double(gpuGuard.corrected), double(cpuFixed), 2.0);
+        EXPECT_EQ(gpuGuard.stillOutside, 0u);
         double maxDx = 0.0, maxDv = 0.0;
         for (std::size_t i = 0; i < cpu.size(); ++i) {
             maxDx = std::max({maxDx, double(std::fabs(gpu.x[i] - cpu.x[i])), double(std::fabs(gpu.y[i] - cpu.y[i])),
@@ -117,6 +118,36 @@ TEST(GpuContact, ReboundAndGuardMatchTerrainContact) {
         EXPECT_EQ(tc.countBelow(&hf, box, cpu), 0u);
         EXPECT_EQ(tc.countBelow(&hf, box, gpu), 0u);
     }
+}
+
+// A lid under the highest hills (3.2 m against 4.5 m): a particle put back on such a hill is
+// over the lid, so some stay outside after the guard. The GPU's count of them (below_terrain,
+// summed per step) is TerrainContact::countBelow's after the CPU's guard.
+TEST(GpuContact, GuardCountsWhatStaysOutsideAsCountBelow) {
+    const Heightfield hf = bumpy();
+    WallBox box;
+    box.enabled = true;
+    box.min[0] = 2.f; box.min[1] = 0.f; box.min[2] = 1.f;
+    box.max[0] = 17.f; box.max[1] = 3.2f; box.max[2] = 10.f;
+    const ContactParams cp = contactParams(ContactParams::Model::Penalty);
+    Particles cpu = scatter(hf, box, cp.radius, 23);
+    const TerrainContact tc(cp);
+    ComputeContext ctx;
+    GpuParticleState state(ctx.gl());
+    state.upload(cpu);
+    GpuContact gc(ctx, cp, &hf, box);
+    const std::size_t cpuFixed = tc.guard(&hf, box, cpu);
+    const std::size_t cpuOutside = tc.countBelow(&hf, box, cpu);
+    const GuardCounts g = gc.guard(state);
+    Particles gpu;
+    state.download(gpu);
+    EXPECT_GT(cpuOutside, cpu.size() / 20) << "the lid must leave some outside";
+    EXPECT_NEAR(double(g.corrected), double(cpuFixed), 2.0);
+    EXPECT_NEAR(double(g.stillOutside), double(cpuOutside), 2.0);
+    EXPECT_NEAR(double(tc.countBelow(&hf, box, gpu)), double(g.stillOutside), 2.0);
+    // a second guard corrects them again (the lid, then the ground) and still counts them
+    const GuardCounts again = gc.guard(state);
+    EXPECT_NEAR(double(again.stillOutside), double(cpuOutside), 2.0);
 }
 
 TEST(GpuContact, BedFrictionIsRefusedByName) {

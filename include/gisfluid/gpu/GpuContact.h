@@ -7,6 +7,7 @@
 /// the bed enabled is refused here).
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "gisfluid/core/Heightfield.h"
 #include "gisfluid/core/Particles.h"
@@ -31,21 +32,28 @@ struct GpuParticleState {
     void bind() const;
 };
 
+/// What one guard pass did: the particles it put back, and those still outside the tank or under
+/// the terrain after it (TerrainContact::countBelow's rule, 0 unless something is wrong).
+struct GuardCounts {
+    std::uint32_t corrected = 0;
+    std::uint32_t stillOutside = 0;
+};
+
 class GpuContact {
 public:
     /// terrain may be null; the terrain must outlive nothing (its heights are copied).
     GpuContact(ComputeContext& ctx, const ContactParams& params, const Heightfield* terrain, const WallBox& box);
     /// Adds the rebound accelerations to s.ax..az.
     void applyRebound(GpuParticleState& s);
-    /// Puts particles below the terrain or outside the tank back. @return how many it corrected
-    std::uint32_t guard(GpuParticleState& s);
+    /// Puts particles below the terrain or outside the tank back, and counts those still out.
+    GuardCounts guard(GpuParticleState& s);
     /// The same on n particles whose buffers the caller has bound at GpuParticleState's
     /// bindings (GpuWcsph::bindState()).
     void applyRebound(std::size_t n);
     /// The same with the spring's stiffness and damping given (a dfsph step's follow the step:
     /// SimulationConfig::contactFollowsStep).
     void applyRebound(std::size_t n, float kStiff, float kDamp);
-    std::uint32_t guard(std::size_t n);
+    GuardCounts guard(std::size_t n);
 
 private:
     void setCommon(const ComputeProgram& p) const;
@@ -55,6 +63,7 @@ private:
     ComputeProgram m_rebound, m_guard;
     GpuTerrain m_terrain;
     GpuBuffer m_counter;
+    std::vector<std::uint32_t> m_counts;
 };
 
 }  // namespace gisfluid::gpu

@@ -184,6 +184,8 @@ private:
     std::unique_ptr<GpuDfsph> m_dfsph;  ///< fluid.method dfsph's passes (null for wcsph)
     double m_lastDt = 0.0;              ///< the last step's length (dfsph's divergence solve runs at it)
     void stepDfsph(double dtLimit, double& dt, StepLimit& limit);
+    /// Adds one guard pass to the counters (guard_corrections, below_terrain).
+    void countGuard(const GuardCounts& g);
     /// step_max.comp over n particles, read back (5 words: the largest |v|^2, |a|^2 and rho as
     /// float bits, then the acceleration and speed clamp counts, which it copies to the counters).
     const std::vector<std::uint32_t>& readStepMax(unsigned n);
