@@ -140,6 +140,14 @@ public:
         try {
             static gpu::ComputeContext ctx;  // one context for the process's runs
             ctx.makeCurrent();
+            // The passes are timed where that costs no wait (a hardware driver's timestamps:
+            // GpuProfiler::waitsForEachPass); on a software renderer a glFinish per pass would
+            // slow the very run whose wall time the row reports, so its stage_ms stay untimed.
+            gpu::GpuProfiler& prof = ctx.profiler();
+            prof.reset();
+            m_timed = prof.available() && !prof.waitsForEachPass() && prof.enable(true);
+            if (!m_timed) prof.enable(false);
+            m_ctx = &ctx;
             m_gpu = std::make_unique<gpu::GpuSimulation>(ctx, cfg, m_terrain, m_host);
         } catch (const gpu::GpuError& e) {
             throw InputError(std::string("--device gpu: ") + e.what());
@@ -175,13 +183,34 @@ public:
         return m_read;
     }
     const SimulationCounters& counters() const { return m_gpu ? m_gpu->counters() : m_host.counters(); }
-    /// The CPU's stage times (0 on the gpu device: its passes are not timed).
-    StageTimes stageMs() const { return m_gpu ? StageTimes{} : m_host.stageMs(); }
+    /// The row's stage_ms: the CPU's stage times; on the gpu device its passes' GPU times
+    /// (GpuSimulation::stageTimes) where they were timed, else null with the reason.
+    nlohmann::json stageMsJson() {
+        StageTimes t = m_host.stageMs();
+#ifdef GISFLUID_VALIDATE_HAVE_GPU
+        if (m_gpu) {
+            if (!m_timed) return nullptr;
+            m_ctx->makeCurrent();
+            m_ctx->profiler().collect();
+            t = gpu::GpuSimulation::stageTimes(m_ctx->profiler().passes());
+        }
+#endif
+        return {{"neighbors", t.neighbors}, {"density", t.density}, {"pressure", t.pressure},
+                {"forces", t.forces},       {"terrain", t.terrain}, {"integrate", t.integrate}};
+    }
+    /// Why stageMsJson() is null ("" when it is not).
+    std::string stageMsUntimed() const {
+        return m_gpu && !m_timed ? "a software renderer: its passes are timed only by gisfluid --gpu --stats" : "";
+    }
 
 private:
     Simulation m_host;
     std::shared_ptr<const Heightfield> m_terrain;
     std::unique_ptr<GpuRun> m_gpu;  ///< the gpu device's run (null on the cpu device)
+#ifdef GISFLUID_VALIDATE_HAVE_GPU
+    gpu::ComputeContext* m_ctx = nullptr;
+#endif
+    bool m_timed = false;  ///< the gpu device's passes are timed (GpuProfiler on)
     Particles m_read;
     bool m_fresh = false;
 };
@@ -307,10 +336,9 @@ Row hydrostatic(const std::string& method, int layers, const std::string& dir) {
                  {"density_iterations_avg", c.steps ? double(c.densityIterations) / double(c.steps) : 0.0},
                  {"surface_m", surface}, {"lost", n - p.size()},
                  {"divergence_iterations_avg", c.steps ? double(c.divergenceIterations) / double(c.steps) : 0.0},
-                 {"stage_ms", {{"neighbors", sim.stageMs().neighbors}, {"density", sim.stageMs().density},
-                               {"pressure", sim.stageMs().pressure}, {"forces", sim.stageMs().forces},
-                               {"terrain", sim.stageMs().terrain}, {"integrate", sim.stageMs().integrate}}},
+                 {"stage_ms", sim.stageMsJson()},
                  {"error_vs_settled_surface", denS > 0 ? std::sqrt(numS / denS) : 1.0}};
+    if (const std::string why = sim.stageMsUntimed(); !why.empty()) row.extra["stage_ms_untimed"] = why;
     if (!dir.empty())  // the timed rounds after the first write none (their curves are the same)
         writeCsv(dir + "/hydrostatic_" + method + "_" + std::to_string(layers) + ".csv", "y_m,p_sph_pa,p_ref_pa",
                  curve);
