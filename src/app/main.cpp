@@ -561,7 +561,7 @@ int run(const Options& opt) {
             gpuContext = !image ? std::make_unique<gpu::ComputeContext>()
                          : vs.offscreenEgl
                              ? std::make_unique<gpu::ComputeContext>(
-                                   gpu::ComputeContext::ShareEgl{draw->eglDisplay(), draw->eglContext()})
+                                   gpu::ComputeContext::ShareEgl{draw->eglDisplay(), draw->eglContext(), draw->eglConfig()})
                              : std::make_unique<gpu::ComputeContext>(gpu::ComputeContext::ShareOsMesa{draw->handle()});
             // the scene's sources stay on the CPU Simulation and emit into the GPU's; its blocks move there
             gpuSim = std::make_unique<gpu::GpuSimulation>(*gpuContext, config, terrain, sim);

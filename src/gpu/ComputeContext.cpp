@@ -1,5 +1,5 @@
 #include "gisfluid/gpu/ComputeContext.h"
-#include "gisfluid/gpu/SoftwareRenderer.h"
+#include "gisfluid/gpu/EglDevice.h"
 
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
@@ -21,12 +21,6 @@ namespace {
 std::string glString(const GlApi& gl, GLenum e) {
     const GLubyte* s = gl.GetString(e);
     return s ? reinterpret_cast<const char*>(s) : "";
-}
-
-std::string eglCode() {
-    char code[16];
-    std::snprintf(code, sizeof(code), "0x%04x", unsigned(eglGetError()));
-    return code;
 }
 
 #ifndef GISFLUID_GPU_EGL_ONLY
@@ -55,14 +49,17 @@ ComputeContext::ComputeContext(ShareEgl share) {
     const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
                               EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
     EGLDisplay dpy = static_cast<EGLDisplay>(share.display);
+    // the drawing context's config (none where it is config-less: EGL_KHR_no_config_context)
+    EGLConfig config = share.config ? static_cast<EGLConfig>(share.config) : EGL_NO_CONFIG_KHR;
     EGLContext ctx = EGL_NO_CONTEXT;
-    if (eglBindAPI(EGL_OPENGL_API))  // no config, as the drawing context (EGL_KHR_no_config_context)
-        ctx = eglCreateContext(dpy, EGL_NO_CONFIG_KHR, static_cast<EGLContext>(share.context), attribs);
+    if (eglBindAPI(EGL_OPENGL_API))
+        ctx = eglCreateContext(dpy, config, static_cast<EGLContext>(share.context), attribs);
     if (ctx == EGL_NO_CONTEXT)
         throw GpuError("the gpu device needs an OpenGL 4.5 core context sharing the off-screen drawing context's "
-                       "objects; EGL could not create one (" + eglCode() + ")");
-    if (!eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx)) {
-        const std::string code = eglCode();
+                       "objects; EGL could not create one (" + eglErrorCode() + ")");
+    EGLSurface surface = EGL_NO_SURFACE;
+    if (!makeEglContextCurrent(dpy, share.config ? config : nullptr, ctx, surface)) {
+        const std::string code = eglErrorCode();
         eglDestroyContext(dpy, ctx);
         throw GpuError("EGL: cannot make the compute context sharing the drawing context's objects current (" + code +
                        ")");
@@ -70,6 +67,7 @@ ComputeContext::ComputeContext(ShareEgl share) {
     m_kind = Kind::Egl;
     m_display = dpy;
     m_ctx = ctx;
+    m_eglSurface = surface;
     m_ownsDisplay = false;
     m_gl.load(reinterpret_cast<GlApi::GetProc>(&eglGetProcAddress));
     finishSetup();
@@ -216,76 +214,16 @@ void ComputeContext::createOsMesa(void* share) {
 #endif  // GISFLUID_GPU_EGL_ONLY
 
 bool ComputeContext::createEgl(bool hardwareOnly, std::string& why) {
-    auto queryDevices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
-    auto platformDisplay =
-        reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
-    EGLDeviceEXT devices[16];
-    EGLint count = 0;
-    if (!queryDevices || !platformDisplay || !queryDevices(16, devices, &count) || count == 0) {
-        why = "no EGL device (EGL_EXT_device_enumeration)";
-        return false;
-    }
     const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
                               EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
-    why.clear();
-    for (EGLint d = 0; d < count; ++d) {
-        EGLDisplay dpy = platformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[d], nullptr);
-        EGLint major = 0, minor = 0;
-        if (dpy == EGL_NO_DISPLAY || !eglInitialize(dpy, &major, &minor)) {
-            why += "device " + std::to_string(d) + ": no display " + eglCode() + "; ";
-            continue;
-        }
-        EGLContext ctx = EGL_NO_CONTEXT;
-        EGLSurface surface = EGL_NO_SURFACE;
-        // No config, no surface (EGL_KHR_no_config_context, EGL_KHR_surfaceless_context); where
-        // a driver has no config-less contexts, a config of its own with a 1 x 1 pbuffer if it
-        // cannot go surfaceless either. GISFLUID_EGL_CONFIG=1 takes the second way (its test).
-        const char* forceConfig = std::getenv("GISFLUID_EGL_CONFIG");
-        const bool withConfig = forceConfig && std::string(forceConfig) == "1";
-        if (eglBindAPI(EGL_OPENGL_API) && !withConfig)
-            ctx = eglCreateContext(dpy, EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, attribs);
-        bool current = ctx != EGL_NO_CONTEXT && eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx);
-        if (!current) {
-            if (ctx != EGL_NO_CONTEXT) eglDestroyContext(dpy, ctx);
-            ctx = EGL_NO_CONTEXT;
-            const EGLint pick[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_NONE};
-            EGLConfig config = nullptr;
-            EGLint found = 0;
-            if (eglChooseConfig(dpy, pick, &config, 1, &found) && found > 0)
-                ctx = eglCreateContext(dpy, config, EGL_NO_CONTEXT, attribs);
-            current = ctx != EGL_NO_CONTEXT && eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx);
-            if (ctx != EGL_NO_CONTEXT && !current) {
-                const EGLint size[] = {EGL_WIDTH, 1, EGL_HEIGHT, 1, EGL_NONE};
-                surface = eglCreatePbufferSurface(dpy, config, size);
-                current = surface != EGL_NO_SURFACE && eglMakeCurrent(dpy, surface, surface, ctx);
-            }
-        }
-        if (!current) {
-            why += "device " + std::to_string(d) + ": no 4.5 core context " + eglCode() + "; ";
-            if (ctx != EGL_NO_CONTEXT) eglDestroyContext(dpy, ctx);
-            if (surface != EGL_NO_SURFACE) eglDestroySurface(dpy, surface);
-            eglTerminate(dpy);
-            continue;
-        }
-        auto getString = reinterpret_cast<PFNGLGETSTRINGPROC>(eglGetProcAddress("glGetString"));
-        const GLubyte* r = getString ? getString(GL_RENDERER) : nullptr;
-        const std::string renderer = r ? reinterpret_cast<const char*>(r) : "";
-        if (hardwareOnly && isSoftwareRenderer(renderer)) {
-            why += "device " + std::to_string(d) + ": " + renderer + " (software); ";
-            eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-            eglDestroyContext(dpy, ctx);
-            if (surface != EGL_NO_SURFACE) eglDestroySurface(dpy, surface);
-            eglTerminate(dpy);
-            continue;
-        }
-        m_kind = Kind::Egl;
-        m_display = dpy;
-        m_ctx = ctx;
-        m_eglSurface = surface;
-        m_gl.load(reinterpret_cast<GlApi::GetProc>(&eglGetProcAddress));
-        return true;
-    }
-    return false;
+    EglDeviceContext c;
+    if (!openEglDeviceContext(attribs, "4.5 core context", hardwareOnly, c, why)) return false;
+    m_kind = Kind::Egl;
+    m_display = c.display;
+    m_ctx = c.context;
+    m_eglSurface = c.surface;
+    m_gl.load(reinterpret_cast<GlApi::GetProc>(&eglGetProcAddress));
+    return true;
 }
 
 void ComputeContext::finishSetup() {
@@ -336,7 +274,7 @@ void ComputeContext::makeCurrent() {
 #endif
     if (m_kind == Kind::Egl) {
         if (!eglMakeCurrent(m_display, m_eglSurface, m_eglSurface, m_ctx))
-            throw GpuError("EGL: cannot make the compute context current (" + eglCode() + ")");
+            throw GpuError("EGL: cannot make the compute context current (" + eglErrorCode() + ")");
         return;
     }
 #ifndef GISFLUID_GPU_EGL_ONLY

@@ -1,5 +1,5 @@
 #include "gisfluid/viewer/OffscreenContext.h"
-#include "gisfluid/gpu/SoftwareRenderer.h"
+#include "gisfluid/gpu/EglDevice.h"
 
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
@@ -13,12 +13,6 @@
 
 namespace gisfluid::viewer {
 namespace {
-
-std::string eglCode() {
-    char code[16];
-    std::snprintf(code, sizeof(code), "0x%04x", unsigned(eglGetError()));
-    return code;
-}
 
 // GL 1.x calls, which glext.h has no pointer types for
 using GetStringFn = const GLubyte*(APIENTRYP)(GLenum);
@@ -88,48 +82,18 @@ void OffscreenContext::createOsMesa() {
 }
 
 void OffscreenContext::createEgl(bool hardwareOnly) {
-    auto queryDevices = eglProc<PFNEGLQUERYDEVICESEXTPROC>("eglQueryDevicesEXT");
-    auto platformDisplay = eglProc<PFNEGLGETPLATFORMDISPLAYEXTPROC>("eglGetPlatformDisplayEXT");
-    EGLDeviceEXT devices[16];
-    EGLint count = 0;
-    if (!queryDevices || !platformDisplay || !queryDevices(16, devices, &count) || count == 0)
-        throw std::runtime_error("EGL: no device to draw the off-screen images on (EGL_EXT_device_enumeration)");
     // no version asked: the highest compatibility profile the driver has (4.5 on llvmpipe)
     const EGLint attribs[] = {EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT, EGL_NONE};
+    gpu::EglDeviceContext c;
     std::string why;
-    for (EGLint d = 0; d < count && !m_ctx; ++d) {
-        EGLDisplay dpy = platformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[d], nullptr);
-        EGLint major = 0, minor = 0;
-        if (dpy == EGL_NO_DISPLAY || !eglInitialize(dpy, &major, &minor)) {
-            why += "device " + std::to_string(d) + ": no display " + eglCode() + "; ";
-            continue;
-        }
-        EGLContext ctx = EGL_NO_CONTEXT;
-        if (eglBindAPI(EGL_OPENGL_API))  // no config, no surface (EGL_KHR_no_config_context, surfaceless)
-            ctx = eglCreateContext(dpy, EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, attribs);
-        if (ctx == EGL_NO_CONTEXT || !eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx)) {
-            why += "device " + std::to_string(d) + ": no compatibility-profile context " + eglCode() + "; ";
-            if (ctx != EGL_NO_CONTEXT) eglDestroyContext(dpy, ctx);
-            eglTerminate(dpy);
-            continue;
-        }
-        auto getString = eglProc<GetStringFn>("glGetString");
-        const GLubyte* r = getString ? getString(GL_RENDERER) : nullptr;
-        const std::string renderer = r ? reinterpret_cast<const char*>(r) : "";
-        if (hardwareOnly && gpu::isSoftwareRenderer(renderer)) {
-            why += "device " + std::to_string(d) + ": " + renderer + " (software); ";
-            eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-            eglDestroyContext(dpy, ctx);
-            eglTerminate(dpy);
-            continue;
-        }
-        m_display = dpy;
-        m_ctx = ctx;
-        m_renderer = renderer;
-    }
-    if (!m_ctx)
+    if (!gpu::openEglDeviceContext(attribs, "compatibility-profile context", hardwareOnly, c, why))
         throw std::runtime_error(std::string("EGL: no ") + (hardwareOnly ? "hardware " : "") +
                                  "device gave an off-screen compatibility-profile GL context (" + why + ")");
+    m_display = c.display;
+    m_ctx = c.context;
+    m_config = c.config;
+    m_surface = c.surface;
+    m_renderer = c.renderer;
     m_gl = new EglGl;
     if (!m_gl->complete()) throw std::runtime_error("EGL: " + m_renderer + " lacks the framebuffer object calls (GL 3.0)");
     // OSG's calls go through the linked entry points: they must reach this context (Mesa's EGL
@@ -171,7 +135,7 @@ void OffscreenContext::release() {
         m_ctx = nullptr;
         return;
     }
-    if (eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, m_ctx) && m_gl) {
+    if (eglMakeCurrent(m_display, m_surface, m_surface, m_ctx) && m_gl) {
         if (m_fbo) m_gl->DeleteFramebuffers(1, &m_fbo);
         if (m_colour) m_gl->DeleteRenderbuffers(1, &m_colour);
         if (m_depth) m_gl->DeleteRenderbuffers(1, &m_depth);
@@ -179,8 +143,9 @@ void OffscreenContext::release() {
     eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     m_forward.release();
     eglDestroyContext(m_display, m_ctx);
+    if (m_surface) eglDestroySurface(m_display, m_surface);
     eglTerminate(m_display);
-    m_ctx = m_display = nullptr;
+    m_ctx = m_display = m_config = m_surface = nullptr;
     m_fbo = m_colour = m_depth = 0;
     delete m_gl;
     m_gl = nullptr;
@@ -193,8 +158,8 @@ void OffscreenContext::makeCurrent() {
                                      std::to_string(m_height) + ")");
         return;
     }
-    if (!eglMakeCurrent(m_display, EGL_NO_SURFACE, EGL_NO_SURFACE, m_ctx))
-        throw std::runtime_error("EGL: cannot make the off-screen context current (" + eglCode() + ")");
+    if (!eglMakeCurrent(m_display, m_surface, m_surface, m_ctx))
+        throw std::runtime_error("EGL: cannot make the off-screen context current (" + gpu::eglErrorCode() + ")");
     m_forward.apply();  // per thread; a Mesa context made current here may have set its own
     if (m_fbo) m_gl->BindFramebuffer(GL_FRAMEBUFFER, m_fbo);
 }

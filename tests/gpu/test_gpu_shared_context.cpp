@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "gisfluid/gpu/ComputeContext.h"
+#include "gisfluid/gpu/EglDevice.h"
 #include "gisfluid/gpu/ComputeProgram.h"
 #include "gisfluid/gpu/GpuBuffer.h"
 
@@ -73,45 +74,37 @@ TEST(GpuSharedContext, RefusesNoContextToShareWith) {
     EXPECT_THROW(ComputeContext(ComputeContext::ShareOsMesa{nullptr}), GpuError);
 }
 
-// The same for the EGL drawing context (OffscreenContext's Egl backend, ComputeContext's
-// ShareEgl): a compatibility-profile context on an EGL device's display, current with no
-// surface; the compute context is made on its display and share list. Here the device is Mesa's
-// software one (llvmpipe); on a GPU machine the GPU's driver.
-TEST(GpuSharedContext, APassWritesWhatTheEglDrawingContextReads) {
-    auto queryDevices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
-    auto platformDisplay =
-        reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
-    ASSERT_TRUE(queryDevices && platformDisplay);
-    EGLDeviceEXT devices[16];
-    EGLint count = 0;
-    ASSERT_TRUE(queryDevices(16, devices, &count));
-    ASSERT_GT(count, 0);
-    EGLDisplay dpy = EGL_NO_DISPLAY;
-    EGLContext draw = EGL_NO_CONTEXT;
+namespace {
+
+/// A pass in a compute context on the share list of an EGL drawing context (OffscreenContext's
+/// Egl backend, through gpu/EglDevice.h as it opens it) writes a buffer the drawing context
+/// reads; the display stays the drawing context's. GISFLUID_EGL_CONFIG=1: both made with a
+/// config (the way of a driver without config-less contexts).
+void passSharedWithAnEglDrawingContext(bool withConfig) {
+    if (withConfig) setenv("GISFLUID_EGL_CONFIG", "1", 1);
     const EGLint compat[] = {EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT, EGL_NONE};
-    for (EGLint d = 0; d < count && draw == EGL_NO_CONTEXT; ++d) {
-        dpy = platformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[d], nullptr);
-        if (dpy == EGL_NO_DISPLAY || !eglInitialize(dpy, nullptr, nullptr)) continue;
-        ASSERT_TRUE(eglBindAPI(EGL_OPENGL_API));
-        draw = eglCreateContext(dpy, EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, compat);
-        if (draw == EGL_NO_CONTEXT) eglTerminate(dpy);
-    }
-    ASSERT_NE(draw, EGL_NO_CONTEXT);
-    ASSERT_TRUE(eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, draw));
+    EglDeviceContext draw;
+    std::string why;
+    const bool opened = openEglDeviceContext(compat, "compatibility-profile context", false, draw, why);
+    unsetenv("GISFLUID_EGL_CONFIG");
+    ASSERT_TRUE(opened) << why;
+    EXPECT_EQ(draw.config != nullptr, withConfig);
+    EGLDisplay dpy = draw.display;
     auto getString = reinterpret_cast<PFNGLGETSTRINGPROC>(eglGetProcAddress("glGetString"));
     const std::string version = reinterpret_cast<const char*>(getString(GL_VERSION));
     const std::string renderer = reinterpret_cast<const char*>(getString(GL_RENDERER));
-    std::printf("EGL drawing context: %s on %s\n", version.c_str(), renderer.c_str());
+    std::printf("EGL drawing context: %s on %s (%s)\n", version.c_str(), renderer.c_str(),
+                draw.config ? "a config" : "config-less");
     EXPECT_NE(version.find("Compatibility"), std::string::npos) << version;
     {
-        ComputeContext ctx(ComputeContext::ShareEgl{dpy, draw});
+        ComputeContext ctx(ComputeContext::ShareEgl{dpy, draw.context, draw.config});
         EXPECT_STREQ(ctx.kind(), "egl");
         EXPECT_EQ(ctx.renderer(), renderer);  // one display, one driver
         EXPECT_NE(ctx.version().find("Core"), std::string::npos) << ctx.version();
         GpuBuffer buffer(ctx.gl());
         fillInContext(ctx, buffer, "0.25 * float(i) - 3.0");
 
-        ASSERT_TRUE(eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, draw));
+        ASSERT_TRUE(eglMakeCurrent(dpy, draw.surface, draw.surface, draw.context));
         auto isBuffer = reinterpret_cast<PFNGLISBUFFERPROC>(eglGetProcAddress("glIsBuffer"));
         auto read = reinterpret_cast<PFNGLGETNAMEDBUFFERSUBDATAPROC>(eglGetProcAddress("glGetNamedBufferSubData"));
         ASSERT_TRUE(isBuffer && read);
@@ -122,12 +115,21 @@ TEST(GpuSharedContext, APassWritesWhatTheEglDrawingContextReads) {
         ctx.makeCurrent();  // the buffer and the program go with the context that made them
     }
     // the compute context left the display to its owner: the drawing context still works
-    ASSERT_TRUE(eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, draw));
+    ASSERT_TRUE(eglMakeCurrent(dpy, draw.surface, draw.surface, draw.context));
     EXPECT_EQ(std::string(reinterpret_cast<const char*>(getString(GL_RENDERER))), renderer);
-    eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-    eglDestroyContext(dpy, draw);
-    eglTerminate(dpy);
+    closeEglDeviceContext(draw);
 }
+
+}  // namespace
+
+// The same for the EGL drawing context: a compatibility-profile context on an EGL device's
+// display, current with no surface, and the compute context on its display and share list.
+// Here the device is Mesa's software one (llvmpipe); on a GPU machine the GPU's driver.
+TEST(GpuSharedContext, APassWritesWhatTheEglDrawingContextReads) { passSharedWithAnEglDrawingContext(false); }
+
+// Both contexts made with a config (GISFLUID_EGL_CONFIG=1), as on a driver without config-less
+// contexts: the compute context takes the drawing context's config.
+TEST(GpuSharedContext, APassWritesWhatAnEglDrawingContextWithAConfigReads) { passSharedWithAnEglDrawingContext(true); }
 
 TEST(GpuSharedContext, RefusesNoEglContextToShareWith) {
     EXPECT_THROW(ComputeContext(ComputeContext::ShareEgl{nullptr, nullptr}), GpuError);

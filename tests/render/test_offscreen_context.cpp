@@ -35,6 +35,7 @@ struct Drawn {
     std::string kind, renderer;
     bool forwarded = false;
     std::string forwardedHow;
+    bool withConfig = false;  ///< Egl: made with an EGLConfig (not config-less)
 };
 
 /// The bowl and its water (the CPU's Marching Cubes surface) drawn off-screen, 320 x 200, the
@@ -58,6 +59,7 @@ Drawn draw(bool egl) {
     d.renderer = ctx.renderer();
     d.forwarded = ctx.forwarding().active();
     d.forwardedHow = ctx.forwarding().how();
+    d.withConfig = ctx.eglConfig() != nullptr;
     return d;
 }
 
@@ -130,6 +132,23 @@ TEST(OffscreenContext, EglForcedForwardingDrawsTheSameImage) {
     std::size_t differ = 0;
     for (std::size_t i = 0; i < plain.pixels.size(); ++i) differ += plain.pixels[i] != forced.pixels[i];
     std::printf("%zu of %zu channel values differ with the forwarding table\n", differ, plain.pixels.size());
+    EXPECT_EQ(differ, 0u);
+}
+
+// GISFLUID_EGL_CONFIG=1 (gpu/EglDevice.h): the context made with a config of its own, as on a
+// driver without config-less contexts; it still draws into its own FBO, so the image is the
+// config-less one's, pixel for pixel.
+TEST(OffscreenContext, EglWithAConfigOfItsOwnDrawsTheSameImage) {
+    const Drawn plain = draw(true);
+    setenv("GISFLUID_EGL_CONFIG", "1", 1);
+    const Drawn configured = draw(true);
+    unsetenv("GISFLUID_EGL_CONFIG");
+    EXPECT_FALSE(plain.withConfig) << "config-less contexts exist on Mesa's EGL";
+    ASSERT_TRUE(configured.withConfig) << "GISFLUID_EGL_CONFIG=1 made a config-less context";
+    ASSERT_EQ(plain.pixels.size(), configured.pixels.size());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < plain.pixels.size(); ++i) differ += plain.pixels[i] != configured.pixels[i];
+    std::printf("%zu of %zu channel values differ with a config\n", differ, plain.pixels.size());
     EXPECT_EQ(differ, 0u);
 }
 

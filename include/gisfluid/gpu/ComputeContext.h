@@ -54,6 +54,7 @@ public:
     struct ShareEgl {
         void* display;
         void* context;
+        void* config = nullptr;  ///< the drawing context's EGLConfig; null: it is config-less
     };
     /// An EGL core 4.5 context on share.display sharing buffers and programs with share.context.
     /// Throws GpuError (with EGL's error code) when the display's driver cannot make one.

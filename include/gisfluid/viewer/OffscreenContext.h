@@ -56,6 +56,8 @@ public:
     /// OsMesa: null.
     void* eglDisplay() const { return m_kind == Kind::Egl ? m_display : nullptr; }
     void* eglContext() const { return m_kind == Kind::Egl ? m_ctx : nullptr; }
+    /// Egl: the EGLConfig the context was made with, null where it is config-less (gpu/EglDevice.h).
+    void* eglConfig() const { return m_kind == Kind::Egl ? m_config : nullptr; }
     /// Egl: the framebuffer object OSG draws into (for GraphicsContext::setDefaultFboId). OsMesa: 0.
     unsigned defaultFbo() const { return m_fbo; }
     /// Egl: whether OSG's GL calls are forwarded to this context (GlDispatch.h). OsMesa: never.
@@ -71,6 +73,8 @@ private:
     std::vector<unsigned char> m_buffer;
     void* m_ctx = nullptr;      ///< OSMesaContext or EGLContext
     void* m_display = nullptr;  ///< EGLDisplay
+    void* m_config = nullptr;   ///< EGLConfig (null: config-less)
+    void* m_surface = nullptr;  ///< EGLSurface: the 1 x 1 pbuffer where the driver cannot go surfaceless
     unsigned m_fbo = 0, m_colour = 0, m_depth = 0;
     EglGl* m_gl = nullptr;
     /// Egl: the linked GL entry points (libOSMesa's, which OSG's calls bind to) forwarded to this
