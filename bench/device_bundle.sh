@@ -52,15 +52,10 @@ fi
 # a rehearsal here: the lean binary on this machine's EGL (llvmpipe without a GPU), 2000 particles
 LP_NUM_THREADS=2 .device/bin/gisfluid-bench --flood-terrain .device/flood_terrain.cbor \
   --gpu-summary /tmp/gisfluid-device-rehearsal.json --gpu-sizes 2000 --gpu-budget-s 60 2>/dev/null
-python3 - /tmp/gisfluid-device-rehearsal.json <<'PY'
-import json, sys
-d = json.load(open(sys.argv[1]))
-assert d["machine"]["gpu_context"] == "egl", d["machine"]
-assert not d["errors"], d["errors"]
-for k in ("gpu_frame_ms", "gpu_jacksboro_flood", "gpu_wcsph_accelerations_ns_per_particle", "gpu_dfsph_frame_ms"):
-    assert d.get(k), k
-print(f"device_bundle.sh: the rehearsal ran on {d['machine']['gpu_renderer']} through EGL")
-PY
+python3 bench/gpu_summary_check.py /tmp/gisfluid-device-rehearsal.json --context egl \
+  --sections gpu_frame_ms,gpu_jacksboro_flood,gpu_jacksboro_flood_dfsph,gpu_wcsph_accelerations_ns_per_particle,gpu_dfsph_frame_ms,cpu_frame_state \
+  >/tmp/gisfluid-device-rehearsal-check.txt || { cat /tmp/gisfluid-device-rehearsal-check.txt; exit 1; }
+echo "device_bundle.sh: the rehearsal ran through EGL and held its checks ($(sed -n 1p /tmp/gisfluid-device-rehearsal-check.txt))"
 du -sh .device .gl | tr '\n' ' '
 echo
 echo "device_bundle.sh: ready in $(( $(date +%s) - T0 )) s; now: run command=\"bash bench/device_run.sh\" carry=[\".device\", \".gl\"] timeout_s=560"

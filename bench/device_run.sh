@@ -5,7 +5,7 @@
 # driver when its vendor file is not in the default place, adds the carried libraries the image
 # lacks, and runs the GPU summary with a budget that leaves time for what is left of the lease;
 # writes into $OUT (or bench/results): gpu-summary.json (rewritten whole after every measured
-# size, so a run cut short keeps its figures), gpu-summary.log, gpu-table.txt, machine.txt.
+# size, so a run cut short keeps its figures), gpu-summary.log, gpu-table.txt, gpu-check.txt (bench/gpu_summary_check.py: the GPU against the CPU), machine.txt.
 #   GISFLUID_DEVICE_SIZES  default 1000000,128000,4000000,16000000 (1M first: the figures)
 #   GISFLUID_DEVICE_BUDGET_S  default 330: no new size starts after it
 set -uo pipefail
@@ -47,6 +47,10 @@ OMP_NUM_THREADS="$(nproc)" timeout -k 10 $((BUDGET + 150)) .device/bin/gisfluid-
   --flood-terrain .device/flood_terrain.cbor --gpu-summary "$DEST/gpu-summary.json" \
   --gpu-sizes "$SIZES" --gpu-budget-s "$BUDGET" 2>&1 | tee "$DEST/gpu-summary.log"
 rc=${PIPESTATUS[0]}
-[ -f "$DEST/gpu-summary.json" ] && python3 bench/gpu_table.py "$DEST/gpu-summary.json" | tee "$DEST/gpu-table.txt"
+if [ -f "$DEST/gpu-summary.json" ]; then
+  python3 bench/gpu_table.py "$DEST/gpu-summary.json" | tee "$DEST/gpu-table.txt"
+  # whether this driver computes what the CPU does (before any speed is believed)
+  python3 bench/gpu_summary_check.py "$DEST/gpu-summary.json" --context egl | tee "$DEST/gpu-check.txt"
+fi
 echo "device_run.sh: rc $rc, $(( $(date +%s) - T0 )) s; files in $DEST" >&2
 exit "$rc"

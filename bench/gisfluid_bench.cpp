@@ -1234,10 +1234,11 @@ void gpuWcsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
             out["gpu_surface_lattice"][key] = {{"active_bricks", mc.activeBricks()},
                                                {"lattice_vertices", mc.latticeVertices()},
                                                {"box_vertices", mc.boxVertices()}};
-            profileGpuFrame(ctx, sim, &mc, 1.0 / 30.0, "wcsph frame with surface", S);
+            // the state after timeGpuFrames' 4 frames of 1/30 s, beside the CPU's after the same
+            // 4 (before the profiled frame, which is a fifth)
             out["gpu_frame_state"][key] = gpuRunSanity(sim, nullptr);
-            // timeGpuFrames ran 4 frames of 1/30 s
             if (n <= 200000) out["cpu_frame_state"][key] = cpuReferenceState(sc, cfg, 4, 1.0 / 30.0);
+            profileGpuFrame(ctx, sim, &mc, 1.0 / 30.0, "wcsph frame with surface", S);
             S.save("frame with surface", sim.size());
         } catch (const std::exception& e) {
             S.failed("wcsph frame", n, e);
@@ -1253,13 +1254,18 @@ void gpuWcsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
 /// (GpuSimulation beside the CPU Simulation: the source emits into it). Frames of 1/30 s (the
 /// viewer's rate) and the sparse-lattice surface of each (cell r, iso rho_0 / 2), each after
 /// glFinish, the best of 3 after a warm-up frame; the real-time factor with the surface is
-/// 1/30 s over their sum.
-void gpuFloodFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, GpuSummary& S) {
+/// 1/30 s over their sum. `method` wcsph (gpu_jacksboro_flood) or dfsph
+/// (gpu_jacksboro_flood_dfsph: its larger steps, about 11 x wcsph's on the CPU's flood, for
+/// more passes a step).
+void gpuFloodFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, GpuSummary& S,
+                    const std::string& method) {
+    const std::string what = "Jacksboro flood (" + method + ")";
+    const std::string key = method == "wcsph" ? "gpu_jacksboro_flood" : "gpu_jacksboro_flood_" + method;
     for (long n : sizes) {
-        if (n > 1000000 || !S.withinBudget("Jacksboro flood", n)) continue;
+        if (n > 1000000 || !S.withinBudget(what, n)) continue;
         try {
             // +-1 km at 1M (one layer of 2 m spacings over it holds 1M), narrower for fewer
-            FloodCase fc(n, "wcsph", 1.0, false, std::min(1000.0, std::sqrt(double(n))));
+            FloodCase fc(n, method, 1.0, false, std::min(1000.0, std::sqrt(double(n))));
             const SimulationConfig& cfg = fc.sim->config();
             gpu::GpuSimulation sim(ctx, cfg, fc.terrain, *fc.sim);
             gpu::GpuSurface mc(ctx, gpu::GpuSurface::settingsFor(cfg), fc.terrain.get(), cfg.particleRadius);
@@ -1278,12 +1284,13 @@ void gpuFloodFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
                 f["surface_ms"] = ft.surface * 1e3;
                 f["realtime_factor_with_surface"] = frameDt / (ft.frame + ft.surface);
             }
-            profileGpuFrame(ctx, sim, &mc, frameDt, "Jacksboro flood frame with surface", S);
+            f["method"] = method;
+            profileGpuFrame(ctx, sim, &mc, frameDt, (what + " frame with surface").c_str(), S);
             f["state"] = gpuRunSanity(sim, fc.terrain.get());
-            S.out["gpu_jacksboro_flood"][std::to_string(n)] = f;
-            S.save("Jacksboro flood with surface", sim.size());
+            S.out[key][std::to_string(n)] = f;
+            S.save((what + " with surface").c_str(), sim.size());
         } catch (const std::exception& e) {
-            S.failed("Jacksboro flood", n, e);
+            S.failed(what, n, e);
         }
     }
 }
@@ -1364,9 +1371,10 @@ void gpuDfsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
             S.out["gpu_dfsph_frame_steps"][key] = st;
             S.out["gpu_dfsph_density_iterations_per_step"][key] =
                 double(sim.counters().densityIterations - i0) / double(std::max<std::uint64_t>(1, st));
-            profileGpuFrame(ctx, sim, nullptr, 1.0 / 30.0, "dfsph frame", S);
+            // after the 4 frames, beside the CPU's after the same 4 (the profiled frame is a fifth)
             S.out["gpu_dfsph_frame_state"][key] = gpuRunSanity(sim, nullptr);
             if (n <= 200000) S.out["cpu_dfsph_frame_state"][key] = cpuReferenceState(sc, cfg, 4, 1.0 / 30.0);
+            profileGpuFrame(ctx, sim, nullptr, 1.0 / 30.0, "dfsph frame", S);
             S.save("dfsph frame", sim.size());
         } catch (const std::exception& e) {
             S.failed("dfsph frame", n, e);
@@ -1376,7 +1384,7 @@ void gpuDfsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
 
 /// --gpu-summary: in the order of what issue 22 must show, so that a run cut short keeps the
 /// headline figures: the wcsph frame with its surface for the sizes up to 1M (in the order
-/// given), the Jacksboro flood's real-time factor for them, then the frames of the larger sizes,
+/// given), the Jacksboro flood's real-time factor for them (wcsph, then dfsph), then the frames of the larger sizes,
 /// then wcsph's accelerations beside the CPU's, then the dfsph frames.
 int runGpuSummary(const std::string& path, const std::vector<long>& sizes, double budgetS) {
     GpuSummary S;
@@ -1400,7 +1408,8 @@ int runGpuSummary(const std::string& path, const std::vector<long>& sizes, doubl
     for (long n : sizes) (n <= 1000000 ? upTo1M : above1M).push_back(n);
     gpuWcsphFrames(ctx, upTo1M, S);
 #ifdef GISFLUID_BENCH_HAVE_IO
-    gpuFloodFrames(ctx, upTo1M, S);
+    gpuFloodFrames(ctx, upTo1M, S, "wcsph");
+    gpuFloodFrames(ctx, upTo1M, S, "dfsph");
 #endif
     gpuWcsphFrames(ctx, above1M, S);
     gpuWcsphAccelerations(ctx, sizes, S);

@@ -13,6 +13,23 @@ def by_size(d):
     return sorted(d, key=int)
 
 
+def flood_table(fl, method):
+    if fl:
+        print(f"Jacksboro flood ({method}), r = 1 m, frames of 1/30 s with the surface (sparse lattice):")
+        print("particles   frame ms (steps)   ns/particle-step   surface ms (triangles)   active bricks   "
+              "real-time factor: alone, with surface   max speed m/s, non-finite, below terrain")
+        for k in by_size(fl):
+            e = fl[k]
+            surf = "skipped" if e.get("surface_ms") is None else f"{e['surface_ms']:.1f} ({e['surface_triangles']})"
+            rts = "-" if e.get("realtime_factor_with_surface") is None else f"{e['realtime_factor_with_surface']:.2f}"
+            s = e.get("state", {})
+            steps = max(1, e["frame_steps"])
+            print(f"{e['particles']:>9}   {e['frame_ms']:>8.1f} ({steps:>3})   "
+                  f"{e['frame_ms'] * 1e6 / (e['particles'] * steps):>16.2f}   {surf:>22}   {e['active_bricks']:>13}   "
+                  f"{e['realtime_factor']:.2f}, {rts}   {s.get('max_speed_m_s', float('nan')):.2f}, "
+                  f"{s.get('nonfinite')}, {s.get('below_terrain')}")
+
+
 def main(path):
     d = json.load(open(path))
     m = d.get("machine", {})
@@ -36,21 +53,8 @@ def main(path):
             print(f"{int(n):>9}   {f[n]:>8.1f} ({steps:>3})   {f[n] * 1e6 / (int(n) * steps):>16.2f}   "
                   f"{steps * 1e3 / f[n]:>7.0f}   {surf:>22}   {both:>21}   "
                   f"{s.get('max_speed_m_s', float('nan')):.2f}, {s.get('nonfinite')}")
-    fl = d.get("gpu_jacksboro_flood", {})
-    if fl:
-        print("Jacksboro flood, r = 1 m, frames of 1/30 s with the surface (sparse lattice):")
-        print("particles   frame ms (steps)   ns/particle-step   surface ms (triangles)   active bricks   "
-              "real-time factor: alone, with surface   max speed m/s, non-finite, below terrain")
-        for k in by_size(fl):
-            e = fl[k]
-            surf = "skipped" if e.get("surface_ms") is None else f"{e['surface_ms']:.1f} ({e['surface_triangles']})"
-            rts = "-" if e.get("realtime_factor_with_surface") is None else f"{e['realtime_factor_with_surface']:.2f}"
-            s = e.get("state", {})
-            steps = max(1, e["frame_steps"])
-            print(f"{e['particles']:>9}   {e['frame_ms']:>8.1f} ({steps:>3})   "
-                  f"{e['frame_ms'] * 1e6 / (e['particles'] * steps):>16.2f}   {surf:>22}   {e['active_bricks']:>13}   "
-                  f"{e['realtime_factor']:.2f}, {rts}   {s.get('max_speed_m_s', float('nan')):.2f}, "
-                  f"{s.get('nonfinite')}, {s.get('below_terrain')}")
+    for key, method in (("gpu_jacksboro_flood", "wcsph"), ("gpu_jacksboro_flood_dfsph", "dfsph")):
+        flood_table(d.get(key, {}), method)
     g = d.get("gpu_wcsph_accelerations_ns_per_particle", {})
     c = d.get("cpu_wcsph_accelerations_ns_per_particle", {})
     if g:
