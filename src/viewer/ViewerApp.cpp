@@ -2,6 +2,9 @@
 
 #include <osg/FrameBufferObject>
 #include <osg/GL>
+#include <osg/Geode>
+#include <osg/Geometry>
+#include <osg/LineWidth>
 #include <osg/NodeCallback>
 #include <osg/Viewport>
 #include <osgDB/DatabasePager>
@@ -34,6 +37,45 @@ namespace gisfluid::viewer {
 namespace {
 /// How much one wheel notch changes the camera's distance (OSG's own default step).
 constexpr double kWheelZoomStep = 0.1;
+
+/// A scene's tank (fluid.box) where it has no terrain: its floor, a muted grey, and its twelve
+/// edges, so the water of a dam break stands on something and its walls read (in the world
+/// frame's simulation coordinates; unlit: it is a frame of reference, not a surface to shade).
+osg::ref_ptr<osg::Geode> tankNode(const gisfluid::WallBox& b) {
+    const float x0 = b.min[0], y0 = b.min[1], z0 = b.min[2], x1 = b.max[0], y1 = b.max[1], z1 = b.max[2];
+    auto floor = osg::ref_ptr<osg::Geometry>(new osg::Geometry);
+    auto fv = osg::ref_ptr<osg::Vec3Array>(new osg::Vec3Array);
+    for (const osg::Vec3& v : {osg::Vec3(x0, y0, z0), osg::Vec3(x1, y0, z0), osg::Vec3(x1, y0, z1), osg::Vec3(x0, y0, z1)})
+        fv->push_back(v);
+    floor->setVertexArray(fv.get());
+    auto fc = osg::ref_ptr<osg::Vec4Array>(new osg::Vec4Array);
+    fc->push_back(osg::Vec4(0.62f, 0.62f, 0.60f, 1.f));
+    floor->setColorArray(fc.get(), osg::Array::BIND_OVERALL);
+    floor->addPrimitiveSet(new osg::DrawArrays(GL_QUADS, 0, 4));
+    auto edges = osg::ref_ptr<osg::Geometry>(new osg::Geometry);
+    auto ev = osg::ref_ptr<osg::Vec3Array>(new osg::Vec3Array);
+    const osg::Vec3 c[8] = {{x0, y0, z0}, {x1, y0, z0}, {x1, y0, z1}, {x0, y0, z1},
+                            {x0, y1, z0}, {x1, y1, z0}, {x1, y1, z1}, {x0, y1, z1}};
+    const int e[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+    for (const auto& k : e) {
+        ev->push_back(c[k[0]]);
+        ev->push_back(c[k[1]]);
+    }
+    edges->setVertexArray(ev.get());
+    auto ec = osg::ref_ptr<osg::Vec4Array>(new osg::Vec4Array);
+    ec->push_back(osg::Vec4(0.25f, 0.27f, 0.30f, 1.f));
+    edges->setColorArray(ec.get(), osg::Array::BIND_OVERALL);
+    edges->addPrimitiveSet(new osg::DrawArrays(GL_LINES, 0, GLsizei(ev->size())));
+    auto geode = osg::ref_ptr<osg::Geode>(new osg::Geode);
+    geode->setName("tank (fluid.box)");
+    geode->addDrawable(floor.get());
+    geode->addDrawable(edges.get());
+    osg::StateSet* ss = geode->getOrCreateStateSet();
+    ss->setMode(GL_LIGHTING, osg::StateAttribute::OFF | osg::StateAttribute::PROTECTED);
+    ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
+    ss->setAttributeAndModes(new osg::LineWidth(1.5f));
+    return geode;
+}
 }  // namespace
 
 /// Update callback of the HUD: it refreshes the text after the root's SimulationCallback has
@@ -272,6 +314,8 @@ void ViewerApp::buildGraph() {
         }
         m_terrain->setSeaLevel(m_settings.seaLevel);
         m_world->addChild(m_terrain.get());
+    } else if (m_sim.config().box.enabled) {
+        m_world->addChild(tankNode(m_sim.config().box).get());
     }
     if (m_settings.gpuWater && m_settings.surface != SurfaceMode::None) {
         m_gpuFluid = new GpuFluidNode(m_sim.particleRadius(), m_settings.surface, m_settings.waterColour);
@@ -344,26 +388,16 @@ void ViewerApp::homeCamera() {
             centre.set(sx, -sz, sy * m_verticalScale);
             radius = std::min(radius, std::max(0.3 * radius, 1.5 * spread));
         } else {
-            // The whole DEM (its sources lie on it): the eye just far enough back that all eight
-            // corners of the DEM's box fall inside the frustum, with a 5 % margin. A circle of the
-            // box's radius at 2.5 radii cut off the near and far edges at 30 degrees of fovy.
-            double fovy = 30.0, aspect = double(m_settings.width) / double(m_settings.height), zn, zf;
-            m_viewer->getCamera()->getProjectionMatrixAsPerspective(fovy, aspect, zn, zf);
-            const double ty = std::tan(0.5 * osg::DegreesToRadians(fovy)), tx = ty * aspect;
-            const osg::Vec3d fwd = -back, right(1, 0, 0), up(0.0, std::sin(elev), std::cos(elev));
-            double dist = 0.0;
-            for (int k = 0; k < 8; ++k) {
-                const osg::Vec3d c((k & 1) ? ex : 0.0, (k & 2) ? -ez : 0.0, (k & 4) ? hi : lo);
-                const osg::Vec3d d = c - centre;
-                const double w = d * fwd;
-                dist = std::max(dist, std::abs(d * right) / (0.95 * tx) - w);
-                dist = std::max(dist, std::abs(d * up) / (0.95 * ty) - w);
-            }
-            const osg::Vec3d eye = centre + back * std::max(dist, 1.0);
-            manip->setHomePosition(eye, centre, osg::Vec3d(0, 0, 1));
-            manip->home(0.0);
+            // The whole DEM (its sources lie on it)
+            fitBoxInView(osg::Vec3d(0.0, -ez, lo), osg::Vec3d(ex, 0.0, hi));
             return;
         }
+    } else if (const WallBox& box = m_sim.config().box; box.enabled) {
+        // No terrain: the tank is the scene (a validation box, a dam break). The world's bound
+        // before the first frame is not the water's, so the tank's walls frame the view.
+        fitBoxInView(osg::Vec3d(box.min[0], -box.max[2], box.min[1] * m_verticalScale),
+                     osg::Vec3d(box.max[0], -box.min[2], box.max[1] * m_verticalScale));
+        return;
     } else {
         const osg::BoundingSphere bs = m_world->getBound();
         if (bs.valid()) { centre = bs.center(); radius = bs.radius(); }
@@ -371,6 +405,31 @@ void ViewerApp::homeCamera() {
     // Far enough to hold the circle of `radius`.
     const double dist = 2.5 * radius;
     const osg::Vec3d eye = centre + back * dist;
+    manip->setHomePosition(eye, centre, osg::Vec3d(0, 0, 1));
+    manip->home(0.0);
+}
+
+void ViewerApp::fitBoxInView(const osg::Vec3d& lo, const osg::Vec3d& hi) {
+    // From the south, 50 degrees above the horizon, the eye just far enough back that all eight
+    // corners of the box fall inside the frustum, with a 5 % margin. A circle of the box's radius
+    // at 2.5 radii cut off the near and far edges at 30 degrees of fovy.
+    const double elev = osg::DegreesToRadians(50.0);
+    const osg::Vec3d back(0.0, -std::cos(elev), std::sin(elev));  // from the centre to the eye
+    const osg::Vec3d centre = (lo + hi) * 0.5;
+    double fovy = 30.0, aspect = double(m_settings.width) / double(m_settings.height), zn, zf;
+    m_viewer->getCamera()->getProjectionMatrixAsPerspective(fovy, aspect, zn, zf);
+    const double ty = std::tan(0.5 * osg::DegreesToRadians(fovy)), tx = ty * aspect;
+    const osg::Vec3d fwd = -back, right(1, 0, 0), up(0.0, std::sin(elev), std::cos(elev));
+    double dist = 0.0;
+    for (int k = 0; k < 8; ++k) {
+        const osg::Vec3d c((k & 1) ? hi.x() : lo.x(), (k & 2) ? hi.y() : lo.y(), (k & 4) ? hi.z() : lo.z());
+        const osg::Vec3d d = c - centre;
+        const double w = d * fwd;
+        dist = std::max(dist, std::abs(d * right) / (0.95 * tx) - w);
+        dist = std::max(dist, std::abs(d * up) / (0.95 * ty) - w);
+    }
+    const osg::Vec3d eye = centre + back * std::max(dist, 1.0);
+    osgGA::CameraManipulator* manip = m_viewer->getCameraManipulator();
     manip->setHomePosition(eye, centre, osg::Vec3d(0, 0, 1));
     manip->home(0.0);
 }

@@ -557,6 +557,20 @@ PY
     [ "$n" -eq 3 ] || fail "--record-every 2 of 7 frames: expected 3, got $n"
     echo "frames: 6 of 6, 3 of 7 every 2" ;;
 
+  tank_view)
+    # A scene with no terrain starts with its tank in the frame (ViewerApp::fitBoxInView), drawn
+    # as a floor and twelve edges: the first recorded frame of the dam break shows its water
+    # large (measured 5258 water pixels of 64000; 70 when the view fitted the world's bound, the
+    # water a speck) and the floor beside it (9.5 % of the image).
+    rm -rf "$TMP/tank"
+    run tank "$SRC/data/scenes/dam_break_box.json" --headless --frames 1 --width 320 --height 200 --record "$TMP/tank"
+    w=$($PNG info "$TMP/tank/frame_000001.png" | sed 's/.*water_pixels //')
+    floor=$($PNG share "$TMP/tank/frame_000001.png" 158 158 153 6)
+    echo "tank view: $w water pixels of 64000, floor share $floor"
+    [ "$w" -ge 3200 ] || fail "the water covers $w pixels of 64000: the tank is not framed"
+    python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) >= 0.02 else 1)" "$floor" || fail "no tank floor ($floor)"
+    cp "$TMP/tank/frame_000001.png" "$TMP/tank.png"; keep tank.png ;;
+
   record_bad_folder)
     check "not a folder" --record "$DEM"
     check "holds the input" --record data

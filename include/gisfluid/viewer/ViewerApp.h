@@ -42,6 +42,7 @@ class ForwardingCallback;
 /// Dem the whole DEM from the south, every corner of it in the frame; Sources centred on the
 /// fluid sources, about a third of the DEM across; Auto: the whole DEM (its sources lie on it),
 /// and a headless screenshot with water in it looks at the water (ViewerApp::focusOnWater).
+/// A scene with no terrain starts with its tank (fluid.box) in the frame, whichever the view.
 /// The wheel zooms: up (X button 4) in, towards the point under the cursor, down out.
 enum class HomeView { Auto, Dem, Sources };
 
@@ -177,6 +178,8 @@ public:
     bool focusOn(const std::vector<float>& x, const std::vector<float>& y, const std::vector<float>& z);
     /// Back to the start view (HomeView).
     void homeCamera();
+    /// The home view from the south, 50 degrees up, every corner of the world box lo..hi in the frame.
+    void fitBoxInView(const osg::Vec3d& lo, const osg::Vec3d& hi);
 
     /// The key handler's actions.
     void toggleSurface();
