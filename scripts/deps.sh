@@ -9,7 +9,7 @@ GISFLUID_PACKAGES=(
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   xvfb xdotool imagemagick python3 python3-numpy python3-matplotlib
-  ffmpeg
+  ffmpeg glslang-tools
 )
 missing=()
 for p in "${GISFLUID_PACKAGES[@]}"; do
