@@ -53,18 +53,23 @@ std::string infoLog(GLuint id, GetIv getIv, GetLog getLog) {
 ComputeProgram::ComputeProgram(const GlApi& gl, const std::string& name)
     : ComputeProgram(gl, name, shaderSource(name)) {}
 
-ComputeProgram::ComputeProgram(const GlApi& gl, const std::string& name, const std::string& text)
-    : m_gl(&gl), m_name(name) {
+std::string ComputeProgram::assemble(const std::string& passText) {
     // The version line first, then common.glsl numbered from kCommonFirstLine and the pass from
     // 1, so the driver's line references point into the files as they are on disk (Mesa does
     // not keep #line's source-string number apart consistently, so the lines alone tell them
     // apart).
-    const std::string head = "#version 450 core\n#line " + std::to_string(kCommonFirstLine) + "\n";
-    const std::string common = std::string(shaderSource("common.glsl")) + "\n#line 1\n";
-    const std::string body = expandIncludes(text);
-    const char* parts[] = {head.c_str(), common.c_str(), body.c_str()};
+    return "#version 450 core\n#line " + std::to_string(kCommonFirstLine) + "\n" + shaderSource("common.glsl") +
+           "\n#line 1\n" + expandIncludes(passText);
+}
+
+std::string ComputeProgram::assembledSource(const std::string& name) { return assemble(shaderSource(name)); }
+
+ComputeProgram::ComputeProgram(const GlApi& gl, const std::string& name, const std::string& text)
+    : m_gl(&gl), m_name(name) {
+    const std::string source = assemble(text);
+    const char* part = source.c_str();
     const GLuint shader = gl.CreateShader(GL_COMPUTE_SHADER);
-    gl.ShaderSource(shader, 3, parts, nullptr);
+    gl.ShaderSource(shader, 1, &part, nullptr);
     gl.CompileShader(shader);
     GLint ok = 0;
     gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);

@@ -21,6 +21,13 @@ public:
     ComputeProgram(const GlApi& gl, const std::string& name);
     /// A pass from text (tests; `name` only labels the messages).
     ComputeProgram(const GlApi& gl, const std::string& name, const std::string& text);
+    /// The whole text the driver compiles for a pass's GLSL: `#version 450 core`, common.glsl
+    /// (from line 10001), then the pass (from line 1) with each `#include "file.glsl"` line
+    /// replaced by that embedded file (from line 20001). Both constructors compile exactly this,
+    /// and gisfluid-shader-source prints it for glslangValidator (test gpu.shaders_glslang).
+    static std::string assemble(const std::string& passText);
+    /// assemble() of the embedded pass `name`; throws GpuError naming it when there is none.
+    static std::string assembledSource(const std::string& name);
     ~ComputeProgram();
     ComputeProgram(ComputeProgram&& o) noexcept { *this = std::move(o); }
     ComputeProgram& operator=(ComputeProgram&& o) noexcept;
