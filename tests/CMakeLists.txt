@@ -27,6 +27,17 @@ foreach(test_src ${GISFLUID_GPU_TESTS})
   gtest_discover_tests(${test_name} PROPERTIES LABELS gpu ENVIRONMENT LP_NUM_THREADS=2 DISCOVERY_TIMEOUT 60)
 endforeach()
 
+# Every shader the program compiles, checked by Khronos' reference front end (glslangValidator)
+# as well as by the driver that runs it: the compute passes as ComputeProgram assembles them
+# (gisfluid-shader-source prints that text without a GL context), the viewer's drawing shaders
+# as they are on disk (label "gpu;unit": it needs no context and takes seconds).
+add_executable(gisfluid-shader-source ${CMAKE_CURRENT_SOURCE_DIR}/tools/ShaderSource.cpp)
+target_link_libraries(gisfluid-shader-source PRIVATE gisfluid_gpu gisfluid_warnings)
+add_test(NAME gpu.shaders_glslang
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gpu/glslang_shaders.sh $<TARGET_FILE:gisfluid-shader-source>
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/shaders_glslang)
+set_tests_properties(gpu.shaders_glslang PROPERTIES LABELS "gpu;unit" TIMEOUT 120)
+
 # Command-line tests: the built executable against bundled data and broken inputs. Each case of
 # a script is its own CTest test (label "cli").
 set(GISFLUID_BAD_INPUT_CASES
