@@ -95,6 +95,35 @@ TEST(GpuContext, EveryEmbeddedPassCompiles) {
     EXPECT_THROW(shaderSource("no_such_pass.comp"), GpuError);
 }
 
+TEST(GpuContext, TheDriverCompilesTheAssembledTextTheReferenceCompilerChecks) {
+    // gpu.shaders_glslang checks ComputeProgram::assembledSource through gisfluid-shader-source;
+    // the text the driver holds for each linked pass must be that text, or the check would
+    // cover something other than what runs.
+    ComputeContext ctx;
+    const GlApi& gl = ctx.gl();
+    int passes = 0;
+    for (const ShaderSource& s : embeddedShaders()) {
+        const std::string name = s.name;
+        if (name.size() < 5 || name.substr(name.size() - 5) != ".comp") continue;
+        const ComputeProgram p(gl, name);
+        GLsizei attached = 0;
+        GLuint shader = 0;
+        gl.GetAttachedShaders(p.id(), 1, &attached, &shader);
+        ASSERT_EQ(attached, 1) << name;
+        GLint length = 0;  // with its terminating NUL
+        gl.GetShaderiv(shader, GL_SHADER_SOURCE_LENGTH, &length);
+        ASSERT_GT(length, 1) << name;
+        std::string text(std::size_t(length), '\0');
+        GLsizei written = 0;
+        gl.GetShaderSource(shader, length, &written, text.data());
+        text.resize(std::size_t(written));
+        EXPECT_EQ(text, ComputeProgram::assembledSource(name)) << name;
+        ++passes;
+    }
+    EXPECT_GE(passes, 30);
+    EXPECT_THROW(ComputeProgram::assembledSource("no_such_pass.comp"), GpuError);
+}
+
 TEST(GpuContext, ACompileErrorNamesTheFileAndLine) {
     ComputeContext ctx;
     const std::string broken = "layout(local_size_x = 64) in;\nvoid main() {\n  undeclared = 1;\n}\n";

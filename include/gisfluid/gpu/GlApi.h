@@ -28,6 +28,8 @@ public:
     X(PFNGLGETSHADERIVPROC, GetShaderiv)                            \
     X(PFNGLGETSHADERINFOLOGPROC, GetShaderInfoLog)                  \
     X(PFNGLDELETESHADERPROC, DeleteShader)                          \
+    X(PFNGLGETATTACHEDSHADERSPROC, GetAttachedShaders)              \
+    X(PFNGLGETSHADERSOURCEPROC, GetShaderSource)                    \
     X(PFNGLCREATEPROGRAMPROC, CreateProgram)                        \
     X(PFNGLATTACHSHADERPROC, AttachShader)                          \
     X(PFNGLLINKPROGRAMPROC, LinkProgram)                            \
