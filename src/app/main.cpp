@@ -682,8 +682,9 @@ int run(const Options& opt) {
     SimulationCounters c = sim.counters();
     std::size_t particleCount = sim.particles().size();
     if (gpuSim) {
-        // The GPU run's counters (below_terrain summed per step by its guard pass, as the CPU's);
-        // the non-finite particles, which its passes do not remove, are read from the final state.
+        // The GPU run's counters, per step as the CPU's: below_terrain from its guard pass,
+        // nan_particles from its removal pass (remove_flag.comp); a non-finite particle still in
+        // the final state (none is expected: the removal runs each step) is counted as well.
         gpuContext->makeCurrent();  // after an image the viewer's context is current
         c = gpuSim->counters();
         const Particles& p = sim.particles();  // the GPU's, mirrored after the last frame
