@@ -384,8 +384,27 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
         const std::size_t used = std::strlen(rate);
         std::snprintf(rate + used, sizeof rate - used, "   target %.3g s/s", m_targetRate);
     }
-    const double frames = framesAdvanced > m_lastFrames ? double(framesAdvanced - m_lastFrames) : 1.0;
-    auto d = [frames](double now, double before) { return (now - before) / frames; };
+    // The stage times a simulated frame took, averaged over the frames advanced since the last
+    // refresh that saw one. The window draws more often than the solver's thread finishes a
+    // frame (issue 19): a refresh with no new frame keeps the last figures instead of showing
+    // the zero difference.
+    if (framesAdvanced > m_lastFrames) {
+        const double frames = double(framesAdvanced - m_lastFrames);
+        auto d = [frames](double now, double before) { return (now - before) / frames; };
+        m_perFrameMs.neighbors = d(ms.neighbors, m_lastMs.neighbors);
+        m_perFrameMs.density = d(ms.density, m_lastMs.density);
+        m_perFrameMs.pressure = d(ms.pressure, m_lastMs.pressure);  // wcsph/paper: fused into density (0); dfsph: its solves
+        m_perFrameMs.forces = d(ms.forces, m_lastMs.forces);
+        m_perFrameMs.terrain = d(ms.terrain, m_lastMs.terrain);
+        m_perFrameMs.surface = d(ms.surface, m_lastMs.surface);
+        m_lastMs = ms;
+        m_lastFrames = framesAdvanced;
+    } else if (framesAdvanced < m_lastFrames) {  // a new run (reset): its counters start again
+        m_perFrameMs = StageTimes{};
+        m_lastMs = ms;
+        m_lastFrames = framesAdvanced;
+    }
+    const StageTimes& pf = m_perFrameMs;
     char buf[1024];
     int n = std::snprintf(buf, sizeof(buf),
                           "FPS %s%s   particles %zu   t = %.2f s%s\n"
@@ -394,10 +413,7 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
                           fps >= 0 ? (std::to_string(int(fps + 0.5))).c_str() : "-", rate,
                           m_particleCountSet ? m_particleCount : sn.size(),
                           sn.time, paused ? "   (paused)" : "",
-                          d(ms.neighbors, m_lastMs.neighbors), d(ms.density, m_lastMs.density),
-                          d(ms.pressure, m_lastMs.pressure),  // wcsph/paper: fused into density (0); dfsph: its solves
-                          d(ms.forces, m_lastMs.forces), d(ms.terrain, m_lastMs.terrain),
-                          d(ms.surface, m_lastMs.surface), renderMs,
+                          pf.neighbors, pf.density, pf.pressure, pf.forces, pf.terrain, pf.surface, renderMs,
                           (std::string(m_sim.solver().name()) + (m_device.empty() ? "" : " on " + m_device)).c_str(),
                           sn.sources.size(), surfaceShown,
                           verticalScale,
@@ -419,8 +435,6 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
     if (!m_message.empty() && n > 0 && n < int(sizeof(buf)))
         std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\n%s", m_message.c_str());
     m_stats->setText(buf);
-    m_lastMs = ms;
-    m_lastFrames = framesAdvanced;
 }
 
 }  // namespace gisfluid::viewer

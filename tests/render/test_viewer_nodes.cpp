@@ -321,6 +321,33 @@ TEST(Hud, MapAidsFollowTheCamera) {
     EXPECT_NEAR(std::cos(hud->northAngle()), 1.0, 1e-6);
 }
 
+// The Hud's ms/frame are a simulated frame's stage times: the totals' difference over the
+// frames advanced since the last refresh that saw one. The window draws more often than the
+// solver's thread finishes frames, so a refresh with no new frame keeps the last figures (it
+// showed the zero difference: "neighbours 0.0 density 0.0 ..." in most drawn frames).
+TEST(Hud, StageTimesAreAFramesAndSurviveRefreshesWithoutANewFrame) {
+    const Scene scene = BowlWithBlock::bowlScene(2000, 40, 2.0);
+    auto terrain = std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
+    Simulation sim(resolveConfig(scene, terrain.get()), terrain);
+    osg::ref_ptr<Hud> hud = new Hud(sim, nullptr, 1280, 720);
+    SimulationSnapshot snap;
+    snap.frame = 4;
+    snap.stageMs.neighbors = 8.0;  // 2.0 a frame over the first 4
+    snap.stageMs.density = 12.0;
+    hud->refresh(&snap, 30.0, 5.0, "mesh", false, 1.0, false);
+    EXPECT_NE(hud->statsText().find("neighbours 2.0  density 3.0"), std::string::npos) << hud->statsText();
+    hud->refresh(&snap, 30.0, 5.0, "mesh", false, 1.0, false);  // drawn again, no frame advanced
+    EXPECT_NE(hud->statsText().find("neighbours 2.0  density 3.0"), std::string::npos) << hud->statsText();
+    snap.frame = 6;
+    snap.stageMs.neighbors = 9.0;  // 0.5 a frame over the next 2
+    snap.stageMs.density = 22.0;
+    hud->refresh(&snap, 30.0, 5.0, "mesh", false, 1.0, false);
+    EXPECT_NE(hud->statsText().find("neighbours 0.5  density 5.0"), std::string::npos) << hud->statsText();
+    snap = SimulationSnapshot{};  // a new run: its totals start again, nothing to show yet
+    hud->refresh(&snap, 30.0, 5.0, "mesh", false, 1.0, false);
+    EXPECT_NE(hud->statsText().find("neighbours 0.0  density 0.0"), std::string::npos) << hud->statsText();
+}
+
 // A GPU run's image (ViewerSettings::gpuWater, off-screen through OSMesa): the Hud shows the
 // GPU run's particle count, time, device and the sources of the CPU Simulation beside it (its
 // host, which emits into it), not the idle CPU snapshot's empty water, nor "sources 0" as the

@@ -102,8 +102,9 @@ private:
     std::string m_device;
     double m_targetRate = 0.0;
     int m_width = 0;
-    StageTimes m_lastMs;
-    long m_lastFrames = 0;
+    StageTimes m_lastMs;      ///< the stage totals at the last refresh that saw a new frame
+    long m_lastFrames = 0;    ///< its frame count
+    StageTimes m_perFrameMs;  ///< what the Hud shows: ms per frame over the frames since the one before
     int m_height;
 };
 
