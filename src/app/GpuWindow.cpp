@@ -43,9 +43,14 @@ viewer::GpuWaterBuffers drawGpuWater(viewer::ViewerApp& app, gpu::ComputeContext
     }
     ctx.finish();  // complete before the viewer's context binds the buffers
     StageTimes stageMs;
-    if (ctx.profiler().enabled()) {
-        ctx.profiler().collect();  // after the glFinish: nothing left to wait for
-        stageMs = gpu::GpuSimulation::stageTimes(ctx.profiler().passes());
+    gpu::GpuProfiler& prof = ctx.profiler();
+    if (prof.enabled()) {
+        prof.collect();  // after the glFinish: nothing left to wait for
+        stageMs = gpu::GpuSimulation::stageTimes(prof.passes());
+        app.setStageTimesUntimed("");
+    } else {
+        // not zeros: the passes are timed only where that costs no wait, or with --stats
+        app.setStageTimesUntimed(!prof.available() ? "the GPU has no timestamps" : "a software renderer; --stats times them");
     }
     app.setGpuWater(b, gpuWaterBox(host), gpuSim.time(), frame, gpuSim.counters(), host.sources(), stageMs);
     return b;

@@ -405,15 +405,21 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
         m_lastFrames = framesAdvanced;
     }
     const StageTimes& pf = m_perFrameMs;
+    char stages[256];
+    if (m_untimed.empty())
+        std::snprintf(stages, sizeof stages,
+                      "neighbours %.1f  density %.1f  pressure %.1f  forces %.1f  terrain %.1f  surface %.1f  render %.1f",
+                      pf.neighbors, pf.density, pf.pressure, pf.forces, pf.terrain, pf.surface, renderMs);
+    else
+        std::snprintf(stages, sizeof stages, "stages not timed (%s)  render %.1f", m_untimed.c_str(), renderMs);
     char buf[1024];
     int n = std::snprintf(buf, sizeof(buf),
                           "FPS %s%s   particles %zu   t = %.2f s%s\n"
-                          "ms/frame: neighbours %.1f  density %.1f  pressure %.1f  forces %.1f  terrain %.1f  surface %.1f  render %.1f\n"
+                          "ms/frame: %s\n"
                           "%s   sources %zu   surface: %s   vertical x%.2g%s",
                           fps >= 0 ? (std::to_string(int(fps + 0.5))).c_str() : "-", rate,
                           m_particleCountSet ? m_particleCount : sn.size(),
-                          sn.time, paused ? "   (paused)" : "",
-                          pf.neighbors, pf.density, pf.pressure, pf.forces, pf.terrain, pf.surface, renderMs,
+                          sn.time, paused ? "   (paused)" : "", stages,
                           (std::string(m_sim.solver().name()) + (m_device.empty() ? "" : " on " + m_device)).c_str(),
                           sn.sources.size(), surfaceShown,
                           verticalScale,
