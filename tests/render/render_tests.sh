@@ -32,22 +32,19 @@ run() {  # run NAME ARGS...: gisfluid off-screen, stdout/stderr kept, exit statu
 start_xvfb() {  # a private Xvfb display, exported as DISPLAY
   command -v Xvfb >/dev/null && command -v xdotool >/dev/null && command -v import >/dev/null ||
     fail "Xvfb, xdotool or imagemagick missing (scripts/deps.sh installs them)"
-  # A free display number: another test (or another program) may take the same one at the same
-  # moment, so one that our Xvfb did not get (it exits at once) is skipped for the next.
-  for n in $(seq 90 160); do
-    [ -e "/tmp/.X$n-lock" ] || [ -e "/tmp/.X11-unix/X$n" ] && continue
-    Xvfb ":$n" -screen 0 1280x720x24 -nolisten tcp >"$TMP/xvfb.log" 2>&1 &
-    XPID=$!
-    for _ in $(seq 100); do
-      kill -0 "$XPID" 2>/dev/null || break
-      if DISPLAY=":$n" xdotool getdisplaygeometry >/dev/null 2>&1; then
-        sleep 0.3  # the server that answers must be ours: a losing Xvfb exits within this
-        kill -0 "$XPID" 2>/dev/null || break
-        export DISPLAY=":$n"; return 0
-      fi
-      sleep 0.1
-    done
-    kill "$XPID" 2>/dev/null; XPID=""
+  # Xvfb picks a free display itself and writes its number once it listens (-displayfd): no
+  # race with another test starting one at the same moment (choosing a number here and starting
+  # Xvfb on it could take one that another test's server answered on, and lose it when that
+  # test ended).
+  Xvfb -displayfd 1 -screen 0 1280x720x24 -nolisten tcp >"$TMP/xvfb.display" 2>"$TMP/xvfb.log" &
+  XPID=$!
+  for _ in $(seq 200); do
+    kill -0 "$XPID" 2>/dev/null || break
+    n=$(tr -dc '0-9' <"$TMP/xvfb.display")
+    if [ -n "$n" ] && DISPLAY=":$n" xdotool getdisplaygeometry >/dev/null 2>&1; then
+      export DISPLAY=":$n"; return 0
+    fi
+    sleep 0.1
   done
   cat "$TMP/xvfb.log"; fail "no Xvfb display could be started"
 }
