@@ -45,11 +45,12 @@ std::shared_ptr<const Heightfield> readDem(const std::string& path, double extra
 
 TEST(DefaultRadius, WithoutSourcesItIsTheCellOverTwenty) {
     auto t = flat(100.0, 10.0);
-    const RadiusChoice c = defaultParticleRadius(Scene{}, t.get());
+    const Scene scene;  // a named default scene: GCC 12 warns on a temporary's strings here
+    const RadiusChoice c = defaultParticleRadius(scene, t.get());
     EXPECT_FLOAT_EQ(c.radius, 0.5f);
     EXPECT_EQ(c.rule, "cell/20");
     EXPECT_TRUE(c.note.empty());
-    EXPECT_EQ(resolveConfig(Scene{}, t.get()).particleRadiusRule, "cell/20");
+    EXPECT_EQ(resolveConfig(scene, t.get()).particleRadiusRule, "cell/20");
 }
 
 TEST(DefaultRadius, ATinySourceGetsARadiusThatShowsItAsAStream) {
