@@ -58,3 +58,12 @@ uvec3 localCoords(uint l) { return uvec3(l % kBrick, (l / kBrick) % kBrick, l / 
 uint localIndex(uvec3 l) { return l.x + kBrick * (l.y + kBrick * l.z); }
 // Knuth's multiplicative hash: neighbouring bricks' keys land far apart in the table.
 uint brickHash(uint key) { return (key * 2654435761u) & brickMask; }
+
+// The anisotropic kernels (Yu & Turk 2013; surface_aniso.comp writes them, AnisotropicKernels.h
+// is the CPU's construction): per particle, in the grid's particle order, its smoothed centre
+// (three float buffers: the positions of the grid the field walks) and 8 floats: G's xx, xy,
+// xz, yy, yz, zz (dimensionless, support |G d| < h), det G and the reach (the largest principal
+// radius / h).
+#define SSBO_SURFACE_CENTRES layout(std430, binding = 16) buffer CentreX { float CX[]; }; layout(std430, binding = 17) buffer CentreY { float CY[]; }; layout(std430, binding = 18) buffer CentreZ { float CZ[]; };
+#define SSBO_SURFACE_KERNELS layout(std430, binding = 19) buffer AnisoKernels { float Kernel[]; };
+const uint kKernelFloats = 8u;

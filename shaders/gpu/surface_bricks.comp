@@ -4,12 +4,15 @@
 // the open-addressing table (atomicCompSwap on the key word, linear probing), and the invocation
 // that inserts a key takes the next slot of the active list (atomicAdd) and writes the key
 // there. Once the list reaches maxBricks the cap is flagged and the pass stops adding.
+// anisotropic != 0: the positions are the kernels' smoothed centres and each particle reaches
+// its own Kernel[] reach x h (surface_aniso.comp) instead of h.
 layout(local_size_x = 128) in;
 SSBO_POSITIONS
 #include "surface.glsl"
-SSBO_SURFACE_BOUNDS SSBO_SURFACE_BRICK_TABLE
+SSBO_SURFACE_BOUNDS SSBO_SURFACE_BRICK_TABLE SSBO_SURFACE_KERNELS
 uniform uint n;
 uniform float h;
+uniform int anisotropic;
 uniform uint maxBricks;
 
 void insertBrick(uint key) {
@@ -35,7 +38,7 @@ void main() {
     if (i >= n || BrickCapReached != 0u) return;
     vec3 p = vec3(X[i], Y[i], Z[i]);
     if (any(isnan(p)) || any(isinf(p))) return;
-    float reach = h * 1.001;
+    float reach = (anisotropic != 0 ? h * Kernel[kKernelFloats * i + 7u] : h) * 1.001;
     // the cubes, in coordinates from lo, kept inside the box's cubes 0 .. dims - 2
     ivec3 cmax = ivec3(dims) - 2;
     ivec3 q0 = clamp(ivec3(floor((p - reach) / cell)) - 1 - lo, ivec3(0), cmax);

@@ -475,12 +475,7 @@ int run(const Options& opt) {
             ws.quiet = opt.quiet;
             ws.timePasses = !opt.statsPath.empty();
             ws.surface = vs.surface == viewer::SurfaceMode::Mesh;
-            if (ws.surface) {
-                if (vs.surfaceKernel != SurfaceKernel::Isotropic)
-                    note("fluid.device gpu: the surface is drawn with the isotropic kernel (render.surface_kernel "
-                         "anisotropic is the cpu device's)");
-                ws.surfaceSettings = viewer::surfaceSettings(sim, vs.isoFraction, vs.cellSize, SurfaceKernel::Isotropic);
-            }
+            if (ws.surface) ws.surfaceSettings = viewer::surfaceSettings(sim, vs.isoFraction, vs.cellSize, vs.surfaceKernel);
             auto afterFrame = [&, sampled](long f) {
                 if (sampled) {
                     gpuWindowRun.sim->mirrorToHost();
@@ -566,12 +561,9 @@ int run(const Options& opt) {
             // the scene's sources stay on the CPU Simulation and emit into the GPU's; its blocks move there
             gpuSim = std::make_unique<gpu::GpuSimulation>(*gpuContext, config, terrain, sim);
             if (image && vs.surface == viewer::SurfaceMode::Mesh) {
-                // the GPU's surface has the isotropic kernel only (GpuSurface.h)
-                if (vs.surfaceKernel != SurfaceKernel::Isotropic)
-                    note("fluid.device gpu: the surface is drawn with the isotropic kernel (render.surface_kernel "
-                         "anisotropic is the cpu device's)");
+                // the scene's render.surface_kernel, as the CPU device's (GpuSurface.h)
                 gpuSurface = std::make_unique<gpu::GpuSurface>(
-                    *gpuContext, viewer::surfaceSettings(sim, vs.isoFraction, vs.cellSize, SurfaceKernel::Isotropic),
+                    *gpuContext, viewer::surfaceSettings(sim, vs.isoFraction, vs.cellSize, vs.surfaceKernel),
                     terrain.get(), sim.particleRadius());
             }
         } catch (const gpu::GpuError& e) {

@@ -1,5 +1,6 @@
 #include "gisfluid/gpu/GpuSurface.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -13,8 +14,8 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 const MarchingCubesSettings& supported(const MarchingCubesSettings& s) {
-    if (s.kernel != SurfaceKernel::Isotropic)
-        throw GpuError("the GPU surface uses the isotropic kernel only (render.surface_kernel isotropic)");
+    if (s.kernel == SurfaceKernel::Anisotropic && !validAnisotropySettings(s.anisotropy))
+        throw GpuError("the GPU surface: the anisotropic kernel's settings are out of range (AnisotropySettings)");
     auto positive = [](float v) { return std::isfinite(v) && v > 0.f; };
     if (!positive(s.cellSize) || !positive(s.supportRadius) || !positive(s.particleMass) || !positive(s.isoDensity))
         throw GpuError("the GPU surface: cell size, support, mass and iso density must be positive and finite");
@@ -56,9 +57,9 @@ void setLattice(const GlApi& gl, const ComputeProgram& p, const LatticeUniforms&
 
 }  // namespace
 
-MarchingCubesSettings GpuSurface::settingsFor(const SimulationConfig& config, float isoFraction) {
+MarchingCubesSettings GpuSurface::settingsFor(const SimulationConfig& config, float isoFraction, SurfaceKernel kernel) {
     MarchingCubesSettings ms;
-    ms.kernel = SurfaceKernel::Isotropic;
+    ms.kernel = kernel;
     ms.cellSize = config.particleRadius;
     ms.supportRadius = config.solver.supportRadius;
     ms.particleMass = config.solver.particleMass;
@@ -73,7 +74,15 @@ GpuSurface::GpuSurface(ComputeContext& ctx, const MarchingCubesSettings& setting
       m_field(ctx.gl(), "surface_field.comp"),
       m_cases(ctx.gl(), "surface_cases.comp"), m_columns(ctx.gl(), "surface_columns.comp"),
       m_emit(ctx.gl(), "surface_emit.comp"), m_scan(ctx.gl(), "surface"), m_terrain(ctx.gl(), terrain), m_bounds(ctx.gl()),
-      m_brickTable(ctx.gl()), m_tables(ctx.gl()), m_density(ctx.gl()), m_counts(ctx.gl()), m_columnCounts(ctx.gl()), m_vertices(ctx.gl()) {
+      m_brickTable(ctx.gl()), m_tables(ctx.gl()), m_density(ctx.gl()), m_counts(ctx.gl()), m_columnCounts(ctx.gl()), m_vertices(ctx.gl()),
+      m_kernels(ctx.gl()) {
+    if (m_settings.kernel == SurfaceKernel::Anisotropic) {
+        m_anisotropic = true;
+        m_anisoPass = ComputeProgram(ctx.gl(), "surface_aniso.comp");
+        m_fieldAniso = ComputeProgram(ctx.gl(), "surface_field_aniso.comp");
+        m_kernelGrid = std::make_unique<GpuNeighbors>(ctx);
+        m_centreGrid = std::make_unique<GpuNeighbors>(ctx);
+    }
     // the CPU's tables, as surface.glsl's SurfaceTables lays them out
     std::vector<std::int32_t> t;
     t.reserve(4096 + 24 + 24);
@@ -104,17 +113,84 @@ std::uint32_t GpuSurface::skip(std::string reason) {
     return 0;
 }
 
-std::uint32_t GpuSurface::extract(const GpuNeighbors& grid, const GpuVelocityBuffers& velocities) {
+float GpuSurface::centreCellEdge() const {
+    // >= every reach (1.0001 / min inv <= 1.0001 maxStretch), so the 27 cells hold each kernel
+    // reaching a vertex
+    return m_settings.anisotropy.maxStretch * m_settings.supportRadius * 1.001f;
+}
+
+void GpuSurface::computeKernels(const GpuNeighbors& grid) {
+    if (!m_anisotropic) throw GpuError("the GPU surface: computeKernels needs the anisotropic kernel");
+    const GlApi& gl = m_ctx.gl();
+    const std::size_t n = grid.size();
+    const AnisotropySettings& as = m_settings.anisotropy;
+    const float h = m_settings.supportRadius, ri = as.neighbourRadius * h;
+    // 0a. the positions copied into the kernel grid (the given grid's stay as they are)
+    std::vector<GpuBuffer*> kb = m_kernelGrid->particleBuffers(), cb = m_centreGrid->particleBuffers();
+    for (int a = 0; a < 3; ++a) {
+        kb[std::size_t(a)]->reserve(std::max<std::size_t>(n, 1) * 4);
+        cb[std::size_t(a)]->reserve(std::max<std::size_t>(n, 1) * 4);
+        if (n) gl.CopyNamedBufferSubData(grid.positions(a).id(), kb[std::size_t(a)]->id(), 0, 0, GLsizeiptr(n * 4));
+    }
+    m_kernels.reserve(std::max<std::size_t>(n, 1) * 8 * 4);
+    m_kernelGrid->setSize(n);
+    m_centreGrid->setSize(n);
+    if (n == 0) return;
+    gl.MemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+    m_kernelGrid->build(ri);
+    // 0b. the kernels, the centres into the centre grid's positions
+    m_kernelGrid->bindGrid();
+    for (int a = 0; a < 3; ++a) cb[std::size_t(a)]->bind(16 + a);
+    m_kernels.bind(19);
+    m_anisoPass.set("n", unsigned(n));
+    m_anisoPass.set("neighbourRadius", ri);
+    m_anisoPass.set("invCellEdge", 1.f / m_kernelGrid->supportRadius());
+    m_anisoPass.set("tableMask", m_kernelGrid->tableMask());
+    m_anisoPass.set("smoothing", as.smoothing);
+    m_anisoPass.set("maxRatio", as.maxRatio);
+    m_anisoPass.set("minNeighbours", as.minNeighbours);
+    m_anisoPass.set("sparseScale", as.sparseScale);
+    m_anisoPass.set("maxStretch", as.maxStretch);
+    m_anisoPass.run(unsigned(n));
+    m_centreGrid->build(centreCellEdge());
+    m_ctx.check("the gpu surface's anisotropic kernels");
+}
+
+AnisotropicKernels GpuSurface::downloadKernels() const {
+    AnisotropicKernels k;
+    if (!m_anisotropic || m_centreGrid->size() == 0) return k;
+    const std::size_t n = m_centreGrid->size();
+    m_centreGrid->downloadPositions(k.cx, k.cy, k.cz);
+    std::vector<float> all;
+    m_kernels.download(all, n * 8);
+    k.g.resize(6 * n);
+    k.det.resize(n);
+    k.reach.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        for (int e = 0; e < 6; ++e) k.g[6 * i + std::size_t(e)] = all[8 * i + std::size_t(e)];
+        k.det[i] = all[8 * i + 6];
+        k.reach[i] = all[8 * i + 7];
+    }
+    return k;
+}
+
+std::uint32_t GpuSurface::extract(const GpuNeighbors& particles, const GpuVelocityBuffers& velocities) {
     m_triangles = 0;
     m_skipped = false;
     m_skipReason.clear();
     m_latticeVertices = m_boxVertices = m_activeBricks = 0;
     const GlApi& gl = m_ctx.gl();
-    const unsigned n = unsigned(grid.size());
+    const unsigned n = unsigned(particles.size());
     const float h = m_settings.supportRadius, c = m_settings.cellSize;
     const bool sparse = m_lattice == Lattice::Sparse;
     if (n == 0) return 0;
-    if (grid.supportRadius() < h)
+    // the anisotropic field walks the kernels' centres (their own grid); the isotropic one the
+    // particles' grid. The columns of the colours count the particles themselves.
+    if (m_anisotropic) computeKernels(particles);
+    const GpuNeighbors& grid = m_anisotropic ? *m_centreGrid : particles;
+    // the farthest a particle's kernel reaches
+    const float margin = m_anisotropic ? centreCellEdge() : h;
+    if (!m_anisotropic && grid.supportRadius() < h)
         throw GpuError("the GPU surface's support " + std::to_string(h) + " m is over the grid's cell edge " +
                        std::to_string(grid.supportRadius()) + " m");
     // 1. the box: 6 words back (the buffer holds the active brick list after them)
@@ -136,7 +212,7 @@ std::uint32_t GpuSurface::extract(const GpuNeighbors& grid, const GpuVelocityBuf
     std::uint64_t total = 1, boxBricks = 1;
     for (int a = 0; a < 3; ++a) {
         const double mn = fromOrderedBits(b[a]), mx = fromOrderedBits(b[3 + a]);
-        const double l = std::floor((mn - h) / c) - 1.0, u = std::ceil((mx + h) / c) + 1.0;
+        const double l = std::floor((mn - margin) / c) - 1.0, u = std::ceil((mx + margin) / c) + 1.0;
         if (!(u - l < 1e7))
             return skip("the water's box spans " + std::to_string(mx - mn) + " m on axis " + std::to_string(a) +
                         ", over 10^7 lattice cells of " + std::to_string(c) + " m");
@@ -178,6 +254,8 @@ std::uint32_t GpuSurface::extract(const GpuNeighbors& grid, const GpuVelocityBuf
         setLattice(gl, m_bricks, lat);
         m_bricks.set("n", n);
         m_bricks.set("h", h);
+        m_bricks.set("anisotropic", m_anisotropic ? 1 : 0);
+        if (m_anisotropic) m_kernels.bind(19);
         m_bricks.set("maxBricks", unsigned(kMaxActiveBricks));
         m_bricks.run(n);
         std::uint32_t found[2];
@@ -197,13 +275,18 @@ std::uint32_t GpuSurface::extract(const GpuNeighbors& grid, const GpuVelocityBuf
     m_density.bind(27);
     m_bounds.bind(26);
     m_brickTable.bind(31);
-    setLattice(gl, m_field, lat);
-    m_field.set("nVertices", unsigned(nv));
-    m_field.set("h", h);
-    m_field.set("invCellEdge", 1.f / grid.supportRadius());
-    m_field.set("tableMask", grid.tableMask());
-    m_field.set("coef", float(double(m_settings.particleMass) * 315.0 / (64.0 * kPi * std::pow(double(h), 9.0))));
-    m_field.run(unsigned(nv));
+    const ComputeProgram& field = m_anisotropic ? m_fieldAniso : m_field;
+    if (m_anisotropic) {
+        grid.bindGrid();
+        m_kernels.bind(19);
+    }
+    setLattice(gl, field, lat);
+    field.set("nVertices", unsigned(nv));
+    field.set("h", h);
+    field.set("invCellEdge", 1.f / grid.supportRadius());
+    field.set("tableMask", grid.tableMask());
+    field.set("coef", float(double(m_settings.particleMass) * 315.0 / (64.0 * kPi * std::pow(double(h), 9.0))));
+    field.run(unsigned(nv));
     // 3. cases and counts (one word more: the scan's total)
     m_counts.reserve((std::size_t(cubes) + 1) * 4);
     m_counts.bind(11);
@@ -226,7 +309,7 @@ std::uint32_t GpuSurface::extract(const GpuNeighbors& grid, const GpuVelocityBuf
         m_columnCounts.zero(std::size_t(buckets) * 8);
         m_columnCounts.bind(30);
         if (columns) {
-            grid.bindGrid();  // the positions at 0-2
+            particles.bindGrid();  // the positions at 0-2
             if (velocities.present()) {
                 gl.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 13, velocities.x);
                 gl.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 14, velocities.y);

@@ -35,10 +35,26 @@
 /// Unlike the CPU's mesh the vertices are not shared (a triangle soup); the triangles are the
 /// same cases of the same tables on the same field, summed in another order (float): their
 /// count, area and enclosed volume agree with the CPU's (tests/gpu/test_gpu_surface.cpp).
+/// With SurfaceKernel::Anisotropic (Yu & Turk 2013, the CPU's default: AnisotropicKernels.h) two
+/// passes come first and the field is the anisotropic one:
+///  0a. GpuNeighbors over a copy of the positions with cell edge r_i = neighbourRadius h (2 h):
+///     a second grid rather than the given grid walked over 5^3 cells: the given grid's cell is
+///     only known to be >= h, the counting sort is GpuNeighbors' tested code, and the 27-cell
+///     walk takes 27 bucket look-ups a particle instead of 125 (it scans (6 h)^3 of particles
+///     against (5 h)^3, the distance test rejects the extra ones);
+///  0b. surface_aniso.comp: each particle's kernel as computeAnisotropicKernels builds it (the
+///     weighted PCA of its neighbours within r_i, a float Jacobi eigen-solver, the smoothed
+///     centre), its centre written into a third grid's positions, built with cell edge >=
+///     maxStretch h (the largest reach);
+/// then passes 1-2 run on the centres: the box with a margin of maxStretch h, each particle
+/// marking the bricks within its own reach, and surface_field_aniso.comp summing
+/// det G m W_poly6(|G (x - c_j)|) of the 27 cells of the centres' grid (MarchingCubes.cpp's
+/// accumulateAniso). The isotropic passes are unchanged.
 /// Limits: the sparse lattice holds at most kMaxActiveBricks bricks (a fluid whose support
 /// reaches more is not extracted: extract() returns 0, skipped() is true and skipReason() says
 /// why); the dense one (Lattice::Dense, the reference) at most kMaxVertices vertices.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -76,12 +92,14 @@ public:
     /// The speed per vertex is summed in whole units of this (m/s) on the GPU.
     static constexpr float kSpeedUnit = 1e-3f;
 
-    /// The isotropic surface of a simulation's particles: cell = the particle radius, support
-    /// and mass the solver's, iso = isoFraction rho_0 (as viewer::surfaceSettings's defaults).
-    static MarchingCubesSettings settingsFor(const SimulationConfig& config, float isoFraction = 0.5f);
+    /// The surface of a simulation's particles: cell = the particle radius, support and mass the
+    /// solver's, iso = isoFraction rho_0 (as viewer::surfaceSettings's defaults), the kernel
+    /// given (the anisotropic one with AnisotropySettings' defaults).
+    static MarchingCubesSettings settingsFor(const SimulationConfig& config, float isoFraction = 0.5f,
+                                             SurfaceKernel kernel = SurfaceKernel::Isotropic);
 
-    /// Throws GpuError for settings the GPU does not extract (the anisotropic kernel) or that
-    /// are not positive and finite.
+    /// Throws GpuError for settings that are not positive and finite (or anisotropy settings
+    /// validAnisotropySettings refuses).
     /// terrain (may be null; its heights are copied) and particleRadius (<= 0: the cell size)
     /// give the depth colours.
     GpuSurface(ComputeContext& ctx, const MarchingCubesSettings& settings, const Heightfield* terrain = nullptr,
@@ -117,19 +135,33 @@ public:
     std::uint64_t activeBricks() const { return m_activeBricks; }
     /// Read-back of the triangles (tests).
     std::vector<float> downloadVertices() const;
+    /// Read-back of the last anisotropic extraction's kernels, in the grid's particle order
+    /// (tests: against computeAnisotropicKernels). Empty before one.
+    AnisotropicKernels downloadKernels() const;
+    /// The anisotropic kernels alone (passes 0a-0b) of the grid's particles: what extract()
+    /// runs first. Throws GpuError on the isotropic kernel.
+    void computeKernels(const GpuNeighbors& grid);
 
 private:
     std::uint32_t skip(std::string reason);
+    /// The centre grid's cell edge: just over maxStretch h, the largest reach.
+    float centreCellEdge() const;
     ComputeContext& m_ctx;
     MarchingCubesSettings m_settings;
     float m_radius;
     Lattice m_lattice;
     ComputeProgram m_box, m_bricks, m_field, m_cases, m_columns, m_emit;
+    /// The anisotropic kernel's passes and grids (compiled and made with that kernel only):
+    /// m_kernelGrid over the positions (cell r_i), m_centreGrid over the smoothed centres (cell
+    /// >= maxStretch h); m_kernels: 8 floats a particle (surface.glsl's SSBO_SURFACE_KERNELS).
+    bool m_anisotropic = false;
+    ComputeProgram m_anisoPass, m_fieldAniso;
+    std::unique_ptr<GpuNeighbors> m_kernelGrid, m_centreGrid;
     GpuScan m_scan;
     GpuTerrain m_terrain;
     /// m_bounds: the box and the active brick list (surface.glsl's SurfaceLattice);
     /// m_brickTable: the open-addressing table of the active bricks.
-    GpuBuffer m_bounds, m_brickTable, m_tables, m_density, m_counts, m_columnCounts, m_vertices;
+    GpuBuffer m_bounds, m_brickTable, m_tables, m_density, m_counts, m_columnCounts, m_vertices, m_kernels;
     std::uint32_t m_triangles = 0;
     std::uint64_t m_latticeVertices = 0, m_boxVertices = 0, m_activeBricks = 0;
     bool m_skipped = false;
