@@ -159,7 +159,7 @@ foreach(case ${GISFLUID_RENDER_CASES})
 endforeach()
 # The GPU solver's water drawn from its buffers (label "gpu" too: it runs the compute passes).
 foreach(case gpu_particles_screenshot gpu_surface_screenshot gpu_speed_colours gpu_terrain_surface_screenshot
-         gpu_source_framed gpu_recording gpu_egl_screenshot gpu_egl_gl_forwarding)
+         gpu_source_framed gpu_recording gpu_egl_screenshot gpu_egl_gl_forwarding gpu_aniso_thin_flow)
   add_test(NAME render.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>
                    ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})

@@ -303,10 +303,13 @@ TEST(GpuSurface, SkipsASparseLatticeOverItsBrickCap) {
     EXPECT_GT(gpu.activeBricks(), GpuSurface::kMaxActiveBricks);
 }
 
-TEST(GpuSurface, RefusesTheAnisotropicKernel) {
+TEST(GpuSurface, RefusesSettingsThatAreNotPositive) {
     ComputeContext ctx;
-    MarchingCubesSettings ms;
-    ms.kernel = SurfaceKernel::Anisotropic;
+    MarchingCubesSettings ms = centimetreLattice();
+    ms.cellSize = 0.f;
+    EXPECT_THROW(GpuSurface(ctx, ms), GpuError);
+    ms = centimetreLattice();
+    ms.supportRadius = std::nanf("");
     EXPECT_THROW(GpuSurface(ctx, ms), GpuError);
 }
 

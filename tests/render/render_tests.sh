@@ -435,6 +435,32 @@ PY
     gpu_surface_like_cpu
     ;;
 
+  gpu_aniso_thin_flow)
+    # The gpu device draws the scene's render.surface_kernel, anisotropic by default as the
+    # CPU's (GpuSurface with Yu & Turk's kernels): a thin flow down the Maungawhau DEM, one
+    # particle thick, that the isotropic kernel never lifts to iso rho_0 / 2. The GPU's
+    # anisotropic water within 30 % of the CPU's (measured 3307 vs 3294 px on llvmpipe), over
+    # 10 times its own isotropic image's (measured 0 px), no particle read-back.
+    A=(data/volcano_maungawhau_10m.asc --headless --source 378,307 --frames 300 --width 640 --height 360)
+    run gpu "${A[@]}" --gpu --screenshot "$TMP/gpu.png" --stats "$TMP/gpu.json"
+    run gpu_iso "${A[@]}" --gpu --set render.surface_kernel=isotropic --screenshot "$TMP/gpu_iso.png"
+    run cpu "${A[@]}" --screenshot "$TMP/cpu.png"
+    keep gpu.png gpu_iso.png cpu.png
+    python3 - "$TMP/gpu.json" <<'PY' || fail "stats"
+import json, sys
+g = json.load(open(sys.argv[1]))
+assert g["gpu"]["readbacks"] == 0 and g["below_terrain"] == 0 and g["nan_particles"] == 0, g
+assert g["surface_triangles"] > 1000, g["surface_triangles"]
+PY
+    gw=$($PNG info "$TMP/gpu.png" | sed 's/.*water_pixels //')
+    giw=$($PNG info "$TMP/gpu_iso.png" | sed 's/.*water_pixels //')
+    cw=$($PNG info "$TMP/cpu.png" | sed 's/.*water_pixels //')
+    echo "water pixels: gpu anisotropic $gw, cpu anisotropic $cw, gpu isotropic $giw"
+    [ "$cw" -gt 1000 ] || fail "the CPU's thin flow shows $cw water pixels"
+    [ $((10 * gw)) -ge $((7 * cw)) ] && [ $((10 * gw)) -le $((13 * cw)) ] || fail "gpu $gw water pixels, cpu $cw"
+    [ $((10 * giw)) -lt "$gw" ] || fail "the isotropic image ($giw px) is like the anisotropic one ($gw)"
+    ;;
+
   gpu_speed_colours)
     # render.water_colour speed on the GPU surface (GpuSurface's 8th float: the mean speed of the
     # particles in the vertex's column, from the solver's velocity buffers, FluidNode's rule):
