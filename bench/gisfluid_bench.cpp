@@ -1206,8 +1206,9 @@ void profileGpuFrame(gpu::ComputeContext& ctx, gpu::GpuSimulation& sim, gpu::Gpu
 
 /// A frame with the surface: tankScene's column of n particles settling (wcsph, whole GPU steps:
 /// GpuSimulation::advance of one 1/30 s frame), then the GPU Marching Cubes of it (GpuSurface,
-/// cell = r, iso = rho_0 / 2, isotropic), each after glFinish; the best of 3 successive frames
-/// after one warm-up frame.
+/// cell = r, iso = rho_0 / 2, the app's default anisotropic kernel), each after glFinish; the
+/// best of 3 successive frames after one warm-up frame. Beside it the isotropic surface of the
+/// last frame's particles (gpu_surface_isotropic_ms: the best of 3 extractions).
 void gpuWcsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, GpuSummary& S) {
     auto& out = S.out;
     for (long n : sizes) {
@@ -1218,9 +1219,21 @@ void gpuWcsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
             const SimulationConfig cfg = resolveConfig(sc, nullptr);
             gpu::GpuSimulation sim(ctx, cfg, nullptr);
             sim.addBlock(sc.blocks[0]);
-            gpu::GpuSurface mc(ctx, gpu::GpuSurface::settingsFor(cfg));
+            gpu::GpuSurface mc(ctx, gpu::GpuSurface::settingsFor(cfg, 0.5f, SurfaceKernel::Anisotropic));
             const GpuFrameTimes ft = timeGpuFrames(ctx, sim, mc, 1.0 / 30.0);
             const std::string key = std::to_string(sim.size());
+            {
+                gpu::GpuSurface iso(ctx, gpu::GpuSurface::settingsFor(cfg, 0.5f, SurfaceKernel::Isotropic));
+                double best = 1e30;
+                for (int rep = 0; rep < 3; ++rep) {
+                    const double t0 = nowS();
+                    iso.extract(sim);
+                    ctx.finish();
+                    best = std::min(best, nowS() - t0);
+                }
+                out["gpu_surface_isotropic_ms"][key] = iso.skipped() ? nlohmann::json(nullptr) : nlohmann::json(best * 1e3);
+                out["gpu_surface_isotropic_triangles"][key] = iso.triangles();
+            }
             out["gpu_frame_ms"][key] = ft.frame * 1e3;
             out["gpu_frame_steps"][key] = sim.counters().steps - ft.stepsBefore;
             if (mc.skipped()) {
@@ -1252,7 +1265,8 @@ void gpuWcsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
 /// particles of r = 1 m (the flood fidelity: a metre on the 90 m DEM), so that about n
 /// particles are a flood a few metres deep over kilometres of valley, moved to the GPU
 /// (GpuSimulation beside the CPU Simulation: the source emits into it). Frames of 1/30 s (the
-/// viewer's rate) and the sparse-lattice surface of each (cell r, iso rho_0 / 2), each after
+/// viewer's rate) and the sparse-lattice surface of each (cell r, iso rho_0 / 2, the app's default
+/// anisotropic kernel), each after
 /// glFinish, the best of 3 after a warm-up frame; the real-time factor with the surface is
 /// 1/30 s over their sum. `method` wcsph (gpu_jacksboro_flood) or dfsph
 /// (gpu_jacksboro_flood_dfsph: its larger steps, about 11 x wcsph's on the CPU's flood, for
@@ -1268,7 +1282,8 @@ void gpuFloodFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
             FloodCase fc(n, method, 1.0, false, std::min(1000.0, std::sqrt(double(n))));
             const SimulationConfig& cfg = fc.sim->config();
             gpu::GpuSimulation sim(ctx, cfg, fc.terrain, *fc.sim);
-            gpu::GpuSurface mc(ctx, gpu::GpuSurface::settingsFor(cfg), fc.terrain.get(), cfg.particleRadius);
+            gpu::GpuSurface mc(ctx, gpu::GpuSurface::settingsFor(cfg, 0.5f, SurfaceKernel::Anisotropic), fc.terrain.get(),
+                               cfg.particleRadius);
             const double frameDt = 1.0 / 30.0;
             const GpuFrameTimes ft = timeGpuFrames(ctx, sim, mc, frameDt);
             nlohmann::json f = {{"particles", sim.size()}, {"particle_radius_m", cfg.particleRadius},
