@@ -67,3 +67,8 @@ uint brickHash(uint key) { return (key * 2654435761u) & brickMask; }
 #define SSBO_SURFACE_CENTRES layout(std430, binding = 16) buffer CentreX { float CX[]; }; layout(std430, binding = 17) buffer CentreY { float CY[]; }; layout(std430, binding = 18) buffer CentreZ { float CZ[]; };
 #define SSBO_SURFACE_KERNELS layout(std430, binding = 19) buffer AnisoKernels { float Kernel[]; };
 const uint kKernelFloats = 8u;
+// The same kernels in the centre grid's slot order (surface_kernel_slots.comp), two vec4 a slot:
+// G's xx, xy, xz, yy, then yz, zz, det G, 0; the slot's SPos.w holds (reach h)^2, so the field
+// rejects the kernels that cannot reach a vertex before it reads them. (Binding 21, the contact
+// guard's counts, is rebound by that pass before it runs.)
+#define SSBO_SURFACE_SLOT_KERNELS layout(std430, binding = 21) buffer AnisoSlotKernels { vec4 SlotKernel[]; };

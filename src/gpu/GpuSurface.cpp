@@ -75,11 +75,12 @@ GpuSurface::GpuSurface(ComputeContext& ctx, const MarchingCubesSettings& setting
       m_cases(ctx.gl(), "surface_cases.comp"), m_columns(ctx.gl(), "surface_columns.comp"),
       m_emit(ctx.gl(), "surface_emit.comp"), m_scan(ctx.gl(), "surface"), m_terrain(ctx.gl(), terrain), m_bounds(ctx.gl()),
       m_brickTable(ctx.gl()), m_tables(ctx.gl()), m_density(ctx.gl()), m_counts(ctx.gl()), m_columnCounts(ctx.gl()), m_vertices(ctx.gl()),
-      m_kernels(ctx.gl()) {
+      m_kernels(ctx.gl()), m_slotKernels(ctx.gl()) {
     if (m_settings.kernel == SurfaceKernel::Anisotropic) {
         m_anisotropic = true;
         m_anisoPass = ComputeProgram(ctx.gl(), "surface_aniso.comp");
         m_fieldAniso = ComputeProgram(ctx.gl(), "surface_field_aniso.comp");
+        m_kernelSlots = ComputeProgram(ctx.gl(), "surface_kernel_slots.comp");
         m_kernelGrid = std::make_unique<GpuNeighbors>(ctx);
         m_centreGrid = std::make_unique<GpuNeighbors>(ctx);
     }
@@ -153,6 +154,14 @@ void GpuSurface::computeKernels(const GpuNeighbors& grid) {
     m_anisoPass.set("maxStretch", as.maxStretch);
     m_anisoPass.run(unsigned(n));
     m_centreGrid->build(centreCellEdge());
+    // 0c. the kernels in the centre grid's slot order, the reach in its SPos.w
+    m_slotKernels.reserve(n * 8 * 4);
+    m_centreGrid->bindGrid();
+    m_kernels.bind(19);
+    m_slotKernels.bind(21);
+    m_kernelSlots.set("n", unsigned(n));
+    m_kernelSlots.set("h", h);
+    m_kernelSlots.run(unsigned(n));
     m_ctx.check("the gpu surface's anisotropic kernels");
 }
 
@@ -278,7 +287,7 @@ std::uint32_t GpuSurface::extract(const GpuNeighbors& particles, const GpuVeloci
     const ComputeProgram& field = m_anisotropic ? m_fieldAniso : m_field;
     if (m_anisotropic) {
         grid.bindGrid();
-        m_kernels.bind(19);
+        m_slotKernels.bind(21);
     }
     setLattice(gl, field, lat);
     field.set("nVertices", unsigned(nv));

@@ -45,11 +45,12 @@
 ///  0b. surface_aniso.comp: each particle's kernel as computeAnisotropicKernels builds it (the
 ///     weighted PCA of its neighbours within r_i, a float Jacobi eigen-solver, the smoothed
 ///     centre), its centre written into a third grid's positions, built with cell edge >=
-///     maxStretch h (the largest reach);
+///     maxStretch h (the largest reach); surface_kernel_slots.comp copies the kernels into
+///     that grid's slot order, each one's squared reach in its SPos.w;
 /// then passes 1-2 run on the centres: the box with a margin of maxStretch h, each particle
 /// marking the bricks within its own reach, and surface_field_aniso.comp summing
 /// det G m W_poly6(|G (x - c_j)|) of the 27 cells of the centres' grid (MarchingCubes.cpp's
-/// accumulateAniso). The isotropic passes are unchanged.
+/// accumulateAniso), a candidate rejected by its reach before its G is read. The isotropic passes are unchanged.
 /// Limits: the sparse lattice holds at most kMaxActiveBricks bricks (a fluid whose support
 /// reaches more is not extracted: extract() returns 0, skipped() is true and skipReason() says
 /// why); the dense one (Lattice::Dense, the reference) at most kMaxVertices vertices.
@@ -153,15 +154,16 @@ private:
     ComputeProgram m_box, m_bricks, m_field, m_cases, m_columns, m_emit;
     /// The anisotropic kernel's passes and grids (compiled and made with that kernel only):
     /// m_kernelGrid over the positions (cell r_i), m_centreGrid over the smoothed centres (cell
-    /// >= maxStretch h); m_kernels: 8 floats a particle (surface.glsl's SSBO_SURFACE_KERNELS).
+    /// >= maxStretch h); m_kernels: 8 floats a particle (surface.glsl's SSBO_SURFACE_KERNELS);
+    /// m_slotKernels: the same in the centre grid's slot order (SSBO_SURFACE_SLOT_KERNELS).
     bool m_anisotropic = false;
-    ComputeProgram m_anisoPass, m_fieldAniso;
+    ComputeProgram m_anisoPass, m_kernelSlots, m_fieldAniso;
     std::unique_ptr<GpuNeighbors> m_kernelGrid, m_centreGrid;
     GpuScan m_scan;
     GpuTerrain m_terrain;
     /// m_bounds: the box and the active brick list (surface.glsl's SurfaceLattice);
     /// m_brickTable: the open-addressing table of the active bricks.
-    GpuBuffer m_bounds, m_brickTable, m_tables, m_density, m_counts, m_columnCounts, m_vertices, m_kernels;
+    GpuBuffer m_bounds, m_brickTable, m_tables, m_density, m_counts, m_columnCounts, m_vertices, m_kernels, m_slotKernels;
     std::uint32_t m_triangles = 0;
     std::uint64_t m_latticeVertices = 0, m_boxVertices = 0, m_activeBricks = 0;
     bool m_skipped = false;
