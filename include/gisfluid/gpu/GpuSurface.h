@@ -1,8 +1,8 @@
 #pragma once
 /// @file GpuSurface.h
 /// Marching Cubes on the GPU (Lorensen & Cline 1987), on the solver's buffers: the free surface
-/// the CPU's MarchingCubes extracts with SurfaceKernel::Isotropic (eq. 2.1 with the poly6
-/// kernel, iso = render.iso x rho_0, the same global lattice: vertex (i, j, k) at (i, j, k) x
+/// the CPU's MarchingCubes extracts, with SurfaceKernel::Isotropic (eq. 2.1 with the poly6
+/// kernel) or Anisotropic (below), iso = render.iso x rho_0, the same global lattice: vertex (i, j, k) at (i, j, k) x
 /// cellSize), so that a GPU frame never copies particles to the CPU. Passes:
 ///  1. surface_box.comp: the particles' bounding box (atomicMin/Max on order-preserving bits),
 ///     6 words read back: the lattice spans it plus the support h and one vertex;
@@ -139,7 +139,7 @@ public:
     /// Read-back of the last anisotropic extraction's kernels, in the grid's particle order
     /// (tests: against computeAnisotropicKernels). Empty before one.
     AnisotropicKernels downloadKernels() const;
-    /// The anisotropic kernels alone (passes 0a-0b) of the grid's particles: what extract()
+    /// The anisotropic kernels alone (passes 0a-0c) of the grid's particles: what extract()
     /// runs first. Throws GpuError on the isotropic kernel.
     void computeKernels(const GpuNeighbors& grid);
 
