@@ -1,5 +1,6 @@
 // The GPU's anisotropic surface (GpuSurface with SurfaceKernel::Anisotropic, Yu & Turk 2013)
-// against the CPU's: the kernels of surface_aniso.comp (float, a Jacobi eigen-solver) against
+// against the CPU's: the Jacobi eigen-solver (eigen3.glsl, float) against Eigen on random and
+// degenerate symmetric matrices; the kernels of surface_aniso.comp against
 // computeAnisotropicKernels (double, Eigen's direct solver) on the same particles, where the
 // spectra are generic (a jittered block, a random cloud) and degenerate (a perfect lattice's
 // interior: three equal eigenvalues; a one-layer sheet on a slope: one zero; a line: two zero;
@@ -13,15 +14,20 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <map>
 #include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+
 #include "gisfluid/core/AnisotropicKernels.h"
 #include "gisfluid/core/MarchingCubes.h"
 #include "gisfluid/core/Scene.h"
 #include "gisfluid/core/Simulation.h"
+#include "gisfluid/gpu/ComputeProgram.h"
+#include "gisfluid/gpu/GpuBuffer.h"
 #include "gisfluid/gpu/GpuNeighbors.h"
 #include "gisfluid/gpu/GpuSimulation.h"
 #include "gisfluid/gpu/GpuSurface.h"
@@ -110,6 +116,101 @@ std::vector<Cloud> clouds() {
 }
 
 }  // namespace
+
+TEST(GpuAnisotropicSurface, JacobiEigenSolverMatchesEigenOnRandomAndDegenerateMatrices) {
+    // eigen3.glsl's jacobiEigen (float) on symmetric matrices: random ones, and R diag(l) R^T
+    // with random rotations R for the spectra a neighbourhood's covariance has (a ball: three
+    // equal; a sheet: one zero; a line: two zero; all zero; nearly equal pairs), against
+    // Eigen's SelfAdjointEigenSolver in double: the sorted eigenvalues, the reconstruction
+    // V diag V^T = A and V's orthonormality (the eigenvectors of a repeated eigenvalue are any
+    // basis of its space, so they are not compared one by one)
+    const char* text = R"(
+layout(local_size_x = 64) in;
+layout(std430, binding = 3) buffer In { float M[]; };
+layout(std430, binding = 4) buffer Out { float R[]; };
+uniform uint n;
+#include "eigen3.glsl"
+void main() {
+    uint i = globalIndex();
+    if (i >= n) return;
+    uint o = 6u * i;
+    mat3 a = mat3(M[o], M[o + 1u], M[o + 2u], M[o + 1u], M[o + 3u], M[o + 4u], M[o + 2u], M[o + 4u], M[o + 5u]);
+    mat3 v;
+    jacobiEigen(a, v);
+    uint r = 12u * i;
+    for (int k = 0; k < 3; ++k) {
+        R[r + uint(k)] = a[k][k];
+        for (int e = 0; e < 3; ++e) R[r + 3u + uint(3 * k + e)] = v[k][e];
+    }
+}
+)";
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<Eigen::Matrix3d> mats;
+    std::vector<std::string> kinds;
+    for (int i = 0; i < 300; ++i) {
+        Eigen::Matrix3d a;
+        for (int r = 0; r < 3; ++r)
+            for (int c = r; c < 3; ++c) a(r, c) = a(c, r) = u(rng);
+        mats.push_back(a);
+        kinds.push_back("random");
+    }
+    const std::vector<std::pair<std::string, Eigen::Vector3d>> spectra = {
+        {"ball (1, 1, 1)", {1, 1, 1}},     {"sheet (1, 1, 0)", {1, 1, 0}},   {"line (1, 0, 0)", {1, 0, 0}},
+        {"zero", {0, 0, 0}},               {"near pair (1, 1 + 1e-6, 0.3)", {1, 1 + 1e-6, 0.3}},
+        {"flat sheet (2, 1, 1e-5)", {2, 1, 1e-5}}, {"covariance scale (4e-4, 4e-4, 1e-4)", {4e-4, 4e-4, 1e-4}}};
+    for (const auto& sp : spectra)
+        for (int i = 0; i < 60; ++i) {
+            const Eigen::Matrix3d q = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized().toRotationMatrix();
+            mats.push_back(i == 0 ? Eigen::Matrix3d(sp.second.asDiagonal()) : Eigen::Matrix3d(q * sp.second.asDiagonal() * q.transpose()));
+            kinds.push_back(sp.first);
+        }
+    std::vector<float> in;
+    for (const Eigen::Matrix3d& a : mats)
+        for (float f : {a(0, 0), a(0, 1), a(0, 2), a(1, 1), a(1, 2), a(2, 2)}) in.push_back(f);
+    ComputeContext ctx;
+    ComputeProgram prog(ctx.gl(), "test_eigen3.comp", text);
+    GpuBuffer bin(ctx.gl()), bout(ctx.gl());
+    bin.upload(in.data(), in.size());
+    bout.reserve(mats.size() * 12 * 4);
+    bin.bind(3);
+    bout.bind(4);
+    prog.set("n", unsigned(mats.size()));
+    prog.run(unsigned(mats.size()), 64);
+    std::vector<float> out;
+    bout.download(out, mats.size() * 12);
+    std::map<std::string, std::array<double, 3>> worst;  // eigenvalues, reconstruction, orthonormality
+    for (std::size_t m = 0; m < mats.size(); ++m) {
+        // the float matrix the GPU got, in double
+        Eigen::Matrix3d a;
+        const float* f = &in[6 * m];
+        a << f[0], f[1], f[2], f[1], f[3], f[4], f[2], f[4], f[5];
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(a);
+        const double scale = std::max(a.cwiseAbs().maxCoeff(), 1e-30);
+        const float* r = &out[12 * m];
+        std::array<double, 3> lam = {r[0], r[1], r[2]};
+        std::sort(lam.begin(), lam.end());
+        Eigen::Matrix3d v, d = Eigen::Matrix3d::Zero();
+        for (int k = 0; k < 3; ++k) {
+            d(k, k) = r[k];
+            for (int e = 0; e < 3; ++e) v(e, k) = r[3 + 3 * k + e];
+        }
+        double dl = 0;
+        for (int k = 0; k < 3; ++k) dl = std::max(dl, std::abs(lam[std::size_t(k)] - es.eigenvalues()[k]) / scale);
+        const double dr = (v * d * v.transpose() - a).cwiseAbs().maxCoeff() / scale;
+        const double dq = (v.transpose() * v - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+        std::array<double, 3>& w = worst[kinds[m]];
+        w = {std::max(w[0], dl), std::max(w[1], dr), std::max(w[2], dq)};
+    }
+    for (const auto& [kind, w] : worst) {
+        std::printf("%-36s eigenvalues within %.2e, V diag V^T within %.2e (of max |a|), |V^T V - I| %.2e\n",
+                    kind.c_str(), w[0], w[1], w[2]);
+        // float: a few ulps of the largest entry (measured up to 1.3e-6, on the random ones)
+        EXPECT_LT(w[0], 1e-5) << kind;
+        EXPECT_LT(w[1], 1e-5) << kind;
+        EXPECT_LT(w[2], 1e-5) << kind;
+    }
+}
 
 TEST(GpuAnisotropicSurface, KernelsMatchTheCpuConstruction) {
     const float h = 0.04f;
