@@ -74,8 +74,8 @@ const RampStop kRoughnessRamp[] = {{0.0f, {0.92f, 0.90f, 0.84f, 1.f}}, {0.5f, {0
 
 // Where the map aids sit (window pixels, origin bottom left): all of them keep kMargin off the
 // right edge, and below the stats' lines (which reach across a narrow window). The arrow's
-// centre is at (W-44, H-100); the legend's bar spans x W-40..W-24 and y H-330..H-150; the scale
-// bar's right end is at W-24, its segments y 36..44.
+// centre is at (W-44, H-100); the legend's bar spans x W-40..W-24 and y H-330..H-150 (its bottom
+// no lower than y 74 in a short window); the scale bar's right end is at W-24, its segments y 36..44.
 constexpr float kMargin = 24.f;
 constexpr float kArrowR = 20.f, kArrowY = 100.f;
 constexpr float kLegendW = 16.f, kLegendTop = 150.f, kLegendBottom = 330.f;
@@ -242,7 +242,11 @@ void Hud::setWaterLegendShown(bool shown) {
 
 void Hud::placeMapAids() {
     const float w = float(m_width), h = float(m_height);
-    const float x1 = w - kMargin, x0 = x1 - kLegendW, yTop = h - kLegendTop, yBottom = h - kLegendBottom;
+    // In a short window (under 404 px) the legends' bottom stops above the scale bar and its
+    // label, so that they never overlap it; their top stays below the stats' lines.
+    const float x1 = w - kMargin, x0 = x1 - kLegendW;
+    const float yBottom = std::max(h - kLegendBottom, kBarY + kBarH + 30.f);
+    const float yTop = std::max(h - kLegendTop, yBottom + 20.f);
     auto legend = [&](osg::Geometry& g, const RampStop* stops, std::size_t n, float dx = 0.f) {
         const float l0 = x0 - dx, l1 = x1 - dx;
         Tris t(g);
