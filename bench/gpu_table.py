@@ -41,17 +41,20 @@ def main(path):
     f, st = d.get("gpu_frame_ms", {}), d.get("gpu_frame_steps", {})
     su, t = d.get("gpu_surface_ms", {}), d.get("gpu_surface_triangles", {})
     state = d.get("gpu_frame_state", {})
+    iso = d.get("gpu_surface_isotropic_ms", {})
     if f:
-        print("wcsph column settling, frames of 1/30 s:")
+        print("wcsph column settling, frames of 1/30 s; the surface with the anisotropic kernels (the app's default), "
+              "the isotropic one beside it:")
         print("particles   frame ms (steps)   ns/particle-step   steps/s   surface ms (triangles)   "
-              "frame with surface ms   max speed m/s, non-finite")
+              "frame with surface ms   isotropic surface ms   max speed m/s, non-finite")
         for n in by_size(f):
             steps = max(1, st.get(n, 1))
             surf = "skipped (lattice cap)" if su.get(n) is None else f"{su[n]:.1f} ({t.get(n)})"
             both = "-" if su.get(n) is None else f"{f[n] + su[n]:.1f}"
             s = state.get(n, {})
+            isos = "-" if iso.get(n) is None else f"{iso[n]:.1f}"
             print(f"{int(n):>9}   {f[n]:>8.1f} ({steps:>3})   {f[n] * 1e6 / (int(n) * steps):>16.2f}   "
-                  f"{steps * 1e3 / f[n]:>7.0f}   {surf:>22}   {both:>21}   "
+                  f"{steps * 1e3 / f[n]:>7.0f}   {surf:>22}   {both:>21}   {isos:>20}   "
                   f"{s.get('max_speed_m_s', float('nan')):.2f}, {s.get('nonfinite')}")
     for key, method in (("gpu_jacksboro_flood", "wcsph"), ("gpu_jacksboro_flood_dfsph", "dfsph")):
         flood_table(d.get(key, {}), method)
