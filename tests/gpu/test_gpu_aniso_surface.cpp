@@ -31,51 +31,13 @@
 #include "gisfluid/gpu/GpuNeighbors.h"
 #include "gisfluid/gpu/GpuSimulation.h"
 #include "gisfluid/gpu/GpuSurface.h"
+#include "SurfaceMeasure.h"
 
 using namespace gisfluid;
 using namespace gisfluid::gpu;
+using namespace gisfluid::test;
 
 namespace {
-
-using Vec = std::array<double, 3>;
-Vec sub(const Vec& a, const Vec& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec cross(const Vec& a, const Vec& b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
-/// Area and enclosed volume (divergence theorem) of a triangle list.
-struct Measure {
-    double area = 0.0, volume = 0.0;
-    void add(const Vec& a, const Vec& b, const Vec& c) {
-        const Vec n = cross(sub(b, a), sub(c, a));
-        area += 0.5 * std::sqrt(dot(n, n));
-        volume += dot(a, cross(b, c)) / 6.0;
-    }
-};
-
-Measure measureCpu(const SurfaceMesh& mesh) {
-    Measure m;
-    auto vtx = [&](std::uint32_t i) {
-        return Vec{mesh.positions[3 * i], mesh.positions[3 * i + 1], mesh.positions[3 * i + 2]};
-    };
-    for (std::size_t t = 0; t < mesh.triangleCount(); ++t)
-        m.add(vtx(mesh.indices[3 * t]), vtx(mesh.indices[3 * t + 1]), vtx(mesh.indices[3 * t + 2]));
-    return m;
-}
-
-Measure measureGpu(const std::vector<float>& v, std::uint32_t tris) {
-    Measure m;
-    for (std::uint32_t t = 0; t < tris; ++t) {
-        Vec c[3];
-        for (int k = 0; k < 3; ++k) {
-            const float* q = &v[(3 * std::size_t(t) + std::size_t(k)) * GpuSurface::kFloatsPerVertex];
-            c[k] = {q[0], q[1], q[2]};
-        }
-        m.add(c[0], c[1], c[2]);
-    }
-    return m;
-}
 
 struct Cloud {
     explicit Cloud(std::string n) : name(std::move(n)) {}

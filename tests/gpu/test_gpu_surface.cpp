@@ -25,29 +25,13 @@
 #include "gisfluid/gpu/GpuNeighbors.h"
 #include "gisfluid/gpu/GpuSimulation.h"
 #include "gisfluid/gpu/GpuSurface.h"
+#include "SurfaceMeasure.h"
 
 using namespace gisfluid;
 using namespace gisfluid::gpu;
+using namespace gisfluid::test;
 
 namespace {
-
-using Vec = std::array<double, 3>;
-Vec sub(const Vec& a, const Vec& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec cross(const Vec& a, const Vec& b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
-/// Area and enclosed volume (divergence theorem: sum of a . (b x c) / 6 over the triangles,
-/// each counter-clockwise seen from outside) of a triangle list.
-struct Measure {
-    double area = 0.0, volume = 0.0;
-    void add(const Vec& a, const Vec& b, const Vec& c) {
-        const Vec n = cross(sub(b, a), sub(c, a));
-        area += 0.5 * std::sqrt(dot(n, n));
-        volume += dot(a, cross(b, c)) / 6.0;
-    }
-};
 
 /// The triangles of a GPU surface as sortable rows of their 3 x kFloatsPerVertex floats' bits
 /// (exact: the sparse and dense lattices must give the very same numbers).
@@ -105,12 +89,7 @@ TEST(GpuSurface, MatchesTheCpuIsotropicSurfaceOnTheSameParticles) {
     MarchingCubes cpu(ms);
     SurfaceMesh mesh;
     cpu.extract(p.x.data(), p.y.data(), p.z.data(), p.size(), mesh);
-    Measure cm;
-    auto vtx = [&](std::uint32_t i) {
-        return Vec{mesh.positions[3 * i], mesh.positions[3 * i + 1], mesh.positions[3 * i + 2]};
-    };
-    for (std::size_t t = 0; t < mesh.triangleCount(); ++t)
-        cm.add(vtx(mesh.indices[3 * t]), vtx(mesh.indices[3 * t + 1]), vtx(mesh.indices[3 * t + 2]));
+    const Measure cm = measureCpu(mesh);
 
     GpuSurface gpu(ctx, ms);
     const std::uint32_t tris = gpu.extract(sim);
@@ -219,12 +198,7 @@ TEST(GpuSurface, SparseLatticeExtractsAThinSheetOverALargeArea) {
     MarchingCubes cpu(ms);
     SurfaceMesh mesh;
     cpu.extract(x.data(), y.data(), z.data(), n, mesh);
-    Measure cm;
-    auto vtx = [&](std::uint32_t i) {
-        return Vec{mesh.positions[3 * i], mesh.positions[3 * i + 1], mesh.positions[3 * i + 2]};
-    };
-    for (std::size_t t = 0; t < mesh.triangleCount(); ++t)
-        cm.add(vtx(mesh.indices[3 * t]), vtx(mesh.indices[3 * t + 1]), vtx(mesh.indices[3 * t + 2]));
+    const Measure cm = measureCpu(mesh);
     const double faces = 2.0 * double(side) * double(side) * std::sqrt(1.0 + double(slope) * double(slope));
     std::printf("sheet of %zu particles: dense box %llu vertices (cap %llu); sparse %llu bricks, %llu vertices "
                 "(%.2f %% of the box); triangles cpu %zu gpu %u; area cpu %.1f gpu %.1f faces %.1f m^2; "

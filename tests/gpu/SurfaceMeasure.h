@@ -1,0 +1,56 @@
+#pragma once
+/// @file SurfaceMeasure.h
+/// The area and enclosed volume of a surface's triangles (the CPU's SurfaceMesh, or a GPU
+/// surface's vertex floats), for the tests that hold the GPU surface to the CPU's.
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "gisfluid/core/MarchingCubes.h"
+#include "gisfluid/gpu/GpuSurface.h"
+
+namespace gisfluid::test {
+
+using Vec = std::array<double, 3>;
+inline Vec sub(const Vec& a, const Vec& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline Vec cross(const Vec& a, const Vec& b) {
+    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+inline double dot(const Vec& a, const Vec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/// Area and enclosed volume (divergence theorem: sum of a . (b x c) / 6 over the triangles,
+/// each counter-clockwise seen from outside) of a triangle list.
+struct Measure {
+    double area = 0.0, volume = 0.0;
+    void add(const Vec& a, const Vec& b, const Vec& c) {
+        const Vec n = cross(sub(b, a), sub(c, a));
+        area += 0.5 * std::sqrt(dot(n, n));
+        volume += dot(a, cross(b, c)) / 6.0;
+    }
+};
+
+inline Measure measureCpu(const SurfaceMesh& mesh) {
+    Measure m;
+    auto vtx = [&](std::uint32_t i) {
+        return Vec{mesh.positions[3 * i], mesh.positions[3 * i + 1], mesh.positions[3 * i + 2]};
+    };
+    for (std::size_t t = 0; t < mesh.triangleCount(); ++t)
+        m.add(vtx(mesh.indices[3 * t]), vtx(mesh.indices[3 * t + 1]), vtx(mesh.indices[3 * t + 2]));
+    return m;
+}
+
+/// The corner k (0..2) of GPU triangle t: its position from the vertex floats.
+inline Vec gpuCorner(const std::vector<float>& v, std::uint32_t t, int k) {
+    const float* q = &v[(3 * std::size_t(t) + std::size_t(k)) * gpu::GpuSurface::kFloatsPerVertex];
+    return {q[0], q[1], q[2]};
+}
+
+inline Measure measureGpu(const std::vector<float>& v, std::uint32_t tris) {
+    Measure m;
+    for (std::uint32_t t = 0; t < tris; ++t) m.add(gpuCorner(v, t, 0), gpuCorner(v, t, 1), gpuCorner(v, t, 2));
+    return m;
+}
+
+}  // namespace gisfluid::test
