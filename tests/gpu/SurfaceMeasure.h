@@ -53,4 +53,32 @@ inline Measure measureGpu(const std::vector<float>& v, std::uint32_t tris) {
     return m;
 }
 
+/// One layer of particles at `spacing` on a slope over side x side metres (y = slope x): a
+/// flood's thin sheet.
+struct Sheet {
+    std::vector<float> x, y, z;
+};
+inline Sheet slopedSheet(float side, float slope, float spacing) {
+    Sheet s;
+    for (float px = 0.f; px <= side; px += spacing)
+        for (float pz = 0.f; pz <= side; pz += spacing) {
+            s.x.push_back(px);
+            s.y.push_back(slope * px);
+            s.z.push_back(pz);
+        }
+    return s;
+}
+
+/// The surface settings of particles of radius r (spacing 2r, support 4r, water's mass) on a
+/// lattice of cell r at iso isoFraction rho_0.
+inline MarchingCubesSettings sheetSurfaceSettings(SurfaceKernel kernel, float r, float isoFraction) {
+    MarchingCubesSettings ms;
+    ms.kernel = kernel;
+    ms.cellSize = r;
+    ms.supportRadius = 4.f * r;
+    ms.particleMass = 1000.f * 8.f * r * r * r;
+    ms.isoDensity = isoFraction * 1000.f;
+    return ms;
+}
+
 }  // namespace gisfluid::test

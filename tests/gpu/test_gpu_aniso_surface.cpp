@@ -267,20 +267,9 @@ TEST(GpuAnisotropicSurface, AOneLayerSheetIsOneSlabLikeTheCpus) {
     // kernel loses at iso rho_0 / 2 (its field peaks near 0.6 rho_0 between particles and dips
     // below between them); the anisotropic kernels flatten it into one slab on both devices.
     const float r = 0.5f, spacing = 2.f * r, side = 40.f, slope = 0.4f;
-    std::vector<float> x, y, z;
-    for (float px = 0.f; px <= side; px += spacing)
-        for (float pz = 0.f; pz <= side; pz += spacing) {
-            x.push_back(px);
-            y.push_back(slope * px);
-            z.push_back(pz);
-        }
+    const auto [x, y, z] = slopedSheet(side, slope, spacing);
     const std::size_t n = x.size();
-    MarchingCubesSettings ms;
-    ms.kernel = SurfaceKernel::Anisotropic;
-    ms.cellSize = r;
-    ms.supportRadius = 4.f * r;
-    ms.particleMass = 1000.f * spacing * spacing * spacing;
-    ms.isoDensity = 0.5f * 1000.f;
+    const MarchingCubesSettings ms = sheetSurfaceSettings(SurfaceKernel::Anisotropic, r, 0.5f);
     MarchingCubes cpu(ms);
     SurfaceMesh mesh;
     cpu.extract(x.data(), y.data(), z.data(), n, mesh);

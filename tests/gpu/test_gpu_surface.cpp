@@ -157,20 +157,10 @@ TEST(GpuSurface, SparseLatticeExtractsAThinSheetOverALargeArea) {
     // kMaxVertices; the sparse one extracts it, with the CPU's triangles, area and volume, and
     // the sheet's two faces' area; its active bricks hold a small part of the box.
     const float r = 0.5f, spacing = 2.f * r, side = 250.f, rise = 150.f, slope = rise / side;
-    std::vector<float> x, y, z;
-    for (float px = 0.f; px <= side; px += spacing)
-        for (float pz = 0.f; pz <= side; pz += spacing) {
-            x.push_back(px);
-            y.push_back(slope * px);
-            z.push_back(pz);
-        }
+    const auto [x, y, z] = slopedSheet(side, slope, spacing);
     const std::size_t n = x.size();
-    MarchingCubesSettings ms;
-    ms.kernel = SurfaceKernel::Isotropic;
-    ms.cellSize = r;
-    ms.supportRadius = 4.f * r;
-    ms.particleMass = 1000.f * spacing * spacing * spacing;
-    ms.isoDensity = 0.3f * 1000.f;  // a single layer's field peaks near 0.6 rho_0 (poly6, h = 2 spacings)
+    // a single layer's field peaks near 0.6 rho_0 (poly6, h = 2 spacings)
+    const MarchingCubesSettings ms = sheetSurfaceSettings(SurfaceKernel::Isotropic, r, 0.3f);
 
     ComputeContext ctx;
     GpuNeighbors grid(ctx);
