@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "gisfluid/core/MarchingCubes.h"
+#include "gisfluid/core/Scene.h"
 #include "gisfluid/gpu/GpuSurface.h"
 
 namespace gisfluid::test {
@@ -51,6 +52,25 @@ inline Measure measureGpu(const std::vector<float>& v, std::uint32_t tris) {
     Measure m;
     for (std::uint32_t t = 0; t < tris; ++t) m.add(gpuCorner(v, t, 0), gpuCorner(v, t, 1), gpuCorner(v, t, 2));
     return m;
+}
+
+/// A dam break's scene: a 0.2 m cube of water in the corner of a 0.6 x 0.6 x 0.2 m tank,
+/// particles of radius r, wcsph, no bed friction.
+inline Scene damBreak(double r) {
+    Scene sc;
+    sc.fluid.particleRadius = r;
+    sc.fluid.method = "wcsph";
+    sc.terrain.bedFriction = "none";
+    sc.box.enabled = true;
+    sc.box.max[0] = 0.6;
+    sc.box.max[1] = 0.6;
+    sc.box.max[2] = 0.2;
+    BlockSpec b;
+    b.max[0] = 0.2;
+    b.max[1] = 0.2;
+    b.max[2] = 0.2;
+    sc.blocks.push_back(b);
+    return sc;
 }
 
 /// One layer of particles at `spacing` on a slope over side x side metres (y = slope x): a

@@ -223,19 +223,7 @@ TEST(GpuAnisotropicSurface, MatchesTheCpuAnisotropicSurfaceOnTheSameParticles) {
     // a dam break after a few GPU frames (an irregular free surface, a splash front), read back
     // once and given to both, as GpuSurface.MatchesTheCpuIsotropicSurfaceOnTheSameParticles
     ComputeContext ctx;
-    Scene sc;
-    sc.fluid.particleRadius = 0.01;
-    sc.fluid.method = "wcsph";
-    sc.terrain.bedFriction = "none";
-    sc.box.enabled = true;
-    sc.box.max[0] = 0.6;
-    sc.box.max[1] = 0.6;
-    sc.box.max[2] = 0.2;
-    BlockSpec b;
-    b.max[0] = 0.2;
-    b.max[1] = 0.2;
-    b.max[2] = 0.2;
-    sc.blocks.push_back(b);
+    const Scene sc = damBreak(0.01);
     const SimulationConfig cfg = resolveConfig(sc, nullptr);
     GpuSimulation sim(ctx, cfg, nullptr);
     sim.addBlock(sc.blocks[0]);

@@ -43,22 +43,6 @@ std::vector<std::array<std::uint32_t, 3 * GpuSurface::kFloatsPerVertex>> triangl
     return rows;
 }
 
-Scene damBreak(double r) {
-    Scene sc;
-    sc.fluid.particleRadius = r;
-    sc.fluid.method = "wcsph";
-    sc.terrain.bedFriction = "none";
-    sc.box.enabled = true;
-    sc.box.max[0] = 0.6;
-    sc.box.max[1] = 0.6;
-    sc.box.max[2] = 0.2;
-    BlockSpec b;
-    b.max[0] = 0.2;
-    b.max[1] = 0.2;
-    b.max[2] = 0.2;
-    sc.blocks.push_back(b);
-    return sc;
-}
 
 /// An isotropic surface on a lattice of 1 cm cells, support 4 cm (the caps' tests).
 MarchingCubesSettings centimetreLattice() {
