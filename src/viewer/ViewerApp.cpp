@@ -38,7 +38,7 @@ namespace {
 /// How much one wheel notch changes the camera's distance (OSG's own default step).
 constexpr double kWheelZoomStep = 0.1;
 
-/// A scene's tank (fluid.box) where it has no terrain: its floor, a muted grey, and its twelve
+/// A scene's tank (its "box") where it has no terrain: its floor, a muted grey, and its twelve
 /// edges, so the water of a dam break stands on something and its walls read (in the world
 /// frame's simulation coordinates; unlit: it is a frame of reference, not a surface to shade).
 osg::ref_ptr<osg::Geode> tankNode(const gisfluid::WallBox& b) {
@@ -67,7 +67,7 @@ osg::ref_ptr<osg::Geode> tankNode(const gisfluid::WallBox& b) {
     edges->setColorArray(ec.get(), osg::Array::BIND_OVERALL);
     edges->addPrimitiveSet(new osg::DrawArrays(GL_LINES, 0, GLsizei(ev->size())));
     auto geode = osg::ref_ptr<osg::Geode>(new osg::Geode);
-    geode->setName("tank (fluid.box)");
+    geode->setName("tank (the scene's box)");
     geode->addDrawable(floor.get());
     geode->addDrawable(edges.get());
     osg::StateSet* ss = geode->getOrCreateStateSet();

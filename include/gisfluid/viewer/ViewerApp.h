@@ -42,7 +42,7 @@ class ForwardingCallback;
 /// Dem the whole DEM from the south, every corner of it in the frame; Sources centred on the
 /// fluid sources, about a third of the DEM across; Auto: the whole DEM (its sources lie on it),
 /// and a headless screenshot with water in it looks at the water (ViewerApp::focusOnWater).
-/// A scene with no terrain starts with its tank (fluid.box) in the frame, whichever the view.
+/// A scene with no terrain starts with its tank (the scene's box) in the frame, whichever the view.
 /// The wheel zooms: up (X button 4) in, towards the point under the cursor, down out.
 enum class HomeView { Auto, Dem, Sources };
 
