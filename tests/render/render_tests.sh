@@ -434,8 +434,10 @@ PY
 
   gpu_aniso_thin_flow)
     # The gpu device draws the scene's render.surface_kernel, anisotropic by default as the
-    # CPU's (GpuSurface with Yu & Turk's kernels): a thin flow down the Maungawhau DEM, one
-    # particle thick, that the isotropic kernel never lifts to iso rho_0 / 2. The GPU's
+    # CPU's (GpuSurface with Yu & Turk's kernels): the flow of 317 particles down the Maungawhau
+    # DEM after 10 s, spread a particle thick or thinner (most of it scattered particles, drawn
+    # as the k_n blobs of kernels with under N_eps neighbours), which the isotropic kernel never
+    # lifts to iso rho_0 / 2. The GPU's
     # anisotropic water within 30 % of the CPU's (measured 3307 vs 3294 px on llvmpipe), over
     # 10 times its own isotropic image's (measured 0 px), no particle read-back.
     A=(data/volcano_maungawhau_10m.asc --headless --source 378,307 --frames 300 --width 640 --height 360)
