@@ -20,6 +20,9 @@
 #define SSBO_BOUNDARY_TABLE layout(std430, binding = 22) buffer BoundaryTable { float PhiT[1025]; float SlopeT[1025]; };
 #define SSBO_BOUNDARY_ACC layout(std430, binding = 23) buffer BoundaryAccs { vec4 BAcc[]; };  /* the wall's pressure push */
 #define SSBO_RHO_TOTAL layout(std430, binding = 24) buffer RhoTotals { float RhoTotal[]; };  /* with the boundary's share */
+/* wcsph's neighbour data in slot order (wcsph_pressure.comp writes them, wcsph_forces.comp reads
+   them where its walk finds the neighbour): the velocity and p / rho^2, and rho */
+#define SSBO_SLOT_NEIGHBOURS layout(std430, binding = 47) buffer SlotNeighbours { vec4 SNbr[]; }; layout(std430, binding = 48) buffer SlotRho { float SRho[]; };
 #define SSBO_STEP_MAX layout(std430, binding = 25) buffer StepMaxima { uint StepMax[8]; };  /* max |v|^2, |a|^2, rho bits; clamp counts */
 /* The 27-cell walk: the grid and the slot-order positions. */
 #define SSBO_GRID SSBO_CELL_COUNTS SSBO_CELL_STARTS SSBO_SORTED SSBO_SORTED_POS

@@ -2,9 +2,10 @@
 // eq. (6), -m (p_i / rho_i^2 + p_j / rho_j^2) grad W, the laminar viscosity of Morris et al. 1997,
 // 2 (d + 2) nu (m / rho_j) (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W, the boundary's push
 // (wcsph_pressure.comp) and gravity along -y; rho with the boundary's share.
-// One invocation per slot, over the distinct buckets of its 27 cells.
+// One invocation per slot, over the distinct buckets of its 27 cells; each neighbour's v, p / rho^2
+// and rho read in slot order (SNbr, SRho: wcsph_pressure.comp gathered them), as its position.
 layout(local_size_x = 128) in;
-SSBO_GRID SSBO_RHO_TOTAL SSBO_PRESSURE SSBO_VELOCITIES SSBO_ACCELERATIONS SSBO_BOUNDARY_ACC
+SSBO_GRID SSBO_SLOT_NEIGHBOURS SSBO_ACCELERATIONS SSBO_BOUNDARY_ACC
 uniform uint n;
 uniform float h;
 uniform float invH;
@@ -18,9 +19,9 @@ void main() {
     if (k >= n) return;
     vec3 p = SPos[k].xyz;
     uint i = Sorted[k];
-    float rhoi = RhoTotal[i];
-    float pri = Pressure[i] / (rhoi * rhoi);
-    vec3 vi = vec3(VX[i], VY[i], VZ[i]);
+    vec4 own = SNbr[k];
+    float pri = own.w;
+    vec3 vi = own.xyz;
     float h2 = h * h, eps = 0.01 * h2, viscCoef = 10.0 * viscosity;
     uint keys[27];
     int nk = stencilKeys(cellOf(p, invH), tableMask, keys);
@@ -30,12 +31,12 @@ void main() {
         for (uint s = b; s < e; ++s) {
             vec3 d = p - SPos[s].xyz;
             float r2 = dot(d, d);
-            uint j = Sorted[s];
-            if (r2 >= h2 || j == i) continue;
+            if (r2 >= h2 || s == k) continue;
             float gw = cubicGradFactor(sqrt(r2), h);
-            float rhoj = RhoTotal[j];
-            float prj = Pressure[j] / (rhoj * rhoj);
-            float vDotX = dot(vi - vec3(VX[j], VY[j], VZ[j]), d);
+            vec4 nj = SNbr[s];
+            float rhoj = SRho[s];
+            float prj = nj.w;
+            float vDotX = dot(vi - nj.xyz, d);
             float f = -mass * (pri + prj) * gw + viscCoef * (mass / rhoj) * vDotX / (r2 + eps) * gw;
             a += f * d;
         }

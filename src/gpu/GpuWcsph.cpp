@@ -14,7 +14,8 @@ GpuWcsph::GpuWcsph(ComputeContext& ctx, const SolverParams& params, const Height
       m_pressure(ctx.gl(), "wcsph_pressure.comp"), m_forces(ctx.gl(), "wcsph_forces.comp"),
       m_terrain(ctx.gl(), terrain),
       m_vx(ctx.gl()), m_vy(ctx.gl()), m_vz(ctx.gl()), m_p(ctx.gl()),
-      m_ax(ctx.gl()), m_ay(ctx.gl()), m_az(ctx.gl()), m_table(ctx.gl()), m_bacc(ctx.gl()), m_rhoTotal(ctx.gl()) {
+      m_ax(ctx.gl()), m_ay(ctx.gl()), m_az(ctx.gl()), m_table(ctx.gl()), m_bacc(ctx.gl()), m_rhoTotal(ctx.gl()),
+      m_slotNeighbours(ctx.gl()), m_slotRho(ctx.gl()) {
     // The CPU's own density-map tables (WcsphSolver's: spacing h / 2), read at their nodes, so
     // both devices interpolate the same values.
     const float h = params.supportRadius;
@@ -79,17 +80,21 @@ void GpuWcsph::computeAccelerations() {
     m_az.reserve(n * 4);
     m_bacc.reserve(n * 16);
     m_rhoTotal.reserve(n * 4);
+    m_slotNeighbours.reserve(n * 16);
+    m_slotRho.reserve(n * 4);
     m_grid.bindGrid();
     m_p.bind(16);
     m_table.bind(22);
     m_bacc.bind(23);
     m_rhoTotal.bind(24);
+    m_vx.bind(13); m_vy.bind(14); m_vz.bind(15);
+    m_slotNeighbours.bind(47);
+    m_slotRho.bind(48);
     setDensityMap(m_pressure);
     m_pressure.set("n", unsigned(n));
     m_pressure.set("restDensity", m_params.restDensity);
     m_pressure.set("stiffness", m_params.stiffness);
     m_pressure.run(unsigned(n));
-    m_vx.bind(13); m_vy.bind(14); m_vz.bind(15);
     m_ax.bind(17); m_ay.bind(18); m_az.bind(19);
     m_forces.set("n", unsigned(n));
     m_forces.set("h", m_params.supportRadius);

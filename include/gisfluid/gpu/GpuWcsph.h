@@ -64,6 +64,8 @@ private:
     ComputeProgram m_pressure, m_forces;
     GpuTerrain m_terrain;
     GpuBuffer m_vx, m_vy, m_vz, m_p, m_ax, m_ay, m_az, m_table, m_bacc, m_rhoTotal;
+    /// the forces pass's neighbour data in slot order (v, p / rho^2; rho), gathered by the EOS pass
+    GpuBuffer m_slotNeighbours, m_slotRho;
 };
 
 }  // namespace gisfluid::gpu
