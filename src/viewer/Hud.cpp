@@ -410,12 +410,12 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
     }
     const StageTimes& pf = m_perFrameMs;
     char stages[256];
-    if (m_untimed.empty())
+    if (!*m_untimed)
         std::snprintf(stages, sizeof stages,
                       "neighbours %.1f  density %.1f  pressure %.1f  forces %.1f  terrain %.1f  surface %.1f  render %.1f",
                       pf.neighbors, pf.density, pf.pressure, pf.forces, pf.terrain, pf.surface, renderMs);
     else
-        std::snprintf(stages, sizeof stages, "stages not timed (%s)  render %.1f", m_untimed.c_str(), renderMs);
+        std::snprintf(stages, sizeof stages, "stages not timed (%s)  render %.1f", m_untimed, renderMs);
     char buf[1024];
     int n = std::snprintf(buf, sizeof(buf),
                           "FPS %s%s   particles %zu   t = %.2f s%s\n"

@@ -701,7 +701,7 @@ void ViewerApp::setGpuWater(const GpuWaterBuffers& buffers, const osg::BoundingB
 }
 
 void ViewerApp::setDeviceLabel(const std::string& label) { m_hud->setDevice(label); }
-void ViewerApp::setStageTimesUntimed(const std::string& why) { m_hud->setStageTimesUntimed(why); }
+void ViewerApp::setStageTimesUntimed(const char* why) { m_hud->setStageTimesUntimed(why); }
 
 void ViewerApp::setWindowSolver(WindowSolver* solver) {
     m_windowSolver = solver;

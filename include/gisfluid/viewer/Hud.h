@@ -73,8 +73,9 @@ public:
     /// bits), glx"); empty (the default): nothing, the cpu device.
     void setDevice(const std::string& device) { m_device = device; }
     /// Why the stage times are not measured (the gpu device where its passes are not timed);
-    /// non-empty: the ms/frame line says so instead of showing zeros. Empty: the times.
-    void setStageTimesUntimed(const std::string& why) { m_untimed = why; }
+    /// non-empty: the ms/frame line says so instead of showing zeros. Empty: the times. A string
+    /// with static storage (a literal): it is kept, not copied (set at every GPU frame).
+    void setStageTimesUntimed(const char* why) { m_untimed = why ? why : ""; }
     /// The stats text as last refreshed (what the top left shows).
     std::string statsText() const { return m_stats->getText().createUTF8EncodedString(); }
     /// Refreshes the text; fps < 0 when unknown. Stage times are shown per simulated frame since
@@ -103,7 +104,7 @@ private:
     bool m_legendRoughness = false, m_legendImagery = false;
     std::string m_message;
     std::string m_device;
-    std::string m_untimed;
+    const char* m_untimed = "";
     double m_targetRate = 0.0;
     int m_width = 0;
     StageTimes m_lastMs;      ///< the stage totals at the last refresh that saw a new frame

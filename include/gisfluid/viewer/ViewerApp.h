@@ -138,8 +138,8 @@ public:
                      const SimulationCounters& counters, const std::vector<Emitter>& sources, const StageTimes& stageMs = {});
     /// The Hud's device after the method, e.g. "gpu: llvmpipe (LLVM 15.0.6, 256 bits), glx".
     void setDeviceLabel(const std::string& label);
-    /// Hud::setStageTimesUntimed: why the stage times are not measured ("": they are).
-    void setStageTimesUntimed(const std::string& why);
+    /// Hud::setStageTimesUntimed: why the stage times are not measured ("": they are; a literal).
+    void setStageTimesUntimed(const char* why);
     Hud& hud() { return *m_hud; }
     GpuFluidNode* gpuFluid() { return m_gpuFluid.get(); }
     /// One viewer.frame() (event, update, draw) then glFinish(). The render time goes to
