@@ -46,7 +46,7 @@ if(GISFLUID_BUILD_TESTS)
   # The GPU summary on 2000 particles (llvmpipe here): it runs and writes its JSON.
   if(TARGET gisfluid_gpu)
     add_test(NAME bench.gpu_smoke
-             COMMAND bash -c "\"$0\" --gpu-summary \"$1\" --gpu-sizes 2000 && grep -q realtime_factor_with_surface \"$1\" && grep -q wcsph_forces.comp \"$1\" && python3 \"$2\" \"$1\" --sections gpu_frame_ms,gpu_frame_state,cpu_frame_state,gpu_jacksboro_flood,gpu_jacksboro_flood_dfsph,gpu_wcsph_accelerations_ns_per_particle,gpu_dfsph_frame_ms,gpu_dfsph_frame_state,cpu_dfsph_frame_state,gpu_pass_profiles"
+             COMMAND bash -c "\"$0\" --gpu-summary \"$1\" --gpu-sizes 2000 && grep -q realtime_factor_with_surface \"$1\" && grep -q wcsph_forces.comp \"$1\" && python3 \"$2\" \"$1\" --sections gpu_frame_ms,gpu_frame_state,cpu_frame_state,gpu_jacksboro_flood,gpu_jacksboro_flood_dfsph,gpu_wcsph_accelerations_ns_per_particle,gpu_dfsph_frame_ms,gpu_dfsph_frame_state,cpu_dfsph_frame_state,gpu_reorder_step_ms,gpu_reorder_state,gpu_pass_profiles"
                      $<TARGET_FILE:gisfluid-bench> ${CMAKE_BINARY_DIR}/bench_gpu_smoke.json
                      ${CMAKE_CURRENT_SOURCE_DIR}/gpu_summary_check.py)
     set_tests_properties(bench.gpu_smoke PROPERTIES LABELS "bench;gpu" ENVIRONMENT LP_NUM_THREADS=2 TIMEOUT 60)

@@ -53,7 +53,7 @@ fi
 LP_NUM_THREADS=2 .device/bin/gisfluid-bench --flood-terrain .device/flood_terrain.cbor \
   --gpu-summary /tmp/gisfluid-device-rehearsal.json --gpu-sizes 2000 --gpu-budget-s 60 2>/dev/null
 python3 bench/gpu_summary_check.py /tmp/gisfluid-device-rehearsal.json --context egl \
-  --sections gpu_frame_ms,gpu_jacksboro_flood,gpu_jacksboro_flood_dfsph,gpu_wcsph_accelerations_ns_per_particle,gpu_dfsph_frame_ms,cpu_frame_state \
+  --sections gpu_frame_ms,gpu_jacksboro_flood,gpu_jacksboro_flood_dfsph,gpu_wcsph_accelerations_ns_per_particle,gpu_dfsph_frame_ms,cpu_frame_state,gpu_reorder_step_ms \
   >/tmp/gisfluid-device-rehearsal-check.txt || { cat /tmp/gisfluid-device-rehearsal-check.txt; exit 1; }
 echo "device_bundle.sh: the rehearsal ran through EGL and held its checks ($(sed -n 1p /tmp/gisfluid-device-rehearsal-check.txt))"
 du -sh .device .gl | tr '\n' ' '

@@ -4,6 +4,7 @@
 //   gisfluid-bench --benchmark_filter=neighbors/grid_ranges   one family
 //   gisfluid-bench --summary FILE.json  a short run of everything, headline figures as JSON
 //   gisfluid-bench --gpu-summary FILE.json [--gpu-sizes 128000,1000000,4000000,16000000]
+//                  [--gpu-budget-s S] [--gpu-sections frames,flood,accelerations,dfsph,reorder]
 //                                       the GPU path's passes (GpuWcsph) beside the CPU solver's,
 //                                       a whole GPU frame with its surface (GpuSurface), and the
 //                                       Jacksboro flood with its surface (sizes up to 1M)
@@ -24,6 +25,7 @@
 #include <algorithm>
 #include <atomic>
 #include <new>
+#include <random>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -1397,11 +1399,84 @@ void gpuDfsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
     }
 }
 
+/// The reorder (GpuSimulation::reorder, every neighbors.reorder_every steps) against none:
+/// tankScene's block of n particles added in a random order (the most a long flow's mixing can
+/// leave of the order of emission) to two GPU runs, every 16 steps (the default) and never,
+/// which then take 16-step rounds in turn; the best round of 3 after one warm-up round each,
+/// in ms a step (glFinish after each round), and their ratio side by side.
+void gpuReorderSteps(gpu::ComputeContext& ctx, const std::vector<long>& sizes, GpuSummary& S) {
+    for (long n : sizes) {
+        if (!S.withinBudget("reorder", n)) continue;
+        try {
+            Scene sc = tankScene(n, "wcsph");
+            sc.terrain.bedFriction = "none";
+            SimulationConfig cfg = resolveConfig(sc, nullptr);
+            Particles p;
+            {
+                Simulation lattice(cfg, nullptr);
+                lattice.addBlock(sc.blocks[0]);
+                p = lattice.particles();
+            }
+            std::vector<std::uint32_t> order(p.size());
+            for (std::size_t i = 0; i < order.size(); ++i) order[i] = std::uint32_t(i);
+            std::mt19937 rng(7);
+            std::shuffle(order.begin(), order.end(), rng);
+            p.permute(order);
+            cfg.reorderEvery = 16;
+            gpu::GpuSimulation sorted(ctx, cfg, nullptr);
+            cfg.reorderEvery = 0;
+            gpu::GpuSimulation mixed(ctx, cfg, nullptr);
+            sorted.addParticles(p);
+            mixed.addParticles(p);
+            double best[2] = {1e30, 1e30};
+            gpu::GpuSimulation* runs[2] = {&sorted, &mixed};
+            for (int round = 0; round < 4; ++round)
+                for (int r = 0; r < 2; ++r) {
+                    const double t0 = nowS();
+                    for (int k = 0; k < 16; ++k) runs[r]->step(1.0 / 30.0);
+                    ctx.finish();
+                    if (round > 0) best[r] = std::min(best[r], (nowS() - t0) / 16.0);
+                }
+            const std::string key = std::to_string(p.size());
+            S.out["gpu_reorder_step_ms"][key] = {{"reorder_every_16", best[0] * 1e3}, {"never", best[1] * 1e3},
+                                                 {"never_over_reorder", best[1] / best[0]},
+                                                 {"steps", sorted.counters().steps},
+                                                 {"reorders", sorted.reorders()}};
+            S.out["gpu_reorder_state"][key] = {{"reorder_every_16", gpuRunSanity(sorted, nullptr)},
+                                               {"never", gpuRunSanity(mixed, nullptr)}};
+            // where the difference goes: 16 more steps of each with the passes timed
+            gpu::GpuProfiler& prof = ctx.profiler();
+            const char* names[2] = {"reorder_every_16", "never"};
+            if (prof.enable(true)) {
+                for (int r = 0; r < 2; ++r) {
+                    prof.reset();
+                    for (int k = 0; k < 16; ++k) runs[r]->step(1.0 / 30.0);
+                    ctx.finish();
+                    prof.collect();
+                    nlohmann::json passes = nlohmann::json::object();
+                    for (const gpu::PassTime& pt : prof.totals()) passes[pt.name] = pt.ms / 16.0;
+                    S.out["gpu_reorder_pass_ms_per_step"][key][names[r]] = passes;
+                }
+                prof.enable(false);
+            }
+            S.save("reorder", p.size());
+        } catch (const std::exception& e) {
+            S.failed("reorder", n, e);
+        }
+    }
+}
+
 /// --gpu-summary: in the order of what issue 22 must show, so that a run cut short keeps the
 /// headline figures: the wcsph frame with its surface for the sizes up to 1M (in the order
-/// given), the Jacksboro flood's real-time factor for them (wcsph, then dfsph), then the frames of the larger sizes,
-/// then wcsph's accelerations beside the CPU's, then the dfsph frames.
-int runGpuSummary(const std::string& path, const std::vector<long>& sizes, double budgetS) {
+/// given), the Jacksboro flood's real-time factor for them (wcsph, then dfsph), the reorder's
+/// steps against none for them, then the frames of the larger sizes, then wcsph's accelerations
+/// beside the CPU's, then the dfsph frames.
+/// sections: the parts to run, by name (frames, flood, accelerations, dfsph, reorder); empty: all.
+int runGpuSummary(const std::string& path, const std::vector<long>& sizes, double budgetS,
+                  const std::vector<std::string>& sections) {
+    const auto want = [&](const char* name) {
+        return sections.empty() || std::find(sections.begin(), sections.end(), name) != sections.end();
+    };
     GpuSummary S;
     S.path = path;
     S.tStart = nowS();
@@ -1413,7 +1488,7 @@ int runGpuSummary(const std::string& path, const std::vector<long>& sizes, doubl
     S.out["setup"] = {{"particle_radius_m", kRadius}, {"support_radius_m", kH},
                       {"what", "wcsph accelerations: grid build + density + EOS + forces, no boundary"},
                       {"timing", "best (minimum) of >= 3 runs after one warm-up"},
-                      {"sizes", sizes}, {"budget_s", budgetS}};
+                      {"sizes", sizes}, {"budget_s", budgetS}, {"sections", sections}};
     S.out["gpu_pass_profiles"] = nlohmann::json::array();
     S.out["skipped"] = nlohmann::json::array();
     S.out["errors"] = nlohmann::json::array();
@@ -1421,14 +1496,17 @@ int runGpuSummary(const std::string& path, const std::vector<long>& sizes, doubl
     S.save("context", 0);
     std::vector<long> upTo1M, above1M;
     for (long n : sizes) (n <= 1000000 ? upTo1M : above1M).push_back(n);
-    gpuWcsphFrames(ctx, upTo1M, S);
+    if (want("frames")) gpuWcsphFrames(ctx, upTo1M, S);
 #ifdef GISFLUID_BENCH_HAVE_IO
-    gpuFloodFrames(ctx, upTo1M, S, "wcsph");
-    gpuFloodFrames(ctx, upTo1M, S, "dfsph");
+    if (want("flood")) {
+        gpuFloodFrames(ctx, upTo1M, S, "wcsph");
+        gpuFloodFrames(ctx, upTo1M, S, "dfsph");
+    }
 #endif
-    gpuWcsphFrames(ctx, above1M, S);
-    gpuWcsphAccelerations(ctx, sizes, S);
-    gpuDfsphFrames(ctx, sizes, S);
+    if (want("reorder")) gpuReorderSteps(ctx, upTo1M, S);
+    if (want("frames")) gpuWcsphFrames(ctx, above1M, S);
+    if (want("accelerations")) gpuWcsphAccelerations(ctx, sizes, S);
+    if (want("dfsph")) gpuDfsphFrames(ctx, sizes, S);
     S.save("all", 0);
     return S.out["errors"].empty() ? 0 : 1;
 }
@@ -1497,9 +1575,10 @@ int main(int argc, char** argv) {
             }
             std::vector<long> sizes = {128000, 1000000, 4000000, 16000000};
             double budget = 1e30;
+            std::vector<std::string> sections;
             for (int j = i + 2; j < argc; j += 2) {
                 const std::string flag = argv[j];
-                if (flag != "--gpu-sizes" && flag != "--gpu-budget-s") {
+                if (flag != "--gpu-sizes" && flag != "--gpu-budget-s" && flag != "--gpu-sections") {
                     std::fprintf(stderr, "gisfluid-bench: --gpu-summary: unknown option '%s'\n", flag.c_str());
                     return 2;
                 }
@@ -1513,6 +1592,23 @@ int main(int argc, char** argv) {
                         std::fprintf(stderr, "gisfluid-bench: --gpu-budget-s: '%s' is not a number of seconds > 0\n",
                                      argv[j + 1]);
                         return 2;
+                    }
+                    continue;
+                }
+                if (flag == "--gpu-sections") {
+                    const std::string list = argv[j + 1];
+                    for (std::size_t at = 0; at <= list.size();) {
+                        const std::size_t comma = std::min(list.find(',', at), list.size());
+                        const std::string name = list.substr(at, comma - at);
+                        static const char* const known[] = {"frames", "flood", "accelerations", "dfsph", "reorder"};
+                        if (std::find_if(std::begin(known), std::end(known),
+                                         [&](const char* k) { return name == k; }) == std::end(known)) {
+                            std::fprintf(stderr, "gisfluid-bench: --gpu-sections: '%s' is none of frames, flood, "
+                                         "accelerations, dfsph, reorder\n", name.c_str());
+                            return 2;
+                        }
+                        sections.push_back(name);
+                        at = comma + 1;
                     }
                     continue;
                 }
@@ -1534,7 +1630,7 @@ int main(int argc, char** argv) {
                 }
             }
             try {
-                return runGpuSummary(argv[i + 1], sizes, budget);
+                return runGpuSummary(argv[i + 1], sizes, budget, sections);
             } catch (const std::exception& e) {
                 std::fprintf(stderr, "gisfluid-bench: %s\n", e.what());
                 return 2;

@@ -77,6 +77,15 @@ def main(path):
             steps = max(1, dst.get(n, 1))
             print(f"{int(n):>9}   {df[n]:>8.1f} ({steps:>3})   {dit.get(n, float('nan')):>23.2f}   "
                   f"{df[n] * 1e6 / (int(n) * steps):>16.2f}")
+    ro = d.get("gpu_reorder_step_ms", {})
+    if ro:
+        print("wcsph steps of a column added in a random order: reordered into cell order every 16 steps, and never:")
+        print("particles   ms/step: every 16, never   ns/particle-step: every 16, never   never / every 16")
+        for n in by_size(ro):
+            e = ro[n]
+            print(f"{int(n):>9}   {e['reorder_every_16']:>10.2f}, {e['never']:>6.2f}   "
+                  f"{e['reorder_every_16'] * 1e6 / int(n):>18.2f}, {e['never'] * 1e6 / int(n):>6.2f}   "
+                  f"{e['never_over_reorder']:>16.2f}")
     for gk, ck, what in (("gpu_frame_state", "cpu_frame_state", "wcsph"),
                          ("gpu_dfsph_frame_state", "cpu_dfsph_frame_state", "dfsph")):
         g, c = d.get(gk, {}), d.get(ck, {})

@@ -56,7 +56,7 @@ GpuSimulation::GpuSimulation(ComputeContext& ctx, const SimulationConfig& config
       m_max(ctx.gl(), "step_max.comp"), m_integrate(ctx.gl(), "integrate.comp"), m_stepMax(ctx.gl()),
       m_hostSim(host), m_heights(ctx.gl(), m_terrain.get()),
       m_removeFlag(ctx.gl(), "remove_flag.comp"), m_boxFlag(ctx.gl(), "box_flag.comp"),
-      m_compact(ctx.gl(), "compact.comp"), m_scan(ctx.gl(), "compaction"), m_wet(ctx.gl()), m_id(ctx.gl()), m_flags(ctx.gl()),
+      m_compact(ctx.gl(), "compact.comp"), m_permute(ctx.gl(), "permute.comp"), m_scan(ctx.gl(), "compaction"), m_wet(ctx.gl()), m_id(ctx.gl()), m_flags(ctx.gl()),
       m_offsets(ctx.gl()), m_flagCounts(ctx.gl()), m_boxes(ctx.gl()), m_scratch(ctx.gl()),
       m_sample(ctx.gl(), "sample_positions.comp"), m_samples(ctx.gl()) {
     if (m_config.contact.bed.enabled)
@@ -187,6 +187,40 @@ void GpuSimulation::compact(std::size_t kept) {
     m_ctx.check("the compaction");
 }
 
+void GpuSimulation::reorder() {
+    if (m_n < 2) return;
+    // Simulation::step's reorder (every neighbors.reorder_every steps, on the step count before
+    // the step): the grid on the positions as they are, then every array that carries a
+    // particle from step to step gathered into its slot order. The step's own build then finds
+    // each cell's particles side by side (its atomics may still swap two within a cell).
+    const std::size_t n = m_n;
+    m_wcsph.rebuildGrid();
+    m_wcsph.neighbors().bindGrid();
+    m_scratch.reserve(n * 4);
+    const GlApi& gl = m_ctx.gl();
+    for (GpuBuffer* b : particleBuffers()) {
+        b->bind(kSrc);
+        m_scratch.bind(kDst);
+        m_permute.set("n", unsigned(n));
+        m_permute.run(unsigned(n));
+        const GpuProfiler::Scope timed(gl.profiler, "copy permuted values (reorder)");
+        gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
+        gl.CopyNamedBufferSubData(m_scratch.id(), b->id(), 0, 0, GLsizeiptr(n * 4));
+        gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
+    }
+    ++m_reorders;
+    m_ctx.check("the reorder");
+}
+
+std::vector<std::vector<std::uint32_t>> GpuSimulation::particleArrays() {
+    std::vector<std::vector<std::uint32_t>> out;
+    m_ctx.gl().MemoryBarrier(GL_ALL_BARRIER_BITS);
+    for (const GpuBuffer* b : particleBuffers()) b->download(out.emplace_back(), m_n);
+    ++m_readbacks;
+    m_ctx.check("reading the particle arrays");
+    return out;
+}
+
 void GpuSimulation::startFlagPass() {
     m_wcsph.bindState();
     m_flags.reserve(m_n * 4);
@@ -314,6 +348,8 @@ double GpuSimulation::step(double dtLimit) {
     StepLimit limit = dtLimit < m_config.maxDt ? StepLimit::Frame : StepLimit::MaxDt;
     const bool walls = m_terrain || m_config.box.enabled;
     const unsigned n = unsigned(m_n);
+    if (n > 1 && m_config.reorderEvery > 0 && m_counters.steps % std::uint64_t(m_config.reorderEvery) == 0)
+        reorder();
     if (n > 0 && m_dfsph) {
         stepDfsph(dtLimit, dt, limit);
     } else if (n > 0) {
@@ -408,7 +444,7 @@ const char* GpuSimulation::stageOfPass(const std::string& pass) {
     const auto ends = [&](std::string_view s) {
         return pass.size() >= s.size() && pass.compare(pass.size() - s.size(), s.size(), s) == 0;
     };
-    if (starts("grid_") || ends("(grid)")) return "neighbors";
+    if (starts("grid_") || ends("(grid)") || pass == "permute.comp" || ends("(reorder)")) return "neighbors";
     if (pass == "density.comp" || pass == "dfsph_prepare.comp") return "density";
     if (pass == "wcsph_pressure.comp" || pass == "dfsph_residual.comp" || pass == "dfsph_reduce.comp" ||
         pass == "dfsph_velocity.comp" || pass == "dfsph_warm.comp" || pass == "dfsph_finish.comp")

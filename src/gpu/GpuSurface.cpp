@@ -105,7 +105,9 @@ std::uint32_t GpuSurface::extract(GpuSimulation& sim) {
         return 0;
     }
     const GpuVelocityBuffers v{sim.velocityBuffer(0), sim.velocityBuffer(1), sim.velocityBuffer(2)};
-    return extract(sim.currentGrid(), v);
+    // the anisotropic kernels build grids of their own on the positions: the particles' grid
+    // would be rebuilt for nothing
+    return extract(m_anisotropic ? sim.currentPositions() : sim.currentGrid(), v);
 }
 
 std::uint32_t GpuSurface::skip(std::string reason) {

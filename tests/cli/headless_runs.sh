@@ -98,6 +98,14 @@ if case == "gpu_source":
     assert 0 < calls.get(dens, 0) < s["steps"], "%s ran %s times in %d steps" % (dens, calls.get(dens), s["steps"])
 else:
     assert calls.get(dens) == s["steps"], "%s ran %s times in %d steps" % (dens, calls.get(dens), s["steps"])
+# the reorder: on the step count before a step, every 16 steps (neighbors.reorder_every), one
+# permute pass an array that carries a particle (10; dfsph 12 with its two warm starts)
+r, arrays = s["gpu"]["reorders"], 12 if s["method"] == "dfsph" else 10
+if case == "gpu_source":
+    assert 0 < r <= (s["steps"] + 15) // 16, "%d reorders in %d steps" % (r, s["steps"])
+else:
+    assert r == (s["steps"] + 15) // 16, "%d reorders in %d steps" % (r, s["steps"])
+assert calls.get("permute.comp") == r * arrays, "permute.comp ran %s times for %d reorders" % (calls.get("permute.comp"), r)
 keys = ["neighbors","density","terrain","integrate","pressure"] + (["emit"] if case == "gpu_source" else [])
 for k in keys:
     assert st[k] > 0, "stage_ms.%s = %s on the gpu" % (k, st[k])

@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
+#include <random>
+#include <string>
 #include <vector>
 
 #include "gisfluid/core/Heightfield.h"
@@ -394,4 +396,125 @@ TEST(GpuSimulation, DfsphDamBreakFrontRunsAsTheCpusAndKeepsEveryParticle) {
     EXPECT_GT(front(run.cpu.particles()), 0.55);
     const SolveAverages a = solveAverages(run.cpu.counters()), b = solveAverages(run.gpu.counters());
     EXPECT_NEAR(b.density, a.density, 0.25 * a.density + 1.0);
+}
+
+namespace {
+
+/// Of consecutive particles in the arrays' order, the share closer than h: how much of a pass's
+/// walk over its own particles reads neighbouring memory.
+double neighboursSideBySide(const Particles& p, float h) {
+    std::size_t close = 0;
+    for (std::size_t i = 1; i < p.size(); ++i)
+        close += std::hypot(p.x[i] - p.x[i - 1], p.y[i] - p.y[i - 1], p.z[i] - p.z[i - 1]) < h ? 1 : 0;
+    return double(close) / double(std::max<std::size_t>(1, p.size() - 1));
+}
+
+/// The dam break's block (of `method`) with its particles added in a shuffled order, as a long
+/// flow leaves the order of emission.
+struct ShuffledBlock {
+    explicit ShuffledBlock(const char* method) : sc(tankScene(0.02, 1.0, 0.2, 0.4, 0.48, 0.05, method)),
+                                                 cfg(resolveConfig(sc, nullptr)) {
+        Simulation lattice(cfg, nullptr);
+        lattice.addBlock(sc.blocks[0]);
+        p = lattice.particles();
+        std::vector<std::uint32_t> order(p.size());
+        for (std::size_t i = 0; i < order.size(); ++i) order[i] = std::uint32_t(i);
+        std::mt19937 rng(7);
+        std::shuffle(order.begin(), order.end(), rng);
+        p.permute(order);
+    }
+    Scene sc;
+    SimulationConfig cfg;
+    Particles p;
+};
+
+/// After 6 steps without it, a reorder moves every particle array together, bit for bit (found
+/// by id: the arrays come back in particleBuffers()'s order, the id array among them), into
+/// an order in which neighbours sit side by side.
+void reorderMovesEveryArray(const char* method) {
+    ShuffledBlock b(method);
+    b.cfg.reorderEvery = 0;
+    ComputeContext ctx;
+    GpuSimulation gpu(ctx, b.cfg, nullptr);
+    gpu.addParticles(b.p);
+    for (int step = 0; step < 6; ++step) gpu.step(1.0 / 30.0);
+    const float h = b.cfg.solver.supportRadius;
+    const double before = neighboursSideBySide(gpu.particles(), h);
+    const std::vector<std::uint32_t> idsBefore = gpu.particles().id;
+    const std::vector<std::vector<std::uint32_t>> was = gpu.particleArrays();
+    gpu.reorder();
+    const std::vector<std::vector<std::uint32_t>> now = gpu.particleArrays();
+    const Particles& p = gpu.particles();
+    ASSERT_EQ(p.size(), b.p.size());
+    ASSERT_EQ(now.size(), was.size());
+    std::vector<std::size_t> at(p.size() + idsBefore.size());
+    for (std::size_t i = 0; i < idsBefore.size(); ++i) at[idsBefore[i]] = i;
+    std::size_t moved = 0, mismatched = 0;
+    for (std::size_t k = 0; k < p.size(); ++k) {
+        const std::size_t i = at[p.id[k]];
+        moved += i != k ? 1 : 0;
+        for (std::size_t a = 0; a < now.size(); ++a) mismatched += now[a][k] != was[a][i] ? 1 : 0;
+    }
+    const double after = neighboursSideBySide(p, h);
+    std::printf("%s: %zu arrays of %zu particles, %zu moved, %zu values not their particle's; consecutive particles "
+                "closer than h: %.3f before, %.3f after\n", method, now.size(), p.size(), moved, mismatched, before,
+                after);
+    EXPECT_EQ(now.size(), std::string(method) == "dfsph" ? 12u : 10u);  // x y z rho vx vy vz p wet id (2 kappas)
+    EXPECT_EQ(mismatched, 0u);
+    EXPECT_GT(moved, p.size() / 2);
+    EXPECT_LT(before, 0.2);
+    EXPECT_GT(after, 0.6);
+    EXPECT_EQ(gpu.reorders(), 1u);
+}
+
+}  // namespace
+
+TEST(GpuSimulation, AReorderMovesEveryParticleArrayTogetherIntoCellOrder) { reorderMovesEveryArray("wcsph"); }
+
+// dfsph: its warm starts (the kappas of the last solves) are particle arrays too
+TEST(GpuSimulation, DfsphAReorderMovesEveryParticleArrayTogetherIntoCellOrder) { reorderMovesEveryArray("dfsph"); }
+
+TEST(GpuSimulation, TheReorderEveryFewStepsKeepsEveryParticlesState) {
+    // The shuffled dam break for 30 wcsph steps with neighbors.reorder_every 3 and 0 side by
+    // side: each particle's state, found by id, is the run without it to the float drift of
+    // summing in another order (0 on llvmpipe, whose atomics here keep each bucket's order).
+    // dfsph is not compared so: an iteration more or less in one of its solves, which two runs
+    // on the same device and order may take (GPU atomics), moves every particle by more than
+    // a lost warm start would.
+    ShuffledBlock b("wcsph");
+    const float h = b.cfg.solver.supportRadius;
+    ComputeContext ctx;
+    b.cfg.reorderEvery = 3;
+    GpuSimulation sorted(ctx, b.cfg, nullptr);
+    b.cfg.reorderEvery = 0;
+    GpuSimulation plain(ctx, b.cfg, nullptr);
+    sorted.addParticles(b.p);
+    plain.addParticles(b.p);
+    for (int step = 1; step <= 30; ++step) {
+        const double dtSorted = sorted.step(1.0 / 30.0), dtPlain = plain.step(1.0 / 30.0);
+        EXPECT_NEAR(dtSorted, dtPlain, 1e-3 * dtPlain) << "step " << step;
+    }
+    const Particles &a = sorted.particles(), &c = plain.particles();
+    ASSERT_EQ(a.size(), b.p.size());
+    ASSERT_EQ(c.size(), b.p.size());
+    const std::vector<std::size_t> at = byId(c, a);
+    double dvMax = 0.0, vMax = 0.0, dxMax = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        const std::size_t j = at[i];
+        ASSERT_EQ(a.id[i], c.id[j]);
+        EXPECT_EQ(a.wetTime[i], c.wetTime[j]);
+        dvMax = std::max(dvMax, double(std::hypot(a.vx[i] - c.vx[j], a.vy[i] - c.vy[j], a.vz[i] - c.vz[j])));
+        dxMax = std::max(dxMax, double(std::hypot(a.x[i] - c.x[j], a.y[i] - c.y[j], a.z[i] - c.z[j])));
+        vMax = std::max(vMax, double(std::hypot(c.vx[j], c.vy[j], c.vz[j])));
+    }
+    const double side = neighboursSideBySide(a, h), left = neighboursSideBySide(c, h);
+    std::printf("after 30 steps: largest speed %.4g m/s, difference %.3g m/s; largest position difference %.3g m; "
+                "consecutive particles closer than h: %.3f reordered, %.3f not\n", vMax, dvMax, dxMax, side, left);
+    EXPECT_GT(vMax, 0.0);
+    EXPECT_LT(dvMax, 1e-3 * vMax);
+    EXPECT_LT(dxMax, 1e-4 * h);
+    EXPECT_EQ(sorted.reorders(), 10u);
+    EXPECT_EQ(plain.reorders(), 0u);
+    EXPECT_LT(left, 0.2);
+    EXPECT_GT(side, 0.6);
 }

@@ -160,9 +160,14 @@ void removalAndBalance(const char* method) {
     ASSERT_GT(c.removedNodata, 20u);
     EXPECT_NEAR(double(g.removedOutside), double(c.removedOutside), 0.15 * double(c.removedOutside));
     EXPECT_NEAR(double(g.removedNodata), double(c.removedNodata), 0.15 * double(c.removedNodata));
-    // what is left has the CPU's ids, ordered as removal keeps them (ascending)
-    const Particles& pg = gpu.particles();
-    for (std::size_t i = 1; i < pg.size(); ++i) ASSERT_LT(pg.id[i - 1], pg.id[i]) << i;
+    // what is left has the CPU's ids, each once: the removal's compaction and the reorders
+    // (every neighbors.reorder_every steps) moved every particle's arrays together
+    EXPECT_GT(gpu.reorders(), 0u);
+    std::vector<std::uint32_t> ids = gpu.particles().id;
+    std::sort(ids.begin(), ids.end());
+    for (std::size_t i = 1; i < ids.size(); ++i) ASSERT_LT(ids[i - 1], ids[i]) << i;
+    ASSERT_FALSE(ids.empty());
+    EXPECT_LT(ids.back(), g.emitted);
 }
 
 }  // namespace

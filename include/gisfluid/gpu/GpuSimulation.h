@@ -17,7 +17,10 @@
 /// appended to the resident buffers (one upload per addition). After the guard the particles
 /// that left the DEM, stand over nodata or turned non-finite are flagged and the particle arrays
 /// compacted on the GPU (a prefix sum of the keep flags), counted as removeLost counts them.
-/// The bed friction is the CPU's, every bed of it (GpuBedFriction).
+/// The bed friction is the CPU's, every bed of it (GpuBedFriction). Every
+/// neighbors.reorder_every steps, as Simulation, every particle array is permuted into the
+/// grid's cell order on the GPU (reorder(), permute.comp): a flow mixes the order the particles
+/// were added in, and a pass's own reads then scatter over the whole buffer.
 ///
 /// fluid.method dfsph runs Simulation::stepDfsph's step on GpuDfsph's passes instead (prepare,
 /// divergence solve, the step from the corrected speeds with chooseDfsphStep, non-pressure
@@ -55,7 +58,8 @@ public:
 
     /// The StageTimes key (Solver.h; the stats' stage_ms) a timed pass (GpuProfiler's name)
     /// belongs to, as the CPU's step times its parts: "neighbors" the counting sort (grid_count,
-    /// its clear and copy, the grid's scan, grid_scatter), "density" density.comp and
+    /// its clear and copy, the grid's scan, grid_scatter) and the reorder (permute.comp and its
+    /// copies, as the CPU's buildNeighbors times its permute), "density" density.comp and
     /// dfsph_prepare, "pressure" wcsph_pressure (the EOS) and the dfsph solves (residual,
     /// reduce, velocity, warm, finish), "forces" wcsph_forces and dfsph's non-pressure forces
     /// (viscosity, kick), "terrain" the contact (rebound, guard, the bed's columns and friction)
@@ -100,7 +104,8 @@ public:
     const SimulationConfig& config() const { return m_config; }
 
     /// The buffer ids of the x (axis 0), y (1) and z (2) positions, n = size() floats each in
-    /// the order the particles were added, in the ComputeContext (and the contexts sharing its
+    /// the particles' order (the order they were added in, permuted into cell order every
+    /// neighbors.reorder_every steps: the ids follow), in the ComputeContext (and the contexts sharing its
     /// objects): the drawing binds them as vertex attributes, with no read-back. An id changes
     /// when an addition grows the buffers.
     GLuint positionBuffer(int axis) const { return m_wcsph.neighbors().positions(axis).id(); }
@@ -113,6 +118,10 @@ public:
         m_wcsph.neighbors().bindGrid();
         return m_wcsph.neighbors();
     }
+    /// The particles' positions as they are now (positions(axis), size()) without the grid
+    /// rebuilt: for a pass that reads the particles but walks a grid of its own (GpuSurface's
+    /// anisotropic kernels). Its grid arrays are those of the last build.
+    const GpuNeighbors& currentPositions() const { return m_wcsph.neighbors(); }
     /// An evenly strided sample of at most maxCount positions (the k-th of m is particle
     /// floor(k n / m)), gathered on the GPU and read back as m positions: where the water is,
     /// for a camera, without the particles. Not counted in readbacks(); positionSamples() counts
@@ -151,6 +160,7 @@ private:
     void addEmissionCounts(const SimulationCounters& before);
     /// removeLost on the GPU: flags, counts, and the compaction when something left.
     void removeLost();
+    std::uint64_t m_reorders = 0;
     /// The sources' emission for [t0, t1) (Simulation::emitBeside), reading back the particles
     /// over the inlets only when a particle is due (emissionDue()).
     void emit(double t0, double t1);
@@ -171,7 +181,7 @@ private:
     Simulation* m_hostSim = nullptr;
     GpuTerrain m_heights;  ///< the removal's and the bed's terrain
     std::unique_ptr<GpuBedFriction> m_bed;
-    ComputeProgram m_removeFlag, m_boxFlag, m_compact;
+    ComputeProgram m_removeFlag, m_boxFlag, m_compact, m_permute;
     GpuScan m_scan;
     GpuBuffer m_wet, m_id, m_flags, m_offsets, m_flagCounts, m_boxes, m_scratch;
     float m_killY = -1.0e30f;
@@ -194,6 +204,16 @@ private:
 public:
     /// How many steps read back the particles over the inlets (emission needed them).
     std::uint64_t inletReadBacks() const { return m_nearbyReads; }
+    /// Permutes every array that carries a particle from step to step (particleBuffers(): the
+    /// positions, velocities, densities, pressures, wet times, ids, dfsph's warm starts) into the
+    /// neighbour grid's slot order (permute.comp), as Simulation's reorder. step() calls it
+    /// first every neighbors.reorder_every steps.
+    void reorder();
+    /// How many times reorder() ran.
+    std::uint64_t reorders() const { return m_reorders; }
+    /// Every array of particleBuffers(), read back as bits, in that order (tests: what the
+    /// reorder and the compaction must move together). Counted in readbacks().
+    std::vector<std::vector<std::uint32_t>> particleArrays();
 };
 
 }  // namespace gisfluid::gpu

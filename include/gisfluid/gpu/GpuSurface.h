@@ -105,8 +105,9 @@ public:
     /// give the depth colours.
     GpuSurface(ComputeContext& ctx, const MarchingCubesSettings& settings, const Heightfield* terrain = nullptr,
                float particleRadius = 0.f, Lattice lattice = Lattice::Sparse);
-    /// The surface of the simulation's particles as they are now (its grid rebuilt on them),
-    /// with their speeds. @return triangles
+    /// The surface of the simulation's particles as they are now (the isotropic kernel: its
+    /// grid rebuilt on them; the anisotropic: its positions, for the kernels' own grids), with
+    /// their speeds. @return triangles
     std::uint32_t extract(GpuSimulation& sim);
     /// The surface of the grid's particles: a GpuNeighbors built (and bound, bindGrid()) on
     /// the current positions with a cell edge >= the settings' support radius; the speeds from
