@@ -92,7 +92,14 @@ public:
     /// glFinish: every pass issued has completed, so a context that shares the buffers sees
     /// what they wrote when it next binds them (GL 4.5 core, 5.3.1: changes to a shared object
     /// are seen by another context only once they are complete and it binds the object again).
-    void finish() const { m_gl.Finish(); }
+    /// A barrier of every kind first: a pass's buffer writes are incoherent (7.12.2), and the
+    /// passes' own barriers (ComputeProgram::run) order them only for the storage reads and
+    /// buffer copies that follow, not for the vertex fetch and the indirect draws of a drawing
+    /// (llvmpipe sees them anyway; a GPU's caches need not).
+    void finish() const {
+        m_gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
+        m_gl.Finish();
+    }
     /// Throws GpuError with the GL error code and `what` when the context has a GL error.
     void check(const char* what) const;
 
