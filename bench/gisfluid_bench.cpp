@@ -25,7 +25,6 @@
 #include <algorithm>
 #include <atomic>
 #include <new>
-#include <random>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -1417,11 +1416,7 @@ void gpuReorderSteps(gpu::ComputeContext& ctx, const std::vector<long>& sizes, G
                 lattice.addBlock(sc.blocks[0]);
                 p = lattice.particles();
             }
-            std::vector<std::uint32_t> order(p.size());
-            for (std::size_t i = 0; i < order.size(); ++i) order[i] = std::uint32_t(i);
-            std::mt19937 rng(7);
-            std::shuffle(order.begin(), order.end(), rng);
-            p.permute(order);
+            p.shuffle(7);
             cfg.reorderEvery = 16;
             gpu::GpuSimulation sorted(ctx, cfg, nullptr);
             cfg.reorderEvery = 0;

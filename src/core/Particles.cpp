@@ -1,5 +1,9 @@
 #include "gisfluid/core/Particles.h"
 
+#include <algorithm>
+#include <numeric>
+#include <random>
+
 namespace gisfluid {
 
 void Particles::resize(std::size_t n) {
@@ -37,6 +41,14 @@ void Particles::permute(const std::vector<std::uint32_t>& order) {
             for (std::size_t i = 0; i < n; ++i) m_scratchU[i] = a[order[i]];
             a.swap(m_scratchU);
         });
+}
+
+void Particles::shuffle(std::uint32_t seed) {
+    std::vector<std::uint32_t> order(size());
+    std::iota(order.begin(), order.end(), 0u);
+    std::mt19937 rng(seed);
+    std::shuffle(order.begin(), order.end(), rng);
+    permute(order);
 }
 
 std::size_t Particles::removeMarked(const std::vector<std::uint8_t>& remove) {

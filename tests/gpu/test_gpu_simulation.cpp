@@ -10,7 +10,6 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -417,11 +416,7 @@ struct ShuffledBlock {
         Simulation lattice(cfg, nullptr);
         lattice.addBlock(sc.blocks[0]);
         p = lattice.particles();
-        std::vector<std::uint32_t> order(p.size());
-        for (std::size_t i = 0; i < order.size(); ++i) order[i] = std::uint32_t(i);
-        std::mt19937 rng(7);
-        std::shuffle(order.begin(), order.end(), rng);
-        p.permute(order);
+        p.shuffle(7);
     }
     Scene sc;
     SimulationConfig cfg;

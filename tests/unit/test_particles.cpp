@@ -117,6 +117,23 @@ TEST(Particles, PermuteMovesEveryArrayTogether) {
     EXPECT_EQ(p.id, idBefore);
 }
 
+TEST(Particles, ShuffleIsAPermutationOfEveryArrayTogetherFixedByItsSeed) {
+    const std::size_t n = 1000;
+    Particles p = tagged(n), q = tagged(n), r = tagged(n);
+    p.shuffle(7);
+    q.shuffle(7);
+    r.shuffle(8);
+    expectConsistent(p, n);
+    EXPECT_EQ(p.id, q.id);  // the same seed, the same order
+    EXPECT_NE(p.id, r.id);
+    std::vector<std::uint32_t> sorted = p.id;
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(sorted[i], 7 * i + 3);  // each particle once (tagged's ids)
+    std::size_t inPlace = 0;
+    for (std::size_t i = 0; i < n; ++i) inPlace += p.id[i] == 7 * i + 3 ? 1 : 0;
+    EXPECT_LT(inPlace, 20u);  // about 1 of a random permutation's n stays
+}
+
 TEST(Particles, RemoveMarkedKeepsTheOrderOfTheRest) {
     const std::size_t n = 500;
     Particles p = tagged(n);

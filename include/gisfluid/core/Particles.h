@@ -53,6 +53,10 @@ struct Particles {
     /// Reorders every array: new[i] = old[order[i]]. `order` must be a permutation of 0..n-1.
     /// Uses an internal scratch buffer that is kept, so a steady-state reorder allocates nothing.
     void permute(const std::vector<std::uint32_t>& order);
+    /// Reorders every array into a random order (a permutation drawn from `seed`, the same for
+    /// the same seed and size): what a long flow's mixing can leave of the order the particles
+    /// were added in (the reorder's tests and benchmarks start from it).
+    void shuffle(std::uint32_t seed);
 
     /// Removes the particles with remove[i] != 0, keeping the order of the rest.
     /// @return the number removed
