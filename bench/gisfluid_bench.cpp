@@ -1361,7 +1361,9 @@ void gpuWcsphAccelerations(gpu::ComputeContext& ctx, const std::vector<long>& si
 /// dfsph frames: tankScene's column of n particles settling with dfsph (whole GPU steps,
 /// GpuDfsph's passes: GpuSimulation::advance of one 1/30 s frame), timed after glFinish, the
 /// best of 3 successive frames after one warm-up frame; with the frame's steps and the density
-/// solve's iterations a step (each iteration reads back its residual's 4 words).
+/// solve's iterations a step (each iteration reads back its residual's 4 words); beside it the
+/// same column with the solves walking the grid instead of reading the step's neighbour list
+/// (gpu_dfsph_walk_frame_ms).
 void gpuDfsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, GpuSummary& S) {
     for (long n : sizes) {
         if (!S.withinBudget("dfsph frame", n)) continue;
@@ -1371,7 +1373,12 @@ void gpuDfsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
             const SimulationConfig cfg = resolveConfig(sc, nullptr);
             gpu::GpuSimulation sim(ctx, cfg, nullptr);
             sim.addBlock(sc.blocks[0]);
-            double tf = 1e30;
+            // beside it the same column whose solves walk the grid's 27 cells (no neighbour
+            // list), frame for frame in turn
+            gpu::GpuSimulation walks(ctx, cfg, nullptr);
+            walks.addBlock(sc.blocks[0]);
+            walks.setDfsphPairCapBytes(0);
+            double tf = 1e30, tw = 1e30;
             std::uint64_t s0 = 0, i0 = 0;
             for (int rep = 0; rep < 4; ++rep) {
                 s0 = sim.counters().steps;
@@ -1379,9 +1386,18 @@ void gpuDfsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
                 const double t0 = nowS();
                 sim.advance(1.0 / 30.0);
                 ctx.finish();
-                if (rep > 0) tf = std::min(tf, nowS() - t0);
+                const double t1 = nowS();
+                walks.advance(1.0 / 30.0);
+                ctx.finish();
+                if (rep > 0) {
+                    tf = std::min(tf, t1 - t0);
+                    tw = std::min(tw, nowS() - t1);
+                }
             }
             const std::string key = std::to_string(sim.size());
+            S.out["gpu_dfsph_walk_frame_ms"][key] = tw * 1e3;
+            S.out["gpu_dfsph_frame_used_pairs"][key] = sim.dfsphUsedPairs();
+            S.out["gpu_dfsph_walk_frame_state"][key] = gpuRunSanity(walks, nullptr);
             const std::uint64_t st = sim.counters().steps - s0;
             S.out["gpu_dfsph_frame_ms"][key] = tf * 1e3;
             S.out["gpu_dfsph_frame_steps"][key] = st;

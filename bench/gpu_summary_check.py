@@ -5,7 +5,8 @@
 
 - no size failed (`errors` empty), and each named section is there and not empty;
 - for every size the CPU ran beside the GPU (the column after the same 4 frames of 1/30 s,
-  `cpu_frame_state` for wcsph and `cpu_dfsph_frame_state` for dfsph), the GPU's state is this
+  `cpu_frame_state` for wcsph and `cpu_dfsph_frame_state` for dfsph, on the step's neighbour
+  list and walking the grid), the GPU's state is this
   solver's: the same simulated time, the step count within max(2, 2 %) (a step's length comes
   from its largest speed and acceleration: single-precision sums in another order move it a
   little, another computation moves it by whole steps), the mean height within 1 % of the
@@ -57,7 +58,10 @@ def main(argv):
     for s in sections:
         check(bool(d.get(s)), f"section {s} present")
     for gk, ck, method in (("gpu_frame_state", "cpu_frame_state", "wcsph"),
-                           ("gpu_dfsph_frame_state", "cpu_dfsph_frame_state", "dfsph")):
+                           ("gpu_dfsph_frame_state", "cpu_dfsph_frame_state", "dfsph"),
+                           ("gpu_dfsph_walk_frame_state", "cpu_dfsph_frame_state", "dfsph walking the grid")):
+        if gk not in d and gk == "gpu_dfsph_walk_frame_state":
+            continue  # a summary from before the neighbour list
         for n, cpu in sorted(d.get(ck, {}).items(), key=lambda kv: int(kv[0])):
             gpu = d.get(gk, {}).get(n)
             if gpu is None:

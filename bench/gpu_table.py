@@ -70,13 +70,15 @@ def main(path):
     df = d.get("gpu_dfsph_frame_ms", {})
     dst = d.get("gpu_dfsph_frame_steps", {})
     dit = d.get("gpu_dfsph_density_iterations_per_step", {})
+    dw = d.get("gpu_dfsph_walk_frame_ms", {})
     if df:
-        print("dfsph column settling, frames of 1/30 s:")
-        print("particles   frame ms (steps)   density iterations/step   ns/particle-step")
+        print("dfsph column settling, frames of 1/30 s (the solves on the step's neighbour list; beside it, walking the grid):")
+        print("particles   frame ms (steps)   density iterations/step   ns/particle-step   walking the grid: frame ms, ratio")
         for n in by_size(df):
             steps = max(1, dst.get(n, 1))
+            walk = "-" if dw.get(n) is None else f"{dw[n]:.1f}, {dw[n] / df[n]:.2f}"
             print(f"{int(n):>9}   {df[n]:>8.1f} ({steps:>3})   {dit.get(n, float('nan')):>23.2f}   "
-                  f"{df[n] * 1e6 / (int(n) * steps):>16.2f}")
+                  f"{df[n] * 1e6 / (int(n) * steps):>16.2f}   {walk:>30}")
     ro = d.get("gpu_reorder_step_ms", {})
     if ro:
         print("wcsph steps of a column added in a random order: reordered into cell order every 16 steps, and never:")

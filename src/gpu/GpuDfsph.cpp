@@ -8,7 +8,7 @@ namespace gisfluid::gpu {
 namespace {
 // dfsph.glsl's bindings
 constexpr GLuint kGrad = 35, kRho = 36, kVel = 37, kKappa = 38, kError = 39, kSums = 40, kWarmK = 41, kWarmKv = 42,
-                 kAcc = 43, kPartials = 44, kResult = 45, kWarmFlag = 46;
+                 kAcc = 43, kPartials = 44, kResult = 45, kWarmFlag = 46, kPairStart = 49, kPairs = 50;
 constexpr unsigned kReduceGroup = 256;  // dfsph_reduce.comp's local size
 }  // namespace
 
@@ -17,10 +17,13 @@ GpuDfsph::GpuDfsph(ComputeContext& ctx, const SolverParams& params, GpuWcsph& pa
       m_prepare(ctx.gl(), "dfsph_prepare.comp"), m_residual(ctx.gl(), "dfsph_residual.comp"),
       m_reduce(ctx.gl(), "dfsph_reduce.comp"), m_velocity(ctx.gl(), "dfsph_velocity.comp"),
       m_warmPass(ctx.gl(), "dfsph_warm.comp"), m_viscosity(ctx.gl(), "dfsph_viscosity.comp"),
-      m_kick(ctx.gl(), "dfsph_kick.comp"), m_finish(ctx.gl(), "dfsph_finish.comp"), m_grad(ctx.gl()), m_rho(ctx.gl()), m_vel(ctx.gl()), m_kappa(ctx.gl()), m_error(ctx.gl()), m_sums(ctx.gl()),
+      m_kick(ctx.gl(), "dfsph_kick.comp"), m_finish(ctx.gl(), "dfsph_finish.comp"),
+      m_pairsPass(ctx.gl(), "dfsph_pairs.comp"), m_pairScan(ctx.gl(), "pairs"), m_pairStart(ctx.gl()), m_pairs(ctx.gl()), m_grad(ctx.gl()), m_rho(ctx.gl()), m_vel(ctx.gl()), m_kappa(ctx.gl()), m_error(ctx.gl()), m_sums(ctx.gl()),
       m_warmK(ctx.gl()), m_warmKv(ctx.gl()), m_acc(ctx.gl()), m_partials(ctx.gl()), m_result(ctx.gl()), m_warmFlag(ctx.gl()) {
     m_result.zero(4 * 4);
     m_warmFlag.zero(4);
+    m_pairStart.zero(4);  // bound in every pass (DFSPH_PAIRS), read only while the pairs are used
+    m_pairs.zero(4);
     append(0, particles.size());
     ctx.check("setting up the dfsph passes");
 }
@@ -41,6 +44,11 @@ void GpuDfsph::setWalk(const ComputeProgram& p) const {
     p.set("tableMask", m_particles.neighbors().tableMask());
 }
 
+void GpuDfsph::setNeighbours(const ComputeProgram& p) const {
+    setWalk(p);
+    p.set("usePairs", m_usePairs ? 1 : 0);
+}
+
 void GpuDfsph::bindAll() const {
     m_particles.neighbors().bindGrid();  // positions, grid, densities (0-2, 5-10)
     m_particles.bindState();             // velocities 13-15, accelerations 17-19
@@ -59,6 +67,8 @@ void GpuDfsph::bindAll() const {
     m_partials.bind(kPartials);
     m_result.bind(kResult);
     m_warmFlag.bind(kWarmFlag);
+    m_pairStart.bind(kPairStart);
+    m_pairs.bind(kPairs);
 }
 
 void GpuDfsph::prepare() {
@@ -80,10 +90,43 @@ void GpuDfsph::prepare() {
     m_maxRatio = 0.0;
     m_maxSpeed = 0.0;
     m_ctx.check("the dfsph prepare pass");
+    buildPairs();
+}
+
+void GpuDfsph::buildPairs() {
+    m_usePairs = false;
+    m_pairCount = 0;
+    if (m_pairCap == 0) return;
+    const unsigned n = unsigned(m_n);
+    m_pairStart.reserve((m_n + 1) * 4);
+    bindAll();
+    setWalk(m_pairsPass);
+    m_pairsPass.set("fill", 0);
+    m_pairsPass.run(n + 1u);
+    m_pairScan.run(m_pairStart, n + 1u);
+    std::uint32_t total = 0;
+    m_ctx.gl().GetNamedBufferSubData(m_pairStart.id(), GLintptr(m_n) * 4, 4, &total);  // the step's one word
+    if (std::size_t(total) * 4 > m_pairCap) return;  // the walks, this step
+    m_pairCount = total;
+    m_pairs.reserve(std::max<std::size_t>(1, total) * 4);
+    bindAll();
+    m_pairsPass.set("fill", 1);
+    m_pairsPass.run(n);
+    m_usePairs = true;
+    m_ctx.check("the dfsph pairs");
+}
+
+void GpuDfsph::downloadPairs(std::vector<std::uint32_t>& start, std::vector<std::uint32_t>& slots) const {
+    start.clear();
+    slots.clear();
+    if (!m_usePairs) return;
+    m_ctx.gl().MemoryBarrier(GL_ALL_BARRIER_BITS);
+    m_pairStart.download(start, m_n + 1);
+    m_pairs.download(slots, m_pairCount);
 }
 
 GpuDfsph::Residual GpuDfsph::residual(bool densityMode, float dt, float cap, float invDt2, bool afterWarm) {
-    setWalk(m_residual);
+    setNeighbours(m_residual);
     m_residual.set("coldKeepsNoKappa", afterWarm ? 1 : 0);
     m_residual.set("volume", m_params.particleMass / m_params.restDensity);
     m_residual.set("densityMode", densityMode ? 1 : 0);
@@ -106,7 +149,7 @@ GpuDfsph::Residual GpuDfsph::residual(bool densityMode, float dt, float cap, flo
 }
 
 void GpuDfsph::velocity(float kScale, int accumulate) {
-    setWalk(m_velocity);
+    setNeighbours(m_velocity);
     m_velocity.set("volume", m_params.particleMass / m_params.restDensity);
     m_velocity.set("kScale", kScale);
     m_velocity.set("boundaryPressure", DfsphSolver::kBoundaryPressure);
@@ -162,7 +205,7 @@ void GpuDfsph::addNonPressure(double dt) {
         const double dtVisc = viscousStableDt();
         const int sub = int(std::min(1000.0, std::ceil(dt / dtVisc)));
         const float h = m_params.supportRadius;
-        setWalk(m_viscosity);
+        setNeighbours(m_viscosity);
         m_viscosity.set("coef", 10.f * nu * m_params.particleMass / m_params.restDensity);
         m_viscosity.set("eps", 0.01f * h * h);
         const float subDt = sub >= 2 ? float(dt / sub) : fdt;

@@ -444,7 +444,9 @@ const char* GpuSimulation::stageOfPass(const std::string& pass) {
     const auto ends = [&](std::string_view s) {
         return pass.size() >= s.size() && pass.compare(pass.size() - s.size(), s.size(), s) == 0;
     };
-    if (starts("grid_") || ends("(grid)") || pass == "permute.comp" || ends("(reorder)")) return "neighbors";
+    if (starts("grid_") || ends("(grid)") || pass == "permute.comp" || ends("(reorder)") ||
+        pass == "dfsph_pairs.comp" || ends("(pairs)"))
+        return "neighbors";
     if (pass == "density.comp" || pass == "dfsph_prepare.comp") return "density";
     if (pass == "wcsph_pressure.comp" || pass == "dfsph_residual.comp" || pass == "dfsph_reduce.comp" ||
         pass == "dfsph_velocity.comp" || pass == "dfsph_warm.comp" || pass == "dfsph_finish.comp")

@@ -281,7 +281,11 @@ std::vector<std::size_t> byId(const Particles& a, const Particles& b) {
 
 }  // namespace
 
-TEST(GpuSimulation, DfsphFirstStepsAreTheCpusSteps) {
+namespace {
+
+/// DfsphFirstStepsAreTheCpusSteps with the solves on the step's neighbour list (pairs) or
+/// walking the grid's 27 cells (the list's cap at 0): the same pairs in the same order.
+void dfsphFirstSteps(bool pairs) {
     // The first 5 steps of the 10 x 10 x 10 column from rest on both devices, step by step: the
     // same step lengths, the solves' iterations within one a step (their errors are sums in
     // another order), and every particle's velocity and pressure as the CPU's to 1e-3 of the
@@ -290,6 +294,7 @@ TEST(GpuSimulation, DfsphFirstStepsAreTheCpusSteps) {
     // summation orders do in a settling column (1e-3 m/s after 10 steps): the scenes below
     // compare statistics.
     BothDevices run(tankScene(0.02, 0.4, 0.4, 0.4, 0.4, 0.02, "dfsph"));
+    if (!pairs) run.gpu.setDfsphPairCapBytes(0);
     ASSERT_EQ(run.gpuAdded, run.n);
     for (int step = 1; step <= 5; ++step) {
         const std::uint64_t itCpu = run.cpu.counters().densityIterations,
@@ -321,8 +326,17 @@ TEST(GpuSimulation, DfsphFirstStepsAreTheCpusSteps) {
         EXPECT_LT(dvMax, 1e-3 * vMax) << "step " << step;
         EXPECT_LT(dpMax, 1e-3 * pMax) << "step " << step;
     }
-    printSolves("first 5 steps", run.cpu.counters(), run.gpu.counters());
+    EXPECT_EQ(run.gpu.dfsphUsedPairs(), pairs);
+    printSolves(pairs ? "first 5 steps, neighbour list" : "first 5 steps, grid walks", run.cpu.counters(),
+                run.gpu.counters());
 }
+
+}  // namespace
+
+TEST(GpuSimulation, DfsphFirstStepsAreTheCpusSteps) { dfsphFirstSteps(true); }
+
+// the walks the solves fall back to when the list would pass its cap
+TEST(GpuSimulation, DfsphFirstStepsWalkingTheGridAreTheCpusSteps) { dfsphFirstSteps(false); }
 
 TEST(GpuSimulation, DfsphHydrostaticColumnSettlesToTheCpusMidDepthPressure) {
     // The wcsph column's scene with dfsph: 1000 particles, 0.8 s. Compared at mid-depth, as

@@ -13,6 +13,7 @@
 #include "gisfluid/core/Particles.h"
 #include "gisfluid/core/Solver.h"
 #include "gisfluid/gpu/ComputeContext.h"
+#include "gisfluid/gpu/GpuDfsph.h"
 #include "gisfluid/gpu/GpuWcsph.h"
 
 using namespace gisfluid;
@@ -162,4 +163,66 @@ TEST(GpuWcsph, ARestingLatticeFeelsOnlyGravityInside) {
     }
     ASSERT_GT(inner, 50u);
     EXPECT_NEAR(sumAy / double(inner), -sp.gravity, 0.5 * sp.gravity);
+}
+
+TEST(GpuDfsph, TheStepsNeighbourListIsEverySlotWithinHOnceAndTheCapFallsBackToTheWalk) {
+    // dfsph's pairs (dfsph_pairs.comp after prepare) against a brute-force search over the
+    // slots' positions: each slot lists every slot within h (itself included), each once;
+    // pairs within 1e-5 h of the support's edge may go either way (float distances)
+    SolverParams sp = params();
+    sp.method = "dfsph";
+    const Particles p = block(14, 10, 9, 0.96f, 11);
+    ComputeContext ctx;
+    GpuWcsph w(ctx, sp);
+    w.upload(p);
+    GpuDfsph df(ctx, sp, w);
+    df.prepare();
+    ASSERT_TRUE(df.usesPairs());
+    std::vector<std::uint32_t> start, slots;
+    df.downloadPairs(start, slots);
+    const std::vector<std::uint32_t> order = w.neighbors().sortedOrder();
+    const std::size_t n = p.size();
+    ASSERT_EQ(start.size(), n + 1);
+    ASSERT_EQ(order.size(), n);
+    ASSERT_EQ(start[n], slots.size());
+    const double h = sp.supportRadius;
+    std::size_t missing = 0, extra = 0, repeated = 0, edge = 0, total = 0;
+    std::vector<std::uint8_t> listed(n);
+    for (std::size_t k = 0; k < n; ++k) {
+        std::fill(listed.begin(), listed.end(), 0);
+        ASSERT_LE(start[k], start[k + 1]);
+        for (std::uint32_t j = start[k]; j < start[k + 1]; ++j) {
+            ASSERT_LT(slots[j], n);
+            repeated += listed[slots[j]]++ ? 1 : 0;
+        }
+        const std::size_t a = order[k];
+        for (std::size_t s = 0; s < n; ++s) {
+            const std::size_t b = order[s];
+            const double r = std::hypot(double(p.x[a]) - p.x[b], double(p.y[a]) - p.y[b], double(p.z[a]) - p.z[b]);
+            const bool near = r < h;
+            if (std::fabs(r - h) < 1e-5 * h) {
+                ++edge;
+                continue;
+            }
+            total += near ? 1 : 0;
+            missing += near && !listed[s] ? 1 : 0;
+            extra += !near && listed[s] ? 1 : 0;
+        }
+    }
+    std::printf("%zu particles, %zu pairs listed (%.1f a particle), %zu within h by brute force; missing %zu, extra "
+                "%zu, repeated %zu, at the edge %zu\n", n, slots.size(), double(slots.size()) / double(n), total,
+                missing, extra, repeated, edge);
+    EXPECT_EQ(missing, 0u);
+    EXPECT_EQ(extra, 0u);
+    EXPECT_EQ(repeated, 0u);
+    EXPECT_GT(double(slots.size()) / double(n), 20.0);  // a fluid's neighbourhood, not a few
+    // a cap below the list's size: no list this step, the solves walk the grid
+    df.setPairCapBytes(4 * slots.size() - 4);
+    df.prepare();
+    EXPECT_FALSE(df.usesPairs());
+    df.downloadPairs(start, slots);
+    EXPECT_TRUE(slots.empty());
+    df.setPairCapBytes(GpuDfsph::kDefaultPairCapBytes);
+    df.prepare();
+    EXPECT_TRUE(df.usesPairs());
 }

@@ -17,16 +17,20 @@
 ///     particles' order.
 /// The iteration limits, error bounds, rate limits and constants are the CPU solver's (a
 /// DfsphSolver built from the same SolverParams gives its lattice count and viscous stable step;
-/// the density map's tables are GpuWcsph's, the same HalfSpaceDensity). The walks go over the 27
-/// cells of the grid in every pass (the CPU stores the step's neighbour lists instead): positions
-/// do not move during the solves, so both see the same pairs.
+/// the density map's tables are GpuWcsph's, the same HalfSpaceDensity). The solves' passes
+/// (residual, velocity, viscosity) read the step's pairs, listed once after prepare
+/// (dfsph_pairs.comp: CSR in slot order, as the CPU's prepare stores them), or walk the 27 cells
+/// of the grid where the list would pass its cap: the positions do not move during the solves,
+/// so both see the same pairs, in the same order.
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "gisfluid/core/Dfsph.h"
 #include "gisfluid/core/TerrainContact.h"
 #include "gisfluid/gpu/ComputeProgram.h"
 #include "gisfluid/gpu/GpuBuffer.h"
+#include "gisfluid/gpu/GpuScan.h"
 #include "gisfluid/gpu/GpuTerrain.h"
 #include "gisfluid/gpu/GpuWcsph.h"
 
@@ -42,8 +46,20 @@ public:
     /// The per-particle buffers kept from step to step (the warm starts), for the compaction.
     std::vector<GpuBuffer*> particleBuffers() { return {&m_warmK, &m_warmKv}; }
 
-    /// The grid on the current positions, rho^, alpha, the gathers (DfsphSolver::prepare).
+    /// The grid on the current positions, rho^, alpha, the gathers (DfsphSolver::prepare), and
+    /// the step's pairs (buildPairs) when they fit pairCapBytes().
     void prepare();
+    /// The most bytes the step's pairs may take (4 a pair): past it the solves walk the grid's
+    /// 27 cells instead, as they do with 0. Default kDefaultPairCapBytes.
+    void setPairCapBytes(std::size_t bytes) { m_pairCap = bytes; }
+    std::size_t pairCapBytes() const { return m_pairCap; }
+    /// 1 GiB: 268M pairs, about 8M particles at 33 neighbours (a buffer's 2 GiB, the block size a
+    /// desktop driver allows, would be all of a smaller GPU's memory at 16M).
+    static constexpr std::size_t kDefaultPairCapBytes = std::size_t(1) << 30;
+    /// Whether this step's solves read the pairs (false: they walk the grid).
+    bool usesPairs() const { return m_usePairs; }
+    /// This step's pairs (tests): per slot its start (n + 1 values) and the neighbours' slots.
+    void downloadPairs(std::vector<std::uint32_t>& start, std::vector<std::uint32_t>& slots) const;
     /// As DfsphSolver::solveDivergence; afterwards maxSpeed() and maxDensityRatio() hold.
     DfsphSolveStats solveDivergence(double dt, double speedScale);
     /// The largest speed in the divergence-corrected velocities (the last residual's).
@@ -70,6 +86,11 @@ private:
     void velocity(float kScale, int accumulate);
     void warm(int component, float fraction);
     void setWalk(const ComputeProgram& p) const;
+    /// setWalk and the pairs' switch, for the passes that read DFSPH_FOR_EACH_NEIGHBOUR.
+    void setNeighbours(const ComputeProgram& p) const;
+    /// After the prepare pass: the pair counts scanned into their starts, the total read back
+    /// (one word), and the list filled when it fits the cap.
+    void buildPairs();
     void bindAll() const;
     /// The residual pass's work groups as dispatched (ComputeProgram::run folds those beyond
     /// 65535 into y, rounding up: each writes a partial, the extra ones zeros).
@@ -82,7 +103,11 @@ private:
     SolverParams m_params;
     DfsphSolver m_reference;  ///< the CPU solver: its lattice count and viscous stable step
     GpuWcsph& m_particles;
-    ComputeProgram m_prepare, m_residual, m_reduce, m_velocity, m_warmPass, m_viscosity, m_kick, m_finish;
+    ComputeProgram m_prepare, m_residual, m_reduce, m_velocity, m_warmPass, m_viscosity, m_kick, m_finish, m_pairsPass;
+    GpuScan m_pairScan;
+    GpuBuffer m_pairStart, m_pairs;
+    std::size_t m_pairCap = kDefaultPairCapBytes, m_pairCount = 0;
+    bool m_usePairs = false;
     GpuBuffer m_grad, m_rho, m_vel, m_kappa, m_error, m_sums, m_warmK, m_warmKv, m_acc, m_partials,
         m_result, m_warmFlag;
     std::vector<float> m_resultRead;  ///< the residual pass's 4 words, read back

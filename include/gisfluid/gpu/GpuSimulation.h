@@ -59,7 +59,8 @@ public:
     /// The StageTimes key (Solver.h; the stats' stage_ms) a timed pass (GpuProfiler's name)
     /// belongs to, as the CPU's step times its parts: "neighbors" the counting sort (grid_count,
     /// its clear and copy, the grid's scan, grid_scatter) and the reorder (permute.comp and its
-    /// copies, as the CPU's buildNeighbors times its permute), "density" density.comp and
+    /// copies, as the CPU's buildNeighbors times its permute) and dfsph's neighbour list
+    /// (dfsph_pairs.comp and its scan), "density" density.comp and
     /// dfsph_prepare, "pressure" wcsph_pressure (the EOS) and the dfsph solves (residual,
     /// reduce, velocity, warm, finish), "forces" wcsph_forces and dfsph's non-pressure forces
     /// (viscosity, kick), "terrain" the contact (rebound, guard, the bed's columns and friction)
@@ -209,6 +210,13 @@ public:
     /// neighbour grid's slot order (permute.comp), as Simulation's reorder. step() calls it
     /// first every neighbors.reorder_every steps.
     void reorder();
+    /// dfsph: the most bytes its step's neighbour list may take (GpuDfsph::setPairCapBytes; 0:
+    /// the solves walk the grid). No effect on wcsph.
+    void setDfsphPairCapBytes(std::size_t bytes) {
+        if (m_dfsph) m_dfsph->setPairCapBytes(bytes);
+    }
+    /// dfsph: whether the last step's solves read the neighbour list (false for wcsph).
+    bool dfsphUsedPairs() const { return m_dfsph && m_dfsph->usesPairs(); }
     /// How many times reorder() ran.
     std::uint64_t reorders() const { return m_reorders; }
     /// Every array of particleBuffers(), read back as bits, in that order (tests: what the
