@@ -4,7 +4,7 @@
 //   gisfluid-bench --benchmark_filter=neighbors/grid_ranges   one family
 //   gisfluid-bench --summary FILE.json  a short run of everything, headline figures as JSON
 //   gisfluid-bench --gpu-summary FILE.json [--gpu-sizes 128000,1000000,4000000,16000000]
-//                  [--gpu-budget-s S] [--gpu-sections frames,flood,accelerations,dfsph,reorder]
+//                  [--gpu-budget-s S] [--gpu-sections frames,flood,accelerations,dfsph,reorder,list]
 //                                       the GPU path's passes (GpuWcsph) beside the CPU solver's,
 //                                       a whole GPU frame with its surface (GpuSurface), and the
 //                                       Jacksboro flood with its surface (sizes up to 1M)
@@ -1332,6 +1332,7 @@ void gpuWcsphAccelerations(gpu::ComputeContext& ctx, const std::vector<long>& si
             p.resize(std::size_t(n));
             p.x = x; p.y = y; p.z = z;
             gpu::GpuWcsph w(ctx, sp);
+            w.setListSkin(0.f);  // the sort and the 27-cell walks every call, as the CPU's beside it
             w.upload(p);
             const double tg = bestTime([&] {
                 w.computeAccelerations();
@@ -1414,24 +1415,60 @@ void gpuDfsphFrames(gpu::ComputeContext& ctx, const std::vector<long>& sizes, Gp
     }
 }
 
+/// Two GPU runs of the same particles side by side, 16-step rounds in turn: the best round of 3
+/// after one warm-up round each, in ms a step (glFinish after each round), into
+/// gpu_<section>_step_ms[key] (names[0], names[1], their ratio second over first, the steps), each
+/// run's state after them (gpu_<section>_state), and 16 more steps of each with the passes timed
+/// (gpu_<section>_pass_ms_per_step): where the difference goes.
+void timeSideBySide(gpu::ComputeContext& ctx, GpuSummary& S, const std::string& section, const std::string& key,
+                    gpu::GpuSimulation* runs[2], const char* const names[2]) {
+    double best[2] = {1e30, 1e30};
+    for (int round = 0; round < 4; ++round)
+        for (int r = 0; r < 2; ++r) {
+            const double t0 = nowS();
+            for (int k = 0; k < 16; ++k) runs[r]->step(1.0 / 30.0);
+            ctx.finish();
+            if (round > 0) best[r] = std::min(best[r], (nowS() - t0) / 16.0);
+        }
+    S.out["gpu_" + section + "_step_ms"][key] = {{names[0], best[0] * 1e3}, {names[1], best[1] * 1e3},
+                                                 {std::string(names[1]) + "_over_" + names[0], best[1] / best[0]},
+                                                 {"steps", runs[0]->counters().steps}};
+    S.out["gpu_" + section + "_state"][key] = {{names[0], gpuRunSanity(*runs[0], nullptr)},
+                                               {names[1], gpuRunSanity(*runs[1], nullptr)}};
+    gpu::GpuProfiler& prof = ctx.profiler();
+    if (!prof.enable(true)) return;
+    for (int r = 0; r < 2; ++r) {
+        prof.reset();
+        for (int k = 0; k < 16; ++k) runs[r]->step(1.0 / 30.0);
+        ctx.finish();
+        prof.collect();
+        nlohmann::json passes = nlohmann::json::object();
+        for (const gpu::PassTime& pt : prof.totals()) passes[pt.name] = pt.ms / 16.0;
+        S.out["gpu_" + section + "_pass_ms_per_step"][key][names[r]] = passes;
+    }
+    prof.enable(false);
+}
+
+/// tankScene's wcsph column of n particles, its block filled on the CPU.
+Particles tankParticles(long n, SimulationConfig& cfg) {
+    Scene sc = tankScene(n, "wcsph");
+    sc.terrain.bedFriction = "none";
+    cfg = resolveConfig(sc, nullptr);
+    Simulation lattice(cfg, nullptr);
+    lattice.addBlock(sc.blocks[0]);
+    return lattice.particles();
+}
+
 /// The reorder (GpuSimulation::reorder, every neighbors.reorder_every steps) against none:
 /// tankScene's block of n particles added in a random order (the most a long flow's mixing can
-/// leave of the order of emission) to two GPU runs, every 16 steps (the default) and never,
-/// which then take 16-step rounds in turn; the best round of 3 after one warm-up round each,
-/// in ms a step (glFinish after each round), and their ratio side by side.
+/// leave of the order of emission) to two GPU runs, every 16 steps (the default) and never
+/// (timeSideBySide: gpu_reorder_*).
 void gpuReorderSteps(gpu::ComputeContext& ctx, const std::vector<long>& sizes, GpuSummary& S) {
     for (long n : sizes) {
         if (!S.withinBudget("reorder", n)) continue;
         try {
-            Scene sc = tankScene(n, "wcsph");
-            sc.terrain.bedFriction = "none";
-            SimulationConfig cfg = resolveConfig(sc, nullptr);
-            Particles p;
-            {
-                Simulation lattice(cfg, nullptr);
-                lattice.addBlock(sc.blocks[0]);
-                p = lattice.particles();
-            }
+            SimulationConfig cfg;
+            Particles p = tankParticles(n, cfg);
             p.shuffle(7);
             cfg.reorderEvery = 16;
             gpu::GpuSimulation sorted(ctx, cfg, nullptr);
@@ -1439,37 +1476,11 @@ void gpuReorderSteps(gpu::ComputeContext& ctx, const std::vector<long>& sizes, G
             gpu::GpuSimulation mixed(ctx, cfg, nullptr);
             sorted.addParticles(p);
             mixed.addParticles(p);
-            double best[2] = {1e30, 1e30};
             gpu::GpuSimulation* runs[2] = {&sorted, &mixed};
-            for (int round = 0; round < 4; ++round)
-                for (int r = 0; r < 2; ++r) {
-                    const double t0 = nowS();
-                    for (int k = 0; k < 16; ++k) runs[r]->step(1.0 / 30.0);
-                    ctx.finish();
-                    if (round > 0) best[r] = std::min(best[r], (nowS() - t0) / 16.0);
-                }
+            const char* const names[2] = {"reorder_every_16", "never"};
             const std::string key = std::to_string(p.size());
-            S.out["gpu_reorder_step_ms"][key] = {{"reorder_every_16", best[0] * 1e3}, {"never", best[1] * 1e3},
-                                                 {"never_over_reorder", best[1] / best[0]},
-                                                 {"steps", sorted.counters().steps},
-                                                 {"reorders", sorted.reorders()}};
-            S.out["gpu_reorder_state"][key] = {{"reorder_every_16", gpuRunSanity(sorted, nullptr)},
-                                               {"never", gpuRunSanity(mixed, nullptr)}};
-            // where the difference goes: 16 more steps of each with the passes timed
-            gpu::GpuProfiler& prof = ctx.profiler();
-            const char* names[2] = {"reorder_every_16", "never"};
-            if (prof.enable(true)) {
-                for (int r = 0; r < 2; ++r) {
-                    prof.reset();
-                    for (int k = 0; k < 16; ++k) runs[r]->step(1.0 / 30.0);
-                    ctx.finish();
-                    prof.collect();
-                    nlohmann::json passes = nlohmann::json::object();
-                    for (const gpu::PassTime& pt : prof.totals()) passes[pt.name] = pt.ms / 16.0;
-                    S.out["gpu_reorder_pass_ms_per_step"][key][names[r]] = passes;
-                }
-                prof.enable(false);
-            }
+            timeSideBySide(ctx, S, "reorder", key, runs, names);
+            S.out["gpu_reorder_step_ms"][key]["reorders"] = sorted.reorders();
             S.save("reorder", p.size());
         } catch (const std::exception& e) {
             S.failed("reorder", n, e);
@@ -1477,12 +1488,38 @@ void gpuReorderSteps(gpu::ComputeContext& ctx, const std::vector<long>& sizes, G
     }
 }
 
+/// wcsph's neighbour list (GpuWcsph: the slots within h (1 + skin), kept while it holds)
+/// against the sort and the 27-cell walks every step: tankScene's column of n particles
+/// settling, the two runs side by side (timeSideBySide: gpu_list_*), with the list's builds.
+void gpuListSteps(gpu::ComputeContext& ctx, const std::vector<long>& sizes, GpuSummary& S) {
+    for (long n : sizes) {
+        if (!S.withinBudget("list", n)) continue;
+        try {
+            SimulationConfig cfg;
+            const Particles p = tankParticles(n, cfg);
+            gpu::GpuSimulation listed(ctx, cfg, nullptr), walked(ctx, cfg, nullptr);
+            walked.setWcsphListSkin(0.f);
+            listed.addParticles(p);
+            walked.addParticles(p);
+            gpu::GpuSimulation* runs[2] = {&listed, &walked};
+            const char* const names[2] = {"list", "walks"};
+            const std::string key = std::to_string(p.size());
+            timeSideBySide(ctx, S, "list", key, runs, names);
+            S.out["gpu_list_step_ms"][key]["list_builds"] = listed.wcsphListBuilds();
+            S.out["gpu_list_step_ms"][key]["list_steps"] = listed.wcsphListSteps();
+            S.save("list", p.size());
+        } catch (const std::exception& e) {
+            S.failed("list", n, e);
+        }
+    }
+}
+
 /// --gpu-summary: in the order of what issue 22 must show, so that a run cut short keeps the
 /// headline figures: the wcsph frame with its surface for the sizes up to 1M (in the order
 /// given), the Jacksboro flood's real-time factor for them (wcsph, then dfsph), the reorder's
-/// steps against none for them, then the frames of the larger sizes, then wcsph's accelerations
+/// steps against none and wcsph's neighbour list against the walks for them, then the frames of the larger sizes, then wcsph's accelerations
 /// beside the CPU's, then the dfsph frames.
-/// sections: the parts to run, by name (frames, flood, accelerations, dfsph, reorder); empty: all.
+/// sections: the parts to run, by name (frames, flood, accelerations, dfsph, reorder, list); empty: all.
 int runGpuSummary(const std::string& path, const std::vector<long>& sizes, double budgetS,
                   const std::vector<std::string>& sections) {
     const auto want = [&](const char* name) {
@@ -1515,6 +1552,7 @@ int runGpuSummary(const std::string& path, const std::vector<long>& sizes, doubl
     }
 #endif
     if (want("reorder")) gpuReorderSteps(ctx, upTo1M, S);
+    if (want("list")) gpuListSteps(ctx, upTo1M, S);
     if (want("frames")) gpuWcsphFrames(ctx, above1M, S);
     if (want("accelerations")) gpuWcsphAccelerations(ctx, sizes, S);
     if (want("dfsph")) gpuDfsphFrames(ctx, sizes, S);
@@ -1611,11 +1649,12 @@ int main(int argc, char** argv) {
                     for (std::size_t at = 0; at <= list.size();) {
                         const std::size_t comma = std::min(list.find(',', at), list.size());
                         const std::string name = list.substr(at, comma - at);
-                        static const char* const known[] = {"frames", "flood", "accelerations", "dfsph", "reorder"};
+                        static const char* const known[] = {"frames", "flood", "accelerations", "dfsph", "reorder",
+                                                            "list"};
                         if (std::find_if(std::begin(known), std::end(known),
                                          [&](const char* k) { return name == k; }) == std::end(known)) {
                             std::fprintf(stderr, "gisfluid-bench: --gpu-sections: '%s' is none of frames, flood, "
-                                         "accelerations, dfsph, reorder\n", name.c_str());
+                                         "accelerations, dfsph, reorder, list\n", name.c_str());
                             return 2;
                         }
                         sections.push_back(name);

@@ -86,16 +86,18 @@ def main(argv):
             st = f.get("state", {})
             check(st.get("nonfinite") == 0 and st.get("below_terrain") == 0,
                   f"{key} n={n}: non-finite {st.get('nonfinite')}, below terrain {st.get('below_terrain')}")
-    for n, both in sorted(d.get("gpu_reorder_state", {}).items(), key=lambda kv: int(kv[0])):
-        a, b = both.get("reorder_every_16", {}), both.get("never", {})
-        tag = f"reorder n={n}, every 16 steps against never:"
-        check(a.get("steps") == b.get("steps") and abs(a.get("sim_time_s", 0) - b.get("sim_time_s", 1)) < 1e-6,
-              f"{tag} steps {a.get('steps')}, {b.get('steps')}; simulated time {a.get('sim_time_s')}, "
-              f"{b.get('sim_time_s')} s")
-        rel = abs(a.get("mean_height_m", 0) - b.get("mean_height_m", 1)) / max(1e-9, abs(b.get("mean_height_m", 1)))
-        check(rel <= 0.001 and a.get("nonfinite") == 0 and b.get("nonfinite") == 0,
-              f"{tag} mean height {a.get('mean_height_m')}, {b.get('mean_height_m')} m ({100 * rel:.3f} %, "
-              f"within 0.1 %), non-finite {a.get('nonfinite')}, {b.get('nonfinite')}")
+    for section, na, nb, what in (("reorder", "reorder_every_16", "never", "every 16 steps against never"),
+                                  ("list", "list", "walks", "the neighbour list against the walks")):
+        for n, both in sorted(d.get(f"gpu_{section}_state", {}).items(), key=lambda kv: int(kv[0])):
+            a, b = both.get(na, {}), both.get(nb, {})
+            tag = f"{section} n={n}, {what}:"
+            check(a.get("steps") == b.get("steps") and abs(a.get("sim_time_s", 0) - b.get("sim_time_s", 1)) < 1e-6,
+                  f"{tag} steps {a.get('steps')}, {b.get('steps')}; simulated time {a.get('sim_time_s')}, "
+                  f"{b.get('sim_time_s')} s")
+            rel = abs(a.get("mean_height_m", 0) - b.get("mean_height_m", 1)) / max(1e-9, abs(b.get("mean_height_m", 1)))
+            check(rel <= 0.001 and a.get("nonfinite") == 0 and b.get("nonfinite") == 0,
+                  f"{tag} mean height {a.get('mean_height_m')}, {b.get('mean_height_m')} m ({100 * rel:.3f} %, "
+                  f"within 0.1 %), non-finite {a.get('nonfinite')}, {b.get('nonfinite')}")
     print(f"gpu_summary_check.py: {len(failures)} failed" if failures else "gpu_summary_check.py: all held")
     return 1 if failures else 0
 

@@ -87,7 +87,16 @@ def main(path):
             e = ro[n]
             print(f"{int(n):>9}   {e['reorder_every_16']:>10.2f}, {e['never']:>6.2f}   "
                   f"{e['reorder_every_16'] * 1e6 / int(n):>18.2f}, {e['never'] * 1e6 / int(n):>6.2f}   "
-                  f"{e['never_over_reorder']:>16.2f}")
+                  f"{e['never'] / e['reorder_every_16']:>16.2f}")
+    li = d.get("gpu_list_step_ms", {})
+    if li:
+        print("wcsph steps of the settling column: on the neighbour list (h + skin, kept while it holds), and sorted and walked every step:")
+        print("particles   ms/step: list, walks   ns/particle-step: list, walks   walks / list   list builds in steps")
+        for n in by_size(li):
+            e = li[n]
+            print(f"{int(n):>9}   {e['list']:>8.2f}, {e['walks']:>6.2f}   {e['list'] * 1e6 / int(n):>14.2f}, "
+                  f"{e['walks'] * 1e6 / int(n):>6.2f}   {e['walks'] / e['list']:>12.2f}   "
+                  f"{e.get('list_builds')} in {e.get('list_steps')}")
     for gk, ck, what in (("gpu_frame_state", "cpu_frame_state", "wcsph"),
                          ("gpu_dfsph_frame_state", "cpu_dfsph_frame_state", "dfsph")):
         g, c = d.get(gk, {}), d.get(ck, {})

@@ -23,7 +23,13 @@
 /* wcsph's neighbour data in slot order (wcsph_pressure.comp writes them, wcsph_forces.comp reads
    them where its walk finds the neighbour): the velocity and p / rho^2, and rho */
 #define SSBO_SLOT_NEIGHBOURS layout(std430, binding = 47) buffer SlotNeighbours { vec4 SNbr[]; }; layout(std430, binding = 48) buffer SlotRho { float SRho[]; };
-#define SSBO_STEP_MAX layout(std430, binding = 25) buffer StepMaxima { uint StepMax[8]; };  /* max |v|^2, |a|^2, rho bits; clamp counts */
+#define SSBO_STEP_MAX layout(std430, binding = 25) buffer StepMaxima { uint StepMax[8]; };  /* max |v|^2, |a|^2, rho bits; clamp counts; max displacement^2 bits */
+/* A neighbour list in slot order (CSR): slot k's neighbours are the slots
+   Pair[PairStart[k] .. PairStart[k + 1]), in the order of the 27-cell walk that listed them
+   (dfsph's pairs within h for one step; wcsph's within h + skin for several) */
+#define SSBO_PAIRS layout(std430, binding = 49) buffer PairStarts { uint PairStart[]; }; layout(std430, binding = 50) buffer PairList { uint Pair[]; };
+/* wcsph's list: the slots' positions when it was built (the displacement since bounds its use) */
+#define SSBO_LIST_POS layout(std430, binding = 51) buffer ListPos { vec4 LPos[]; };
 /* The 27-cell walk: the grid and the slot-order positions. */
 #define SSBO_GRID SSBO_CELL_COUNTS SSBO_CELL_STARTS SSBO_SORTED SSBO_SORTED_POS
 
@@ -79,3 +85,19 @@ int stencilKeys(ivec3 c, uint tableMask, out uint keys[27]) {
     return nk;
 }
 
+
+// The neighbour slots s of slot k at p for a pass that declares SSBO_GRID and SSBO_PAIRS and has
+// the uniforms usePairs, invH (1 / the grid's cell edge) and tableMask: the list's slots
+// (usePairs 1), or the walk over the distinct buckets of the 27 cells. A list holds the slots
+// the walk finds, in its order, so a sum over either is the same; the body still tests its
+// distance (a list may be longer than the pass's reach). Between the two macros: the body,
+// using s.
+#define FOR_EACH_NEIGHBOUR(k, p, s) \
+    uint keys_[27]; \
+    int nk_ = usePairs != 0 ? 1 : stencilKeys(cellOf(p, invH), tableMask, keys_); \
+    for (int q_ = 0; q_ < nk_; ++q_) { \
+        uint b_ = usePairs != 0 ? PairStart[k] : CellStart[keys_[q_]]; \
+        uint e_ = usePairs != 0 ? PairStart[k + 1u] : b_ + CellCount[keys_[q_]]; \
+        for (uint j_ = b_; j_ < e_; ++j_) { \
+            uint s = usePairs != 0 ? Pair[j_] : j_;
+#define END_FOR_EACH_NEIGHBOUR } }

@@ -18,29 +18,11 @@
 /* set by dfsph_warm.comp when some warm start is not zero (cleared before it) */
 #define DFSPH_WARM_FLAG layout(std430, binding = 46) buffer DfsphWarmFlag { uint DfWarmFlag; };
 
-/* the step's pairs (dfsph_pairs.comp, GpuDfsph::buildPairs): slot k's neighbours within h are
-   the slots DfPair[DfPairStart[k] .. DfPairStart[k + 1]), in the order of the 27-cell walk */
-#define DFSPH_PAIRS layout(std430, binding = 49) buffer DfsphPairStart { uint DfPairStart[]; }; layout(std430, binding = 50) buffer DfsphPairs { uint DfPair[]; };
-
 uniform uint n;
 uniform float h;
 uniform float invH;
 uniform uint tableMask;
-uniform int usePairs;  // 1: the step's pairs; 0: the walk over the grid (pairs over their cap)
-
-// The neighbour slots s of slot k at p, for the solves' passes (which declare DFSPH_PAIRS and
-// SSBO_GRID): the step's pairs, or the walk over the distinct buckets of the 27 cells. The
-// same slots in the same order either way, so a sum over them is the same bits; the body
-// still tests r^2 < h^2, which every pair passes. Between the two macros: the body, using s.
-#define DFSPH_FOR_EACH_NEIGHBOUR(k, p, s) \
-    uint keys_[27]; \
-    int nk_ = usePairs != 0 ? 1 : stencilKeys(cellOf(p, invH), tableMask, keys_); \
-    for (int q_ = 0; q_ < nk_; ++q_) { \
-        uint b_ = usePairs != 0 ? DfPairStart[k] : CellStart[keys_[q_]]; \
-        uint e_ = usePairs != 0 ? DfPairStart[k + 1u] : b_ + CellCount[keys_[q_]]; \
-        for (uint j_ = b_; j_ < e_; ++j_) { \
-            uint s = usePairs != 0 ? DfPair[j_] : j_;
-#define DFSPH_END_FOR_EACH_NEIGHBOUR } }
+uniform int usePairs;  // 1: the step's pairs (SSBO_PAIRS, dfsph_pairs.comp); 0: the walk over the grid
 
 // grad W_ij = dfsphGrad(d, r2) for d = x_i - x_j within h: 0 at r = 0 (the particle itself)
 vec3 dfsphGrad(vec3 d, float r2) { return cubicGradFactor(sqrt(r2), h) * d; }

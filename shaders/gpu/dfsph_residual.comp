@@ -11,7 +11,7 @@
 // DfPartials[group] (dfsph_reduce.comp adds those up: the few words the CPU reads back).
 layout(local_size_x = 128) in;
 #include "dfsph.glsl"
-SSBO_GRID DFSPH_PAIRS DFSPH_GRAD DFSPH_RHO DFSPH_VEL DFSPH_KAPPA DFSPH_ERROR DFSPH_PARTIALS DFSPH_WARM_FLAG
+SSBO_GRID SSBO_PAIRS DFSPH_GRAD DFSPH_RHO DFSPH_VEL DFSPH_KAPPA DFSPH_ERROR DFSPH_PARTIALS DFSPH_WARM_FLAG
 uniform float volume;
 uniform int densityMode, coldKeepsNoKappa;
 uniform float dt, cap, invDt2, minNeighbours;
@@ -26,11 +26,11 @@ void main() {
     if (k < n) {
         vec3 p = SPos[k].xyz, vi = DfVel[k].xyz;
         float h2 = h * h, div = 0.0;
-        DFSPH_FOR_EACH_NEIGHBOUR(k, p, s)
+        FOR_EACH_NEIGHBOUR(k, p, s)
             vec3 d = p - SPos[s].xyz;
             float r2 = dot(d, d);
             if (r2 < h2) div += dot(vi - DfVel[s].xyz, dfsphGrad(d, r2));
-        DFSPH_END_FOR_EACH_NEIGHBOUR
+        END_FOR_EACH_NEIGHBOUR
         vec4 gr = DfGrad[k], rh = DfRho[k];
         float rate = volume * div + dot(vi, gr.xyz);
         float e, kap;

@@ -5,7 +5,7 @@
 // CPU's "sum += kappa" before the pass, here in it: no pass reads the sums meanwhile.
 layout(local_size_x = 128) in;
 #include "dfsph.glsl"
-SSBO_GRID DFSPH_PAIRS DFSPH_GRAD DFSPH_VEL DFSPH_KAPPA DFSPH_SUMS
+SSBO_GRID SSBO_PAIRS DFSPH_GRAD DFSPH_VEL DFSPH_KAPPA DFSPH_SUMS
 uniform float volume, kScale, boundaryPressure;
 uniform int accumulate;
 
@@ -16,11 +16,11 @@ void main() {
     float kappa = DfKappa[k], ki = kScale * kappa;
     float h2 = h * h;
     vec3 a = vec3(0.0);
-    DFSPH_FOR_EACH_NEIGHBOUR(k, p, s)
+    FOR_EACH_NEIGHBOUR(k, p, s)
         vec3 d = p - SPos[s].xyz;
         float r2 = dot(d, d);
         if (r2 < h2) a += (ki + kScale * DfKappa[s]) * dfsphGrad(d, r2);
-    DFSPH_END_FOR_EACH_NEIGHBOUR
+    END_FOR_EACH_NEIGHBOUR
     DfVel[k].xyz -= volume * a + boundaryPressure * ki * DfGrad[k].xyz;
     if (accumulate == 1) DfSums[k].x += kappa;
     else if (accumulate == 2) DfSums[k].y += kappa;

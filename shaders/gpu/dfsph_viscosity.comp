@@ -4,7 +4,7 @@
 // (coef = 10 nu V); dfsph_kick.comp adds it. One invocation per slot.
 layout(local_size_x = 128) in;
 #include "dfsph.glsl"
-SSBO_GRID DFSPH_PAIRS DFSPH_RHO DFSPH_VEL DFSPH_ACC
+SSBO_GRID SSBO_PAIRS DFSPH_RHO DFSPH_VEL DFSPH_ACC
 uniform float coef, eps;
 
 void main() {
@@ -13,13 +13,13 @@ void main() {
     vec3 p = SPos[k].xyz, vi = DfVel[k].xyz;
     float h2 = h * h;
     vec3 a = vec3(0.0);
-    DFSPH_FOR_EACH_NEIGHBOUR(k, p, s)
+    FOR_EACH_NEIGHBOUR(k, p, s)
         vec3 d = p - SPos[s].xyz;
         float r2 = dot(d, d);
         if (r2 < h2) {
             float f = dot(vi - DfVel[s].xyz, d) / ((r2 + eps) * DfRho[s].x);
             a += f * dfsphGrad(d, r2);
         }
-    DFSPH_END_FOR_EACH_NEIGHBOUR
+    END_FOR_EACH_NEIGHBOUR
     DfAcc[k] = vec4(coef * a, 0.0);
 }

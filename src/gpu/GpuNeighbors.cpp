@@ -19,9 +19,16 @@ std::uint32_t nextPowerOfTwo(std::uint64_t v) {
 GpuNeighbors::GpuNeighbors(ComputeContext& ctx)
     : m_ctx(ctx), m_gl(ctx.gl()),
       m_count(m_gl, "grid_count.comp"), m_scatter(m_gl, "grid_scatter.comp"),
-      m_density(m_gl, "density.comp"), m_scan(m_gl, "grid"),
+      m_density(m_gl, "density.comp"), m_listPairs(m_gl, "list_pairs.comp"), m_refresh(m_gl, "grid_refresh.comp"),
+      m_scan(m_gl, "grid"), m_pairScan(m_gl, "list"),
       m_x(m_gl), m_y(m_gl), m_z(m_gl), m_keys(m_gl), m_rank(m_gl), m_cellCount(m_gl),
-      m_cellStart(m_gl), m_sorted(m_gl), m_spos(m_gl), m_rho(m_gl), m_nbrs(m_gl) {}
+      m_cellStart(m_gl), m_sorted(m_gl), m_spos(m_gl), m_rho(m_gl), m_nbrs(m_gl), m_pairStart(m_gl), m_pairs(m_gl),
+      m_listPos(m_gl) {
+    // bound by the passes that may read them (density, forces, step_max), read only in use
+    m_pairStart.zero(4);
+    m_pairs.zero(4);
+    m_listPos.zero(16);
+}
 
 void GpuNeighbors::upload(const float* x, const float* y, const float* z, std::size_t n) {
     if (n > std::size_t(1) << 30) throw GpuError("GPU grid: " + std::to_string(n) + " particles is over 2^30");
@@ -88,18 +95,68 @@ void GpuNeighbors::bindGrid() const {
     m_rho.bind(9); m_nbrs.bind(10);
 }
 
-void GpuNeighbors::computeDensity(float mass) {
+void GpuNeighbors::computeDensity(float mass, float support, bool usePairs) {
     const std::size_t n = m_n;
     m_rho.reserve(n * 4);
     m_nbrs.reserve(n * 4);
     bindGrid();
+    bindPairs();
     m_density.set("n", unsigned(n));
-    m_density.set("h", m_h);
+    m_density.set("h", support > 0.f ? std::min(support, m_h) : m_h);
     m_density.set("invH", 1.f / m_h);
     m_density.set("tableMask", m_tableMask);
     m_density.set("mass", mass);
+    m_density.set("usePairs", usePairs ? 1 : 0);
     m_density.run(unsigned(n));
     m_ctx.check("the density pass");
+}
+
+bool GpuNeighbors::buildPairs(float radius, std::size_t capBytes) {
+    m_pairCount = 0;
+    if (m_n == 0 || capBytes == 0) return false;
+    const unsigned n = unsigned(m_n);
+    m_pairStart.reserve((m_n + 1) * 4);
+    bindGrid();
+    bindPairs();
+    m_listPairs.set("n", n);
+    m_listPairs.set("radius", std::min(radius, m_h));
+    m_listPairs.set("invH", 1.f / m_h);
+    m_listPairs.set("tableMask", m_tableMask);
+    m_listPairs.set("fill", 0);
+    m_listPairs.run(n + 1u);
+    m_pairScan.run(m_pairStart, n + 1u);
+    std::uint32_t total = 0;
+    m_gl.GetNamedBufferSubData(m_pairStart.id(), GLintptr(m_n) * 4, 4, &total);  // the list's one word
+    if (std::size_t(total) * 4 > capBytes) return false;
+    m_pairs.reserve(std::max<std::size_t>(1, total) * 4);
+    m_listPos.reserve(m_n * 16);
+    bindPairs();
+    m_listPairs.set("fill", 1);
+    m_listPairs.run(n);
+    m_pairCount = total;
+    m_ctx.check("the neighbour list");
+    return true;
+}
+
+void GpuNeighbors::bindPairs() const {
+    m_pairStart.bind(49);
+    m_pairs.bind(50);
+    m_listPos.bind(51);
+}
+
+void GpuNeighbors::refreshPositions() {
+    if (m_n == 0) return;
+    m_x.bind(0); m_y.bind(1); m_z.bind(2);
+    m_sorted.bind(7);
+    m_spos.bind(8);
+    m_refresh.set("n", unsigned(m_n));
+    m_refresh.run(unsigned(m_n));
+}
+
+void GpuNeighbors::downloadPairs(std::vector<std::uint32_t>& start, std::vector<std::uint32_t>& slots) const {
+    m_gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
+    m_pairStart.download(start, m_pairCount ? m_n + 1 : 0);
+    m_pairs.download(slots, m_pairCount);
 }
 
 std::vector<float> GpuNeighbors::densities() const {

@@ -372,12 +372,25 @@ double GpuSimulation::step(double dtLimit) {
         dt = choice.dt;
         limit = choice.limit;
         const float aCap = choice.accelerationCap;
+        const double vCap = kSpeedCapOverFreeFall * freeFallSpeed();
         m_integrate.set("n", n);
         m_integrate.set("dt", float(dt));
         m_integrate.set("aCap", aCap);
-        m_integrate.set("vCap", float(kSpeedCapOverFreeFall * freeFallSpeed()));
+        m_integrate.set("vCap", float(vCap));
         m_integrate.run(n);
-        if (walls) countGuard(m_contact.guard(m_n));
+        if (walls) {
+            const GuardCounts g = m_contact.guard(m_n);
+            countGuard(g);
+            if (g.corrected > 0) m_wcsph.invalidateList();  // the guard moves by more than v dt
+        }
+        // the neighbour list's bound for the next step: where a particle was at this step's
+        // start (the largest displacement since the list, measured), plus this step's move:
+        // symplectic Euler moves it by |v + a dt| dt, under the larger of the speeds and the cap
+        if (m_wcsph.listInUse()) {
+            const double moved = std::sqrt(double(bitsToFloat(bits[5])));
+            const double v = std::min(vCap, vmax + std::min(amax, double(aCap)) * dt);
+            m_wcsph.listMoved(moved + v * dt * (1.0 + 1e-4) + 1e-6 * double(m_config.solver.supportRadius));
+        }
         m_ctx.check("the gpu step");
     } else if (dt > m_config.maxDt) {
         dt = m_config.maxDt;
@@ -445,7 +458,7 @@ const char* GpuSimulation::stageOfPass(const std::string& pass) {
         return pass.size() >= s.size() && pass.compare(pass.size() - s.size(), s.size(), s) == 0;
     };
     if (starts("grid_") || ends("(grid)") || pass == "permute.comp" || ends("(reorder)") ||
-        pass == "dfsph_pairs.comp" || ends("(pairs)"))
+        pass == "dfsph_pairs.comp" || ends("(pairs)") || pass == "list_pairs.comp" || ends("(list)"))
         return "neighbors";
     if (pass == "density.comp" || pass == "dfsph_prepare.comp") return "density";
     if (pass == "wcsph_pressure.comp" || pass == "dfsph_residual.comp" || pass == "dfsph_reduce.comp" ||
@@ -503,12 +516,20 @@ void GpuSimulation::countGuard(const GuardCounts& g) {
 const std::vector<std::uint32_t>& GpuSimulation::readStepMax(unsigned n) {
     // the maxima restart each call; the clamp counts after them run on (cumulative)
     const std::uint32_t zeros[3] = {0, 0, 0};
-    m_stepMax.upload(zeros, 3);
+    m_stepMax.uploadAt(0, zeros, 3);
+    m_stepMax.uploadAt(5, zeros, 1);
     m_stepMax.bind(25);
+    // with wcsph's neighbour list: how far a slot is from where the list saw it
+    const bool listed = !m_dfsph && m_wcsph.listInUse();
+    if (listed) {
+        m_wcsph.neighbors().bindGrid();
+        m_wcsph.neighbors().bindPairs();
+    }
     m_max.set("n", n);
+    m_max.set("withDisplacement", listed ? 1 : 0);
     m_max.run(n);
-    m_stepBits.reserve(5);  // kept: no allocation a step
-    m_stepMax.download(m_stepBits, 5);
+    m_stepBits.reserve(6);  // kept: no allocation a step
+    m_stepMax.download(m_stepBits, 6);
     m_counters.accelerationClamps = m_stepBits[3];
     m_counters.speedClamps = m_stepBits[4];
     return m_stepBits;

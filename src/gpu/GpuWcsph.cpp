@@ -31,6 +31,7 @@ GpuWcsph::GpuWcsph(ComputeContext& ctx, const SolverParams& params, const Height
 }
 
 void GpuWcsph::upload(const Particles& p) {
+    m_listValid = false;
     m_grid.upload(p.x.data(), p.y.data(), p.z.data(), p.size());
     m_vx.upload(p.vx.data(), p.size());
     m_vy.upload(p.vy.data(), p.size());
@@ -40,6 +41,7 @@ void GpuWcsph::upload(const Particles& p) {
 
 void GpuWcsph::append(const Particles& p) {
     const std::size_t first = m_grid.size(), n = first + p.size();
+    m_listValid = false;
     m_grid.append(p.x.data(), p.y.data(), p.z.data(), p.size());
     // the accelerations too, though no step carries them: download() reads n of each, and a
     // read past a buffer's end is a GL error that the next check() reports as its own
@@ -72,8 +74,22 @@ void GpuWcsph::setDensityMap(const ComputeProgram& p) const {
 
 void GpuWcsph::computeAccelerations() {
     const std::size_t n = m_grid.size();
-    m_grid.build(m_params.supportRadius);
-    m_grid.computeDensity(m_params.particleMass);
+    const float h = m_params.supportRadius;
+    m_listInUse = false;
+    if (m_skin > 0.f && m_listValid) {
+        m_grid.refreshPositions();  // the list's slots, where their particles are now
+        m_listInUse = true;
+    } else if (m_skin > 0.f) {
+        const float reach = h * (1.f + m_skin);
+        m_grid.build(reach);
+        // 1 GiB at most (GpuDfsph's cap): past it the grid of edge h (1 + skin) is walked
+        m_listInUse = m_listValid = m_grid.buildPairs(reach, std::size_t(1) << 30);
+        m_listBuilds += m_listInUse ? 1 : 0;
+    } else {
+        m_grid.build(h);
+    }
+    m_listSteps += m_listInUse ? 1 : 0;
+    m_grid.computeDensity(m_params.particleMass, h, m_listInUse);
     m_p.reserve(n * 4);
     m_ax.reserve(n * 4);
     m_ay.reserve(n * 4);
@@ -98,7 +114,9 @@ void GpuWcsph::computeAccelerations() {
     m_ax.bind(17); m_ay.bind(18); m_az.bind(19);
     m_forces.set("n", unsigned(n));
     m_forces.set("h", m_params.supportRadius);
-    m_forces.set("invH", 1.f / m_params.supportRadius);
+    m_forces.set("invH", 1.f / m_grid.supportRadius());  // the grid's cell edge
+    m_forces.set("usePairs", m_listInUse ? 1 : 0);
+    m_grid.bindPairs();
     m_forces.set("tableMask", m_grid.tableMask());
     m_forces.set("mass", m_params.particleMass);
     m_forces.set("viscosity", m_params.viscosity);

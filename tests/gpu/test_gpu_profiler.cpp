@@ -174,6 +174,9 @@ TEST(GpuProfiler, ItsTotalsAreEveryDispatchOfTheStepsWithinTheirWallTime) {
     const Scene sc = tank();
     const SimulationConfig cfg = resolveConfig(sc, nullptr);
     GpuSimulation sim(ctx, cfg, nullptr);
+    // the steps that sort and walk the grid each time (no neighbour list: its steps run
+    // grid_refresh instead of the sort, and its builds the list's passes)
+    sim.setWcsphListSkin(0.f);
     const std::size_t n = sim.addBlock(sc.blocks[0]);
     ASSERT_EQ(n, 8u * 10u * 8u);
     sim.step(1.0 / 30.0);  // a first step outside the timing (buffers sized)

@@ -527,3 +527,42 @@ TEST(GpuSimulation, TheReorderEveryFewStepsKeepsEveryParticlesState) {
     EXPECT_LT(left, 0.2);
     EXPECT_GT(side, 0.6);
 }
+
+TEST(GpuSimulation, TheNeighbourListIsBuiltAgainAsTheWaterMovesAndKeepsTheWalksState) {
+    // The dam break's first 120 wcsph steps (its front at about 1 m/s), no reorder, with the
+    // neighbour list (the default skin) and with the sort and the walks every step, side by
+    // side: the list is built again as particles move half the skin from where it saw them, and
+    // each particle's state, found by id, is the walks' to the float drift of summing in another
+    // order.
+    ShuffledBlock b("wcsph");
+    b.cfg.reorderEvery = 0;
+    ComputeContext ctx;
+    GpuSimulation listed(ctx, b.cfg, nullptr), walked(ctx, b.cfg, nullptr);
+    walked.setWcsphListSkin(0.f);
+    listed.addParticles(b.p);
+    walked.addParticles(b.p);
+    for (int step = 1; step <= 120; ++step) {
+        listed.step(1.0 / 30.0);
+        walked.step(1.0 / 30.0);
+    }
+    const Particles &a = listed.particles(), &c = walked.particles();
+    ASSERT_EQ(a.size(), c.size());
+    const std::vector<std::size_t> at = byId(c, a);
+    double dvMax = 0.0, vMax = 0.0, dxMax = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        const std::size_t j = at[i];
+        dvMax = std::max(dvMax, double(std::hypot(a.vx[i] - c.vx[j], a.vy[i] - c.vy[j], a.vz[i] - c.vz[j])));
+        dxMax = std::max(dxMax, double(std::hypot(a.x[i] - c.x[j], a.y[i] - c.y[j], a.z[i] - c.z[j])));
+        vMax = std::max(vMax, double(std::hypot(c.vx[j], c.vy[j], c.vz[j])));
+    }
+    std::printf("120 steps: the list built %llu times, read in %llu steps; largest speed %.4g m/s, difference %.3g "
+                "m/s, position difference %.3g m\n", (unsigned long long)listed.wcsphListBuilds(),
+                (unsigned long long)listed.wcsphListSteps(), vMax, dvMax, dxMax);
+    EXPECT_EQ(listed.wcsphListSteps(), 120u);
+    EXPECT_GT(listed.wcsphListBuilds(), 1u);    // the water moved: listed again
+    EXPECT_LT(listed.wcsphListBuilds(), 60u);   // and kept for several steps
+    EXPECT_EQ(walked.wcsphListSteps(), 0u);
+    EXPECT_GT(vMax, 0.3);
+    EXPECT_LT(dvMax, 1e-3 * vMax);
+    EXPECT_LT(dxMax, 1e-4 * b.cfg.solver.supportRadius);
+}

@@ -226,3 +226,66 @@ TEST(GpuDfsph, TheStepsNeighbourListIsEverySlotWithinHOnceAndTheCapFallsBackToTh
     df.prepare();
     EXPECT_TRUE(df.usesPairs());
 }
+
+TEST(GpuWcsph, ItsNeighbourListIsEverySlotWithinHPlusTheSkinOnce) {
+    // the list computeAccelerations() builds (GpuNeighbors::buildPairs on the grid of cell edge
+    // h (1 + skin)) against a brute-force search over the slots' positions
+    const SolverParams sp = params();
+    const Particles p = block(14, 10, 9, 0.96f, 12);
+    ComputeContext ctx;
+    GpuWcsph w(ctx, sp);
+    w.upload(p);
+    w.computeAccelerations();
+    ASSERT_TRUE(w.listInUse());
+    EXPECT_EQ(w.listBuilds(), 1u);
+    const double reach = double(sp.supportRadius) * (1.0 + double(w.listSkin()));
+    EXPECT_NEAR(w.neighbors().supportRadius(), reach, 1e-6 * reach);  // the grid's cell edge
+    std::vector<std::uint32_t> start, slots;
+    w.neighbors().downloadPairs(start, slots);
+    const std::vector<std::uint32_t> order = w.neighbors().sortedOrder();
+    const std::size_t n = p.size();
+    ASSERT_EQ(start.size(), n + 1);
+    ASSERT_EQ(start[n], slots.size());
+    std::size_t missing = 0, extra = 0, repeated = 0, edge = 0;
+    std::vector<std::uint8_t> listed(n);
+    for (std::size_t k = 0; k < n; ++k) {
+        std::fill(listed.begin(), listed.end(), 0);
+        for (std::uint32_t j = start[k]; j < start[k + 1]; ++j) repeated += listed[slots[j]]++ ? 1 : 0;
+        const std::size_t a = order[k];
+        for (std::size_t s = 0; s < n; ++s) {
+            const std::size_t b = order[s];
+            const double r = std::hypot(double(p.x[a]) - p.x[b], double(p.y[a]) - p.y[b], double(p.z[a]) - p.z[b]);
+            if (std::fabs(r - reach) < 1e-5 * reach) {
+                ++edge;
+                continue;
+            }
+            missing += r < reach && !listed[s] ? 1 : 0;
+            extra += r >= reach && listed[s] ? 1 : 0;
+        }
+    }
+    std::printf("%zu particles, %zu listed within h (1 + %.2f) (%.1f a particle); missing %zu, extra %zu, repeated %zu, "
+                "at the edge %zu\n", n, slots.size(), double(w.listSkin()), double(slots.size()) / double(n), missing,
+                extra, repeated, edge);
+    EXPECT_EQ(missing, 0u);
+    EXPECT_EQ(extra, 0u);
+    EXPECT_EQ(repeated, 0u);
+    // the next call reads the same list (nothing moved), and the densities are the walk's
+    const std::vector<float> first = w.neighbors().densities();
+    w.computeAccelerations();
+    EXPECT_TRUE(w.listInUse());
+    EXPECT_EQ(w.listBuilds(), 1u);
+    EXPECT_EQ(w.listSteps(), 2u);
+    GpuWcsph walks(ctx, sp);
+    walks.setListSkin(0.f);
+    walks.upload(p);
+    walks.computeAccelerations();
+    EXPECT_FALSE(walks.listInUse());
+    const std::vector<float> again = w.neighbors().densities(), walked = walks.neighbors().densities();
+    double worst = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        EXPECT_EQ(again[i], first[i]) << i;
+        worst = std::max(worst, double(std::fabs(again[i] - walked[i]) / walked[i]));
+    }
+    std::printf("densities on the list against the 27-cell walk of cell edge h: largest difference %.3g of rho\n", worst);
+    EXPECT_LT(worst, 1e-5);  // the same neighbours summed in another order
+}

@@ -35,8 +35,24 @@ public:
     /// The counting sort for support h. tableSize 0: the next power of two >= 2 n (few
     /// collisions); a given size is rounded up to a power of two.
     void build(float h, std::uint32_t tableSize = 0);
-    /// rho_i = mass sum_j W(r_ij) into the density buffer (and the neighbour counts).
-    void computeDensity(float mass);
+    /// rho_i = mass sum_j W(r_ij) into the density buffer (and the neighbour counts), for the
+    /// kernel's support `support` (0: the grid's cell edge; never more than it), over the 27
+    /// cells or, with usePairs, over the neighbour list (buildPairs(), bound by bindPairs()).
+    void computeDensity(float mass, float support = 0.f, bool usePairs = false);
+
+    /// A neighbour list on the grid as build() left it (list_pairs.comp): each slot's slots
+    /// within radius (at most the cell edge), in walk order (CSR: their count scanned into the
+    /// starts, the total read back as one word), and the slots' positions now (listPositions).
+    /// Not built (false) when it would take more than capBytes (4 a pair).
+    bool buildPairs(float radius, std::size_t capBytes);
+    /// Binds the list (49, 50) and the listing's positions (51).
+    void bindPairs() const;
+    /// The slots' positions (SPos) from where their particles are now, without sorting again
+    /// (grid_refresh.comp): the list's slots stay valid while no particle moved too far.
+    void refreshPositions();
+    /// The list's starts (size() + 1) and slots (tests).
+    void downloadPairs(std::vector<std::uint32_t>& start, std::vector<std::uint32_t>& slots) const;
+    std::size_t pairCount() const { return m_pairCount; }
 
     /// Binds the positions, the grid and the densities (bindings 0-2, 5-10) for a pass that
     /// walks neighbours after build() and computeDensity().
@@ -61,9 +77,11 @@ public:
 private:
     ComputeContext& m_ctx;
     const GlApi& m_gl;
-    ComputeProgram m_count, m_scatter, m_density;
-    GpuScan m_scan;
+    ComputeProgram m_count, m_scatter, m_density, m_listPairs, m_refresh;
+    GpuScan m_scan, m_pairScan;
     GpuBuffer m_x, m_y, m_z, m_keys, m_rank, m_cellCount, m_cellStart, m_sorted, m_spos, m_rho, m_nbrs;
+    GpuBuffer m_pairStart, m_pairs, m_listPos;
+    std::size_t m_pairCount = 0;
     std::size_t m_n = 0;
     float m_h = 1.f;
     std::uint32_t m_tableMask = 0;

@@ -59,8 +59,8 @@ public:
     /// The StageTimes key (Solver.h; the stats' stage_ms) a timed pass (GpuProfiler's name)
     /// belongs to, as the CPU's step times its parts: "neighbors" the counting sort (grid_count,
     /// its clear and copy, the grid's scan, grid_scatter) and the reorder (permute.comp and its
-    /// copies, as the CPU's buildNeighbors times its permute) and dfsph's neighbour list
-    /// (dfsph_pairs.comp and its scan), "density" density.comp and
+    /// copies, as the CPU's buildNeighbors times its permute) and the neighbour lists
+    /// (dfsph_pairs.comp, wcsph's list_pairs.comp and grid_refresh.comp, their scans), "density" density.comp and
     /// dfsph_prepare, "pressure" wcsph_pressure (the EOS) and the dfsph solves (residual,
     /// reduce, velocity, warm, finish), "forces" wcsph_forces and dfsph's non-pressure forces
     /// (viscosity, kick), "terrain" the contact (rebound, guard, the bed's columns and friction)
@@ -215,6 +215,11 @@ public:
     void setDfsphPairCapBytes(std::size_t bytes) {
         if (m_dfsph) m_dfsph->setPairCapBytes(bytes);
     }
+    /// wcsph: its neighbour list's skin (GpuWcsph::setListSkin; 0: sorted and walked every step).
+    void setWcsphListSkin(float skin) { m_wcsph.setListSkin(skin); }
+    /// wcsph: how many times its neighbour list was built, and how many steps read it.
+    std::uint64_t wcsphListBuilds() const { return m_wcsph.listBuilds(); }
+    std::uint64_t wcsphListSteps() const { return m_wcsph.listSteps(); }
     /// dfsph: whether the last step's solves read the neighbour list (false for wcsph).
     bool dfsphUsedPairs() const { return m_dfsph && m_dfsph->usesPairs(); }
     /// How many times reorder() ran.

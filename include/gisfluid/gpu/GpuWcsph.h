@@ -5,6 +5,7 @@
 /// pressure, viscosity and gravity accelerations (wcsph_forces.comp), with the boundary's share of
 /// the density and its pressure push from the terrain and the tank (DensityMap.h, as
 /// WcsphSolver after Solver::setBoundary).
+#include <cstdint>
 #include <vector>
 
 #include "gisfluid/core/Particles.h"
@@ -26,9 +27,39 @@ public:
     /// The per-particle buffers that carry state from step to step: positions, densities,
     /// velocities, pressures (a compaction moves them all; then setSize()).
     std::vector<GpuBuffer*> particleBuffers();
-    void setSize(std::size_t n) { m_grid.setSize(n); }
-    /// Grid, density (2.1), EOS, accelerations (2.2) for what upload() gave.
+    void setSize(std::size_t n) {
+        m_grid.setSize(n);
+        m_listValid = false;
+    }
+    /// Grid, density (2.1), EOS, accelerations (2.2) for what upload() gave. With a skin
+    /// (setListSkin), the neighbours come from a list of the slots within h (1 + skin) built on
+    /// a grid of that cell edge and kept from step to step while it holds (listMoved()): its
+    /// steps refresh the slots' positions instead of sorting again.
     void computeAccelerations();
+    /// The neighbour list's skin, a fraction of h (0: no list, the grid sorted and walked every
+    /// step). Default kListSkin.
+    void setListSkin(float skin) {
+        m_skin = skin > 0.f ? skin : 0.f;
+        m_listValid = false;
+    }
+    float listSkin() const { return m_skin; }
+    /// 0.2 h: the list is 1.2^3 = 1.7 x the neighbours within h (against about 7 x in the 27
+    /// cells), and holds until a particle has moved 0.1 h (a dam break's front: some 8 steps).
+    static constexpr float kListSkin = 0.2f;
+    /// After a step: the farthest a particle may be from where the list saw it (m) at the next
+    /// step's start; past half the skin the next step lists again.
+    void listMoved(double farthest) {
+        if (!(2.0 * farthest <= double(m_skin) * double(m_params.supportRadius))) m_listValid = false;
+    }
+    /// The next step sorts and lists again (the particles were added, removed, moved by other
+    /// means, or the grid was rebuilt for another pass).
+    void invalidateList() { m_listValid = false; }
+    /// Whether the last computeAccelerations() read the list (then step_max.comp can measure the
+    /// displacement since it, binding the grid and bindPairs()).
+    bool listInUse() const { return m_listInUse; }
+    /// How many times the list was built, and how many steps read it.
+    std::uint64_t listBuilds() const { return m_listBuilds; }
+    std::uint64_t listSteps() const { return m_listSteps; }
     /// Reads the densities, pressures and accelerations back into p (same size as uploaded).
     void download(Particles& p) const;
     const GpuNeighbors& neighbors() const { return m_grid; }
@@ -41,7 +72,10 @@ public:
     void bindState() const;
     /// The counting sort again on the positions as they are now (after integration moved them):
     /// the grid a pass over the current particles walks (GpuSurface).
-    void rebuildGrid() { m_grid.build(m_params.supportRadius); }
+    void rebuildGrid() {
+        m_grid.build(m_params.supportRadius);
+        m_listValid = false;
+    }
     /// Reads positions, velocities and densities (the fluid's, eq. 2.1) back into p (resized).
     void downloadState(Particles& p) const;
     /// The pressures (binding 16 of the passes), which a dfsph step writes (GpuDfsph).
@@ -66,6 +100,9 @@ private:
     GpuBuffer m_vx, m_vy, m_vz, m_p, m_ax, m_ay, m_az, m_table, m_bacc, m_rhoTotal;
     /// the forces pass's neighbour data in slot order (v, p / rho^2; rho), gathered by the EOS pass
     GpuBuffer m_slotNeighbours, m_slotRho;
+    float m_skin = kListSkin;
+    bool m_listValid = false, m_listInUse = false;
+    std::uint64_t m_listBuilds = 0, m_listSteps = 0;
 };
 
 }  // namespace gisfluid::gpu
