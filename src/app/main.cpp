@@ -732,7 +732,8 @@ int run(const Options& opt) {
             stats["neighbor_search"] = "gpu hashed grid";
             stats["gpu"] = {{"renderer", gpuContext->renderer()}, {"context", gpuContext->kind()},
                             {"readbacks", gpuReadbacks}, {"inlet_reads", gpuSim->inletReadBacks()},
-                            {"position_samples", gpuSim->positionSamples()}, {"reorders", gpuSim->reorders()}};
+                            {"position_samples", gpuSim->positionSamples()}, {"reorders", gpuSim->reorders()},
+                            {"list_builds", gpuSim->wcsphListBuilds()}, {"list_steps", gpuSim->wcsphListSteps()}};
             // the images' drawing context (headless): "egl" | "osmesa", and its renderer; the
             // window's is its GLX context's (gpu.context glx)
             if (app && app->offscreen()) {

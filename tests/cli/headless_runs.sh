@@ -106,6 +106,14 @@ if case == "gpu_source":
 else:
     assert r == (s["steps"] + 15) // 16, "%d reorders in %d steps" % (r, s["steps"])
 assert calls.get("permute.comp") == r * arrays, "permute.comp ran %s times for %d reorders" % (calls.get("permute.comp"), r)
+# wcsph reads its neighbour list in every step with water, built again now and then; dfsph never
+lb, ls = s["gpu"]["list_builds"], s["gpu"]["list_steps"]
+if s["method"] == "dfsph":
+    assert lb == 0 and ls == 0, (lb, ls)
+else:
+    assert ls == calls.get(dens) and 0 < lb <= ls, "list built %d times, read in %d steps" % (lb, ls)
+    assert calls.get("list_pairs.comp") == 2 * lb, "list_pairs.comp ran %s times for %d builds" % (calls.get("list_pairs.comp"), lb)
+    assert calls.get("grid_refresh.comp", 0) == ls - lb, "grid_refresh.comp ran %s times" % calls.get("grid_refresh.comp")
 keys = ["neighbors","density","terrain","integrate","pressure"] + (["emit"] if case == "gpu_source" else [])
 for k in keys:
     assert st[k] > 0, "stage_ms.%s = %s on the gpu" % (k, st[k])
