@@ -348,8 +348,16 @@ double GpuSimulation::step(double dtLimit) {
     StepLimit limit = dtLimit < m_config.maxDt ? StepLimit::Frame : StepLimit::MaxDt;
     const bool walls = m_terrain || m_config.box.enabled;
     const unsigned n = unsigned(m_n);
-    if (n > 1 && m_config.reorderEvery > 0 && m_counters.steps % std::uint64_t(m_config.reorderEvery) == 0)
+    // Simulation's reorder: neighbors.reorder_every steps apart at least. While wcsph's neighbour
+    // list holds its slots, it waits for the list's next build (a reorder sorts the particles
+    // again, so the list would be made again on them: the settling column's builds fell from
+    // 5 to 1 in 80 steps).
+    const bool reorderDue = n > 1 && m_config.reorderEvery > 0 &&
+                            (m_reorders == 0 || m_counters.steps >= m_lastReorder + std::uint64_t(m_config.reorderEvery));
+    if (reorderDue && (m_dfsph || !m_wcsph.listHolds())) {
         reorder();
+        m_lastReorder = m_counters.steps;
+    }
     if (n > 0 && m_dfsph) {
         stepDfsph(dtLimit, dt, limit);
     } else if (n > 0) {

@@ -101,7 +101,8 @@ else:
 # the reorder: on the step count before a step, every 16 steps (neighbors.reorder_every), one
 # permute pass an array that carries a particle (10; dfsph 12 with its two warm starts)
 r, arrays = s["gpu"]["reorders"], 12 if s["method"] == "dfsph" else 10
-if case == "gpu_source":
+# (wcsph: 16 steps apart at least, at the next build of its neighbour list)
+if case == "gpu_source" or s["method"] != "dfsph":
     assert 0 < r <= (s["steps"] + 15) // 16, "%d reorders in %d steps" % (r, s["steps"])
 else:
     assert r == (s["steps"] + 15) // 16, "%d reorders in %d steps" % (r, s["steps"])
@@ -112,6 +113,7 @@ if s["method"] == "dfsph":
     assert lb == 0 and ls == 0, (lb, ls)
 else:
     assert ls == calls.get(dens) and 0 < lb <= ls, "list built %d times, read in %d steps" % (lb, ls)
+    assert r <= lb, "%d reorders, %d list builds: a reorder waits for a build" % (r, lb)
     assert calls.get("list_pairs.comp") == 2 * lb, "list_pairs.comp ran %s times for %d builds" % (calls.get("list_pairs.comp"), lb)
     assert calls.get("grid_refresh.comp", 0) == ls - lb, "grid_refresh.comp ran %s times" % calls.get("grid_refresh.comp")
 keys = ["neighbors","density","terrain","integrate","pressure"] + (["emit"] if case == "gpu_source" else [])

@@ -497,6 +497,9 @@ TEST(GpuSimulation, TheReorderEveryFewStepsKeepsEveryParticlesState) {
     GpuSimulation sorted(ctx, b.cfg, nullptr);
     b.cfg.reorderEvery = 0;
     GpuSimulation plain(ctx, b.cfg, nullptr);
+    // the sort every step (no neighbour list), so that the reorder runs every 3 steps
+    sorted.setWcsphListSkin(0.f);
+    plain.setWcsphListSkin(0.f);
     sorted.addParticles(b.p);
     plain.addParticles(b.p);
     for (int step = 1; step <= 30; ++step) {
@@ -538,13 +541,28 @@ TEST(GpuSimulation, TheNeighbourListIsBuiltAgainAsTheWaterMovesAndKeepsTheWalksS
     b.cfg.reorderEvery = 0;
     ComputeContext ctx;
     GpuSimulation listed(ctx, b.cfg, nullptr), walked(ctx, b.cfg, nullptr);
+    // and a third with the reorder every 4 steps: it waits for the list's builds
+    b.cfg.reorderEvery = 4;
+    GpuSimulation reordered(ctx, b.cfg, nullptr);
+    reordered.addParticles(b.p);
     walked.setWcsphListSkin(0.f);
     listed.addParticles(b.p);
     walked.addParticles(b.p);
     for (int step = 1; step <= 120; ++step) {
         listed.step(1.0 / 30.0);
         walked.step(1.0 / 30.0);
+        const std::uint64_t before = reordered.wcsphListBuilds(), r0 = reordered.reorders();
+        reordered.step(1.0 / 30.0);
+        // a reorder only in a step that listed again (it sorts the particles the list holds)
+        if (reordered.reorders() > r0) {
+            EXPECT_GT(reordered.wcsphListBuilds(), before) << "step " << step;
+        }
     }
+    std::printf("reorder_every 4 with the list: %llu reorders, %llu builds in 120 steps\n",
+                (unsigned long long)reordered.reorders(), (unsigned long long)reordered.wcsphListBuilds());
+    EXPECT_GT(reordered.reorders(), 1u);
+    EXPECT_LE(reordered.reorders(), reordered.wcsphListBuilds());
+    EXPECT_LE(reordered.reorders(), 30u);
     const Particles &a = listed.particles(), &c = walked.particles();
     ASSERT_EQ(a.size(), c.size());
     const std::vector<std::size_t> at = byId(c, a);

@@ -19,8 +19,9 @@
 /// compacted on the GPU (a prefix sum of the keep flags), counted as removeLost counts them.
 /// The bed friction is the CPU's, every bed of it (GpuBedFriction). Every
 /// neighbors.reorder_every steps, as Simulation, every particle array is permuted into the
-/// grid's cell order on the GPU (reorder(), permute.comp): a flow mixes the order the particles
-/// were added in, and a pass's own reads then scatter over the whole buffer.
+/// grid's cell order on the GPU (reorder(), permute.comp; with wcsph's neighbour list, at its
+/// first build after that): a flow mixes the order the particles were added in, and a pass's
+/// own reads then scatter over the whole buffer.
 ///
 /// fluid.method dfsph runs Simulation::stepDfsph's step on GpuDfsph's passes instead (prepare,
 /// divergence solve, the step from the corrected speeds with chooseDfsphStep, non-pressure
@@ -161,7 +162,7 @@ private:
     void addEmissionCounts(const SimulationCounters& before);
     /// removeLost on the GPU: flags, counts, and the compaction when something left.
     void removeLost();
-    std::uint64_t m_reorders = 0;
+    std::uint64_t m_reorders = 0, m_lastReorder = 0;  ///< reorder()s, and the step count at the last in step()
     /// The sources' emission for [t0, t1) (Simulation::emitBeside), reading back the particles
     /// over the inlets only when a particle is due (emissionDue()).
     void emit(double t0, double t1);
@@ -208,7 +209,8 @@ public:
     /// Permutes every array that carries a particle from step to step (particleBuffers(): the
     /// positions, velocities, densities, pressures, wet times, ids, dfsph's warm starts) into the
     /// neighbour grid's slot order (permute.comp), as Simulation's reorder. step() calls it
-    /// first every neighbors.reorder_every steps.
+    /// first once neighbors.reorder_every steps have passed since the last (the first step
+    /// too), with wcsph's neighbour list at its next build.
     void reorder();
     /// dfsph: the most bytes its step's neighbour list may take (GpuDfsph::setPairCapBytes; 0:
     /// the solves walk the grid). No effect on wcsph.

@@ -54,6 +54,8 @@ public:
     /// The next step sorts and lists again (the particles were added, removed, moved by other
     /// means, or the grid was rebuilt for another pass).
     void invalidateList() { m_listValid = false; }
+    /// Whether the next step reads the list as it is (no sort, its slots kept).
+    bool listHolds() const { return m_skin > 0.f && m_listValid; }
     /// Whether the last computeAccelerations() read the list (then step_max.comp can measure the
     /// displacement since it, binding the grid and bindPairs()).
     bool listInUse() const { return m_listInUse; }
