@@ -30,6 +30,18 @@ def flood_table(fl, method):
                   f"{s.get('nonfinite')}, {s.get('below_terrain')}")
 
 
+def side_by_side(runs, a, b, title, names, ratio, extra=lambda e: ""):
+    """Two runs' ms a step (timeSideBySide in gisfluid_bench.cpp), per size: a, b and b / a."""
+    if not runs:
+        return
+    print(title)
+    print(f"particles   ms/step: {names}   ns/particle-step: {names}   {ratio}")
+    for n in by_size(runs):
+        e = runs[n]
+        print(f"{int(n):>9}   {e[a]:>10.2f}, {e[b]:>6.2f}   {e[a] * 1e6 / int(n):>14.2f}, {e[b] * 1e6 / int(n):>6.2f}   "
+              f"{e[b] / e[a]:>12.2f}{extra(e)}")
+
+
 def main(path):
     d = json.load(open(path))
     m = d.get("machine", {})
@@ -79,24 +91,13 @@ def main(path):
             walk = "-" if dw.get(n) is None else f"{dw[n]:.1f}, {dw[n] / df[n]:.2f}"
             print(f"{int(n):>9}   {df[n]:>8.1f} ({steps:>3})   {dit.get(n, float('nan')):>23.2f}   "
                   f"{df[n] * 1e6 / (int(n) * steps):>16.2f}   {walk:>30}")
-    ro = d.get("gpu_reorder_step_ms", {})
-    if ro:
-        print("wcsph steps of a column added in a random order: reordered into cell order every 16 steps, and never:")
-        print("particles   ms/step: every 16, never   ns/particle-step: every 16, never   never / every 16")
-        for n in by_size(ro):
-            e = ro[n]
-            print(f"{int(n):>9}   {e['reorder_every_16']:>10.2f}, {e['never']:>6.2f}   "
-                  f"{e['reorder_every_16'] * 1e6 / int(n):>18.2f}, {e['never'] * 1e6 / int(n):>6.2f}   "
-                  f"{e['never'] / e['reorder_every_16']:>16.2f}")
-    li = d.get("gpu_list_step_ms", {})
-    if li:
-        print("wcsph steps of the settling column: on the neighbour list (h + skin, kept while it holds), and sorted and walked every step:")
-        print("particles   ms/step: list, walks   ns/particle-step: list, walks   walks / list   list builds in steps")
-        for n in by_size(li):
-            e = li[n]
-            print(f"{int(n):>9}   {e['list']:>8.2f}, {e['walks']:>6.2f}   {e['list'] * 1e6 / int(n):>14.2f}, "
-                  f"{e['walks'] * 1e6 / int(n):>6.2f}   {e['walks'] / e['list']:>12.2f}   "
-                  f"{e.get('list_builds')} in {e.get('list_steps')}")
+    side_by_side(d.get("gpu_reorder_step_ms", {}), "reorder_every_16", "never",
+                 "wcsph steps of a column added in a random order: reordered into cell order every 16 steps, and never:",
+                 "every 16, never", "never / every 16")
+    side_by_side(d.get("gpu_list_step_ms", {}), "list", "walks",
+                 "wcsph steps of the settling column: on the neighbour list (h + skin, kept while it holds), "
+                 "and sorted and walked every step:", "list, walks", "walks / list",
+                 lambda e: f"   {e.get('list_builds')} list builds in {e.get('list_steps')} steps")
     for gk, ck, what in (("gpu_frame_state", "cpu_frame_state", "wcsph"),
                          ("gpu_dfsph_frame_state", "cpu_dfsph_frame_state", "dfsph")):
         g, c = d.get(gk, {}), d.get(ck, {})
