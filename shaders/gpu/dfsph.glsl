@@ -22,7 +22,7 @@ uniform uint n;
 uniform float h;
 uniform float invH;
 uniform uint tableMask;
-uniform int usePairs;  // 1: the step's pairs (SSBO_PAIRS, dfsph_pairs.comp); 0: the walk over the grid
+uniform int usePairs;  // 1: the step's pairs (SSBO_PAIRS, GpuNeighbors::buildPairs within h); 0: the walk over the grid
 
 // grad W_ij = dfsphGrad(d, r2) for d = x_i - x_j within h: 0 at r = 0 (the particle itself)
 vec3 dfsphGrad(vec3 d, float r2) { return cubicGradFactor(sqrt(r2), h) * d; }

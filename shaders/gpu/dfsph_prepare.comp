@@ -44,8 +44,7 @@ void main() {
     vec3 gf = volume * gs;
     float denom = max(0.0, dot(gf + gb, gf + boundaryPressure * gb)) + volume * volume * g2;
     DfGrad[k] = vec4(gb, denom > 1e-6 / h2 ? 1.0 / denom : 0.0);
-    // w: the fluid neighbours alone, the pairs dfsph_pairs.comp lists (an exact count in float)
-    DfRho[k] = vec4(rhoFluid + share, count + share * latticeNeighbours, rhoFluid, count);
+    DfRho[k] = vec4(rhoFluid + share, count + share * latticeNeighbours, rhoFluid, 0.0);
     uint i = Sorted[k];
     DfVel[k] = vec4(VX[i], VY[i], VZ[i], 0.0);
     DfSums[k] = vec2(DfWarmK[i], DfWarmKv[i]);

@@ -1,7 +1,9 @@
-// wcsph's neighbour list (GpuNeighbors::buildPairs): the slots within `radius` = h + skin of each
-// slot, from a grid of cell edge >= radius, kept for several steps (a Verlet list: Verlet 1967)
-// while no particle has moved half the skin from where it was listed, so a pair now within h
-// is in it (GpuWcsph: the displacement comes back with the step's maxima, step_max.comp).
+// A neighbour list (GpuNeighbors::buildPairs): the slots within `radius` of each slot, from a
+// grid of cell edge >= radius. dfsph lists its step's pairs within h once, for the solves'
+// passes (the positions do not move during them); wcsph lists those within h + skin and keeps
+// the list for several steps (a Verlet list: Verlet 1967) while no particle has moved half the
+// skin from where it was listed, so a pair now within h is in it (GpuWcsph: the displacement
+// comes back with the step's maxima, step_max.comp).
 // fill 0: each slot's count into PairStart[k], and 0 at n, for the exclusive scan that makes them
 //   the starts (n + 1 invocations);
 // fill 1: the walk again, writing the slots in walk order from PairStart[k] on, and the slot's
@@ -40,6 +42,9 @@ void main() {
         PairStart[k] = count;
         return;
     }
-    while (o < end) Pair[o++] = k;  // never a hole (see dfsph_pairs.comp): the slot's own terms are 0
+    // never past this slot's range, and never a hole in it: should another compilation of the
+    // distance test count a pair at exactly the radius that this one does not, the slot itself
+    // (whose terms are all 0) fills its place
+    while (o < end) Pair[o++] = k;
     LPos[k] = SPos[k];
 }

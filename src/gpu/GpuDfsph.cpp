@@ -8,7 +8,7 @@ namespace gisfluid::gpu {
 namespace {
 // dfsph.glsl's bindings
 constexpr GLuint kGrad = 35, kRho = 36, kVel = 37, kKappa = 38, kError = 39, kSums = 40, kWarmK = 41, kWarmKv = 42,
-                 kAcc = 43, kPartials = 44, kResult = 45, kWarmFlag = 46, kPairStart = 49, kPairs = 50;
+                 kAcc = 43, kPartials = 44, kResult = 45, kWarmFlag = 46;
 constexpr unsigned kReduceGroup = 256;  // dfsph_reduce.comp's local size
 }  // namespace
 
@@ -17,13 +17,10 @@ GpuDfsph::GpuDfsph(ComputeContext& ctx, const SolverParams& params, GpuWcsph& pa
       m_prepare(ctx.gl(), "dfsph_prepare.comp"), m_residual(ctx.gl(), "dfsph_residual.comp"),
       m_reduce(ctx.gl(), "dfsph_reduce.comp"), m_velocity(ctx.gl(), "dfsph_velocity.comp"),
       m_warmPass(ctx.gl(), "dfsph_warm.comp"), m_viscosity(ctx.gl(), "dfsph_viscosity.comp"),
-      m_kick(ctx.gl(), "dfsph_kick.comp"), m_finish(ctx.gl(), "dfsph_finish.comp"),
-      m_pairsPass(ctx.gl(), "dfsph_pairs.comp"), m_pairScan(ctx.gl(), "pairs"), m_pairStart(ctx.gl()), m_pairs(ctx.gl()), m_grad(ctx.gl()), m_rho(ctx.gl()), m_vel(ctx.gl()), m_kappa(ctx.gl()), m_error(ctx.gl()), m_sums(ctx.gl()),
+      m_kick(ctx.gl(), "dfsph_kick.comp"), m_finish(ctx.gl(), "dfsph_finish.comp"), m_grad(ctx.gl()), m_rho(ctx.gl()), m_vel(ctx.gl()), m_kappa(ctx.gl()), m_error(ctx.gl()), m_sums(ctx.gl()),
       m_warmK(ctx.gl()), m_warmKv(ctx.gl()), m_acc(ctx.gl()), m_partials(ctx.gl()), m_result(ctx.gl()), m_warmFlag(ctx.gl()) {
     m_result.zero(4 * 4);
     m_warmFlag.zero(4);
-    m_pairStart.zero(4);  // bound in every pass (DFSPH_PAIRS), read only while the pairs are used
-    m_pairs.zero(4);
     append(0, particles.size());
     ctx.check("setting up the dfsph passes");
 }
@@ -67,8 +64,7 @@ void GpuDfsph::bindAll() const {
     m_partials.bind(kPartials);
     m_result.bind(kResult);
     m_warmFlag.bind(kWarmFlag);
-    m_pairStart.bind(kPairStart);
-    m_pairs.bind(kPairs);
+    m_particles.neighbors().bindPairs();  // the step's pairs (49, 50)
 }
 
 void GpuDfsph::prepare() {
@@ -90,39 +86,16 @@ void GpuDfsph::prepare() {
     m_maxRatio = 0.0;
     m_maxSpeed = 0.0;
     m_ctx.check("the dfsph prepare pass");
-    buildPairs();
-}
-
-void GpuDfsph::buildPairs() {
-    m_usePairs = false;
-    m_pairCount = 0;
-    if (m_pairCap == 0) return;
-    const unsigned n = unsigned(m_n);
-    m_pairStart.reserve((m_n + 1) * 4);
-    bindAll();
-    setWalk(m_pairsPass);
-    m_pairsPass.set("fill", 0);
-    m_pairsPass.run(n + 1u);
-    m_pairScan.run(m_pairStart, n + 1u);
-    std::uint32_t total = 0;
-    m_ctx.gl().GetNamedBufferSubData(m_pairStart.id(), GLintptr(m_n) * 4, 4, &total);  // the step's one word
-    if (std::size_t(total) * 4 > m_pairCap) return;  // the walks, this step
-    m_pairCount = total;
-    m_pairs.reserve(std::max<std::size_t>(1, total) * 4);
-    bindAll();
-    m_pairsPass.set("fill", 1);
-    m_pairsPass.run(n);
-    m_usePairs = true;
+    // the step's pairs within h, listed once on the grid prepare walked (the positions do not
+    // move until finish); past the cap the solves walk it
+    m_usePairs = m_pairCap > 0 && m_particles.listPairsWithin(m_params.supportRadius, m_pairCap);
     m_ctx.check("the dfsph pairs");
 }
 
 void GpuDfsph::downloadPairs(std::vector<std::uint32_t>& start, std::vector<std::uint32_t>& slots) const {
     start.clear();
     slots.clear();
-    if (!m_usePairs) return;
-    m_ctx.gl().MemoryBarrier(GL_ALL_BARRIER_BITS);
-    m_pairStart.download(start, m_n + 1);
-    m_pairs.download(slots, m_pairCount);
+    if (m_usePairs) m_particles.neighbors().downloadPairs(start, slots);
 }
 
 GpuDfsph::Residual GpuDfsph::residual(bool densityMode, float dt, float cap, float invDt2, bool afterWarm) {

@@ -189,19 +189,18 @@ void GpuSimulation::compact(std::size_t kept) {
 
 void GpuSimulation::reorder() {
     if (m_n < 2) return;
-    // Simulation::step's reorder (every neighbors.reorder_every steps, on the step count before
-    // the step): the grid on the positions as they are, then every array that carries a
-    // particle from step to step gathered into its slot order. The step's own build then finds
+    // Simulation::step's reorder (step() says when): the grid on the positions as they are,
+    // then every array that carries a particle from step to step gathered into its slot order. The step's own build then finds
     // each cell's particles side by side (its atomics may still swap two within a cell).
     const std::size_t n = m_n;
     m_wcsph.rebuildGrid();
     m_wcsph.neighbors().bindGrid();
     m_scratch.reserve(n * 4);
     const GlApi& gl = m_ctx.gl();
+    m_scratch.bind(kDst);
+    m_permute.set("n", unsigned(n));
     for (GpuBuffer* b : particleBuffers()) {
         b->bind(kSrc);
-        m_scratch.bind(kDst);
-        m_permute.set("n", unsigned(n));
         m_permute.run(unsigned(n));
         const GpuProfiler::Scope timed(gl.profiler, "copy permuted values (reorder)");
         gl.MemoryBarrier(GL_ALL_BARRIER_BITS);
@@ -466,7 +465,7 @@ const char* GpuSimulation::stageOfPass(const std::string& pass) {
         return pass.size() >= s.size() && pass.compare(pass.size() - s.size(), s.size(), s) == 0;
     };
     if (starts("grid_") || ends("(grid)") || pass == "permute.comp" || ends("(reorder)") ||
-        pass == "dfsph_pairs.comp" || ends("(pairs)") || pass == "list_pairs.comp" || ends("(list)"))
+        pass == "list_pairs.comp" || ends("(list)"))
         return "neighbors";
     if (pass == "density.comp" || pass == "dfsph_prepare.comp") return "density";
     if (pass == "wcsph_pressure.comp" || pass == "dfsph_residual.comp" || pass == "dfsph_reduce.comp" ||

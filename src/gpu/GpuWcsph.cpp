@@ -82,8 +82,8 @@ void GpuWcsph::computeAccelerations() {
     } else if (m_skin > 0.f) {
         const float reach = h * (1.f + m_skin);
         m_grid.build(reach);
-        // 1 GiB at most (GpuDfsph's cap): past it the grid of edge h (1 + skin) is walked
-        m_listInUse = m_listValid = m_grid.buildPairs(reach, std::size_t(1) << 30);
+        // past the list's cap the grid of edge h (1 + skin) is walked
+        m_listInUse = m_listValid = m_grid.buildPairs(reach);
         m_listBuilds += m_listInUse ? 1 : 0;
     } else {
         m_grid.build(h);

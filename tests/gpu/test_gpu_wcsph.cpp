@@ -166,7 +166,7 @@ TEST(GpuWcsph, ARestingLatticeFeelsOnlyGravityInside) {
 }
 
 TEST(GpuDfsph, TheStepsNeighbourListIsEverySlotWithinHOnceAndTheCapFallsBackToTheWalk) {
-    // dfsph's pairs (dfsph_pairs.comp after prepare) against a brute-force search over the
+    // dfsph's pairs (listed on the grid after prepare) against a brute-force search over the
     // slots' positions: each slot lists every slot within h (itself included), each once;
     // pairs within 1e-5 h of the support's edge may go either way (float distances)
     SolverParams sp = params();

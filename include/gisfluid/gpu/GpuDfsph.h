@@ -18,8 +18,8 @@
 /// The iteration limits, error bounds, rate limits and constants are the CPU solver's (a
 /// DfsphSolver built from the same SolverParams gives its lattice count and viscous stable step;
 /// the density map's tables are GpuWcsph's, the same HalfSpaceDensity). The solves' passes
-/// (residual, velocity, viscosity) read the step's pairs, listed once after prepare
-/// (dfsph_pairs.comp: CSR in slot order, as the CPU's prepare stores them), or walk the 27 cells
+/// (residual, velocity, viscosity) read the step's pairs, listed once after prepare on the grid
+/// (GpuNeighbors::buildPairs within h: CSR in slot order, as the CPU's prepare stores them), or walk the 27 cells
 /// of the grid where the list would pass its cap: the positions do not move during the solves,
 /// so both see the same pairs, in the same order.
 #include <cstddef>
@@ -30,7 +30,6 @@
 #include "gisfluid/core/TerrainContact.h"
 #include "gisfluid/gpu/ComputeProgram.h"
 #include "gisfluid/gpu/GpuBuffer.h"
-#include "gisfluid/gpu/GpuScan.h"
 #include "gisfluid/gpu/GpuTerrain.h"
 #include "gisfluid/gpu/GpuWcsph.h"
 
@@ -53,9 +52,7 @@ public:
     /// 27 cells instead, as they do with 0. Default kDefaultPairCapBytes.
     void setPairCapBytes(std::size_t bytes) { m_pairCap = bytes; }
     std::size_t pairCapBytes() const { return m_pairCap; }
-    /// 1 GiB: 268M pairs, about 8M particles at 33 neighbours (a buffer's 2 GiB, the block size a
-    /// desktop driver allows, would be all of a smaller GPU's memory at 16M).
-    static constexpr std::size_t kDefaultPairCapBytes = std::size_t(1) << 30;
+    static constexpr std::size_t kDefaultPairCapBytes = GpuNeighbors::kDefaultPairCapBytes;
     /// Whether this step's solves read the pairs (false: they walk the grid).
     bool usesPairs() const { return m_usePairs; }
     /// This step's pairs (tests): per slot its start (n + 1 values) and the neighbours' slots.
@@ -86,11 +83,8 @@ private:
     void velocity(float kScale, int accumulate);
     void warm(int component, float fraction);
     void setWalk(const ComputeProgram& p) const;
-    /// setWalk and the pairs' switch, for the passes that read DFSPH_FOR_EACH_NEIGHBOUR.
+    /// setWalk and the pairs' switch, for the passes that read FOR_EACH_NEIGHBOUR.
     void setNeighbours(const ComputeProgram& p) const;
-    /// After the prepare pass: the pair counts scanned into their starts, the total read back
-    /// (one word), and the list filled when it fits the cap.
-    void buildPairs();
     void bindAll() const;
     /// The residual pass's work groups as dispatched (ComputeProgram::run folds those beyond
     /// 65535 into y, rounding up: each writes a partial, the extra ones zeros).
@@ -103,10 +97,8 @@ private:
     SolverParams m_params;
     DfsphSolver m_reference;  ///< the CPU solver: its lattice count and viscous stable step
     GpuWcsph& m_particles;
-    ComputeProgram m_prepare, m_residual, m_reduce, m_velocity, m_warmPass, m_viscosity, m_kick, m_finish, m_pairsPass;
-    GpuScan m_pairScan;
-    GpuBuffer m_pairStart, m_pairs;
-    std::size_t m_pairCap = kDefaultPairCapBytes, m_pairCount = 0;
+    ComputeProgram m_prepare, m_residual, m_reduce, m_velocity, m_warmPass, m_viscosity, m_kick, m_finish;
+    std::size_t m_pairCap = kDefaultPairCapBytes;
     bool m_usePairs = false;
     GpuBuffer m_grad, m_rho, m_vel, m_kappa, m_error, m_sums, m_warmK, m_warmKv, m_acc, m_partials,
         m_result, m_warmFlag;

@@ -44,7 +44,10 @@ public:
     /// within radius (at most the cell edge), in walk order (CSR: their count scanned into the
     /// starts, the total read back as one word), and the slots' positions now (listPositions).
     /// Not built (false) when it would take more than capBytes (4 a pair).
-    bool buildPairs(float radius, std::size_t capBytes);
+    bool buildPairs(float radius, std::size_t capBytes = kDefaultPairCapBytes);
+    /// 1 GiB: 268M pairs, about 8M particles at 33 neighbours (a buffer's 2 GiB, the block size a
+    /// desktop driver allows, would be all of a smaller GPU's memory at 16M).
+    static constexpr std::size_t kDefaultPairCapBytes = std::size_t(1) << 30;
     /// Binds the list (49, 50) and the listing's positions (51).
     void bindPairs() const;
     /// The slots' positions (SPos) from where their particles are now, without sorting again

@@ -61,7 +61,7 @@ public:
     /// belongs to, as the CPU's step times its parts: "neighbors" the counting sort (grid_count,
     /// its clear and copy, the grid's scan, grid_scatter) and the reorder (permute.comp and its
     /// copies, as the CPU's buildNeighbors times its permute) and the neighbour lists
-    /// (dfsph_pairs.comp, wcsph's list_pairs.comp and grid_refresh.comp, their scans), "density" density.comp and
+    /// (list_pairs.comp and its scan, wcsph's grid_refresh.comp), "density" density.comp and
     /// dfsph_prepare, "pressure" wcsph_pressure (the EOS) and the dfsph solves (residual,
     /// reduce, velocity, warm, finish), "forces" wcsph_forces and dfsph's non-pressure forces
     /// (viscosity, kick), "terrain" the contact (rebound, guard, the bed's columns and friction)

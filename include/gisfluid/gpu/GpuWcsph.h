@@ -51,6 +51,13 @@ public:
     void listMoved(double farthest) {
         if (!(2.0 * farthest <= double(m_skin) * double(m_params.supportRadius))) m_listValid = false;
     }
+    /// The grid's list of the slots within radius of each (GpuNeighbors::buildPairs), for another
+    /// solver's passes on this grid (GpuDfsph's, within h); wcsph's own list goes with it.
+    /// @return whether it was built (false: over capBytes)
+    bool listPairsWithin(float radius, std::size_t capBytes) {
+        m_listValid = false;
+        return m_grid.buildPairs(radius, capBytes);
+    }
     /// The next step sorts and lists again (the particles were added, removed, moved by other
     /// means, or the grid was rebuilt for another pass).
     void invalidateList() { m_listValid = false; }
