@@ -186,6 +186,7 @@ void SimulationRunner::publish() {
         s->speed[i] = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
     s->sources = m_sim.sources();
     s->hasMesh = false;
+    s->levels.clear();
     if (rebuildMc || (!m_mc && m_meshWanted.load())) m_mc = std::make_unique<MarchingCubes>(mc);
     if (m_meshWanted.load() && m_mc) {
         if (s->x.empty()) {
@@ -193,6 +194,9 @@ void SimulationRunner::publish() {
         } else {
             ScopedTimer timer(m_sim.stageMs().surface);
             m_mc->extract(s->x.data(), s->y.data(), s->z.data(), s->x.size(), s->mesh);
+            std::vector<float> cells;
+            for (float k : surfaceLevelCells()) cells.push_back(k * mc.cellSize);
+            s->levels = surfaceLevels(s->mesh, cells);
         }
         s->hasMesh = true;
     }

@@ -1,5 +1,7 @@
 #include "gisfluid/viewer/FluidNode.h"
 
+#include <osg/CullStack>
+#include <osg/Viewport>
 #include <osg/Point>
 #include <osg/PointSprite>
 #include <osg/StateSet>
@@ -55,6 +57,51 @@ float depthRampMax(float particleRadius) { return niceAbove(10.0 * double(partic
 
 float speedRampMax(float particleRadius) { return niceAbove(std::sqrt(2.0 * 9.81 * 10.0 * double(particleRadius))); }
 
+/// A far level's geometry: its own arrays, the fine mesh's state (program, ramp), drawn as
+/// triangles, lines (triangles collapsed to an edge) and points (to a point).
+struct FluidNode::LevelDrawable {
+    osg::ref_ptr<osg::Geometry> geom;
+    osg::ref_ptr<osg::Vec3Array> verts, normals;
+    osg::ref_ptr<osg::FloatArray> value;
+    osg::ref_ptr<osg::DrawElementsUInt> tris, lines, points;
+};
+
+/// Draws a surface level only where it is the level the view wants (FluidNode::levelFor): the
+/// metres a pixel covers at the fine mesh's nearest point to the eye.
+class FluidNode::LevelCull : public osg::DrawableCullCallback {
+public:
+    LevelCull(const FluidNode* node, int level) : m_node(node), m_level(level) {}
+    bool cull(osg::NodeVisitor* nv, osg::Drawable*, osg::RenderInfo*) const override {
+        auto* cv = nv ? nv->asCullStack() : nullptr;
+        if (!cv || !m_node->m_meshGeom) return false;
+        const osg::BoundingBox& box = m_node->m_meshGeom->getBoundingBox();
+        double mpp = 0.0;  // inside the box, or behind the eye: the fine surface
+        if (box.valid() && cv->getModelViewMatrix() && cv->getProjectionMatrix() && cv->getViewport()) {
+            const osg::Vec3 eye = cv->getEyeLocal();
+            const osg::Vec3 nearest(std::clamp(eye.x(), box.xMin(), box.xMax()), std::clamp(eye.y(), box.yMin(), box.yMax()),
+                                    std::clamp(eye.z(), box.zMin(), box.zMax()));
+            // a metre across the view there, projected to the window
+            const osg::Vec3d at = osg::Vec3d(nearest) * *cv->getModelViewMatrix();
+            if (at.z() < 0.0) {
+                const osg::Matrixd pw = *cv->getProjectionMatrix() * cv->getViewport()->computeWindowMatrix();
+                const osg::Vec3d a = at * pw, b = (at + osg::Vec3d(1, 0, 0)) * pw;
+                const double px = std::hypot(b.x() - a.x(), b.y() - a.y());
+                if (px > 0.0 && std::isfinite(px)) mpp = 1.0 / px;
+            }
+        }
+        const int wanted = m_node->levelFor(mpp);
+        if (wanted != m_level) return true;
+        m_node->m_levelDrawn = m_level;
+        return false;
+    }
+
+private:
+    const FluidNode* m_node;
+    int m_level;
+};
+
+FluidNode::~FluidNode() = default;
+
 FluidNode::FluidNode(const Simulation& sim, SurfaceMode mode)
     : m_radius(sim.particleRadius()), m_terrain(sim.terrain()), m_shown(mode == SurfaceMode::None ? SurfaceMode::Mesh : mode) {
     setName("fluid");
@@ -88,6 +135,7 @@ void FluidNode::buildMeshGeometry() {
     m_valueMax = new osg::Uniform("u_valueMax", m_colour == WaterColour::Speed ? speedRampMax(m_radius) : depthRampMax(m_radius));
     ss->addUniform(m_valueMax.get());
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
+    m_meshGeom->setCullCallback(new LevelCull(this, 0));
     addDrawable(m_meshGeom.get());
     m_lastSerial = 0;
 }
@@ -119,6 +167,7 @@ SurfaceMode FluidNode::toggle() {
     if (m_shown == SurfaceMode::Mesh && !m_meshGeom) buildMeshGeometry();
     if (m_shown == SurfaceMode::Particles && !m_pointGeom) buildPointGeometry();
     if (m_meshGeom) m_meshGeom->setNodeMask(m_shown == SurfaceMode::Mesh ? ~0u : 0u);
+    for (auto& level : m_levels) level->geom->setNodeMask(m_shown == SurfaceMode::Mesh ? ~0u : 0u);
     if (m_pointGeom) m_pointGeom->setNodeMask(m_shown == SurfaceMode::Particles ? ~0u : 0u);
     if (m_snapshot) update(m_snapshot, true);
     return m_shown;
@@ -145,17 +194,46 @@ WaterColour FluidNode::toggleWaterColour() {
     return m_colour;
 }
 
+int FluidNode::levelFor(double metresPerPixel) const {
+    int level = 0;
+    for (std::size_t k = 0; k < m_levelCells.size(); ++k)
+        if (double(m_levelCells[k]) <= metresPerPixel) level = int(k) + 1;
+    return level;
+}
+
+FluidNode::LevelDrawable& FluidNode::levelDrawable(std::size_t k) {
+    while (m_levels.size() <= k) {
+        auto d = std::make_unique<LevelDrawable>();
+        d->geom = new osg::Geometry;
+        ++m_geometriesCreated;
+        d->geom->setName("water surface, far level " + std::to_string(m_levels.size() + 1));
+        d->geom->setDataVariance(osg::Object::DYNAMIC);
+        d->geom->setUseDisplayList(false);
+        d->geom->setUseVertexBufferObjects(true);
+        d->verts = new osg::Vec3Array;
+        d->normals = new osg::Vec3Array;
+        d->value = new osg::FloatArray;
+        d->tris = new osg::DrawElementsUInt(GL_TRIANGLES);
+        d->lines = new osg::DrawElementsUInt(GL_LINES);
+        d->points = new osg::DrawElementsUInt(GL_POINTS);
+        d->geom->setVertexArray(d->verts.get());
+        d->geom->setNormalArray(d->normals.get(), osg::Array::BIND_PER_VERTEX);
+        d->geom->setVertexAttribArray(kDepthAttrib, d->value.get(), osg::Array::BIND_PER_VERTEX);
+        d->geom->addPrimitiveSet(d->tris.get());
+        d->geom->addPrimitiveSet(d->lines.get());
+        d->geom->addPrimitiveSet(d->points.get());
+        d->geom->setStateSet(m_meshGeom->getOrCreateStateSet());  // the same program and ramp
+        d->geom->setCullCallback(new LevelCull(this, int(m_levels.size()) + 1));
+        d->geom->setNodeMask(m_meshGeom->getNodeMask());
+        addDrawable(d->geom.get());
+        m_levels.push_back(std::move(d));
+    }
+    return *m_levels[k];
+}
+
 void FluidNode::updateMesh(const SimulationSnapshot& snap) {
     const SurfaceMesh& mesh = snap.mesh;
-    const std::size_t nv = mesh.vertexCount();
     m_triangles = mesh.triangleCount();
-    m_meshVerts->resize(nv);
-    m_meshNormals->resize(nv);
-    if (nv) {
-        std::memcpy((*m_meshVerts)[0].ptr(), mesh.positions.data(), nv * 3 * sizeof(float));
-        std::memcpy((*m_meshNormals)[0].ptr(), mesh.normals.data(), nv * 3 * sizeof(float));
-    }
-    m_meshDepth->resize(nv);
     // the particles by column (x, z cells of 4 r): their count and summed speed
     const float cell = 4.f * m_radius, inv = 1.f / cell;
     auto key = [](std::int64_t cx, std::int64_t cz) { return (cx << 32) ^ (cz & 0xffffffff); };
@@ -181,40 +259,71 @@ void FluidNode::updateMesh(const SimulationSnapshot& snap) {
                     count += it->second.second;
                 }
     };
-    if (m_colour == WaterColour::Depth) {
-        // depth per vertex: its height above the terrain under it, capped by the water its
-        // column holds (the 3 x 3 columns' particles, (2r)^3 each, over their area): a spray
-        // drop high above the ground is one particle's water deep, not the height it flies at
-        const float spacing = 2.f * m_radius, perParticle = spacing * spacing * spacing / (9.f * cell * cell);
-        for (std::size_t i = 0; i < nv; ++i) {
-            float ground = 0.f, sum = 0.f;
-            int count = 0;
-            const float* p = &mesh.positions[3 * i];
-            if (!m_terrain || !m_terrain->sample(p[0], p[2], ground)) {
-                (*m_meshDepth)[i] = -1.f;
-                continue;
+    // one mesh's vertices, normals and values (depth or speed) into its arrays
+    auto fill = [&](const SurfaceMesh& m, osg::Vec3Array& verts, osg::Vec3Array& normals, osg::FloatArray& value) {
+        const std::size_t nv = m.vertexCount();
+        verts.resize(nv);
+        normals.resize(nv);
+        value.resize(nv);
+        if (nv) {
+            std::memcpy(verts[0].ptr(), m.positions.data(), nv * 3 * sizeof(float));
+            std::memcpy(normals[0].ptr(), m.normals.data(), nv * 3 * sizeof(float));
+        }
+        if (m_colour == WaterColour::Depth) {
+            // depth per vertex: its height above the terrain under it, capped by the water its
+            // column holds (the 3 x 3 columns' particles, (2r)^3 each, over their area): a spray
+            // drop high above the ground is one particle's water deep, not the height it flies at
+            const float spacing = 2.f * m_radius, perParticle = spacing * spacing * spacing / (9.f * cell * cell);
+            for (std::size_t i = 0; i < nv; ++i) {
+                float ground = 0.f, sum = 0.f;
+                int count = 0;
+                const float* p = &m.positions[3 * i];
+                if (!m_terrain || !m_terrain->sample(p[0], p[2], ground)) {
+                    value[i] = -1.f;
+                    continue;
+                }
+                around(p, true, sum, count);
+                value[i] = std::min(std::max(0.f, p[1] - ground), float(count) * perParticle);
             }
-            around(p, true, sum, count);
-            (*m_meshDepth)[i] = std::min(std::max(0.f, p[1] - ground), float(count) * perParticle);
+        } else {
+            // speed per vertex: the mean speed of the particles in its column, or of the 3 x 3
+            // columns around it where its own holds none
+            for (std::size_t i = 0; i < nv; ++i) {
+                float sum = 0.f;
+                int count = 0;
+                around(&m.positions[3 * i], false, sum, count);
+                value[i] = count ? sum / float(count) : -1.f;
+            }
         }
-    } else {
-        // speed per vertex: the mean speed of the particles in its column, or of the 3 x 3
-        // columns around it where its own holds none
-        for (std::size_t i = 0; i < nv; ++i) {
-            float sum = 0.f;
-            int count = 0;
-            around(&mesh.positions[3 * i], false, sum, count);
-            (*m_meshDepth)[i] = count ? sum / float(count) : -1.f;
-        }
-    }
-    m_meshDepth->dirty();
-    m_meshIndices->resize(mesh.indices.size());
-    if (!mesh.indices.empty())
-        std::memcpy(&(*m_meshIndices)[0], mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));
-    m_meshVerts->dirty();
-    m_meshNormals->dirty();
-    m_meshIndices->dirty();
+        verts.dirty();
+        normals.dirty();
+        value.dirty();
+    };
+    auto setIndices = [](osg::DrawElementsUInt& prims, const std::vector<std::uint32_t>& indices) {
+        prims.resize(indices.size());
+        if (!indices.empty()) std::memcpy(&prims[0], indices.data(), indices.size() * sizeof(std::uint32_t));
+        prims.dirty();
+    };
+    fill(mesh, *m_meshVerts, *m_meshNormals, *m_meshDepth);
+    setIndices(*m_meshIndices, mesh.indices);
     m_meshGeom->dirtyBound();
+    // the far levels: those of this snapshot, the ones beyond them emptied
+    m_levelCells.clear();
+    for (std::size_t k = 0; k < snap.levels.size(); ++k) {
+        const SurfaceLevel& level = snap.levels[k];
+        LevelDrawable& d = levelDrawable(k);
+        fill(level.mesh, *d.verts, *d.normals, *d.value);
+        setIndices(*d.tris, level.mesh.indices);
+        setIndices(*d.lines, level.lines);
+        setIndices(*d.points, level.points);
+        d.geom->dirtyBound();
+        m_levelCells.push_back(level.cell);
+    }
+    for (std::size_t k = snap.levels.size(); k < m_levels.size(); ++k) {
+        LevelDrawable& d = *m_levels[k];
+        d.tris->resize(0), d.lines->resize(0), d.points->resize(0);
+        d.tris->dirty(), d.lines->dirty(), d.points->dirty();
+    }
 }
 
 void FluidNode::updatePoints(const SimulationSnapshot& s) {

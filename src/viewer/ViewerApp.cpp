@@ -827,10 +827,12 @@ long ViewerApp::runWindow(long maxFrames, double maxSimSeconds, const std::strin
             pushClick(m_clickX, m_clickY);  // handled by the next frame's event traversal
         }
     }
+    // the window's time ends with its last frame, before the wait for the solver's frame in
+    // flight (seconds at 100k particles), which would count as frames not drawn
+    m_windowSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     m_runner->stop();
     m_sim.stageMs().render += m_renderMsPending;
     m_renderMsPending = 0.0;
-    m_windowSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     m_windowFrames = frames;
     if (m_forwardCallback && !m_settings.quiet)
         std::fprintf(stderr, "gisfluid: GL forwarding: %ld draws; the table was set again at the start of %ld, "

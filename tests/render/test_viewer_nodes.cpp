@@ -4,9 +4,11 @@
 #include <algorithm>
 #include <gtest/gtest.h>
 
+#include <osgGA/OrbitManipulator>
 #include <osgUtil/IntersectionVisitor>
 #include <osgUtil/LineSegmentIntersector>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <random>
 
@@ -110,8 +112,13 @@ TEST(FluidNode, MeshIsUpdatedInPlace) {
     runner.setSurface(&mc);
     runner.publishNow();
     fluid->update(runner.latest());
-    ASSERT_EQ(fluid->getNumDrawables(), 1u);
+    // the fine surface, then its far levels (SurfaceLod), each a geometry of its own
+    const std::size_t drawables = 1 + runner.latest()->levels.size();
+    ASSERT_EQ(runner.latest()->levels.size(), surfaceLevelCells().size());
+    ASSERT_EQ(fluid->getNumDrawables(), drawables);
     osg::Geometry* g = fluid->getDrawable(0)->asGeometry();
+    std::vector<const osg::Drawable*> levelGeoms;
+    for (std::size_t k = 1; k < drawables; ++k) levelGeoms.push_back(fluid->getDrawable(unsigned(k)));
     ASSERT_NE(g, nullptr);
     const osg::Array* verts = g->getVertexArray();
     const osg::PrimitiveSet* prims = g->getPrimitiveSet(0);
@@ -124,20 +131,81 @@ TEST(FluidNode, MeshIsUpdatedInPlace) {
         runner.publishNow();
         fluid->update(runner.latest());
         EXPECT_EQ(fluid->shownSerial(), runner.latest()->serial);
-        EXPECT_EQ(fluid->getNumDrawables(), 1u);
+        EXPECT_EQ(fluid->getNumDrawables(), drawables);
         EXPECT_EQ(fluid->getDrawable(0), g);
+        for (std::size_t k = 1; k < drawables; ++k) EXPECT_EQ(fluid->getDrawable(unsigned(k)), levelGeoms[k - 1]);
         EXPECT_EQ(g->getVertexArray(), verts);
         EXPECT_EQ(g->getNumPrimitiveSets(), 1u);
         EXPECT_EQ(g->getPrimitiveSet(0), prims);
         EXPECT_EQ(std::size_t(prims->getNumIndices()), 3 * fluid->triangles());
     }
-    EXPECT_EQ(fluid->geometriesCreated(), 1);
+    EXPECT_EQ(fluid->geometriesCreated(), int(drawables));
     // The particles view is built once, on the first toggle, and reused after.
     fluid->toggle();
     fluid->toggle();
     fluid->toggle();
-    EXPECT_EQ(fluid->geometriesCreated(), 2);
+    EXPECT_EQ(fluid->geometriesCreated(), int(drawables) + 1);
     EXPECT_EQ(fluid->shown(), SurfaceMode::Particles);
+}
+
+// The far levels: a view draws the coarsest whose cube is no wider than a pixel at the water
+// (FluidNode::levelFor), the fine surface where a pixel is smaller than the first level's cube.
+TEST(FluidNode, AViewDrawsTheCoarsestLevelWhoseCubeIsNoWiderThanAPixel) {
+    // a 100 m pool at r = 1 m (levels of 4, 16 and 64 m cubes) in a bowl 400 m wide
+    const Scene scene = BowlWithBlock::bowlScene(400, 20, 1.0);
+    auto terrain = std::make_shared<const Heightfield>(makeSyntheticTerrain(scene.terrain.syntheticSpec));
+    Simulation sim(resolveConfig(scene, terrain.get()), terrain);
+    BlockSpec b;
+    b.min[0] = 150; b.min[1] = 2; b.min[2] = 150;
+    b.max[0] = 250; b.max[1] = 8; b.max[2] = 250;
+    sim.addBlock(b);
+    ViewerSettings vs;
+    vs.offscreen = true;
+    vs.surface = SurfaceMode::Mesh;
+    vs.width = 320;
+    vs.height = 200;
+    ViewerApp app(sim, vs);
+    app.simulation().setAutoAdvance(false);
+    app.renderFrame();
+    FluidNode* fluid = app.fluid();
+    ASSERT_NE(fluid, nullptr);
+    ASSERT_GT(fluid->triangles(), 0u);
+    auto* orbit = dynamic_cast<osgGA::OrbitManipulator*>(app.viewer().getCameraManipulator());
+    ASSERT_NE(orbit, nullptr);
+    const float r = sim.particleRadius();
+    const osg::BoundingBox box = fluid->getDrawable(0)->getBoundingBox();
+    int last = -1;
+    for (double distance : {60.0, 600.0, 3000.0, 12000.0}) {
+        orbit->setCenter(box.center());
+        orbit->setDistance(distance);
+        app.renderFrame();
+        app.renderFrame();  // the cull of a frame whose camera is the manipulator's
+        const int level = fluid->levelDrawn();
+        // the metres a pixel covers at the water's nearest point, by projecting 1 m there
+        osg::Camera* cam = app.viewer().getCamera();
+        const osg::Matrixd vpw = cam->getViewMatrix() * cam->getProjectionMatrix() * cam->getViewport()->computeWindowMatrix();
+        osg::Vec3d eye, centre, up;
+        cam->getViewMatrixAsLookAt(eye, centre, up);
+        const osg::Vec3d nearest(std::clamp(eye.x(), double(box.xMin()), double(box.xMax())),
+                                 std::clamp(eye.y(), double(box.yMin()), double(box.yMax())),
+                                 std::clamp(eye.z(), double(box.zMin()), double(box.zMax())));
+        osg::Vec3d side = (nearest - eye) ^ up;
+        side.normalize();
+        const double mpp = 1.0 / ((nearest + side) * vpw - nearest * vpw).length();
+        SCOPED_TRACE("distance " + std::to_string(distance) + " m, a pixel " + std::to_string(mpp) + " m: level " +
+                     std::to_string(level));
+        std::printf("distance %.0f m: a pixel %.2f m, level %d drawn\n", distance, mpp, level);
+        EXPECT_GE(level, last);  // farther, never finer
+        last = level;
+        // the level's cube is no wider than a pixel, the next level's wider
+        if (level > 0) {
+            EXPECT_LE(surfaceLevelCells()[std::size_t(level) - 1] * r, mpp * 1.05);
+        }
+        if (level < int(surfaceLevelCells().size())) {
+            EXPECT_GT(surfaceLevelCells()[std::size_t(level)] * r, mpp * 0.95);
+        }
+    }
+    EXPECT_GE(last, 2);  // 12 km away, a pixel is over 16 m
 }
 
 TEST(FluidNode, WaterIsColouredByDepthThenBySpeed) {

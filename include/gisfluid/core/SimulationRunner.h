@@ -24,6 +24,7 @@
 
 #include "gisfluid/core/MarchingCubes.h"
 #include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/SurfaceLod.h"
 
 namespace gisfluid {
 
@@ -37,6 +38,8 @@ struct SimulationSnapshot {
     std::vector<float> speed;    ///< particle speeds (m/s), for the water's speed colours
     bool hasMesh = false;        ///< the surface was built from exactly these particles
     SurfaceMesh mesh;
+    /// Its far levels (SurfaceLod.h: cubes of kSurfaceLevelCells surface cells), built with it.
+    std::vector<SurfaceLevel> levels;
     std::vector<Emitter> sources;
     SimulationCounters counters;
     StageTimes stageMs;
@@ -44,6 +47,13 @@ struct SimulationSnapshot {
     double simRate = 0.0;
     std::size_t size() const { return x.size(); }
 };
+
+/// The far levels' cubes, in Marching Cubes cells: a view draws the coarsest whose cube is no
+/// wider than a pixel there (viewer::FluidNode), so the picture is the fine surface's.
+inline const std::vector<float>& surfaceLevelCells() {
+    static const std::vector<float> cells{4.f, 16.f, 64.f};
+    return cells;
+}
 
 class SimulationRunner {
 public:

@@ -14,6 +14,7 @@
 #include <osg/Geode>
 #include <osg/Geometry>
 #include <memory>
+#include <vector>
 
 #include "gisfluid/core/MarchingCubes.h"
 #include "gisfluid/core/Simulation.h"
@@ -62,11 +63,24 @@ public:
     std::uint64_t shownSerial() const { return m_lastSerial; }
     /// Geometry objects created so far (tests: stays constant across frames).
     int geometriesCreated() const { return m_geometriesCreated; }
+    /// The surface level a view draws where a pixel covers @p metresPerPixel at the water's
+    /// nearest point: 0 the fine surface, k the k-th far level of the shown snapshot (the
+    /// coarsest whose cube is no wider than that pixel).
+    int levelFor(double metresPerPixel) const;
+    /// The level the last cull drew (-1: none drawn yet).
+    int levelDrawn() const { return m_levelDrawn; }
+
+
+protected:
+    ~FluidNode() override;  // where LevelDrawable is whole
 
 private:
     void buildMeshGeometry();
     void buildPointGeometry();
     void updateMesh(const SimulationSnapshot& s);
+    struct LevelDrawable;
+    class LevelCull;
+    LevelDrawable& levelDrawable(std::size_t k);  ///< the k-th far level's (made on first use)
     void updatePoints(const SimulationSnapshot& s);
 
     static constexpr unsigned kDepthAttrib = 6;  ///< a_value (not a fixed-function alias in use)
@@ -83,6 +97,9 @@ private:
     osg::ref_ptr<osg::DrawElementsUInt> m_meshIndices;
     osg::ref_ptr<osg::DrawArrays> m_pointPrims;
     osg::ref_ptr<osg::Uniform> m_viewportHeight;
+    std::vector<std::unique_ptr<LevelDrawable>> m_levels;  ///< the far levels' drawables
+    std::vector<float> m_levelCells;  ///< of the shown snapshot's levels (m)
+    mutable int m_levelDrawn = -1;
     std::uint64_t m_lastSerial = 0;
     int m_geometriesCreated = 0;
     float m_viewportPx = 720.f;
