@@ -36,7 +36,9 @@ start_xvfb() {  # a private Xvfb display, exported as DISPLAY
   # race with another test starting one at the same moment (choosing a number here and starting
   # Xvfb on it could take one that another test's server answered on, and lose it when that
   # test ended).
-  Xvfb -displayfd 1 -screen 0 1280x720x24 -nolisten tcp >"$TMP/xvfb.display" 2>"$TMP/xvfb.log" &
+  # -noreset: Xvfb resets when its last client leaves (the readiness check below is one), and a
+  # window opened during the reset finds no server and runs headless
+  Xvfb -displayfd 1 -noreset -screen 0 1280x720x24 -nolisten tcp >"$TMP/xvfb.display" 2>"$TMP/xvfb.log" &
   XPID=$!
   for _ in $(seq 200); do
     kill -0 "$XPID" 2>/dev/null || break
