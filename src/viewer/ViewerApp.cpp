@@ -273,6 +273,9 @@ ViewerApp::ViewerApp(Simulation& sim, const ViewerSettings& settings)
     osg::Camera* cam = m_viewer->getCamera();
     cam->setProjectionMatrixAsPerspective(30.0, aspect, 1.0, 10000.0);
     cam->setClearColor(osg::Vec4(0.55f, 0.62f, 0.70f, 1.f));
+    // a pool narrower than a pixel still shows, as its far level's dot (FluidNode): OSG's
+    // small-feature culling would leave out whatever projects under 2 px
+    cam->setCullingMode(cam->getCullingMode() & ~osg::CullSettings::SMALL_FEATURE_CULLING);
     m_capture = new CaptureCallback;
     cam->setFinalDrawCallback(m_capture.get());
     m_runner = std::make_unique<SimulationRunner>(m_sim, m_settings.frameDt);

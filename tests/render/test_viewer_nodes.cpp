@@ -175,7 +175,7 @@ TEST(FluidNode, AViewDrawsTheCoarsestLevelWhoseCubeIsNoWiderThanAPixel) {
     const float r = sim.particleRadius();
     const osg::BoundingBox box = fluid->getDrawable(0)->getBoundingBox();
     int last = -1;
-    for (double distance : {60.0, 600.0, 3000.0, 12000.0}) {
+    for (double distance : {60.0, 600.0, 3000.0, 12000.0, 60000.0}) {
         orbit->setCenter(box.center());
         orbit->setDistance(distance);
         app.renderFrame();
@@ -205,7 +205,9 @@ TEST(FluidNode, AViewDrawsTheCoarsestLevelWhoseCubeIsNoWiderThanAPixel) {
             EXPECT_GT(surfaceLevelCells()[std::size_t(level)] * r, mpp * 0.95);
         }
     }
-    EXPECT_GE(last, 2);  // 12 km away, a pixel is over 16 m
+    // 60 km away a pixel is ~160 m, the 100 m pool under one: still drawn (no small-feature
+    // culling), as the coarsest level
+    EXPECT_EQ(last, int(surfaceLevelCells().size()));
 }
 
 TEST(FluidNode, WaterIsColouredByDepthThenBySpeed) {
