@@ -66,31 +66,41 @@ struct FluidNode::LevelDrawable {
     osg::ref_ptr<osg::DrawElementsUInt> tris, lines, points;
 };
 
-/// Draws a surface level only where it is the level the view wants (FluidNode::levelFor): the
-/// metres a pixel covers at the fine mesh's nearest point to the eye.
+/// Before the node's drawables are culled, once a traversal: the level the view wants, from
+/// the metres a pixel covers at the fine mesh's nearest point to the eye (FluidNode::levelFor).
+class FluidNode::WantedLevel : public osg::NodeCallback {
+public:
+    void operator()(osg::Node* node, osg::NodeVisitor* nv) override {
+        auto* fluid = static_cast<FluidNode*>(node);
+        auto* cv = nv ? nv->asCullStack() : nullptr;
+        double mpp = 0.0;  // inside the box, or behind the eye: the fine surface
+        if (cv && fluid->m_meshGeom && cv->getModelViewMatrix() && cv->getProjectionMatrix() && cv->getViewport()) {
+            const osg::BoundingBox& box = fluid->m_meshGeom->getBoundingBox();
+            if (box.valid()) {
+                const osg::Vec3 eye = cv->getEyeLocal();
+                const osg::Vec3 nearest(std::clamp(eye.x(), box.xMin(), box.xMax()), std::clamp(eye.y(), box.yMin(), box.yMax()),
+                                        std::clamp(eye.z(), box.zMin(), box.zMax()));
+                // a metre across the view there, projected to the window
+                const osg::Vec3d at = osg::Vec3d(nearest) * *cv->getModelViewMatrix();
+                if (at.z() < 0.0) {
+                    const osg::Matrixd pw = *cv->getProjectionMatrix() * cv->getViewport()->computeWindowMatrix();
+                    const osg::Vec3d a = at * pw, b = (at + osg::Vec3d(1, 0, 0)) * pw;
+                    const double px = std::hypot(b.x() - a.x(), b.y() - a.y());
+                    if (px > 0.0 && std::isfinite(px)) mpp = 1.0 / px;
+                }
+            }
+        }
+        fluid->m_levelWanted = fluid->levelFor(mpp);
+        traverse(node, nv);
+    }
+};
+
+/// Draws a surface level only where it is the level the view wants (WantedLevel, just before).
 class FluidNode::LevelCull : public osg::DrawableCullCallback {
 public:
     LevelCull(const FluidNode* node, int level) : m_node(node), m_level(level) {}
-    bool cull(osg::NodeVisitor* nv, osg::Drawable*, osg::RenderInfo*) const override {
-        auto* cv = nv ? nv->asCullStack() : nullptr;
-        if (!cv || !m_node->m_meshGeom) return false;
-        const osg::BoundingBox& box = m_node->m_meshGeom->getBoundingBox();
-        double mpp = 0.0;  // inside the box, or behind the eye: the fine surface
-        if (box.valid() && cv->getModelViewMatrix() && cv->getProjectionMatrix() && cv->getViewport()) {
-            const osg::Vec3 eye = cv->getEyeLocal();
-            const osg::Vec3 nearest(std::clamp(eye.x(), box.xMin(), box.xMax()), std::clamp(eye.y(), box.yMin(), box.yMax()),
-                                    std::clamp(eye.z(), box.zMin(), box.zMax()));
-            // a metre across the view there, projected to the window
-            const osg::Vec3d at = osg::Vec3d(nearest) * *cv->getModelViewMatrix();
-            if (at.z() < 0.0) {
-                const osg::Matrixd pw = *cv->getProjectionMatrix() * cv->getViewport()->computeWindowMatrix();
-                const osg::Vec3d a = at * pw, b = (at + osg::Vec3d(1, 0, 0)) * pw;
-                const double px = std::hypot(b.x() - a.x(), b.y() - a.y());
-                if (px > 0.0 && std::isfinite(px)) mpp = 1.0 / px;
-            }
-        }
-        const int wanted = m_node->levelFor(mpp);
-        if (wanted != m_level) return true;
+    bool cull(osg::NodeVisitor*, osg::Drawable*, osg::RenderInfo*) const override {
+        if (m_node->m_levelWanted != m_level) return true;
         m_node->m_levelDrawn = m_level;
         return false;
     }
@@ -107,6 +117,7 @@ FluidNode::FluidNode(const Simulation& sim, SurfaceMode mode)
     setName("fluid");
     setNodeMask(kFluidMask);
     setDataVariance(osg::Object::DYNAMIC);
+    setCullCallback(new WantedLevel);
     if (m_shown == SurfaceMode::Mesh)
         buildMeshGeometry();
     else

@@ -79,6 +79,7 @@ private:
     void buildPointGeometry();
     void updateMesh(const SimulationSnapshot& s);
     struct LevelDrawable;
+    class WantedLevel;
     class LevelCull;
     LevelDrawable& levelDrawable(std::size_t k);  ///< the k-th far level's (made on first use)
     void updatePoints(const SimulationSnapshot& s);
@@ -99,6 +100,7 @@ private:
     osg::ref_ptr<osg::Uniform> m_viewportHeight;
     std::vector<std::unique_ptr<LevelDrawable>> m_levels;  ///< the far levels' drawables
     std::vector<float> m_levelCells;  ///< of the shown snapshot's levels (m)
+    int m_levelWanted = 0;  ///< by this cull traversal's view (WantedLevel)
     mutable int m_levelDrawn = -1;
     std::uint64_t m_lastSerial = 0;
     int m_geometriesCreated = 0;
