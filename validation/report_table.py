@@ -20,6 +20,8 @@ def show(k, v):
 
 
 for r in rows:
+    if r["case"] == "flood":  # its maps, arrivals and references have their own table (validation.md)
+        continue
     more = ", ".join(show(k, v) for k, v in r.items() if k not in std)
     print(f"| {r['case']} | {r['method']} | {r['particle_radius']:.4g} | {r['particles']} | {r['error']:.4g} | "
           f"{r['error_metric']} | {r['wall_s']:.2f} | {r['steps']} | {more} |")

@@ -920,61 +920,42 @@ void Simulation::emit(double t0, double t1) {
         if (due <= 0.0) continue;
         e.owedVolume += due;
         m_counters.scheduledVolume += due;
-        const double s = 2.0 * m_config.particleRadius;
-        const double particle = s * s * s, layerVolume = double(e.columns()) * particle;
-        int layers = int(std::floor(e.owedVolume / layerVolume + 1e-9));  // >= 0: owed never falls below -1e-9 layer
-        // The release is over within this step: the rest of what is owed (less than a layer)
-        // leaves now as the nearest whole number of particles, not never.
+        const double s = 2.0 * m_config.particleRadius, particle = s * s * s;
+        // Every layer leaves particle by particle as its volume comes due, its columns centre-most
+        // first, each particle on top of what stands in its own column: the inflow is as steady
+        // as the particles allow, as a flood model's inlet adds Q dt each step. Whole layers at
+        // once would leave a disc of a DEM cell (317 columns) as one sheet every 6.3 s at the
+        // default discharge, and a sheet one particle thick runs down a slope as scattered
+        // drops. A step that owes more than the layer under way finishes it and stacks the next
+        // on top. When the release is over within this step the rest of what is owed leaves as
+        // the nearest whole number of particles, not never: the volume balance stays within half
+        // a particle.
         const bool last = t1 >= e.scheduleEnd();
-        const std::size_t perLayer = e.columns();
-        if (e.emittedParticles < perLayer) {
-            // The first layer leaves particle by particle as its volume comes due, so water shows
-            // from the first frame (a whole layer took n^2 (2r)^3 / Q = 2r / exit speed: 4.5 s on
-            // the Jacksboro DEM); from the second layer on whole layers leave as before, and the
-            // volume balance stays within a particle.
-            const std::size_t left = perLayer - std::size_t(e.emittedParticles);
-            const double due = last ? std::round(e.owedVolume / particle) : std::floor(e.owedVolume / particle + 1e-9);
-            std::size_t k = std::size_t(std::clamp(due, 0.0, double(left)));
-            const std::size_t free = m_config.maxParticles > m_particles.size() ? m_config.maxParticles - m_particles.size() : 0;
-            if (k > free) {
-                ++m_counters.emissionCapped;
-                noteOnce(kNoteCapParticles, "the particle limit (" + std::to_string(m_config.maxParticles) +
-                                                ") is reached: sources stop emitting");
-                e.owedVolume -= double(k - free) * particle;  // not owed any more
-                k = free;
-            }
-            if (k > 0) emitFirstLayerPart(e, std::size_t(e.emittedParticles), k);
-            e.owedVolume -= double(k) * particle;
-            if (k < left) {
-                if (last) e.owedVolume = 0.0;
-                continue;
-            }
-            layers = int(std::floor(e.owedVolume / layerVolume + 1e-9));
-        }
-        std::size_t partial = 0;
-        if (last) {
-            const double rest = e.owedVolume - double(layers) * layerVolume;
-            partial = std::size_t(std::max(0.0, std::round(rest / particle)));
-        }
-        if (layers <= 0 && partial == 0) {
-            if (last) e.owedVolume = 0.0;  // under half a particle: nothing is owed any more
-            continue;
-        }
-        const std::size_t free = m_config.maxParticles > m_particles.size() ? m_config.maxParticles - m_particles.size() : 0;
-        const std::size_t room = free / perLayer;
-        if (std::size_t(layers) > room || std::size_t(layers) * perLayer + partial > free) {
-            const std::size_t dropped = std::size_t(layers) > room ? std::size_t(layers) - room : 0;
-            m_counters.emissionCapped += dropped + (partial ? 1 : 0);
+        const double owed = e.owedVolume / particle;
+        const std::size_t free =
+            m_config.maxParticles > m_particles.size() ? m_config.maxParticles - m_particles.size() : 0;
+        const double wanted = std::max(0.0, last ? std::round(owed) : std::floor(owed + 1e-9));
+        std::size_t k = std::size_t(std::min(wanted, double(free)));
+        const std::size_t perLayer = e.columns();  // >= 1: a disc holds its centre's column
+        if (perLayer == 0) continue;
+        if (wanted > double(k)) {
+            // the rest of this step's particles are not owed any more; counted in layers
+            const double dropped = wanted - double(k);
+            m_counters.emissionCapped += std::uint64_t(std::ceil(dropped / double(perLayer)));
             noteOnce(kNoteCapParticles, "the particle limit (" + std::to_string(m_config.maxParticles) +
                                             ") is reached: sources stop emitting");
-            e.owedVolume -= double(dropped) * layerVolume + double(partial) * particle;  // not owed any more
-            layers = int(std::min<std::size_t>(std::size_t(layers), room));
-            partial = 0;
-            if (layers == 0) continue;
+            e.owedVolume -= dropped * particle;
         }
-        emitLayerStack(e, layers, partial);
-        e.owedVolume -= double(layers) * layerVolume + double(partial) * particle;
-        if (last) e.owedVolume = 0.0;
+        e.owedVolume -= double(k) * particle;
+        if (last) e.owedVolume = 0.0;  // under half a particle: nothing is owed any more
+        // the rest of the layer under way, then the next ones, each on top of the last
+        std::size_t under = std::size_t(e.emittedParticles % perLayer);
+        while (k > 0) {
+            const std::size_t m = std::min(k, perLayer - under);
+            emitLayerPart(e, under, m);
+            k -= m;
+            under = 0;
+        }
     }
 }
 
@@ -992,11 +973,12 @@ std::vector<int> Simulation::centreMostColumns(const Emitter& e) {
     return k;
 }
 
-void Simulation::discColumnStarts(const Emitter& e) {
+void Simulation::columnStarts(const Emitter& e) {
     // A disc follows the ground: each column starts one spacing above its own ground (or at the
     // source's elevation), on top of the water already standing in it. Over a disc of a DEM
     // cell's radius the ground varies by metres; the square nozzle's single level (its highest
-    // ground) would drop the valley's columns from the ridge's height.
+    // ground) would drop the valley's columns from the ridge's height. The square nozzle keeps
+    // that single level: it stands for a pipe's mouth, not for an inlet over the ground.
     const Particles& p = m_particles;
     const int n = e.nozzle;
     const float s = 2.f * m_config.particleRadius, half = 0.5f * float(n - 1) * s;
@@ -1011,6 +993,10 @@ void Simulation::discColumnStarts(const Emitter& e) {
             else if (m_terrain && m_terrain->sample(e.x - half + float(a) * s, e.z - half + float(b) * s, g))
                 base = g + s;
         }
+    if (e.mask.empty()) {
+        const float level = *std::max_element(m_columnBase.begin(), m_columnBase.end());
+        std::fill(m_columnBase.begin(), m_columnBase.end(), level);
+    }
     m_columnY = m_columnBase;
     // A water particle blocks every column whose centre is closer than a spacing s to it, not
     // only the column it rounds to: particles drift off the emission lattice, and a new one
@@ -1036,46 +1022,19 @@ void Simulation::discColumnStarts(const Emitter& e) {
     }
 }
 
-void Simulation::emitFirstLayerPart(Emitter& e, std::size_t first, std::size_t count) {
+void Simulation::emitLayerPart(Emitter& e, std::size_t first, std::size_t count) {
     Particles& p = m_particles;
     const int n = e.nozzle;
     const float r = m_config.particleRadius, s = 2.f * r;
     const float half = 0.5f * float(n - 1) * s;
-    // The nozzle's columns, centre-most first (as a release's last partial layer).
+    // The nozzle's columns, centre-most first: a layer under way fills from the centre out.
     const std::vector<int> order = centreMostColumns(e);
-    const bool disc = !e.mask.empty();
-    float base = 0.f;
-    if (disc) {
-        discColumnStarts(e);  // m_columnY: each column's start height on its own ground or water
-    } else {
-        // Each new particle goes one spacing above the highest ground under the nozzle (as whole
-        // layers do) or on top of what is in its own column: the first layer's earlier particles
-        // stand in other columns, so they do not lift it (over the whole footprint they would, a
-        // spacing a step).
-        float groundTop = -std::numeric_limits<float>::infinity();
-        for (int a = 0; a < n; ++a)
-            for (int b = 0; b < n; ++b) {
-                float g;
-                if (m_terrain && m_terrain->sample(e.x - half + float(a) * s, e.z - half + float(b) * s, g))
-                    groundTop = std::max(groundTop, g);
-            }
-        if (!std::isfinite(groundTop)) groundTop = m_config.box.enabled ? m_config.box.min[1] : 0.f;
-        base = std::isnan(e.elevation) ? groundTop + s : e.elevation;
-        m_columnY.assign(std::size_t(n) * std::size_t(n), -std::numeric_limits<float>::infinity());
-        const Index count0 = Index(p.size());
-        for (Index i = 0; i < count0; ++i) {
-            if (p.y[i] < base - s) continue;
-            const long a = std::lround((p.x[i] - (e.x - half)) / s), b = std::lround((p.z[i] - (e.z - half)) / s);
-            if (a < 0 || b < 0 || a >= n || b >= n) continue;
-            float& top = m_columnY[std::size_t(a) * std::size_t(n) + std::size_t(b)];
-            top = std::max(top, p.y[i]);
-        }
-    }
+    columnStarts(e);  // m_columnY: each column's start height on its ground or on the water in it
     const float t = float(m_counters.simTime);
     p.reserve(p.size() + count);
     for (std::size_t q = first; q < first + count && q < order.size(); ++q) {
         const int k = order[q], a = k / n, b = k % n;
-        const float py = disc ? m_columnY[std::size_t(k)] : std::max(base, m_columnY[std::size_t(k)] + s);
+        const float py = m_columnY[std::size_t(k)];
         m_highestTop = std::max(m_highestTop, double(py) + s);
         p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
     }
@@ -1083,97 +1042,6 @@ void Simulation::emitFirstLayerPart(Emitter& e, std::size_t first, std::size_t c
     e.emittedVolume += double(count) * particleVolume();
     m_counters.emitted += count;
     m_counters.emittedVolume += double(count) * particleVolume();
-}
-
-void Simulation::emitLayerStack(Emitter& e, int layers, std::size_t partial) {
-    Particles& p = m_particles;
-    const int n = e.nozzle;
-    const float r = m_config.particleRadius, s = 2.f * r;
-    const float half = 0.5f * float(n - 1) * s;
-    if (!e.mask.empty()) {
-        // a disc: each column's layers on its own ground or water (discColumnStarts), the oldest
-        // lowest, the partial last layer on top in the centre-most columns
-        discColumnStarts(e);
-        const std::vector<int> order = centreMostColumns(e);
-        const float t = float(m_counters.simTime);
-        p.reserve(p.size() + std::size_t(layers) * order.size() + partial);
-        for (int l = 0; l < layers; ++l)
-            for (int k = 0; k < n * n; ++k) {
-                if (!e.hasColumn(k / n, k % n)) continue;
-                const float py = m_columnY[std::size_t(k)] + float(layers - 1 - l) * s;
-                p.push(e.x - half + float(k / n) * s, py, e.z - half + float(k % n) * s, 0.f, -e.exitSpeed, 0.f, t,
-                       m_nextId++);
-            }
-        for (std::size_t q = 0; q < partial && q < order.size(); ++q) {
-            const int k = order[q];
-            p.push(e.x - half + float(k / n) * s, m_columnY[std::size_t(k)] + float(layers) * s,
-                   e.z - half + float(k % n) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
-        }
-        for (int k : order)
-            m_highestTop = std::max(m_highestTop, double(m_columnY[std::size_t(k)]) + double(layers + 1) * s);
-        const std::uint64_t added = std::uint64_t(layers) * order.size() + partial;
-        e.emittedParticles += added;
-        e.emittedVolume += double(added) * particleVolume();
-        m_counters.emitted += added;
-        m_counters.emittedVolume += double(added) * particleVolume();
-        return;
-    }
-    // The nozzle's footprint: n x n columns at rest spacing, centred on the source.
-    float base = e.elevation;
-    if (std::isnan(base)) {
-        float top = -std::numeric_limits<float>::infinity();
-        for (int a = 0; a < n; ++a)
-            for (int b = 0; b < n; ++b) {
-                const float px = e.x - half + float(a) * s, pz = e.z - half + float(b) * s;
-                float g;
-                if (m_terrain && m_terrain->sample(px, pz, g)) top = std::max(top, g);
-            }
-        if (!std::isfinite(top)) top = m_config.box.enabled ? m_config.box.min[1] : 0.f;
-        base = top + s;  // one spacing above the highest ground under the nozzle
-    }
-    // Water pooled under the nozzle must not be overlapped: the new layers go on top of the
-    // highest particle inside the nozzle's columns.
-    const Index count = Index(p.size());
-    const float x0 = e.x - half - r, x1 = e.x + half + r, z0 = e.z - half - r, z1 = e.z + half + r;
-    float highest = -std::numeric_limits<float>::infinity();
-#pragma omp parallel for schedule(static) reduction(max : highest) if (count >= 4096)
-    for (Index i = 0; i < count; ++i)
-        if (p.x[i] >= x0 && p.x[i] <= x1 && p.z[i] >= z0 && p.z[i] <= z1 && p.y[i] >= base - s)
-            highest = std::max(highest, p.y[i]);
-    if (std::isfinite(highest)) base = std::max(base, highest + s);
-
-    const float t = float(m_counters.simTime);
-    const int rows = layers + (partial > 0 ? 1 : 0);
-    m_highestTop = std::max(m_highestTop, double(base) + double(rows) * s);
-    p.reserve(p.size() + std::size_t(layers) * std::size_t(n) * std::size_t(n) + partial);
-    // The oldest layer is lowest: it left the nozzle first and has moved furthest down. The
-    // partial last layer is the newest, on top, its particles the nozzle's centre-most.
-    for (int l = 0; l < layers; ++l) {
-        const float py = base + float(layers - 1 - l) * s;
-        for (int a = 0; a < n; ++a)
-            for (int b = 0; b < n; ++b)
-                p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t,
-                       m_nextId++);
-    }
-    if (partial > 0) {
-        std::vector<std::pair<float, int>> order;
-        for (int k = 0; k < n * n; ++k) {
-            const float da = float(k / n) - 0.5f * float(n - 1), db = float(k % n) - 0.5f * float(n - 1);
-            order.push_back({da * da + db * db, k});
-        }
-        std::stable_sort(order.begin(), order.end(),
-                         [](const auto& u, const auto& v) { return u.first < v.first; });
-        const float py = base + float(layers) * s;
-        for (std::size_t q = 0; q < partial && q < order.size(); ++q) {
-            const int a = order[q].second / n, b = order[q].second % n;
-            p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
-        }
-    }
-    const std::uint64_t added = std::uint64_t(layers) * std::uint64_t(n) * std::uint64_t(n) + partial;
-    e.emittedParticles += added;
-    e.emittedVolume += double(added) * particleVolume();
-    m_counters.emitted += added;
-    m_counters.emittedVolume += double(added) * particleVolume();
 }
 
 Particles Simulation::emitBeside(const Particles& nearby, std::size_t elsewhere, double t0, double t1) {

@@ -252,16 +252,14 @@ void GpuSimulation::removeLost() {
 
 bool GpuSimulation::emissionDue(double t0, double t1) const {
     // Simulation::emit's thresholds, one per source, met or passed: a particle leaves only when
-    // one of them is (the first layer particle by particle, then whole layers; at a release's
-    // end the nearest whole number); a threshold a millionth lower never misses one.
+    // one of them is (a whole particle's volume owed; at a release's end half of one, the
+    // nearest whole number); a threshold a millionth lower never misses one.
     const double s = 2.0 * m_config.particleRadius, particle = s * s * s;
     for (const Emitter& e : m_hostSim->sources()) {
         const double due = e.scheduledVolume(t0, t1);
         if (due <= 0.0) continue;
         const double owed = e.owedVolume + due;
-        const std::size_t perLayer = e.columns();
-        const double threshold = t1 >= e.scheduleEnd() ? 0.5 * particle
-                                 : e.emittedParticles < perLayer ? particle : double(perLayer) * particle;
+        const double threshold = t1 >= e.scheduleEnd() ? 0.5 * particle : particle;
         if (owed >= threshold * (1.0 - 1e-6)) return true;
     }
     return false;

@@ -7,17 +7,17 @@
 #  - the GPU's volume balance exact: emitted = in the domain + removed (outside, nodata, NaN);
 #  - nothing below the terrain, nothing non-finite on the GPU;
 #  - the wetted area, the cells whose maximum depth (--max-depth) passed 0.1 m, within 10 % of
-#    the CPU's. Measured under load (llvmpipe, LP_NUM_THREADS=2): 61 and 59 cells in two GPU runs,
-#    59 on the CPU (3.4 % and 0 %). Why 10 %: the two runs drift apart (float sums in another order, the GPU's
-#    atomics in another order each run) and the front breaks into droplets whose path is chaotic;
-#    a cell is 1.7 % of the area, the fringe's cells come and go by a few, and the same release
-#    from the DEM in degrees and in metres agrees to 10 % (gis_outputs.sh, degrees_vs_metres).
-#    It tells a wrong bed: the GPU run with terrain.bed_friction none wetted 86 cells (+46 %).
-#    dfsph, measured the same way: 56-63 cells in 25 GPU runs, 61 on the CPU (8.2 % at most),
-#    and in one more (in CI, under load) 71 cells (16.4 %): that run drove a particle to the
-#    speed cap (156 m/s, where the CPU's fastest is 77 m/s) and took 1606 steps instead of about
-#    1050, a splash that carried water over 10 more cells. So dfsph is held to 20 %: the run
-#    without its bed (+46 % with wcsph) still fails it. 1902 particles on both.
+#    the CPU's. Measured (llvmpipe, LP_NUM_THREADS=2, load 1.0-1.3): 55 cells on the GPU, 55 on the
+#    CPU. Why 10 %: the two runs drift apart (float sums in another order, the GPU's atomics in
+#    another order each run) and the front breaks into droplets whose path is chaotic; a cell is
+#    1.8 % of the area, the fringe's cells come and go by a few, and the same release from the
+#    DEM in degrees and in metres agrees to 10 % (gis_outputs.sh, degrees_vs_metres). It tells a
+#    wrong bed: the run with terrain.bed_friction none wets 77 cells (+40 %).
+#    dfsph, measured the same way: 58 cells on the GPU, 57 on the CPU (1.8 %). It is held to
+#    20 %: a dfsph run on the GPU can drive a particle to the speed cap (seen once in CI, 156 m/s
+#    where the CPU's fastest was 77 m/s, 1606 steps instead of about 1050), a splash that carried
+#    water over 10 more cells (16.4 %); the run without its bed (83 cells, +46 %) still fails it.
+#    2057 particles on both.
 # usage: gpu_jacksboro.sh GISFLUID SOURCE_DIR [METHOD]
 set -uo pipefail
 EXE="$1"; SRC="$2"; METHOD="${3:-wcsph}"

@@ -436,12 +436,14 @@ PY
 
   gpu_aniso_thin_flow)
     # The gpu device draws the scene's render.surface_kernel, anisotropic by default as the
-    # CPU's (GpuSurface with Yu & Turk's kernels): the flow of 317 particles down the Maungawhau
-    # DEM after 10 s, spread a particle thick or thinner (most of it scattered particles, drawn
-    # as the k_n blobs of kernels with under N_eps neighbours), which the isotropic kernel never
-    # lifts to iso rho_0 / 2. The GPU's
-    # anisotropic water within 30 % of the CPU's (measured 3307 vs 3294 px on llvmpipe), over
-    # 10 times its own isotropic image's (measured 0 px), no particle read-back.
+    # CPU's (GpuSurface with Yu & Turk's kernels): the flow of 500 particles down the Maungawhau
+    # DEM after 10 s, spread a particle thick or thinner below the layer the source's disc is
+    # filling (most of it scattered particles, drawn as the k_n blobs of kernels with under
+    # N_eps neighbours), which the isotropic kernel never lifts to iso rho_0 / 2. Water pixels
+    # are counted in the 281 px square about the image's centre that holds the flow, not the
+    # depth legend's ramp (which shows with any water). The GPU's anisotropic water within 30 %
+    # of the CPU's (measured 508 vs 525 px on llvmpipe), over 10 times its own isotropic
+    # image's (measured 21 px: the disc's layer under way), no particle read-back.
     A=(data/volcano_maungawhau_10m.asc --headless --source 378,307 --frames 300 --width 640 --height 360)
     run gpu "${A[@]}" --gpu --screenshot "$TMP/gpu.png" --stats "$TMP/gpu.json"
     run gpu_iso "${A[@]}" --gpu --set render.surface_kernel=isotropic --screenshot "$TMP/gpu_iso.png"
@@ -453,11 +455,12 @@ g = json.load(open(sys.argv[1]))
 assert g["gpu"]["readbacks"] == 0 and g["below_terrain"] == 0 and g["nan_particles"] == 0, g
 assert g["surface_triangles"] > 1000, g["surface_triangles"]
 PY
-    gw=$($PNG info "$TMP/gpu.png" | sed 's/.*water_pixels //')
-    giw=$($PNG info "$TMP/gpu_iso.png" | sed 's/.*water_pixels //')
-    cw=$($PNG info "$TMP/cpu.png" | sed 's/.*water_pixels //')
-    echo "water pixels: gpu anisotropic $gw, cpu anisotropic $cw, gpu isotropic $giw"
-    [ "$cw" -gt 1000 ] || fail "the CPU's thin flow shows $cw water pixels"
+    flow() { $PNG water "$1" 320 190 140 | sed 's/water pixels: \([0-9]*\).*/\1/'; }
+    gw=$(flow "$TMP/gpu.png")
+    giw=$(flow "$TMP/gpu_iso.png")
+    cw=$(flow "$TMP/cpu.png")
+    echo "water pixels about the centre: gpu anisotropic $gw, cpu anisotropic $cw, gpu isotropic $giw"
+    [ "$cw" -gt 300 ] || fail "the CPU's thin flow shows $cw water pixels"
     [ $((10 * gw)) -ge $((7 * cw)) ] && [ $((10 * gw)) -le $((13 * cw)) ] || fail "gpu $gw water pixels, cpu $cw"
     [ $((10 * giw)) -lt "$gw" ] || fail "the isotropic image ($giw px) is like the anisotropic one ($gw)"
     ;;
@@ -1030,7 +1033,7 @@ assert s["nan_particles"] == 0 and s["below_terrain"] == 0, s
 PY
     # The window's run is the headless run: the same source for 63 frames (2.1 s), the window
     # ending by itself (--frames), then headless: particles, emitted and steps within 2 %
-    # (single-precision sums in another order; measured equal here: 317, 317, 766).
+    # (single-precision sums in another order; measured equal here: 630, 630, 776).
     B=(--gpu --source 435.58,287.46 --frames 63 --set fluid.method=wcsph --set terrain.bed_friction=none
        --set emission.default_discharge=300)
     (cd "$TMP" && LP_NUM_THREADS=2 exec timeout 120 "$EXE" "$SRC/$DEM" "${B[@]}" --width 640 --height 400 \

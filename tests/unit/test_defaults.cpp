@@ -169,8 +169,8 @@ TEST(FirstLayer, ASourceEmitsInItsFirstFrameAndKeepsTheVolumeBalance) {
     Scene sc;
     sc.fluid.particleRadius = 0.5;  // a 1 m^3 particle
     Simulation sim(resolveConfig(sc, t.get()), t);
-    // 50 m^3/s: a nozzle of 5 x 5 at 2 m/s, a whole layer (25 m^3) every 0.5 s; before, nothing
-    // left for the first 0.5 s (15 frames)
+    // 50 m^3/s: a nozzle of 5 x 5 at 2 m/s, a layer (25 m^3) every 0.5 s, which leaves particle
+    // by particle; as whole layers, nothing left for the first 0.5 s (15 frames)
     sim.addSourceLocal(100.f, 100.f, 50.0, 0.0, 3.0);
     ASSERT_EQ(sim.sources()[0].nozzle, 5);
     sim.advance(1.0 / 30.0);
@@ -179,10 +179,10 @@ TEST(FirstLayer, ASourceEmitsInItsFirstFrameAndKeepsTheVolumeBalance) {
     for (int f = 1; f < 150; ++f) {
         sim.advance(1.0 / 30.0);
         const Emitter& e = sim.sources()[0];
-        // never ahead of the schedule, never more than a layer behind it
+        // never ahead of the schedule, never a particle behind it
         ASSERT_LE(e.emittedVolume, sim.counters().scheduledVolume + 1e-6) << "frame " << f;
         if (sim.time() < 3.0 - 1e-9) {
-            ASSERT_GT(e.emittedVolume, sim.counters().scheduledVolume - 25.0 - 1e-6) << "frame " << f;
+            ASSERT_GT(e.emittedVolume, sim.counters().scheduledVolume - 1.0 - 1e-6) << "frame " << f;
         }
     }
     const Emitter& e = sim.sources()[0];

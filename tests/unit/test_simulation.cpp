@@ -290,6 +290,97 @@ TEST(Simulation, ADiscSourceOverStandingWaterStartsEachNewParticleASpacingFromTh
     EXPECT_GE(nearest, 0.99f * s);
 }
 
+namespace {
+/// The closest pair among particles (brute force): the nearest two new ones may not be
+/// closer than a spacing when they leave, or a compressed pair pushes them out as spray.
+float closestPair(const Particles& p, std::uint64_t firstId) {
+    float nearest = 1e30f;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p.id[i] < firstId) continue;
+        for (std::size_t j = 0; j < p.size(); ++j) {
+            if (j == i) continue;
+            const float dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+            nearest = std::min(nearest, std::sqrt(dx * dx + dy * dy + dz * dz));
+        }
+    }
+    return nearest;
+}
+}  // namespace
+
+// Every layer leaves particle by particle as its volume comes due, not only the first: a disc
+// of 317 columns at 50 particles a second (the bare DEM's default source) emitted a sheet every
+// 6.3 s and nothing between, and its emitted volume fell up to a layer behind the schedule.
+TEST(Simulation, EveryLayerOfADiscLeavesParticleByParticleWithinAParticleOfTheSchedule) {
+    auto terrain = flat(80.0, 1.0);
+    Simulation sim(resolveConfig(sceneWithRadius(0.5), terrain.get()), terrain);
+    const double particle = 1.0, q = 50.0;  // (2r)^3 = 1 m^3; 50 particles a second
+    sim.addSourceLocal(40.f, 40.f, q, 0.0, std::numeric_limits<double>::infinity(),
+                       std::numeric_limits<float>::quiet_NaN(), "", 10.0);
+    const Emitter& e = sim.sources()[0];
+    ASSERT_GT(e.columns(), 300u);  // pi (10 / 1)^2: a layer is 6.3 s of this discharge
+    std::uint64_t before = 0;
+    int silentFrames = 0;
+    for (int f = 0; f < 600; ++f) {  // 20 s: three layers and more
+        sim.advance(1.0 / 30.0);
+        // never ahead of the schedule, never a particle behind it
+        ASSERT_LE(e.emittedVolume, sim.counters().scheduledVolume + 1e-6) << "frame " << f;
+        ASSERT_GT(e.emittedVolume, sim.counters().scheduledVolume - particle - 1e-6) << "frame " << f;
+        silentFrames += e.emittedParticles == before;  // 1.67 particles are due a frame
+        before = e.emittedParticles;
+    }
+    EXPECT_EQ(silentFrames, 0);
+    EXPECT_GT(e.emittedParticles, 3 * e.columns());
+    EXPECT_EQ(sim.counters().belowTerrain, 0u);
+}
+
+// The square nozzle's later layers too go particle by particle; into water standing under it
+// each new particle starts a spacing from the water, also from water that drifted off its
+// column (the bowl of GisOutputs' test, where the column a particle rounds to missed such
+// neighbours and the pairs sprayed out of the pool).
+TEST(Simulation, ASquareNozzleOverStandingWaterStartsEachNewParticleASpacingFromTheWater) {
+    auto terrain = flat(60.0, 2.0);
+    Simulation sim(resolveConfig(sceneWithRadius(0.1), terrain.get()), terrain);
+    const float s = 0.2f;
+    sim.addSourceLocal(30.f, 30.f, 10.0, 0.0, 10.0, std::numeric_limits<float>::quiet_NaN(), "", 0.0);
+    const Emitter& e = sim.sources()[0];
+    ASSERT_GT(e.nozzle, 1);
+    ASSERT_TRUE(e.mask.empty());
+    float g = 0.f;
+    ASSERT_TRUE(terrain->sample(30.f, 30.f, g));
+    // two layers of water half a spacing off the nozzle's columns in x and z
+    const double x0 = 30.0 - 0.5 * double(e.nozzle - 1) * s;
+    BlockSpec b;
+    b.min[0] = x0, b.min[1] = g, b.min[2] = x0;
+    b.max[0] = x0 + double(e.nozzle - 1) * s, b.max[1] = g + 2 * s, b.max[2] = b.max[0];
+    sim.addBlock(b);
+    const std::size_t old = sim.particles().size();
+    ASSERT_GT(old, 150u);
+    for (int k = 0; k < 4; ++k) {
+        const std::uint64_t first = sim.particles().size();
+        sim.advance(0.002);
+        ASSERT_GT(sim.particles().size(), first) << "step " << k;
+        EXPECT_GE(closestPair(sim.particles(), first), 0.99f * s) << "step " << k;
+    }
+}
+
+// A discharge of several layers a frame: the rest of the layer under way, then the next ones,
+// each stacked on the last a spacing apart, the volume exact.
+TEST(Simulation, ADischargeOfSeveralLayersAFrameStacksThemASpacingApartAndKeepsTheVolume) {
+    auto terrain = flat(60.0, 2.0);
+    Simulation sim(resolveConfig(sceneWithRadius(0.1), terrain.get()), terrain);
+    const float s = 0.2f;
+    const double particle = double(s) * s * s;
+    sim.addSourceLocal(30.f, 30.f, 40.0, 0.0, 0.05, std::numeric_limits<float>::quiet_NaN(), "", 0.5);
+    const Emitter& e = sim.sources()[0];
+    const double layer = double(e.columns()) * particle;
+    sim.advance(0.01);  // 0.4 m^3: 2.4 layers of the 21 columns' 0.168 m^3
+    ASSERT_GT(e.emittedVolume, 2.0 * layer);
+    EXPECT_GT(closestPair(sim.particles(), 0), 0.99f * s);
+    for (int f = 0; f < 10; ++f) sim.advance(0.01);
+    EXPECT_NEAR(e.emittedVolume, 40.0 * 0.05, 0.5 * particle + 1e-9);
+    EXPECT_EQ(sim.counters().emitted, e.emittedParticles);
+}
+
 TEST(Simulation, SourceOutsideTheDemIsRejectedNamingItsPositionAndTheExtent) {
     auto terrain = flat();
     const Scene defaults;

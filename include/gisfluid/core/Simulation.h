@@ -247,15 +247,14 @@ private:
     /// The Manning bed's column depths of the particles (m_columnDepth) and, for the sheet
     /// pressure, their gradient into cp; nothing without that bed.
     void setColumnDepths(const Particles& p, ContactParams& cp);
-    /// `layers` whole layers, then `partial` particles of one more on top (a release's last).
-    void emitLayerStack(Emitter& e, int layers, std::size_t partial = 0);
-    /// `count` particles of a source's first layer, from its `first`-th centre-most column on,
-    /// each on top of what is in its own column (the first layer leaves particle by particle).
-    void emitFirstLayerPart(Emitter& e, std::size_t first, std::size_t count);
+    /// `count` particles of a layer, from its `first`-th centre-most column on, each on top of
+    /// what is in its own column (layers leave particle by particle as their volume comes due).
+    void emitLayerPart(Emitter& e, std::size_t first, std::size_t count);
     /// The nozzle's columns (k = a n + b), centre-most first.
     static std::vector<int> centreMostColumns(const Emitter& e);
-    /// A disc's per-column start heights into m_columnY (m_columnBase: each column's ground + s).
-    void discColumnStarts(const Emitter& e);
+    /// A nozzle's per-column start heights into m_columnY, at least a spacing from the water
+    /// (m_columnBase: a disc's column's own ground + s, the square nozzle's highest ground + s).
+    void columnStarts(const Emitter& e);
     void removeLost();
     void noteOnce(int key, const std::string& text);
     /// The neighbour search of a step (with the periodic ghosts appended, when there is an axis).
