@@ -370,9 +370,10 @@ TEST(GpuSimulation, DfsphHydrostaticColumnSettlesToTheCpusMidDepthPressure) {
                 "by %.1f %%); bottom layer cpu %.1f Pa, gpu %.1f Pa\n", pCpu, pGpu, ref, 100.0 * cpuError, bCpu, bGpu);
     EXPECT_GT(pCpu, 0.5 * ref);  // the column stands: there is a pressure to compare
     EXPECT_LT(std::fabs(pGpu - ref) / ref, cpuError + 0.03);
-    // the two runs drift apart step by step (DfsphFirstStepsAreTheCpusSteps): measured 4-6 %
-    // apart on llvmpipe, the GPU the nearer to rho_0 g H / 2
-    EXPECT_NEAR(pGpu, pCpu, 0.1 * pCpu);
+    // the two runs drift apart step by step (DfsphFirstStepsAreTheCpusSteps), the GPU's
+    // differently each run (its atomics' order): measured 0.6-10.4 % apart in 13 runs on
+    // llvmpipe, the GPU always the nearer to rho_0 g H / 2 (the bound above)
+    EXPECT_NEAR(pGpu, pCpu, 0.15 * pCpu);
     printSolves("dfsph column", run.cpu.counters(), run.gpu.counters());
     EXPECT_EQ(pg.size(), n);
     EXPECT_TRUE(allFinite(pg));
