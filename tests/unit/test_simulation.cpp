@@ -255,44 +255,10 @@ TEST(Simulation, ADiscSourceSpreadsItsDischargeOverTheDiscAndKeepsTheVolumeExact
                  InputError);
 }
 
-// A disc over standing water: a new particle starts at least a spacing from every water particle
-// near its column, also from those that stand between two columns (off the emission lattice),
-// so a release into a pool is not pushed out as spray by a compressed pair.
-TEST(Simulation, ADiscSourceOverStandingWaterStartsEachNewParticleASpacingFromTheWater) {
-    auto terrain = flat(60.0, 2.0);
-    Simulation sim(resolveConfig(sceneWithRadius(0.1), terrain.get()), terrain);
-    const float s = 0.2f;
-    sim.addSourceLocal(30.f, 30.f, 50.0, 0.0, 10.0, std::numeric_limits<float>::quiet_NaN(), "", 1.0);
-    const Emitter& e = sim.sources()[0];
-    float g = 0.f;
-    ASSERT_TRUE(terrain->sample(30.f, 30.f, g));
-    // one layer of water whose particles sit half a spacing off the disc's columns in x and z
-    const double x0 = 30.0 - 0.5 * double(e.nozzle - 1) * s;
-    BlockSpec b;
-    b.min[0] = x0, b.min[1] = g, b.min[2] = x0;
-    b.max[0] = x0 + double(e.nozzle - 1) * s, b.max[1] = g + s, b.max[2] = b.max[0];
-    sim.addBlock(b);
-    const std::size_t old = sim.particles().size();
-    ASSERT_GT(old, 50u);
-    sim.advance(0.002);
-    const Particles& p = sim.particles();
-    ASSERT_GT(p.size(), old);  // the disc released into the pool
-    float nearest = 1e30f;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-        if (p.id[i] < old) continue;  // ids are in emission order: the block's come first
-        for (std::size_t j = 0; j < p.size(); ++j) {
-            if (p.id[j] >= old) continue;
-            const float dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
-            nearest = std::min(nearest, std::sqrt(dx * dx + dy * dy + dz * dz));
-        }
-    }
-    // one step of 2 ms moves the water by far less than a per cent of s
-    EXPECT_GE(nearest, 0.99f * s);
-}
-
 namespace {
-/// The closest pair among particles (brute force): the nearest two new ones may not be
-/// closer than a spacing when they leave, or a compressed pair pushes them out as spray.
+/// The closest pair among particles (brute force) of which one has an id >= firstId: a new
+/// particle may not start closer than a spacing to any other, or a compressed pair pushes them
+/// out as spray.
 float closestPair(const Particles& p, std::uint64_t firstId) {
     float nearest = 1e30f;
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -305,7 +271,49 @@ float closestPair(const Particles& p, std::uint64_t firstId) {
     }
     return nearest;
 }
+
+/// A source of discharge q (radius 0: the square nozzle) over `layers` layers of water whose
+/// particles sit half a spacing off its columns in x and z, run for four steps of 2 ms (which
+/// move the water by far less than a per cent of s): each step releases particles, and each
+/// new one starts at least 0.99 s from every other particle.
+void newParticlesStartASpacingFromStandingWater(double q, double radius, int layers) {
+    auto terrain = flat(60.0, 2.0);
+    Simulation sim(resolveConfig(sceneWithRadius(0.1), terrain.get()), terrain);
+    const float s = 0.2f;
+    sim.addSourceLocal(30.f, 30.f, q, 0.0, 10.0, std::numeric_limits<float>::quiet_NaN(), "", radius);
+    const Emitter& e = sim.sources()[0];
+    ASSERT_GT(e.nozzle, 1);
+    ASSERT_EQ(e.mask.empty(), radius == 0.0);
+    float g = 0.f;
+    ASSERT_TRUE(terrain->sample(30.f, 30.f, g));
+    const double x0 = 30.0 - 0.5 * double(e.nozzle - 1) * s;
+    BlockSpec b;
+    b.min[0] = x0, b.min[1] = g, b.min[2] = x0;
+    b.max[0] = x0 + double(e.nozzle - 1) * s, b.max[1] = g + layers * s, b.max[2] = b.max[0];
+    sim.addBlock(b);
+    ASSERT_GT(sim.particles().size(), 50u);
+    for (int k = 0; k < 4; ++k) {
+        const std::uint64_t first = sim.particles().size();  // ids are in emission order
+        sim.advance(0.002);
+        ASSERT_GT(sim.particles().size(), first) << "step " << k;
+        EXPECT_GE(closestPair(sim.particles(), first), 0.99f * s) << "step " << k;
+    }
+}
 }  // namespace
+
+// A disc over standing water: a new particle starts at least a spacing from every water particle
+// near its column, also from those that stand between two columns (off the emission lattice),
+// so a release into a pool is not pushed out as spray by a compressed pair.
+TEST(Simulation, ADiscSourceOverStandingWaterStartsEachNewParticleASpacingFromTheWater) {
+    newParticlesStartASpacingFromStandingWater(50.0, 1.0, 1);
+}
+
+// The square nozzle too (its columns at one level, the highest ground's): rounded to the column
+// it stands in, water that drifted off its column was missed (the bowl of GisOutputs' test,
+// whose pairs sprayed out of the pool).
+TEST(Simulation, ASquareNozzleOverStandingWaterStartsEachNewParticleASpacingFromTheWater) {
+    newParticlesStartASpacingFromStandingWater(10.0, 0.0, 2);
+}
 
 // Every layer leaves particle by particle as its volume comes due, not only the first: a disc
 // of 317 columns at 50 particles a second (the bare DEM's default source) emitted a sheet every
@@ -331,36 +339,6 @@ TEST(Simulation, EveryLayerOfADiscLeavesParticleByParticleWithinAParticleOfTheSc
     EXPECT_EQ(silentFrames, 0);
     EXPECT_GT(e.emittedParticles, 3 * e.columns());
     EXPECT_EQ(sim.counters().belowTerrain, 0u);
-}
-
-// The square nozzle's later layers too go particle by particle; into water standing under it
-// each new particle starts a spacing from the water, also from water that drifted off its
-// column (the bowl of GisOutputs' test, where the column a particle rounds to missed such
-// neighbours and the pairs sprayed out of the pool).
-TEST(Simulation, ASquareNozzleOverStandingWaterStartsEachNewParticleASpacingFromTheWater) {
-    auto terrain = flat(60.0, 2.0);
-    Simulation sim(resolveConfig(sceneWithRadius(0.1), terrain.get()), terrain);
-    const float s = 0.2f;
-    sim.addSourceLocal(30.f, 30.f, 10.0, 0.0, 10.0, std::numeric_limits<float>::quiet_NaN(), "", 0.0);
-    const Emitter& e = sim.sources()[0];
-    ASSERT_GT(e.nozzle, 1);
-    ASSERT_TRUE(e.mask.empty());
-    float g = 0.f;
-    ASSERT_TRUE(terrain->sample(30.f, 30.f, g));
-    // two layers of water half a spacing off the nozzle's columns in x and z
-    const double x0 = 30.0 - 0.5 * double(e.nozzle - 1) * s;
-    BlockSpec b;
-    b.min[0] = x0, b.min[1] = g, b.min[2] = x0;
-    b.max[0] = x0 + double(e.nozzle - 1) * s, b.max[1] = g + 2 * s, b.max[2] = b.max[0];
-    sim.addBlock(b);
-    const std::size_t old = sim.particles().size();
-    ASSERT_GT(old, 150u);
-    for (int k = 0; k < 4; ++k) {
-        const std::uint64_t first = sim.particles().size();
-        sim.advance(0.002);
-        ASSERT_GT(sim.particles().size(), first) << "step " << k;
-        EXPECT_GE(closestPair(sim.particles(), first), 0.99f * s) << "step " << k;
-    }
 }
 
 // A discharge of several layers a frame: the rest of the layer under way, then the next ones,
