@@ -8,12 +8,18 @@
 // (the sea is level), bluish but not the water's blue (blue over green by less than 25/255, so
 // tests/render/pngstats.py never counts it as water). With u_showImagery the colour is the
 // draped image (terrain.imagery), lightly hillshaded, the ramp where the image has no data.
+// With u_showFootprint (key w, render.footprint) each cell that has held water is tinted with
+// the largest depth it held, in the water's depth ramp (the legend's; red: depth over the ramp's
+// maximum, alpha: water has been over the cell), over whichever colours are below it.
 uniform float u_minHeight;
 uniform float u_maxHeight;
 uniform float u_showRoughness;
 uniform float u_seaLevel;
 uniform float u_showImagery;
 uniform sampler2D u_imagery;
+uniform float u_showFootprint;
+uniform sampler2D u_footprint;
+varying vec2 v_footprintUv;
 varying vec2 v_imageryUv;
 varying vec3 v_normal;
 varying float v_height;
@@ -56,6 +62,16 @@ void main() {
     if (u_showImagery > 0.5) {
         vec4 img = texture2D(u_imagery, v_imageryUv);
         colour = mix(colour, img.rgb * (0.75 + 0.35 * shade), img.a);
+    }
+    if (u_showFootprint > 0.5 && v_footprintUv.x >= 0.0 && v_footprintUv.y >= 0.0 && v_footprintUv.x <= 1.0 &&
+        v_footprintUv.y <= 1.0) {
+        vec4 f = texture2D(u_footprint, v_footprintUv);
+        if (f.a > 0.5) {
+            // the legend's stops (Hud.cpp kDepthRamp, water.frag): 0, 0.5, 1 of the ramp's maximum
+            const vec3 d0 = vec3(0.42, 0.72, 0.95), d1 = vec3(0.16, 0.52, 0.82), d2 = vec3(0.02, 0.12, 0.38);
+            vec3 w = f.r < 0.5 ? mix(d0, d1, 2.0 * f.r) : mix(d1, d2, 2.0 * f.r - 1.0);
+            colour = mix(colour, w * (0.55 + 0.55 * shade), 0.8);
+        }
     }
     gl_FragColor = vec4(clamp(colour, 0.0, 1.0), 1.0);
 }

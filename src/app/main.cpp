@@ -282,6 +282,10 @@ int run(const Options& opt) {
                                    "cpu device");
         if (!gpu::GpuSimulation::runsMethod(config.solver.method))
             throw InputError(why + "runs fluid.method wcsph and dfsph only, not '" + config.solver.method + "'");
+        // the footprint measures the depth every frame from the particles, which are the GPU's
+        if (scene.render.footprint != "none")
+            throw InputError(why + "render.footprint '" + scene.render.footprint +
+                             "' needs the particles on the CPU every frame; run it on the cpu device");
     }
     Simulation sim(config, terrain);
 
@@ -431,6 +435,7 @@ int run(const Options& opt) {
     vs.surfaceKernel = scene.render.surfaceKernel == "isotropic" ? SurfaceKernel::Isotropic : SurfaceKernel::Anisotropic;
     vs.verticalScale = scene.terrain.verticalScale;
     vs.roughnessColours = scene.render.terrainColour == "roughness";
+    vs.footprint = scene.render.footprint == "max_depth";
     vs.waterColour = scene.render.waterColour == "speed" ? viewer::WaterColour::Speed : viewer::WaterColour::Depth;
     vs.seaLevel = scene.terrain.seaLevel;
     vs.frameDt = frameDt;

@@ -122,7 +122,10 @@ void SimulationRunner::requestStep() {
 }
 
 void SimulationRunner::requestReset() {
-    post([](Simulation& s) { s.reset(); });
+    post([this](Simulation& s) {
+        s.reset();
+        if (m_footprint) m_footprint->clear();  // the water it measured is gone
+    });
 }
 
 void SimulationRunner::post(Command c) {
@@ -144,6 +147,11 @@ void SimulationRunner::runCommands() {
 
 void SimulationRunner::advanceOne() {
     m_sim.advance(m_frameDt);
+    if (m_footprintWanted.load() && m_sim.terrain()) {
+        if (!m_footprint) m_footprint = std::make_unique<FootprintTracker>(*m_sim.terrain());
+        m_footprint->update(m_sim.particles(), m_sim.particleRadius(), double(m_sim.particleVolume()),
+                            m_sim.supportRadius());
+    }
     const long f = m_frames.fetch_add(1) + 1;
     for (const FrameHook& hook : m_hooks) hook(f);
     if (limitReached()) m_finished.store(true);
@@ -185,6 +193,12 @@ void SimulationRunner::publish() {
     for (std::size_t i = 0; i < s->speed.size(); ++i)
         s->speed[i] = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
     s->sources = m_sim.sources();
+    s->hasFootprint = m_footprint != nullptr;
+    if (m_footprint) {
+        const FootprintRaster& f = m_footprint->raster();
+        s->footprint.col0 = f.col0, s->footprint.row0 = f.row0, s->footprint.cols = f.cols, s->footprint.rows = f.rows;
+        s->footprint.maxDepth.assign(f.maxDepth.begin(), f.maxDepth.end());  // the spare's buffer reused
+    }
     s->hasMesh = false;
     s->levels.clear();
     if (rebuildMc || (!m_mc && m_meshWanted.load())) m_mc = std::make_unique<MarchingCubes>(mc);

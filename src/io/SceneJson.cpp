@@ -112,7 +112,7 @@ const std::vector<Section>& sections() {
         {"blocks[]", {"min", "max", "velocity", "spacing"}},
         {"box", {"min", "max"}},
         {"time", {"max_dt", "cfl", "frame_dt", "frames", "seconds"}},
-        {"render", {"surface", "iso", "cell_size", "terrain_colour", "water_colour", "surface_kernel"}},
+        {"render", {"surface", "iso", "cell_size", "terrain_colour", "water_colour", "surface_kernel", "footprint"}},
     };
     return s;
 }
@@ -508,6 +508,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
         V.choice(r, P, "terrain_colour", sc.render.terrainColour, {"elevation", "roughness", "imagery"}, "terrain colour");
         V.choice(r, P, "water_colour", sc.render.waterColour, {"depth", "speed"}, "water colour");
         V.choice(r, P, "surface_kernel", sc.render.surfaceKernel, {"anisotropic", "isotropic"}, "surface kernel");
+        V.choice(r, P, "footprint", sc.render.footprint, {"none", "max_depth"}, "footprint");
     }
 
     if (!hasDem && !sc.terrain.synthetic && !sc.box.enabled)

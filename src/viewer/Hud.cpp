@@ -23,6 +23,7 @@ const char* helpText() {
            "        u water colour: depth <-> speed\n"
            "        o save the GIS outputs now (those named, else max depth and arrival next to the scene)\n"
            "        g terrain colour: elevation -> bed roughness (Manning's n) -> imagery (--imagery)\n"
+           "        w footprint: where the water has been, its largest depth, on or off\n"
            "        [ / ] slower / faster (a target of simulated s per wall s)\n"
            "        f look at the water   d start view   space home\n"
            "        h this help   Esc quit";

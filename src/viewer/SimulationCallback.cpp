@@ -18,6 +18,7 @@ void SimulationCallback::refreshDrawables(bool force) {
     m_shown = std::move(s);
     if (m_fluid) m_fluid->update(m_shown, force);
     if (m_markers) m_markers->update(m_shown->sources);
+    if (m_onSnapshot) m_onSnapshot(*m_shown);
 }
 
 void SimulationCallback::operator()(osg::Node* node, osg::NodeVisitor* nv) {

@@ -229,6 +229,13 @@ TerrainNode::TerrainNode(const Heightfield& t, float fallbackManningN, std::size
     ss->addUniform(new osg::Uniform("u_nodeCell", osg::Vec2(t.dx(), t.dz())));
     ss->addUniform(new osg::Uniform("u_nodeCount", osg::Vec2(float(t.cols()), float(t.rows()))));
     ss->addUniform(new osg::Uniform("u_imagery", 1));
+    m_showFootprint = new osg::Uniform("u_showFootprint", 0.0f);
+    ss->addUniform(m_showFootprint.get());
+    m_footprintOrigin = new osg::Uniform("u_footprintOrigin", osg::Vec2(0.f, 0.f));
+    ss->addUniform(m_footprintOrigin.get());
+    m_footprintSize = new osg::Uniform("u_footprintSize", osg::Vec2(1.f, 1.f));
+    ss->addUniform(m_footprintSize.get());
+    ss->addUniform(new osg::Uniform("u_footprint", 2));
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
 }
 
@@ -264,6 +271,49 @@ void TerrainNode::setImagery(const io::ImageryOnGrid& image) {
 void TerrainNode::setImageryShown(bool shown) {
     m_imageryShown = shown && m_hasImagery;
     m_showImagery->set(m_imageryShown ? 1.0f : 0.0f);
+}
+
+void TerrainNode::setFootprint(const FootprintRaster& f, float depthMax) {
+    if (f.empty()) {
+        m_footprintSize->set(osg::Vec2(0.f, 0.f));  // nothing inside: the shader tints no cell
+        return;
+    }
+    constexpr int kMaxTexels = 8192;  // what every GL 2 driver takes, and far over a flood's box
+    const int k = std::max(1, (std::max(f.cols, f.rows) + kMaxTexels - 1) / kMaxTexels);
+    const int w = (f.cols + k - 1) / k, h = (f.rows + k - 1) / k;
+    if (!m_footprintImage || m_footprintImage->s() != w || m_footprintImage->t() != h) {
+        m_footprintImage = new osg::Image;
+        m_footprintImage->allocateImage(w, h, 1, GL_RGBA, GL_UNSIGNED_BYTE);
+        osg::ref_ptr<osg::Texture2D> tex = new osg::Texture2D(m_footprintImage.get());
+        // nearest: each DEM cell one flat square, as a raster layer is drawn
+        tex->setFilter(osg::Texture::MIN_FILTER, osg::Texture::NEAREST);
+        tex->setFilter(osg::Texture::MAG_FILTER, osg::Texture::NEAREST);
+        tex->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
+        tex->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
+        tex->setResizeNonPowerOfTwoHint(false);
+        tex->setDataVariance(osg::Object::DYNAMIC);
+        getOrCreateStateSet()->setTextureAttribute(2, tex.get(), osg::StateAttribute::ON);
+    }
+    unsigned char* px = m_footprintImage->data();
+    for (int j = 0; j < h; ++j)
+        for (int i = 0; i < w; ++i) {
+            float d = -1.f;  // the largest of the block's cells (-1: no water over any)
+            for (int r = j * k; r < std::min(f.rows, (j + 1) * k); ++r)
+                for (int c = i * k; c < std::min(f.cols, (i + 1) * k); ++c)
+                    d = std::max(d, f.maxDepth[std::size_t(r) * std::size_t(f.cols) + std::size_t(c)]);
+            unsigned char* q = px + 4 * (std::size_t(j) * std::size_t(w) + std::size_t(i));
+            q[0] = (unsigned char)std::lround(255.f * std::clamp(d / std::max(depthMax, 1e-6f), 0.f, 1.f));
+            q[1] = q[2] = 0;
+            q[3] = d >= 0.f ? 255 : 0;
+        }
+    m_footprintImage->dirty();
+    m_footprintOrigin->set(osg::Vec2(float(f.col0), float(f.row0)));
+    m_footprintSize->set(osg::Vec2(float(w * k), float(h * k)));  // in cells: a texel holds k x k
+}
+
+void TerrainNode::setFootprintShown(bool shown) {
+    m_footprintShown = shown;
+    m_showFootprint->set(shown ? 1.0f : 0.0f);
 }
 
 void TerrainNode::setRoughnessShown(bool shown) {

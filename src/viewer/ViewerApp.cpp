@@ -194,6 +194,7 @@ public:
                 return true;
             case 'm': m_app.toggleSurface(); return true;
             case 'g': m_app.toggleRoughnessColours(); return true;
+            case 'w': m_app.toggleFootprint(); return true;
             case 'h': m_app.toggleHelp(); return true;
             case 'f': m_app.focusOnWater(); return true;
             case 'd': m_app.homeCamera(); return true;
@@ -337,6 +338,14 @@ void ViewerApp::buildGraph() {
     m_markers = new SourceMarkers(m_sim);
     m_world->addChild(m_markers.get());
     m_simCallback = new SimulationCallback(*m_runner, m_fluid.get(), m_markers.get());
+    m_simCallback->setSnapshotListener([this](const SimulationSnapshot& s) {
+        if (m_terrain && s.hasFootprint && m_terrain->footprintShown())
+            m_terrain->setFootprint(s.footprint, depthRampMax(m_sim.particleRadius()));
+    });
+    if (m_settings.footprint && m_terrain && !m_settings.gpuWater) {
+        m_runner->setFootprintWanted();
+        m_terrain->setFootprintShown(true);
+    }
     m_root->setUpdateCallback(m_simCallback.get());
     m_picker = new PickHandler(*m_runner, m_settings.defaultDischarge);
     m_hud = new Hud(m_sim, m_picker.get(), m_settings.width, m_settings.height);
@@ -507,6 +516,25 @@ void ViewerApp::toggleRoughnessColours() {
     if (m_terrain->roughnessShown() && !m_sim.config().contact.bed.enabled)
         std::fprintf(stderr, "gisfluid: the bed friction is off (terrain.bed_friction none, or fluid.method "
                              "paper): the roughness shown does not act\n");
+}
+
+void ViewerApp::toggleFootprint() {
+    if (!m_terrain) {
+        say("w: no terrain, no footprint");
+        return;
+    }
+    if (m_settings.gpuWater) {
+        say("w: the footprint needs the particles on the CPU (fluid.device cpu)");
+        return;
+    }
+    const bool first = !m_runner->footprintWanted();
+    m_runner->setFootprintWanted();
+    m_terrain->setFootprintShown(!m_terrain->footprintShown());
+    if (m_terrain->footprintShown())
+        say(first ? "footprint: where the water goes from now on, its largest depth (w hides it)"
+                  : "footprint shown: where the water has been, its largest depth");
+    if (m_simCallback->shown() && m_simCallback->shown()->hasFootprint && m_terrain->footprintShown())
+        m_terrain->setFootprint(m_simCallback->shown()->footprint, depthRampMax(m_sim.particleRadius()));
 }
 
 void ViewerApp::saveOutputs() {

@@ -768,6 +768,41 @@ assert abs(xr - wr) + abs(xg - wg) + abs(xb - wb) > 60, "the elevation colours l
 PY
     ;;
 
+  footprint)
+    # render.footprint max_depth (key w): the Maunga Whau thin flow of gpu_aniso_thin_flow after
+    # 10 s with and without the footprint. The flow is mostly scattered drops, few pixels of
+    # surface; the footprint tints every cell its water crossed, so the square about the centre
+    # that holds the flow has many more water-coloured pixels (measured 10 673 vs 525), and away
+    # from the flow (outside it, below the Hud's text) the two images are the same terrain. On
+    # the gpu device it is refused before anything runs, exit 2, naming the key.
+    A=(data/volcano_maungawhau_10m.asc --headless --source 378,307 --frames 300 --width 640 --height 360)
+    run plain "${A[@]}" --screenshot "$TMP/plain.png"
+    run foot "${A[@]}" --set render.footprint=max_depth --screenshot "$TMP/foot.png"
+    keep plain.png foot.png
+    PYTHONPATH="$SRC/tests/render" python3 - "$TMP/plain.png" "$TMP/foot.png" <<'PY' || fail "the footprint"
+import sys
+import pngstats as ps
+a, b = ps.read_png(sys.argv[1]), ps.read_png(sys.argv[2])
+pw, fw = ps.water_count(a, 320, 190, 140), ps.water_count(b, 320, 190, 140)
+w, h, pa = a
+pb = b[2]
+far = [(x, y) for y in range(70, h - 30, 2) for x in range(0, 460, 2) if abs(x - 320) > 140 or abs(y - 190) > 140]
+differ = sum(1 for x, y in far if sum(abs(i - j) for i, j in zip(pa[y][x], pb[y][x])) > 30)
+print("water pixels about the centre: %d with the footprint, %d without; far from it %d of %d differ"
+      % (fw, pw, differ, len(far)))
+assert pw > 100, "the plain image shows no water"
+assert fw >= 3 * pw, "the footprint adds too little: %d against %d" % (fw, pw)
+assert differ <= 0.01 * len(far), "the footprint changed the terrain away from the flow"
+PY
+    timeout 50 "$EXE" "${A[@]}" --gpu --set render.footprint=max_depth --screenshot "$TMP/gpu.png" \
+        >"$TMP/gpu.out" 2>"$TMP/gpu.err" </dev/null
+    rc=$?
+    cat "$TMP/gpu.err"
+    [ "$rc" -eq 2 ] || fail "the gpu device with a footprint exited $rc, not 2"
+    grep -q "render.footprint" "$TMP/gpu.err" || fail "the refusal does not name render.footprint"
+    [ ! -e "$TMP/gpu.png" ] || fail "a refused run wrote its screenshot"
+    ;;
+
   imagery)
     # An RGB image in another CRS (geographic WGS84) over the UTM Jacksboro DEM: green with a red
     # square on UTM 740..752 km E, 4047..4059 km N (made in UTM, then warped to lon/lat by

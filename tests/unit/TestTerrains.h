@@ -19,4 +19,18 @@ inline std::shared_ptr<const Heightfield> flatTerrain(double size, double spacin
     return std::make_shared<const Heightfield>(makeSyntheticTerrain(s));
 }
 
+/// A plane of `sizeX` x `sizeZ` m in `spacing` m cells, at `elevation` m at x = 0, falling along
+/// +x at `slopeDeg` degrees.
+inline std::shared_ptr<const Heightfield> slopeTerrain(double sizeX, double sizeZ, double spacing, double elevation,
+                                                       double slopeDeg) {
+    SyntheticTerrain s;
+    s.type = "slope";
+    s.sizeX = sizeX;
+    s.sizeZ = sizeZ;
+    s.spacing = spacing;
+    s.elevation = elevation;
+    s.slopeDeg = slopeDeg;
+    return std::make_shared<const Heightfield>(makeSyntheticTerrain(s));
+}
+
 }  // namespace gisfluid::test_terrains

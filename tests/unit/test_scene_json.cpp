@@ -114,7 +114,8 @@ const char* kFullScene = R"({
   ],
   "box": {"min": [-1, -2, -3], "max": [7, 8, 9]},
   "time": {"max_dt": 0.002, "cfl": 0.3, "frame_dt": 0.05, "frames": 120, "seconds": 6},
-  "render": {"surface": "particles", "iso": 0.6, "cell_size": 0.2, "terrain_colour": "roughness", "water_colour": "speed"}
+  "render": {"surface": "particles", "iso": 0.6, "cell_size": 0.2, "terrain_colour": "roughness", "water_colour": "speed",
+             "footprint": "max_depth"}
 })";
 
 // ---- valid scenes --------------------------------------------------------------------------------
@@ -181,6 +182,7 @@ TEST_F(SceneJsonTest, FullSceneFillsEveryField) {
     EXPECT_DOUBLE_EQ(s.render.cellSize, 0.2);
     EXPECT_EQ(s.render.terrainColour, "roughness");
     EXPECT_EQ(s.render.waterColour, "speed");
+    EXPECT_EQ(s.render.footprint, "max_depth");
 }
 
 TEST_F(SceneJsonTest, AbsentKeysKeepTheDefaults) {
@@ -223,6 +225,7 @@ TEST_F(SceneJsonTest, AbsentKeysKeepTheDefaults) {
     EXPECT_EQ(s.render.surface, d.render.surface);
     EXPECT_EQ(s.render.terrainColour, "elevation");
     EXPECT_EQ(s.render.waterColour, "depth");
+    EXPECT_EQ(s.render.footprint, "none");
     EXPECT_DOUBLE_EQ(s.render.iso, d.render.iso);
     EXPECT_DOUBLE_EQ(s.render.cellSize, d.render.cellSize);
 }
@@ -268,7 +271,7 @@ TEST_F(SceneJsonTest, UnknownKeySuggestsTheNearestKey) {
 
     doc = minimal();
     doc["render"] = {{"zzzzzzzz", 1}};  // nothing close: the known keys are listed
-    EXPECT_ERROR_HAS(errorForScene(doc), "unknown key 'render.zzzzzzzz' (known keys in 'render': surface, iso, cell_size, terrain_colour, water_colour, surface_kernel)");
+    EXPECT_ERROR_HAS(errorForScene(doc), "unknown key 'render.zzzzzzzz' (known keys in 'render': surface, iso, cell_size, terrain_colour, water_colour, surface_kernel, footprint)");
 }
 
 TEST_F(SceneJsonTest, WrongTypeNamesTheKeyPathAndTheValue) {
@@ -335,6 +338,8 @@ TEST_F(SceneJsonTest, OutOfRangeValuesAreRejected) {
         {"render.terrain_colour=plaid", "render.terrain_colour: unknown terrain colour 'plaid' (expected one of: elevation, roughness, imagery)"},
         {"render.water_colour=rainbow", "render.water_colour: unknown water colour 'rainbow' (expected one of: depth, speed)"},
         {"render.surface_kernel=gaussian", "render.surface_kernel: unknown surface kernel 'gaussian' (expected one of: anisotropic, isotropic)"},
+        {"render.footprint=yes", "render.footprint: unknown footprint 'yes' (expected one of: none, max_depth)"},
+        {"render.footprint=true", "render.footprint: expected a string (got true)"},
         {"terrain.k_stiff=0", "terrain.k_stiff: must be in (0, 1e+12]"},
         {"terrain.k_damp=-1", "terrain.k_damp: must be in [0, 1000000000]"},
         {"terrain.vertical_scale=0", "terrain.vertical_scale: must be in (0, 100]"},

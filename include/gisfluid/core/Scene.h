@@ -131,6 +131,9 @@ struct RenderSpec {
     /// "anisotropic" (Yu & Turk 2013 kernels: one continuous sheet from a thin layer) |
     /// "isotropic" (eq. 2.1's poly6 about each particle)
     std::string surfaceKernel = "anisotropic";
+    /// "none" | "max_depth": the terrain tinted where the water has been, with the largest depth
+    /// each DEM cell held (the viewer's key w; Footprint.h)
+    std::string footprint = "none";
 };
 
 struct Scene {

@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "gisfluid/core/Footprint.h"
 #include "gisfluid/core/MarchingCubes.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SurfaceLod.h"
@@ -40,6 +41,10 @@ struct SimulationSnapshot {
     SurfaceMesh mesh;
     /// Its far levels (SurfaceLod.h: cubes of kSurfaceLevelCells surface cells), built with it.
     std::vector<SurfaceLevel> levels;
+    /// The largest depth each DEM cell has held since setFootprintWanted(true) (or the last
+    /// reset), when it was wanted and there is terrain.
+    bool hasFootprint = false;
+    FootprintRaster footprint;
     std::vector<Emitter> sources;
     SimulationCounters counters;
     StageTimes stageMs;
@@ -69,6 +74,11 @@ public:
     void setSurface(const MarchingCubesSettings* settings);
     void setMeshWanted(bool on) { m_meshWanted.store(on); }
     bool meshWanted() const { return m_meshWanted.load(); }
+    /// From the next frame on, every frame's depths are kept in a FootprintTracker and each
+    /// snapshot carries them (a terrain's only; a reset forgets them). Once on it stays on:
+    /// hiding the footprint does not lose what it has gathered. Either thread, any time.
+    void setFootprintWanted() { m_footprintWanted.store(true); }
+    bool footprintWanted() const { return m_footprintWanted.load(); }
     /// Runs on the simulating thread after every frame. Add before start().
     void addFrameHook(FrameHook hook) { m_hooks.push_back(std::move(hook)); }
     /// The simulation stops advancing after @p maxFrames frames (< 0: no limit) or once it has
@@ -127,6 +137,8 @@ private:
     MarchingCubesSettings m_mcSettings;
     bool m_mcChanged = false;
     std::atomic<bool> m_meshWanted{false};
+    std::atomic<bool> m_footprintWanted{false};
+    std::unique_ptr<FootprintTracker> m_footprint;  // the simulating thread's
 
     mutable std::mutex m_mutex;  // guards the queue, the owed frames, the snapshot pointers
     std::condition_variable m_wake;

@@ -42,6 +42,8 @@ public:
     /// A solver the update traversal advances itself (ViewerApp's WindowSolver): each update
     /// runs the runner's commands and shows their snapshot (the sources), then calls `update`.
     void setExternalUpdate(std::function<void()> update) { m_external = std::move(update); }
+    /// Called with each new snapshot shown (on the render thread), after the fluid and marks.
+    void setSnapshotListener(std::function<void(const SimulationSnapshot&)> l) { m_onSnapshot = std::move(l); }
     void setPaused(bool p) { m_runner.setPaused(p); }
     bool paused() const { return m_runner.paused(); }
     void requestStep() { m_runner.requestStep(); }
@@ -62,6 +64,7 @@ private:
     FluidNode* m_fluid;
     SourceMarkers* m_markers;
     std::shared_ptr<const SimulationSnapshot> m_shown;
+    std::function<void(const SimulationSnapshot&)> m_onSnapshot;
     bool m_autoAdvance = true;
     std::function<void()> m_external;
     double m_callbackMs = 0.0;

@@ -13,12 +13,16 @@
 /// or below it is drawn flat sea-coloured instead (display only). With an image (setImagery:
 /// terrain.imagery warped onto the DEM's extent) the terrain can show it instead, lightly
 /// hillshaded; texture coordinates come from the world position in the shader, so the one
-/// mesh and every paged tile take it alike. A k-d tree is built so that picking stays fast.
+/// mesh and every paged tile take it alike. The footprint (setFootprint: where the water has
+/// been, the largest depth each cell held) is draped the same way, in the water's depth colours
+/// over the cells that held water, one square a DEM cell as a raster layer. A k-d tree is built
+/// so that picking stays fast.
 #include <osg/Geode>
 #include <osg/Group>
 #include <osg/Geometry>
 #include <osg/Uniform>
 
+#include "gisfluid/core/Footprint.h"
 #include "gisfluid/core/Heightfield.h"
 #include "gisfluid/io/ImageryRaster.h"
 
@@ -48,6 +52,12 @@ public:
     /// The image instead of the colour ramps (needs setImagery).
     void setImageryShown(bool shown);
     bool imageryShown() const { return m_imageryShown; }
+    /// The footprint's largest depths (texture unit 2, its box only): a cell water has been over
+    /// is tinted with the water's depth ramp, 0 .. @p depthMax (m), as the water's legend reads.
+    /// A box over 8192 cells across is drawn at every k-th cell (the largest of each k x k block).
+    void setFootprint(const FootprintRaster& footprint, float depthMax);
+    void setFootprintShown(bool shown);
+    bool footprintShown() const { return m_footprintShown; }
     /// Terrain at or below this height (m, true elevation) is drawn as sea; NaN: no sea.
     void setSeaLevel(double level);
     /// The one mesh's triangles (0 when paged).
@@ -61,7 +71,9 @@ public:
 private:
     osg::ref_ptr<osg::Geometry> m_geometry;
     osg::ref_ptr<osg::Uniform> m_verticalScale, m_showRoughness, m_seaLevel, m_showImagery;
-    bool m_roughnessShown = false, m_hasImagery = false, m_imageryShown = false;
+    osg::ref_ptr<osg::Uniform> m_showFootprint, m_footprintOrigin, m_footprintSize;
+    osg::ref_ptr<osg::Image> m_footprintImage;
+    bool m_roughnessShown = false, m_hasImagery = false, m_imageryShown = false, m_footprintShown = false;
     std::size_t m_triangles = 0;
     int m_source = 0, m_levels = 0;
 };

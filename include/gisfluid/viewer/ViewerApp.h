@@ -66,6 +66,7 @@ struct ViewerSettings {
     WaterColour waterColour = WaterColour::Depth;  ///< render.water_colour: the surface's colours at the start (key u)
     std::shared_ptr<const io::ImageryOnGrid> imagery;  ///< terrain.imagery on the DEM's extent (null: none)
     bool imageryColours = false;    ///< the terrain shows the imagery
+    bool footprint = false;         ///< render.footprint max_depth: where the water has been, from the start (key w)
     /// Key o: writes the GIS outputs now, on the simulation's thread between frames (where the
     /// frame hooks that accumulate them run); returns what the HUD says (the paths written).
     /// Empty: nothing to save (the HUD says so).
@@ -189,6 +190,9 @@ public:
     /// The terrain's colours, in turn: elevation, the bed's roughness (Manning's n), the imagery
     /// (when one is loaded).
     void toggleRoughnessColours();
+    /// Key w: the footprint (where the water has been) on the terrain, or not; the first time
+    /// it starts measuring the depth every frame (SimulationRunner::setFootprintWanted).
+    void toggleFootprint();
     void requestScreenshot(const std::string& path);
 
     // ---- recording (FrameRecorder.h) ----
