@@ -151,7 +151,7 @@ gtest_discover_tests(test_offscreen_context TEST_PREFIX render. PROPERTIES LABEL
 set(GISFLUID_RENDER_CASES not_blank source_differs click bad_options xvfb_window roughness_colours window_interrupt
     window_live window_wheel_zoom window_default_water sea_level big_dem_window hud_map_aids record_frames
     tank_view record_bad_folder video_mp4 video_interrupt video_bad_paths window_record imagery window_save
-    footprint)
+    footprint window_footprint)
 foreach(case ${GISFLUID_RENDER_CASES})
   add_test(NAME render.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render/render_tests.sh ${case} $<TARGET_FILE:gisfluid>

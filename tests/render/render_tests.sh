@@ -683,6 +683,30 @@ PY
     [ -e "$TMP/pool_max_depth.tif.partial" ] && fail "a partial file was left"
     echo "window save: max depth $max m" ;;
 
+  window_footprint)
+    # Key w in the window: the footprint shows from then on (the HUD and stderr say so), and w
+    # again hides it. Screenshots (key c) with it and without, a second apart: many more
+    # water-coloured pixels about the flow with it (measured 315 vs 79, under load 2.4 with a
+    # build beside it; the window shows the whole DEM, the flow a few cells of it).
+    start_xvfb
+    start_window win "$SRC/$DEM" --source 378,307,300 --frames 3000
+    sleep 1.5
+    xdotool key --window "$wid" w; sleep 5
+    xdotool key --window "$wid" c; sleep 0.7
+    xdotool key --window "$wid" w; sleep 0.5
+    xdotool key --window "$wid" c; sleep 0.7
+    xdotool key --window "$wid" Escape
+    wait "$GPID"; GPID=""
+    cat "$TMP/win.err"
+    grep -q "footprint: where the water goes from now on" "$TMP/win.err" || fail "key w did not say the footprint"
+    [ -s "$TMP/gisfluid-screenshot-001.png" ] && [ -s "$TMP/gisfluid-screenshot-002.png" ] || fail "no screenshots"
+    keep gisfluid-screenshot-001.png gisfluid-screenshot-002.png
+    with=$($PNG water "$TMP/gisfluid-screenshot-001.png" 320 200 150 | sed 's/water pixels: \([0-9]*\).*/\1/')
+    without=$($PNG water "$TMP/gisfluid-screenshot-002.png" 320 200 150 | sed 's/water pixels: \([0-9]*\).*/\1/')
+    echo "window footprint: $with water pixels about the flow with it, $without without"
+    [ "$with" -ge 60 ] && [ "$with" -ge $((3 * without)) ] || fail "the footprint did not show ($with vs $without)"
+    ;;
+
   window_record)
     # In the window, key v starts recording into ./gisfluid-record-001/ and says its full path;
     # v again stops it. Key c says the screenshot's full path.
