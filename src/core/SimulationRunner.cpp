@@ -26,9 +26,14 @@ double wallSeconds() {
 }
 }  // namespace
 
-SimulationRunner::SimulationRunner(Simulation& sim, double frameDt) : m_sim(sim), m_frameDt(frameDt) {}
+SimulationRunner::SimulationRunner(Simulation& sim, double frameDt) : m_sim(sim), m_frameDt(frameDt) {
+    m_sim.setCutFlag(&m_cut);
+}
 
-SimulationRunner::~SimulationRunner() { stop(); }
+SimulationRunner::~SimulationRunner() {
+    stop();
+    m_sim.setCutFlag(nullptr);
+}
 
 void SimulationRunner::setSurface(const MarchingCubesSettings* settings) {
     std::lock_guard<std::mutex> lock(m_mutex);
@@ -72,6 +77,13 @@ void SimulationRunner::stop() {
     // caller's thread, whose simulation it is again
     runCommands();
     publish();
+}
+
+void SimulationRunner::stopNow() {
+    if (!m_thread.joinable()) return;
+    m_cut.store(true);
+    stop();
+    m_cut.store(false);  // the simulation is the caller's again, whole steps and frames
 }
 
 void SimulationRunner::requestFrame() {

@@ -861,7 +861,10 @@ long ViewerApp::runWindow(long maxFrames, double maxSimSeconds, const std::strin
     // the window's time ends with its last frame, before the wait for the solver's frame in
     // flight (seconds at 100k particles), which would count as frames not drawn
     m_windowSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    m_runner->stop();
+    // closed (Esc, the window's close button, Ctrl-C): the frame in flight ends at its next whole
+    // step, as Ctrl-C ends it, so the window does not stay up, frozen, for the rest of a frame
+    // that takes seconds; with the limits reached there is none in flight
+    m_runner->stopNow();
     m_sim.stageMs().render += m_renderMsPending;
     m_renderMsPending = 0.0;
     m_windowFrames = frames;

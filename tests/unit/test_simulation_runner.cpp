@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <future>
 #include <thread>
 
@@ -121,6 +122,41 @@ TEST(SimulationRunner, TheRenderSidesCallsNeverWaitForAStepInFlight) {
     EXPECT_EQ(runner.framesAdvanced(), 1);  // still in frame 1 (the hook runs after its advance)
     release.set_value();
     runner.stop();
+}
+
+// stopNow() (a window closed): the frame in flight ends at its next whole step, as Ctrl-C ends
+// it, instead of running to its end; the frame's hooks run on that state, and the simulation is
+// the caller's again, with whole frames. stop() lets the frame finish.
+TEST(SimulationRunner, StopNowEndsTheFrameInFlightAtItsNextStep) {
+    const double frame = 100.0;  // thousands of steps: seconds of work
+    for (const bool now : {true, false}) {
+        auto t = bowl();
+        auto sim = poolSimulation(t);
+        SimulationRunner runner(*sim, now ? frame : 3.0);  // stop(): about 0.2 s of steps, in flight
+        std::atomic<int> hooks{0};
+        runner.addFrameHook([&](long) { hooks.fetch_add(1); });
+        runner.start();
+        runner.requestFrame();
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        const auto t0 = std::chrono::steady_clock::now();
+        if (now) runner.stopNow(); else runner.stop();
+        const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::printf("%s: the frame ended at t = %.4g s after %llu steps, %.3f s after the call\n",
+                    now ? "stopNow" : "stop", sim->time(), (unsigned long long)sim->counters().steps, waited);
+        EXPECT_EQ(hooks.load(), 1);
+        EXPECT_EQ(runner.framesAdvanced(), 1);
+        if (now) {
+            EXPECT_GT(sim->time(), 0.0);
+            EXPECT_LT(sim->time(), 0.5 * frame);  // cut short, at a step's end
+            // whole frames again: the cut flag is down
+            const double t1 = sim->time();
+            sim->advance(1.0 / 30.0);
+            EXPECT_NEAR(sim->time(), t1 + 1.0 / 30.0, 1e-9);
+        } else {
+            EXPECT_NEAR(sim->time(), 3.0, 1e-9);  // the frame in flight ran to its end
+        }
+        EXPECT_EQ(sim->counters().nanParticles, 0u);
+    }
 }
 
 TEST(SimulationRunner, CommandsRunBetweenFramesOnTheSimulatingThread) {

@@ -210,7 +210,12 @@ public:
     /// A flag that, once true, ends advance() after the step in flight (Ctrl-C keeps the
     /// results: the app sets it from its signal handler). Null: never stops early.
     void setStopFlag(const std::atomic<bool>* stop) { m_stop = stop; }
-    bool stopRequested() const { return m_stop && m_stop->load(std::memory_order_relaxed); }
+    /// A second such flag, a SimulationRunner's (stopNow: a window closed while a frame that takes
+    /// seconds is in flight). Set it while no other thread advances the simulation.
+    void setCutFlag(const std::atomic<bool>* cut) { m_cut = cut; }
+    bool stopRequested() const {
+        return (m_stop && m_stop->load(std::memory_order_relaxed)) || (m_cut && m_cut->load(std::memory_order_relaxed));
+    }
     /// One step no longer than dtLimit (and time.max_dt). @return the step taken (s)
     double step(double dtLimit);
     /// Removes all particles and restarts time and counters; sources stay.
@@ -268,6 +273,7 @@ private:
     std::size_t m_realCount = 0;                ///< particles before the ghosts (periodic axis)
     std::vector<std::uint32_t> m_ghostSource;   ///< ghost g copies particle m_ghostSource[g]
     const std::atomic<bool>* m_stop = nullptr;
+    const std::atomic<bool>* m_cut = nullptr;
     std::shared_ptr<const Heightfield> m_terrain;
     std::unique_ptr<Solver> m_solver;
     TerrainContact m_contact;

@@ -90,6 +90,10 @@ public:
     /// Ends the thread after the frame in flight, then runs the commands still queued (on the
     /// caller's thread) and publishes; the Simulation is the caller's again.
     void stop();
+    /// As stop(), but the frame in flight ends at its next whole step, as Ctrl-C ends it (the
+    /// state after that step is kept, the frame's hooks run on it): a window closed while a
+    /// frame of 100k particles takes seconds closes at once, not after it.
+    void stopNow();
     bool running() const { return m_thread.joinable(); }
     /// One more frame of simulated time is wanted (the display drew one). Never blocks: at
     /// most two frames are owed, so a slow solver runs flat out and the window does not wait.
@@ -153,6 +157,7 @@ private:
     std::thread m_thread;
 
     std::atomic<bool> m_paused{false}, m_finished{false};
+    std::atomic<bool> m_cut{false};  // stopNow(): the Simulation's cut flag
     std::atomic<long> m_frames{0};
     long m_maxFrames = -1;
     double m_maxSeconds = -1.0;
