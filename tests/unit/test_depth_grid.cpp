@@ -9,20 +9,14 @@
 #include "gisfluid/core/DepthGrid.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/SyntheticTerrain.h"
+#include "TestTerrains.h"
 
 using namespace gisfluid;
 
 namespace {
 
-Heightfield flatGrid(double size, double spacing, double elevation = 5.0) {
-    SyntheticTerrain s;
-    s.type = "flat";
-    s.sizeX = size;
-    s.sizeZ = size;
-    s.spacing = spacing;
-    s.elevation = elevation;
-    return makeSyntheticTerrain(s);
-}
+/// A flat DEM at 5 m of `size` x `size` m with `spacing` m cells (TestTerrains.h's).
+Heightfield flatGrid(double size, double spacing) { return *test_terrains::flatTerrain(size, spacing); }
 
 /// Particles at rest spacing 2r filling [x0,x1] x [ground, ground+depth] x [z0,z1].
 Particles lattice(float r, float x0, float x1, float z0, float z1, float ground, float depth,
