@@ -486,6 +486,7 @@ std::size_t Simulation::addSourceLocal(float x, float z, double discharge, doubl
         e.nozzle = int(std::clamp(std::lround(side / s), 1l, 64l));
     }
     e.exitSpeed = float(discharge / (double(e.columns()) * s * s));
+    e.columnOrder = centreMostColumns(e);
     m_sources.push_back(e);
     const std::size_t index = m_sources.size() - 1;
     // Under one particle a frame the water does not show for many frames (a 5 m^3/s source at
@@ -1028,7 +1029,7 @@ void Simulation::emitLayerPart(Emitter& e, std::size_t first, std::size_t count)
     const float r = m_config.particleRadius, s = 2.f * r;
     const float half = 0.5f * float(n - 1) * s;
     // The nozzle's columns, centre-most first: a layer under way fills from the centre out.
-    const std::vector<int> order = centreMostColumns(e);
+    const std::vector<int>& order = e.columnOrder;
     columnStarts(e);  // m_columnY: each column's start height on its ground or on the water in it
     const float t = float(m_counters.simTime);
     p.reserve(p.size() + count);

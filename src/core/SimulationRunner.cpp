@@ -206,11 +206,7 @@ void SimulationRunner::publish() {
         s->speed[i] = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
     s->sources = m_sim.sources();
     s->hasFootprint = m_footprint != nullptr;
-    if (m_footprint) {
-        const FootprintRaster& f = m_footprint->raster();
-        s->footprint.col0 = f.col0, s->footprint.row0 = f.row0, s->footprint.cols = f.cols, s->footprint.rows = f.rows;
-        s->footprint.maxDepth.assign(f.maxDepth.begin(), f.maxDepth.end());  // the spare's buffer reused
-    }
+    if (m_footprint) s->footprint = m_footprint->raster();  // the spare's buffer reused
     s->hasMesh = false;
     s->levels.clear();
     if (rebuildMc || (!m_mc && m_meshWanted.load())) m_mc = std::make_unique<MarchingCubes>(mc);

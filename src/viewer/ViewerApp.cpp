@@ -338,10 +338,7 @@ void ViewerApp::buildGraph() {
     m_markers = new SourceMarkers(m_sim);
     m_world->addChild(m_markers.get());
     m_simCallback = new SimulationCallback(*m_runner, m_fluid.get(), m_markers.get());
-    m_simCallback->setSnapshotListener([this](const SimulationSnapshot& s) {
-        if (m_terrain && s.hasFootprint && m_terrain->footprintShown())
-            m_terrain->setFootprint(s.footprint, depthRampMax(m_sim.particleRadius()));
-    });
+    m_simCallback->setSnapshotListener([this](const SimulationSnapshot& s) { showFootprintOf(s); });
     if (m_settings.footprint && m_terrain && !m_settings.gpuWater) {
         m_runner->setFootprintWanted();
         m_terrain->setFootprintShown(true);
@@ -533,8 +530,12 @@ void ViewerApp::toggleFootprint() {
     if (m_terrain->footprintShown())
         say(first ? "footprint: where the water goes from now on, its largest depth (w hides it)"
                   : "footprint shown: where the water has been, its largest depth");
-    if (m_simCallback->shown() && m_simCallback->shown()->hasFootprint && m_terrain->footprintShown())
-        m_terrain->setFootprint(m_simCallback->shown()->footprint, depthRampMax(m_sim.particleRadius()));
+    if (m_simCallback->shown()) showFootprintOf(*m_simCallback->shown());
+}
+
+void ViewerApp::showFootprintOf(const SimulationSnapshot& s) {
+    if (m_terrain && s.hasFootprint && m_terrain->footprintShown())
+        m_terrain->setFootprint(s.footprint, depthRampMax(m_sim.particleRadius()));
 }
 
 void ViewerApp::saveOutputs() {

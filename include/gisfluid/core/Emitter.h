@@ -1,12 +1,13 @@
 #pragma once
 /// @file Emitter.h
-/// A fluid source: a square nozzle above the ground at a DEM position that releases layers of
-/// particles at rest spacing, downwards, so that the emitted volume follows the discharge Q (m^3/s)
-/// between its start and end times. The nozzle has n x n particles of volume (2r)^3, with n chosen
-/// so the exit speed Q / (n^2 (2r)^2) is close to the requested one; a layer leaves every
-/// n^2 (2r)^3 / Q seconds, which is exactly the time the previous layer needs to move one spacing.
-/// When the schedule ends, what is still owed (less than a layer) leaves as the nearest whole
-/// number of particles, so a finished release has emitted ∫Q dt to within half a particle.
+/// A fluid source: a square nozzle above the ground at a DEM position (or a disc of columns on
+/// the ground) that releases layers of particles at rest spacing, downwards, so that the emitted
+/// volume follows the discharge Q (m^3/s) between its start and end times. The nozzle has n x n
+/// particles of volume (2r)^3, with n chosen so the exit speed Q / (n^2 (2r)^2) is close to the
+/// requested one; a layer takes n^2 (2r)^3 / Q seconds, the time the previous one needs to move
+/// one spacing, and leaves particle by particle, centre-most columns first, as their volume
+/// comes due. When the schedule ends, what is still owed leaves as the nearest whole number of
+/// particles, so a finished release has emitted ∫Q dt to within half a particle.
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -30,6 +31,9 @@ struct Emitter {
         return mask.empty() ? std::size_t(nozzle) * std::size_t(nozzle) : k;
     }
     bool hasColumn(int a, int b) const { return mask.empty() || mask[std::size_t(a) * std::size_t(nozzle) + std::size_t(b)]; }
+    /// The columns (k = a n + b), centre-most first: the order a layer fills in. Set with the
+    /// nozzle (Simulation::addSourceLocal), so a step's emission does not sort them again.
+    std::vector<int> columnOrder;
     float exitSpeed = 0.f;           ///< Q / (n^2 (2r)^2) (m/s)
     double owedVolume = 0.0;         ///< volume due but not yet released (m^3)
     double emittedVolume = 0.0;      ///< released so far (m^3)

@@ -217,6 +217,8 @@ public:
 private:
     void buildGraph();
     void setUpCamera();
+    /// The snapshot's footprint on the terrain, while the terrain shows it.
+    void showFootprintOf(const SimulationSnapshot& s);
     /// After realize, the window's context current: OSG's GL calls made to reach it where they
     /// do not (another vendor's GLX) or GISFLUID_GL_FORWARD=1 (GlDispatch.h); says when they
     /// cannot (stderr and the Hud).
