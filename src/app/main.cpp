@@ -436,6 +436,7 @@ int run(const Options& opt) {
     vs.verticalScale = scene.terrain.verticalScale;
     vs.roughnessColours = scene.render.terrainColour == "roughness";
     vs.footprint = scene.render.footprint == "max_depth";
+    vs.depthMax = scene.render.depthMax;
     vs.waterColour = scene.render.waterColour == "speed" ? viewer::WaterColour::Speed : viewer::WaterColour::Depth;
     vs.seaLevel = scene.terrain.seaLevel;
     vs.frameDt = frameDt;

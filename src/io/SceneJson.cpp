@@ -112,7 +112,8 @@ const std::vector<Section>& sections() {
         {"blocks[]", {"min", "max", "velocity", "spacing"}},
         {"box", {"min", "max"}},
         {"time", {"max_dt", "cfl", "frame_dt", "frames", "seconds"}},
-        {"render", {"surface", "iso", "cell_size", "terrain_colour", "water_colour", "surface_kernel", "footprint"}},
+        {"render", {"surface", "iso", "cell_size", "terrain_colour", "water_colour", "surface_kernel", "footprint",
+                    "depth_max"}},
     };
     return s;
 }
@@ -509,6 +510,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
         V.choice(r, P, "water_colour", sc.render.waterColour, {"depth", "speed"}, "water colour");
         V.choice(r, P, "surface_kernel", sc.render.surfaceKernel, {"anisotropic", "isotropic"}, "surface kernel");
         V.choice(r, P, "footprint", sc.render.footprint, {"none", "max_depth"}, "footprint");
+        V.number(r, P, "depth_max", sc.render.depthMax, within(0, true, 1e5, false));
     }
 
     if (!hasDem && !sc.terrain.synthetic && !sc.box.enabled)

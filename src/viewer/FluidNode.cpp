@@ -55,6 +55,21 @@ float niceAbove(double v) {
 
 float depthRampMax(float particleRadius) { return niceAbove(10.0 * double(particleRadius)); }
 
+DepthRamp::DepthRamp(float particleRadius, double fixedTop)
+    : m_least(niceAbove(2.0 * double(particleRadius))), m_top(m_least), m_fixed(fixedTop > 0.0) {
+    if (m_fixed) m_top = float(fixedTop);
+}
+
+bool DepthRamp::see(float depth) {
+    if (m_fixed || !(depth > m_top) || !std::isfinite(depth)) return false;
+    m_top = niceAbove(double(depth));
+    return true;
+}
+
+void DepthRamp::reset() {
+    if (!m_fixed) m_top = m_least;
+}
+
 float speedRampMax(float particleRadius) { return niceAbove(std::sqrt(2.0 * 9.81 * 10.0 * double(particleRadius))); }
 
 /// A far level's geometry: its own arrays, the fine mesh's state (program, ramp), drawn as
@@ -113,7 +128,7 @@ private:
 FluidNode::~FluidNode() = default;
 
 FluidNode::FluidNode(const Simulation& sim, SurfaceMode mode)
-    : m_radius(sim.particleRadius()), m_terrain(sim.terrain()), m_shown(mode == SurfaceMode::None ? SurfaceMode::Mesh : mode) {
+    : m_radius(sim.particleRadius()), m_terrain(sim.terrain()), m_depthTop(depthRampMax(m_radius)), m_shown(mode == SurfaceMode::None ? SurfaceMode::Mesh : mode) {
     setName("fluid");
     setNodeMask(kFluidMask);
     setDataVariance(osg::Object::DYNAMIC);
@@ -143,7 +158,7 @@ void FluidNode::buildMeshGeometry() {
     osg::ref_ptr<osg::Program> program = loadProgram("water");
     program->addBindAttribLocation("a_value", kDepthAttrib);
     ss->setAttributeAndModes(program.get(), osg::StateAttribute::ON);
-    m_valueMax = new osg::Uniform("u_valueMax", m_colour == WaterColour::Speed ? speedRampMax(m_radius) : depthRampMax(m_radius));
+    m_valueMax = new osg::Uniform("u_valueMax", m_colour == WaterColour::Speed ? speedRampMax(m_radius) : m_depthTop);
     ss->addUniform(m_valueMax.get());
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
     m_meshGeom->setCullCallback(new LevelCull(this, 0));
@@ -200,9 +215,14 @@ void FluidNode::update(const std::shared_ptr<const SimulationSnapshot>& snapshot
 
 WaterColour FluidNode::toggleWaterColour() {
     m_colour = m_colour == WaterColour::Depth ? WaterColour::Speed : WaterColour::Depth;
-    if (m_valueMax) m_valueMax->set(m_colour == WaterColour::Speed ? speedRampMax(m_radius) : depthRampMax(m_radius));
+    if (m_valueMax) m_valueMax->set(m_colour == WaterColour::Speed ? speedRampMax(m_radius) : m_depthTop);
     if (m_snapshot && m_shown == SurfaceMode::Mesh && m_snapshot->hasMesh) updateMesh(*m_snapshot);
     return m_colour;
+}
+
+void FluidNode::setDepthRampMax(float top) {
+    m_depthTop = top;
+    if (m_valueMax && m_colour == WaterColour::Depth) m_valueMax->set(m_depthTop);
 }
 
 int FluidNode::levelFor(double metresPerPixel) const {
@@ -271,6 +291,7 @@ void FluidNode::updateMesh(const SimulationSnapshot& snap) {
                 }
     };
     // one mesh's vertices, normals and values (depth or speed) into its arrays
+    float deepest = 0.f;  // of every level's vertices (the far levels' are the same water)
     auto fill = [&](const SurfaceMesh& m, osg::Vec3Array& verts, osg::Vec3Array& normals, osg::FloatArray& value) {
         const std::size_t nv = m.vertexCount();
         verts.resize(nv);
@@ -295,6 +316,7 @@ void FluidNode::updateMesh(const SimulationSnapshot& snap) {
                 }
                 around(p, true, sum, count);
                 value[i] = std::min(std::max(0.f, p[1] - ground), float(count) * perParticle);
+                deepest = std::max(deepest, value[i]);
             }
         } else {
             // speed per vertex: the mean speed of the particles in its column, or of the 3 x 3
@@ -316,6 +338,7 @@ void FluidNode::updateMesh(const SimulationSnapshot& snap) {
         prims.dirty();
     };
     fill(mesh, *m_meshVerts, *m_meshNormals, *m_meshDepth);
+    m_deepest = deepest;
     setIndices(*m_meshIndices, mesh.indices);
     m_meshGeom->dirtyBound();
     // the far levels: those of this snapshot, the ones beyond them emptied

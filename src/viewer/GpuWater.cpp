@@ -59,7 +59,8 @@ void GpuSurfaceDrawable::drawImplementation(osg::RenderInfo& ri) const {
 }
 
 GpuFluidNode::GpuFluidNode(float particleRadius, SurfaceMode mode, WaterColour colour)
-    : m_mode(mode == SurfaceMode::Mesh ? mode : SurfaceMode::Particles), m_radius(particleRadius), m_colour(colour) {
+    : m_mode(mode == SurfaceMode::Mesh ? mode : SurfaceMode::Particles), m_radius(particleRadius), m_colour(colour),
+      m_depthTop(depthRampMax(particleRadius)) {
     setName("fluid (gpu buffers)");
     setNodeMask(kFluidMask);
     setDataVariance(osg::Object::DYNAMIC);
@@ -90,8 +91,7 @@ GpuFluidNode::GpuFluidNode(float particleRadius, SurfaceMode mode, WaterColour c
         program->addBindAttribLocation("a_value", GpuSurfaceDrawable::kAttribValue);
         osg::StateSet* ss = m_surface->getOrCreateStateSet();
         ss->setAttributeAndModes(program.get(), osg::StateAttribute::ON);
-        m_valueMax = new osg::Uniform("u_valueMax", m_colour == WaterColour::Speed ? speedRampMax(particleRadius)
-                                                                                  : depthRampMax(particleRadius));
+        m_valueMax = new osg::Uniform("u_valueMax", m_colour == WaterColour::Speed ? speedRampMax(particleRadius) : m_depthTop);
         ss->addUniform(m_valueMax.get());
         ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
         addDrawable(m_surface.get());
@@ -102,9 +102,14 @@ WaterColour GpuFluidNode::toggleWaterColour() {
     m_colour = m_colour == WaterColour::Depth ? WaterColour::Speed : WaterColour::Depth;
     if (m_surface) {
         m_surface->setValue(m_colour);
-        m_valueMax->set(m_colour == WaterColour::Speed ? speedRampMax(m_radius) : depthRampMax(m_radius));
+        m_valueMax->set(m_colour == WaterColour::Speed ? speedRampMax(m_radius) : m_depthTop);
     }
     return m_colour;
+}
+
+void GpuFluidNode::setDepthRampMax(float top) {
+    m_depthTop = top;
+    if (m_valueMax && m_colour == WaterColour::Depth) m_valueMax->set(m_depthTop);
 }
 
 void GpuFluidNode::setBuffers(const GpuWaterBuffers& b, const osg::BoundingBox& box) {

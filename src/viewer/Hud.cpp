@@ -67,7 +67,7 @@ struct RampStop {
 const RampStop kElevationRamp[] = {{0.00f, {0.16f, 0.40f, 0.18f, 1.f}}, {0.25f, {0.46f, 0.60f, 0.26f, 1.f}},
                                    {0.50f, {0.80f, 0.74f, 0.42f, 1.f}}, {0.80f, {0.62f, 0.44f, 0.28f, 1.f}},
                                    {1.00f, {0.93f, 0.91f, 0.88f, 1.f}}};
-// shaders/water.frag's depth ramp, 0 .. depthRampMax(r) metres
+// shaders/water.frag's depth ramp, 0 .. the DepthRamp's top (m); the speed ramp uses the same stops
 const RampStop kDepthRamp[] = {{0.0f, {0.42f, 0.72f, 0.95f, 1.f}}, {0.5f, {0.16f, 0.52f, 0.82f, 1.f}},
                                {1.0f, {0.02f, 0.12f, 0.38f, 1.f}}};
 const RampStop kRoughnessRamp[] = {{0.0f, {0.92f, 0.90f, 0.84f, 1.f}}, {0.5f, {0.85f, 0.66f, 0.30f, 1.f}},
@@ -81,6 +81,7 @@ constexpr float kMargin = 24.f;
 constexpr float kArrowR = 20.f, kArrowY = 100.f;
 constexpr float kLegendW = 16.f, kLegendTop = 150.f, kLegendBottom = 330.f;
 constexpr float kDepthLegendDx = 110.f;  // the water's legend: this far left of the terrain's
+constexpr float kFootprintLegendDx = 150.f;  // the footprint's: this far left of the water's (past "water speed m/s")
 constexpr float kBarY = 36.f, kBarH = 8.f;
 
 const osg::Vec4 kBlack(0.f, 0.f, 0.f, 1.f), kWhite(1.f, 1.f, 1.f, 1.f), kRed(0.86f, 0.12f, 0.08f, 1.f);
@@ -156,6 +157,7 @@ ScaleBar chooseScaleBar(double metresPerPixel, double viewWidthPx) {
 
 Hud::Hud(const Simulation& sim, const PickHandler* picker, int width, int height)
     : m_sim(sim), m_picker(picker), m_height(height) {
+    m_depthTop = depthRampMax(sim.particleRadius());
     setName("hud");
     setNodeMask(kHudMask);
     setReferenceFrame(osg::Transform::ABSOLUTE_RF);
@@ -193,15 +195,19 @@ void Hud::buildMapAids() {
     m_arrowGeom = makeGeometry("north arrow");
     m_elevLegend = makeGeometry("legend: elevation");
     m_roughLegend = makeGeometry("legend: Manning's n");
-    m_depthLegend = makeGeometry("legend: water depth");
-    m_depthTitle = makeText(13.f, kWhite);
-    m_depthTitle->setAlignment(osgText::Text::RIGHT_BOTTOM);
-    for (auto* t : {&m_depthTop, &m_depthMid, &m_depthBottom}) {
-        *t = makeText(13.f, kWhite);
-        (*t)->setAlignment(osgText::Text::RIGHT_CENTER);
+    for (RampLegend* l : {&m_water, &m_footprint}) {
+        l->bar = makeGeometry(l == &m_water ? "legend: water" : "legend: footprint");
+        l->title = makeText(13.f, kWhite);
+        l->title->setAlignment(osgText::Text::RIGHT_BOTTOM);
+        for (auto* t : {&l->top, &l->mid, &l->bottom}) {
+            *t = makeText(13.f, kWhite);
+            (*t)->setAlignment(osgText::Text::RIGHT_CENTER);
+        }
     }
+    m_footprint.title->setText("max depth m");
     setWaterLegend(false);
     setWaterLegendShown(false);
+    setFootprintLegend(false);
     m_barLabel = makeText(13.f, kWhite);
     m_barLabel->setAlignment(osgText::Text::CENTER_BOTTOM);
     m_arrowLabel = makeText(14.f, kWhite);
@@ -218,28 +224,62 @@ void Hud::buildMapAids() {
     for (osg::Drawable* d : std::initializer_list<osg::Drawable*>{
              m_barGeom.get(), m_arrowGeom.get(), m_elevLegend.get(), m_roughLegend.get(), m_barLabel.get(),
              m_arrowLabel.get(), m_legendTitle.get(), m_legendTop.get(), m_legendMid.get(), m_legendBottom.get(),
-             m_depthLegend.get(), m_depthTitle.get(), m_depthTop.get(), m_depthMid.get(), m_depthBottom.get()})
+             m_water.bar.get(), m_water.title.get(), m_water.top.get(), m_water.mid.get(), m_water.bottom.get(),
+             m_footprint.bar.get(), m_footprint.title.get(), m_footprint.top.get(), m_footprint.mid.get(),
+             m_footprint.bottom.get()})
         g->addDrawable(d);
     addChild(g.get());
     if (!m_sim.terrain()) g->setNodeMask(0);  // a tank: no map
 }
 
+void Hud::RampLegend::label(double topValue, bool atLeast) {
+    char text[32];
+    std::snprintf(text, sizeof text, atLeast ? ">= %g" : "%g", topValue);
+    top->setText(text);
+    std::snprintf(text, sizeof text, "%g", 0.5 * topValue);
+    mid->setText(text);
+    bottom->setText("0");
+}
+
+void Hud::RampLegend::show(bool shown) {
+    for (osg::Drawable* d : std::initializer_list<osg::Drawable*>{bar.get(), title.get(), top.get(), mid.get(), bottom.get()})
+        d->setNodeMask(shown ? ~0u : 0u);
+}
+
 void Hud::setWaterLegend(bool speed) {
-    const double top = speed ? speedRampMax(m_sim.particleRadius()) : depthRampMax(m_sim.particleRadius());
-    m_depthTitle->setText(speed ? "water speed m/s" : "water depth m");
-    char label[32];
-    std::snprintf(label, sizeof label, ">= %g", top);
-    m_depthTop->setText(label);
-    std::snprintf(label, sizeof label, "%g", 0.5 * top);
-    m_depthMid->setText(label);
-    m_depthBottom->setText("0");
+    m_waterSpeed = speed;
+    m_water.title->setText(speed ? "water speed m/s" : "water depth m");
+    m_water.label(speed ? speedRampMax(m_sim.particleRadius()) : m_depthTop, true);
+    setFootprintLegend(m_footprintShown);
+}
+
+void Hud::setDepthRampMax(double top) {
+    m_depthTop = top;
+    if (!m_waterSpeed) m_water.label(top, true);
+    m_footprint.label(top, true);
 }
 
 void Hud::setWaterLegendShown(bool shown) {
-    for (osg::Drawable* d : std::initializer_list<osg::Drawable*>{m_depthLegend.get(), m_depthTitle.get(), m_depthTop.get(),
-                                                                  m_depthMid.get(), m_depthBottom.get()})
-        d->setNodeMask(shown ? ~0u : 0u);
+    if (shown == m_waterShown && m_water.bar->getNodeMask() == (shown ? ~0u : 0u)) return;
+    m_waterShown = shown;
+    m_water.show(shown);
+    setFootprintLegend(m_footprintShown);
 }
+
+void Hud::setFootprintLegend(bool footprintShown) {
+    m_footprintShown = footprintShown;
+    // the footprint's depths are in the water's depth colours: while the water's legend shows
+    // depth it tells both; beside a speed legend (or none) the footprint has its own
+    const bool own = footprintShown && !(m_waterShown && !m_waterSpeed);
+    const float dx = m_waterShown ? kDepthLegendDx + kFootprintLegendDx : kDepthLegendDx;
+    if (own && m_footprintDx != dx) {
+        m_footprintDx = dx;
+        placeMapAids();
+    }
+    m_footprint.show(own);
+}
+
+bool Hud::footprintLegendShown() const { return m_footprint.bar->getNodeMask() != 0u; }
 
 void Hud::placeMapAids() {
     const float w = float(m_width), h = float(m_height);
@@ -259,11 +299,13 @@ void Hud::placeMapAids() {
     };
     legend(*m_elevLegend, kElevationRamp, std::size(kElevationRamp));
     legend(*m_roughLegend, kRoughnessRamp, std::size(kRoughnessRamp));
-    legend(*m_depthLegend, kDepthRamp, std::size(kDepthRamp), kDepthLegendDx);
-    m_depthTitle->setPosition(osg::Vec3(x1 - kDepthLegendDx, yTop + 14.f, 0.f));
-    m_depthTop->setPosition(osg::Vec3(x0 - kDepthLegendDx - 6.f, yTop, 0.f));
-    m_depthMid->setPosition(osg::Vec3(x0 - kDepthLegendDx - 6.f, 0.5f * (yTop + yBottom), 0.f));
-    m_depthBottom->setPosition(osg::Vec3(x0 - kDepthLegendDx - 6.f, yBottom, 0.f));
+    for (const auto& [l, dx] : {std::pair{&m_water, kDepthLegendDx}, std::pair{&m_footprint, m_footprintDx}}) {
+        legend(*l->bar, kDepthRamp, std::size(kDepthRamp), dx);
+        l->title->setPosition(osg::Vec3(x1 - dx, yTop + 14.f, 0.f));
+        l->top->setPosition(osg::Vec3(x0 - dx - 6.f, yTop, 0.f));
+        l->mid->setPosition(osg::Vec3(x0 - dx - 6.f, 0.5f * (yTop + yBottom), 0.f));
+        l->bottom->setPosition(osg::Vec3(x0 - dx - 6.f, yBottom, 0.f));
+    }
     m_legendTitle->setPosition(osg::Vec3(x1, yTop + 14.f, 0.f));
     m_legendTop->setPosition(osg::Vec3(x0 - 6.f, yTop, 0.f));
     m_legendMid->setPosition(osg::Vec3(x0 - 6.f, 0.5f * (yTop + yBottom), 0.f));

@@ -304,6 +304,7 @@ ViewerApp::~ViewerApp() {
 void ViewerApp::buildGraph() {
     m_root = new osg::Group;
     m_root->setName("gisfluid");
+    m_depthRamp = DepthRamp(m_sim.particleRadius(), m_settings.depthMax);
     m_world = new osg::MatrixTransform(worldToOsg(m_verticalScale));
     m_world->setName("world frame -> OSG (x, -z, s y)");
     m_root->addChild(m_world.get());
@@ -348,7 +349,33 @@ void ViewerApp::buildGraph() {
     m_hud = new Hud(m_sim, m_picker.get(), m_settings.width, m_settings.height);
     m_hud->setUpdateCallback(new HudUpdater(*this));
     m_hud->setWaterLegend(m_settings.waterColour == WaterColour::Speed);
+    applyDepthRamp();
     m_root->addChild(m_hud.get());
+}
+
+float ViewerApp::depthRampTop() const {
+    // the GPU's surface keeps its depths on the GPU: an auto ramp cannot see them, and stays
+    // at the fixed ten radii there
+    return m_gpuFluid && !m_depthRamp.fixed() ? depthRampMax(m_sim.particleRadius()) : m_depthRamp.top();
+}
+
+void ViewerApp::applyDepthRamp() {
+    const float top = depthRampTop();
+    if (m_fluid) m_fluid->setDepthRampMax(top);
+    if (m_gpuFluid) m_gpuFluid->setDepthRampMax(top);
+    if (m_hud) m_hud->setDepthRampMax(top);
+    if (m_simCallback && m_simCallback->shown()) showFootprintOf(*m_simCallback->shown());
+}
+
+void ViewerApp::updateDepthRamp() {
+    const auto& shown = m_simCallback->shown();
+    if (shown && shown->frame < m_rampFrame) {  // a reset: the water is gone, the ramp starts again
+        m_depthRamp.reset();
+        m_footprintDeepest = 0.f;
+        applyDepthRamp();
+    }
+    if (shown) m_rampFrame = shown->frame;
+    if (m_depthRamp.see(std::max(m_fluid ? m_fluid->deepestShown() : 0.f, m_footprintDeepest))) applyDepthRamp();
 }
 
 void ViewerApp::setUpCamera() {
@@ -534,8 +561,15 @@ void ViewerApp::toggleFootprint() {
 }
 
 void ViewerApp::showFootprintOf(const SimulationSnapshot& s) {
-    if (m_terrain && s.hasFootprint && m_terrain->footprintShown())
-        m_terrain->setFootprint(s.footprint, depthRampMax(m_sim.particleRadius()));
+    if (!m_terrain || !s.hasFootprint || !m_terrain->footprintShown()) return;
+    float deepest = 0.f;
+    for (float d : s.footprint.maxDepth) deepest = std::max(deepest, d);
+    m_footprintDeepest = deepest;
+    if (m_depthRamp.see(deepest)) {
+        applyDepthRamp();  // which comes back here with the new top
+        return;
+    }
+    m_terrain->setFootprint(s.footprint, depthRampTop());
 }
 
 void ViewerApp::saveOutputs() {
@@ -652,6 +686,8 @@ void ViewerApp::changeRate(double factor) {
 }
 
 void ViewerApp::refreshHud() {
+    updateDepthRamp();
+    m_hud->setFootprintLegend(m_terrain && m_terrain->footprintShown());
     m_hud->setWaterLegendShown((m_fluid && m_fluid->shown() == SurfaceMode::Mesh && m_fluid->triangles() > 0) ||
                                (m_gpuFluid && m_gpuFluid->shown() == SurfaceMode::Mesh && m_gpuFluid->triangles() > 0));
     {

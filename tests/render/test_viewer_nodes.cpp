@@ -453,3 +453,109 @@ TEST(Hud, GpuImageShowsItsDeviceAndTheHostsSources) {
     app.renderFrame();
     EXPECT_NE(app.hud().statsText().find("sources 1"), std::string::npos) << app.hud().statsText();
 }
+
+// The depth ramp (DepthRamp): one particle diameter at the least, then the 1-2-5 number at or
+// above the deepest water seen, never smaller while the run goes on; fixed where the scene says.
+TEST(DepthRamp, StartsAtADiameterAndGrowsToTheRoundDepthAboveTheDeepestSeen) {
+    DepthRamp a(0.25f, 0.0);
+    EXPECT_FALSE(a.fixed());
+    EXPECT_FLOAT_EQ(a.top(), 0.5f);
+    EXPECT_FALSE(a.see(0.3f));
+    EXPECT_FLOAT_EQ(a.top(), 0.5f);
+    EXPECT_TRUE(a.see(0.7f));
+    EXPECT_FLOAT_EQ(a.top(), 1.f);
+    EXPECT_FALSE(a.see(1.f));  // at the top: the legend's ">= 1" holds it
+    EXPECT_TRUE(a.see(1.2f));
+    EXPECT_FLOAT_EQ(a.top(), 2.f);
+    EXPECT_TRUE(a.see(3.1f));
+    EXPECT_FLOAT_EQ(a.top(), 5.f);
+    EXPECT_FALSE(a.see(0.1f));  // shallower water later: the colours keep their meaning
+    EXPECT_FLOAT_EQ(a.top(), 5.f);
+    EXPECT_FALSE(a.see(std::nanf("")));
+    EXPECT_FALSE(a.see(INFINITY));
+    EXPECT_FLOAT_EQ(a.top(), 5.f);
+    a.reset();
+    EXPECT_FLOAT_EQ(a.top(), 0.5f);
+    // the bundled Jacksboro flood's particles (r = 4.5 m): 10 m at the least, 20 m for 13 m
+    DepthRamp j(4.5f, 0.0);
+    EXPECT_FLOAT_EQ(j.top(), 10.f);
+    EXPECT_TRUE(j.see(13.f));
+    EXPECT_FLOAT_EQ(j.top(), 20.f);
+    // render.depth_max: that, whatever the water
+    DepthRamp f(0.25f, 3.0);
+    EXPECT_TRUE(f.fixed());
+    EXPECT_FLOAT_EQ(f.top(), 3.f);
+    EXPECT_FALSE(f.see(100.f));
+    f.reset();
+    EXPECT_FLOAT_EQ(f.top(), 3.f);
+}
+
+namespace {
+
+bool isRound(float v) {  // 1, 2 or 5 x 10^k
+    const double p = std::pow(10.0, std::floor(std::log10(double(v)) + 1e-9));
+    for (double m : {1.0, 2.0, 5.0, 10.0})
+        if (std::abs(double(v) - m * p) <= 1e-5 * v) return true;
+    return false;
+}
+
+std::string atLeast(float v) {
+    char text[32];
+    std::snprintf(text, sizeof text, ">= %g", double(v));
+    return text;
+}
+
+}  // namespace
+
+// Off-screen, the block falling into the bowl: the water's colours, the footprint's and both
+// legends take the ramp grown with the water; the footprint gets a legend of its own only while
+// the water's tells speed.
+TEST(DepthRamp, TheWaterTheFootprintAndTheirLegendsShareTheRampGrownWithTheWater) {
+    BowlWithBlock w;
+    ViewerSettings vs;
+    vs.offscreen = true;
+    vs.width = 320;
+    vs.height = 200;
+    vs.quiet = true;
+    vs.footprint = true;
+    ViewerApp app(w.sim, vs);
+    ASSERT_NE(app.fluid(), nullptr);
+    EXPECT_FLOAT_EQ(app.depthRampTop(), 0.5f);  // no water drawn yet: a diameter
+    float deepest = 0.f;
+    for (int f = 0; f < 40; ++f) {
+        app.renderFrame();
+        deepest = std::max(deepest, app.fluid()->deepestShown());
+        ASSERT_GE(app.depthRampTop(), deepest) << "frame " << f;
+    }
+    // the 2 m tall block in the bowl: its water is deeper than the ramp's least
+    EXPECT_GT(deepest, 1.f);
+    const float top = app.depthRampTop();
+    EXPECT_TRUE(isRound(top)) << top;
+    EXPECT_LE(top, 2.5f * deepest + 1e-4f) << "the ramp is far above the deepest water: its colours all light";
+    EXPECT_EQ(app.hud().waterLegendTop(), atLeast(top));
+    EXPECT_EQ(app.hud().footprintLegendTop(), atLeast(top));
+    // the water's legend tells depth: the footprint's colours are its, no second legend
+    EXPECT_FALSE(app.hud().footprintLegendShown());
+    ASSERT_EQ(app.fluid()->toggleWaterColour(), WaterColour::Speed);
+    app.hud().setWaterLegend(true);
+    app.renderFrame();
+    EXPECT_TRUE(app.hud().footprintLegendShown());
+    EXPECT_EQ(app.hud().footprintLegendTop(), atLeast(app.depthRampTop()));
+    EXPECT_NE(app.hud().waterLegendTop(), atLeast(app.depthRampTop()));  // the speed ramp's
+    EXPECT_EQ(app.fluid()->deepestShown(), 0.f);  // coloured by speed: no depth measured
+}
+
+TEST(DepthRamp, ASceneDepthMaxIsTheRampWhateverTheWater) {
+    BowlWithBlock w;
+    ViewerSettings vs;
+    vs.offscreen = true;
+    vs.width = 320;
+    vs.height = 200;
+    vs.quiet = true;
+    vs.depthMax = 0.3;
+    ViewerApp app(w.sim, vs);
+    for (int f = 0; f < 40; ++f) app.renderFrame();
+    EXPECT_GT(app.fluid()->deepestShown(), 0.3f);
+    EXPECT_FLOAT_EQ(app.depthRampTop(), 0.3f);
+    EXPECT_EQ(app.hud().waterLegendTop(), ">= 0.3");
+}

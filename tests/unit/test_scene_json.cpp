@@ -115,7 +115,7 @@ const char* kFullScene = R"({
   "box": {"min": [-1, -2, -3], "max": [7, 8, 9]},
   "time": {"max_dt": 0.002, "cfl": 0.3, "frame_dt": 0.05, "frames": 120, "seconds": 6},
   "render": {"surface": "particles", "iso": 0.6, "cell_size": 0.2, "terrain_colour": "roughness", "water_colour": "speed",
-             "footprint": "max_depth"}
+             "footprint": "max_depth", "depth_max": 12.5}
 })";
 
 // ---- valid scenes --------------------------------------------------------------------------------
@@ -183,6 +183,7 @@ TEST_F(SceneJsonTest, FullSceneFillsEveryField) {
     EXPECT_EQ(s.render.terrainColour, "roughness");
     EXPECT_EQ(s.render.waterColour, "speed");
     EXPECT_EQ(s.render.footprint, "max_depth");
+    EXPECT_DOUBLE_EQ(s.render.depthMax, 12.5);
 }
 
 TEST_F(SceneJsonTest, AbsentKeysKeepTheDefaults) {
@@ -226,6 +227,7 @@ TEST_F(SceneJsonTest, AbsentKeysKeepTheDefaults) {
     EXPECT_EQ(s.render.terrainColour, "elevation");
     EXPECT_EQ(s.render.waterColour, "depth");
     EXPECT_EQ(s.render.footprint, "none");
+    EXPECT_LE(s.render.depthMax, 0.0);  // auto
     EXPECT_DOUBLE_EQ(s.render.iso, d.render.iso);
     EXPECT_DOUBLE_EQ(s.render.cellSize, d.render.cellSize);
 }
@@ -271,7 +273,7 @@ TEST_F(SceneJsonTest, UnknownKeySuggestsTheNearestKey) {
 
     doc = minimal();
     doc["render"] = {{"zzzzzzzz", 1}};  // nothing close: the known keys are listed
-    EXPECT_ERROR_HAS(errorForScene(doc), "unknown key 'render.zzzzzzzz' (known keys in 'render': surface, iso, cell_size, terrain_colour, water_colour, surface_kernel, footprint)");
+    EXPECT_ERROR_HAS(errorForScene(doc), "unknown key 'render.zzzzzzzz' (known keys in 'render': surface, iso, cell_size, terrain_colour, water_colour, surface_kernel, footprint, depth_max)");
 }
 
 TEST_F(SceneJsonTest, WrongTypeNamesTheKeyPathAndTheValue) {
@@ -340,6 +342,10 @@ TEST_F(SceneJsonTest, OutOfRangeValuesAreRejected) {
         {"render.surface_kernel=gaussian", "render.surface_kernel: unknown surface kernel 'gaussian' (expected one of: anisotropic, isotropic)"},
         {"render.footprint=yes", "render.footprint: unknown footprint 'yes' (expected one of: none, max_depth)"},
         {"render.footprint=true", "render.footprint: expected a string (got true)"},
+        {"render.depth_max=0", "render.depth_max: must be in (0, 100000] (got 0)"},
+        {"render.depth_max=-3", "render.depth_max: must be in (0, 100000] (got -3)"},
+        {"render.depth_max=1e300", "render.depth_max: must be in (0, 100000]"},
+        {"render.depth_max=auto", "render.depth_max: expected a number"},
         {"terrain.k_stiff=0", "terrain.k_stiff: must be in (0, 1e+12]"},
         {"terrain.k_damp=-1", "terrain.k_damp: must be in [0, 1000000000]"},
         {"terrain.vertical_scale=0", "terrain.vertical_scale: must be in (0, 100]"},

@@ -134,6 +134,9 @@ struct RenderSpec {
     /// "none" | "max_depth": the terrain tinted where the water has been, with the largest depth
     /// each DEM cell held (the viewer's key w; Footprint.h)
     std::string footprint = "none";
+    /// The depth colour ramp's top (m), the water's and the footprint's; <= 0 (absent): auto,
+    /// grown with the water (the viewer's DepthRamp)
+    double depthMax = -1.0;
 };
 
 struct Scene {

@@ -32,10 +32,33 @@ const char* surfaceModeName(SurfaceMode mode);
 MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction, double cellSize,
                                       SurfaceKernel kernel = SurfaceKernel::Anisotropic);
 
-/// The water's depth colour ramp spans 0 .. depthRampMax(r) metres (light to dark; deeper: the
-/// darkest), the HUD's legend the same: ten particle radii (the surface resolves about one
-/// diameter, so the ramp spans about five layers of particles), rounded up to 1, 2 or 5 x 10^k.
+/// A depth colour ramp of 0 .. depthRampMax(r) metres (light to dark; deeper: the darkest): ten
+/// particle radii (about five layers of particles), rounded up to 1, 2 or 5 x 10^k. The ramp of
+/// the GPU's surface, whose depths the CPU does not see; the CPU's grows with the water (DepthRamp).
 float depthRampMax(float particleRadius);
+/// The depth ramp's top as the viewer uses it (the water's colours, the footprint's, the HUD's
+/// legend): fixed (render.depth_max > 0: the scene says), or grown with the water (auto): the
+/// nice number (1, 2 or 5 x 10^k m) at or above the deepest water seen so far, one particle
+/// diameter at the least (the thinnest layer the surface resolves), so that the ramp spans the
+/// depths the run has, a 9 m deep flood of 4.5 m particles as a 1 m deep pool of 0.5 m ones. It
+/// only grows while the run goes on, so a colour keeps its meaning from frame to frame, and
+/// starts again from its least on a reset.
+class DepthRamp {
+public:
+    /// fixedTop > 0: always that (m); <= 0: auto.
+    DepthRamp(float particleRadius, double fixedTop);
+    float top() const { return m_top; }
+    bool fixed() const { return m_fixed; }
+    /// Water @p depth m deep was seen. @return true when the top grew.
+    bool see(float depth);
+    /// Back to its least (auto) after the water was taken away.
+    void reset();
+
+private:
+    float m_least;
+    float m_top;
+    bool m_fixed;
+};
 /// The speed ramp (key u): 0 .. twice the speed of a free fall through ten particle radii,
 /// sqrt(2 g 10 r), rounded up to 1, 2 or 5 x 10^k m/s.
 float speedRampMax(float particleRadius);
@@ -59,6 +82,12 @@ public:
     /// Depth <-> speed colours (the shown snapshot is recoloured at once). @return the new one
     WaterColour toggleWaterColour();
     WaterColour waterColour() const { return m_colour; }
+    /// The depth ramp's top (m; DepthRamp); the shown surface takes it at once (its vertices carry
+    /// metres, the shader divides).
+    void setDepthRampMax(float top);
+    /// The deepest vertex of the fine surface last built (m; the depth it is coloured by); 0 with
+    /// none, or while the water is coloured by speed.
+    float deepestShown() const { return m_deepest; }
     /// The serial of the snapshot shown (0: none yet).
     std::uint64_t shownSerial() const { return m_lastSerial; }
     /// Geometry objects created so far (tests: stays constant across frames).
@@ -90,6 +119,8 @@ private:
     osg::ref_ptr<osg::FloatArray> m_meshDepth;   ///< per vertex: depth or speed (a_value)
     osg::ref_ptr<osg::Uniform> m_valueMax;       ///< u_valueMax: the ramp's top
     WaterColour m_colour = WaterColour::Depth;
+    float m_depthTop;          ///< the depth ramp's top (setDepthRampMax)
+    float m_deepest = 0.f;     ///< deepestShown()
     SurfaceMode m_shown;
     std::shared_ptr<const SimulationSnapshot> m_snapshot;
     std::size_t m_triangles = 0;

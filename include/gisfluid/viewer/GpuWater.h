@@ -86,6 +86,9 @@ public:
     /// Depth <-> speed colours of the surface (both are in its vertices). @return the new one
     WaterColour toggleWaterColour();
     WaterColour waterColour() const { return m_colour; }
+    /// The depth ramp's top (m): render.depth_max where the scene fixes it. Its depths stay on
+    /// the GPU, so an auto ramp cannot grow with them: it stays at depthRampMax(r).
+    void setDepthRampMax(float top);
     /// The frame to draw, and a box that holds all of it (world frame).
     void setBuffers(const GpuWaterBuffers& b, const osg::BoundingBox& box);
     void setViewportHeight(float px) { m_viewportHeight->set(px); }
@@ -100,6 +103,7 @@ private:
     osg::ref_ptr<osg::Uniform> m_valueMax;  ///< u_valueMax: the ramp's top
     float m_radius;
     WaterColour m_colour;
+    float m_depthTop;
     std::uint32_t m_triangles = 0;
 };
 

@@ -56,8 +56,18 @@ public:
     void updateMapAids(const MapView& view, bool roughnessShown, bool imageryShown = false);
     /// The water legend: depth (m) or, speed true, speed (m/s).
     void setWaterLegend(bool speed);
+    /// The depth ramp's top (m; DepthRamp): the water's depth legend and the footprint's.
+    void setDepthRampMax(double top);
     /// The water legend is drawn only while a water surface is (its blue is the water's own).
     void setWaterLegendShown(bool shown);
+    /// The terrain shows the footprint (key w): its depths get a legend of their own ("max
+    /// depth m", left of the water's) where the water's legend does not tell depth (the water
+    /// coloured by speed, or no surface drawn).
+    void setFootprintLegend(bool footprintShown);
+    bool footprintLegendShown() const;
+    /// The labels last set: the water legend's top (">= 10"), the footprint legend's.
+    std::string waterLegendTop() const { return m_water.top->getText().createUTF8EncodedString(); }
+    std::string footprintLegendTop() const { return m_footprint.top->getText().createUTF8EncodedString(); }
     /// The scale bar last drawn (metres 0: none, e.g. no terrain).
     const ScaleBar& scaleBar() const { return m_bar; }
     /// The north arrow's direction on screen last drawn (radians from +x, counter-clockwise; pi/2 is up).
@@ -95,9 +105,19 @@ private:
     bool m_helpShown = false;
     void buildMapAids();
     void placeMapAids();
-    osg::ref_ptr<osg::Geometry> m_barGeom, m_arrowGeom, m_elevLegend, m_roughLegend, m_depthLegend;
-    /// the water's depth legend (shaders/water.frag's ramp), left of the terrain's
-    osg::ref_ptr<osgText::Text> m_depthTitle, m_depthTop, m_depthMid, m_depthBottom;
+    osg::ref_ptr<osg::Geometry> m_barGeom, m_arrowGeom, m_elevLegend, m_roughLegend;
+    /// a legend of the water's ramp (shaders/water.frag): its bar and labels
+    struct RampLegend {
+        osg::ref_ptr<osg::Geometry> bar;
+        osg::ref_ptr<osgText::Text> title, top, mid, bottom;
+        void label(double topValue, bool atLeast);
+        void show(bool shown);
+    };
+    RampLegend m_water;      ///< left of the terrain's
+    RampLegend m_footprint;  ///< left of the water's, or in its place
+    bool m_waterSpeed = false, m_waterShown = false, m_footprintShown = false;
+    double m_depthTop = 1.0;
+    float m_footprintDx = 0.f;
     osg::ref_ptr<osgText::Text> m_barLabel, m_arrowLabel, m_legendTitle, m_legendTop, m_legendMid, m_legendBottom;
     ScaleBar m_bar;
     double m_northAngle = 1.5707963267948966;

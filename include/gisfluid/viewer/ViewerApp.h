@@ -67,6 +67,7 @@ struct ViewerSettings {
     std::shared_ptr<const io::ImageryOnGrid> imagery;  ///< terrain.imagery on the DEM's extent (null: none)
     bool imageryColours = false;    ///< the terrain shows the imagery
     bool footprint = false;         ///< render.footprint max_depth: where the water has been, from the start (key w)
+    double depthMax = 0.0;          ///< render.depth_max: the depth ramp's top (m); <= 0: auto (DepthRamp)
     /// Key o: writes the GIS outputs now, on the simulation's thread between frames (where the
     /// frame hooks that accumulate them run); returns what the HUD says (the paths written).
     /// Empty: nothing to save (the HUD says so).
@@ -142,6 +143,8 @@ public:
     /// Hud::setStageTimesUntimed: why the stage times are not measured ("": they are; a literal).
     void setStageTimesUntimed(const char* why);
     Hud& hud() { return *m_hud; }
+    /// The depth ramp's top in use (m): the water's, the footprint's and their legends'.
+    float depthRampTop() const;
     GpuFluidNode* gpuFluid() { return m_gpuFluid.get(); }
     /// One viewer.frame() (event, update, draw) then glFinish(). The render time goes to
     /// stageMs().render (the simulation's own time inside the update is not counted there).
@@ -219,6 +222,12 @@ private:
     void setUpCamera();
     /// The snapshot's footprint on the terrain, while the terrain shows it.
     void showFootprintOf(const SimulationSnapshot& s);
+    /// The water's depths seen this frame into the ramp; where it grew, every user of it anew.
+    void updateDepthRamp();
+    void applyDepthRamp();
+    DepthRamp m_depthRamp{1.f, 0.0};  ///< made with the graph (the particle radius, render.depth_max)
+    float m_footprintDeepest = 0.f;   ///< of the footprint last shown (m)
+    long m_rampFrame = 0;             ///< the frame of the snapshot the ramp last saw (a reset goes back)
     /// After realize, the window's context current: OSG's GL calls made to reach it where they
     /// do not (another vendor's GLX) or GISFLUID_GL_FORWARD=1 (GlDispatch.h); says when they
     /// cannot (stderr and the Hud).
