@@ -44,6 +44,7 @@
 #include "gisfluid/core/Scene.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/core/Solver.h"
+#include "gisfluid/core/TerrainContact.h"
 #ifdef GISFLUID_BENCH_HAVE_GPU
 #include "gisfluid/gpu/ComputeContext.h"
 #include "gisfluid/gpu/GpuProfiler.h"
@@ -782,6 +783,42 @@ void registerAll() {
         })->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.3);
     }
 #endif
+
+    // The Manning bed's column depths and their gradient (columnDepths) on a stream a particle
+    // or two deep, 40 columns wide, as the Jacksboro flood's: the dense grid over its box, and the
+    // table of occupied columns (the same stream beside one particle far away, which makes the
+    // box too large for the grid), side by side.
+    for (const bool dense : {true, false})
+    for (long n : {32000L, 128000L, 1000000L}) {
+        const std::string name = std::string(dense ? "column_depths/dense/n:" : "column_depths/table/n:") + std::to_string(n);
+        benchmark::RegisterBenchmark(name.c_str(), [n, dense](benchmark::State& st) {
+            const float s = 2.f * kRadius;
+            Particles p;
+            std::uint64_t seed = 12345;
+            auto u = [&seed] { seed = seed * 6364136223846793005ull + 1442695040888963407ull; return float(seed >> 40) / float(1 << 24); };
+            const long columns = n * 2 / 3, width = 40;  // 1.5 particles a column
+            for (long i = 0; i < n; ++i) {
+                const long c = long(u() * float(columns));
+                p.push((float(c % width) + u()) * s, 0.f, (float(c / width) + u()) * s, 0, 0, 0, 0, std::uint32_t(i));
+            }
+            if (!dense) p.push(1e6f, 0.f, -1e6f, 0, 0, 0, 0, std::uint32_t(n));
+            std::vector<float> depth, gx, gz;
+            ColumnDepthTable table;
+            columnDepths(p, s, double(s) * s * s, depth, table, &gx, &gz);
+            if (table.dense != dense) {
+                st.SkipWithError("the path taken is not the one asked for");
+                return;
+            }
+            double t = 0.0;
+            for (auto _ : st) {
+                const double t0 = nowS();
+                columnDepths(p, s, double(s) * s * s, depth, table, &gx, &gz);
+                t += nowS() - t0;
+                benchmark::DoNotOptimize(depth.data());
+            }
+            st.counters["ns_per_particle"] = t * 1e9 / double(st.iterations()) / double(n);
+        })->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.3);
+    }
 
     benchmark::RegisterBenchmark("memory/n:1000000", [](benchmark::State& st) {
         MemoryReport r;

@@ -38,6 +38,83 @@ float frictionVelocity(float ut, float y, const BedFriction& bed) {
 double stricklerRoughness(double manningN) { return std::pow(21.1 * manningN, 6.0); }
 double stricklerManningN(double roughness) { return std::pow(roughness, 1.0 / 6.0) / 21.1; }
 
+namespace {
+
+/// The binomial weights (1 4 6 4 1) / 16 at offsets -2..2, zero beyond.
+float binomial(int k) {
+    constexpr float kW[5] = {1.f, 4.f, 6.f, 4.f, 1.f};
+    return k >= -2 && k <= 2 ? kW[k + 2] / 16.f : 0.f;
+}
+
+/// columnDepths over a dense grid of the columns' bounding box, where it is small enough
+/// (kDenseColumnsPerParticle): the raw volumes, then the separable smoothing, x then z. @return
+/// false (nothing done) where the box is too large.
+bool denseColumnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth,
+                       ColumnDepthTable& table, std::vector<float>* gradX, std::vector<float>* gradZ) {
+    const std::size_t n = p.size();
+    const bool grad = gradX && gradZ;
+    const int reach = grad ? 3 : 2;  // the stencil's half width: 2, 3 with the gradient's difference
+    const float inv = 1.f / spacing;
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!std::isfinite(p.x[i]) || !std::isfinite(p.z[i])) continue;
+        const double cx = std::floor(double(p.x[i] * inv)), cz = std::floor(double(p.z[i] * inv));
+        lo[0] = std::min(lo[0], cx), hi[0] = std::max(hi[0], cx);
+        lo[1] = std::min(lo[1], cz), hi[1] = std::max(hi[1], cz);
+    }
+    if (!(lo[0] <= hi[0])) {  // no finite particle: all depths 0
+        table.dense = true;
+        return true;
+    }
+    const double w = hi[0] - lo[0] + 1.0 + 2.0 * reach, h = hi[1] - lo[1] + 1.0 + 2.0 * reach;
+    if (w * h > double(std::max<std::size_t>(4096, kDenseColumnsPerParticle * n))) return false;
+    const std::size_t W = std::size_t(w), H = std::size_t(h), cells = W * H;
+    const std::int64_t x0 = std::int64_t(lo[0]) - reach, z0 = std::int64_t(lo[1]) - reach;
+    table.raw.assign(cells, 0.f);
+    table.cell.assign(n, -1);
+    const float share = float(particleVolume) / (spacing * spacing);
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!std::isfinite(p.x[i]) || !std::isfinite(p.z[i])) continue;
+        const std::size_t c = std::size_t(std::int64_t(std::floor(p.x[i] * inv)) - x0) +
+                              W * std::size_t(std::int64_t(std::floor(p.z[i] * inv)) - z0);
+        table.cell[i] = std::int32_t(c);
+        table.raw[c] += share;
+    }
+    // along x: the weights w, and (the gradient) w(k-1) - w(k+1); the margin's cells stay 0
+    table.alongX.assign(cells, 0.f);
+    if (grad) table.alongXGrad.assign(cells, 0.f);
+    for (std::size_t j = std::size_t(reach); j + std::size_t(reach) < H; ++j)
+        for (std::size_t i = std::size_t(reach); i + std::size_t(reach) < W; ++i) {
+            const float* row = &table.raw[j * W + i];
+            float sm = 0.f, d = 0.f;
+            for (int k = -2; k <= 2; ++k) sm += binomial(k) * row[k];
+            if (grad)
+                for (int k = -3; k <= 3; ++k) d += (binomial(k - 1) - binomial(k + 1)) * row[k];
+            table.alongX[j * W + i] = sm;
+            if (grad) table.alongXGrad[j * W + i] = d;
+        }
+    // along z at each particle's column (the columns' x smoothing holds the margin's too)
+    const std::ptrdiff_t stride = std::ptrdiff_t(W);
+    for (std::size_t i = 0; i < n; ++i) {
+        if (table.cell[i] < 0) continue;
+        const float* a = &table.alongX[std::size_t(table.cell[i])];
+        float sum = 0.f;
+        for (int k = -2; k <= 2; ++k) sum += binomial(k) * a[k * stride];
+        depth[i] = sum;
+        if (!grad) continue;
+        const float* d = &table.alongXGrad[std::size_t(table.cell[i])];
+        float gx = 0.f, gz = 0.f;
+        for (int k = -2; k <= 2; ++k) gx += binomial(k) * d[k * stride];
+        for (int k = -3; k <= 3; ++k) gz += (binomial(k - 1) - binomial(k + 1)) * a[k * stride];
+        (*gradX)[i] = gx * 0.5f * inv;
+        (*gradZ)[i] = gz * 0.5f * inv;
+    }
+    table.dense = true;
+    return true;
+}
+
+}  // namespace
+
 void columnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth) {
     ColumnDepthTable table;
     columnDepths(p, spacing, particleVolume, depth, table);
@@ -52,7 +129,9 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
         gradX->assign(n, 0.f);
         gradZ->assign(n, 0.f);
     }
+    table.dense = false;
     if (n == 0 || !(spacing > 0.f)) return;
+    if (denseColumnDepths(p, spacing, particleVolume, depth, table, gradX, gradZ)) return;
     // open addressing over the occupied columns: key (column x, column z), the volume per area
     std::size_t cap = 16;
     while (cap < 2 * n) cap <<= 1;
@@ -85,11 +164,7 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
         keys[h] = key;
         vals[h] += share;
     }
-    // the binomial weights (1 4 6 4 1) / 16 at offsets -2..2, zero beyond
-    auto w = [](int k) {
-        constexpr float kW[5] = {1.f, 4.f, 6.f, 4.f, 1.f};
-        return k >= -2 && k <= 2 ? kW[k + 2] / 16.f : 0.f;
-    };
+    auto w = binomial;
     for (std::size_t i = 0; i < n; ++i) {
         if (own[i] == kEmpty) continue;
         const std::size_t self = slot(own[i]);

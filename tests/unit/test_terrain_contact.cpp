@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -510,4 +511,62 @@ TEST(BedFriction, SheetPressurePushesFromDeepToShallowWater) {
         EXPECT_EQ(none.ax[q], 0.f);
         EXPECT_EQ(high.ax[q], 0.f);
     }
+}
+
+// The column depths and their gradient, on the dense grid (water within a small box) and on
+// the table of occupied columns (the same water beside a particle far away, which makes the box
+// too large), against a brute force over every pair of particles: the binomial weights of their
+// columns' offsets, w(dx) w(dz) V / s², and the central difference of that sum.
+TEST(BedFriction, ColumnDepthsOnTheDenseGridAndTheTableAreTheBruteForces) {
+    const float s = 0.5f;
+    const double V = double(s) * s * s;
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    Particles p;
+    for (std::uint32_t i = 0; i < 2500; ++i) {  // uneven columns over 30 x 20 of them, some deep
+        const float x = -3.f + 15.f * u(rng) * u(rng) + 4.f * u(rng), z = 2.f + 10.f * u(rng);
+        p.push(x, 1.f, z, 0, 0, 0, 0, i);
+    }
+    auto w = [](int k) { return k >= -2 && k <= 2 ? std::array<float, 5>{1, 4, 6, 4, 1}[std::size_t(k + 2)] / 16.f : 0.f; };
+    auto col = [&](float v) { return int(std::floor(v / s)); };
+    auto brute = [&](std::size_t i, int ox, int oz) {  // the smoothed depth at column offset (ox, oz) from i's
+        double sum = 0.0;
+        for (std::size_t j = 0; j < p.size(); ++j)
+            sum += double(w(col(p.x[j]) - col(p.x[i]) - ox)) * w(col(p.z[j]) - col(p.z[i]) - oz) * V / (double(s) * s);
+        return sum;
+    };
+    std::vector<float> depth, gx, gz;
+    ColumnDepthTable table;
+    columnDepths(p, s, V, depth, table, &gx, &gz);
+    ASSERT_TRUE(table.dense);
+    Particles far = p;
+    far.push(1e5f, 1.f, -1e5f, 0, 0, 0, 0, 99999);
+    std::vector<float> depthT, gxT, gzT;
+    ColumnDepthTable hashed;
+    columnDepths(far, s, V, depthT, hashed, &gxT, &gzT);
+    ASSERT_FALSE(hashed.dense) << "the far particle's box is 2e5 columns wide";
+    double deepest = 0.0;
+    for (std::size_t i = 0; i < p.size(); i += 7) {
+        const double h = brute(i, 0, 0);
+        const double dx = (brute(i, 1, 0) - brute(i, -1, 0)) / (2.0 * s), dz = (brute(i, 0, 1) - brute(i, 0, -1)) / (2.0 * s);
+        deepest = std::max(deepest, h);
+        EXPECT_NEAR(depth[i], h, 1e-5 * std::max(1.0, h)) << i;
+        EXPECT_NEAR(gx[i], dx, 1e-4 * std::max(1.0, std::abs(dx))) << i;
+        EXPECT_NEAR(gz[i], dz, 1e-4 * std::max(1.0, std::abs(dz))) << i;
+        EXPECT_NEAR(depthT[i], h, 1e-5 * std::max(1.0, h)) << i;
+        EXPECT_NEAR(gxT[i], dx, 1e-4 * std::max(1.0, std::abs(dx))) << i;
+        EXPECT_NEAR(gzT[i], dz, 1e-4 * std::max(1.0, std::abs(dz))) << i;
+    }
+    EXPECT_GT(deepest, 4.0 * s) << "the columns are uneven: some hold several layers";
+    // without the gradient, the depth alone on both paths
+    std::vector<float> d2;
+    columnDepths(p, s, V, d2, table);
+    EXPECT_TRUE(table.dense);
+    for (std::size_t i = 0; i < p.size(); ++i) EXPECT_NEAR(d2[i], depth[i], 1e-6f * std::max(1.f, depth[i]));
+    // a non-finite particle reads 0 and moves no one else's depth
+    Particles bad = p;
+    bad.x[0] = std::nanf("");
+    std::vector<float> d3;
+    columnDepths(bad, s, V, d3, table);
+    EXPECT_EQ(d3[0], 0.f);
 }
