@@ -785,13 +785,13 @@ void registerAll() {
 #endif
 
     // The Manning bed's column depths and their gradient (columnDepths) on a stream a particle
-    // or two deep, 40 columns wide, as the Jacksboro flood's: the dense grid over its box, and the
-    // table of occupied columns (the same stream beside one particle far away, which makes the
-    // box too large for the grid), side by side.
-    for (const bool dense : {true, false})
+    // or two deep, 40 columns wide, as the Jacksboro flood's, running diagonally across the DEM
+    // (its box 27x wider than the stream): over the tiles, and over the table of occupied
+    // columns (ColumnDepthTable::useTiles false), side by side.
+    for (const bool tiled : {true, false})
     for (long n : {32000L, 128000L, 1000000L}) {
-        const std::string name = std::string(dense ? "column_depths/dense/n:" : "column_depths/table/n:") + std::to_string(n);
-        benchmark::RegisterBenchmark(name.c_str(), [n, dense](benchmark::State& st) {
+        const std::string name = std::string(tiled ? "column_depths/tiles/n:" : "column_depths/table/n:") + std::to_string(n);
+        benchmark::RegisterBenchmark(name.c_str(), [n, tiled](benchmark::State& st) {
             const float s = 2.f * kRadius;
             Particles p;
             std::uint64_t seed = 12345;
@@ -799,13 +799,14 @@ void registerAll() {
             const long columns = n * 2 / 3, width = 40;  // 1.5 particles a column
             for (long i = 0; i < n; ++i) {
                 const long c = long(u() * float(columns));
-                p.push((float(c % width) + u()) * s, 0.f, (float(c / width) + u()) * s, 0, 0, 0, 0, std::uint32_t(i));
+                const float along = float(c / width) + u(), across = float(c % width) + u();
+                p.push((along + across) * 0.7071f * s, 0.f, (along - across) * 0.7071f * s, 0, 0, 0, 0, std::uint32_t(i));
             }
-            if (!dense) p.push(1e6f, 0.f, -1e6f, 0, 0, 0, 0, std::uint32_t(n));
             std::vector<float> depth, gx, gz;
             ColumnDepthTable table;
+            table.useTiles = tiled;
             columnDepths(p, s, double(s) * s * s, depth, table, &gx, &gz);
-            if (table.dense != dense) {
+            if (table.tiled != tiled) {
                 st.SkipWithError("the path taken is not the one asked for");
                 return;
             }

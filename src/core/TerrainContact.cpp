@@ -46,70 +46,110 @@ float binomial(int k) {
     return k >= -2 && k <= 2 ? kW[k + 2] / 16.f : 0.f;
 }
 
-/// columnDepths over a dense grid of the columns' bounding box, where it is small enough
-/// (kDenseColumnsPerParticle): the raw volumes, then the separable smoothing, x then z. @return
-/// false (nothing done) where the box is too large.
-bool denseColumnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth,
+/// columnDepths over the tiles of kColumnTile x kColumnTile columns that hold water, each a
+/// dense grid with a margin of `reach` columns copied from its neighbours: the raw volumes, then
+/// the separable smoothing, x then z, as over one grid. @return false (nothing done) where the
+/// tiles would hold more than kTiledCellsPerParticle cells a particle (water scattered as spray).
+bool tiledColumnDepths(const Particles& p, float spacing, double particleVolume, std::vector<float>& depth,
                        ColumnDepthTable& table, std::vector<float>* gradX, std::vector<float>* gradZ) {
+    constexpr std::int64_t T = kColumnTile;
     const std::size_t n = p.size();
     const bool grad = gradX && gradZ;
-    const int reach = grad ? 3 : 2;  // the stencil's half width: 2, 3 with the gradient's difference
+    const std::int64_t R = grad ? 3 : 2;  // the stencil's half width: 2, 3 with the gradient's difference
+    const std::int64_t P = T + 2 * R;     // a tile's side with its margins
+    const std::size_t P2 = std::size_t(P * P);
     const float inv = 1.f / spacing;
-    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    // each particle's tile (open addressing over the tiles: key tz << 32 | tx) and cell in it
+    std::size_t cap = 16;
+    while (cap < 2 * n) cap <<= 1;
+    int bits = 0;
+    while ((std::size_t(1) << bits) < cap) ++bits;
+    constexpr std::int64_t kEmpty = std::numeric_limits<std::int64_t>::min(), kStride = std::int64_t(1) << 32;
+    std::vector<std::int64_t>& keys = table.keys;
+    keys.assign(cap, kEmpty);
+    table.tileOfSlot.resize(cap);
+    table.tiles.clear();
+    auto slot = [&](std::int64_t key) {
+        std::size_t h = std::size_t((std::uint64_t(key) * 0x9E3779B97F4A7C15ull) >> (64 - bits));
+        while (keys[h] != kEmpty && keys[h] != key) h = (h + 1) & (cap - 1);
+        return h;
+    };
+    auto floorDiv = [](std::int64_t a) { return a >= 0 ? a / T : -((-a + T - 1) / T); };
+    table.own.assign(n, -1);
+    std::int64_t lastKey = kEmpty, lastTile = 0;  // the particles come in the grid's order: runs share a tile
     for (std::size_t i = 0; i < n; ++i) {
         if (!std::isfinite(p.x[i]) || !std::isfinite(p.z[i])) continue;
-        const double cx = std::floor(double(p.x[i] * inv)), cz = std::floor(double(p.z[i] * inv));
-        lo[0] = std::min(lo[0], cx), hi[0] = std::max(hi[0], cx);
-        lo[1] = std::min(lo[1], cz), hi[1] = std::max(hi[1], cz);
+        const float fx = std::floor(p.x[i] * inv), fz = std::floor(p.z[i] * inv);
+        if (!(std::abs(fx) < 1e15f) || !(std::abs(fz) < 1e15f)) continue;  // past any DEM: no column
+        const std::int64_t cx = std::int64_t(fx), cz = std::int64_t(fz), tx = floorDiv(cx), tz = floorDiv(cz);
+        const std::int64_t key = tz * kStride + tx;
+        if (key != lastKey) {
+            const std::size_t h = slot(key);
+            if (keys[h] == kEmpty) {
+                keys[h] = key;
+                table.tileOfSlot[h] = std::int64_t(table.tiles.size());
+                table.tiles.push_back({tx, tz});
+            }
+            lastKey = key;
+            lastTile = table.tileOfSlot[h];
+        }
+        table.own[i] = lastTile * std::int64_t(P2) + (cz - tz * T + R) * P + (cx - tx * T + R);
     }
-    if (!(lo[0] <= hi[0])) {  // no finite particle: all depths 0
-        table.dense = true;
-        return true;
-    }
-    const double w = hi[0] - lo[0] + 1.0 + 2.0 * reach, h = hi[1] - lo[1] + 1.0 + 2.0 * reach;
-    if (w * h > double(std::max<std::size_t>(4096, kDenseColumnsPerParticle * n))) return false;
-    const std::size_t W = std::size_t(w), H = std::size_t(h), cells = W * H;
-    const std::int64_t x0 = std::int64_t(lo[0]) - reach, z0 = std::int64_t(lo[1]) - reach;
-    table.raw.assign(cells, 0.f);
-    table.cell.assign(n, -1);
+    const std::size_t tiles = table.tiles.size(), cells = tiles * P2;
+    if (cells > std::max<std::size_t>(4096, kTiledCellsPerParticle * n)) return false;
     const float share = float(particleVolume) / (spacing * spacing);
-    for (std::size_t i = 0; i < n; ++i) {
-        if (!std::isfinite(p.x[i]) || !std::isfinite(p.z[i])) continue;
-        const std::size_t c = std::size_t(std::int64_t(std::floor(p.x[i] * inv)) - x0) +
-                              W * std::size_t(std::int64_t(std::floor(p.z[i] * inv)) - z0);
-        table.cell[i] = std::int32_t(c);
-        table.raw[c] += share;
-    }
-    // along x: the weights w, and (the gradient) w(k-1) - w(k+1); the margin's cells stay 0
+    table.raw.assign(cells, 0.f);
+    for (std::size_t i = 0; i < n; ++i)
+        if (table.own[i] >= 0) table.raw[std::size_t(table.own[i])] += share;
+    // the margins: each of the 8 neighbouring tiles' columns within `reach` of the tile
+    for (std::size_t t = 0; t < tiles; ++t)
+        for (std::int64_t dtz = -1; dtz <= 1; ++dtz)
+            for (std::int64_t dtx = -1; dtx <= 1; ++dtx) {
+                if (dtx == 0 && dtz == 0) continue;
+                const std::size_t h = slot((table.tiles[t][1] + dtz) * kStride + table.tiles[t][0] + dtx);
+                if (keys[h] == kEmpty) continue;
+                const float* from = &table.raw[std::size_t(table.tileOfSlot[h]) * P2];
+                float* to = &table.raw[t * P2];
+                // this tile's cells (x, z) over the neighbour's interior: x - dtx T in [R, R + T)
+                const std::int64_t x0 = std::max<std::int64_t>(0, R + dtx * T), x1 = std::min(P, R + dtx * T + T);
+                const std::int64_t z0 = std::max<std::int64_t>(0, R + dtz * T), z1 = std::min(P, R + dtz * T + T);
+                for (std::int64_t z = z0; z < z1; ++z)
+                    for (std::int64_t x = x0; x < x1; ++x) to[z * P + x] = from[(z - dtz * T) * P + (x - dtx * T)];
+            }
+    // along x at the interior's columns, every row (the margins' too): the weights w, and (the
+    // gradient) w(k-1) - w(k+1)
     table.alongX.assign(cells, 0.f);
     if (grad) table.alongXGrad.assign(cells, 0.f);
-    for (std::size_t j = std::size_t(reach); j + std::size_t(reach) < H; ++j)
-        for (std::size_t i = std::size_t(reach); i + std::size_t(reach) < W; ++i) {
-            const float* row = &table.raw[j * W + i];
-            float sm = 0.f, d = 0.f;
-            for (int k = -2; k <= 2; ++k) sm += binomial(k) * row[k];
-            if (grad)
+    for (std::size_t t = 0; t < tiles; ++t)
+        for (std::int64_t z = 0; z < P; ++z)
+            for (std::int64_t x = R; x < R + T; ++x) {
+                const std::size_t c = t * P2 + std::size_t(z * P + x);
+                const float* row = &table.raw[c];
+                float sm = 0.f;
+                for (int k = -2; k <= 2; ++k) sm += binomial(k) * row[k];
+                table.alongX[c] = sm;
+                if (!grad) continue;
+                float d = 0.f;
                 for (int k = -3; k <= 3; ++k) d += (binomial(k - 1) - binomial(k + 1)) * row[k];
-            table.alongX[j * W + i] = sm;
-            if (grad) table.alongXGrad[j * W + i] = d;
-        }
-    // along z at each particle's column (the columns' x smoothing holds the margin's too)
-    const std::ptrdiff_t stride = std::ptrdiff_t(W);
+                table.alongXGrad[c] = d;
+            }
+    // along z at each particle's column
+    const std::ptrdiff_t stride = std::ptrdiff_t(P);
     for (std::size_t i = 0; i < n; ++i) {
-        if (table.cell[i] < 0) continue;
-        const float* a = &table.alongX[std::size_t(table.cell[i])];
+        if (table.own[i] < 0) continue;
+        const float* a = &table.alongX[std::size_t(table.own[i])];
         float sum = 0.f;
         for (int k = -2; k <= 2; ++k) sum += binomial(k) * a[k * stride];
         depth[i] = sum;
         if (!grad) continue;
-        const float* d = &table.alongXGrad[std::size_t(table.cell[i])];
+        const float* d = &table.alongXGrad[std::size_t(table.own[i])];
         float gx = 0.f, gz = 0.f;
         for (int k = -2; k <= 2; ++k) gx += binomial(k) * d[k * stride];
         for (int k = -3; k <= 3; ++k) gz += (binomial(k - 1) - binomial(k + 1)) * a[k * stride];
         (*gradX)[i] = gx * 0.5f * inv;
         (*gradZ)[i] = gz * 0.5f * inv;
     }
-    table.dense = true;
+    table.tiled = true;
     return true;
 }
 
@@ -129,9 +169,9 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
         gradX->assign(n, 0.f);
         gradZ->assign(n, 0.f);
     }
-    table.dense = false;
+    table.tiled = false;
     if (n == 0 || !(spacing > 0.f)) return;
-    if (denseColumnDepths(p, spacing, particleVolume, depth, table, gradX, gradZ)) return;
+    if (table.useTiles && tiledColumnDepths(p, spacing, particleVolume, depth, table, gradX, gradZ)) return;
     // open addressing over the occupied columns: key (column x, column z), the volume per area
     std::size_t cap = 16;
     while (cap < 2 * n) cap <<= 1;

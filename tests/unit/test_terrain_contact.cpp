@@ -513,11 +513,11 @@ TEST(BedFriction, SheetPressurePushesFromDeepToShallowWater) {
     }
 }
 
-// The column depths and their gradient, on the dense grid (water within a small box) and on
-// the table of occupied columns (the same water beside a particle far away, which makes the box
-// too large), against a brute force over every pair of particles: the binomial weights of their
-// columns' offsets, w(dx) w(dz) V / s², and the central difference of that sum.
-TEST(BedFriction, ColumnDepthsOnTheDenseGridAndTheTableAreTheBruteForces) {
+// The column depths and their gradient, over the tiles and over the table of occupied columns
+// (the same water, and with spray scattered far away, a tile a particle, which the tiles leave
+// to the table), against a brute force over every pair of particles: the binomial weights of
+// their columns' offsets, w(dx) w(dz) V / s², and the central difference of that sum.
+TEST(BedFriction, ColumnDepthsOverTheTilesAndTheTableAreTheBruteForces) {
     const float s = 0.5f;
     const double V = double(s) * s * s;
     std::mt19937 rng(7);
@@ -538,13 +538,22 @@ TEST(BedFriction, ColumnDepthsOnTheDenseGridAndTheTableAreTheBruteForces) {
     std::vector<float> depth, gx, gz;
     ColumnDepthTable table;
     columnDepths(p, s, V, depth, table, &gx, &gz);
-    ASSERT_TRUE(table.dense);
-    Particles far = p;
-    far.push(1e5f, 1.f, -1e5f, 0, 0, 0, 0, 99999);
+    ASSERT_TRUE(table.tiled);
+    Particles far = p;  // + spray: 4000 drops 20 columns apart, each its own tile
+    for (std::uint32_t k = 0; k < 4000; ++k)
+        far.push(500.f + 10.f * float(k % 64), 1.f, -300.f + 10.f * float(k / 64), 0, 0, 0, 0, 10000 + k);
     std::vector<float> depthT, gxT, gzT;
     ColumnDepthTable hashed;
     columnDepths(far, s, V, depthT, hashed, &gxT, &gzT);
-    ASSERT_FALSE(hashed.dense) << "the far particle's box is 2e5 columns wide";
+    ASSERT_FALSE(hashed.tiled) << "a tile a drop is more cells than the tiles take";
+    // the same water over the table, asked for
+    std::vector<float> depthA, gxA, gzA;
+    ColumnDepthTable asked;
+    asked.useTiles = false;
+    columnDepths(p, s, V, depthA, asked, &gxA, &gzA);
+    ASSERT_FALSE(asked.tiled);
+    // a drop alone reads the lone particle's film, (6/16)² of a layer, on both paths
+    EXPECT_NEAR(depthT[p.size()], 36.f / 256.f * s, 1e-6f);
     double deepest = 0.0;
     for (std::size_t i = 0; i < p.size(); i += 7) {
         const double h = brute(i, 0, 0);
@@ -556,12 +565,14 @@ TEST(BedFriction, ColumnDepthsOnTheDenseGridAndTheTableAreTheBruteForces) {
         EXPECT_NEAR(depthT[i], h, 1e-5 * std::max(1.0, h)) << i;
         EXPECT_NEAR(gxT[i], dx, 1e-4 * std::max(1.0, std::abs(dx))) << i;
         EXPECT_NEAR(gzT[i], dz, 1e-4 * std::max(1.0, std::abs(dz))) << i;
+        EXPECT_NEAR(depthA[i], h, 1e-5 * std::max(1.0, h)) << i;
+        EXPECT_NEAR(gxA[i], dx, 1e-4 * std::max(1.0, std::abs(dx))) << i;
     }
     EXPECT_GT(deepest, 4.0 * s) << "the columns are uneven: some hold several layers";
     // without the gradient, the depth alone on both paths
     std::vector<float> d2;
     columnDepths(p, s, V, d2, table);
-    EXPECT_TRUE(table.dense);
+    EXPECT_TRUE(table.tiled);
     for (std::size_t i = 0; i < p.size(); ++i) EXPECT_NEAR(d2[i], depth[i], 1e-6f * std::max(1.f, depth[i]));
     // a non-finite particle reads 0 and moves no one else's depth
     Particles bad = p;

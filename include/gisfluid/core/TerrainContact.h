@@ -31,6 +31,7 @@
 /// reflected and damped; each such correction is counted (`guard_corrections`).
 #include <cstddef>
 #include <cstdint>
+#include <array>
 #include <vector>
 
 #include "gisfluid/core/Heightfield.h"
@@ -72,21 +73,25 @@ struct BedFriction {
 /// columns around (the kernel's support) by binomial weights (1 4 6 4 1)² / 256, read at the particle's
 /// column. A sheet at rest spacing reads its thickness (k layers: 2 r k); a lone particle 36/256 of 2r,
 /// 0.28 r, the thin film it would be were it spread (3 x 3 columns read 0.5 r; docs/validation.md).
-/// Cost O(particles): where the columns' bounding box (with the stencil's margin) holds at most
-/// kDenseColumnsPerParticle cells a particle, a dense grid over it smoothed axis by axis (the
-/// binomial weights are separable: 5 + 5 taps a cell, 7 + 5 twice with the gradient); else, for
-/// water scattered over a wide DEM, an open-addressing table of the occupied columns, 25 (45)
-/// probes a column. The two agree to float rounding (test_terrain_contact).
-/// The table columnDepths() fills, kept by the caller so that a step allocates nothing.
+/// Cost O(particles): over the tiles of kColumnTile x kColumnTile columns that hold water, each
+/// a dense grid with a margin copied from its neighbours and smoothed axis by axis (the binomial
+/// weights are separable: 5 + 5 taps a cell, 7 + 5 twice with the gradient), where those tiles
+/// hold at most kTiledCellsPerParticle cells a particle (a lake, a stream, a sheet); else (water
+/// scattered as spray, a tile or more a particle) an open-addressing table of the occupied
+/// columns, 25 (45) probes a column. The two agree to float rounding (test_terrain_contact).
+constexpr std::int64_t kColumnTile = 8;
+constexpr std::size_t kTiledCellsPerParticle = 32;
+/// The tables columnDepths() fills, kept by the caller so that a step allocates nothing.
 struct ColumnDepthTable {
     std::vector<std::int64_t> keys, own;
     std::vector<float> vals;
     std::vector<float> smoothed;  ///< per slot: the smoothed depth and its gradient (x, z), once a column
-    std::vector<float> raw, alongX, alongXGrad;  ///< the dense grid's volumes, and smoothed along x
-    std::vector<std::int32_t> cell;             ///< the dense grid's cell of each particle (-1: none)
-    bool dense = false;  ///< the last call took the dense grid
+    std::vector<float> raw, alongX, alongXGrad;   ///< the tiles' volumes, and smoothed along x
+    std::vector<std::int64_t> tileOfSlot;         ///< the tile of each slot of `keys` (the tiled path)
+    std::vector<std::array<std::int64_t, 2>> tiles;  ///< each tile's (x, z) in tiles
+    bool tiled = false;     ///< the last call took the tiles
+    bool useTiles = true;   ///< false: the table always (the bench's side by side)
 };
-constexpr std::size_t kDenseColumnsPerParticle = 8;
 /// With gradX and gradZ, also the horizontal gradient of the smoothed depth at the particle's
 /// column (the central difference over the two neighbouring columns), for the depth-averaged
 /// pressure of a sheet thinner than a layer (BedFriction::columnPressure).
