@@ -1,5 +1,6 @@
 #include "gisfluid/core/NeighborGrid.h"
 
+#include <algorithm>
 #include <limits>
 
 namespace gisfluid {
@@ -31,9 +32,11 @@ void GridGeometry::fit(const float* x, const float* y, const float* z, std::size
     };
     dimX = dim(0); dimY = dim(1); dimZ = dim(2);
     const double cells = double(dimX) * double(dimY) * double(dimZ);
-    // Dense eq. (3.2) indexing while the box holds at most ~8 cells per particle; beyond that
-    // a hashed table of ~2n buckets keeps memory O(n).
-    const double denseLimit = 8.0 * double(n) + 4096.0;
+    // Dense eq. (3.2) indexing while the box holds at most ~8 cells per particle, or at most
+    // kDenseCellsAlways cells (a 1 MB table, a prefix sum of ~0.1 ms a build: a small stream
+    // over a wide valley keeps the dense grid's contiguous, pruned stencil rows); beyond that a
+    // hashed table of ~2n buckets keeps memory O(n).
+    const double denseLimit = std::max(8.0 * double(n), double(kDenseCellsAlways)) + 4096.0;
     if (cells <= denseLimit) {
         hashed = false;
         tableSize = std::uint32_t(cells);
@@ -47,6 +50,10 @@ void GridGeometry::fit(const float* x, const float* y, const float* z, std::size
 
 int GridGeometry::stencilKeys(int ix, int iy, int iz, std::uint32_t keys[27]) const {
     int nk = 0;
+    // Two stencil cells of a hashed grid may share a bucket, which must be visited once. A
+    // 128-bit filter of the keys seen tells most new keys at once: 27 keys set ~2.7 of its bits
+    // twice, so the linear search over the keys so far runs ~3 times a stencil, not 27.
+    std::uint64_t seenBits[2] = {0, 0};
     for (int dy = -1; dy <= 1; ++dy) {
         const std::int64_t cy = iy + dy;
         if (cy < 0 || cy >= dimY) continue;
@@ -58,8 +65,14 @@ int GridGeometry::stencilKeys(int ix, int iy, int iz, std::uint32_t keys[27]) co
                 if (cx < 0 || cx >= dimX) continue;
                 const std::uint32_t k = key(cx, cy, cz);
                 bool seen = false;
-                if (hashed)  // two stencil cells may share a bucket: visit it once
-                    for (int q = 0; q < nk; ++q) seen |= (keys[q] == k);
+                if (hashed) {
+                    const std::uint32_t bit = (k ^ (k >> 7) ^ (k >> 14)) & 127u;
+                    std::uint64_t& word = seenBits[bit >> 6];
+                    const std::uint64_t mask = std::uint64_t(1) << (bit & 63u);
+                    if (word & mask)
+                        for (int q = 0; q < nk; ++q) seen |= (keys[q] == k);
+                    word |= mask;
+                }
                 if (!seen) keys[nk++] = k;
             }
         }

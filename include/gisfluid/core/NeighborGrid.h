@@ -27,6 +27,9 @@ namespace gisfluid {
 /// The cell lattice over a set of points: eq. (3.1) cell coordinates relative to the bounding
 /// box's minimum corner (so negative coordinates need no special case), eq. (3.2) index, or its
 /// hash when the box is too sparse for a dense index.
+/// A box of up to this many cells gets the dense index whatever the particle count (GridGeometry::fit).
+constexpr std::size_t kDenseCellsAlways = 262144;
+
 struct GridGeometry {
     float cellSize = 1.f, invCell = 1.f;
     float minX = 0.f, minY = 0.f, minZ = 0.f;
