@@ -499,6 +499,16 @@ bool isRound(float v) {  // 1, 2 or 5 x 10^k
     return false;
 }
 
+/// A small off-screen image of the bowl's water, quiet.
+ViewerSettings smallOffscreen() {
+    ViewerSettings vs;
+    vs.offscreen = true;
+    vs.width = 320;
+    vs.height = 200;
+    vs.quiet = true;
+    return vs;
+}
+
 std::string atLeast(float v) {
     char text[32];
     std::snprintf(text, sizeof text, ">= %g", double(v));
@@ -512,11 +522,7 @@ std::string atLeast(float v) {
 // the water's tells speed.
 TEST(DepthRamp, TheWaterTheFootprintAndTheirLegendsShareTheRampGrownWithTheWater) {
     BowlWithBlock w;
-    ViewerSettings vs;
-    vs.offscreen = true;
-    vs.width = 320;
-    vs.height = 200;
-    vs.quiet = true;
+    ViewerSettings vs = smallOffscreen();
     vs.footprint = true;
     ViewerApp app(w.sim, vs);
     ASSERT_NE(app.fluid(), nullptr);
@@ -547,11 +553,7 @@ TEST(DepthRamp, TheWaterTheFootprintAndTheirLegendsShareTheRampGrownWithTheWater
 
 TEST(DepthRamp, ASceneDepthMaxIsTheRampWhateverTheWater) {
     BowlWithBlock w;
-    ViewerSettings vs;
-    vs.offscreen = true;
-    vs.width = 320;
-    vs.height = 200;
-    vs.quiet = true;
+    ViewerSettings vs = smallOffscreen();
     vs.depthMax = 0.3;
     ViewerApp app(w.sim, vs);
     for (int f = 0; f < 40; ++f) app.renderFrame();
