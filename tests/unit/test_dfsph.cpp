@@ -142,55 +142,70 @@ TEST(Dfsph, NeighbourListsHoldExactlyThePairsWithinTheSupport) {
     // prepare() writes each slot's pairs once for the solves: against brute force over all
     // pairs of a jittered cloud, every pair within h (self excluded) must be there once, with
     // the cubic spline's gradient, and nothing else (the padding is skipped by the accessor).
+    // On the dense grid, and on the hashed one (the same cloud and a particle 100 m away: its
+    // unpruned buckets are walked in packed lane blocks), with the same densities.
     const float h = 0.04f;
-    Particles p;
-    std::uint32_t seed = 12345u;
-    auto rnd = [&]() {
-        seed = seed * 1664525u + 1013904223u;
-        return float(seed >> 8) / float(1u << 24);
-    };
-    for (int i = 0; i < 10; ++i)
-        for (int j = 0; j < 10; ++j)
-            for (int k = 0; k < 10; ++k) {
-                const std::size_t n = p.size();
-                p.resize(n + 1);
-                p.x[n] = 0.02f * float(i) + 0.012f * rnd();
-                p.y[n] = 0.02f * float(j) + 0.012f * rnd();
-                p.z[n] = 0.02f * float(k) + 0.012f * rnd();
-            }
-    const std::size_t n = p.size();
-    CountingSortGrid grid;
-    grid.build(p.x.data(), p.y.data(), p.z.data(), n, h);
-    SolverParams sp;
-    sp.supportRadius = h;
-    sp.particleMass = 1000.f * 0.02f * 0.02f * 0.02f;
-    DfsphSolver solver(sp);
-    StageTimes ms;
-    solver.prepare(p, grid, nullptr, WallBox{}, ms);
-    const CubicSplineKernel W(h);
-    std::size_t pairs = 0;
-    for (std::uint32_t s = 0; s < n; ++s) {
-        const std::uint32_t i = grid.particleOf(s);
-        std::vector<int> seen(n, 0);
-        solver.forEachPairOf(s, [&](std::uint32_t js, float gx, float gy, float gz) {
-            const std::uint32_t j = grid.particleOf(js);
-            ++seen[j];
-            const float dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
-            const float rr = std::sqrt(dx * dx + dy * dy + dz * dz), g = W.gradFactor(rr);
-            const float tol = 1e-4f * std::fabs(W.gradFactor(0.5f * h)) * h;
-            EXPECT_NEAR(gx, g * dx, tol);
-            EXPECT_NEAR(gy, g * dy, tol);
-            EXPECT_NEAR(gz, g * dz, tol);
-        });
-        for (std::uint32_t j = 0; j < n; ++j) {
-            const float dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
-            const float r2 = dx * dx + dy * dy + dz * dz;
-            const bool pair = j != i && r2 < h * h && W.gradFactor(std::sqrt(r2)) != 0.f;
-            ASSERT_EQ(seen[j], pair ? 1 : 0) << "slot " << s << " particle " << i << " neighbour " << j;
-            pairs += pair ? 1 : 0;
+    std::vector<float> densities[2];
+    for (int hashedGrid = 0; hashedGrid < 2; ++hashedGrid) {
+        Particles p;
+        std::uint32_t seed = 12345u;
+        auto rnd = [&]() {
+            seed = seed * 1664525u + 1013904223u;
+            return float(seed >> 8) / float(1u << 24);
+        };
+        for (int i = 0; i < 10; ++i)
+            for (int j = 0; j < 10; ++j)
+                for (int k = 0; k < 10; ++k) {
+                    const std::size_t n = p.size();
+                    p.resize(n + 1);
+                    p.x[n] = 0.02f * float(i) + 0.012f * rnd();
+                    p.y[n] = 0.02f * float(j) + 0.012f * rnd();
+                    p.z[n] = 0.02f * float(k) + 0.012f * rnd();
+                }
+        if (hashedGrid) {
+            const std::size_t n = p.size();
+            p.resize(n + 1);
+            p.x[n] = 100.f, p.y[n] = 0.f, p.z[n] = 100.f;
         }
+        const std::size_t n = p.size();
+        CountingSortGrid grid;
+        grid.build(p.x.data(), p.y.data(), p.z.data(), n, h);
+        ASSERT_EQ(grid.geometry().hashed, hashedGrid == 1);
+        SolverParams sp;
+        sp.supportRadius = h;
+        sp.particleMass = 1000.f * 0.02f * 0.02f * 0.02f;
+        DfsphSolver solver(sp);
+        StageTimes ms;
+        solver.prepare(p, grid, nullptr, WallBox{}, ms);
+        const CubicSplineKernel W(h);
+        std::size_t pairs = 0;
+        for (std::uint32_t s = 0; s < n; ++s) {
+            const std::uint32_t i = grid.particleOf(s);
+            std::vector<int> seen(n, 0);
+            solver.forEachPairOf(s, [&](std::uint32_t js, float gx, float gy, float gz) {
+                const std::uint32_t j = grid.particleOf(js);
+                ++seen[j];
+                const float dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+                const float rr = std::sqrt(dx * dx + dy * dy + dz * dz), g = W.gradFactor(rr);
+                const float tol = 1e-4f * std::fabs(W.gradFactor(0.5f * h)) * h;
+                EXPECT_NEAR(gx, g * dx, tol);
+                EXPECT_NEAR(gy, g * dy, tol);
+                EXPECT_NEAR(gz, g * dz, tol);
+            });
+            for (std::uint32_t j = 0; j < n; ++j) {
+                const float dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+                const float r2 = dx * dx + dy * dy + dz * dz;
+                const bool pair = j != i && r2 < h * h && W.gradFactor(std::sqrt(r2)) != 0.f;
+                ASSERT_EQ(seen[j], pair ? 1 : 0) << "slot " << s << " particle " << i << " neighbour " << j;
+                pairs += pair ? 1 : 0;
+            }
+        }
+        EXPECT_GT(pairs, 20 * 1000u);  // a real neighbourhood, not an empty list
+        solver.finish(p);
+        densities[hashedGrid].assign(p.density.begin(), p.density.begin() + 1000);
     }
-    EXPECT_GT(pairs, 20 * n);  // a real neighbourhood, not an empty list
+    for (std::size_t i = 0; i < 1000; ++i)
+        EXPECT_NEAR(densities[1][i], densities[0][i], 1e-5f * densities[0][i]) << i;
 }
 
 TEST(Dfsph, CompressedBlockIsRelaxedToRestDensityInOneStep) {
