@@ -33,8 +33,8 @@ void GridGeometry::fit(const float* x, const float* y, const float* z, std::size
     dimX = dim(0); dimY = dim(1); dimZ = dim(2);
     const double cells = double(dimX) * double(dimY) * double(dimZ);
     // Dense eq. (3.2) indexing while the box holds at most ~8 cells per particle, or at most
-    // kDenseCellsAlways cells (a 1 MB table, a prefix sum of ~0.1 ms a build: a small stream
-    // over a wide valley keeps the dense grid's contiguous, pruned stencil rows); beyond that a
+    // kDenseCellsAlways cells (a 4 MB table, a prefix sum of 0.2-0.4 ms a build: a stream over a
+    // wide valley keeps the dense grid's contiguous, pruned stencil rows); beyond that a
     // hashed table of ~2n buckets keeps memory O(n).
     const double denseLimit = std::max(8.0 * double(n), double(kDenseCellsAlways)) + 4096.0;
     if (cells <= denseLimit) {
