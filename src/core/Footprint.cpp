@@ -24,6 +24,7 @@ void FootprintTracker::update(const Particles& p, float particleRadius, double p
         const int c = int(wet[k] % cols), r = int(wet[k] / cols);
         float& m = f.maxDepth[std::size_t(r - f.row0) * std::size_t(f.cols) + std::size_t(c - f.col0)];
         m = std::max(m, d);
+        f.deepest = std::max(f.deepest, m);
     }
 }
 
@@ -37,6 +38,7 @@ void FootprintTracker::grow(int c0, int r0, int c1, int r1) {
     FootprintRaster g;
     g.col0 = c0, g.row0 = r0, g.cols = c1 - c0 + 1, g.rows = r1 - r0 + 1;
     g.maxDepth.assign(std::size_t(g.cols) * std::size_t(g.rows), -1.f);  // no water yet
+    g.deepest = f.deepest;
     for (int r = 0; r < f.rows; ++r)
         std::copy_n(f.maxDepth.begin() + std::ptrdiff_t(std::size_t(r) * std::size_t(f.cols)), f.cols,
                     g.maxDepth.begin() + std::ptrdiff_t(std::size_t(r + f.row0 - g.row0) * std::size_t(g.cols) +

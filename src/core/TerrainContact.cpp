@@ -40,6 +40,30 @@ double stricklerManningN(double roughness) { return std::pow(roughness, 1.0 / 6.
 
 namespace {
 
+constexpr std::int64_t kEmptyKey = std::numeric_limits<std::int64_t>::min();
+constexpr std::int64_t kKeyStride = std::int64_t(1) << 32;  ///< key = z << 32 | x (columns or tiles)
+
+/// Open addressing over (x, z) keys in `keys`, emptied to a power of two >= 2n slots (assign
+/// keeps the capacity: no allocation once it has grown), linear probing.
+struct KeySlots {
+    std::vector<std::int64_t>& keys;
+    std::size_t cap = 16;
+    int bits = 0;
+    KeySlots(std::vector<std::int64_t>& k, std::size_t n) : keys(k) {
+        while (cap < 2 * n) cap <<= 1;
+        while ((std::size_t(1) << bits) < cap) ++bits;
+        keys.assign(cap, kEmptyKey);
+    }
+    /// The key's slot, or the empty one where it would go. Fibonacci hashing: the product's top
+    /// bits, which both halves of the key reach (its middle bits see only x: every column of
+    /// one x shared a slot's probe chain).
+    std::size_t slot(std::int64_t key) const {
+        std::size_t h = std::size_t((std::uint64_t(key) * 0x9E3779B97F4A7C15ull) >> (64 - bits));
+        while (keys[h] != kEmptyKey && keys[h] != key) h = (h + 1) & (cap - 1);
+        return h;
+    }
+};
+
 /// The binomial weights (1 4 6 4 1) / 16 at offsets -2..2, zero beyond.
 float binomial(int k) {
     constexpr float kW[5] = {1.f, 4.f, 6.f, 4.f, 1.f};
@@ -59,34 +83,24 @@ bool tiledColumnDepths(const Particles& p, float spacing, double particleVolume,
     const std::int64_t P = T + 2 * R;     // a tile's side with its margins
     const std::size_t P2 = std::size_t(P * P);
     const float inv = 1.f / spacing;
-    // each particle's tile (open addressing over the tiles: key tz << 32 | tx) and cell in it
-    std::size_t cap = 16;
-    while (cap < 2 * n) cap <<= 1;
-    int bits = 0;
-    while ((std::size_t(1) << bits) < cap) ++bits;
-    constexpr std::int64_t kEmpty = std::numeric_limits<std::int64_t>::min(), kStride = std::int64_t(1) << 32;
-    std::vector<std::int64_t>& keys = table.keys;
-    keys.assign(cap, kEmpty);
-    table.tileOfSlot.resize(cap);
+    // each particle's tile (its key tz << 32 | tx in the table) and cell in it
+    const KeySlots slots(table.keys, n);
+    const std::vector<std::int64_t>& keys = table.keys;
+    table.tileOfSlot.resize(slots.cap);
     table.tiles.clear();
-    auto slot = [&](std::int64_t key) {
-        std::size_t h = std::size_t((std::uint64_t(key) * 0x9E3779B97F4A7C15ull) >> (64 - bits));
-        while (keys[h] != kEmpty && keys[h] != key) h = (h + 1) & (cap - 1);
-        return h;
-    };
     auto floorDiv = [](std::int64_t a) { return a >= 0 ? a / T : -((-a + T - 1) / T); };
     table.own.assign(n, -1);
-    std::int64_t lastKey = kEmpty, lastTile = 0;  // the particles come in the grid's order: runs share a tile
+    std::int64_t lastKey = kEmptyKey, lastTile = 0;  // the particles come in the grid's order: runs share a tile
     for (std::size_t i = 0; i < n; ++i) {
         if (!std::isfinite(p.x[i]) || !std::isfinite(p.z[i])) continue;
         const float fx = std::floor(p.x[i] * inv), fz = std::floor(p.z[i] * inv);
         if (!(std::abs(fx) < 1e15f) || !(std::abs(fz) < 1e15f)) continue;  // past any DEM: no column
         const std::int64_t cx = std::int64_t(fx), cz = std::int64_t(fz), tx = floorDiv(cx), tz = floorDiv(cz);
-        const std::int64_t key = tz * kStride + tx;
+        const std::int64_t key = tz * kKeyStride + tx;
         if (key != lastKey) {
-            const std::size_t h = slot(key);
-            if (keys[h] == kEmpty) {
-                keys[h] = key;
+            const std::size_t h = slots.slot(key);
+            if (keys[h] == kEmptyKey) {
+                table.keys[h] = key;
                 table.tileOfSlot[h] = std::int64_t(table.tiles.size());
                 table.tiles.push_back({tx, tz});
             }
@@ -106,8 +120,8 @@ bool tiledColumnDepths(const Particles& p, float spacing, double particleVolume,
         for (std::int64_t dtz = -1; dtz <= 1; ++dtz)
             for (std::int64_t dtx = -1; dtx <= 1; ++dtx) {
                 if (dtx == 0 && dtz == 0) continue;
-                const std::size_t h = slot((table.tiles[t][1] + dtz) * kStride + table.tiles[t][0] + dtx);
-                if (keys[h] == kEmpty) continue;
+                const std::size_t h = slots.slot((table.tiles[t][1] + dtz) * kKeyStride + table.tiles[t][0] + dtx);
+                if (keys[h] == kEmptyKey) continue;
                 const float* from = &table.raw[std::size_t(table.tileOfSlot[h]) * P2];
                 float* to = &table.raw[t * P2];
                 // this tile's cells (x, z) over the neighbour's interior: x - dtx T in [R, R + T)
@@ -173,27 +187,16 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
     if (n == 0 || !(spacing > 0.f)) return;
     if (table.useTiles && tiledColumnDepths(p, spacing, particleVolume, depth, table, gradX, gradZ)) return;
     // open addressing over the occupied columns: key (column x, column z), the volume per area
-    std::size_t cap = 16;
-    while (cap < 2 * n) cap <<= 1;
-    constexpr std::int64_t kEmpty = std::numeric_limits<std::int64_t>::min();
+    const KeySlots slots(table.keys, n);
+    auto slot = [&slots](std::int64_t key) { return slots.slot(key); };
+    constexpr std::int64_t kEmpty = kEmptyKey, kStride = kKeyStride;
     std::vector<std::int64_t>& keys = table.keys;
     std::vector<float>& vals = table.vals;
     std::vector<std::int64_t>& own = table.own;
-    keys.assign(cap, kEmpty);  // assign keeps the capacity: no allocation once the table has grown
-    vals.assign(cap, 0.f);
+    vals.assign(slots.cap, 0.f);
     own.assign(n, kEmpty);
     // each occupied column's smoothed depth and gradient, computed once for all its particles
-    table.smoothed.assign(3 * cap, std::numeric_limits<float>::quiet_NaN());
-    int bits = 0;
-    while ((std::size_t(1) << bits) < cap) ++bits;
-    // Fibonacci hashing: the product's top bits, which both halves of the key (cz << 32 | cx)
-    // reach (its middle bits see only cx: every column of one cx shared a slot's probe chain)
-    auto slot = [&](std::int64_t key) {
-        std::size_t h = std::size_t((std::uint64_t(key) * 0x9E3779B97F4A7C15ull) >> (64 - bits));
-        while (keys[h] != kEmpty && keys[h] != key) h = (h + 1) & (cap - 1);
-        return h;
-    };
-    constexpr std::int64_t kStride = std::int64_t(1) << 32;
+    table.smoothed.assign(3 * slots.cap, std::numeric_limits<float>::quiet_NaN());
     const float inv = 1.f / spacing, share = float(particleVolume) / (spacing * spacing);
     for (std::size_t i = 0; i < n; ++i) {
         if (!std::isfinite(p.x[i]) || !std::isfinite(p.z[i])) continue;
@@ -204,7 +207,6 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
         keys[h] = key;
         vals[h] += share;
     }
-    auto w = binomial;
     for (std::size_t i = 0; i < n; ++i) {
         if (own[i] == kEmpty) continue;
         const std::size_t self = slot(own[i]);
@@ -217,7 +219,8 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
             const int reach = grad ? 3 : 2;
             for (int dz = -reach; dz <= reach; ++dz)
                 for (int dx = -reach; dx <= reach; ++dx) {
-                    const float wx = w(dx), wz = w(dz), dwx = w(dx - 1) - w(dx + 1), dwz = w(dz - 1) - w(dz + 1);
+                    const float wx = binomial(dx), wz = binomial(dz), dwx = binomial(dx - 1) - binomial(dx + 1),
+                                dwz = binomial(dz - 1) - binomial(dz + 1);
                     if (wx * wz == 0.f && dwx * wz == 0.f && wx * dwz == 0.f) continue;
                     const std::size_t h = slot(own[i] + dz * kStride + dx);
                     if (keys[h] == kEmpty) continue;

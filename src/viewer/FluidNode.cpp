@@ -291,7 +291,7 @@ void FluidNode::updateMesh(const SimulationSnapshot& snap) {
                 }
     };
     // one mesh's vertices, normals and values (depth or speed) into its arrays
-    float deepest = 0.f;  // of every level's vertices (the far levels' are the same water)
+    float deepest = 0.f;  // of the fine surface's vertices (taken after its fill, before the far levels')
     auto fill = [&](const SurfaceMesh& m, osg::Vec3Array& verts, osg::Vec3Array& normals, osg::FloatArray& value) {
         const std::size_t nv = m.vertexCount();
         verts.resize(nv);

@@ -206,7 +206,7 @@ void Hud::buildMapAids() {
     }
     m_footprint.title->setText("max depth m");
     setWaterLegend(false);
-    setWaterLegendShown(false);
+    m_water.show(false);  // m_waterShown's start: no surface drawn yet
     setFootprintLegend(false);
     m_barLabel = makeText(13.f, kWhite);
     m_barLabel->setAlignment(osgText::Text::CENTER_BOTTOM);
@@ -260,7 +260,7 @@ void Hud::setDepthRampMax(double top) {
 }
 
 void Hud::setWaterLegendShown(bool shown) {
-    if (shown == m_waterShown && m_water.bar->getNodeMask() == (shown ? ~0u : 0u)) return;
+    if (shown == m_waterShown) return;
     m_waterShown = shown;
     m_water.show(shown);
     setFootprintLegend(m_footprintShown);

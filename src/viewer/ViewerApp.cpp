@@ -227,7 +227,10 @@ private:
 };
 
 ViewerApp::ViewerApp(Simulation& sim, const ViewerSettings& settings)
-    : m_sim(sim), m_settings(settings), m_verticalScale(settings.verticalScale > 0 ? settings.verticalScale : 1.0) {
+    : m_depthRamp(sim.particleRadius(), settings.depthMax),
+      m_sim(sim),
+      m_settings(settings),
+      m_verticalScale(settings.verticalScale > 0 ? settings.verticalScale : 1.0) {
     if (m_settings.width < 16 || m_settings.height < 16) throw InputError("viewer: image too small");
     m_viewer = new osgViewer::Viewer;
     m_viewer->setThreadingModel(osgViewer::Viewer::SingleThreaded);
@@ -304,7 +307,6 @@ ViewerApp::~ViewerApp() {
 void ViewerApp::buildGraph() {
     m_root = new osg::Group;
     m_root->setName("gisfluid");
-    m_depthRamp = DepthRamp(m_sim.particleRadius(), m_settings.depthMax);
     m_world = new osg::MatrixTransform(worldToOsg(m_verticalScale));
     m_world->setName("world frame -> OSG (x, -z, s y)");
     m_root->addChild(m_world.get());
@@ -562,13 +564,7 @@ void ViewerApp::toggleFootprint() {
 
 void ViewerApp::showFootprintOf(const SimulationSnapshot& s) {
     if (!m_terrain || !s.hasFootprint || !m_terrain->footprintShown()) return;
-    float deepest = 0.f;
-    for (float d : s.footprint.maxDepth) deepest = std::max(deepest, d);
-    m_footprintDeepest = deepest;
-    if (m_depthRamp.see(deepest)) {
-        applyDepthRamp();  // which comes back here with the new top
-        return;
-    }
+    m_footprintDeepest = s.footprint.deepest;
     m_terrain->setFootprint(s.footprint, depthRampTop());
 }
 

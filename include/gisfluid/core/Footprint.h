@@ -22,6 +22,7 @@ namespace gisfluid {
 struct FootprintRaster {
     int col0 = 0, row0 = 0, cols = 0, rows = 0;
     std::vector<float> maxDepth;
+    float deepest = 0.f;  ///< the largest of maxDepth (m; 0 while empty)
     bool empty() const { return cols == 0 || rows == 0; }
     /// The largest depth of DEM cell (col, row) (m, >= 0); -1 where no water has been (outside
     /// the box too).

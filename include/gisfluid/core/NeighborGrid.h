@@ -24,13 +24,13 @@
 
 namespace gisfluid {
 
-/// The cell lattice over a set of points: eq. (3.1) cell coordinates relative to the bounding
-/// box's minimum corner (so negative coordinates need no special case), eq. (3.2) index, or its
-/// hash when the box is too sparse for a dense index.
 /// A box of up to this many cells gets the dense index whatever the particle count (GridGeometry::fit):
 /// a 4 MB table, a prefix sum of 0.2-0.4 ms a build (docs/performance.md).
 constexpr std::size_t kDenseCellsAlways = 1048576;
 
+/// The cell lattice over a set of points: eq. (3.1) cell coordinates relative to the bounding
+/// box's minimum corner (so negative coordinates need no special case), eq. (3.2) index, or its
+/// hash when the box is too sparse for a dense index.
 struct GridGeometry {
     float cellSize = 1.f, invCell = 1.f;
     float minX = 0.f, minY = 0.f, minZ = 0.f;

@@ -220,12 +220,13 @@ public:
 private:
     void buildGraph();
     void setUpCamera();
-    /// The snapshot's footprint on the terrain, while the terrain shows it.
+    /// The snapshot's footprint on the terrain, while the terrain shows it, in the ramp as it
+    /// is (updateDepthRamp grows it the same frame where the footprint is deeper).
     void showFootprintOf(const SimulationSnapshot& s);
     /// The water's depths seen this frame into the ramp; where it grew, every user of it anew.
     void updateDepthRamp();
     void applyDepthRamp();
-    DepthRamp m_depthRamp{1.f, 0.0};  ///< made with the graph (the particle radius, render.depth_max)
+    DepthRamp m_depthRamp;            ///< the particle radius', render.depth_max
     float m_footprintDeepest = 0.f;   ///< of the footprint last shown (m)
     long m_rampFrame = 0;             ///< the frame of the snapshot the ramp last saw (a reset goes back)
     /// After realize, the window's context current: OSG's GL calls made to reach it where they
