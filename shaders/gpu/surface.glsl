@@ -1,10 +1,11 @@
 // The GPU surface's buffers (GpuSurface.h), included by its passes. Their bindings follow the
 // solver's (common.glsl); each pass binds what it uses right before it runs.
 // SurfaceLattice: the box (min xyz, max xyz: orderedBits), then the sparse lattice's active
-// bricks: their count (it keeps counting past the cap), a flag set once the cap is reached, and
-// the key of each (brickKey) in the order they were found. Coherent: the brick pass reads the
-// flag other invocations set, to stop early.
-#define SSBO_SURFACE_BOUNDS layout(std430, binding = 26) coherent buffer SurfaceLattice { uint Bounds[6]; uint ActiveBricks; uint BrickCapReached; uint BrickKey[]; };
+// bricks: their count (it keeps counting past the cap), a flag set once the cap is reached, the
+// deepest vertex depth surface_emit.comp wrote (floatBitsToUint of a depth >= 0, which orders
+// as the floats do), and the key of each brick (brickKey) in the order they were found.
+// Coherent: the brick pass reads the flag other invocations set, to stop early.
+#define SSBO_SURFACE_BOUNDS layout(std430, binding = 26) coherent buffer SurfaceLattice { uint Bounds[6]; uint ActiveBricks; uint BrickCapReached; uint DeepestBits; uint BrickKey[]; };
 #define SSBO_SURFACE_FIELD layout(std430, binding = 27) buffer SurfaceField { float Field[]; };  /* per lattice vertex */
 #define SSBO_SURFACE_COUNTS layout(std430, binding = 11) buffer SurfaceCounts { uint Counts[]; };  /* per cube; GpuScan's ScanValues */
 #define SSBO_SURFACE_TABLES layout(std430, binding = 28) buffer SurfaceTables { int Tri[4096]; int Corner[24]; int EdgeLower[12]; int EdgeAxis[12]; };

@@ -7,7 +7,8 @@
 // (perParticle = (2r)^3 / (9 columnEdge^2) a particle); -1 without terrain there. The 8th is
 // its speed, FluidNode's speed colours: the mean speed of the particles in its column, or of
 // the 3 x 3 columns around it where its own holds none; -1 where those hold none, or without
-// the velocities.
+// the velocities. The deepest of the depths goes to DeepestBits (the viewer's depth ramp grows
+// with it): one shared atomicMax an invocation, one global atomicMax a workgroup.
 layout(local_size_x = 128) in;
 #include "surface.glsl"
 #include "terrain.glsl"
@@ -59,11 +60,14 @@ vec3 gradient(ivec3 v) {
                 at(v + ivec3(0, 0, 1)) - at(v - ivec3(0, 0, 1)));
 }
 
-void main() {
-    uint c = globalIndex();
-    if (c >= nCubes) return;
+shared uint s_deepest;
+
+// Cube c's triangles; returns the deepest of their vertices' depths (0: none above the ground).
+float emitCube(uint c) {
+    if (c >= nCubes) return 0.0;
     uint first = Counts[c], tris = Counts[c + 1u] - first;
-    if (tris == 0u) return;
+    if (tris == 0u) return 0.0;
+    float deepest = 0.0;
     ivec3 q = cubeCoords(c);
     g_slot = c / kBrickCells;
     g_origin = q - ivec3(localCoords(c % kBrickCells));
@@ -89,7 +93,20 @@ void main() {
         uint o = 8u * (3u * first + t);
         Verts[o] = p.x; Verts[o + 1u] = p.y; Verts[o + 2u] = p.z;
         Verts[o + 3u] = nrm.x; Verts[o + 4u] = nrm.y; Verts[o + 5u] = nrm.z;
-        Verts[o + 6u] = depthAt(p);
+        float depth = depthAt(p);
+        Verts[o + 6u] = depth;
         Verts[o + 7u] = speedAt(p);
+        if (depth > deepest && !isinf(depth)) deepest = depth;  // (a NaN fails the test)
     }
+    return deepest;
+}
+
+void main() {
+    if (gl_LocalInvocationIndex == 0u) s_deepest = 0u;
+    barrier();
+    float deepest = emitCube(globalIndex());
+    if (deepest > 0.0) atomicMax(s_deepest, floatBitsToUint(deepest));
+    memoryBarrierShared();
+    barrier();
+    if (gl_LocalInvocationIndex == 0u && s_deepest != 0u) atomicMax(DeepestBits, s_deepest);
 }

@@ -42,6 +42,8 @@ viewer::GpuWaterBuffers drawGpuWater(viewer::ViewerApp& app, gpu::ComputeContext
             note("the GPU surface is not drawn: " + surface->skipReason() + " (render.cell_size larger, or the cpu device)");
     }
     ctx.finish();  // complete before the viewer's context binds the buffers
+    // the viewer's depth ramp grows with it: one word, after the wait above
+    if (surface && b.surfaceVertices > 0) b.surfaceDeepest = surface->deepestDepth();
     StageTimes stageMs;
     gpu::GpuProfiler& prof = ctx.profiler();
     if (prof.enabled()) {

@@ -704,6 +704,7 @@ int run(const Options& opt) {
         info.frames = framesRun;
         if (app && app->fluid()) info.surfaceTriangles = app->fluid()->triangles();
         if (app && app->gpuFluid()) info.surfaceTriangles = app->gpuFluid()->triangles();
+        if (app) info.depthRampTop = app->depthRampTop();
         info.wallSeconds = wall;
         info.scenePath = scene.path;
         info.description = scene.description;

@@ -190,6 +190,8 @@ std::uint32_t GpuSurface::extract(const GpuNeighbors& particles, const GpuVeloci
     m_skipped = false;
     m_skipReason.clear();
     m_latticeVertices = m_boxVertices = m_activeBricks = 0;
+    m_deepest = 0.f;
+    m_deepestKnown = true;
     const GlApi& gl = m_ctx.gl();
     const unsigned n = unsigned(particles.size());
     const float h = m_settings.supportRadius, c = m_settings.cellSize;
@@ -204,10 +206,11 @@ std::uint32_t GpuSurface::extract(const GpuNeighbors& particles, const GpuVeloci
     if (!m_anisotropic && grid.supportRadius() < h)
         throw GpuError("the GPU surface's support " + std::to_string(h) + " m is over the grid's cell edge " +
                        std::to_string(grid.supportRadius()) + " m");
-    // 1. the box: 6 words back (the buffer holds the active brick list after them)
-    m_bounds.reserve((8 + std::size_t(sparse ? kMaxActiveBricks : 0)) * 4);
-    const std::uint32_t init[8] = {0xffffffffu, 0xffffffffu, 0xffffffffu, 0u, 0u, 0u, 0u, 0u};
-    m_bounds.uploadAt(0, init, 8);
+    // 1. the box: 6 words back (the buffer holds the brick count, the cap flag, the deepest
+    // depth and the active brick list after them)
+    m_bounds.reserve((kBoundsHeader + std::size_t(sparse ? kMaxActiveBricks : 0)) * 4);
+    const std::uint32_t init[kBoundsHeader] = {0xffffffffu, 0xffffffffu, 0xffffffffu, 0u, 0u, 0u, 0u, 0u, 0u};
+    m_bounds.uploadAt(0, init, kBoundsHeader);
     grid.bindGrid();
     m_bounds.bind(26);
     m_box.set("n", n);
@@ -352,10 +355,23 @@ std::uint32_t GpuSurface::extract(const GpuNeighbors& particles, const GpuVeloci
         m_emit.set("columnMask", buckets - 1u);
         m_emit.set("speedUnit", kSpeedUnit);
         m_emit.run(unsigned(cubes));
+        m_deepestKnown = false;  // read back when asked (deepestDepth)
     }
     m_ctx.check("the gpu surface");
     m_triangles = tris;
     return tris;
+}
+
+float GpuSurface::deepestDepth() {
+    if (!m_deepestKnown) {
+        std::uint32_t bits = 0;
+        m_ctx.gl().GetNamedBufferSubData(m_bounds.id(), kDeepestWord * 4, 4, &bits);
+        float d = 0.f;
+        std::memcpy(&d, &bits, sizeof d);
+        m_deepest = std::isfinite(d) && d > 0.f ? d : 0.f;
+        m_deepestKnown = true;
+    }
+    return m_deepest;
 }
 
 std::vector<float> GpuSurface::downloadVertices() const {

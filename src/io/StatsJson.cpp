@@ -77,6 +77,7 @@ nlohmann::json runStats(const Simulation& sim, const RunInfo& run) {
     j["grid"] = {{"cells_x", g.dimX}, {"cells_y", g.dimY}, {"cells_z", g.dimZ}, {"hashed", g.hashed},
                  {"table_size", g.tableSize}, {"cell_size_m", g.cellSize}};
     j["surface_triangles"] = run.surfaceTriangles;
+    if (run.depthRampTop > 0.0) j["depth_ramp_top_m"] = run.depthRampTop;
     nlohmann::json sources = nlohmann::json::array();
     for (const Emitter& e : sim.sources())
         sources.push_back({{"x", e.mapX}, {"y", e.mapY}, {"discharge_m3_s", e.discharge},

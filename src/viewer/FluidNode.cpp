@@ -41,8 +41,6 @@ MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction,
     return s;
 }
 
-float depthRampMax(float particleRadius);
-
 namespace {
 float niceAbove(double v) {
     v = std::max(1e-6, v);
@@ -71,6 +69,10 @@ void DepthRamp::reset() {
 }
 
 float speedRampMax(float particleRadius) { return niceAbove(std::sqrt(2.0 * 9.81 * 10.0 * double(particleRadius))); }
+
+float waterRampTop(WaterColour colour, float particleRadius, float depthTop) {
+    return colour == WaterColour::Speed ? speedRampMax(particleRadius) : depthTop;
+}
 
 /// A far level's geometry: its own arrays, the fine mesh's state (program, ramp), drawn as
 /// triangles, lines (triangles collapsed to an edge) and points (to a point).
@@ -158,7 +160,7 @@ void FluidNode::buildMeshGeometry() {
     osg::ref_ptr<osg::Program> program = loadProgram("water");
     program->addBindAttribLocation("a_value", kDepthAttrib);
     ss->setAttributeAndModes(program.get(), osg::StateAttribute::ON);
-    m_valueMax = new osg::Uniform("u_valueMax", m_colour == WaterColour::Speed ? speedRampMax(m_radius) : m_depthTop);
+    m_valueMax = new osg::Uniform("u_valueMax", waterRampTop(m_colour, m_radius, m_depthTop));
     ss->addUniform(m_valueMax.get());
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
     m_meshGeom->setCullCallback(new LevelCull(this, 0));
@@ -215,7 +217,7 @@ void FluidNode::update(const std::shared_ptr<const SimulationSnapshot>& snapshot
 
 WaterColour FluidNode::toggleWaterColour() {
     m_colour = m_colour == WaterColour::Depth ? WaterColour::Speed : WaterColour::Depth;
-    if (m_valueMax) m_valueMax->set(m_colour == WaterColour::Speed ? speedRampMax(m_radius) : m_depthTop);
+    if (m_valueMax) m_valueMax->set(waterRampTop(m_colour, m_radius, m_depthTop));
     if (m_snapshot && m_shown == SurfaceMode::Mesh && m_snapshot->hasMesh) updateMesh(*m_snapshot);
     return m_colour;
 }

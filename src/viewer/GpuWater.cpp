@@ -91,7 +91,7 @@ GpuFluidNode::GpuFluidNode(float particleRadius, SurfaceMode mode, WaterColour c
         program->addBindAttribLocation("a_value", GpuSurfaceDrawable::kAttribValue);
         osg::StateSet* ss = m_surface->getOrCreateStateSet();
         ss->setAttributeAndModes(program.get(), osg::StateAttribute::ON);
-        m_valueMax = new osg::Uniform("u_valueMax", m_colour == WaterColour::Speed ? speedRampMax(particleRadius) : m_depthTop);
+        m_valueMax = new osg::Uniform("u_valueMax", waterRampTop(m_colour, particleRadius, m_depthTop));
         ss->addUniform(m_valueMax.get());
         ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
         addDrawable(m_surface.get());
@@ -102,7 +102,7 @@ WaterColour GpuFluidNode::toggleWaterColour() {
     m_colour = m_colour == WaterColour::Depth ? WaterColour::Speed : WaterColour::Depth;
     if (m_surface) {
         m_surface->setValue(m_colour);
-        m_valueMax->set(m_colour == WaterColour::Speed ? speedRampMax(m_radius) : m_depthTop);
+        m_valueMax->set(waterRampTop(m_colour, m_radius, m_depthTop));
     }
     return m_colour;
 }
@@ -121,6 +121,7 @@ void GpuFluidNode::setBuffers(const GpuWaterBuffers& b, const osg::BoundingBox& 
         m_surface->set(b.surface, b.surfaceVertices);
         m_surface->setBox(box);
         m_triangles = b.surfaceVertices / 3;
+        m_deepest = b.surfaceVertices > 0 ? b.surfaceDeepest : 0.f;
     }
     dirtyBound();
 }

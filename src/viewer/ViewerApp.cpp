@@ -355,11 +355,7 @@ void ViewerApp::buildGraph() {
     m_root->addChild(m_hud.get());
 }
 
-float ViewerApp::depthRampTop() const {
-    // the GPU's surface keeps its depths on the GPU: an auto ramp cannot see them, and stays
-    // at the fixed ten radii there
-    return m_gpuFluid && !m_depthRamp.fixed() ? depthRampMax(m_sim.particleRadius()) : m_depthRamp.top();
-}
+float ViewerApp::depthRampTop() const { return m_depthRamp.top(); }
 
 void ViewerApp::applyDepthRamp() {
     const float top = depthRampTop();
@@ -377,7 +373,8 @@ void ViewerApp::updateDepthRamp() {
         applyDepthRamp();
     }
     if (shown) m_rampFrame = shown->frame;
-    if (m_depthRamp.see(std::max(m_fluid ? m_fluid->deepestShown() : 0.f, m_footprintDeepest))) applyDepthRamp();
+    const float surface = std::max(m_fluid ? m_fluid->deepestShown() : 0.f, m_gpuFluid ? m_gpuFluid->deepestShown() : 0.f);
+    if (m_depthRamp.see(std::max(surface, m_footprintDeepest))) applyDepthRamp();
 }
 
 void ViewerApp::setUpCamera() {

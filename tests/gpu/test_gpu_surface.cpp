@@ -302,6 +302,7 @@ TEST(GpuSurface, DepthAndSpeedPerVertexFollowTheCpuRulesOverATerrain) {
     const std::vector<float> v = gpu.downloadVertices();
     std::size_t agree = 0, wet = 0, speedAgree = 0, moving = 0;
     double slowest = 1e30, fastest = 0.0;
+    float deepest = 0.f;  // of the depths the GPU wrote: its own reduction must give the same
     for (std::size_t k = 0; k < std::size_t(tris) * 3; ++k) {
         const float* q = &v[k * GpuSurface::kFloatsPerVertex];
         float ground = 0.f;
@@ -315,6 +316,7 @@ TEST(GpuSurface, DepthAndSpeedPerVertexFollowTheCpuRulesOverATerrain) {
             }
         const float want = std::min(std::max(0.f, q[1] - ground), float(count) * perParticle);
         agree += std::abs(q[GpuSurface::kDepthFloat] - want) <= 1e-4f + 1e-4f * want ? 1 : 0;
+        deepest = std::max(deepest, q[GpuSurface::kDepthFloat]);
         wet += want > 0.f ? 1 : 0;
         // the speed: FluidNode's rule, the mean speed of its column's particles, or of the
         // 3 x 3 columns' where its own has none (summed in whole mm/s on the GPU: within 1e-3)
@@ -344,4 +346,12 @@ TEST(GpuSurface, DepthAndSpeedPerVertexFollowTheCpuRulesOverATerrain) {
     EXPECT_GT(fastest, 0.1);
     EXPECT_GE(double(agree), 0.99 * 3.0 * double(tris));
     EXPECT_GT(double(wet), 0.5 * 3.0 * double(tris));
+    // the viewer's depth ramp reads this one word (a max of floats: exact, whatever the order)
+    EXPECT_GT(deepest, 0.05f);
+    EXPECT_EQ(gpu.deepestDepth(), deepest);
+    EXPECT_EQ(gpu.deepestDepth(), deepest);  // asked again: the same, not read again
+    // no terrain: no depth, none reduced
+    GpuSurface bare(ctx, GpuSurface::settingsFor(cfg), nullptr, r);
+    ASSERT_GT(bare.extract(sim), 100u);
+    EXPECT_EQ(bare.deepestDepth(), 0.f);
 }

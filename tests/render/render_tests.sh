@@ -80,7 +80,7 @@ video_frames() {  # video_frames FILE.mp4: the frames ffprobe decodes
 }
 gpu_surface_like_cpu() {  # $TMP/gpu.{png,json} against $TMP/cpu.{png,json}: a GPU image's surface
   # drawn from its buffers (no particle read-back, nothing non-finite or below the terrain), its
-  # triangle count within 3 % of the CPU's, its water-blue pixels within 10 %
+  # triangle count within 3 % of the CPU's, the same depth ramp, its water-blue pixels within 10 %
   python3 - "$TMP/gpu.json" "$TMP/cpu.json" <<'PY' || fail "stats"
 import json, sys
 g, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
@@ -88,6 +88,11 @@ assert g["gpu"]["readbacks"] == 0 and g["below_terrain"] == 0 and g["nan_particl
 print("surface triangles: gpu %d cpu %d" % (g["surface_triangles"], c["surface_triangles"]))
 assert c["surface_triangles"] > 1000, c["surface_triangles"]
 assert abs(g["surface_triangles"] - c["surface_triangles"]) <= 0.03 * c["surface_triangles"]
+# the depth colours' top grows with the water on both: from the GPU's one reduced word, from the
+# CPU's mesh (the crater's block: 10.17 m deep columns on both, 0 .. 20 m; with no terrain, no
+# depth: a particle diameter on both)
+print("depth ramp top: gpu %g cpu %g" % (g["depth_ramp_top_m"], c["depth_ramp_top_m"]))
+assert g["depth_ramp_top_m"] == c["depth_ramp_top_m"], (g["depth_ramp_top_m"], c["depth_ramp_top_m"])
 PY
   local gw cw
   gw=$($PNG info "$TMP/gpu.png" | sed 's/.*water_pixels //'); cw=$($PNG info "$TMP/cpu.png" | sed 's/.*water_pixels //')

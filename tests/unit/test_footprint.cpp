@@ -77,6 +77,8 @@ TEST(Footprint, EachCellHoldsTheLargestDepthOfAnyFrameAndTheBoxHoldsEveryWetCell
                 for (int c = before.col0; c < before.col0 + before.cols; ++c)
                     ASSERT_GE(now.at(c, r), before.at(c, r)) << c << "," << r << " frame " << f;
         }
+        // its deepest cell, kept as it grows (the viewer's depth ramp reads it, not a scan)
+        ASSERT_FLOAT_EQ(now.deepest, std::max(0.f, *std::max_element(brute.begin(), brute.end()))) << "frame " << f;
         before = now;
     }
     const FootprintRaster& fp = tracker.raster();
@@ -105,8 +107,10 @@ TEST(Footprint, EachCellHoldsTheLargestDepthOfAnyFrameAndTheBoxHoldsEveryWetCell
         edge[3] |= fp.at(c, fp.row0 + fp.rows - 1) >= 0.f;
     }
     EXPECT_TRUE(edge[0] && edge[1] && edge[2] && edge[3]);  // each side of the box holds a wet cell
+    EXPECT_GT(fp.deepest, 0.f);
     tracker.clear();
     EXPECT_TRUE(tracker.raster().empty());
+    EXPECT_EQ(tracker.raster().deepest, 0.f);
 }
 
 TEST(Footprint, TheRunnersSnapshotsCarryItOnceWantedAndAResetForgetsIt) {

@@ -26,7 +26,7 @@
 ///     surface_columns.comp in a hashed table; -1 without terrain) and the speed (FluidNode's
 ///     speed colours, key u: the mean speed of the particles in the vertex's column, or of the
 ///     3 x 3 around it where its own holds none, summed by the same pass from the solver's
-///     velocity buffers; -1 without them).
+///     velocity buffers; -1 without them), and the deepest of the depths (one word).
 /// Why the sparse lattice gives the dense one's triangles: a vertex outside the active bricks
 /// has no particle within h (its field is 0, as the dense lattice's is there), every cube with
 /// a corner within h is in an active brick, and a vertex sums the same particles in the same
@@ -120,6 +120,11 @@ public:
     static constexpr unsigned kDepthFloat = 6, kSpeedFloat = 7;
     GLuint vertexBuffer() const { return m_vertices.id(); }
     std::uint32_t triangles() const { return m_triangles; }
+    /// The deepest vertex depth of the last extraction (m; the kDepthFloat values, reduced on the
+    /// GPU by surface_emit.comp); 0 without triangles or terrain. One word read back, at the
+    /// first call after an extraction (the app's frame has waited for the GPU by then: no stall);
+    /// later calls return it again.
+    float deepestDepth();
     Lattice lattice() const { return m_lattice; }
     /// Nothing was extracted: the sparse lattice needed more than kMaxActiveBricks bricks (or
     /// its box more bricks than a 32-bit key names, or an axis over 10^7 cells), or the dense
@@ -145,6 +150,9 @@ public:
     void computeKernels(const GpuNeighbors& grid);
 
 private:
+    /// m_bounds' words before the brick keys (surface.glsl's SurfaceLattice): the box (6), the
+    /// brick count, the cap flag, the deepest depth.
+    static constexpr unsigned kBoundsHeader = 9, kDeepestWord = 8;
     std::uint32_t skip(std::string reason);
     /// The centre grid's cell edge: just over maxStretch h, the largest reach.
     float centreCellEdge() const;
@@ -169,6 +177,8 @@ private:
     std::uint64_t m_latticeVertices = 0, m_boxVertices = 0, m_activeBricks = 0;
     bool m_skipped = false;
     std::string m_skipReason;
+    float m_deepest = 0.f;       ///< deepestDepth(), once read back
+    bool m_deepestKnown = true;  ///< m_deepest holds the last extraction's
 };
 
 }  // namespace gisfluid::gpu

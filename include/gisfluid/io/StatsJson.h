@@ -19,6 +19,7 @@ struct RunInfo {
     std::string description;
     std::vector<std::string> notes;
     std::size_t surfaceTriangles = 0;  ///< of the last surface built (0 when none was)
+    double depthRampTop = 0.0;         ///< the depth colours' top of the last image (m; 0: no image)
     long windowFrames = -1;            ///< frames the window drew (-1: no window)
     double windowSeconds = 0.0;        ///< the window's wall time
     double firstFrameSeconds = -1.0;   ///< from the start to the window's first frame (-1: none)

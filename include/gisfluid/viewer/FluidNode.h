@@ -33,8 +33,8 @@ MarchingCubesSettings surfaceSettings(const Simulation& sim, double isoFraction,
                                       SurfaceKernel kernel = SurfaceKernel::Anisotropic);
 
 /// A depth colour ramp of 0 .. depthRampMax(r) metres (light to dark; deeper: the darkest): ten
-/// particle radii (about five layers of particles), rounded up to 1, 2 or 5 x 10^k. The ramp of
-/// the GPU's surface, whose depths the CPU does not see; the CPU's grows with the water (DepthRamp).
+/// particle radii (about five layers of particles), rounded up to 1, 2 or 5 x 10^k: the top a
+/// water node and the HUD start with, until the viewer's DepthRamp sets theirs.
 float depthRampMax(float particleRadius);
 /// The depth ramp's top as the viewer uses it (the water's colours, the footprint's, the HUD's
 /// legend): fixed (render.depth_max > 0: the scene says), or grown with the water (auto): the
@@ -65,6 +65,9 @@ float speedRampMax(float particleRadius);
 
 /// What the water's colour tells (key u): its depth (the default) or its speed.
 enum class WaterColour { Depth, Speed };
+/// The top of the water's colour ramp (water.frag's u_valueMax): speedRampMax(r) for the speed
+/// colours, the depth ramp's top for the depth colours.
+float waterRampTop(WaterColour colour, float particleRadius, float depthTop);
 
 class FluidNode : public osg::Geode {
 public:

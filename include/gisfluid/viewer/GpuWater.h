@@ -29,6 +29,7 @@ struct GpuWaterBuffers {
     std::uint32_t count = 0;        ///< particles
     unsigned surface = 0;           ///< triangles: 8 floats a vertex (position, normal, depth, speed)
     std::uint32_t surfaceVertices = 0;
+    float surfaceDeepest = 0.f;     ///< the deepest vertex depth (m; GpuSurface::deepestDepth)
 };
 
 /// A drawable whose draw binds buffers it does not own; its bound is set by the caller (the
@@ -86,9 +87,11 @@ public:
     /// Depth <-> speed colours of the surface (both are in its vertices). @return the new one
     WaterColour toggleWaterColour();
     WaterColour waterColour() const { return m_colour; }
-    /// The depth ramp's top (m): render.depth_max where the scene fixes it. Its depths stay on
-    /// the GPU, so an auto ramp cannot grow with them: it stays at depthRampMax(r).
+    /// The depth ramp's top (m; the viewer's DepthRamp, as FluidNode's).
     void setDepthRampMax(float top);
+    /// The deepest vertex of the surface last set (m; the one word the GPU reduced it to); 0
+    /// without a surface, as FluidNode::deepestShown.
+    float deepestShown() const { return m_deepest; }
     /// The frame to draw, and a box that holds all of it (world frame).
     void setBuffers(const GpuWaterBuffers& b, const osg::BoundingBox& box);
     void setViewportHeight(float px) { m_viewportHeight->set(px); }
@@ -104,6 +107,7 @@ private:
     float m_radius;
     WaterColour m_colour;
     float m_depthTop;
+    float m_deepest = 0.f;
     std::uint32_t m_triangles = 0;
 };
 
