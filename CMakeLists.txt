@@ -160,3 +160,13 @@ if(GISFLUID_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# The libFuzzer harness of the scene (tests/fuzz/fuzz_scene.cpp; clang only: scripts/fuzz.sh
+# configures it). The same file's replay of its corpus is a test of every build (tests/).
+option(GISFLUID_FUZZ "Build fuzz_scene, the libFuzzer harness (clang, -fsanitize=fuzzer)" OFF)
+if(GISFLUID_FUZZ)
+  add_executable(fuzz_scene tests/fuzz/fuzz_scene.cpp)
+  target_compile_definitions(fuzz_scene PRIVATE GISFLUID_LIBFUZZER)
+  target_link_libraries(fuzz_scene PRIVATE gisfluid_io gisfluid_core gisfluid_warnings)
+  target_link_options(fuzz_scene PRIVATE -fsanitize=fuzzer)
+endif()

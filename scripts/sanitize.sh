@@ -15,9 +15,10 @@ cmake -S "$ROOT" -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGISFLUID_NATIVE
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$FLAGS" -DCMAKE_C_FLAGS_RELWITHDEBINFO="$FLAGS" \
       -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >"$ROOT/build-asan.log" 2>&1 \
     || { cat "$ROOT/build-asan.log"; exit 1; }
-# only what the run needs: the program, the unit tests and the shader-source tool that the unit
-# label's shader check runs (no benchmarks, no validation tools)
-targets=(gisfluid gisfluid-shader-source)
+# only what the run needs: the program, the unit tests, the shader-source tool that the unit
+# label's shader check runs and the scene fuzzer's corpus replay (no benchmarks, no validation
+# tools)
+targets=(gisfluid gisfluid-shader-source fuzz_scene_replay)
 for t in "$ROOT"/tests/unit/*.cpp; do targets+=("$(basename "$t" .cpp)"); done
 cmake --build "$BUILD" -j"$JOBS" --target "${targets[@]}" >>"$ROOT/build-asan.log" 2>&1 \
     || { tail -n 60 "$ROOT/build-asan.log"; exit 1; }

@@ -23,6 +23,14 @@ std::string fmt(double v) {
     return s.str();
 }
 
+/// A float as typed: its 7 significant digits (0.06, not 0.05999999866).
+std::string fmtFloat(float v) {
+    std::ostringstream s;
+    s.precision(7);
+    s << v;
+    return s.str();
+}
+
 /// Three significant digits, for measured values in notes (not for positions a user typed).
 std::string fmt3(double v) {
     std::ostringstream s;
@@ -525,14 +533,20 @@ std::size_t Simulation::addBlock(const BlockSpec& block, const std::string& name
     const float lo[3] = {float(block.min[0]), float(block.min[1]), float(block.min[2])};
     const float hi[3] = {float(block.max[0]), float(block.max[1]), float(block.max[2])};
     // Particle centres sit half a spacing inside the box, so the block's volume is n (2r)^3.
-    const long nx = std::max(0l, long(std::floor((hi[0] - lo[0]) / s + 1e-4f)));
-    const long ny = std::max(0l, long(std::floor((hi[1] - lo[1]) / s + 1e-4f)));
-    const long nz = std::max(0l, long(std::floor((hi[2] - lo[2]) / s + 1e-4f)));
-    const double total = double(nx) * double(ny) * double(nz);
-    if (total + double(m_particles.size()) > double(m_config.maxParticles))
-        throw InputError(name + ": holds " + fmt(total) + " particles at spacing " + fmt(s) +
+    // the counts as doubles first: a block wider than a long counts (a corner past float's range,
+    // from a caller that did not go through the scene's bounds) is refused, not converted
+    double count[3];
+    for (int a = 0; a < 3; ++a)  // (a NaN counts 0; past the limit, the limit and one)
+        count[a] = std::min(std::max(0.0, std::floor(double((hi[a] - lo[a]) / s + 1e-4f))),
+                            double(m_config.maxParticles) + 1.0);
+    const double total = count[0] * count[1] * count[2];
+    if (!(total + double(m_particles.size()) <= double(m_config.maxParticles)))
+        throw InputError(name + ": holds " + fmt(total) + " particles at spacing " + fmtFloat(s) +
                          " m, more than the limit of " + fmt(double(m_config.maxParticles)) +
                          "; use a larger fluid.particle_radius or a smaller block");
+    const long nx = long(count[0]), ny = long(count[1]), nz = long(count[2]);
+    const WallBox& box = m_config.box;
+    std::size_t outsideBox = 0;
     m_particles.reserve(m_particles.size() + std::size_t(total));
     for (long j = 0; j < ny; ++j)
         for (long k = 0; k < nz; ++k)
@@ -544,6 +558,13 @@ std::size_t Simulation::addBlock(const BlockSpec& block, const std::string& name
                     float ground;
                     if (!m_terrain->sample(px, pz, ground) || py < ground + m_config.particleRadius) continue;
                 }
+                if (box.enabled && (px < box.min[0] || px > box.max[0] || py < box.min[1] || py > box.max[1] ||
+                                    pz < box.min[2] || pz > box.max[2])) {
+                    // behind a wall: the guard would stack every such particle on the wall's
+                    // plane (a block half outside a tank went to 105 rho0, then to NaN)
+                    ++outsideBox;
+                    continue;
+                }
                 m_particles.push(px, py, pz, float(block.velocity[0]), float(block.velocity[1]),
                                  float(block.velocity[2]), float(m_counters.simTime), m_nextId++);
                 // a block's own speed counts as height: v^2 / 2g above it
@@ -554,8 +575,13 @@ std::size_t Simulation::addBlock(const BlockSpec& block, const std::string& name
                 ++added;
             }
     if (added == 0)
-        throw InputError(name + ": no particle fits (the block is thinner than one spacing " + fmt(s) +
-                         " m, or lies inside the terrain or over nodata)");
+        throw InputError(name + ": no particle fits (the block is thinner than one spacing " + fmtFloat(s) +
+                         (box.enabled ? " m, lies outside the box" : " m") + ", or lies inside the terrain or over nodata)");
+    if (outsideBox > 0)
+        m_notes.push_back(name + ": " + std::to_string(outsideBox) + " of its particles lie outside the box (" +
+                          fmtFloat(box.min[0]) + " .. " + fmtFloat(box.max[0]) + ", " + fmtFloat(box.min[1]) + " .. " +
+                          fmtFloat(box.max[1]) + ", " + fmtFloat(box.min[2]) + " .. " + fmtFloat(box.max[2]) +
+                          " m) and are left out; " + std::to_string(added) + " are placed");
     m_counters.emitted += added;
     m_counters.emittedVolume += double(added) * particleVolume();
     return added;

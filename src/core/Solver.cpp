@@ -64,8 +64,12 @@ public:
         }
         {  // forces, eq. (2.2): symmetric pressure gradient + viscosity Laplacian + gravity
             ScopedTimer t(ms.forces);
-            const float nu = m_params.viscosity, g = m_params.gravity;
+            const float g = m_params.gravity;
             ns.dispatch([&](const auto& grid) {
+                // the constants the neighbour lambda reads, declared here: clang 14 refuses a
+                // lambda's use of the enclosing function's locals in an OpenMP loop of a
+                // generic lambda
+                const float mass = m_params.particleMass, nu = m_params.viscosity;
 #pragma omp parallel for schedule(static) if (n >= 1024)
                 for (Index i = 0; i < n; ++i) {
                     const float pi = p.pressure[i], rhoi = p.density[i];
@@ -77,10 +81,10 @@ public:
                         const float r = std::sqrt(r2);
                         const float invRhoj = 1.f / p.density[j];
                         // -(1/rho_i) sum_j m (p_i + p_j) / (2 rho_j) grad W_spiky
-                        const float fp = -m * (pi + p.pressure[j]) * 0.5f * invRhoj / rhoi *
+                        const float fp = -mass * (pi + p.pressure[j]) * 0.5f * invRhoj / rhoi *
                                          m_spiky.gradFactor(r);
                         // nu sum_j m / rho_j (v_j - v_i) lap W_visc
-                        const float fv = nu * m * invRhoj * m_visc.laplacian(r);
+                        const float fv = nu * mass * invRhoj * m_visc.laplacian(r);
                         ax += fp * dx + fv * (p.vx[j] - vxi);
                         ay += fp * dy + fv * (p.vy[j] - vyi);
                         az += fp * dz + fv * (p.vz[j] - vzi);
@@ -263,11 +267,12 @@ public:
         }
         {  // forces: pressure (B&T eq. 6), laminar viscosity (Morris 1997), gravity
             ScopedTimer t(ms.forces);
-            const float nu = m_params.viscosity, g = m_params.gravity;
-            const float h = m_params.supportRadius, eps = 0.01f * h * h;
-            // Morris: a_i = 2 (d + 2) nu sum_j m / rho_j (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W
-            const float viscCoef = 10.f * nu;
+            const float g = m_params.gravity;
             ns.dispatch([&](const auto& grid) {
+                // declared here, not outside the generic lambda: as PaperSolver's (clang 14)
+                const float mass = m_params.particleMass, h = m_params.supportRadius, eps = 0.01f * h * h;
+                // Morris: a_i = 2 (d + 2) nu sum_j m / rho_j (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W
+                const float viscCoef = 10.f * m_params.viscosity;
 #pragma omp parallel for schedule(static) if (n >= 1024)
                 for (Index i = 0; i < n; ++i) {
                     const float rhoi = m_rho[std::size_t(i)];
@@ -282,8 +287,8 @@ public:
                         const float prj = p.pressure[j] / (rhoj * rhoj);
                         const float vdx = vxi - p.vx[j], vdy = vyi - p.vy[j], vdz = vzi - p.vz[j];
                         const float vDotX = vdx * dx + vdy * dy + vdz * dz;
-                        const float f = -m * (pri + prj) * gw +
-                                        viscCoef * (m / rhoj) * vDotX / (r2 + eps) * gw;
+                        const float f = -mass * (pri + prj) * gw +
+                                        viscCoef * (mass / rhoj) * vDotX / (r2 + eps) * gw;
                         ax += f * dx;
                         ay += f * dy;
                         az += f * dz;

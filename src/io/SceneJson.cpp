@@ -176,6 +176,12 @@ struct Range {
 Range anyValue() { return {}; }
 Range within(double lo, bool loOpen, double hi, bool hiOpen) { return {lo, loOpen, hi, hiOpen}; }
 
+/// The blocks' and the box's corners, local metres: +-10^8 m holds a DEM of the whole Earth
+/// (4 x 10^7 m round) and stays a finite float with room for the lattice's arithmetic.
+constexpr double kMaxCoordinate = 1e8;
+/// A block's initial speed on each axis (m/s): the emission's nozzle speed has the same bound.
+constexpr double kMaxBlockSpeed = 1e4;
+
 /// Reads and checks values of one document; every failure is one line naming file and key.
 class Validator {
 public:
@@ -287,20 +293,20 @@ public:
         return true;
     }
 
-    /// [x, y, z] of finite numbers.
-    void vec3(const json& v, const std::string& path, double out[3]) const {
+    /// [x, y, z] of finite numbers in `range`.
+    void vec3(const json& v, const std::string& path, double out[3], const Range& range) const {
         if (!v.is_array() || v.size() != 3)
             fail(path, "expected an array of 3 numbers [x, y, z] (got " + show(v) + ")");
         for (int i = 0; i < 3; ++i)
-            out[i] = numberValue(v[std::size_t(i)], path + "[" + std::to_string(i) + "]", anyValue());
+            out[i] = numberValue(v[std::size_t(i)], path + "[" + std::to_string(i) + "]", range);
     }
 
-    /// min and max (required) with min < max on every axis.
+    /// min and max (required, local metres within +-kMaxCoordinate) with min < max on every axis.
     void minMax(const json& obj, const std::string& path, double mn[3], double mx[3]) const {
         for (const char* k : {"min", "max"})
             if (!obj.contains(k)) fail(path, std::string("missing required key '") + k + "'");
-        vec3(obj.at("min"), path + ".min", mn);
-        vec3(obj.at("max"), path + ".max", mx);
+        vec3(obj.at("min"), path + ".min", mn, within(-kMaxCoordinate, false, kMaxCoordinate, false));
+        vec3(obj.at("max"), path + ".max", mx, within(-kMaxCoordinate, false, kMaxCoordinate, false));
         static const char* axis[3] = {"x", "y", "z"};
         for (int i = 0; i < 3; ++i)
             if (!(mn[i] < mx[i]))
@@ -472,7 +478,8 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
             V.checkKeys(b, P, "blocks[]");
             BlockSpec blk;
             V.minMax(b, P, blk.min, blk.max);
-            if (b.contains("velocity")) V.vec3(b.at("velocity"), P + ".velocity", blk.velocity);
+            if (b.contains("velocity"))
+                V.vec3(b.at("velocity"), P + ".velocity", blk.velocity, within(-kMaxBlockSpeed, false, kMaxBlockSpeed, false));
             V.number(b, P, "spacing", blk.spacing, within(0, true, 1000, false));
             sc.blocks.push_back(blk);
         }
@@ -765,7 +772,14 @@ void labelSources(Scene& sc, std::size_t own, const std::vector<ExtraSource>& ex
 
 Scene loadScene(const std::string& path, const std::vector<std::string>& overrides,
                 const std::vector<ExtraSource>& extraSources) {
-    const std::string text = readTextInput("scene", path, kMaxSceneBytes);
+    return sceneFromText(readTextInput("scene", path, kMaxSceneBytes), path, overrides, extraSources);
+}
+
+Scene sceneFromText(const std::string& text, const std::string& path, const std::vector<std::string>& overrides,
+                    const std::vector<ExtraSource>& extraSources) {
+    if (text.size() > kMaxSceneBytes)
+        throw InputError(path + ": the scene is " + std::to_string(text.size()) + " bytes, over the " +
+                         std::to_string(kMaxSceneBytes) + " a scene may have");
     checkSceneNesting(text, path);
 
     std::string body = text;

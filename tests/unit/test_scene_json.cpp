@@ -303,6 +303,20 @@ TEST_F(SceneJsonTest, WrongTypeNamesTheKeyPathAndTheValue) {
     doc = minimal();
     doc["blocks"] = {{{"min", {0, 0}}, {"max", {1, 1, 1}}}};
     EXPECT_ERROR_HAS(errorForScene(doc), "blocks[0].min: expected an array of 3 numbers");
+    // corners and speeds past float's range (the scene fuzzer's finding: a block corner of 1e76
+    // became inf in float, then an undefined conversion to a particle count)
+    doc = minimal();
+    doc["blocks"] = {{{"min", {18, 8, 20}}, {"max", {30, 1e76, 30}}}};
+    EXPECT_ERROR_HAS(errorForScene(doc), "blocks[0].max[1]: must be in [-100000000, 100000000] (got 1e+76)");
+    doc = minimal();
+    doc["box"] = {{"min", {-1e9, 0, 0}}, {"max", {1, 1, 1}}};
+    EXPECT_ERROR_HAS(errorForScene(doc), "box.min[0]: must be in [-100000000, 100000000] (got -1000000000)");
+    doc = minimal();
+    doc["blocks"] = {{{"min", {0, 0, 0}}, {"max", {1, 1, 1}}, {"velocity", {0, -1e300, 0}}}};
+    EXPECT_ERROR_HAS(errorForScene(doc), "blocks[0].velocity[1]: must be in [-10000, 10000] (got -1e+300)");
+    doc = minimal();
+    doc["blocks"] = {{{"min", {0, 0, 0}}, {"max", {1e8, 1, 1}}, {"velocity", {1e4, 0, -1e4}}}};
+    EXPECT_NO_THROW(gio::sceneFromJson(doc, "s.json"));  // the bounds themselves are taken
     doc = minimal();
     doc["sources"] = {{{"x", 1}}};
     EXPECT_ERROR_HAS(errorForScene(doc), "sources[0]: missing required key 'y'");

@@ -377,6 +377,86 @@ TEST(Simulation, SourceOutsideTheDemIsRejectedNamingItsPositionAndTheExtent) {
     EXPECT_TRUE(sim.sources().empty());
 }
 
+// A block given straight to the API (no scene bounds) with corners at float's end or NaN: the
+// particle counts are refused or zero, never an undefined conversion (UBSan checks it).
+TEST(Simulation, ABlockPastFloatsRangeIsRefusedNotConverted) {
+    Scene tank;
+    tank.box.enabled = true;
+    tank.box.max[0] = tank.box.max[1] = tank.box.max[2] = 1.0;
+    tank.fluid.particleRadius = 0.05;
+    Simulation sim(resolveConfig(tank, nullptr), nullptr);
+    BlockSpec huge;
+    huge.max[0] = huge.max[2] = 1.0;
+    huge.max[1] = 1e76;  // inf as a float
+    try {
+        sim.addBlock(huge, "huge");
+        FAIL() << "no error";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("huge: holds"), std::string::npos) << e.what();
+    }
+    BlockSpec flatHuge = huge;  // no layer fits on y, a count past long's range on x
+    flatHuge.max[1] = 0.01;
+    flatHuge.max[0] = 1e38;
+    flatHuge.min[0] = -1e38;
+    EXPECT_THROW(sim.addBlock(flatHuge, "flat"), InputError);
+    BlockSpec nan = huge;
+    nan.max[1] = std::nan("");
+    try {
+        sim.addBlock(nan, "nan");
+        FAIL() << "no error";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("nan: no particle fits"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(sim.particles().size(), 0u);
+}
+
+// A block half behind a tank's wall (the scene fuzzer's finding): before, the guard stacked its
+// outside half on the wall's plane, 105 rho0, and every particle went non-finite. The lattice
+// behind the walls is left out with a note, the rest falls and settles as any block does.
+TEST(Simulation, ABlockHalfOutsideTheBoxKeepsItsInsideHalfAndStaysFinite) {
+    Scene tank;
+    tank.box.enabled = true;
+    tank.box.min[0] = 1.0;
+    tank.box.max[0] = 2.0;
+    tank.box.max[1] = 1.0;
+    tank.box.max[2] = 0.2;
+    tank.fluid.method = "dfsph";
+    tank.fluid.particleRadius = 0.03;
+    Simulation sim(resolveConfig(tank, nullptr), nullptr);
+    BlockSpec b;
+    b.min[0] = 0.6;
+    b.max[0] = 2.0;
+    b.max[1] = 0.2;
+    b.max[2] = 0.5;
+    const std::size_t added = sim.addBlock(b, "blocks[0]");
+    // 0.6 .. 2 x 0 .. 0.2 x 0 .. 0.5 at 0.06 m: 23 x 3 x 8 = 552 sites, centres x 0.63 .. 1.95
+    // (16 of them past x = 1) and z 0.03 .. 0.45 (3 of them up to z = 0.2): 16 x 3 x 3 inside
+    EXPECT_EQ(added, std::size_t(16 * 3 * 3));
+    const std::vector<std::string> notes = sim.takeNotes();
+    ASSERT_EQ(notes.size(), 1u);
+    EXPECT_NE(notes[0].find("blocks[0]: 408 of its particles lie outside the box (1 .. 2, 0 .. 1, 0 .. 0.2 m)"),
+              std::string::npos) << notes[0];
+    for (int f = 0; f < 15; ++f) sim.advance(1.0 / 50.0);
+    const Particles& p = sim.particles();
+    EXPECT_EQ(p.size(), added);
+    EXPECT_EQ(sim.counters().nanParticles, 0u);
+    EXPECT_LT(sim.counters().maxDensityRatio, 1.2);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        ASSERT_TRUE(p.x[i] >= 1.f && p.x[i] <= 2.f && p.z[i] >= 0.f && p.z[i] <= 0.2f) << i;
+    }
+    // wholly behind a wall: refused, naming the box
+    BlockSpec out = b;
+    out.max[0] = 0.9;
+    try {
+        sim.addBlock(out, "blocks[1]");
+        FAIL() << "no error";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("blocks[1]: no particle fits (the block is thinner than one spacing 0.06 m, "
+                                             "lies outside the box"),
+                  std::string::npos) << e.what();
+    }
+}
+
 TEST(Simulation, SourceInsideTheTerrainIsRejectedNamingTheGround) {
     auto terrain = flat();
     const Scene defaults;

@@ -37,6 +37,10 @@ struct ExtraSource {
 Scene loadScene(const std::string& path, const std::vector<std::string>& overrides = {},
                 const std::vector<ExtraSource>& extraSources = {});
 
+/// loadScene on a scene's text (what the file holds): the same checks, messages and result.
+Scene sceneFromText(const std::string& text, const std::string& path, const std::vector<std::string>& overrides = {},
+                    const std::vector<ExtraSource>& extraSources = {});
+
 /// A scene for a bare DEM file (gisfluid DEM-file): {"terrain":{"dem":path}} plus extraSources
 /// and the overrides. The DEM path is kept as given; Scene::path is "".
 Scene sceneForDem(const std::string& demPath, const std::vector<std::string>& overrides = {},

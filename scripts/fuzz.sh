@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# The scene fuzzer (tests/fuzz/fuzz_scene.cpp) with libFuzzer, AddressSanitizer and
+# UndefinedBehaviorSanitizer: builds it with clang into build-fuzz/, then searches from the
+# corpus (tests/fuzz/corpus, read only; what it finds new goes to build-fuzz/corpus) for SECONDS
+# (default 300) on JOBS processes (default 1). A finding is written to build-fuzz/findings/ and
+# ends the run with a failure: add the input to tests/fuzz/corpus with the fix, so that the
+# replay (CTest fuzz.scene_corpus) keeps it fixed.
+# Usage: scripts/fuzz.sh [SECONDS] [JOBS]
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+SECONDS_TO_RUN="${1:-300}"
+JOBS="${2:-1}"
+bash "$ROOT/scripts/deps.sh"
+command -v clang++ >/dev/null || sudo apt-get install -y clang
+BUILD="$ROOT/build-fuzz"
+FLAGS="-O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
+cmake -S "$ROOT" -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGISFLUID_NATIVE=OFF -DGISFLUID_FUZZ=ON \
+      -DGISFLUID_BUILD_TESTS=OFF -DGISFLUID_BUILD_BENCH=OFF -DGISFLUID_BUILD_VALIDATION=OFF \
+      -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$FLAGS" -DCMAKE_C_FLAGS_RELWITHDEBINFO="$FLAGS" \
+      -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >"$ROOT/build-fuzz.log" 2>&1 \
+    || { cat "$ROOT/build-fuzz.log"; exit 1; }
+cmake --build "$BUILD" -j"$(nproc)" --target fuzz_scene >>"$ROOT/build-fuzz.log" 2>&1 \
+    || { tail -n 60 "$ROOT/build-fuzz.log"; exit 1; }
+mkdir -p "$BUILD/corpus" "$BUILD/findings"
+export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+# one OpenMP thread: the search is over inputs, and each input's run stays deterministic
+export OMP_NUM_THREADS=1
+# 10 s an input (each runs in well under a second here, sanitizers and all: longer is a hang), 2 GiB of memory (the app's own
+# bound on what a scene may allocate is far under it), inputs up to 8 KiB (a scene is a few)
+cd "$BUILD"
+./bin/fuzz_scene "$BUILD/corpus" "$ROOT/tests/fuzz/corpus" -max_total_time="$SECONDS_TO_RUN" -jobs="$JOBS" \
+    -workers="$JOBS" -timeout=10 -rss_limit_mb=2048 -max_len=8192 -artifact_prefix="$BUILD/findings/" \
+    -dict="$ROOT/tests/fuzz/scene.dict" -print_final_stats=1
