@@ -161,12 +161,14 @@ if(GISFLUID_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-# The libFuzzer harness of the scene (tests/fuzz/fuzz_scene.cpp; clang only: scripts/fuzz.sh
-# configures it). The same file's replay of its corpus is a test of every build (tests/).
-option(GISFLUID_FUZZ "Build fuzz_scene, the libFuzzer harness (clang, -fsanitize=fuzzer)" OFF)
+# The libFuzzer harnesses of the scene, the DEM and the hydrograph (tests/fuzz/; clang only:
+# scripts/fuzz.sh configures them). The same files' replays of their corpora are tests of every build (tests/).
+option(GISFLUID_FUZZ "Build fuzz_scene, fuzz_dem and fuzz_hydrograph, the libFuzzer harnesses (clang, -fsanitize=fuzzer)" OFF)
 if(GISFLUID_FUZZ)
-  add_executable(fuzz_scene tests/fuzz/fuzz_scene.cpp)
-  target_compile_definitions(fuzz_scene PRIVATE GISFLUID_LIBFUZZER)
-  target_link_libraries(fuzz_scene PRIVATE gisfluid_io gisfluid_core gisfluid_warnings)
-  target_link_options(fuzz_scene PRIVATE -fsanitize=fuzzer)
+  foreach(harness scene dem hydrograph)
+    add_executable(fuzz_${harness} tests/fuzz/fuzz_${harness}.cpp)
+    target_compile_definitions(fuzz_${harness} PRIVATE GISFLUID_LIBFUZZER)
+    target_link_libraries(fuzz_${harness} PRIVATE gisfluid_io gisfluid_core gisfluid_warnings)
+    target_link_options(fuzz_${harness} PRIVATE -fsanitize=fuzzer)
+  endforeach()
 endif()

@@ -1,15 +1,21 @@
 #!/usr/bin/env bash
-# The scene fuzzer (tests/fuzz/fuzz_scene.cpp) with libFuzzer, AddressSanitizer and
-# UndefinedBehaviorSanitizer: builds it with clang into build-fuzz/, then searches from the
-# corpus (tests/fuzz/corpus, read only; what it finds new goes to build-fuzz/corpus) for SECONDS
-# (default 300) on JOBS processes (default 1). A finding is written to build-fuzz/findings/ and
-# ends the run with a failure: add the input to tests/fuzz/corpus with the fix, so that the
-# replay (CTest fuzz.scene_corpus) keeps it fixed.
-# Usage: scripts/fuzz.sh [SECONDS] [JOBS]
+# A fuzzer (tests/fuzz/fuzz_HARNESS.cpp: scene, the scene's text; dem, a DEM file; hydrograph,
+# a source's hydrograph CSV) with libFuzzer, AddressSanitizer and UndefinedBehaviorSanitizer:
+# builds it with clang into build-fuzz/, then searches from its corpus (tests/fuzz/HARNESS_corpus, read only; what it finds
+# new goes to build-fuzz/HARNESS_corpus) for SECONDS (default 300) on JOBS processes (default 1).
+# A finding is written to build-fuzz/findings/ and ends the run with a failure: add the input to
+# tests/fuzz/HARNESS_corpus with the fix, so that the replay (CTest fuzz.HARNESS_corpus) keeps it
+# fixed.
+# Usage: scripts/fuzz.sh [scene|dem|hydrograph] [SECONDS] [JOBS]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-SECONDS_TO_RUN="${1:-300}"
-JOBS="${2:-1}"
+HARNESS="${1:-scene}"
+SECONDS_TO_RUN="${2:-300}"
+JOBS="${3:-1}"
+case "$HARNESS" in
+  scene|dem|hydrograph) ;;
+  *) echo "scripts/fuzz.sh: unknown harness '$HARNESS' (scene, dem or hydrograph)" >&2; exit 2 ;;
+esac
 bash "$ROOT/scripts/deps.sh"
 command -v clang++ >/dev/null || sudo apt-get install -y clang
 BUILD="$ROOT/build-fuzz"
@@ -20,16 +26,19 @@ cmake -S "$ROOT" -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGISFLUID_NATIVE
       -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$FLAGS" -DCMAKE_C_FLAGS_RELWITHDEBINFO="$FLAGS" \
       -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >"$ROOT/build-fuzz.log" 2>&1 \
     || { cat "$ROOT/build-fuzz.log"; exit 1; }
-cmake --build "$BUILD" -j"$(nproc)" --target fuzz_scene >>"$ROOT/build-fuzz.log" 2>&1 \
+cmake --build "$BUILD" -j"$(nproc)" --target "fuzz_$HARNESS" >>"$ROOT/build-fuzz.log" 2>&1 \
     || { tail -n 60 "$ROOT/build-fuzz.log"; exit 1; }
-mkdir -p "$BUILD/corpus" "$BUILD/findings"
+mkdir -p "$BUILD/${HARNESS}_corpus" "$BUILD/findings"
+# the harnesses' input files (a worker killed at a timeout leaves its own behind)
+trap 'rm -f /dev/shm/gisfluid-fuzz-* /tmp/gisfluid-fuzz-*' EXIT
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 # one OpenMP thread: the search is over inputs, and each input's run stays deterministic
 export OMP_NUM_THREADS=1
-# 10 s an input (each runs in well under a second here, sanitizers and all: longer is a hang), 2 GiB of memory (the app's own
-# bound on what a scene may allocate is far under it), inputs up to 8 KiB (a scene is a few)
+# 10 s an input (each runs in well under a second here, sanitizers and all: longer is a hang),
+# 2 GiB of memory (the app's own bounds on what a scene or a DEM may allocate are far under it),
+# inputs up to 32 KiB (a scene is a few, the DEM seeds up to 24)
 cd "$BUILD"
-./bin/fuzz_scene "$BUILD/corpus" "$ROOT/tests/fuzz/corpus" -max_total_time="$SECONDS_TO_RUN" -jobs="$JOBS" \
-    -workers="$JOBS" -timeout=10 -rss_limit_mb=2048 -max_len=8192 -artifact_prefix="$BUILD/findings/" \
-    -dict="$ROOT/tests/fuzz/scene.dict" -print_final_stats=1
+./bin/"fuzz_$HARNESS" "$BUILD/${HARNESS}_corpus" "$ROOT/tests/fuzz/${HARNESS}_corpus" -max_total_time="$SECONDS_TO_RUN" \
+    -jobs="$JOBS" -workers="$JOBS" -timeout=10 -rss_limit_mb=2048 -max_len=32768 -artifact_prefix="$BUILD/findings/" \
+    -dict="$ROOT/tests/fuzz/$HARNESS.dict" -print_final_stats=1

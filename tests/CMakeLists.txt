@@ -73,13 +73,17 @@ add_test(NAME gpu.jacksboro_dfsph
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gpu_jacksboro.sh $<TARGET_FILE:gisfluid> ${CMAKE_SOURCE_DIR} dfsph)
 set_tests_properties(gpu.jacksboro_dfsph PROPERTIES LABELS "gpu;cli" TIMEOUT 900)
 
-# The scene fuzzer's corpus replayed (tests/fuzz/fuzz_scene.cpp; scripts/fuzz.sh explores with
-# libFuzzer): every input refused with an InputError or run, never another exception or a crash
-# (label "unit;safety": the sanitizer build replays it too).
-add_executable(fuzz_scene_replay fuzz/fuzz_scene.cpp)
-target_link_libraries(fuzz_scene_replay PRIVATE gisfluid_io gisfluid_core gisfluid_warnings)
-add_test(NAME fuzz.scene_corpus COMMAND fuzz_scene_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus)
-set_tests_properties(fuzz.scene_corpus PROPERTIES LABELS "unit;safety" TIMEOUT 300)
+# The fuzzers' corpora replayed (tests/fuzz/fuzz_scene.cpp, fuzz_dem.cpp, fuzz_hydrograph.cpp; scripts/fuzz.sh
+# explores with libFuzzer): every input refused with an InputError or run within the stats'
+# contract, never another exception or a crash (label "unit;safety": the sanitizer build replays
+# them too).
+foreach(harness scene dem hydrograph)
+  add_executable(fuzz_${harness}_replay fuzz/fuzz_${harness}.cpp)
+  target_link_libraries(fuzz_${harness}_replay PRIVATE gisfluid_io gisfluid_core gisfluid_warnings)
+  add_test(NAME fuzz.${harness}_corpus
+           COMMAND fuzz_${harness}_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${harness}_corpus)
+  set_tests_properties(fuzz.${harness}_corpus PROPERTIES LABELS "unit;safety" TIMEOUT 300)
+endforeach()
 
 # Nothing lost (issue 18): outputs never touch an input, special files are never replaced, inputs
 # that are not files are refused at once, Ctrl-C / SIGTERM keep the results (label "cli"; the

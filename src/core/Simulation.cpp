@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 #include <type_traits>
 
@@ -968,7 +969,8 @@ void Simulation::emit(double t0, double t1) {
         if (wanted > double(k)) {
             // the rest of this step's particles are not owed any more; counted in layers
             const double dropped = wanted - double(k);
-            m_counters.emissionCapped += std::uint64_t(std::ceil(dropped / double(perLayer)));
+            const double layers = std::ceil(dropped / double(perLayer));  // (a count, never past 2^64)
+            m_counters.emissionCapped += layers < 1.8e19 ? std::uint64_t(layers) : std::numeric_limits<std::uint64_t>::max();
             noteOnce(kNoteCapParticles, "the particle limit (" + std::to_string(m_config.maxParticles) +
                                             ") is reached: sources stop emitting");
             e.owedVolume -= dropped * particle;

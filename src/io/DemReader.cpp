@@ -26,6 +26,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -72,6 +73,14 @@ struct Axes {
     double metresPerUnitY = 1.0;  ///< local metres per CRS unit along map Y
     bool geographic = false;
 };
+
+/// A raster whose driver reads its rows only in order (a text grid: it finds row k by reading
+/// rows 0 .. k-1), so a window below its first row is read after the rows above it.
+bool readsRowsInOrder(GDALDataset& ds) {
+    const GDALDriver* driver = ds.GetDriver();
+    const char* name = driver ? driver->GetDescription() : "";
+    return std::strcmp(name, "AAIGrid") == 0 || std::strcmp(name, "GRASSASCIIGrid") == 0;
+}
 
 }  // namespace
 
@@ -318,6 +327,26 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
     srcStripRows = std::max(1, (srcStripRows + blockY - 1) / blockY * blockY);
     const int outStripRows = std::max(1, int(std::floor(srcStripRows / ratioY)));
 
+    // A text grid (Esri ASCII, GRASS ASCII) finds a row by reading every row before it, and GDAL
+    // does that inside the first block read of a window that starts further down; where the file
+    // is cut short before the window, each missing row retries all the rows before it, which is
+    // exponential (a 10000 x 10000 grid cut after two rows still ran after a minute, found by
+    // tests/fuzz/fuzz_dem.cpp). Reading the rows above the window first, in order, one column
+    // wide, lets each row's read find its predecessor's end; a file cut short fails at its first
+    // missing row, at once.
+    if (winY0 > 0 && readsRowsInOrder(*ds)) {
+        std::vector<float> column(std::size_t(std::min(winY0, 4096)));
+        for (int y0 = 0; y0 < winY0; y0 += int(column.size())) {
+            const int n = std::min(int(column.size()), winY0 - y0);
+            CPLErrorReset();
+            const CPLErr err = band->RasterIO(GF_Read, 0, y0, 1, n, column.data(), 1, n, GDT_Float32, 0, 0, nullptr);
+            if (err != CE_None || CPLGetLastErrorType() == CE_Failure || CPLGetLastErrorType() == CE_Fatal)
+                throw InputError("cannot read DEM " + q + " (rows " + std::to_string(y0) + ".." +
+                                 std::to_string(y0 + n - 1) + ", above the part read): " +
+                                 gdalMessage("read error; the file may be truncated or corrupt"));
+            band->FlushCache(false);
+        }
+    }
     for (int r0 = 0; r0 < outRows; r0 += outStripRows) {
         const int r1 = std::min(outRows, r0 + outStripRows);
         GDALRasterIOExtraArg extra;
@@ -359,7 +388,7 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
     const double scale = band->GetScale(&hasScale);
     const double offset = band->GetOffset(&hasOffset);
     const bool scaled = (hasScale && scale != 1.0) || (hasOffset && offset != 0.0);
-    std::size_t validCount = 0;
+    std::size_t validCount = 0, floatLimit = 0;
     for (std::size_t i = 0; i < outCells; ++i) {
         float& h = heights[i];
         if (std::isnan(h) || (hasNoData && !noDataIsNan && h == noDataF) || !std::isfinite(h) ||
@@ -367,9 +396,26 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
             valid[i] = 0;
             continue;
         }
+        // +-3.4028235e38, the float's limit: the nodata some GIS tools write without declaring it
+        if (std::fabs(h) >= 3.4e38f) {
+            valid[i] = 0;
+            ++floatLimit;
+            continue;
+        }
         if (scaled) h = float(double(h) * (hasScale ? scale : 1.0) + (hasOffset ? offset : 0.0));
+        if (!(std::fabs(h) <= kMaxElevationMetres)) {
+            // a cliff of 10^38 m made the normals and the contact non-finite (tests/fuzz/fuzz_dem.cpp)
+            const double x = gt[0] + (double(i % std::size_t(outCols)) + 0.5) * px;
+            const double y = gt[3] + (double(i / std::size_t(outCols)) + 0.5) * py;
+            throw InputError("DEM " + q + ": the cell at " + fmt(x) + ", " + fmt(y) + " holds " + fmt(h) +
+                             "; elevations beyond +-" + fmt(kMaxElevationMetres) +
+                             " are not terrain (an undeclared nodata value? terrain.nodata sets one)");
+        }
         ++validCount;
     }
+    if (floatLimit > 0 && !options.quiet)
+        std::cerr << "note: DEM " << q << ": " << floatLimit << " cell(s) at +-3.4e38 (the float's limit, which "
+                  << "some GIS tools write for nodata) are read as nodata\n";
     if (validCount == 0)
         throw InputError("DEM " + q + " holds no elevation: every cell is nodata");
 

@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <sstream>
 
@@ -10,6 +11,15 @@
 #include "gisfluid/io/NumberList.h"
 
 namespace gisfluid::io {
+namespace {
+
+std::string number(double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.10g", v);
+    return text;
+}
+
+}  // namespace
 
 void readHydrograph(const std::string& path, std::vector<double>& time, std::vector<double>& discharge) {
     std::istringstream f(readTextInput("hydrograph", path, kMaxHydrographBytes));
@@ -30,10 +40,13 @@ void readHydrograph(const std::string& path, std::vector<double>& time, std::vec
         }
         const std::vector<double> v = parseNumberList(line, where, "time_s,discharge_m3s", 2, 2);
         if (!time.empty() && !(v[0] > time.back()))
-            throw InputError(where + ": time " + std::to_string(v[0]) + " s does not come after " +
-                             std::to_string(time.back()) + " s");
-        if (v[0] < 0.0) throw InputError(where + ": time must be >= 0 s");
-        if (v[1] < 0.0) throw InputError(where + ": discharge must be >= 0 m^3/s");
+            throw InputError(where + ": time " + number(v[0]) + " s does not come after " + number(time.back()) + " s");
+        if (!(v[0] >= 0.0 && v[0] <= kMaxScheduleSeconds))
+            throw InputError(where + ": time must be in [0, " + number(kMaxScheduleSeconds) + "] s (got " + number(v[0]) + ")");
+        // (a discharge of 1e303 overflowed the emission's particle count: tests/fuzz/fuzz_hydrograph.cpp)
+        if (!(v[1] >= 0.0 && v[1] <= kMaxDischarge))
+            throw InputError(where + ": discharge must be in [0, " + number(kMaxDischarge) + "] m^3/s (got " +
+                             number(v[1]) + ")");
         time.push_back(v[0]);
         discharge.push_back(v[1]);
     }

@@ -445,7 +445,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
             V.number(s, P, "x", src.x, anyValue());
             V.number(s, P, "y", src.y, anyValue());
             V.number(s, P, "elevation", src.elevation, anyValue());
-            V.number(s, P, "discharge", src.discharge, within(0, true, 1e7, false));
+            V.number(s, P, "discharge", src.discharge, within(0, true, kMaxDischarge, false));
             V.number(s, P, "radius", src.radius, within(0, false, 1e5, false));
             if (V.string(s, P, "hydrograph", src.hydrograph)) {
                 if (s.contains("discharge"))
@@ -459,7 +459,7 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
                     V.fail(P + ".hydrograph", e.what());
                 }
             }
-            V.number(s, P, "start", src.start, within(0, false, 1e12, false));
+            V.number(s, P, "start", src.start, within(0, false, kMaxScheduleSeconds, false));
             if (V.number(s, P, "end", src.end, anyValue()) && !(src.end > src.start))
                 V.fail(P + ".end", "must be > start (got end " + show(s.at("end")) + ", start " +
                                        fmtNumber(src.start) + ")");

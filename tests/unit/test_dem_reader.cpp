@@ -598,6 +598,78 @@ TEST(DemReader, DownsamplesByAveragingAndKeepsNodataOutOfTheAverage) {
     EXPECT_DOUBLE_EQ(hf.frame.mapX(hf.extentX()), 500007.0);
 }
 
+// An ASCII grid over the budget, read in the window around its centre: a text grid finds a row
+// by reading every row before it, so the rows above the window are read first, in order. The
+// window's nodes are the full read's; a grid cut short above the window is refused at once
+// (tests/fuzz/fuzz_dem.cpp's finding: GDAL retried every missing row from the top, exponential,
+// and a 2000 x 2000 header with two rows of data did not finish).
+TEST(DemReader, ReadsAnAsciiGridsWindowAfterTheRowsAboveItAndRefusesOneCutShortAtOnce) {
+    const std::string volcano = dataFile("volcano_maungawhau_10m.asc");
+    DemReadOptions quiet;
+    quiet.quiet = true;
+    const Heightfield full = readDem(volcano, quiet);
+    DemReadOptions window = quiet;
+    window.maxCells = 40 * 40;
+    window.focusOnCentre = true;
+    const Heightfield part = readDem(volcano, window);
+    ASSERT_EQ(part.cols(), 40);
+    ASSERT_EQ(part.rows(), 40);
+    const double c0 = (part.frame.mapX(0.0) - full.frame.mapX(0.0)) / 10.0;
+    const double r0 = (part.frame.mapY(0.0) - full.frame.mapY(0.0)) / -10.0;  // rows run south
+    ASSERT_GT(r0, 5.0);  // the window starts below the grid's top: its rows above are read first
+    const int ic0 = int(std::lround(c0)), ir0 = int(std::lround(r0));
+    for (int r = 0; r < part.rows(); ++r)
+        for (int c = 0; c < part.cols(); ++c)
+            ASSERT_FLOAT_EQ(part.node(c, r), full.node(c + ic0, r + ir0)) << c << "," << r;
+
+    TempDir tmp;
+    const std::string cut = tmp.file("cut.asc");
+    {
+        std::ofstream f(cut);
+        f << "ncols 2000\nnrows 2000\nxllcorner 0\nyllcorner 0\ncellsize 10\n";
+        for (int r = 0; r < 2; ++r) {
+            for (int c = 0; c < 2000; ++c) f << (c ? " " : "") << 100 - r;
+            f << "\n";
+        }
+    }
+    DemReadOptions centre = quiet;
+    centre.maxCells = 100 * 100;
+    centre.focusOnCentre = true;
+    expectInputError([&] { readDem(cut, centre); }, {cut, "above the part read", "line 2"});
+}
+
+// Elevations a DEM cannot hold (tests/fuzz/fuzz_dem.cpp's finding: a cell of 3.4e38 made a
+// cliff whose normals and contact went non-finite): the float's limit, the nodata some GIS tools
+// write without declaring it, is read as nodata with a note; anything else past +-1e7 is refused
+// naming the cell.
+TEST(DemReader, ReadsTheFloatLimitAsNodataAndRefusesElevationsPastTenThousandKilometres) {
+    TempDir tmp;
+    auto grid = [&](const std::string& name, const std::string& odd) {
+        const std::string path = tmp.file(name);
+        std::ofstream f(path);
+        f << "ncols 4\nnrows 4\nxllcorner 100\nyllcorner 200\ncellsize 10\n"
+          << "5 4 3 2\n5 " << odd << " 3 2\n6 5 4 3\n-3.4028235e+38 6 5 4\n";
+        return path;
+    };
+    const std::string limit = grid("limit.asc", "3.4028235e+38");
+    testing::internal::CaptureStderr();
+    const Heightfield hf = readDem(limit);
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_NE(err.find("2 cell(s) at +-3.4e38"), std::string::npos) << err;
+    EXPECT_FALSE(hf.nodeValid(1, 1));
+    EXPECT_FALSE(hf.nodeValid(0, 3));
+    EXPECT_EQ(hf.validNodes(), 14u);
+    EXPECT_FLOAT_EQ(hf.maxHeight(), 6.f);
+    const std::string far = grid("far.asc", "2e7");
+    DemReadOptions quiet;
+    quiet.quiet = true;  // (no warning of the missing CRS beside the message)
+    expectInputError([&] { readDem(far, quiet); }, {far, "the cell at 115, 225 holds 2e+07", "terrain.nodata"});
+    const std::string edge = grid("edge.asc", "-1e7");  // the bound itself is taken
+    testing::internal::CaptureStderr();
+    EXPECT_FLOAT_EQ(readDem(edge).minHeight(), -1e7f);
+    testing::internal::GetCapturedStderr();
+}
+
 TEST(DemReader, DownsamplesNoFurtherThanThreeByThreeForATinyBudget) {
     TempDir tmp;
     const std::string path = tmp.file("budget.tif");

@@ -44,7 +44,18 @@ TEST(Hydrograph, ReadsRowsWithHeaderCommentsAndBlankLines) {
 TEST(Hydrograph, BadRowsNameTheFileAndLine) {
     EXPECT_NE(errorOf(writeFile("a.csv", "0,1\n5,abc\n").string()).find("a.csv:2"), std::string::npos);
     EXPECT_NE(errorOf(writeFile("b.csv", "0,1\n5,2\n5,3\n").string()).find("b.csv:3"), std::string::npos);
-    EXPECT_NE(errorOf(writeFile("c.csv", "0,1\n5,-2\n").string()).find(">= 0"), std::string::npos);
+    EXPECT_NE(errorOf(writeFile("c.csv", "0,1\n5,-2\n").string()).find("c.csv:2: discharge must be in [0, 10000000] m^3/s (got -2)"),
+              std::string::npos);
+    // past the bounds a constant discharge and a source's start have (tests/fuzz/fuzz_hydrograph.cpp:
+    // a row of 1e303 m^3/s overflowed the emission's particle count)
+    EXPECT_NE(errorOf(writeFile("f.csv", "0,100\n0.5,1.01e302\n").string()).find("f.csv:2: discharge must be in [0, 10000000] m^3/s (got 1.01e+302)"),
+              std::string::npos);
+    EXPECT_NE(errorOf(writeFile("g.csv", "-1,0\n5,2\n").string()).find("g.csv:1: time must be in [0, 1e+12] s (got -1)"),
+              std::string::npos);
+    EXPECT_NE(errorOf(writeFile("h.csv", "0,0\n2e12,2\n").string()).find("h.csv:2: time must be in [0, 1e+12] s (got 2e+12)"),
+              std::string::npos);
+    std::vector<double> t, q;  // the bound itself is taken
+    EXPECT_NO_THROW(io::readHydrograph(writeFile("i.csv", "0,0\n1e12,1e7\n").string(), t, q));
     EXPECT_NE(errorOf(writeFile("d.csv", "0,1\n").string()).find("two rows"), std::string::npos);
     EXPECT_NE(errorOf(writeFile("e.csv", "0,1,2\n3,4\n").string()).find("e.csv:1"), std::string::npos);
     EXPECT_NE(errorOf("/no/such/hydro.csv").find("/no/such/hydro.csv"), std::string::npos);

@@ -17,6 +17,12 @@ namespace gisfluid::io {
 /// flume's scan to a continent's grid; outside it the DEM is refused, naming its cell size.
 constexpr double kMinDemCellMetres = 0.01;
 constexpr double kMaxDemCellMetres = 20000.0;
+/// Elevations (after the band's scale and offset) beyond +-this are refused, naming the cell:
+/// ten thousand km, past any relief in any unit a DEM is kept in (metres, feet, millimetres),
+/// and far enough under float's limit for the normals and the contact to stay finite. Cells at
+/// the limit itself (+-3.4028235e38, the nodata some GIS tools write without declaring it) are
+/// read as nodata, with a note.
+constexpr double kMaxElevationMetres = 1e7;
 
 struct DemReadOptions {
     int band = 0;                     ///< 1-based band; 0 = the only band (error if several)
