@@ -85,7 +85,7 @@ bool tiledColumnDepths(const Particles& p, float spacing, double particleVolume,
     const float inv = 1.f / spacing;
     // each particle's tile (its key tz << 32 | tx in the table) and cell in it
     const KeySlots slots(table.keys, n);
-    const std::vector<std::int64_t>& keys = table.keys;
+    std::vector<std::int64_t>& keys = table.keys;
     table.tileOfSlot.resize(slots.cap);
     table.tiles.clear();
     auto floorDiv = [](std::int64_t a) { return a >= 0 ? a / T : -((-a + T - 1) / T); };
@@ -100,7 +100,7 @@ bool tiledColumnDepths(const Particles& p, float spacing, double particleVolume,
         if (key != lastKey) {
             const std::size_t h = slots.slot(key);
             if (keys[h] == kEmptyKey) {
-                table.keys[h] = key;
+                keys[h] = key;
                 table.tileOfSlot[h] = std::int64_t(table.tiles.size());
                 table.tiles.push_back({tx, tz});
             }
@@ -188,28 +188,26 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
     if (table.useTiles && tiledColumnDepths(p, spacing, particleVolume, depth, table, gradX, gradZ)) return;
     // open addressing over the occupied columns: key (column x, column z), the volume per area
     const KeySlots slots(table.keys, n);
-    auto slot = [&slots](std::int64_t key) { return slots.slot(key); };
-    constexpr std::int64_t kEmpty = kEmptyKey, kStride = kKeyStride;
     std::vector<std::int64_t>& keys = table.keys;
     std::vector<float>& vals = table.vals;
     std::vector<std::int64_t>& own = table.own;
     vals.assign(slots.cap, 0.f);
-    own.assign(n, kEmpty);
+    own.assign(n, kEmptyKey);
     // each occupied column's smoothed depth and gradient, computed once for all its particles
     table.smoothed.assign(3 * slots.cap, std::numeric_limits<float>::quiet_NaN());
     const float inv = 1.f / spacing, share = float(particleVolume) / (spacing * spacing);
     for (std::size_t i = 0; i < n; ++i) {
         if (!std::isfinite(p.x[i]) || !std::isfinite(p.z[i])) continue;
         const std::int64_t cx = std::int64_t(std::floor(p.x[i] * inv)), cz = std::int64_t(std::floor(p.z[i] * inv));
-        const std::int64_t key = cz * kStride + cx;
+        const std::int64_t key = cz * kKeyStride + cx;
         own[i] = key;
-        const std::size_t h = slot(key);
+        const std::size_t h = slots.slot(key);
         keys[h] = key;
         vals[h] += share;
     }
     for (std::size_t i = 0; i < n; ++i) {
-        if (own[i] == kEmpty) continue;
-        const std::size_t self = slot(own[i]);
+        if (own[i] == kEmptyKey) continue;
+        const std::size_t self = slots.slot(own[i]);
         float* out = &table.smoothed[3 * self];
         if (std::isnan(out[0])) {
             // H = the smoothed depth at the column; its gradient the central difference of H over
@@ -222,8 +220,8 @@ void columnDepths(const Particles& p, float spacing, double particleVolume, std:
                     const float wx = binomial(dx), wz = binomial(dz), dwx = binomial(dx - 1) - binomial(dx + 1),
                                 dwz = binomial(dz - 1) - binomial(dz + 1);
                     if (wx * wz == 0.f && dwx * wz == 0.f && wx * dwz == 0.f) continue;
-                    const std::size_t h = slot(own[i] + dz * kStride + dx);
-                    if (keys[h] == kEmpty) continue;
+                    const std::size_t h = slots.slot(own[i] + dz * kKeyStride + dx);
+                    if (keys[h] == kEmptyKey) continue;
                     sum += wx * wz * vals[h];
                     gx += dwx * wz * vals[h];
                     gz += wx * dwz * vals[h];

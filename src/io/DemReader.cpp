@@ -327,6 +327,15 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
     srcStripRows = std::max(1, (srcStripRows + blockY - 1) / blockY * blockY);
     const int outStripRows = std::max(1, int(std::floor(srcStripRows / ratioY)));
 
+    // A strip read: a failure GDAL returned or only reported ends the read, naming the rows;
+    // then the strip's blocks are dropped, so the cache never holds the raster.
+    auto readDone = [&](CPLErr err, int firstRow, int count, const char* where) {
+        if (err != CE_None || CPLGetLastErrorType() == CE_Failure || CPLGetLastErrorType() == CE_Fatal)
+            throw InputError("cannot read DEM " + q + " (rows " + std::to_string(firstRow) + ".." +
+                             std::to_string(firstRow + count - 1) + where + "): " +
+                             gdalMessage("read error; the file may be truncated or corrupt"));
+        band->FlushCache(false);
+    };
     // A text grid (Esri ASCII, GRASS ASCII) finds a row by reading every row before it, and GDAL
     // does that inside the first block read of a window that starts further down; where the file
     // is cut short before the window, each missing row retries all the rows before it, which is
@@ -339,12 +348,8 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
         for (int y0 = 0; y0 < winY0; y0 += int(column.size())) {
             const int n = std::min(int(column.size()), winY0 - y0);
             CPLErrorReset();
-            const CPLErr err = band->RasterIO(GF_Read, 0, y0, 1, n, column.data(), 1, n, GDT_Float32, 0, 0, nullptr);
-            if (err != CE_None || CPLGetLastErrorType() == CE_Failure || CPLGetLastErrorType() == CE_Fatal)
-                throw InputError("cannot read DEM " + q + " (rows " + std::to_string(y0) + ".." +
-                                 std::to_string(y0 + n - 1) + ", above the part read): " +
-                                 gdalMessage("read error; the file may be truncated or corrupt"));
-            band->FlushCache(false);
+            readDone(band->RasterIO(GF_Read, 0, y0, 1, n, column.data(), 1, n, GDT_Float32, 0, 0, nullptr), y0, n,
+                     ", above the part read");
         }
     }
     for (int r0 = 0; r0 < outRows; r0 += outStripRows) {
@@ -365,15 +370,9 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
             extra.dfYOff += double(winY0);
         }
         CPLErrorReset();
-        const CPLErr err = band->RasterIO(
-            GF_Read, winX0, winY0 + yOff, cols, ySize, heights.data() + std::size_t(r0) * outCols, outCols,
-            r1 - r0, GDT_Float32, sizeof(float), GSpacing(sizeof(float)) * outCols, &extra);
-        if (err != CE_None || CPLGetLastErrorType() == CE_Failure ||
-            CPLGetLastErrorType() == CE_Fatal)
-            throw InputError("cannot read DEM " + q + " (rows " + std::to_string(yOff) + ".." +
-                             std::to_string(yOff + ySize - 1) + "): " +
-                             gdalMessage("read error; the file may be truncated or corrupt"));
-        band->FlushCache(false);  // drop this strip's blocks: the cache never holds the raster
+        readDone(band->RasterIO(GF_Read, winX0, winY0 + yOff, cols, ySize, heights.data() + std::size_t(r0) * outCols,
+                                outCols, r1 - r0, GDT_Float32, sizeof(float), GSpacing(sizeof(float)) * outCols, &extra),
+                 yOff, ySize, "");
         if (options.progress) options.progress(double(r1) / double(outRows));
     }
 
