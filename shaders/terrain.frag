@@ -19,6 +19,10 @@ uniform float u_showImagery;
 uniform sampler2D u_imagery;
 uniform float u_showFootprint;
 uniform sampler2D u_footprint;
+uniform float u_slopeTexture;  // 1: the tile has a slope texture (TerrainNode.cpp's buildTile)
+uniform sampler2D u_slopes;    // (dh/dx, dh/dz) at the tile's nodes, sampled bilinearly
+uniform float u_verticalScale;
+varying vec2 v_slopeUv;
 varying vec2 v_footprintUv;
 varying vec2 v_imageryUv;
 varying vec3 v_normal;
@@ -52,7 +56,15 @@ void main() {
         gl_FragColor = vec4(0.30, 0.50, 0.56, 1.0);
         return;
     }
+    // The slope per pixel, bilinear over the cell's four nodes, where the tile has its texture:
+    // the normals interpolated per vertex are linear over each of the cell's two triangles and
+    // shade a ridge across the diagonals as a zigzag. The same exaggerated normal as the vertex
+    // shader's, (s nx, ny, s nz), from the slope (-dh/dx, 1, -dh/dz).
     vec3 n = normalize(v_normal);
+    if (u_slopeTexture > 0.5) {
+        vec2 g = texture2D(u_slopes, v_slopeUv).rg;
+        n = normalize(vec3(-u_verticalScale * g.x, 1.0, -u_verticalScale * g.y));
+    }
     // World frame: west is -x, north is -z (rows run south), up is +y.
     vec3 sun = normalize(vec3(-0.5, 0.70711, -0.5));
     float shade = max(dot(n, sun), 0.0);

@@ -4,6 +4,7 @@
 // exaggeration s. The hillshade uses the normal of the exaggerated surface, (s nx, ny, s nz).
 uniform float u_verticalScale;
 varying vec3 v_normal;   // world frame, exaggerated surface
+varying vec2 v_slopeUv;  // the node's texel in the tile's slope texture (unit 1's s, t)
 varying float v_height;  // true elevation (m)
 varying float v_manning; // the bed's Manning's n at the node (texture unit 0's s)
 uniform vec2 u_nodeCell;   // dx, dz (m)
@@ -17,6 +18,7 @@ void main() {
     v_normal = normalize(vec3(n.x * u_verticalScale, n.y, n.z * u_verticalScale));
     v_height = gl_Vertex.y;
     v_manning = gl_MultiTexCoord0.x;
+    v_slopeUv = gl_MultiTexCoord1.xy;
     v_imageryUv = (gl_Vertex.xz / u_nodeCell + 0.5) / u_nodeCount;
     v_footprintUv = (gl_Vertex.xz / u_nodeCell - u_footprintOrigin + 0.5) / max(u_footprintSize, vec2(1e-6));
     gl_Position = gl_ModelViewProjectionMatrix * gl_Vertex;

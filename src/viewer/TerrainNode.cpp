@@ -22,6 +22,9 @@ namespace gisfluid::viewer {
 
 namespace {
 
+constexpr int kSlopeTextureUnit = 3;  ///< units 1 and 2: the imagery and the footprint
+constexpr int kMaxSlopeTexels = 8192;  ///< what every GL 3 driver takes across a texture
+
 /// The geometry of the nodes (c0..c1) x (r0..r1) of @p t taken every @p stride nodes (the last
 /// row and column always included), split as eq. (4.1) splits a cell; a triangle that touches a
 /// nodata node is not drawn. At stride 1 this is exactly the surface the fluid touches.
@@ -39,6 +42,20 @@ osg::ref_ptr<osg::Geode> buildTile(const Heightfield& t, int c0, int r0, int c1,
     // the bed's Manning's n at each node (texture unit 0's s: GLSL 1.20 has no named attributes
     // without a program binding, and the fixed texcoord array is per vertex already)
     osg::ref_ptr<osg::FloatArray> manning = new osg::FloatArray(verts->size());
+    // The slope at each node, as a texture the hillshade samples per pixel (bilinearly over the
+    // quad of four nodes) where the DEM's cells fit one; its coordinates per vertex (unit 1).
+    // Why: the normals interpolated per vertex are linear over each of eq. (4.1)'s triangles, so
+    // a ridge across the cells' diagonals is shaded as a zigzag of their halves (seen at every
+    // zoom where a cell is a few pixels wide); bilinear slopes follow the ridge.
+    const bool slopeTexture = nc <= kMaxSlopeTexels && nr <= kMaxSlopeTexels;
+    osg::ref_ptr<osg::Image> slopes;
+    osg::ref_ptr<osg::Vec2Array> slopeUv;
+    if (slopeTexture) {
+        slopes = new osg::Image;
+        slopes->allocateImage(nc, nr, 1, GL_RG, GL_FLOAT);
+        slopes->setInternalTextureFormat(GL_RG32F);
+        slopeUv = new osg::Vec2Array(verts->size());
+    }
     const int cols = t.cols(), rows = t.rows();
     auto h = [&](int c, int r) { return t.node(c, r); };
     for (int j = 0; j < nr; ++j)
@@ -65,6 +82,12 @@ osg::ref_ptr<osg::Geode> buildTile(const Heightfield& t, int c0, int r0, int c1,
             osg::Vec3 n(-dhdx, 1.f, -dhdz);
             n.normalize();
             (*normals)[k] = n;
+            if (slopeTexture) {
+                float* texel = reinterpret_cast<float*>(slopes->data(i, j));
+                texel[0] = dhdx;
+                texel[1] = dhdz;
+                (*slopeUv)[k].set((float(i) + 0.5f) / float(nc), (float(j) + 0.5f) / float(nr));
+            }
         }
     // Triangles by eq. (4.1)'s split; counter-clockwise seen from above (+y), normals up.
     osg::ref_ptr<osg::DrawElementsUInt> tris = new osg::DrawElementsUInt(GL_TRIANGLES);
@@ -98,6 +121,19 @@ osg::ref_ptr<osg::Geode> buildTile(const Heightfield& t, int c0, int r0, int c1,
     g->addPrimitiveSet(tris.get());
     osg::ref_ptr<osg::Geode> geode = new osg::Geode;
     geode->addDrawable(g.get());
+    osg::StateSet* ss = geode->getOrCreateStateSet();
+    if (slopeTexture) {
+        g->setTexCoordArray(1, slopeUv.get(), osg::Array::BIND_PER_VERTEX);
+        osg::ref_ptr<osg::Texture2D> tex = new osg::Texture2D(slopes.get());
+        tex->setFilter(osg::Texture::MIN_FILTER, osg::Texture::LINEAR_MIPMAP_LINEAR);
+        tex->setFilter(osg::Texture::MAG_FILTER, osg::Texture::LINEAR);
+        tex->setUseHardwareMipMapGeneration(true);
+        tex->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
+        tex->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
+        tex->setResizeNonPowerOfTwoHint(false);
+        ss->setTextureAttribute(kSlopeTextureUnit, tex.get(), osg::StateAttribute::ON);
+    }
+    ss->addUniform(new osg::Uniform("u_slopeTexture", slopeTexture ? 1.f : 0.f));
     // Picking and the cursor read-out intersect this mesh: a k-d tree keeps that fast.
     osg::ref_ptr<osg::KdTreeBuilder> kd = new osg::KdTreeBuilder;
     geode->accept(*kd);
@@ -236,6 +272,7 @@ TerrainNode::TerrainNode(const Heightfield& t, float fallbackManningN, std::size
     m_footprintSize = new osg::Uniform("u_footprintSize", osg::Vec2(1.f, 1.f));
     ss->addUniform(m_footprintSize.get());
     ss->addUniform(new osg::Uniform("u_footprint", 2));
+    ss->addUniform(new osg::Uniform("u_slopes", kSlopeTextureUnit));
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF);
 }
 

@@ -25,6 +25,7 @@
 #include "gisfluid/viewer/ViewerApp.h"
 
 #include <osg/PagedLOD>
+#include <osg/Texture2D>
 #include <osgDB/ReadFile>
 
 using namespace gisfluid;
@@ -324,6 +325,67 @@ TEST(TerrainNode, APagedQuadtreesLeavesAreTheFullResolutionSurface) {
     // the tiles that overlap 299 x 199 cells: the root, 2 of span 256, 6 of 128 (leaves: 64)
     EXPECT_EQ(pagedLods, 1 + 2 + 6);
     expectDrawnIsTheSampledSurface(*node, t, 300, 5, true);
+}
+
+namespace {
+/// Every terrain tile under @p node (its geodes) against its slope texture (unit 3, what
+/// terrain.frag shades with): a vertex's texture coordinates (unit 1) are its texel's centre and
+/// that texel holds the vertex normal's slope (-nx/ny, -nz/ny). @return the tiles checked.
+int expectSlopeTexelsAreTheVertexSlopes(osg::Node* node) {
+    int tiles = 0;
+    if (osg::Geode* geode = node->asGeode()) {
+        const osg::Geometry* g = geode->getDrawable(0)->asGeometry();
+        const osg::StateSet* ss = geode->getStateSet();
+        EXPECT_TRUE(g && ss);
+        if (!g || !ss) return 0;
+        const auto* tex = dynamic_cast<const osg::Texture2D*>(ss->getTextureAttribute(3, osg::StateAttribute::TEXTURE));
+        EXPECT_TRUE(tex);
+        if (!tex) return 0;
+        EXPECT_EQ(tex->getFilter(osg::Texture::MAG_FILTER), osg::Texture::LINEAR);  // bilinear in a cell
+        const osg::Image* img = tex->getImage();
+        const auto* verts = static_cast<const osg::Vec3Array*>(g->getVertexArray());
+        const auto* normals = static_cast<const osg::Vec3Array*>(g->getNormalArray());
+        const auto* uv = dynamic_cast<const osg::Vec2Array*>(g->getTexCoordArray(1));
+        EXPECT_TRUE(img && uv && uv->size() == verts->size());
+        if (!img || !uv) return 0;
+        EXPECT_EQ(std::size_t(img->s()) * std::size_t(img->t()), verts->size());
+        EXPECT_EQ(img->getInternalTextureFormat(), GLint(GL_RG32F));
+        for (std::size_t k = 0; k < verts->size(); ++k) {
+            const float fi = (*uv)[k].x() * float(img->s()) - 0.5f, fj = (*uv)[k].y() * float(img->t()) - 0.5f;
+            const int i = int(std::lround(fi)), j = int(std::lround(fj));
+            EXPECT_NEAR(fi, float(i), 1e-3f);
+            EXPECT_NEAR(fj, float(j), 1e-3f);
+            EXPECT_EQ(std::size_t(j) * std::size_t(img->s()) + std::size_t(i), k) << "texels in vertex order";
+            const float* texel = reinterpret_cast<const float*>(img->data(i, j));
+            const osg::Vec3& n = (*normals)[k];
+            EXPECT_NEAR(texel[0], -n.x() / n.y(), 1e-4f) << "vertex " << k;
+            EXPECT_NEAR(texel[1], -n.z() / n.y(), 1e-4f) << "vertex " << k;
+        }
+        return 1;
+    }
+    if (osg::Group* group = node->asGroup())
+        for (unsigned i = 0; i < group->getNumChildren(); ++i) tiles += expectSlopeTexelsAreTheVertexSlopes(group->getChild(i));
+    return tiles;
+}
+}  // namespace
+
+// The hillshade's slope per pixel (terrain.frag): bilinear over each cell from a texture of the
+// nodes' slopes, the same slopes as the vertex normals, in the one mesh and in every paged tile
+// (a tile at stride 2^level has its own texels, the slopes at its spacing).
+TEST(TerrainNode, EachTileCarriesItsNodesSlopesForThePerPixelHillshade) {
+    const Heightfield t = bumpy(true);
+    osg::ref_ptr<TerrainNode> node = new TerrainNode(t);
+    EXPECT_EQ(expectSlopeTexelsAreTheVertexSlopes(node.get()), 1);
+    const int cols = 300, rows = 200;
+    std::vector<float> h(std::size_t(cols) * rows);
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) h[std::size_t(r) * cols + c] = 5.f * std::sin(0.11f * c) * std::cos(0.07f * r);
+    const Heightfield big(cols, rows, 2.f, 3.f, h);
+    osg::ref_ptr<TerrainNode> paged = new TerrainNode(big, 0.f, 0);
+    int pagedLods = 0;
+    loadAllTiles(paged.get(), pagedLods);
+    // the 9 coarse tiles of the quadtree and the 5 x 4 leaves of 64 cells over 299 x 199 cells
+    EXPECT_EQ(expectSlopeTexelsAreTheVertexSlopes(paged.get()), 9 + 5 * 4);
 }
 
 namespace {
