@@ -161,13 +161,13 @@ if(GISFLUID_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-# The libFuzzer harnesses of the scene, the DEM and the hydrograph (tests/fuzz/; clang only:
+# The libFuzzer harnesses of the scene, the DEM, the hydrograph and the rasters laid on a DEM (tests/fuzz/; clang only:
 # scripts/fuzz.sh configures them). The same files' replays of their corpora are tests of every build (tests/).
-option(GISFLUID_FUZZ "Build fuzz_scene, fuzz_dem and fuzz_hydrograph, the libFuzzer harnesses (clang, -fsanitize=fuzzer)" OFF)
+option(GISFLUID_FUZZ "Build fuzz_scene, fuzz_dem, fuzz_hydrograph and fuzz_raster, the libFuzzer harnesses (clang, -fsanitize=fuzzer)" OFF)
 if(GISFLUID_FUZZ)
-  foreach(harness scene dem hydrograph)
+  foreach(harness scene dem hydrograph raster)
     add_executable(fuzz_${harness} tests/fuzz/fuzz_${harness}.cpp)
-    target_compile_definitions(fuzz_${harness} PRIVATE GISFLUID_LIBFUZZER)
+    target_compile_definitions(fuzz_${harness} PRIVATE GISFLUID_LIBFUZZER GISFLUID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
     target_link_libraries(fuzz_${harness} PRIVATE gisfluid_io gisfluid_core gisfluid_warnings)
     target_link_options(fuzz_${harness} PRIVATE -fsanitize=fuzzer)
   endforeach()

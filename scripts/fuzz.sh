@@ -1,20 +1,20 @@
 #!/usr/bin/env bash
 # A fuzzer (tests/fuzz/fuzz_HARNESS.cpp: scene, the scene's text; dem, a DEM file; hydrograph,
-# a source's hydrograph CSV) with libFuzzer, AddressSanitizer and UndefinedBehaviorSanitizer:
+# a source's hydrograph CSV; raster, a roughness raster or an image laid on a DEM) with libFuzzer, AddressSanitizer and UndefinedBehaviorSanitizer:
 # builds it with clang into build-fuzz/, then searches from its corpus (tests/fuzz/HARNESS_corpus, read only; what it finds
 # new goes to build-fuzz/HARNESS_corpus) for SECONDS (default 300) on JOBS processes (default 1).
 # A finding is written to build-fuzz/findings/ and ends the run with a failure: add the input to
 # tests/fuzz/HARNESS_corpus with the fix, so that the replay (CTest fuzz.HARNESS_corpus) keeps it
 # fixed.
-# Usage: scripts/fuzz.sh [scene|dem|hydrograph] [SECONDS] [JOBS]
+# Usage: scripts/fuzz.sh [scene|dem|hydrograph|raster] [SECONDS] [JOBS]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 HARNESS="${1:-scene}"
 SECONDS_TO_RUN="${2:-300}"
 JOBS="${3:-1}"
 case "$HARNESS" in
-  scene|dem|hydrograph) ;;
-  *) echo "scripts/fuzz.sh: unknown harness '$HARNESS' (scene, dem or hydrograph)" >&2; exit 2 ;;
+  scene|dem|hydrograph|raster) ;;
+  *) echo "scripts/fuzz.sh: unknown harness '$HARNESS' (scene, dem, hydrograph or raster)" >&2; exit 2 ;;
 esac
 bash "$ROOT/scripts/deps.sh"
 command -v clang++ >/dev/null || sudo apt-get install -y clang

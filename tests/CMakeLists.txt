@@ -73,13 +73,14 @@ add_test(NAME gpu.jacksboro_dfsph
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gpu_jacksboro.sh $<TARGET_FILE:gisfluid> ${CMAKE_SOURCE_DIR} dfsph)
 set_tests_properties(gpu.jacksboro_dfsph PROPERTIES LABELS "gpu;cli" TIMEOUT 900)
 
-# The fuzzers' corpora replayed (tests/fuzz/fuzz_scene.cpp, fuzz_dem.cpp, fuzz_hydrograph.cpp; scripts/fuzz.sh
+# The fuzzers' corpora replayed (tests/fuzz/fuzz_scene.cpp, fuzz_dem.cpp, fuzz_hydrograph.cpp, fuzz_raster.cpp; scripts/fuzz.sh
 # explores with libFuzzer): every input refused with an InputError or run within the stats'
 # contract, never another exception or a crash (label "unit;safety": the sanitizer build replays
 # them too).
-foreach(harness scene dem hydrograph)
+foreach(harness scene dem hydrograph raster)
   add_executable(fuzz_${harness}_replay fuzz/fuzz_${harness}.cpp)
   target_link_libraries(fuzz_${harness}_replay PRIVATE gisfluid_io gisfluid_core gisfluid_warnings)
+  target_compile_definitions(fuzz_${harness}_replay PRIVATE GISFLUID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_test(NAME fuzz.${harness}_corpus
            COMMAND fuzz_${harness}_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${harness}_corpus)
   set_tests_properties(fuzz.${harness}_corpus PROPERTIES LABELS "unit;safety" TIMEOUT 300)

@@ -47,6 +47,9 @@ using detail::gdalMessage;
 using detail::openRaster;
 using detail::quoted;
 using detail::QuietGdalErrors;
+using detail::readDone;
+using detail::readRowsInOrder;
+using detail::readsRowsInOrder;
 using detail::registerGdalOnce;
 
 namespace {
@@ -73,14 +76,6 @@ struct Axes {
     double metresPerUnitY = 1.0;  ///< local metres per CRS unit along map Y
     bool geographic = false;
 };
-
-/// A raster whose driver reads its rows only in order (a text grid: it finds row k by reading
-/// rows 0 .. k-1), so a window below its first row is read after the rows above it.
-bool readsRowsInOrder(GDALDataset& ds) {
-    const GDALDriver* driver = ds.GetDriver();
-    const char* name = driver ? driver->GetDescription() : "";
-    return std::strcmp(name, "AAIGrid") == 0 || std::strcmp(name, "GRASSASCIIGrid") == 0;
-}
 
 }  // namespace
 
@@ -327,31 +322,9 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
     srcStripRows = std::max(1, (srcStripRows + blockY - 1) / blockY * blockY);
     const int outStripRows = std::max(1, int(std::floor(srcStripRows / ratioY)));
 
-    // A strip read: a failure GDAL returned or only reported ends the read, naming the rows;
-    // then the strip's blocks are dropped, so the cache never holds the raster.
-    auto readDone = [&](CPLErr err, int firstRow, int count, const char* where) {
-        if (err != CE_None || CPLGetLastErrorType() == CE_Failure || CPLGetLastErrorType() == CE_Fatal)
-            throw InputError("cannot read DEM " + q + " (rows " + std::to_string(firstRow) + ".." +
-                             std::to_string(firstRow + count - 1) + where + "): " +
-                             gdalMessage("read error; the file may be truncated or corrupt"));
-        band->FlushCache(false);
-    };
-    // A text grid (Esri ASCII, GRASS ASCII) finds a row by reading every row before it, and GDAL
-    // does that inside the first block read of a window that starts further down; where the file
-    // is cut short before the window, each missing row retries all the rows before it, which is
-    // exponential (a 10000 x 10000 grid cut after two rows still ran after a minute, found by
-    // tests/fuzz/fuzz_dem.cpp). Reading the rows above the window first, in order, one column
-    // wide, lets each row's read find its predecessor's end; a file cut short fails at its first
-    // missing row, at once.
-    if (winY0 > 0 && readsRowsInOrder(*ds)) {
-        std::vector<float> column(std::size_t(std::min(winY0, 4096)));
-        for (int y0 = 0; y0 < winY0; y0 += int(column.size())) {
-            const int n = std::min(int(column.size()), winY0 - y0);
-            CPLErrorReset();
-            readDone(band->RasterIO(GF_Read, 0, y0, 1, n, column.data(), 1, n, GDT_Float32, 0, 0, nullptr), y0, n,
-                     ", above the part read");
-        }
-    }
+    // A text grid finds a row by reading every row before it (readRowsInOrder): the rows above
+    // the window first, in order, so that a file cut short before it fails at once.
+    if (winY0 > 0 && readsRowsInOrder(*ds)) readRowsInOrder(*band, winY0, "DEM", path, ", above the part read");
     for (int r0 = 0; r0 < outRows; r0 += outStripRows) {
         const int r1 = std::min(outRows, r0 + outStripRows);
         GDALRasterIOExtraArg extra;
@@ -370,9 +343,10 @@ Heightfield readDem(const std::string& path, const DemReadOptions& options) {
             extra.dfYOff += double(winY0);
         }
         CPLErrorReset();
-        readDone(band->RasterIO(GF_Read, winX0, winY0 + yOff, cols, ySize, heights.data() + std::size_t(r0) * outCols,
+        readDone(*band,
+                 band->RasterIO(GF_Read, winX0, winY0 + yOff, cols, ySize, heights.data() + std::size_t(r0) * outCols,
                                 outCols, r1 - r0, GDT_Float32, sizeof(float), GSpacing(sizeof(float)) * outCols, &extra),
-                 yOff, ySize, "");
+                 yOff, ySize, "DEM", path, "");
         if (options.progress) options.progress(double(r1) / double(outRows));
     }
 

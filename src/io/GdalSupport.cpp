@@ -6,7 +6,10 @@
 #include <cpl_string.h>
 #include <cpl_vsi.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstring>
+#include <vector>
 
 #include "gisfluid/core/Error.h"
 
@@ -30,7 +33,37 @@ DatasetPtr openRasterForDem(const std::string& path, const std::string& noun, co
     if (gt[1] == 0.0 || gt[5] == 0.0)
         throw InputError(noun + " " + quoted(path) + " needs a DEM with a georeference to lie on (terrain.dem), "
                          "not a synthetic terrain");
-    return openRaster(path, noun);
+    DatasetPtr ds = openRaster(path, noun);
+    if (readsRowsInOrder(*ds))
+        for (int b = 1; b <= ds->GetRasterCount(); ++b)
+            readRowsInOrder(*ds->GetRasterBand(b), ds->GetRasterYSize(), noun, path, "");
+    return ds;
+}
+
+bool readsRowsInOrder(GDALDataset& ds) {
+    const GDALDriver* driver = ds.GetDriver();
+    const char* name = driver ? driver->GetDescription() : "";
+    return std::strcmp(name, "AAIGrid") == 0 || std::strcmp(name, "GRASSASCIIGrid") == 0;
+}
+
+void readDone(GDALRasterBand& band, CPLErr err, int firstRow, int count, const std::string& noun,
+              const std::string& path, const char* where) {
+    if (err != CE_None || CPLGetLastErrorType() == CE_Failure || CPLGetLastErrorType() == CE_Fatal)
+        throw InputError("cannot read " + noun + " " + quoted(path) + " (rows " + std::to_string(firstRow) + ".." +
+                         std::to_string(firstRow + count - 1) + where + "): " +
+                         gdalMessage("read error; the file may be truncated or corrupt"));
+    band.FlushCache(false);
+}
+
+void readRowsInOrder(GDALRasterBand& band, int rows, const std::string& noun, const std::string& path,
+                     const char* where) {
+    std::vector<float> column(std::size_t(std::clamp(rows, 1, 4096)));
+    for (int y0 = 0; y0 < rows; y0 += int(column.size())) {
+        const int n = std::min(int(column.size()), rows - y0);
+        CPLErrorReset();
+        readDone(band, band.RasterIO(GF_Read, 0, y0, 1, n, column.data(), 1, n, GDT_Float32, 0, 0, nullptr), y0, n,
+                 noun, path, where);
+    }
 }
 
 DatasetPtr openRaster(const std::string& path, const std::string& noun) {

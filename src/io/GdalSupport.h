@@ -55,8 +55,29 @@ std::string formatNumber(double v, int digits);
 DatasetPtr openRaster(const std::string& path, const std::string& noun);
 
 /// openRaster() for a raster to be laid on `dem` (a roughness map, an image): first refuses a
-/// DEM without a geotransform (a synthetic terrain), naming the file. Call it under
-/// QuietGdalErrors.
+/// DEM without a geotransform (a synthetic terrain), naming the file; a text grid's rows are
+/// then read once in order (readRowsInOrder), so a file cut short is refused at once, before
+/// GDAL's warper reads it. Call it under QuietGdalErrors.
 DatasetPtr openRasterForDem(const std::string& path, const std::string& noun, const Heightfield& dem);
+
+/// A raster whose driver reads its rows only in order (a text grid: Esri ASCII, GRASS ASCII,
+/// which finds row k by reading rows 0 .. k-1).
+bool readsRowsInOrder(GDALDataset& ds);
+
+/// Reads rows 0 .. rows-1 of `band` in order, one column wide, so that a later read of any
+/// window finds its rows' starts, and drops the blocks read. Why: such a driver finds a row by
+/// reading every row before it inside the first block read of a window; where the file is cut
+/// short before the window, each missing row retries all the rows before it, which is
+/// exponential (a 10000-row grid cut after two rows ran for minutes: tests/fuzz/fuzz_dem.cpp,
+/// fuzz_raster.cpp). Read in order, a file cut short fails at its first missing row, at once.
+/// Throws InputError "cannot read NOUN 'path' (rows a..b WHERE): GDAL's message".
+void readRowsInOrder(GDALRasterBand& band, int rows, const std::string& noun, const std::string& path,
+                     const char* where);
+
+/// The end of a read of rows firstRow .. firstRow + count - 1: a failure GDAL returned or only
+/// reported throws InputError "cannot read NOUN 'path' (rows a..b WHERE): ..."; then the band's
+/// blocks are dropped, so the cache never holds the raster.
+void readDone(GDALRasterBand& band, CPLErr err, int firstRow, int count, const std::string& noun,
+              const std::string& path, const char* where);
 
 }  // namespace gisfluid::io::detail

@@ -894,6 +894,37 @@ TEST(ManningRaster, RefusesWhatCannotBeARoughnessMapNamingTheFile) {
     expectInputError([&] { readManningOnto(good, synthetic); }, {good, "synthetic"});
 }
 
+// A text grid laid on the DEM, cut short (tests/fuzz/fuzz_raster.cpp's finding: GDAL's warper
+// read such a roughness raster or image as the DEM reader once did, each missing row retrying
+// every row above it, and the app ran on past a minute): both readers read its rows once in
+// order and refuse it at once, naming the file and the line; a whole text grid is read as before.
+TEST(RastersOnTheDem, ATextGridCutShortIsRefusedAtOnceAndAWholeOneIsLaidOnTheDem) {
+    DemReadOptions quiet;
+    quiet.quiet = true;
+    const Heightfield volcano = readDem(dataFile("volcano_maungawhau_10m.asc"), quiet);
+    TempDir tmp;
+    auto textGrid = [&](const std::string& name, int rowsWritten, const char* value) {
+        const std::string path = tmp.file(name);
+        std::ofstream f(path);
+        f << "ncols 400\nnrows 3000\nxllcorner 0\nyllcorner 0\ncellsize 2\n";
+        for (int r = 0; r < rowsWritten; ++r) {
+            for (int c = 0; c < 400; ++c) f << (c ? " " : "") << value;
+            f << "\n";
+        }
+        return path;
+    };
+    const std::string cut = textGrid("cut.asc", 2, "0.03");
+    expectInputError([&] { gisfluid::io::readManningOnto(cut, volcano); }, {cut, "roughness raster", "line 2"});
+    expectInputError([&] { gisfluid::io::readImageryOnto(cut, volcano); }, {cut, "imagery raster", "line 2"});
+    const std::string whole = textGrid("whole.asc", 3000, "0.03");
+    const gisfluid::io::ManningOnGrid m = gisfluid::io::readManningOnto(whole, volcano);
+    // 800 x 6000 m from the origin: every node of the volcano's 870 x 610 m but its last columns
+    EXPECT_EQ(m.covered, std::size_t(volcano.rows()) * std::size_t(80));
+    EXPECT_FLOAT_EQ(float(m.maxN), 0.03f);
+    const gisfluid::io::ImageryOnGrid im = gisfluid::io::readImageryOnto(whole, volcano);
+    EXPECT_GT(im.width, 0);
+}
+
 // ---- terrain.imagery: an image draped on the DEM ----
 
 namespace {
