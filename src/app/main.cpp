@@ -497,8 +497,10 @@ int run(const Options& opt) {
             for (const auto& hook : frameHooks) app->simulation().addFrameHook(hook);
         }
         if (clickGiven) app->queueClick(clickX, clickY);
-        // the window's drawn frames, at most 60 a second: a video of them plays at 30
-        if (recording) app->startRecording(opt.recordDir, opt.video, opt.recordEvery, 30.0);
+        // the window's drawn frames, at most 30 a wall second on the cpu device (each one on
+        // the gpu device's, one simulated frame a drawn frame): a video of them plays at 30
+        if (recording)
+            app->startRecording(opt.recordDir, opt.video, opt.recordEvery, viewer::ViewerApp::kWindowFramesPerSecond);
         app->runWindow(maxFrames, maxSeconds, opt.screenshotPath);
         app->stopRecording();
         framesRun = gpuWindow ? gpuWindow->framesAdvanced() : app->simulation().framesAdvanced();

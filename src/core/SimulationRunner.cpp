@@ -256,6 +256,7 @@ void SimulationRunner::loop() {
     // drawing leaves (Linux's nice value is per thread; OpenMP's workers inherit it).
     setpriority(PRIO_PROCESS, pid_t(syscall(SYS_gettid)), 10);
 #endif
+    double lastPublish = -1.0;
     for (;;) {
         bool work = false;
         {
@@ -268,8 +269,26 @@ void SimulationRunner::loop() {
             }
         }
         runCommands();  // between two frames: the state a command sees is a whole step's
+        const double started = wallSeconds();
         if (work) advanceOne();
+        // A frame that another owed frame follows is not published when that one will be done
+        // within a display frame (this one took under kSkipPublishSeconds) and the last snapshot
+        // is under kMaxUnpublishedSeconds old: the display would draw the next one instead, and
+        // a snapshot's surface costs as much as many steps of a small flood. The frame hooks,
+        // the footprint and the counters still see every frame.
+        bool more = false;
+        {
+            std::lock_guard<std::mutex> lock(m_mutex);
+            more = work && m_owed > 0 && !m_finished.load() && m_commands.empty();
+        }
+        const double now = wallSeconds();
+        if (more && now - started < kSkipPublishSeconds && lastPublish >= 0.0 &&
+            now - lastPublish < kMaxUnpublishedSeconds) {
+            m_framesUnpublished.fetch_add(1);
+            continue;
+        }
         publish();
+        lastPublish = wallSeconds();
     }
 }
 

@@ -421,16 +421,20 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
     const StageTimes& ms = sn.stageMs;
     const long framesAdvanced = sn.frame;
     // The window draws at its own rate; the simulation runs at its own (simulated seconds per
-    // wall second), and says when it is behind real time.
+    // wall second), and says when it is behind its target (the window's pace, keys [ and ]),
+    // or behind real time where it has none.
     char rate[112] = "";
-    if (sn.simRate > 0.0 && sn.simRate < 1.0)
+    if (m_targetRate > 0.0 && sn.simRate > 0.0 && sn.simRate < 0.9 * m_targetRate)
+        std::snprintf(rate, sizeof rate, "   sim %.2g s/s (behind the target %.3g s/s x%.2g)", sn.simRate,
+                      m_targetRate, m_targetRate / sn.simRate);
+    else if (m_targetRate > 0.0 && sn.simRate > 0.0)
+        std::snprintf(rate, sizeof rate, "   sim %.3g s/s (target %.3g s/s)", sn.simRate, m_targetRate);
+    else if (m_targetRate > 0.0)
+        std::snprintf(rate, sizeof rate, "   target %.3g s/s", m_targetRate);
+    else if (sn.simRate > 0.0 && sn.simRate < 1.0)
         std::snprintf(rate, sizeof rate, "   sim %.2g s/s (behind real time x%.2g)", sn.simRate, 1.0 / sn.simRate);
     else if (sn.simRate > 0.0)
         std::snprintf(rate, sizeof rate, "   sim %.3g s/s", sn.simRate);
-    if (m_targetRate > 0.0) {
-        const std::size_t used = std::strlen(rate);
-        std::snprintf(rate + used, sizeof rate - used, "   target %.3g s/s", m_targetRate);
-    }
     // The stage times a simulated frame took, averaged over the frames advanced since the last
     // refresh that saw one. The window draws more often than the solver's thread finishes a
     // frame (issue 19): a refresh with no new frame keeps the last figures instead of showing

@@ -129,7 +129,20 @@ private:
 class CaptureCallback : public osg::Camera::DrawCallback {
 public:
     void operator()(osg::RenderInfo& ri) const override {
-        const bool record = recorder && (drawn++ % every == 0);
+        bool record = false;
+        if (recorder) {
+            // At most recordFps drawn frames a wall second (0: every one): frame k is due at
+            // k / recordFps s after the start, within a quarter frame (a display's frames
+            // jitter), and none is owed after a slow stretch, so there is no burst after it.
+            bool due = true;
+            if (recordFps > 0.0) {
+                const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - recordStart).count();
+                const double tf = t * recordFps;
+                due = tf >= recordDue - 0.25;
+                if (due) recordDue = std::max(recordDue + 1.0, tf + 0.75);
+            }
+            record = due && (drawn++ % every == 0);
+        }
         if (!keepLast && pendingPath.empty() && !record) return;
         const osg::Viewport* vp = ri.getCurrentCamera()->getViewport();
         if (!vp) return;
@@ -159,6 +172,9 @@ public:
     }
     FrameRecorder* recorder = nullptr;
     long every = 1;
+    double recordFps = 0.0;  ///< the most drawn frames recorded a wall second (0: all)
+    std::chrono::steady_clock::time_point recordStart;
+    mutable double recordDue = 0.0;  ///< the next frame's due time, in frames of 1 / recordFps
     mutable long drawn = 0;
     mutable bool recordFailed = false;
     mutable std::string pendingPath;
@@ -615,6 +631,12 @@ void ViewerApp::startRecording(const std::string& dir, const std::string& video,
     m_capture->recorder = m_offscreen ? nullptr : m_recorder.get();
     m_capture->every = std::max(1L, every);
     m_capture->drawn = 0;
+    // The cpu window draws as often as it can, the simulation at its own pace: at most the
+    // video's rate of drawn frames a second are kept. The gpu window draws one simulated frame
+    // a drawn frame (each is kept, as off-screen).
+    m_capture->recordFps = (m_offscreen || m_windowSolver) ? 0.0 : fps;
+    m_capture->recordStart = std::chrono::steady_clock::now();
+    m_capture->recordDue = 0.0;
     m_capture->recordFailed = false;
     std::string where;
     if (!m_recorder->dir().empty()) where = m_recorder->dir() + "/";
@@ -648,7 +670,7 @@ void ViewerApp::toggleRecording() {
             std::snprintf(name, sizeof name, "gisfluid-record-%03d", k);
             std::error_code ec;
             if (std::filesystem::exists(name, ec)) continue;
-            startRecording(name, "", 1, 30.0);
+            startRecording(name, "", 1, kWindowFramesPerSecond);
             return;
         }
         say("recording: ./gisfluid-record-001 .. 999 all exist; nothing recorded");
@@ -852,7 +874,16 @@ long ViewerApp::runWindow(long maxFrames, double maxSimSeconds, const std::strin
         // it is advanced in the update traversal, its limits its own (the app's)
         m_windowSolver->windowOpened(windowGlContext(m_viewer->getCamera()->getGraphicsContext()));
     } else {
-        // The solver on its own thread: the window draws at display rate whatever a step costs.
+        // The solver on its own thread: the window draws at display rate whatever a step costs,
+        // and the simulation runs at the scene's pace, kWindowFramesPerSecond of its frames a
+        // wall second, whatever the display's rate (one frame a drawn frame ran a 60 Hz display
+        // at twice the pace of a 30 Hz one, and llvmpipe's 17 FPS behind real time with the
+        // solver idle): a scene of frame_dt 1/30 s, a bare DEM's, runs in real time.
+        if (m_runner->targetRate() <= 0.0) {
+            const double pace = kWindowFramesPerSecond * m_settings.frameDt;
+            m_runner->setTargetRate(pace);
+            m_hud->setTargetRate(pace);
+        }
         m_runner->setLimits(maxFrames, maxSimSeconds);
         m_runner->start();
     }

@@ -64,16 +64,15 @@ TEST(SimulationRunner, EverySnapshotsSurfaceIsTheSurfaceOfItsOwnParticles) {
     std::uint64_t lastSerial = 0;
     int distinct = 0;
     long lastFrame = -1;
-    // the render loop: ask for a frame, draw the newest snapshot, as fast as it can
+    // the render loop at a 60 Hz display's pace: ask for a frame, draw the newest snapshot
+    // (the solver skips publishing a frame that the next would replace within a display frame)
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
     while (!runner.finished() && std::chrono::steady_clock::now() < deadline) {
         runner.requestFrame();
+        std::this_thread::sleep_for(std::chrono::milliseconds(16));
         const auto s = runner.latest();
         ASSERT_TRUE(s);
-        if (s->serial == lastSerial) {
-            std::this_thread::sleep_for(std::chrono::milliseconds(1));
-            continue;
-        }
+        if (s->serial == lastSerial) continue;
         EXPECT_GT(s->serial, lastSerial);
         EXPECT_GE(s->frame, lastFrame);
         lastSerial = s->serial;
@@ -248,4 +247,48 @@ TEST(SimulationRunner, ATargetRatePacesTheSimulatedTimeByTheWallClock) {
     EXPECT_GE(plain, calls - 2) << "without a target: a frame a call";
     EXPECT_LE(plain, calls + 2);
     EXPECT_EQ(runner.targetRate(), 0.0);
+}
+
+// A frame that the next owed frame replaces within a display frame is not published (its
+// surface would never be drawn): with many frames owed a request and frames of a few ms, the
+// snapshots are fewer than the frames, the last frame is still published, and each snapshot's
+// surface is its own particles'. Frames slower than a display frame are each published.
+TEST(SimulationRunner, AFrameTheNextReplacesWithinADisplayFrameIsNotPublished) {
+    for (const bool slow : {false, true}) {
+        auto t = bowl();
+        auto sim = poolSimulation(t);
+        const MarchingCubesSettings mc = surfaceOf(*sim);
+        SimulationRunner runner(*sim, 1.0 / 300.0);  // a step or two a frame: well under 1/60 s
+        runner.setSurface(&mc);
+        runner.setLimits(slow ? 12 : 60, -1.0);
+        if (slow)  // each frame over a display frame (1/60 s)
+            runner.addFrameHook([](long) { std::this_thread::sleep_for(std::chrono::milliseconds(25)); });
+        runner.setTargetRate(10.0);  // 3000 frames a wall second: every request owes its cap
+        runner.start();
+        MarchingCubes check(mc);
+        SurfaceMesh again;
+        std::uint64_t lastSerial = 0;
+        int published = 0;
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+        while (!runner.finished() && std::chrono::steady_clock::now() < deadline) {
+            runner.requestFrame();
+            std::this_thread::sleep_for(std::chrono::milliseconds(16));
+            const auto s = runner.latest();
+            if (!s || s->serial == lastSerial) continue;
+            lastSerial = s->serial;
+            ++published;
+            check.extract(s->x.data(), s->y.data(), s->z.data(), s->size(), again);
+            ASSERT_EQ(again.positions, s->mesh.positions) << "frame " << s->frame;
+        }
+        runner.stop();
+        const long frames = runner.framesAdvanced();
+        std::printf("%s frames: %ld advanced, %ld not published, %d snapshots seen\n", slow ? "slow" : "fast", frames,
+                    runner.framesUnpublished(), published);
+        EXPECT_EQ(runner.latest()->frame, frames) << "the last frame is published";
+        if (slow) {
+            EXPECT_EQ(runner.framesUnpublished(), 0);
+        } else {
+            EXPECT_GT(runner.framesUnpublished(), frames / 4);  // 57 of 60 here
+        }
+    }
 }

@@ -120,6 +120,14 @@ public:
     /// Runs the queued commands and publishes the current state (with its surface when wanted).
     void publishNow();
 
+    /// Frames the solver's thread advanced without publishing them: another owed frame
+    /// followed, due within a display frame at 60 Hz (this one took under kSkipPublishSeconds),
+    /// and the last snapshot was under kMaxUnpublishedSeconds old, so the display would not
+    /// have drawn it.
+    long framesUnpublished() const { return m_framesUnpublished.load(); }
+    static constexpr double kSkipPublishSeconds = 1.0 / 60.0;
+    static constexpr double kMaxUnpublishedSeconds = 1.0 / 30.0;
+
     /// The newest complete snapshot (null before the first). Never blocks on a step.
     std::shared_ptr<const SimulationSnapshot> latest() const;
     long framesAdvanced() const { return m_frames.load(); }
@@ -158,6 +166,7 @@ private:
 
     std::atomic<bool> m_paused{false}, m_finished{false};
     std::atomic<bool> m_cut{false};  // stopNow(): the Simulation's cut flag
+    std::atomic<long> m_framesUnpublished{0};
     std::atomic<long> m_frames{0};
     long m_maxFrames = -1;
     double m_maxSeconds = -1.0;

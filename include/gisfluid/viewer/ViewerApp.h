@@ -161,10 +161,16 @@ public:
     void setWindowSolver(WindowSolver* solver);
     /// A click (as click()) to be pushed into the event queue after the window's first frame.
     void queueClick(int px, int py) { m_pendingClick = true; m_clickX = px; m_clickY = py; }
+    /// The window plays the scene's frames (time.frame_dt each) at this many a wall second,
+    /// whatever the display's rate, and its recordings hold at most this many drawn frames a
+    /// wall second, the rate their videos play at: a video plays as the window was seen.
+    static constexpr double kWindowFramesPerSecond = 30.0;
     /// Opens the window and runs until it is closed (Esc) or, when maxFrames >= 0, for that many
     /// simulated frames, or until the simulation reaches maxSimSeconds (> 0). The simulation runs
-    /// on the SimulationRunner's thread meanwhile; the Simulation is the caller's again when this
-    /// returns. screenshotPath (non-empty): the last frame is written there. @return frames drawn
+    /// on the SimulationRunner's thread meanwhile, at a target rate of kWindowFramesPerSecond x
+    /// time.frame_dt simulated seconds a wall second (keys [ and ] change it); the Simulation is
+    /// the caller's again when this returns. screenshotPath (non-empty): the last frame is
+    /// written there. @return frames drawn
     long runWindow(long maxFrames, double maxSimSeconds, const std::string& screenshotPath);
     /// The window's frames drawn and its wall seconds in the last runWindow().
     long windowFramesDrawn() const { return m_windowFrames; }
@@ -214,7 +220,7 @@ public:
     /// Key o: ViewerSettings::saveOutputs on the simulation's thread; the HUD says the result.
     void saveOutputs();
     /// Keys ] and [: the simulation's target rate (simulated s per wall s, SimulationRunner::
-    /// setTargetRate) times @p factor; from the display's pace it starts at the rate measured now.
+    /// setTargetRate) times @p factor; without a target it starts at the rate measured now.
     void changeRate(double factor);
 
 private:
