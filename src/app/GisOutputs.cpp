@@ -25,6 +25,11 @@ void addGisOutputOptions(CLI::App& cli, GisOutputOptions& opt) {
                    "write the maximum depth x speed (m^2/s, the flood hazard's depth-velocity product) as a GeoTIFF")
         ->type_name("FILE.tif")
         ->group(group);
+    cli.add_option("--extent", opt.extent,
+                   "write the flooded extent (the cells ever wet, depth >= --wet-depth) as polygons in the DEM's CRS, "
+                   "with each one's area, cells, largest depth and first wet time (GeoPackage or GeoJSON)")
+        ->type_name("FILE.{gpkg,geojson}")
+        ->group(group);
     cli.add_option("--timeseries", opt.timeseries,
                    "write time, particles, water volume, wetted area, inflow and outflow volume per frame")
         ->type_name("FILE.csv")

@@ -395,11 +395,11 @@ int run(const Options& opt) {
         if (opt.gis.anyGrid() || !opt.gis.timeseries.empty()) {
             gisRecorder.writeResults(s);
             for (const std::string* p : {&opt.gis.maxDepth, &opt.gis.arrival, &opt.gis.maxSpeed, &opt.gis.maxDv,
-                                         &opt.gis.timeseries})
+                                         &opt.gis.extent, &opt.gis.timeseries})
                 add(*p);
         } else if (!saveRecorder) {
             return "not saved: on the gpu device the window records GIS outputs only when they are named "
-                   "(--max-depth, --arrival, --max-speed, --max-dv, --timeseries)";
+                   "(--max-depth, --arrival, --max-speed, --max-dv, --extent, --timeseries)";
         } else {
             // the default names are checked as the named ones are: never over an input
             io::RunFiles files;

@@ -1,6 +1,7 @@
 /// @file GisRecorder.cpp
 /// Per-cell results over a run, the time series and the exports (see GisRecorder.h).
 #include "gisfluid/io/GisRecorder.h"
+#include "gisfluid/io/FloodExtent.h"
 #include "gisfluid/io/NumberList.h"
 
 #include <fcntl.h>
@@ -85,6 +86,10 @@ GisRecorder::GisRecorder(const GisOutputOptions& opt, const Simulation& sim,
         if (!opt.arrival.empty()) m_arrival.assign(n, -1.f);
         if (!opt.maxSpeed.empty()) m_maxSpeed.assign(n, 0.f);
         if (!opt.maxDv.empty()) m_maxDv.assign(n, 0.f);
+        if (!opt.extent.empty()) {
+            m_extentDepth.assign(n, 0.f);
+            m_extentFirstWet.assign(n, -1.f);
+        }
     }
     if (!opt.timeseries.empty())
         m_csv = "time_s,particles,water_volume_m3,wetted_area_m2,inflow_volume_m3,outflow_volume_m3\n";
@@ -108,6 +113,7 @@ const std::vector<OutputKind>& outputKinds() {
         {"--arrival", &GisOutputOptions::arrival, {".tif", ".tiff"}, true, false},
         {"--max-speed", &GisOutputOptions::maxSpeed, {".tif", ".tiff"}, true, false},
         {"--max-dv", &GisOutputOptions::maxDv, {".tif", ".tiff"}, true, false},
+        {"--extent", &GisOutputOptions::extent, {".gpkg", ".geojson", ".json"}, true, false},
         {"--timeseries", &GisOutputOptions::timeseries, {".csv"}, false, false},
         {"--export-particles", &GisOutputOptions::exportParticles, {".vtk", ".ply"}, false, true},
         {"--export-mesh", &GisOutputOptions::exportMesh, {".obj", ".ply"}, false, true},
@@ -124,7 +130,7 @@ void GisRecorder::validatePaths() const {
     for (const OutputKind& o : outputKinds()) {
         const std::string& p = m_opt.*o.path;
         if (o.raster && !p.empty() && !m_terrain)
-            throw InputError(std::string(o.option) + " " + p + ": a raster result needs a DEM (the scene has no terrain)");
+            throw InputError(std::string(o.option) + " " + p + ": a result on the DEM's cells needs a DEM (the scene has no terrain)");
     }
 }
 
@@ -176,7 +182,9 @@ void GisRecorder::onFrame(long frame, const Simulation& sim, const SurfaceMesh* 
             if (!valid[i]) continue;
             const float d = m_grid->wetDepthAt(k);
             if (!m_maxDepth.empty()) m_maxDepth[i] = std::max(m_maxDepth[i], d);
+            if (!m_extentDepth.empty()) m_extentDepth[i] = std::max(m_extentDepth[i], d);
             if (d < m_wetDepth || !(d > 0.f)) continue;
+            if (!m_extentFirstWet.empty() && m_extentFirstWet[i] < 0.f) m_extentFirstWet[i] = float(t);
             const int cols = m_grid->cols();
             wetArea += m_grid->cellArea(int(i % std::uint32_t(cols)), int(i / std::uint32_t(cols)));
             if (!m_arrival.empty() && m_arrival[i] < 0.f) m_arrival[i] = float(t);
@@ -209,6 +217,27 @@ void GisRecorder::finish(const Simulation& sim, const SurfaceMesh* surface) {
     }
 }
 
+void GisRecorder::writeExtent(const std::string& upTo) const {
+    // the cells ever wet as --arrival counts them (depth >= the wet depth), in 4-connected groups
+    const std::size_t n = m_extentFirstWet.size();
+    const std::vector<std::uint8_t>& valid = m_terrain->validMask();
+    std::vector<std::uint8_t> wet(n, 0);
+    for (std::size_t i = 0; i < n; ++i) wet[i] = valid[i] && m_extentFirstWet[i] >= 0.f;
+    const int cols = m_terrain->cols();
+    const WetGroups groups = labelWetGroups(cols, m_terrain->rows(), wet);
+    std::vector<ExtentPiece> pieces(groups.groups);
+    for (std::size_t i = 0; i < n; ++i) {
+        if (groups.label[i] == 0) continue;
+        ExtentPiece& p = pieces[std::size_t(groups.label[i]) - 1];
+        p.areaM2 += m_grid->cellArea(int(i % std::size_t(cols)), int(i / std::size_t(cols)));
+        ++p.cells;
+        p.maxDepthM = std::max(p.maxDepthM, m_extentDepth[i]);
+        p.firstWetS = p.firstWetS < 0.f ? m_extentFirstWet[i] : std::min(p.firstWetS, m_extentFirstWet[i]);
+    }
+    writeFloodExtent(m_opt.extent, georefOf(*m_terrain), groups, pieces,
+                     "the cells ever wet, depth >= " + fmt(m_wetDepth, 4) + " m" + upTo);
+}
+
 void GisRecorder::writeResults(const Simulation& sim) {
     if (m_terrain && m_grid) {
         // the time reached is in each band's description: a checkpoint or an interrupted run says
@@ -235,6 +264,7 @@ void GisRecorder::writeResults(const Simulation& sim) {
         if (!m_opt.maxDv.empty())
             writeGeoTiff(m_opt.maxDv, g, masked(m_maxDv, false), kRasterNodata,
                          "maximum depth x speed (m^2/s), the flood hazard's depth-velocity product" + upTo);
+        if (!m_opt.extent.empty()) writeExtent(upTo);
     }
     if (!m_opt.timeseries.empty()) writeFileAtomically(m_opt.timeseries, m_csv);
 }

@@ -2,12 +2,13 @@
 # GIS outputs from the command line (issue 6): --max-depth / --arrival / --max-speed GeoTIFFs on
 # the DEM's grid (size, geotransform and CRS read back with gdalinfo -json), wet at the source and
 # dry far away, --timeseries, --export-particles / --export-mesh (--every N), --region,
-# --source-lonlat, and bad output paths (exit 2, the path named, nothing left behind).
+# --source-lonlat, --extent (the flooded extent as polygons, read back with ogrinfo), and bad
+# output paths (exit 2, the path named, nothing left behind).
 # usage: gis_outputs.sh CASE GISFLUID SOURCE_DIR BINARY_DIR      (CASE "all" runs every case)
 set -uo pipefail
 CASE="$1"; EXE="$2"; SRC="$3"; BIN="$4"
 CASES="utm_rasters geographic_lonlat region_crop exports_every degrees_vs_metres bad_output_folder
-       bad_output_extension region_outside lonlat_bad"
+       bad_output_extension region_outside lonlat_bad flood_extent"
 if [ "$CASE" = all ]; then
     fails=0
     for c in $CASES; do
@@ -163,6 +164,42 @@ PY
   lonlat_bad)
     run_bad "--source-lonlat -84.2526" "$UTM" --source-lonlat=-84.2526 --frames 1
     run_bad "--source-lonlat 10,45" "$UTM" --source-lonlat 10,45 --frames 1 ;;
+  flood_extent)
+    # --extent as a GeoPackage and as GeoJSON: GDAL's own ogrinfo opens both, the layer is in the
+    # DEM's CRS, its polygons hold exactly the cells --arrival marks wet (90 m cells: 8100 m^2
+    # each), and their area is their cells'; the DEM or a raster name as --extent is refused.
+    run_ok "$UTM" --set terrain.nodata=0 --source 745834,4051181,20000 --frames 60 --set time.frame_dt=0.25 \
+        --arrival "$TMP/arrival.tif" --extent "$TMP/extent.gpkg"
+    run_ok "$UTM" --set terrain.nodata=0 --source 745834,4051181,20000 --frames 60 --set time.frame_dt=0.25 \
+        --extent "$TMP/extent.geojson"
+    for f in extent.gpkg extent.geojson; do
+      ogrinfo -ro -so -al "$TMP/$f" >"$TMP/$f.txt" 2>&1 || fail "ogrinfo cannot open $f"
+      grep -q "Layer name: flood_extent" "$TMP/$f.txt" || fail "$f: no flood_extent layer"
+      grep -q 'UTM zone 16N' "$TMP/$f.txt" || fail "$f: not in the DEM's CRS"
+    done
+    gdal_translate -q -of AAIGrid "$TMP/arrival.tif" "$TMP/arrival.asc" || fail "gdal_translate arrival"
+    ogrinfo -ro -q -sql "SELECT COUNT(*) AS n, SUM(cells) AS cells, SUM(area_m2) AS area, SUM(ST_Area(geom)) AS geom_area FROM flood_extent" \
+      "$TMP/extent.gpkg" >"$TMP/sum.txt" 2>&1 || fail "ogrinfo -sql"
+    cat "$TMP/sum.txt"
+    python3 - "$TMP/arrival.asc" "$TMP/sum.txt" <<'PY' || fail "the extent is not the wet cells"
+import re, sys
+lines = open(sys.argv[1]).read().split("\n")
+body = [l for l in lines if l.strip() and not l.split()[0][0].isalpha()]
+wet = sum(1 for l in body for v in l.split() if float(v) != -9999)
+got = dict(re.findall(r"(\w+) \(\w+\) = ([0-9.e+-]+)", open(sys.argv[2]).read()))
+n, cells, area, geom = int(got["n"]), int(got["cells"]), float(got["area"]), float(got["geom_area"])
+print("extent: %d polygons, %d cells, %.0f m^2; --arrival: %d wet cells" % (n, cells, area, wet))
+assert wet > 0 and cells == wet, (cells, wet)
+assert abs(area - 8100.0 * wet) < 1e-6 * area and abs(geom - area) < 1e-6 * area, (area, geom)
+PY
+    python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert j['type']=='FeatureCollection' and len(j['features'])>0" \
+      "$TMP/extent.geojson" || fail "the GeoJSON holds no polygon"
+    cp "$UTM" "$TMP/dem.tif"
+    run_bad "extent.tif" "$UTM" --source 745834,4051181 --frames 1 --extent "$TMP/extent.tif"
+    run_bad "--extent" "$TMP/dem.tif" --source 745834,4051181 --frames 1 --extent "$TMP/dem.tif"
+    cmp -s "$UTM" "$TMP/dem.tif" || fail "the DEM was touched"
+    run_bad "--extent" data/scenes/dam_break_box.json --frames 1 --extent "$TMP/box.gpkg"
+    no_leftovers ;;
   *) echo "unknown case $CASE"; exit 1 ;;
 esac
 echo ok

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <functional>
 #include <initializer_list>
+#include <map>
 #include <memory>
 #include <random>
 #include <sstream>
@@ -22,11 +23,13 @@
 #include <cpl_conv.h>
 #include <cpl_string.h>
 #include <gdal.h>
+#include <ogr_api.h>
 #include <ogr_srs_api.h>
 #else
 #include <gdal/cpl_conv.h>
 #include <gdal/cpl_string.h>
 #include <gdal/gdal.h>
+#include <gdal/ogr_api.h>
 #include <gdal/ogr_srs_api.h>
 #endif
 
@@ -34,6 +37,7 @@
 #include "gisfluid/core/MarchingCubes.h"
 #include "gisfluid/core/Simulation.h"
 #include "gisfluid/io/DemReader.h"
+#include "gisfluid/io/FloodExtent.h"
 #include "gisfluid/io/GisRecorder.h"
 #include "gisfluid/io/LonLat.h"
 #include "gisfluid/io/MeshExport.h"
@@ -262,6 +266,181 @@ TEST(GisOutputs, MaxDepthAndArrivalHaveTheDemsSizeGeotransformCrsAndNodataAndAre
     EXPECT_GE(volume, 0.95 * double(run.sim->particles().size()) * run.sim->particleVolume());
     // Nothing but the four rasters and the DEM is left in the folder (no .partial files).
     EXPECT_EQ(dir.list().size(), 5u);
+}
+
+// ---- the flooded extent as polygons (--extent) ----
+
+namespace {
+
+/// The groups of a mask by union-find over its 4-neighbour pairs (the brute force labelWetGroups
+/// is held to): the representative of each wet cell.
+std::vector<std::size_t> unionFindGroups(int cols, int rows, const std::vector<std::uint8_t>& wet) {
+    std::vector<std::size_t> parent(wet.size());
+    for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = i;
+    std::function<std::size_t(std::size_t)> find = [&](std::size_t i) {
+        return parent[i] == i ? i : parent[i] = find(parent[i]);
+    };
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) {
+            const std::size_t i = std::size_t(r) * cols + c;
+            if (!wet[i]) continue;
+            if (c + 1 < cols && wet[i + 1]) parent[find(i)] = find(i + 1);
+            if (r + 1 < rows && wet[i + cols]) parent[find(i)] = find(i + cols);
+        }
+    for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = find(i);
+    return parent;
+}
+
+struct ExtentFeature {
+    int label = 0;
+    double area = 0, geometryArea = 0;
+    long long cells = 0;
+    double maxDepth = 0, firstWet = 0;
+    int interiorRings = 0;
+};
+
+std::vector<ExtentFeature> readExtent(const std::string& path, std::string* wkt = nullptr) {
+    GDALAllRegister();
+    GDALDatasetH ds = GDALOpenEx(path.c_str(), GDAL_OF_VECTOR, nullptr, nullptr, nullptr);
+    EXPECT_NE(ds, nullptr) << path;
+    std::vector<ExtentFeature> out;
+    if (!ds) return out;
+    OGRLayerH layer = GDALDatasetGetLayerByName(ds, "flood_extent");
+    EXPECT_NE(layer, nullptr);
+    if (layer) {
+        if (wkt) {
+            OGRSpatialReferenceH srs = OGR_L_GetSpatialRef(layer);
+            char* text = nullptr;
+            if (srs && OSRExportToWkt(srs, &text) == OGRERR_NONE && text) *wkt = text;
+            CPLFree(text);
+        }
+        OGR_L_ResetReading(layer);
+        while (OGRFeatureH f = OGR_L_GetNextFeature(layer)) {
+            ExtentFeature e;
+            e.label = OGR_F_GetFieldAsInteger(f, OGR_F_GetFieldIndex(f, "label"));
+            e.area = OGR_F_GetFieldAsDouble(f, OGR_F_GetFieldIndex(f, "area_m2"));
+            e.cells = OGR_F_GetFieldAsInteger64(f, OGR_F_GetFieldIndex(f, "cells"));
+            e.maxDepth = OGR_F_GetFieldAsDouble(f, OGR_F_GetFieldIndex(f, "max_depth_m"));
+            e.firstWet = OGR_F_GetFieldAsDouble(f, OGR_F_GetFieldIndex(f, "first_wet_s"));
+            OGRGeometryH g = OGR_F_GetGeometryRef(f);
+            e.geometryArea = g ? OGR_G_Area(g) : 0.0;
+            e.interiorRings = g ? std::max(0, OGR_G_GetGeometryCount(g) - 1) : 0;
+            out.push_back(e);
+            OGR_F_Destroy(f);
+        }
+    }
+    GDALClose(ds);
+    return out;
+}
+
+}  // namespace
+
+// The 4-connected groups of wet cells, against a union-find over the same neighbour pairs, on
+// random masks of every density; a diagonal touch is two groups, a ring one.
+TEST(FloodExtent, WetGroupsAreTheFourConnectedComponentsOfTheBruteForce) {
+    const int cols = 37, rows = 23;
+    std::mt19937 rng(11);
+    for (const double density : {0.1, 0.45, 0.6, 0.9}) {
+        std::bernoulli_distribution wetAt(density);
+        std::vector<std::uint8_t> wet(std::size_t(cols) * rows);
+        for (auto& w : wet) w = wetAt(rng) ? 1 : 0;
+        const WetGroups g = labelWetGroups(cols, rows, wet);
+        const std::vector<std::size_t> root = unionFindGroups(cols, rows, wet);
+        std::map<std::size_t, std::int32_t> labelOfRoot;
+        std::int32_t next = 0;
+        for (std::size_t i = 0; i < wet.size(); ++i) {
+            if (!wet[i]) {
+                EXPECT_EQ(g.label[i], 0);
+                continue;
+            }
+            auto it = labelOfRoot.find(root[i]);
+            if (it == labelOfRoot.end()) it = labelOfRoot.emplace(root[i], ++next).first;  // first cell order
+            ASSERT_EQ(g.label[i], it->second) << "cell " << i << " at density " << density;
+        }
+        EXPECT_EQ(g.groups, labelOfRoot.size());
+    }
+    const std::vector<std::uint8_t> diagonal = {1, 0, 0, 1};
+    EXPECT_EQ(labelWetGroups(2, 2, diagonal).groups, 2u);
+    const std::vector<std::uint8_t> ring = {1, 1, 1, 1, 0, 1, 1, 1, 1};
+    EXPECT_EQ(labelWetGroups(3, 3, ring).groups, 1u);
+}
+
+// A bowl flood's extent as a GeoPackage and as GeoJSON: one polygon a group, in the DEM's CRS,
+// whose area is its cells' (exactly, on the 10 m grid) and whose cells are the cells --arrival
+// marks wet; a ring around a dry cell is one polygon with a hole.
+TEST(FloodExtent, TheRunsExtentIsTheArrivalRastersWetCellsAsPolygonsInTheDemsCrs) {
+    TempDir dir;
+    GisOutputOptions opt;
+    opt.arrival = dir.file("arrival.tif");
+    opt.maxDepth = dir.file("max_depth.tif");
+    opt.extent = dir.file("extent.gpkg");
+    BowlRun run;
+    runBowl(run, dir, opt);
+    const Raster arrival = readRaster(opt.arrival), depth = readRaster(opt.maxDepth);
+    long long wetCells = 0;
+    float deepest = 0.f, first = 1e30f;
+    for (int row = 0; row < kRows; ++row)
+        for (int col = 0; col < kCols; ++col)
+            if (arrival.at(col, row) != float(kRasterNodata)) {
+                ++wetCells;
+                deepest = std::max(deepest, depth.at(col, row));
+                first = std::min(first, arrival.at(col, row));
+            }
+    ASSERT_GE(wetCells, 3);
+    std::string wkt;
+    const std::vector<ExtentFeature> pieces = readExtent(opt.extent, &wkt);
+    ASSERT_FALSE(pieces.empty());
+    EXPECT_TRUE(sameCrs(wkt, epsgWkt(32616))) << wkt;
+    long long cells = 0;
+    double deepestPiece = 0, firstPiece = 1e30;
+    for (const ExtentFeature& p : pieces) {
+        cells += p.cells;
+        EXPECT_NEAR(p.area, 100.0 * double(p.cells), 1e-6) << "10 m cells";
+        EXPECT_NEAR(p.geometryArea, p.area, 1e-6) << "the polygon is its cells";
+        deepestPiece = std::max(deepestPiece, p.maxDepth);
+        firstPiece = std::min(firstPiece, p.firstWet);
+    }
+    EXPECT_EQ(cells, wetCells);
+    EXPECT_FLOAT_EQ(float(deepestPiece), deepest);
+    EXPECT_FLOAT_EQ(float(firstPiece), first);
+    EXPECT_EQ(dir.list().size(), 4u) << "the DEM, two rasters, the GeoPackage: no .partial, no journal";
+
+    // the writer alone: a ring of 8 cells around a dry one, and a lone cell, as GeoJSON
+    RasterGeoref g;
+    g.cols = 5;
+    g.rows = 4;
+    const double gt[6] = {500000, 10, 0, 4100000, 0, -10};
+    std::copy(gt, gt + 6, g.geoTransform);
+    g.crsWkt = epsgWkt(32616);
+    std::vector<std::uint8_t> wet = {1, 1, 1, 0, 0,  //
+                                     1, 0, 1, 0, 0,  //
+                                     1, 1, 1, 0, 1,  //
+                                     0, 0, 0, 0, 0};
+    const WetGroups groups = labelWetGroups(g.cols, g.rows, wet);
+    ASSERT_EQ(groups.groups, 2u);
+    std::vector<ExtentPiece> attrs(2);
+    attrs[0] = {800.0, 8, 1.5f, 2.f};
+    attrs[1] = {100.0, 1, 0.25f, 7.f};
+    const std::string json = dir.file("extent.geojson");
+    writeFloodExtent(json, g, groups, attrs, "test");
+    const std::vector<ExtentFeature> two = readExtent(json);
+    ASSERT_EQ(two.size(), 2u);
+    for (const ExtentFeature& p : two) {
+        ASSERT_TRUE(p.label == 1 || p.label == 2);
+        EXPECT_EQ(p.cells, p.label == 1 ? 8 : 1);
+        EXPECT_DOUBLE_EQ(p.geometryArea, p.label == 1 ? 800.0 : 100.0);
+        EXPECT_EQ(p.interiorRings, p.label == 1 ? 1 : 0) << "the ring's hole";
+        EXPECT_DOUBLE_EQ(p.maxDepth, p.label == 1 ? 1.5 : 0.25);
+    }
+    // never wet: a valid file with no polygon
+    const std::string none = dir.file("none.gpkg");
+    writeFloodExtent(none, g, labelWetGroups(g.cols, g.rows, std::vector<std::uint8_t>(20, 0)), {}, "dry");
+    EXPECT_TRUE(readExtent(none).empty());
+    // a wrong extension or a missing folder: refused naming the file, nothing left
+    expectInputError([&] { writeFloodExtent(dir.file("x.shp"), g, groups, attrs, ""); }, {"x.shp", ".gpkg or .geojson"});
+    const std::string missing = dir.file("no/such/extent.gpkg");
+    expectInputError([&] { writeFloodExtent(missing, g, groups, attrs, ""); }, {missing});
+    EXPECT_FALSE(std::filesystem::exists(missing + ".partial"));
 }
 
 TEST(GisOutputs, AGeographicDemWithNodataGetsItsRastersBackInDegreesOnItsOwnGrid) {

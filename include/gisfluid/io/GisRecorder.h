@@ -31,6 +31,7 @@ struct GisOutputOptions {
     std::string arrival;          ///< --arrival FILE.tif
     std::string maxSpeed;         ///< --max-speed FILE.tif
     std::string maxDv;            ///< --max-dv FILE.tif: the depth-velocity product (flood hazard)
+    std::string extent;           ///< --extent FILE.{gpkg,geojson}: the cells ever wet as polygons
     std::string timeseries;       ///< --timeseries FILE.csv
     std::string exportParticles;  ///< --export-particles FILE.{vtk,ply}
     std::string exportMesh;       ///< --export-mesh FILE.{obj,ply}
@@ -41,7 +42,9 @@ struct GisOutputOptions {
     std::string region;           ///< --region minx,miny,maxx,maxy (DEM CRS)
     std::vector<std::string> sourceLonLat;  ///< --source-lonlat LON,LAT[,Q]
 
-    bool anyGrid() const { return !maxDepth.empty() || !arrival.empty() || !maxSpeed.empty() || !maxDv.empty(); }
+    bool anyGrid() const {
+        return !maxDepth.empty() || !arrival.empty() || !maxSpeed.empty() || !maxDv.empty() || !extent.empty();
+    }
     bool any() const {
         return anyGrid() || !timeseries.empty() || !exportParticles.empty() || !exportMesh.empty();
     }
@@ -99,11 +102,15 @@ public:
     const std::vector<float>& arrival() const { return m_arrival; }
     const std::vector<float>& maxSpeed() const { return m_maxSpeed; }
     const std::vector<float>& maxDv() const { return m_maxDv; }
+    /// --extent's accumulators: the largest depth and the first wet time of every cell.
+    const std::vector<float>& extentDepth() const { return m_extentDepth; }
+    const std::vector<float>& extentFirstWet() const { return m_extentFirstWet; }
     const DepthGrid* depthGrid() const { return m_grid.get(); }
 
 private:
     void exportFrame(long frame, const Simulation& sim, const SurfaceMesh* surface, bool numbered);
     std::string comment(const Simulation& sim) const;
+    void writeExtent(const std::string& upTo) const;
 
     GisOutputOptions m_opt;
     const Heightfield* m_terrain = nullptr;
@@ -112,6 +119,7 @@ private:
     SurfaceMesh m_mesh;
     std::unique_ptr<DepthGrid> m_grid;
     std::vector<float> m_maxDepth, m_arrival, m_maxSpeed, m_maxDv;
+    std::vector<float> m_extentDepth, m_extentFirstWet;  // --extent: kept apart from the rasters
     std::string m_csv;
     float m_wetDepth = 0.f;
     long m_lastFrame = -1;
