@@ -159,18 +159,7 @@ void writeFloodExtent(const std::string& path, const RasterGeoref& georef, const
         }
     }
     if (ok && transaction) ok = out->CommitTransaction() == OGRERR_NONE;
-    if (ok) {
-        CPLErrorReset();
-        out->FlushCache(false);
-        ok = CPLGetLastErrorType() != CE_Failure && CPLGetLastErrorType() != CE_Fatal;
-    }
-    const std::string msg = ok ? std::string() : gdalMessage("write error");
-    CPLErrorReset();
-    GDALClose(GDALDataset::ToHandle(out));
-    if (!ok) fail(msg);
-    if (CPLGetLastErrorType() == CE_Failure || CPLGetLastErrorType() == CE_Fatal)
-        fail(gdalMessage("write error on close; the disk may be full"));
-    commitPartialFile(partial, path);
+    detail::closeAndCommit(out, ok, partial, path, fail);
 }
 
 }  // namespace gisfluid::io

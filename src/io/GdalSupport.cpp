@@ -2,6 +2,7 @@
 /// The GDAL helpers gisfluid_io's readers and writers share (GdalSupport.h).
 #include "GdalSupport.h"
 #include "gisfluid/io/FileGuard.h"
+#include "gisfluid/io/OutputFile.h"
 
 #include <cpl_string.h>
 #include <cpl_vsi.h>
@@ -38,6 +39,22 @@ DatasetPtr openRasterForDem(const std::string& path, const std::string& noun, co
         for (int b = 1; b <= ds->GetRasterCount(); ++b)
             readRowsInOrder(*ds->GetRasterBand(b), ds->GetRasterYSize(), noun, path, "");
     return ds;
+}
+
+void closeAndCommit(GDALDataset* ds, bool ok, const std::string& partial, const std::string& path,
+                    const std::function<void(const std::string&)>& fail) {
+    if (ok) {
+        CPLErrorReset();
+        ds->FlushCache(false);
+        ok = CPLGetLastErrorType() != CE_Failure && CPLGetLastErrorType() != CE_Fatal;
+    }
+    const std::string msg = ok ? std::string() : gdalMessage("write error");
+    CPLErrorReset();
+    GDALClose(GDALDataset::ToHandle(ds));
+    if (!ok) fail(msg);
+    if (CPLGetLastErrorType() == CE_Failure || CPLGetLastErrorType() == CE_Fatal)
+        fail(gdalMessage("write error on close; the disk may be full"));
+    commitPartialFile(partial, path);
 }
 
 bool readsRowsInOrder(GDALDataset& ds) {

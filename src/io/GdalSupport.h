@@ -7,6 +7,7 @@
 #include <gdal.h>
 #include <gdal_priv.h>
 
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -59,6 +60,13 @@ DatasetPtr openRaster(const std::string& path, const std::string& noun);
 /// then read once in order (readRowsInOrder), so a file cut short is refused at once, before
 /// GDAL's warper reads it. Call it under QuietGdalErrors.
 DatasetPtr openRasterForDem(const std::string& path, const std::string& noun, const Heightfield& dem);
+
+/// The end of a write to `partial` (OutputFile.h's preparePartialPath): flushes and closes `ds`,
+/// then renames `partial` over `path`. A write that already failed (`ok` false), a flush or a
+/// close that GDAL reports failing (a full disk shows there) calls `fail` with the reason, GDAL's
+/// message where it gave one; `fail` removes the partial and throws.
+void closeAndCommit(GDALDataset* ds, bool ok, const std::string& partial, const std::string& path,
+                    const std::function<void(const std::string&)>& fail);
 
 /// A raster whose driver reads its rows only in order (a text grid: Esri ASCII, GRASS ASCII,
 /// which finds row k by reading rows 0 .. k-1).

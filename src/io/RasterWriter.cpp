@@ -94,18 +94,7 @@ void writeGeoTiff(const std::string& path, const RasterGeoref& georef,
         ok = band->RasterIO(GF_Write, 0, 0, georef.cols, georef.rows,
                             const_cast<float*>(values.data()), georef.cols, georef.rows,
                             GDT_Float32, 0, 0, nullptr) == CE_None;
-    if (ok) {
-        CPLErrorReset();
-        ds->FlushCache(false);
-        ok = CPLGetLastErrorType() != CE_Failure && CPLGetLastErrorType() != CE_Fatal;
-    }
-    const std::string msg = ok ? std::string() : gdalMessage("write error");
-    CPLErrorReset();
-    GDALClose(GDALDataset::ToHandle(ds));
-    if (!ok) fail(msg);
-    if (CPLGetLastErrorType() == CE_Failure || CPLGetLastErrorType() == CE_Fatal)
-        fail(gdalMessage("write error on close; the disk may be full"));
-    commitPartialFile(partial, path);
+    detail::closeAndCommit(ds, ok, partial, path, fail);
 }
 
 }  // namespace gisfluid::io
