@@ -373,8 +373,9 @@ int run(const Options& opt) {
         frameHooks.push_back([&](long f) {
             if (f % opt.gis.checkpointEvery == 0 && !app::stopRequested()) gisRecorder.writeResults(sim);
         });
-    // Key o in the window: the GIS rasters named on the command line now, or, when none was
-    // named, max depth and arrival next to the scene (named after it), accumulated from here on.
+    // Key o in the window: the GIS outputs named on the command line now, or, when none was
+    // named, max depth, arrival and the flooded extent next to the scene (named after it),
+    // accumulated from here on.
     io::GisOutputOptions saveOpts;
     std::unique_ptr<app::GisRecorder> saveRecorder;
     // (not on the gpu device: sampling every frame would read its particles back every frame)
@@ -383,6 +384,7 @@ int run(const Options& opt) {
         base = fs::absolute(base.parent_path() / base.stem());
         saveOpts.maxDepth = base.string() + "_max_depth.tif";
         saveOpts.arrival = base.string() + "_arrival.tif";
+        saveOpts.extent = base.string() + "_extent.gpkg";
         saveRecorder = std::make_unique<app::GisRecorder>(saveOpts, sim, terrain.get(), nullptr);
         saveRecorder->onFrame(0, sim);
         frameHooks.push_back([&](long f) { saveRecorder->onFrame(f, sim); });
@@ -409,10 +411,12 @@ int run(const Options& opt) {
             files.addInput("terrain.imagery", scene.terrain.imagery);
             files.addOutput("max depth", saveOpts.maxDepth, {".tif"});
             files.addOutput("arrival", saveOpts.arrival, {".tif"});
+            files.addOutput("extent", saveOpts.extent, {".gpkg"});
             files.check();
             saveRecorder->writeResults(s);
             add(saveOpts.maxDepth);
             add(saveOpts.arrival);
+            add(saveOpts.extent);
         }
         char t[64];
         std::snprintf(t, sizeof t, " (t = %.1f s)", s.time());

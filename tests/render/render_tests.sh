@@ -663,19 +663,22 @@ PY
     echo "ok: no ffmpeg -> exit 2: $(head -1 "$TMP/e")" ;;
 
   window_save)
-    # Key o writes the GIS outputs now: with none named, max depth and arrival next to the
-    # scene, named after it (the HUD and stderr say where); with --max-depth, that file, before
-    # the run ends.
+    # Key o writes the GIS outputs now: with none named, max depth, arrival and the flooded
+    # extent next to the scene, named after it (the HUD and stderr say where); with --max-depth,
+    # that file, before the run ends.
     start_xvfb
     printf '{"terrain":{"dem":"%s"}}' "$SRC/$DEM" > "$TMP/pool.json"
     start_window win "$TMP/pool.json" --frames 3000
     sleep 3
     xdotool key --window "$wid" o; sleep 2
-    [ -s "$TMP/pool_max_depth.tif" ] && [ -s "$TMP/pool_arrival.tif" ] || { cat "$TMP/win.err"; fail "key o wrote no rasters next to the scene"; }
+    [ -s "$TMP/pool_max_depth.tif" ] && [ -s "$TMP/pool_arrival.tif" ] && [ -s "$TMP/pool_extent.gpkg" ] ||
+      { cat "$TMP/win.err"; fail "key o wrote no outputs next to the scene"; }
     xdotool key --window "$wid" Escape
     wait "$GPID"; GPID=""
     cat "$TMP/win.err"
-    grep -q "saved $TMP/pool_max_depth.tif, $TMP/pool_arrival.tif" "$TMP/win.err" || fail "where they went was not said"
+    grep -q "saved $TMP/pool_max_depth.tif, $TMP/pool_arrival.tif, $TMP/pool_extent.gpkg" "$TMP/win.err" ||
+      fail "where they went was not said"
+    ogrinfo -ro -so "$TMP/pool_extent.gpkg" flood_extent | grep -q "Feature Count: [1-9]" || fail "the saved extent holds no polygon"
     max=$(gdalinfo -stats "$TMP/pool_max_depth.tif" 2>/dev/null | sed -n 's/.*STATISTICS_MAXIMUM=//p' | head -1)
     python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) > 0 else 1)" "${max:-0}" || fail "the saved max depth is dry ($max)"
     start_window win2 "$TMP/pool.json" --frames 3000 --max-depth "$TMP/named.tif"
