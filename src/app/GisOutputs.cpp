@@ -47,7 +47,7 @@ void addGisOutputOptions(CLI::App& cli, GisOutputOptions& opt) {
         ->check(CLI::Range(0, 100000000))
         ->group(group);
     cli.add_option("--checkpoint-every", opt.checkpointEvery,
-                   "write the result rasters and the time series every N frames too (atomically), so a killed run "
+                   "write the result rasters, the extent and the time series every N frames too (atomically), so a killed run "
                    "keeps the last checkpoint")
         ->type_name("N")
         ->check(CLI::Range(0L, 10000000L))
