@@ -715,6 +715,27 @@ PY
     [ "$with" -ge 60 ] && [ "$with" -ge $((3 * without)) ] || fail "the footprint did not show ($with vs $without)"
     ;;
 
+  window_record_pace)
+    # --record in the cpu window keeps at most 30 drawn frames a wall second (the rate its video
+    # plays at), and nearly every one while the window draws fewer: an empty 320 x 200 window
+    # (the fastest it draws) for 90 frames of 1/30 s, which the window's pace plays in ~3 s.
+    start_xvfb
+    (exec timeout 60 "$EXE" "$SRC/$DEM" --no-source --width 320 --height 200 --frames 90 --record "$TMP/rec" \
+      --stats "$TMP/pace.json" >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
+    GPID=$!; wait "$GPID"; rc=$?; GPID=""
+    [ "$rc" -eq 0 ] || { cat "$TMP/win.err"; fail "the viewer exited $rc"; }
+    n=$(ls "$TMP/rec" | grep -c '^frame_[0-9]\{6\}\.png$')
+    python3 - "$TMP/pace.json" "$n" <<'PY' || fail "the recording's pace"
+import json, sys
+s = json.load(open(sys.argv[1])); n = int(sys.argv[2])
+drawn, fps = s["window_frames_drawn"], s["window_fps"]
+wall = drawn / fps
+print("drawn %d frames at %.1f FPS in %.2f s, recorded %d (at most %.0f at 30 a second)" % (drawn, fps, wall, n, 30 * wall))
+assert n <= 30 * wall + 2, "more than 30 recorded frames a wall second"
+assert n >= 0.8 * min(drawn, 30 * wall) - 2, "frames left out while the window drew under 30 a second"
+PY
+    ;;
+
   window_record)
     # In the window, key v starts recording into ./gisfluid-record-001/ and says its full path;
     # v again stops it. Key c says the screenshot's full path.
