@@ -725,6 +725,10 @@ int run(const Options& opt) {
         info.interruptedBy = signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : interrupted ? "window closed" : "";
         nlohmann::json stats = io::runStats(sim, info);
         stats["fluid"] = {{"device", onGpu ? "gpu" : "cpu"}};
+        if (!opt.gis.extent.empty()) {
+            const auto& e = gisRecorder.extentWritten();
+            stats["flood_extent"] = {{"polygons", e.polygons}, {"cells", e.cells}, {"area_m2", e.areaM2}};
+        }
         if (gpuSim) {
             // the keys runStats reads from the (idle) CPU simulation, from the GPU's run instead
             stats["particles"] = particleCount;
@@ -785,6 +789,23 @@ int run(const Options& opt) {
                     static_cast<unsigned long long>(c.belowTerrain),
                     static_cast<unsigned long long>(c.guardCorrections),
                     static_cast<unsigned long long>(c.nanParticles));
+        // where the results went (the numbered exports: their first name's pattern)
+        const std::pair<const char*, const std::string*> written[] = {
+            {"max depth", &opt.gis.maxDepth}, {"arrival", &opt.gis.arrival}, {"max speed", &opt.gis.maxSpeed},
+            {"max d v", &opt.gis.maxDv}, {"extent", &opt.gis.extent}, {"time series", &opt.gis.timeseries},
+            {"particles", &opt.gis.exportParticles}, {"mesh", &opt.gis.exportMesh}};
+        for (const auto& [what, path] : written) {
+            if (path->empty()) continue;
+            std::printf("  %s: %s", what, path->c_str());
+            if (path == &opt.gis.extent) {
+                const auto& e = gisRecorder.extentWritten();
+                std::printf(" (%zu polygon%s, %zu cells, %.4g m^2 ever wet)", e.polygons, e.polygons == 1 ? "" : "s",
+                            e.cells, e.areaM2);
+            }
+            if ((path == &opt.gis.exportParticles || path == &opt.gis.exportMesh) && opt.gis.every > 0)
+                std::printf(" (numbered, every %d frames)", opt.gis.every);
+            std::printf("\n");
+        }
         if (!opt.statsPath.empty()) std::printf("  stats: %s\n", opt.statsPath.c_str());
         if (!opt.screenshotPath.empty()) std::printf("  screenshot: %s\n", opt.screenshotPath.c_str());
     }

@@ -217,7 +217,7 @@ void GisRecorder::finish(const Simulation& sim, const SurfaceMesh* surface) {
     }
 }
 
-void GisRecorder::writeExtent(const std::string& upTo) const {
+void GisRecorder::writeExtent(const std::string& upTo) {
     // the cells ever wet as --arrival counts them (depth >= the wet depth), in 4-connected groups
     const std::size_t n = m_extentFirstWet.size();
     const std::vector<std::uint8_t>& valid = m_terrain->validMask();
@@ -236,6 +236,12 @@ void GisRecorder::writeExtent(const std::string& upTo) const {
     }
     writeFloodExtent(m_opt.extent, georefOf(*m_terrain), groups, pieces,
                      "the cells ever wet, depth >= " + fmt(m_wetDepth, 4) + " m" + upTo);
+    m_extentWritten = {};
+    m_extentWritten.polygons = pieces.size();
+    for (const ExtentPiece& p : pieces) {
+        m_extentWritten.cells += p.cells;
+        m_extentWritten.areaM2 += p.areaM2;
+    }
 }
 
 void GisRecorder::writeResults(const Simulation& sim) {

@@ -169,7 +169,7 @@ PY
     # DEM's CRS, its polygons hold exactly the cells --arrival marks wet (90 m cells: 8100 m^2
     # each), and their area is their cells'; the DEM or a raster name as --extent is refused.
     run_ok "$UTM" --set terrain.nodata=0 --source 745834,4051181,20000 --frames 60 --set time.frame_dt=0.25 \
-        --arrival "$TMP/arrival.tif" --extent "$TMP/extent.gpkg"
+        --arrival "$TMP/arrival.tif" --extent "$TMP/extent.gpkg" --stats "$TMP/extent_stats.json"
     run_ok "$UTM" --set terrain.nodata=0 --source 745834,4051181,20000 --frames 60 --set time.frame_dt=0.25 \
         --extent "$TMP/extent.geojson"
     for f in extent.gpkg extent.geojson; do
@@ -191,6 +191,14 @@ n, cells, area, geom = int(got["n"]), int(got["cells"]), float(got["area"]), flo
 print("extent: %d polygons, %d cells, %.0f m^2; --arrival: %d wet cells" % (n, cells, area, wet))
 assert wet > 0 and cells == wet, (cells, wet)
 assert abs(area - 8100.0 * wet) < 1e-6 * area and abs(geom - area) < 1e-6 * area, (area, geom)
+PY
+    python3 - "$TMP/extent_stats.json" "$TMP/sum.txt" <<'PY' || fail "--stats flood_extent is not the file's"
+import json, re, sys
+e = json.load(open(sys.argv[1]))["flood_extent"]
+got = dict(re.findall(r"(\w+) \(\w+\) = ([0-9.e+-]+)", open(sys.argv[2]).read()))
+assert e["polygons"] == int(got["n"]) and e["cells"] == int(got["cells"]), (e, got)
+assert abs(e["area_m2"] - float(got["area"])) <= 1e-6 * e["area_m2"], (e, got)
+print("--stats flood_extent:", e)
 PY
     python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert j['type']=='FeatureCollection' and len(j['features'])>0" \
       "$TMP/extent.geojson" || fail "the GeoJSON holds no polygon"

@@ -102,6 +102,12 @@ public:
     const std::vector<float>& arrival() const { return m_arrival; }
     const std::vector<float>& maxSpeed() const { return m_maxSpeed; }
     const std::vector<float>& maxDv() const { return m_maxDv; }
+    /// What the last write of --extent held (all 0 before one).
+    struct ExtentSummary {
+        std::size_t polygons = 0, cells = 0;
+        double areaM2 = 0.0;
+    };
+    const ExtentSummary& extentWritten() const { return m_extentWritten; }
     /// --extent's accumulators: the largest depth and the first wet time of every cell.
     const std::vector<float>& extentDepth() const { return m_extentDepth; }
     const std::vector<float>& extentFirstWet() const { return m_extentFirstWet; }
@@ -110,7 +116,7 @@ public:
 private:
     void exportFrame(long frame, const Simulation& sim, const SurfaceMesh* surface, bool numbered);
     std::string comment(const Simulation& sim) const;
-    void writeExtent(const std::string& upTo) const;
+    void writeExtent(const std::string& upTo);
 
     GisOutputOptions m_opt;
     const Heightfield* m_terrain = nullptr;
@@ -120,6 +126,7 @@ private:
     std::unique_ptr<DepthGrid> m_grid;
     std::vector<float> m_maxDepth, m_arrival, m_maxSpeed, m_maxDv;
     std::vector<float> m_extentDepth, m_extentFirstWet;  // --extent: kept apart from the rasters
+    ExtentSummary m_extentWritten;
     std::string m_csv;
     float m_wetDepth = 0.f;
     long m_lastFrame = -1;
