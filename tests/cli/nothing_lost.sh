@@ -127,6 +127,7 @@ fi
 # ---- signals ----
 long_args=("$TMP/scene.json" --headless --frames 100000 --set fluid.particle_radius=6
            --max-depth "$TMP/out/depth.tif" --arrival "$TMP/out/arrival.tif" --timeseries "$TMP/out/ts.csv"
+           --extent "$TMP/out/extent.gpkg"
            --export-particles "$TMP/out/p.vtk" --stats "$TMP/out/stats.json" --checkpoint-every 4)
 "$EXE" "${long_args[@]}" >"$TMP/out.txt" 2>"$TMP/err" </dev/null &
 pid=$!
@@ -154,6 +155,7 @@ raster_ok() {  # the raster opens in GDAL, on the DEM's grid
 if [ "$CASE" = sigkill_checkpoint ]; then
     # a SIGKILL leaves the last checkpoint: the rasters and the time series of a frame reached
     raster_ok "$TMP/out/depth.tif"; raster_ok "$TMP/out/arrival.tif"
+    ogrinfo -ro -so "$TMP/out/extent.gpkg" flood_extent >/dev/null 2>&1 || fail "the checkpointed extent does not open"
     rows=$(wc -l < "$TMP/out/ts.csv")
     [ "$rows" -ge 5 ] || fail "the checkpointed time series has $rows lines"
     gdalinfo -stats "$TMP/out/depth.tif" 2>/dev/null | grep -q "STATISTICS_MAXIMUM=[1-9]" || fail "the checkpointed depth is dry"
@@ -167,6 +169,9 @@ if [ "$CASE" = sigint_twice ]; then
 fi
 raster_ok "$TMP/out/depth.tif"; raster_ok "$TMP/out/arrival.tif"
 [ -s "$TMP/out/p.vtk" ] || fail "no particle export"
+# the flooded extent of the time reached: a whole GeoPackage that GDAL opens, saying that time
+ogrinfo -ro -so "$TMP/out/extent.gpkg" flood_extent >"$TMP/extent.txt" 2>&1 || { cat "$TMP/extent.txt"; fail "the extent does not open"; }
+grep -q "up to t = " "$TMP/extent.txt" || fail "the extent's description does not give the time reached"
 python3 - "$TMP/out/stats.json" "$TMP/out/ts.csv" "$CASE" <<'PY' || fail "stats / time series"
 import json, sys
 s = json.load(open(sys.argv[1]))
