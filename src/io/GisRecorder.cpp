@@ -82,14 +82,12 @@ GisRecorder::GisRecorder(const GisOutputOptions& opt, const Simulation& sim,
     if (m_terrain && (opt.anyGrid() || !opt.timeseries.empty())) {
         m_grid = std::make_unique<DepthGrid>(*m_terrain);
         const std::size_t n = std::size_t(m_terrain->cols()) * std::size_t(m_terrain->rows());
-        if (!opt.maxDepth.empty()) m_maxDepth.assign(n, 0.f);
-        if (!opt.arrival.empty()) m_arrival.assign(n, -1.f);
+        // the extent is the cells --arrival marks wet, with their largest depths: it shares the
+        // two rasters' accumulators
+        if (!opt.maxDepth.empty() || !opt.extent.empty()) m_maxDepth.assign(n, 0.f);
+        if (!opt.arrival.empty() || !opt.extent.empty()) m_arrival.assign(n, -1.f);
         if (!opt.maxSpeed.empty()) m_maxSpeed.assign(n, 0.f);
         if (!opt.maxDv.empty()) m_maxDv.assign(n, 0.f);
-        if (!opt.extent.empty()) {
-            m_extentDepth.assign(n, 0.f);
-            m_extentFirstWet.assign(n, -1.f);
-        }
     }
     if (!opt.timeseries.empty())
         m_csv = "time_s,particles,water_volume_m3,wetted_area_m2,inflow_volume_m3,outflow_volume_m3\n";
@@ -182,9 +180,7 @@ void GisRecorder::onFrame(long frame, const Simulation& sim, const SurfaceMesh* 
             if (!valid[i]) continue;
             const float d = m_grid->wetDepthAt(k);
             if (!m_maxDepth.empty()) m_maxDepth[i] = std::max(m_maxDepth[i], d);
-            if (!m_extentDepth.empty()) m_extentDepth[i] = std::max(m_extentDepth[i], d);
             if (d < m_wetDepth || !(d > 0.f)) continue;
-            if (!m_extentFirstWet.empty() && m_extentFirstWet[i] < 0.f) m_extentFirstWet[i] = float(t);
             const int cols = m_grid->cols();
             wetArea += m_grid->cellArea(int(i % std::uint32_t(cols)), int(i / std::uint32_t(cols)));
             if (!m_arrival.empty() && m_arrival[i] < 0.f) m_arrival[i] = float(t);
@@ -219,29 +215,29 @@ void GisRecorder::finish(const Simulation& sim, const SurfaceMesh* surface) {
 
 void GisRecorder::writeExtent(const std::string& upTo) {
     // the cells ever wet as --arrival counts them (depth >= the wet depth), in 4-connected groups
-    const std::size_t n = m_extentFirstWet.size();
+    const std::size_t n = m_arrival.size();
     const std::vector<std::uint8_t>& valid = m_terrain->validMask();
     std::vector<std::uint8_t> wet(n, 0);
-    for (std::size_t i = 0; i < n; ++i) wet[i] = valid[i] && m_extentFirstWet[i] >= 0.f;
+    for (std::size_t i = 0; i < n; ++i) wet[i] = valid[i] && m_arrival[i] >= 0.f;
     const int cols = m_terrain->cols();
     const WetGroups groups = labelWetGroups(cols, m_terrain->rows(), wet);
     std::vector<ExtentPiece> pieces(groups.groups);
+    ExtentSummary written;
+    written.polygons = pieces.size();
     for (std::size_t i = 0; i < n; ++i) {
         if (groups.label[i] == 0) continue;
         ExtentPiece& p = pieces[std::size_t(groups.label[i]) - 1];
-        p.areaM2 += m_grid->cellArea(int(i % std::size_t(cols)), int(i / std::size_t(cols)));
+        const double area = m_grid->cellArea(int(i % std::size_t(cols)), int(i / std::size_t(cols)));
+        p.areaM2 += area;
         ++p.cells;
-        p.maxDepthM = std::max(p.maxDepthM, m_extentDepth[i]);
-        p.firstWetS = p.firstWetS < 0.f ? m_extentFirstWet[i] : std::min(p.firstWetS, m_extentFirstWet[i]);
+        p.maxDepthM = std::max(p.maxDepthM, m_maxDepth[i]);
+        p.firstWetS = p.firstWetS < 0.f ? m_arrival[i] : std::min(p.firstWetS, m_arrival[i]);
+        written.areaM2 += area;
+        ++written.cells;
     }
     writeFloodExtent(m_opt.extent, georefOf(*m_terrain), groups, pieces,
                      "the cells ever wet, depth >= " + fmt(m_wetDepth, 4) + " m" + upTo);
-    m_extentWritten = {};
-    m_extentWritten.polygons = pieces.size();
-    for (const ExtentPiece& p : pieces) {
-        m_extentWritten.cells += p.cells;
-        m_extentWritten.areaM2 += p.areaM2;
-    }
+    m_extentWritten = written;
 }
 
 void GisRecorder::writeResults(const Simulation& sim) {

@@ -38,15 +38,13 @@ namespace {
 
 using namespace gisfluid;
 
-/// The DEMs, read once per process.
-const Heightfield& dem(const char* file) {
+/// A bundled DEM (data/NAME), at a cell budget of 2^12 around its centre.
+Heightfield bundledDem(const char* name) {
     io::DemReadOptions opt;
     opt.quiet = true;
     opt.maxCells = std::size_t(1) << 12;
     opt.focusOnCentre = true;
-    static const Heightfield volcano = io::readDem(std::string(GISFLUID_SOURCE_DIR) + "/data/volcano_maungawhau_10m.asc", opt);
-    static const Heightfield utm = io::readDem(std::string(GISFLUID_SOURCE_DIR) + "/data/jacksboro_utm16n_90m.tif", opt);
-    return std::string(file) == "volcano" ? volcano : utm;
+    return io::readDem(std::string(GISFLUID_SOURCE_DIR) + "/data/" + name, opt);
 }
 
 /// The imagery on `terrain` at a texture limit of 256: its size and buffer agree with each other.
@@ -89,8 +87,8 @@ std::string roughnessOn(const std::string& path, const Heightfield& terrain, boo
 /// @return what came of it on each DEM
 std::string runRaster(const std::string& input) {
     const std::string& path = fuzz::writeInputFile(input, ".asc");
-    const Heightfield& volcano = dem("volcano");
-    const Heightfield& utm = dem("utm");
+    static const Heightfield volcano = bundledDem("volcano_maungawhau_10m.asc");  // read once a process
+    static const Heightfield utm = bundledDem("jacksboro_utm16n_90m.tif");
     return "volcano: roughness " + roughnessOn(path, volcano, true) + "; imagery " + imageryOn(path, volcano) +
            " | utm: roughness " + roughnessOn(path, utm, false) + "; imagery " + imageryOn(path, utm);
 }

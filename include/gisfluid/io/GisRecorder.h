@@ -108,9 +108,6 @@ public:
         double areaM2 = 0.0;
     };
     const ExtentSummary& extentWritten() const { return m_extentWritten; }
-    /// --extent's accumulators: the largest depth and the first wet time of every cell.
-    const std::vector<float>& extentDepth() const { return m_extentDepth; }
-    const std::vector<float>& extentFirstWet() const { return m_extentFirstWet; }
     const DepthGrid* depthGrid() const { return m_grid.get(); }
 
 private:
@@ -125,7 +122,6 @@ private:
     SurfaceMesh m_mesh;
     std::unique_ptr<DepthGrid> m_grid;
     std::vector<float> m_maxDepth, m_arrival, m_maxSpeed, m_maxDv;
-    std::vector<float> m_extentDepth, m_extentFirstWet;  // --extent: kept apart from the rasters
     ExtentSummary m_extentWritten;
     std::string m_csv;
     float m_wetDepth = 0.f;
