@@ -845,7 +845,7 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(16, 8192));
     cli.add_option("--height", opt.height, "window / image height in pixels (default 720)")
         ->check(CLI::Range(16, 8192));
-    cli.add_option("--view", opt.view, "where the camera starts: auto (the whole DEM; a headless screenshot looks at the water), dem, sources")
+    cli.add_option("--view", opt.view, "where the camera starts: auto (the whole DEM; a headless screenshot looks at the water), dem, sources (centred on the sources, at the water's scale)")
         ->check(CLI::IsMember({"auto", "dem", "sources"}));
     cli.add_option("--record", opt.recordDir,
                    "write every recorded frame as DIR/frame_000001.png, ... (the folder is created; off-screen when headless)")

@@ -16,12 +16,13 @@
 namespace gisfluid::viewer {
 
 const char* helpText() {
-    return "mouse   left click: place a source (default discharge)   right click: remove the nearest\n"
+    return "mouse   left click: place a source (the click discharge)   right click: remove the nearest\n"
            "        left drag: orbit   middle drag: pan   right drag / wheel: zoom\n"
            "keys    p pause/resume   n single step   r reset (sources stay)\n"
            "        m surface <-> particles   c screenshot   v record frames on/off   + / - vertical exaggeration\n"
            "        u water colour: depth <-> speed\n"
-           "        o save the GIS outputs now (those named, else max depth and arrival next to the scene)\n"
+           "        , / . halve / double the click discharge (the next sources'; the cursor line shows it)\n"
+           "        o save the GIS outputs now (those named, else max depth, arrival and extent next to the scene)\n"
            "        g terrain colour: elevation -> bed roughness (Manning's n) -> imagery (--imagery)\n"
            "        w footprint: where the water has been, its largest depth, on or off\n"
            "        [ / ] slower / faster (a target of simulated s per wall s)\n"
@@ -183,6 +184,13 @@ Hud::Hud(const Simulation& sim, const PickHandler* picker, int width, int height
     g->addDrawable(m_hint.get());
     addChild(g.get());
     m_helpGeode = new osg::Geode;
+    // The overlay on a dark, translucent panel drawn before it (render bin -1): it lies over the
+    // terrain, whose yellows and light greens the outlined text alone did not stand out from.
+    m_helpPanel = makeGeometry("help panel");
+    osg::StateSet* ps = m_helpPanel->getOrCreateStateSet();
+    ps->setMode(GL_BLEND, osg::StateAttribute::ON);
+    ps->setRenderBinDetails(-1, "RenderBin");
+    m_helpGeode->addDrawable(m_helpPanel.get());
     m_helpGeode->addDrawable(m_help.get());
     m_helpGeode->setNodeMask(0);
     addChild(m_helpGeode.get());
@@ -407,6 +415,11 @@ void Hud::resize(int width, int height) {
     m_stats->setPosition(osg::Vec3(10.f, float(height) - 10.f, 0.f));
     m_hint->setPosition(osg::Vec3(10.f, 8.f, 0.f));
     m_help->setPosition(osg::Vec3(10.f, 32.f, 0.f));
+    Tris t(*m_helpPanel);
+    const osg::BoundingBox& b = m_help->getBoundingBox();
+    const osg::Vec4 panel(0.f, 0.f, 0.f, 0.62f);
+    if (b.valid()) t.rect(b.xMin() - 8.f, b.yMin() - 6.f, b.xMax() + 8.f, b.yMax() + 6.f, panel, panel);
+    t.done(*m_helpPanel);
 }
 
 void Hud::toggleHelp() {
@@ -480,12 +493,14 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
         const bool geo = m_sim.terrain() && m_sim.terrain()->frame.geographic;
         if (c.onTerrain)
             n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n),
-                               geo ? "\ncursor %.6f %.6f   elevation %.1f m" : "\ncursor %.1f %.1f   elevation %.1f m",
-                               c.mapX, c.mapY, c.elevation);
+                               geo ? "\ncursor %.6f %.6f   elevation %.1f m   click %.5g m^3/s"
+                                   : "\ncursor %.1f %.1f   elevation %.1f m   click %.5g m^3/s",
+                               c.mapX, c.mapY, c.elevation, m_picker->discharge());
         if (c.onTerrain && c.manningN >= 0 && n > 0 && n < int(sizeof(buf)))
             n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "   Manning's n %.3f", c.manningN);
         if (!c.onTerrain)
-            n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\ncursor -");
+            n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\ncursor -   click %.5g m^3/s",
+                               m_picker->discharge());
         if (!m_picker->lastMessage().empty() && n > 0 && n < int(sizeof(buf)))
             n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\n%s", m_picker->lastMessage().c_str());
     }

@@ -2,6 +2,7 @@
 
 #include <osgUtil/IntersectionVisitor>
 #include <osgUtil/LineSegmentIntersector>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -59,9 +60,26 @@ void PickHandler::place(const osg::Vec3d& p) {
     ++m_placed;
     const MapFrame& f = t->frame;
     const std::string x = formatMap(f, f.mapX(p.x())), y = formatMap(f, f.mapY(p.z()));
-    std::printf("source placed at %s %s %.2f\n", x.c_str(), y.c_str(), double(g));
+    std::printf("source placed at %s %s %.2f (%.5g m^3/s)\n", x.c_str(), y.c_str(), double(g), q);
     std::fflush(stdout);
-    m_message = "source placed at " + x + " " + y;
+    char qs[32];
+    std::snprintf(qs, sizeof qs, "%.5g", q);
+    m_message = "source placed at " + x + " " + y + ", " + qs + " m^3/s";
+}
+
+void PickHandler::scaleDischarge(double factor) {
+    if (!(factor > 0.0) || !std::isfinite(factor)) return;
+    const double before = m_discharge;
+    m_discharge = std::clamp(m_discharge * factor, kMinClickDischarge, kMaxClickDischarge);
+    // What a click now releases, and how it shows at this radius: under one particle a frame a
+    // source shows as drops far apart (Simulation::addSourceLocal's note says the same on stderr).
+    const double r = m_sim.particleRadius(), s = 2.0 * r;
+    const double perSecond = m_discharge / (s * s * s);
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "click discharge %.5g m^3/s%s: %.3g particles a second at r = %.3g m", m_discharge,
+                  m_discharge == before ? " (its limit)" : "", perSecond, r);
+    m_message = buf;
+    std::fprintf(stderr, "gisfluid: %s\n", buf);
 }
 
 void PickHandler::remove(const osg::Vec3d& p) {

@@ -230,6 +230,12 @@ public:
                 return true;
             case ']': m_app.changeRate(2.0); return true;
             case '[': m_app.changeRate(0.5); return true;
+            case ',': case '<':
+                if (m_app.m_picker) m_app.m_picker->scaleDischarge(0.5);
+                return true;
+            case '.': case '>':
+                if (m_app.m_picker) m_app.m_picker->scaleDischarge(2.0);
+                return true;
             case '+': case '=': case osgGA::GUIEventAdapter::KEY_KP_Add:
                 m_app.setVerticalScale(m_app.verticalScale() * 1.25); return true;
             case '-': case '_': case osgGA::GUIEventAdapter::KEY_KP_Subtract:
@@ -434,10 +440,20 @@ void ViewerApp::homeCamera() {
             }
             const double n = double(sources.size());
             sx /= n; sz /= n; sy /= n;
-            double spread = 0.0;
-            for (const Emitter& e : sources) spread = std::max(spread, std::hypot(e.x - sx, e.z - sz));
+            double spread = 0.0, inlet = 0.0;
+            const double s = 2.0 * double(m_sim.particleRadius());
+            for (const Emitter& e : sources) {
+                spread = std::max(spread, std::hypot(e.x - sx, e.z - sz));
+                // the inlet's half-width: its disc, or half its square nozzle
+                inlet = std::max(inlet, e.radius > 0.f ? double(e.radius) : 0.5 * double(e.nozzle) * s);
+            }
             centre.set(sx, -sz, sy * m_verticalScale);
-            radius = std::min(radius, std::max(0.3 * radius, 1.5 * spread));
+            // The water's own scale, not the DEM's: a dozen inlet radii (a DEM cell's disc:
+            // 120 m on the 10 m volcano, 1.1 km on the 90 m Jacksboro DEM, the stretch its first
+            // minutes run down) or 50 particle diameters, whichever is more, and the sources'
+            // spread. A fraction of the DEM would put a 30 km DEM's source kilometres away,
+            // its water a few pixels wide.
+            radius = std::min(radius, std::max({1.5 * spread, 12.0 * inlet, 50.0 * s}));
         } else {
             // The whole DEM (its sources lie on it)
             fitBoxInView(osg::Vec3d(0.0, -ez, lo), osg::Vec3d(ex, 0.0, hi));

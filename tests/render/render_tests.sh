@@ -691,6 +691,47 @@ PY
     [ -e "$TMP/pool_max_depth.tif.partial" ] && fail "a partial file was left"
     echo "window save: max depth $max m" ;;
 
+  window_click_discharge)
+    # Keys , and . halve and double the discharge the next click gives a source (the HUD's
+    # cursor line and stderr say it; the stdout line of each placement names it), within
+    # [1e-3, 1e7] m^3/s; the sources already placed keep theirs. And the help overlay lies on a
+    # dark panel: the strip right of its last line is darker with it than without it.
+    start_xvfb
+    start_window win "$SRC/$DEM" --no-source --frames 100000 --stats "$TMP/stats.json"
+    sleep 3
+    import -window "$wid" -depth 8 "PNG24:$TMP/nohelp.png" || fail "import failed"
+    xdotool key --window "$wid" h; sleep 1.5
+    import -window "$wid" -depth 8 "PNG24:$TMP/help.png" || fail "import failed"
+    xdotool key --window "$wid" h
+    keep nohelp.png help.png
+    before=$(convert "$TMP/nohelp.png" -crop 300x10+320+356 -colorspace gray -format '%[fx:mean]' info:)
+    after=$(convert "$TMP/help.png" -crop 300x10+320+356 -colorspace gray -format '%[fx:mean]' info:)
+    echo "help panel strip: mean grey $before without the overlay, $after with it"
+    python3 -c "import sys; b, a = map(float, sys.argv[1:]); sys.exit(0 if a < 0.75 * b else 1)" "$before" "$after" ||
+      fail "the help overlay has no dark panel behind it ($before -> $after)"
+    xdotool key --window "$wid" period period; sleep 0.3
+    xdotool mousemove --window "$wid" 320 200 click 1; sleep 0.5
+    xdotool key --window "$wid" comma comma comma; sleep 0.3
+    xdotool mousemove --window "$wid" 300 230 click 1; sleep 0.5
+    for _ in $(seq 40); do xdotool key --window "$wid" period; done; sleep 0.5
+    xdotool key --window "$wid" Escape
+    wait "$GPID"; GPID=""
+    cat "$TMP/win.out"; grep 'click discharge' "$TMP/win.err" | head -3
+    grep -q 'click discharge 1e+07 m^3/s (its limit)' "$TMP/win.err" || fail "the upper bound was not kept or not said"
+    python3 - "$TMP/stats.json" "$TMP/win.out" <<'PY' || fail "the clicked sources' discharges"
+import json, re, sys
+s = json.load(open(sys.argv[1]))
+q0 = 50 * (2 * s["particle_radius_m"]) ** 3  # the scene's default: 50 particle volumes a second
+got = [src["discharge_m3_s"] for src in s["sources"]]
+assert len(got) == 2, got
+assert abs(got[0] - 4 * q0) < 1e-6 * q0 and abs(got[1] - 0.5 * q0) < 1e-6 * q0, (got, q0)
+said = [float(m) for m in re.findall(r"^source placed at \S+ \S+ \S+ \((\S+) m\^3/s\)$", open(sys.argv[2]).read(), re.M)]
+assert said == [4 * q0, 0.5 * q0], said
+assert all(src["emitted_particles"] > 0 for src in s["sources"]), s["sources"]
+print("click discharges", got, "of the default", q0)
+PY
+    ;;
+
   window_footprint)
     # Key w in the window: the footprint shows from then on (the HUD and stderr say so), and w
     # again hides it. Screenshots (key c) with it and without, a second apart: many more
@@ -778,6 +819,17 @@ PY
     $PNG info "$TMP/with.png"
     keep with.png without.png
     $PNG differ "$TMP/with.png" "$TMP/without.png" "$PX" "$PY" 60 || fail "no water drawn around the source" ;;
+
+  view_sources)
+    # --view sources frames the water's own scale (a dozen inlet radii), not a fraction of the
+    # DEM: on the 30 km WGS84 Jacksboro DEM, 20 s of the default source fill thousands of pixels
+    # about the image's centre (measured 4680; a view of 0.3 of the DEM's half-diagonal showed
+    # 122), and on the 400 m volcano the water still reads (measured 3961).
+    run wgs data/jacksboro_fault_dem_wgs84.tif --headless --seconds 20 --view sources --screenshot "$TMP/wgs.png"
+    run volcano "$DEM" --headless --seconds 20 --view sources --screenshot "$TMP/volcano.png"
+    keep wgs.png volcano.png
+    $PNG water "$TMP/wgs.png" 640 360 300 --min 1500 || fail "the sources' view of the WGS84 DEM does not show its water"
+    $PNG water "$TMP/volcano.png" 640 360 300 --min 1500 || fail "the sources' view of the volcano does not show its water" ;;
 
   click)
     # --click at the centre of the image places a source on the terrain through the PickHandler.
@@ -1173,9 +1225,10 @@ PY
     done
     cat "$TMP/water.txt"
     keep before.png after.png
-    # Keys: the help overlay, particles view, terrain coloured by roughness (g), a screenshot (c),
-    # then Esc closes the window.
-    for k in h m g c; do xdotool key --window "$wid" "$k"; sleep 0.5; done
+    # Keys: the help overlay, particles view, terrain coloured by roughness (g), the overlay
+    # hidden again (its dark panel lies over the terrain read below), a screenshot (c), then Esc
+    # closes the window.
+    for k in h m g h c; do xdotool key --window "$wid" "$k"; sleep 0.5; done
     for _ in $(seq 50); do [ -s "$TMP/gisfluid-screenshot-001.png" ] && break; sleep 0.2; done
     xdotool key --window "$wid" Escape
     wait "$GPID"; rc=$?; GPID=""

@@ -102,6 +102,7 @@ private:
     const PickHandler* m_picker;
     osg::ref_ptr<osgText::Text> m_stats, m_hint, m_help;
     osg::ref_ptr<osg::Geode> m_helpGeode;
+    osg::ref_ptr<osg::Geometry> m_helpPanel;  ///< behind the help text
     bool m_helpShown = false;
     void buildMapAids();
     void placeMapAids();

@@ -7,7 +7,7 @@
 /// flag, OffscreenContext.h: renderFrame / click / screenshot).
 ///
 /// Keys: p pause/resume, n single step (while paused), r reset, m mesh/particles, g terrain colours (elevation / Manning's n), c screenshot,
-/// v start/stop recording (./gisfluid-record-NNN/), [ / ] run slower / faster (a target of simulated s per wall s), h help, + / - vertical exaggeration, f look at the water, d back to the start view, Esc quit.
+/// v start/stop recording (./gisfluid-record-NNN/), [ / ] run slower / faster (a target of simulated s per wall s), , / . halve / double the next clicked source's discharge (PickHandler::scaleDischarge), h help, + / - vertical exaggeration, f look at the water, d back to the start view, Esc quit.
 #include <osg/MatrixTransform>
 #include <osgViewer/Viewer>
 #include <atomic>
