@@ -163,7 +163,7 @@ gtest_discover_tests(test_offscreen_context TEST_PREFIX render. PROPERTIES LABEL
                      ENVIRONMENT LP_NUM_THREADS=2 DISCOVERY_TIMEOUT 60)
 set(GISFLUID_RENDER_CASES not_blank source_differs view_sources click bad_options xvfb_window roughness_colours window_interrupt
     window_live window_wheel_zoom window_default_water sea_level big_dem_window hud_map_aids record_frames
-    tank_view record_bad_folder video_mp4 video_interrupt video_bad_paths window_record window_record_pace imagery window_save window_click_discharge
+    tank_view record_bad_folder video_mp4 video_interrupt video_bad_paths window_record window_record_pace imagery window_save window_save_readonly window_click_discharge
     footprint window_footprint)
 foreach(case ${GISFLUID_RENDER_CASES})
   add_test(NAME render.${case}
@@ -203,7 +203,7 @@ set_tests_properties(render.gpu_window_gl_forwarding PROPERTIES LABELS "render;g
                      ENVIRONMENT LP_NUM_THREADS=2 PROCESSORS 2)
 set_tests_properties(render.xvfb_window render.window_interrupt render.window_live render.window_wheel_zoom
                      render.window_default_water render.big_dem_window render.window_record render.window_record_pace render.window_save
-                     render.window_click_discharge
+                     render.window_click_discharge render.window_save_readonly
                      PROPERTIES PROCESSORS 2)
 
 # GIS outputs: rasters in the DEM's CRS, exports, region crop, lon/lat sources (label "cli").

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "GisOutputs.h"
 #include "GpuWindow.h"
 #include "CliChecks.h"
@@ -378,10 +380,18 @@ int run(const Options& opt) {
     // accumulated from here on.
     io::GisOutputOptions saveOpts;
     std::unique_ptr<app::GisRecorder> saveRecorder;
+    std::string saveElsewhere;  // the scene's folder, where it cannot be written (the outputs go to ./)
     // (not on the gpu device: sampling every frame would read its particles back every frame)
     if (window && terrain && !opt.gis.anyGrid() && !onGpu) {
         fs::path base(scene.path.empty() ? opt.input : scene.path);
-        base = fs::absolute(base.parent_path() / base.stem());
+        base = fs::absolute(base);
+        // A scene on a read-only share (or a DEM in a folder of someone else's) still saves:
+        // into the working folder, where key c's screenshots go, and the message says why.
+        if (::access(base.parent_path().c_str(), W_OK) != 0 && ::access(".", W_OK) == 0) {
+            saveElsewhere = base.parent_path().string();
+            base = fs::absolute(base.filename());
+        }
+        base = base.parent_path() / base.stem();
         saveOpts.maxDepth = base.string() + "_max_depth.tif";
         saveOpts.arrival = base.string() + "_arrival.tif";
         saveOpts.extent = base.string() + "_extent.gpkg";
@@ -420,6 +430,8 @@ int run(const Options& opt) {
         }
         char t[64];
         std::snprintf(t, sizeof t, " (t = %.1f s)", s.time());
+        if (saveRecorder && !(opt.gis.anyGrid() || !opt.gis.timeseries.empty()) && !saveElsewhere.empty())
+            return "saved " + names + t + "; the scene's folder " + saveElsewhere + " is not writable";
         return "saved " + names + t;
     };
     auto runHooks = [&](long f) {

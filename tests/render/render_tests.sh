@@ -9,6 +9,7 @@ XPID=""; GPID=""
 cleanup() {
   [ -n "$GPID" ] && kill "$GPID" 2>/dev/null
   [ -n "$XPID" ] && kill "$XPID" 2>/dev/null
+  chmod -R u+w "$TMP" 2>/dev/null  # a case's read-only folder
   rm -rf "$TMP"
 }
 trap cleanup EXIT
@@ -731,6 +732,45 @@ assert all(src["emitted_particles"] > 0 for src in s["sources"]), s["sources"]
 print("click discharges", got, "of the default", q0)
 PY
     ;;
+
+  window_save_readonly)
+    # Key o with no output named and a scene whose folder cannot be written (a read-only share):
+    # max depth, arrival and extent go to the working folder instead, and the message says why;
+    # nothing is written beside the scene. Root writes anywhere, so as root the window runs as
+    # user nobody (setpriv), from copies of the program and its shaders it can read.
+    start_xvfb
+    chmod 711 "$TMP"
+    mkdir -p "$TMP/share" "$TMP/work"
+    cp "$SRC/$DEM" "$TMP/share/dem.asc"
+    printf '{"terrain":{"dem":"dem.asc"}}' > "$TMP/share/flood.json"
+    chmod 555 "$TMP/share"; chmod 777 "$TMP/work"
+    as=()
+    RUN_EXE="$EXE"
+    if [ "$(id -u)" -eq 0 ]; then
+      command -v setpriv >/dev/null || fail "setpriv missing (util-linux)"
+      mkdir -m 755 "$TMP/prog"; cp "$EXE" "$TMP/prog/gisfluid"; cp -r "$SRC/shaders" "$TMP/prog/shaders"
+      chmod -R a+rX "$TMP/prog"
+      RUN_EXE="$TMP/prog/gisfluid"
+      export GISFLUID_SHADER_DIR="$TMP/prog/shaders"
+      as=(setpriv --reuid=65534 --regid=65534 --clear-groups)
+    fi
+    (cd "$TMP/work" && exec timeout 100 "${as[@]}" "$RUN_EXE" "$TMP/share/flood.json" --frames 3000 --width 640 --height 400 \
+      >"$TMP/win.out" 2>"$TMP/win.err" </dev/null) &
+    GPID=$!
+    wait_window win
+    sleep 3
+    xdotool key --window "$wid" o; sleep 2
+    xdotool key --window "$wid" Escape
+    wait "$GPID"; GPID=""
+    cat "$TMP/win.err"
+    for f in flood_max_depth.tif flood_arrival.tif flood_extent.gpkg; do
+      [ -s "$TMP/work/$f" ] || fail "key o did not write $f into the working folder"
+      [ ! -e "$TMP/share/$f" ] || fail "$f was written beside the scene"
+    done
+    grep -q "saved $TMP/work/flood_max_depth.tif, $TMP/work/flood_arrival.tif, $TMP/work/flood_extent.gpkg (t = [0-9.]* s); the scene's folder $TMP/share is not writable" "$TMP/win.err" ||
+      fail "the message does not say where they went and why"
+    ls "$TMP/work" | grep -q partial && fail "a partial file was left"
+    echo "window save, read-only scene folder: written to the working folder" ;;
 
   window_footprint)
     # Key w in the window: the footprint shows from then on (the HUD and stderr say so), and w
