@@ -641,6 +641,7 @@ void ViewerApp::say(const std::string& text) {
 
 void ViewerApp::startRecording(const std::string& dir, const std::string& video, long every, double fps) {
     if (m_recorder) stopRecording();
+    m_recordingKeyFolder = false;  // a folder named on the command line stays, frames or none
     const int w = m_offscreen ? m_settings.width : m_capture->width > 0 ? m_capture->width : m_settings.width;
     const int h = m_offscreen ? m_settings.height : m_capture->height > 0 ? m_capture->height : m_settings.height;
     m_recorder = std::make_unique<FrameRecorder>(dir, video, w, h, fps);
@@ -668,6 +669,14 @@ void ViewerApp::stopRecording() {
     std::string where = r->dir().empty() ? std::string() : r->dir() + "/";
     if (!r->video().empty())
         where += (where.empty() ? "" : " and ") + std::filesystem::absolute(r->video()).string() + " (" + r->codec() + ")";
+    if (r->frames() == 0 && m_recordingKeyFolder && r->video().empty()) {
+        // v pressed twice within a frame (or while nothing was drawn): no empty folder is left
+        // behind to be mistaken for a recording
+        std::error_code ec;
+        std::filesystem::remove(r->dir(), ec);  // only ever an empty folder
+        say("recorded no frame; " + std::filesystem::absolute(r->dir()).string() + " is removed");
+        return;
+    }
     say("recorded " + std::to_string(r->frames()) + " frames to " + where);
 }
 
@@ -687,6 +696,7 @@ void ViewerApp::toggleRecording() {
             std::error_code ec;
             if (std::filesystem::exists(name, ec)) continue;
             startRecording(name, "", 1, kWindowFramesPerSecond);
+            m_recordingKeyFolder = true;
             return;
         }
         say("recording: ./gisfluid-record-001 .. 999 all exist; nothing recorded");

@@ -826,6 +826,8 @@ PY
     xdotool key --window "$wid" v; sleep 2
     xdotool key --window "$wid" v; sleep 0.5
     xdotool key --window "$wid" c; sleep 1
+    # v twice at once: within one drawn frame nothing is recorded, and no empty folder is left
+    xdotool key --delay 0 --window "$wid" v v; sleep 0.5
     xdotool key --window "$wid" bracketright; sleep 0.3
     xdotool key --window "$wid" bracketleft; xdotool key --window "$wid" bracketleft; sleep 0.3
     xdotool key --window "$wid" Escape
@@ -843,6 +845,15 @@ PY
     n=$(ls "$TMP/gisfluid-record-001" | grep -c '^frame_[0-9]\{6\}\.png$')
     [ "$n" -ge 5 ] || fail "only $n frames recorded in 2 s"
     grep -q "recorded $n frames" "$TMP/win.err" || fail "the frames said are not the frames written ($n)"
+    if grep -q "recorded no frame; $TMP/gisfluid-record-002 is removed" "$TMP/win.err"; then
+      [ ! -e "$TMP/gisfluid-record-002" ] || fail "the empty recording's folder was left"
+      echo "v v: no frame recorded, its folder removed"
+    else
+      m=$(ls "$TMP/gisfluid-record-002" | grep -c '^frame_[0-9]\{6\}\.png$')
+      [ "$m" -ge 1 ] || fail "an empty recording folder was left"
+      grep -q "recorded $m frames to $TMP/gisfluid-record-002/" "$TMP/win.err" || fail "the second recording's frames were not said"
+      echo "v v: the two keys fell in two drawn frames ($m recorded)"
+    fi
     grep -q "screenshot $TMP/gisfluid-screenshot-001.png" "$TMP/win.err" || fail "the screenshot's full path was not said"
     [ -s "$TMP/gisfluid-screenshot-001.png" ] || fail "no screenshot"
     echo "window recording: $n frames" ;;

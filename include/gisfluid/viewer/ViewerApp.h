@@ -276,6 +276,7 @@ private:
     std::mutex m_saveMutex;
     std::string m_saveMessage;  ///< from the simulation's thread to the HUD (m_saveMutex)
     std::unique_ptr<FrameRecorder> m_recorder;
+    bool m_recordingKeyFolder = false;  ///< the recording's folder is key v's own (./gisfluid-record-NNN)
     void say(const std::string& text);
     double m_renderMsPending = 0.0;
     long m_windowFrames = 0;
