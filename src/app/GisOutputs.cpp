@@ -65,6 +65,12 @@ void addGisOutputOptions(CLI::App& cli, GisOutputOptions& opt) {
         ->type_name("LON,LAT[,Q]")
         ->allow_extra_args(false)
         ->group("GIS input");
+    cli.add_option("--sources", opt.sourceLayers,
+                   "a source at each point of this GIS layer (GeoPackage, GeoJSON, Shapefile, KML, ...; any CRS, "
+                   "transformed into the DEM's), with its fields discharge (m^3/s), start, end (s), radius (m), name")
+        ->type_name("FILE")
+        ->allow_extra_args(false)
+        ->group("GIS input");
 }
 
 }  // namespace gisfluid::app

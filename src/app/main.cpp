@@ -41,6 +41,7 @@
 #include "gisfluid/io/OutputFile.h"
 #include "gisfluid/io/PassiveOpenMp.h"
 #include "gisfluid/io/SceneJson.h"
+#include "gisfluid/io/SourcePoints.h"
 #include "gisfluid/io/StatsJson.h"
 #include "gisfluid/viewer/FluidNode.h"
 #include "gisfluid/viewer/FrameRecorder.h"
@@ -245,6 +246,7 @@ int run(const Options& opt) {
         files.addInput("terrain.imagery", scene.terrain.imagery);
         for (std::size_t i = 0; i < scene.sources.size(); ++i)
             files.addInput("sources[" + std::to_string(i) + "].hydrograph", scene.sources[i].hydrograph);
+        for (const std::string& layer : opt.gis.sourceLayers) files.addInput("--sources", layer);
         if (!opt.statsPath.empty()) files.addOutput("--stats", opt.statsPath, {".json"});
         if (!opt.screenshotPath.empty()) files.addOutput("--screenshot", opt.screenshotPath, {".png"});
         if (!opt.video.empty()) files.addOutput("--video", opt.video, {".mp4"});
@@ -273,6 +275,13 @@ int run(const Options& opt) {
         std::snprintf(at, sizeof at, " (%.10g,%.10g in the DEM's CRS)", s.x, s.y);
         s.label = "--source-lonlat " + text + at;
         scene.sources.push_back(s);
+    }
+    // --sources: each point of a GIS layer, after --source-lonlat (the default radius sees them)
+    std::vector<std::string> layerNotes;
+    for (const std::string& layer : opt.gis.sourceLayers) {
+        if (!terrain)
+            throw InputError("--sources " + layer + ": a layer of points needs a DEM (the scene has no terrain)");
+        for (SourceSpec& s : io::readSourcePoints(layer, *terrain, layerNotes)) scene.sources.push_back(std::move(s));
     }
     const SimulationConfig config = resolveConfig(scene, terrain.get());
     const bool onGpu = scene.fluid.device == "gpu";
@@ -320,6 +329,7 @@ int run(const Options& opt) {
         if (!opt.quiet) progress.note(text);
     };
     for (const std::string& n : config.notes) note(n);
+    for (const std::string& n : layerNotes) note(n);
     if (imagery) note(imagery->note);
     if (terrain && terrain->frame.crsWkt.empty() && !terrain->frame.geographic && !scene.terrain.synthetic)
         notes.push_back(terrain->sourceName + " has no CRS: its units are taken as metres");

@@ -499,8 +499,7 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
         if (c.onTerrain && c.manningN >= 0 && n > 0 && n < int(sizeof(buf)))
             n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "   Manning's n %.3f", c.manningN);
         if (!c.onTerrain)
-            n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\ncursor -   click %.5g m^3/s",
-                               m_picker->discharge());
+            n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\ncursor -");
         if (!m_picker->lastMessage().empty() && n > 0 && n < int(sizeof(buf)))
             n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\n%s", m_picker->lastMessage().c_str());
     }

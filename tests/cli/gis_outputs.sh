@@ -2,13 +2,13 @@
 # GIS outputs from the command line (issue 6): --max-depth / --arrival / --max-speed GeoTIFFs on
 # the DEM's grid (size, geotransform and CRS read back with gdalinfo -json), wet at the source and
 # dry far away, --timeseries, --export-particles / --export-mesh (--every N), --region,
-# --source-lonlat, --extent (the flooded extent as polygons, read back with ogrinfo), and bad
+# --source-lonlat, --sources (a GIS layer of points, in another CRS), --extent (the flooded extent as polygons, read back with ogrinfo), and bad
 # output paths (exit 2, the path named, nothing left behind).
 # usage: gis_outputs.sh CASE GISFLUID SOURCE_DIR BINARY_DIR      (CASE "all" runs every case)
 set -uo pipefail
 CASE="$1"; EXE="$2"; SRC="$3"; BIN="$4"
 CASES="utm_rasters geographic_lonlat region_crop exports_every degrees_vs_metres bad_output_folder
-       bad_output_extension region_outside lonlat_bad flood_extent"
+       bad_output_extension region_outside lonlat_bad flood_extent sources_layer"
 if [ "$CASE" = all ]; then
     fails=0
     for c in $CASES; do
@@ -164,6 +164,52 @@ PY
   lonlat_bad)
     run_bad "--source-lonlat -84.2526" "$UTM" --source-lonlat=-84.2526 --frames 1
     run_bad "--source-lonlat 10,45" "$UTM" --source-lonlat 10,45 --frames 1 ;;
+  sources_layer)
+    # --sources: a GeoJSON layer in WGS84 (OGC CRS84) on the UTM DEM. Each point is a source
+    # where PROJ puts it (gdaltransform of the bundled scene's release point), with its fields'
+    # discharge and end; --no-source keeps them (they are the command line's); a layer of lines,
+    # a raster and the layer as an output are refused (exit 2) naming the file, and the layer is
+    # left as it was.
+    read -r LON LAT _ < <(echo "745834 4051181" | gdaltransform -s_srs EPSG:32616 -t_srs EPSG:4326 -output_xy 2>/dev/null ||
+                          echo "745834 4051181" | gdaltransform -s_srs EPSG:32616 -t_srs OGC:CRS84)
+    [ -n "${LAT:-}" ] || fail "gdaltransform gave nothing"
+    cat > "$TMP/inflows.geojson" <<JSON
+{ "type": "FeatureCollection",
+  "crs": { "type": "name", "properties": { "name": "urn:ogc:def:crs:OGC:1.3:CRS84" } },
+  "features": [
+    { "type": "Feature", "properties": { "name": "ridge", "discharge": 20000, "end": 30 },
+      "geometry": { "type": "Point", "coordinates": [$LON, $LAT] } },
+    { "type": "Feature", "properties": { "name": "creek", "Q": 5000 },
+      "geometry": { "type": "Point", "coordinates": [-84.20, 36.60] } } ] }
+JSON
+    before=$(md5sum "$TMP/inflows.geojson")
+    run_ok "$UTM" --set terrain.nodata=0 --no-source --sources "$TMP/inflows.geojson" --frames 160 --set time.frame_dt=0.25 \
+        --stats "$TMP/layer_stats.json"
+    python3 - "$TMP/layer_stats.json" <<'PY' || fail "the layer's sources"
+import json, sys
+s = json.load(open(sys.argv[1]))
+src = s["sources"]
+assert len(src) == 2, src
+r, c = src
+assert abs(r["x"] - 745834) < 0.01 and abs(r["y"] - 4051181) < 0.01, (r["x"], r["y"])
+assert r["discharge_m3_s"] == 20000 and c["discharge_m3_s"] == 5000, src
+particle = (2 * s["particle_radius_m"]) ** 3
+assert abs(r["emitted_volume_m3"] - 20000 * 30) <= 0.5 * particle, r  # its end at 30 s
+assert abs(c["emitted_volume_m3"] - 5000 * 40) <= 0.5 * particle, c
+assert 750000 < c["x"] < 751000 and 4053000 < c["y"] < 4055000, (c["x"], c["y"])
+print("sources from the layer:", [(round(x["x"], 2), round(x["y"], 2), x["discharge_m3_s"], round(x["emitted_volume_m3"])) for x in src])
+PY
+    [ "$(md5sum "$TMP/inflows.geojson")" = "$before" ] || fail "the layer was changed"
+    printf '{"type":"FeatureCollection","features":[{"type":"Feature","properties":{},"geometry":{"type":"LineString","coordinates":[[-84.25,36.57],[-84.2,36.6]]}}]}' \
+        > "$TMP/line.geojson"
+    run_bad "--sources $TMP/line.geojson feature 0: is a Line String, not a point" "$UTM" --sources "$TMP/line.geojson" --frames 1
+    run_bad "--sources $UTM: cannot be read as GIS vector data" "$UTM" --sources "$UTM" --frames 1
+    run_bad "$TMP/inflows.geojson" "$UTM" --sources "$TMP/inflows.geojson" --extent "$TMP/inflows.geojson" --frames 1
+    grep -q "input" "$TMP/err" || fail "the layer as --extent was not refused as an input"
+    [ "$(md5sum "$TMP/inflows.geojson")" = "$before" ] || fail "the layer was overwritten"
+    run_bad "--sources $TMP/inflows.geojson: a layer of points needs a DEM" data/scenes/dam_break_box.json --sources "$TMP/inflows.geojson" --frames 1
+    echo "sources layer: ok" ;;
+
   flood_extent)
     # --extent as a GeoPackage and as GeoJSON: GDAL's own ogrinfo opens both, the layer is in the
     # DEM's CRS, its polygons hold exactly the cells --arrival marks wet (90 m cells: 8100 m^2

@@ -16,6 +16,7 @@
 #include <memory>
 #include <random>
 #include <sstream>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,7 @@
 #include "gisfluid/io/LonLat.h"
 #include "gisfluid/io/MeshExport.h"
 #include "gisfluid/io/RasterWriter.h"
+#include "gisfluid/io/SourcePoints.h"
 
 namespace fs = std::filesystem;
 using namespace gisfluid;
@@ -946,23 +948,31 @@ TEST(GisOutputs, RegionOutsideTheDemOrMalformedIsAnInputErrorNamingIt) {
     expectInputError([&] { readDem(dem, tiny); }, {"region", "3 x 3"});
 }
 
-TEST(GisOutputs, LonLatSourcesLandOnTheSamePlaceAsTheirUtmCoordinates) {
-    TempDir dir;
-    const std::string dem = dir.file("bowl.tif");
-    writeBowlDem(dem);
-    const Heightfield hf = readDem(dem);
-    // The lon/lat of UTM 16N (600205, 3999845) by GDAL/PROJ, back again through the source.
+/// UTM 16N (x, y) -> WGS84 (lon, lat) by GDAL/PROJ.
+void utm16nToLonLat(double x, double y, double& lon, double& lat) {
     OGRSpatialReferenceH utm = OSRNewSpatialReference(epsgWkt(32616).c_str());
     OGRSpatialReferenceH wgs = OSRNewSpatialReference(nullptr);
     OSRSetWellKnownGeogCS(wgs, "WGS84");
     OSRSetAxisMappingStrategy(utm, OAMS_TRADITIONAL_GIS_ORDER);
     OSRSetAxisMappingStrategy(wgs, OAMS_TRADITIONAL_GIS_ORDER);
     OGRCoordinateTransformationH ct = OCTNewCoordinateTransformation(utm, wgs);
-    double lon = 600205.0, lat = 3999845.0;
-    ASSERT_TRUE(OCTTransform(ct, 1, &lon, &lat, nullptr));
-    OCTDestroyCoordinateTransformation(ct);
+    lon = x;
+    lat = y;
+    const bool ok = ct && OCTTransform(ct, 1, &lon, &lat, nullptr);
+    if (ct) OCTDestroyCoordinateTransformation(ct);
     OSRDestroySpatialReference(utm);
     OSRDestroySpatialReference(wgs);
+    if (!ok) lon = lat = std::nan("");
+}
+
+TEST(GisOutputs, LonLatSourcesLandOnTheSamePlaceAsTheirUtmCoordinates) {
+    TempDir dir;
+    const std::string dem = dir.file("bowl.tif");
+    writeBowlDem(dem);
+    const Heightfield hf = readDem(dem);
+    // The lon/lat of UTM 16N (600205, 3999845) by GDAL/PROJ, back again through the source.
+    double lon, lat;
+    utm16nToLonLat(600205.0, 3999845.0, lon, lat);
     EXPECT_NEAR(lon, -85.9, 0.1);
     EXPECT_NEAR(lat, 36.1, 0.1);
     char text[128];
@@ -1005,4 +1015,174 @@ TEST(GisOutputs, LonLatOnAGeographicDemIsTheLonLatItself) {
     const SourceSpec s = sourceFromLonLat(text, hf);
     EXPECT_NEAR(s.x, lon, 1e-9);
     EXPECT_NEAR(s.y, lat, 1e-9);
+}
+
+namespace {
+
+void writeText(const std::string& path, const std::string& text) {
+    std::ofstream f(path, std::ios::binary);
+    f << text;
+}
+
+/// A GeoJSON FeatureCollection of @p features (each a JSON object's text), in WGS84 lon/lat
+/// (crs84 true) or with no CRS member (GDAL's GeoJSON driver then reads it as WGS84 too, so
+/// the layers without a CRS are GeoPackages below).
+std::string featureCollection(const std::vector<std::string>& features) {
+    std::string out = "{\"type\":\"FeatureCollection\",\"features\":[";
+    for (std::size_t i = 0; i < features.size(); ++i) out += (i ? "," : "") + features[i];
+    return out + "]}";
+}
+
+std::string pointFeature(double x, double y, const std::string& properties) {
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "{\"type\":\"Feature\",\"properties\":{%s},\"geometry\":{\"type\":\"Point\",\"coordinates\":[%.12f,%.12f]}}",
+                  properties.c_str(), x, y);
+    return buf;
+}
+
+/// A GeoPackage layer of points (x, y) with a Real field DISCHARGE, in EPSG @p epsg (0: no CRS).
+void writePointsGpkg(const std::string& path, int epsg, const std::vector<std::array<double, 3>>& points) {
+    GDALAllRegister();
+    GDALDriverH drv = GDALGetDriverByName("GPKG");
+    ASSERT_NE(drv, nullptr);
+    GDALDatasetH ds = GDALCreate(drv, path.c_str(), 0, 0, 0, GDT_Unknown, nullptr);
+    ASSERT_NE(ds, nullptr);
+    OGRSpatialReferenceH srs = epsg ? OSRNewSpatialReference(epsgWkt(epsg).c_str()) : nullptr;
+    OGRLayerH layer = GDALDatasetCreateLayer(ds, "inflows", srs, wkbPoint, nullptr);
+    ASSERT_NE(layer, nullptr);
+    OGRFieldDefnH fd = OGR_Fld_Create("DISCHARGE", OFTReal);
+    OGR_L_CreateField(layer, fd, TRUE);
+    OGR_Fld_Destroy(fd);
+    for (const auto& p : points) {
+        OGRFeatureH f = OGR_F_Create(OGR_L_GetLayerDefn(layer));
+        OGR_F_SetFieldDouble(f, 0, p[2]);
+        OGRGeometryH g = OGR_G_CreateGeometry(wkbPoint);
+        OGR_G_SetPoint_2D(g, 0, p[0], p[1]);
+        OGR_F_SetGeometryDirectly(f, g);
+        EXPECT_EQ(OGR_L_CreateFeature(layer, f), OGRERR_NONE);
+        OGR_F_Destroy(f);
+    }
+    if (srs) OSRDestroySpatialReference(srs);
+    GDALClose(ds);
+}
+
+}  // namespace
+
+TEST(SourcePoints, AWgs84LayerLandsOnTheUtmDemWhereProjPutsItWithItsFields) {
+    TempDir dir;
+    const std::string dem = dir.file("bowl.tif");
+    writeBowlDem(dem);
+    const Heightfield hf = readDem(dem);
+    double lon0, lat0, lon1, lat1;
+    utm16nToLonLat(600205.0, 3999845.0, lon0, lat0);
+    utm16nToLonLat(600155.0, 3999905.0, lon1, lat1);
+    const std::string layer = dir.file("inflows.geojson");
+    writeText(layer, featureCollection({
+                         pointFeature(lon0, lat0, "\"name\":\"gauge A\",\"discharge\":12.5,\"start\":2,\"end\":9,\"radius\":0"),
+                         pointFeature(lon1, lat1, "\"Q\":\"7.5\""),  // another name, as text
+                         pointFeature(lon1, lat1, ""),               // none: the default discharge
+                     }));
+    std::vector<std::string> notes;
+    const std::vector<SourceSpec> s = readSourcePoints(layer, hf, notes);
+    ASSERT_EQ(s.size(), 3u);
+    EXPECT_NEAR(s[0].x, 600205.0, 1e-3);
+    EXPECT_NEAR(s[0].y, 3999845.0, 1e-3);
+    EXPECT_NEAR(s[1].x, 600155.0, 1e-3);
+    EXPECT_NEAR(s[1].y, 3999905.0, 1e-3);
+    EXPECT_EQ(s[0].discharge, 12.5);
+    EXPECT_EQ(s[0].start, 2.0);
+    EXPECT_EQ(s[0].end, 9.0);
+    EXPECT_EQ(s[0].radius, 0.0);
+    EXPECT_EQ(s[1].discharge, 7.5);
+    EXPECT_LT(s[2].discharge, 0.0);  // the scene's emission.default_discharge
+    EXPECT_LT(s[2].radius, 0.0);     // one DEM cell
+    EXPECT_TRUE(std::isinf(s[2].end));
+    EXPECT_NE(s[0].label.find("--sources " + layer + " feature 0 (gauge A)"), std::string::npos) << s[0].label;
+    EXPECT_NE(s[2].label.find("feature 2"), std::string::npos) << s[2].label;
+    EXPECT_TRUE(notes.empty()) << notes.front();
+
+    // Into the simulation: each source where its point is, releasing its own discharge.
+    auto terrain = std::make_shared<const Heightfield>(hf);
+    Scene sc;
+    sc.fluid.particleRadius = 0.5;
+    sc.sources = s;
+    Simulation sim(resolveConfig(sc, terrain.get()), terrain);
+    for (const SourceSpec& spec : sc.sources) sim.addSource(spec);
+    ASSERT_EQ(sim.sources().size(), 3u);
+    EXPECT_NEAR(sim.sources()[0].mapX, 600205.0, 0.01);
+    EXPECT_NEAR(sim.sources()[0].mapY, 3999845.0, 0.01);
+    EXPECT_EQ(sim.sources()[0].discharge, 12.5);
+
+    // A GeoPackage in the DEM's own CRS: its coordinates as they are, the field's name in capitals.
+    const std::string gpkg = dir.file("inflows.gpkg");
+    writePointsGpkg(gpkg, 32616, {{600205.0, 3999845.0, 3.0}, {600255.5, 3999801.25, 4.0}});
+    notes.clear();
+    const std::vector<SourceSpec> g = readSourcePoints(gpkg, hf, notes);
+    ASSERT_EQ(g.size(), 2u);
+    EXPECT_EQ(g[1].x, 600255.5);
+    EXPECT_EQ(g[1].y, 3999801.25);
+    EXPECT_EQ(g[0].discharge, 3.0);
+    EXPECT_EQ(g[1].discharge, 4.0);
+    EXPECT_TRUE(notes.empty());
+
+    // No CRS: read in the DEM's, and said.
+    const std::string bare = dir.file("bare.gpkg");
+    writePointsGpkg(bare, 0, {{600205.0, 3999845.0, 3.0}});
+    notes.clear();
+    const std::vector<SourceSpec> b = readSourcePoints(bare, hf, notes);
+    ASSERT_EQ(b.size(), 1u);
+    EXPECT_EQ(b[0].x, 600205.0);
+    ASSERT_EQ(notes.size(), 1u);
+    EXPECT_NE(notes[0].find("no CRS"), std::string::npos) << notes[0];
+}
+
+TEST(SourcePoints, BadLayersAreRefusedNamingTheFileTheFeatureAndTheField) {
+    TempDir dir;
+    const std::string dem = dir.file("bowl.tif");
+    writeBowlDem(dem);
+    const Heightfield hf = readDem(dem);
+    double lon, lat;
+    utm16nToLonLat(600205.0, 3999845.0, lon, lat);
+    std::vector<std::string> notes;
+    auto refused = [&](const std::string& name, const std::string& text, std::initializer_list<std::string> words) {
+        const std::string path = dir.file(name);
+        writeText(path, text);
+        expectInputError([&] { readSourcePoints(path, hf, notes); }, words);
+    };
+    const std::string ok = pointFeature(lon, lat, "\"discharge\":1");
+    refused("line.geojson",
+            featureCollection({ok, "{\"type\":\"Feature\",\"properties\":{},\"geometry\":{\"type\":\"LineString\","
+                                   "\"coordinates\":[[-85.9,36.1],[-85.8,36.2]]}}"}),
+            {"line.geojson feature 1", "Line String", "not a point"});
+    refused("multi.geojson",
+            featureCollection({"{\"type\":\"Feature\",\"properties\":{},\"geometry\":{\"type\":\"MultiPoint\","
+                               "\"coordinates\":[[-85.9,36.1],[-85.8,36.2]]}}"}),
+            {"multi.geojson feature 0", "Multi Point"});
+    refused("nogeom.geojson", featureCollection({"{\"type\":\"Feature\",\"properties\":{\"discharge\":1},\"geometry\":null}"}),
+            {"nogeom.geojson feature 0", "no geometry"});
+    refused("negative.geojson", featureCollection({pointFeature(lon, lat, "\"discharge\":-5")}),
+            {"negative.geojson feature 0", "field 'discharge'", "-5", "(0, 1e7]"});
+    refused("huge.geojson", featureCollection({pointFeature(lon, lat, "\"discharge\":1e300")}),
+            {"huge.geojson feature 0", "field 'discharge'"});
+    refused("text.geojson", featureCollection({pointFeature(lon, lat, "\"q\":\"lots\"")}),
+            {"text.geojson feature 0", "field 'q'", "'lots'", "not a number"});
+    refused("window.geojson", featureCollection({pointFeature(lon, lat, "\"start\":10,\"end\":5")}),
+            {"window.geojson feature 0", "field 'end'", "after the start"});
+    refused("radius.geojson", featureCollection({pointFeature(lon, lat, "\"radius\":-1")}), {"field 'radius'"});
+    refused("empty.geojson", featureCollection({}), {"empty.geojson", "no layer holds a feature"});
+    refused("garbage.geojson", "{\"type\":\"FeatureCollection\",\"features\":[{", {"garbage.geojson", "GIS vector data"});
+    expectInputError([&] { readSourcePoints(dem, hf, notes); }, {dem, "GIS vector data"});  // a raster
+    expectInputError([&] { readSourcePoints(dir.file("missing.gpkg"), hf, notes); }, {"missing.gpkg"});
+    const std::string fifo = dir.file("pipe.geojson");
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    expectInputError([&] { readSourcePoints(fifo, hf, notes); }, {"pipe.geojson", "FIFO"});
+    // A layer with a CRS on a DEM without one.
+    Heightfield noCrs = hf;
+    noCrs.frame.crsWkt.clear();
+    const std::string fine = dir.file("fine.geojson");
+    writeText(fine, featureCollection({ok}));
+    expectInputError([&] { readSourcePoints(fine, noCrs, notes); }, {"fine.geojson", "the DEM has none"});
+    // More points than sources may be.
+    std::vector<std::string> many(kMaxSourcePoints + 1, ok);
+    refused("many.geojson", featureCollection(many), {"many.geojson", "more than 10000 points"});
 }

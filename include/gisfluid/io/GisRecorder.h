@@ -41,6 +41,7 @@ struct GisOutputOptions {
                                   ///< <= 0: half a particle radius (see docs/gis-outputs.md)
     std::string region;           ///< --region minx,miny,maxx,maxy (DEM CRS)
     std::vector<std::string> sourceLonLat;  ///< --source-lonlat LON,LAT[,Q]
+    std::vector<std::string> sourceLayers;  ///< --sources FILE (a GIS layer of points, SourcePoints.h)
 
     bool anyGrid() const {
         return !maxDepth.empty() || !arrival.empty() || !maxSpeed.empty() || !maxDv.empty() || !extent.empty();

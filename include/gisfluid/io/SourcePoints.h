@@ -1,0 +1,38 @@
+#pragma once
+/// @file SourcePoints.h
+/// Sources from a GIS layer of points (`--sources FILE`): the inflow points a flood modeller
+/// keeps as a GeoPackage, GeoJSON, Shapefile, KML or any vector format OGR reads, each point
+/// one source on the DEM. The layer's CRS is transformed into the DEM's (OGR), so points
+/// digitised in WGS84 land on a UTM DEM; a layer without a CRS is read in the DEM's own.
+///
+/// Fields, matched by name without regard to case (each optional):
+///   discharge (or q): m^3/s, in (0, 1e7]; none or null: the scene's emission.default_discharge
+///   start, end:       s, the release's window (end > start)
+///   radius:           m, the disc inlet's radius (sources[].radius; 0: the square nozzle)
+///   label (or name):  how messages name the source
+/// A field of another name is ignored; a field of these names holding something that is not
+/// a finite number in range is refused, naming the file, the feature and the field.
+#include <string>
+#include <vector>
+
+#include "gisfluid/core/Heightfield.h"
+#include "gisfluid/core/Scene.h"
+
+namespace gisfluid::io {
+
+/// At most this many points (each source keeps its own nozzle: a layer of a million points
+/// would hold gigabytes before the first step).
+constexpr std::size_t kMaxSourcePoints = 10000;
+
+/// The point features of the first layer of @p path holding any, as sources in @p dem's CRS,
+/// each labelled "--sources PATH feature FID" (and its label or name field where it has one),
+/// in the layer's order. @p notes gets what the reader has to say (a layer read in the DEM's
+/// CRS for want of its own, layers passed over). Throws InputError naming the file (and the
+/// feature and field) for: a path that is not a regular file, a file OGR cannot read as vector
+/// data, no layer with a feature, a feature whose geometry is not one point (empty, a line, a
+/// polygon, a multipoint of several), a coordinate that is not finite or not transformable, a
+/// bad field value, more than kMaxSourcePoints points, and a layer with a CRS over a DEM
+/// without one.
+std::vector<SourceSpec> readSourcePoints(const std::string& path, const Heightfield& dem, std::vector<std::string>& notes);
+
+}  // namespace gisfluid::io

@@ -1,0 +1,185 @@
+/// @file SourcePoints.cpp
+/// Sources from a GIS layer of points (see SourcePoints.h).
+#include "gisfluid/io/SourcePoints.h"
+
+#include <ogr_feature.h>
+#include <ogr_geometry.h>
+#include <ogr_spatialref.h>
+#include <ogrsf_frmts.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+
+#include "gisfluid/core/Error.h"
+#include "gisfluid/io/FileGuard.h"
+#include "gisfluid/io/Hydrograph.h"
+
+#include "GdalSupport.h"
+
+namespace gisfluid::io {
+
+using detail::DatasetPtr;
+using detail::formatNumber;
+using detail::gdalMessage;
+using detail::QuietGdalErrors;
+using detail::quoted;
+using detail::registerGdalOnce;
+
+namespace {
+
+/// The first of the fields @p names that @p f holds a value in, as a number; false when it holds
+/// none of them. A text field must hold one whole finite number.
+bool numberField(const OGRFeature& f, std::initializer_list<const char*> names, const std::string& where,
+                 double& value, std::string& name) {
+    for (const char* n : names) {
+        const int i = f.GetFieldIndex(n);  // OGR matches field names without regard to case
+        if (i < 0) continue;
+        // null (or unset: a GeoJSON feature without the property its layer has): the next name
+        if (!f.IsFieldSetAndNotNull(i)) continue;
+        name = f.GetFieldDefnRef(i)->GetNameRef();
+        const OGRFieldType type = f.GetFieldDefnRef(i)->GetType();
+        if (type == OFTInteger || type == OFTInteger64 || type == OFTReal) {
+            value = f.GetFieldAsDouble(i);
+        } else if (type == OFTString) {
+            const char* text = f.GetFieldAsString(i);
+            char* end = nullptr;
+            errno = 0;
+            value = std::strtod(text, &end);
+            while (end && (*end == ' ' || *end == '\t')) ++end;
+            if (end == text || !end || *end != '\0' || errno == ERANGE)
+                throw InputError(where + ": field '" + name + "' is '" + text + "', not a number");
+        } else {
+            throw InputError(where + ": field '" + name + "' is of type " + OGRFieldDefn::GetFieldTypeName(type) +
+                             ", not a number");
+        }
+        if (!std::isfinite(value)) throw InputError(where + ": field '" + name + "' is not a finite number");
+        return true;
+    }
+    return false;
+}
+
+/// A CRS that says none is known: a local (engineering) one, or the GeoPackage's placeholders
+/// for a layer written without a CRS (srs_id 0 and -1, "Undefined geographic / Cartesian SRS").
+bool undefinedCrs(const OGRSpatialReference& srs) {
+    if (srs.IsLocal()) return true;
+    const char* name = srs.GetName();
+    return name && (std::strcmp(name, "Undefined geographic SRS") == 0 || std::strcmp(name, "Undefined Cartesian SRS") == 0);
+}
+
+std::string textField(const OGRFeature& f, std::initializer_list<const char*> names) {
+    for (const char* n : names) {
+        const int i = f.GetFieldIndex(n);
+        if (i >= 0 && f.IsFieldSetAndNotNull(i)) return f.GetFieldAsString(i);
+    }
+    return "";
+}
+
+}  // namespace
+
+std::vector<SourceSpec> readSourcePoints(const std::string& path, const Heightfield& dem, std::vector<std::string>& notes) {
+    const std::string what = "--sources " + path;
+    checkInputFile("--sources layer", path);  // a FIFO would block OGR's open; a device reads forever
+    registerGdalOnce();
+    QuietGdalErrors quiet;
+    DatasetPtr ds(GDALDataset::FromHandle(
+        GDALOpenEx(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
+    if (!ds) throw InputError(what + ": cannot be read as GIS vector data (" + gdalMessage("not a vector format GDAL/OGR knows") + ")");
+    // the first layer that holds a feature
+    OGRLayer* layer = nullptr;
+    for (int i = 0; i < ds->GetLayerCount() && !layer; ++i) {
+        OGRLayer* l = ds->GetLayer(i);
+        if (!l) continue;
+        l->ResetReading();
+        if (OGRFeatureUniquePtr first{l->GetNextFeature()}) {
+            layer = l;
+            if (i > 0) notes.push_back(what + ": layers 0.." + std::to_string(i - 1) + " hold no feature; layer '" +
+                                       l->GetName() + "' is read");
+        }
+    }
+    if (!layer) throw InputError(what + ": no layer holds a feature (a point for each source)");
+    if (ds->GetLayerCount() > 1)
+        notes.push_back(what + ": " + std::to_string(ds->GetLayerCount()) + " layers; the sources are layer '" +
+                        layer->GetName() + "'");
+
+    // The layer's CRS into the DEM's; none: the DEM's own (a layer digitised on it).
+    std::unique_ptr<OGRCoordinateTransformation> toDem;
+    const OGRSpatialReference* layerSrs = layer->GetSpatialRef();
+    if (layerSrs && !layerSrs->IsEmpty() && !undefinedCrs(*layerSrs)) {
+        if (dem.frame.crsWkt.empty())
+            throw InputError(what + ": the layer has a CRS and the DEM has none, so its points cannot be placed on "
+                                    "it; give the sources in the DEM's own units (--source X,Y or a layer without a CRS)");
+        OGRSpatialReference src(*layerSrs), dst;
+        src.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+        if (dst.importFromWkt(dem.frame.crsWkt.c_str()) != OGRERR_NONE)
+            throw InputError(what + ": the DEM's CRS is not understood by GDAL/PROJ");
+        dst.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+        if (!src.IsSame(&dst)) {
+            toDem.reset(OGRCreateCoordinateTransformation(&src, &dst));
+            if (!toDem)
+                throw InputError(what + ": no transformation from the layer's CRS to the DEM's (" +
+                                 gdalMessage("PROJ found none") + ")");
+        }
+    } else {
+        notes.push_back(what + ": the layer has no CRS; its coordinates are read in the DEM's own");
+    }
+
+    std::vector<SourceSpec> out;
+    layer->ResetReading();
+    for (OGRFeatureUniquePtr f{layer->GetNextFeature()}; f; f.reset(layer->GetNextFeature())) {
+        const std::string where = what + " feature " + std::to_string(f->GetFID());
+        if (out.size() >= kMaxSourcePoints)
+            throw InputError(what + ": more than " + std::to_string(kMaxSourcePoints) + " points (a source each)");
+        const OGRGeometry* g = f->GetGeometryRef();
+        if (!g || g->IsEmpty()) throw InputError(where + ": has no geometry (a source is a point)");
+        const OGRPoint* p = nullptr;
+        const OGRwkbGeometryType type = wkbFlatten(g->getGeometryType());
+        if (type == wkbPoint) {
+            p = g->toPoint();
+        } else if (type == wkbMultiPoint && g->toMultiPoint()->getNumGeometries() == 1) {
+            p = g->toMultiPoint()->getGeometryRef(0);
+        } else {
+            throw InputError(where + ": is a " + std::string(OGRGeometryTypeToName(g->getGeometryType())) +
+                             ", not a point (a source is a point)");
+        }
+        double x = p->getX(), y = p->getY();
+        if (!std::isfinite(x) || !std::isfinite(y)) throw InputError(where + ": its coordinates are not finite");
+        if (toDem && (!toDem->Transform(1, &x, &y) || !std::isfinite(x) || !std::isfinite(y)))
+            throw InputError(where + ": cannot be transformed into the DEM's CRS (outside its domain?)");
+        SourceSpec s;
+        s.x = x;
+        s.y = y;
+        double v;
+        std::string name;
+        if (numberField(*f, {"discharge", "q"}, where, v, name)) {
+            if (!(v > 0.0 && v <= kMaxDischarge))
+                throw InputError(where + ": field '" + name + "' is " + formatNumber(v, 6) +
+                                 "; a discharge lies in (0, 1e7] m^3/s");
+            s.discharge = v;
+        }
+        if (numberField(*f, {"start"}, where, v, name)) {
+            if (!(v >= 0.0 && v <= kMaxScheduleSeconds))
+                throw InputError(where + ": field '" + name + "' is " + formatNumber(v, 6) + "; a start lies in [0, 1e12] s");
+            s.start = v;
+        }
+        if (numberField(*f, {"end"}, where, v, name)) {
+            if (!(v > s.start && v <= kMaxScheduleSeconds))
+                throw InputError(where + ": field '" + name + "' is " + formatNumber(v, 6) + "; an end lies after the start (" +
+                                 formatNumber(s.start, 6) + " s) and at most 1e12 s");
+            s.end = v;
+        }
+        if (numberField(*f, {"radius"}, where, v, name)) {
+            if (!(v >= 0.0 && v <= 1e5)) throw InputError(where + ": field '" + name + "' is " + formatNumber(v, 6) + "; a radius lies in [0, 1e5] m");
+            s.radius = v;
+        }
+        const std::string label = textField(*f, {"label", "name"});
+        s.label = where + (label.empty() ? "" : " (" + label.substr(0, 80) + ")");
+        out.push_back(std::move(s));
+    }
+    if (out.empty()) throw InputError(what + ": the layer holds no point");
+    return out;
+}
+
+}  // namespace gisfluid::io
