@@ -208,7 +208,7 @@ set_tests_properties(render.xvfb_window render.window_interrupt render.window_li
 
 # GIS outputs: rasters in the DEM's CRS, exports, region crop, lon/lat sources (label "cli").
 set(GISFLUID_GIS_OUTPUT_CASES utm_rasters geographic_lonlat region_crop exports_every
-    degrees_vs_metres bad_output_folder bad_output_extension region_outside lonlat_bad flood_extent sources_layer)
+    degrees_vs_metres bad_output_folder bad_output_extension region_outside lonlat_bad flood_extent sources_layer gauges)
 foreach(case ${GISFLUID_GIS_OUTPUT_CASES})
   add_test(NAME cli.gis_outputs.${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gis_outputs.sh
            ${case} $<TARGET_FILE:gisfluid> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})

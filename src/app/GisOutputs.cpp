@@ -65,6 +65,21 @@ void addGisOutputOptions(CLI::App& cli, GisOutputOptions& opt) {
         ->type_name("LON,LAT[,Q]")
         ->allow_extra_args(false)
         ->group("GIS input");
+    cli.add_option("--gauge", opt.gauges,
+                   "a gauge at DEM-CRS X,Y (named NAME): its cell's depth, water level and speed each frame go to "
+                   "--gauge-series")
+        ->type_name("X,Y[,NAME]")
+        ->allow_extra_args(false)
+        ->group(group);
+    cli.add_option("--gauges", opt.gaugeLayers,
+                   "a gauge at each point of this GIS layer (any CRS, transformed into the DEM's; named by its name field)")
+        ->type_name("FILE")
+        ->allow_extra_args(false)
+        ->group(group);
+    cli.add_option("--gauge-series", opt.gaugeSeries,
+                   "write each gauge's depth (m), water level (m) and speed (m/s) per frame, a column each, as CSV")
+        ->type_name("FILE.csv")
+        ->group(group);
     cli.add_option("--sources", opt.sourceLayers,
                    "a source at each point of this GIS layer (GeoPackage, GeoJSON, Shapefile, KML, ...; any CRS, "
                    "transformed into the DEM's), with its fields discharge (m^3/s), start, end (s), radius (m), name")

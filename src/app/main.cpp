@@ -247,6 +247,7 @@ int run(const Options& opt) {
         for (std::size_t i = 0; i < scene.sources.size(); ++i)
             files.addInput("sources[" + std::to_string(i) + "].hydrograph", scene.sources[i].hydrograph);
         for (const std::string& layer : opt.gis.sourceLayers) files.addInput("--sources", layer);
+        for (const std::string& layer : opt.gis.gaugeLayers) files.addInput("--gauges", layer);
         if (!opt.statsPath.empty()) files.addOutput("--stats", opt.statsPath, {".json"});
         if (!opt.screenshotPath.empty()) files.addOutput("--screenshot", opt.screenshotPath, {".png"});
         if (!opt.video.empty()) files.addOutput("--video", opt.video, {".mp4"});
@@ -330,6 +331,7 @@ int run(const Options& opt) {
     };
     for (const std::string& n : config.notes) note(n);
     for (const std::string& n : layerNotes) note(n);
+    for (const std::string& n : gisRecorder.notes()) note(n);
     if (imagery) note(imagery->note);
     if (terrain && terrain->frame.crsWkt.empty() && !terrain->frame.geographic && !scene.terrain.synthetic)
         notes.push_back(terrain->sourceName + " has no CRS: its units are taken as metres");
@@ -414,14 +416,14 @@ int run(const Options& opt) {
         auto add = [&](const std::string& p) {
             if (!p.empty()) names += (names.empty() ? "" : ", ") + fs::absolute(p).string();
         };
-        if (opt.gis.anyGrid() || !opt.gis.timeseries.empty()) {
+        if (opt.gis.anyGrid() || !opt.gis.timeseries.empty() || !opt.gis.gaugeSeries.empty()) {
             gisRecorder.writeResults(s);
             for (const std::string* p : {&opt.gis.maxDepth, &opt.gis.arrival, &opt.gis.maxSpeed, &opt.gis.maxDv,
-                                         &opt.gis.extent, &opt.gis.timeseries})
+                                         &opt.gis.extent, &opt.gis.timeseries, &opt.gis.gaugeSeries})
                 add(*p);
         } else if (!saveRecorder) {
             return "not saved: on the gpu device the window records GIS outputs only when they are named "
-                   "(--max-depth, --arrival, --max-speed, --max-dv, --extent, --timeseries)";
+                   "(--max-depth, --arrival, --max-speed, --max-dv, --extent, --timeseries, --gauge-series)";
         } else {
             // the default names are checked as the named ones are: never over an input
             io::RunFiles files;
@@ -751,6 +753,14 @@ int run(const Options& opt) {
             const auto& e = gisRecorder.extentWritten();
             stats["flood_extent"] = {{"polygons", e.polygons}, {"cells", e.cells}, {"area_m2", e.areaM2}};
         }
+        if (!gisRecorder.gauges().empty()) {
+            nlohmann::json gauges = nlohmann::json::array();
+            for (const io::Gauge& g : gisRecorder.gauges())
+                gauges.push_back({{"name", g.name}, {"x", g.mapX}, {"y", g.mapY}, {"col", g.col}, {"row", g.row},
+                                  {"ground_m", g.ground}, {"max_depth_m", g.maxDepth}, {"max_speed_m_s", g.maxSpeed},
+                                  {"first_wet_s", g.firstWet >= 0.0 ? nlohmann::json(g.firstWet) : nlohmann::json()}});
+            stats["gauges"] = gauges;
+        }
         if (gpuSim) {
             // the keys runStats reads from the (idle) CPU simulation, from the GPU's run instead
             stats["particles"] = particleCount;
@@ -815,6 +825,7 @@ int run(const Options& opt) {
         const std::pair<const char*, const std::string*> written[] = {
             {"max depth", &opt.gis.maxDepth}, {"arrival", &opt.gis.arrival}, {"max speed", &opt.gis.maxSpeed},
             {"max d v", &opt.gis.maxDv}, {"extent", &opt.gis.extent}, {"time series", &opt.gis.timeseries},
+            {"gauges", &opt.gis.gaugeSeries},
             {"particles", &opt.gis.exportParticles}, {"mesh", &opt.gis.exportMesh}};
         for (const auto& [what, path] : written) {
             if (path->empty()) continue;
@@ -823,6 +834,16 @@ int run(const Options& opt) {
                 const auto& e = gisRecorder.extentWritten();
                 std::printf(" (%zu polygon%s, %zu cells, %.4g m^2 ever wet)", e.polygons, e.polygons == 1 ? "" : "s",
                             e.cells, e.areaM2);
+            }
+            if (path == &opt.gis.gaugeSeries) {
+                // the deepest gauge, as a hydrograph's peak is read off first
+                const io::Gauge* deepest = nullptr;
+                for (const io::Gauge& g : gisRecorder.gauges())
+                    if (!deepest || g.maxDepth > deepest->maxDepth) deepest = &g;
+                const std::size_t n = gisRecorder.gauges().size();
+                if (deepest)
+                    std::printf(" (%zu gauge%s; deepest %s, %.3g m)", n, n == 1 ? "" : "s", deepest->name.c_str(),
+                                double(deepest->maxDepth));
             }
             if ((path == &opt.gis.exportParticles || path == &opt.gis.exportMesh) && opt.gis.every > 0)
                 std::printf(" (numbered, every %d frames)", opt.gis.every);

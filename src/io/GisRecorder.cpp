@@ -23,6 +23,7 @@
 #include "gisfluid/io/OutputFile.h"
 #include "gisfluid/io/FileGuard.h"
 #include "gisfluid/io/RasterWriter.h"
+#include "gisfluid/io/SourcePoints.h"
 
 namespace gisfluid::io {
 
@@ -91,6 +92,69 @@ GisRecorder::GisRecorder(const GisOutputOptions& opt, const Simulation& sim,
     }
     if (!opt.timeseries.empty())
         m_csv = "time_s,particles,water_volume_m3,wetted_area_m2,inflow_volume_m3,outflow_volume_m3\n";
+    const bool gaugesGiven = !opt.gauges.empty() || !opt.gaugeLayers.empty();
+    if (gaugesGiven && opt.gaugeSeries.empty())
+        throw InputError(std::string(opt.gauges.empty() ? "--gauges " + opt.gaugeLayers.front() : "--gauge " + opt.gauges.front()) +
+                         ": no --gauge-series FILE.csv to write what the gauges record");
+    if (!opt.gaugeSeries.empty() && !gaugesGiven)
+        throw InputError("--gauge-series " + opt.gaugeSeries + ": no gauge to record (--gauge X,Y[,NAME] or --gauges FILE)");
+    if (!opt.gaugeSeries.empty() && !m_terrain)
+        throw InputError("--gauge-series " + opt.gaugeSeries + ": gauges lie on the DEM's cells; the scene has no terrain");
+    if (m_terrain && !opt.gaugeSeries.empty()) {
+        if (!m_grid) m_grid = std::make_unique<DepthGrid>(*m_terrain);
+        auto add = [&](double x, double y, std::string name, const std::string& what) {
+            const MapFrame& f = m_terrain->frame;
+            const double lx = f.localX(x), lz = f.localZ(y);
+            const int col = int(std::lround(lx / double(m_terrain->dx()))), row = int(std::lround(lz / double(m_terrain->dz())));
+            if (!std::isfinite(lx) || !std::isfinite(lz) || col < 0 || row < 0 || col >= m_terrain->cols() ||
+                row >= m_terrain->rows())
+            {
+                const double x0 = f.mapX(0.0), x1 = f.mapX(m_terrain->extentX()), y0 = f.mapY(0.0),
+                             y1 = f.mapY(m_terrain->extentZ());
+                throw InputError(what + ": lies outside the DEM (its cells' centres span x " + fmt(std::min(x0, x1), 10) +
+                                 " .. " + fmt(std::max(x0, x1), 10) + ", y " + fmt(std::min(y0, y1), 10) + " .. " +
+                                 fmt(std::max(y0, y1), 10) + ")");
+            }
+            if (!m_terrain->nodeValid(col, row)) throw InputError(what + ": lies over nodata in " + m_terrain->sourceName);
+            if (m_gauges.size() >= kMaxSourcePoints)
+                throw InputError(what + ": more than " + std::to_string(kMaxSourcePoints) + " gauges");
+            Gauge g;
+            // a name in a CSV header: no comma, quote or line break in it
+            for (char& c : name)
+                if (c == ',' || c == '"' || c == '\n' || c == '\r') c = ' ';
+            g.name = name.empty() ? "gauge " + std::to_string(m_gauges.size() + 1) : name.substr(0, 80);
+            g.mapX = x;
+            g.mapY = y;
+            g.col = col;
+            g.row = row;
+            g.ground = m_terrain->node(col, row);
+            m_gauges.push_back(g);
+        };
+        for (const std::string& text : opt.gauges) {
+            double x, y;
+            std::string name;
+            parseGauge(text, x, y, name);
+            add(x, y, name, "--gauge " + text);
+        }
+        for (const std::string& layer : opt.gaugeLayers)
+            forEachLayerPoint("--gauges", layer, *m_terrain, kMaxSourcePoints, m_notes, [&](const LayerPoint& p) {
+                add(p.x, p.y, p.text({"name", "label"}), p.where);
+            });
+        m_gaugeCsv = "time_s";
+        for (const Gauge& g : m_gauges) m_gaugeCsv += "," + g.name + " depth_m," + g.name + " level_m," + g.name + " speed_m_s";
+        m_gaugeCsv += "\n";
+    }
+}
+
+void parseGauge(const std::string& text, double& x, double& y, std::string& name) {
+    const std::string what = "--gauge " + text;
+    // X,Y then the name: the name may hold anything but is not a number list
+    std::size_t second = text.find(',');
+    if (second != std::string::npos) second = text.find(',', second + 1);
+    const std::vector<double> v = parseNumberList(text.substr(0, second), what, "X,Y or X,Y,NAME in the DEM's CRS", 2, 2);
+    x = v[0];
+    y = v[1];
+    name = second == std::string::npos ? std::string() : text.substr(second + 1);
 }
 
 GisRecorder::~GisRecorder() = default;
@@ -113,6 +177,7 @@ const std::vector<OutputKind>& outputKinds() {
         {"--max-dv", &GisOutputOptions::maxDv, {".tif", ".tiff"}, true, false},
         {"--extent", &GisOutputOptions::extent, {".gpkg", ".geojson", ".json"}, true, false},
         {"--timeseries", &GisOutputOptions::timeseries, {".csv"}, false, false},
+        {"--gauge-series", &GisOutputOptions::gaugeSeries, {".csv"}, true, false},
         {"--export-particles", &GisOutputOptions::exportParticles, {".vtk", ".ply"}, false, true},
         {"--export-mesh", &GisOutputOptions::exportMesh, {".obj", ".ply"}, false, true},
     };
@@ -189,6 +254,21 @@ void GisRecorder::onFrame(long frame, const Simulation& sim, const SurfaceMesh* 
             // not the product of the two maxima, which need not come at one time)
             if (!m_maxDv.empty()) m_maxDv[i] = std::max(m_maxDv[i], d * m_grid->wetSpeedAt(k));
         }
+    }
+    if (!m_gauges.empty()) {
+        // each gauge's cell, from the same depth pass as the rasters: its maximum is the
+        // --max-depth raster's value there, its first wet time the --arrival raster's
+        m_gaugeCsv += fmt(t, 10);
+        for (Gauge& g : m_gauges) {
+            const float d = m_grid->depth(g.col, g.row), v = d > 0.f ? m_grid->speed(g.col, g.row) : 0.f;
+            g.maxDepth = std::max(g.maxDepth, d);
+            if (d >= m_wetDepth && d > 0.f) {
+                if (g.firstWet < 0.0) g.firstWet = t;
+                g.maxSpeed = std::max(g.maxSpeed, v);
+            }
+            m_gaugeCsv += "," + fmt(d, 7) + "," + fmt(double(g.ground) + double(d), 9) + "," + fmt(v, 7);
+        }
+        m_gaugeCsv += "\n";
     }
     if (!m_opt.timeseries.empty()) {
         const SimulationCounters& c = sim.counters();
@@ -269,6 +349,7 @@ void GisRecorder::writeResults(const Simulation& sim) {
         if (!m_opt.extent.empty()) writeExtent(upTo);
     }
     if (!m_opt.timeseries.empty()) writeFileAtomically(m_opt.timeseries, m_csv);
+    if (!m_opt.gaugeSeries.empty()) writeFileAtomically(m_opt.gaugeSeries, m_gaugeCsv);
 }
 
 }  // namespace gisfluid::io

@@ -30,10 +30,18 @@ using detail::registerGdalOnce;
 
 namespace {
 
-/// The first of the fields @p names that @p f holds a value in, as a number; false when it holds
-/// none of them. A text field must hold one whole finite number.
-bool numberField(const OGRFeature& f, std::initializer_list<const char*> names, const std::string& where,
-                 double& value, std::string& name) {
+/// A CRS that says none is known: a local (engineering) one, or the GeoPackage's placeholders
+/// for a layer written without a CRS (srs_id 0 and -1, "Undefined geographic / Cartesian SRS").
+bool undefinedCrs(const OGRSpatialReference& srs) {
+    if (srs.IsLocal()) return true;
+    const char* name = srs.GetName();
+    return name && (std::strcmp(name, "Undefined geographic SRS") == 0 || std::strcmp(name, "Undefined Cartesian SRS") == 0);
+}
+
+}  // namespace
+
+bool LayerPoint::number(std::initializer_list<const char*> names, double& value, std::string& name) const {
+    const OGRFeature& f = *static_cast<const OGRFeature*>(feature);
     for (const char* n : names) {
         const int i = f.GetFieldIndex(n);  // OGR matches field names without regard to case
         if (i < 0) continue;
@@ -61,15 +69,8 @@ bool numberField(const OGRFeature& f, std::initializer_list<const char*> names, 
     return false;
 }
 
-/// A CRS that says none is known: a local (engineering) one, or the GeoPackage's placeholders
-/// for a layer written without a CRS (srs_id 0 and -1, "Undefined geographic / Cartesian SRS").
-bool undefinedCrs(const OGRSpatialReference& srs) {
-    if (srs.IsLocal()) return true;
-    const char* name = srs.GetName();
-    return name && (std::strcmp(name, "Undefined geographic SRS") == 0 || std::strcmp(name, "Undefined Cartesian SRS") == 0);
-}
-
-std::string textField(const OGRFeature& f, std::initializer_list<const char*> names) {
+std::string LayerPoint::text(std::initializer_list<const char*> names) const {
+    const OGRFeature& f = *static_cast<const OGRFeature*>(feature);
     for (const char* n : names) {
         const int i = f.GetFieldIndex(n);
         if (i >= 0 && f.IsFieldSetAndNotNull(i)) return f.GetFieldAsString(i);
@@ -77,11 +78,11 @@ std::string textField(const OGRFeature& f, std::initializer_list<const char*> na
     return "";
 }
 
-}  // namespace
-
-std::vector<SourceSpec> readSourcePoints(const std::string& path, const Heightfield& dem, std::vector<std::string>& notes) {
-    const std::string what = "--sources " + path;
-    checkInputFile("--sources layer", path);  // a FIFO would block OGR's open; a device reads forever
+void forEachLayerPoint(const std::string& option, const std::string& path, const Heightfield& dem,
+                       std::size_t maxPoints, std::vector<std::string>& notes,
+                       const std::function<void(const LayerPoint&)>& each) {
+    const std::string what = option + " " + path;
+    checkInputFile(option + " layer", path);  // a FIFO would block OGR's open; a device reads forever
     registerGdalOnce();
     QuietGdalErrors quiet;
     DatasetPtr ds(GDALDataset::FromHandle(
@@ -99,10 +100,10 @@ std::vector<SourceSpec> readSourcePoints(const std::string& path, const Heightfi
                                        l->GetName() + "' is read");
         }
     }
-    if (!layer) throw InputError(what + ": no layer holds a feature (a point for each source)");
+    if (!layer) throw InputError(what + ": no layer holds a feature (a point for each)");
     if (ds->GetLayerCount() > 1)
-        notes.push_back(what + ": " + std::to_string(ds->GetLayerCount()) + " layers; the sources are layer '" +
-                        layer->GetName() + "'");
+        notes.push_back(what + ": " + std::to_string(ds->GetLayerCount()) + " layers; layer '" + layer->GetName() +
+                        "' is read");
 
     // The layer's CRS into the DEM's; none: the DEM's own (a layer digitised on it).
     std::unique_ptr<OGRCoordinateTransformation> toDem;
@@ -110,7 +111,7 @@ std::vector<SourceSpec> readSourcePoints(const std::string& path, const Heightfi
     if (layerSrs && !layerSrs->IsEmpty() && !undefinedCrs(*layerSrs)) {
         if (dem.frame.crsWkt.empty())
             throw InputError(what + ": the layer has a CRS and the DEM has none, so its points cannot be placed on "
-                                    "it; give the sources in the DEM's own units (--source X,Y or a layer without a CRS)");
+                                    "it; give them in the DEM's own units (a layer without a CRS)");
         OGRSpatialReference src(*layerSrs), dst;
         src.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
         if (dst.importFromWkt(dem.frame.crsWkt.c_str()) != OGRERR_NONE)
@@ -126,14 +127,14 @@ std::vector<SourceSpec> readSourcePoints(const std::string& path, const Heightfi
         notes.push_back(what + ": the layer has no CRS; its coordinates are read in the DEM's own");
     }
 
-    std::vector<SourceSpec> out;
+    std::size_t count = 0;
     layer->ResetReading();
     for (OGRFeatureUniquePtr f{layer->GetNextFeature()}; f; f.reset(layer->GetNextFeature())) {
-        const std::string where = what + " feature " + std::to_string(f->GetFID());
-        if (out.size() >= kMaxSourcePoints)
-            throw InputError(what + ": more than " + std::to_string(kMaxSourcePoints) + " points (a source each)");
+        LayerPoint pt;
+        pt.where = what + " feature " + std::to_string(f->GetFID());
+        if (++count > maxPoints) throw InputError(what + ": more than " + std::to_string(maxPoints) + " points");
         const OGRGeometry* g = f->GetGeometryRef();
-        if (!g || g->IsEmpty()) throw InputError(where + ": has no geometry (a source is a point)");
+        if (!g || g->IsEmpty()) throw InputError(pt.where + ": has no geometry (each is a point)");
         const OGRPoint* p = nullptr;
         const OGRwkbGeometryType type = wkbFlatten(g->getGeometryType());
         if (type == wkbPoint) {
@@ -141,44 +142,56 @@ std::vector<SourceSpec> readSourcePoints(const std::string& path, const Heightfi
         } else if (type == wkbMultiPoint && g->toMultiPoint()->getNumGeometries() == 1) {
             p = g->toMultiPoint()->getGeometryRef(0);
         } else {
-            throw InputError(where + ": is a " + std::string(OGRGeometryTypeToName(g->getGeometryType())) +
-                             ", not a point (a source is a point)");
+            throw InputError(pt.where + ": is a " + std::string(OGRGeometryTypeToName(g->getGeometryType())) +
+                             ", not a point (each is a point)");
         }
         double x = p->getX(), y = p->getY();
-        if (!std::isfinite(x) || !std::isfinite(y)) throw InputError(where + ": its coordinates are not finite");
+        if (!std::isfinite(x) || !std::isfinite(y)) throw InputError(pt.where + ": its coordinates are not finite");
         if (toDem && (!toDem->Transform(1, &x, &y) || !std::isfinite(x) || !std::isfinite(y)))
-            throw InputError(where + ": cannot be transformed into the DEM's CRS (outside its domain?)");
+            throw InputError(pt.where + ": cannot be transformed into the DEM's CRS (outside its domain?)");
+        pt.x = x;
+        pt.y = y;
+        pt.feature = f.get();
+        each(pt);
+    }
+    if (count == 0) throw InputError(what + ": the layer holds no point");
+}
+
+std::vector<SourceSpec> readSourcePoints(const std::string& path, const Heightfield& dem, std::vector<std::string>& notes) {
+    std::vector<SourceSpec> out;
+    forEachLayerPoint("--sources", path, dem, kMaxSourcePoints, notes, [&](const LayerPoint& pt) {
+        const std::string& where = pt.where;
         SourceSpec s;
-        s.x = x;
-        s.y = y;
+        s.x = pt.x;
+        s.y = pt.y;
         double v;
         std::string name;
-        if (numberField(*f, {"discharge", "q"}, where, v, name)) {
+        if (pt.number({"discharge", "q"}, v, name)) {
             if (!(v > 0.0 && v <= kMaxDischarge))
                 throw InputError(where + ": field '" + name + "' is " + formatNumber(v, 6) +
                                  "; a discharge lies in (0, 1e7] m^3/s");
             s.discharge = v;
         }
-        if (numberField(*f, {"start"}, where, v, name)) {
+        if (pt.number({"start"}, v, name)) {
             if (!(v >= 0.0 && v <= kMaxScheduleSeconds))
                 throw InputError(where + ": field '" + name + "' is " + formatNumber(v, 6) + "; a start lies in [0, 1e12] s");
             s.start = v;
         }
-        if (numberField(*f, {"end"}, where, v, name)) {
+        if (pt.number({"end"}, v, name)) {
             if (!(v > s.start && v <= kMaxScheduleSeconds))
                 throw InputError(where + ": field '" + name + "' is " + formatNumber(v, 6) + "; an end lies after the start (" +
                                  formatNumber(s.start, 6) + " s) and at most 1e12 s");
             s.end = v;
         }
-        if (numberField(*f, {"radius"}, where, v, name)) {
-            if (!(v >= 0.0 && v <= 1e5)) throw InputError(where + ": field '" + name + "' is " + formatNumber(v, 6) + "; a radius lies in [0, 1e5] m");
+        if (pt.number({"radius"}, v, name)) {
+            if (!(v >= 0.0 && v <= 1e5))
+                throw InputError(where + ": field '" + name + "' is " + formatNumber(v, 6) + "; a radius lies in [0, 1e5] m");
             s.radius = v;
         }
-        const std::string label = textField(*f, {"label", "name"});
+        const std::string label = pt.text({"label", "name"});
         s.label = where + (label.empty() ? "" : " (" + label.substr(0, 80) + ")");
         out.push_back(std::move(s));
-    }
-    if (out.empty()) throw InputError(what + ": the layer holds no point");
+    });
     return out;
 }
 

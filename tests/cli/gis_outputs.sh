@@ -2,13 +2,13 @@
 # GIS outputs from the command line (issue 6): --max-depth / --arrival / --max-speed GeoTIFFs on
 # the DEM's grid (size, geotransform and CRS read back with gdalinfo -json), wet at the source and
 # dry far away, --timeseries, --export-particles / --export-mesh (--every N), --region,
-# --source-lonlat, --sources (a GIS layer of points, in another CRS), --extent (the flooded extent as polygons, read back with ogrinfo), and bad
+# --source-lonlat, --sources (a GIS layer of points, in another CRS), --gauge-series, --extent (the flooded extent as polygons, read back with ogrinfo), and bad
 # output paths (exit 2, the path named, nothing left behind).
 # usage: gis_outputs.sh CASE GISFLUID SOURCE_DIR BINARY_DIR      (CASE "all" runs every case)
 set -uo pipefail
 CASE="$1"; EXE="$2"; SRC="$3"; BIN="$4"
 CASES="utm_rasters geographic_lonlat region_crop exports_every degrees_vs_metres bad_output_folder
-       bad_output_extension region_outside lonlat_bad flood_extent sources_layer"
+       bad_output_extension region_outside lonlat_bad flood_extent sources_layer gauges"
 if [ "$CASE" = all ]; then
     fails=0
     for c in $CASES; do
@@ -209,6 +209,81 @@ PY
     [ "$(md5sum "$TMP/inflows.geojson")" = "$before" ] || fail "the layer was overwritten"
     run_bad "--sources $TMP/inflows.geojson: a layer of points needs a DEM" data/scenes/dam_break_box.json --sources "$TMP/inflows.geojson" --frames 1
     echo "sources layer: ok" ;;
+
+  gauges)
+    # --gauge / --gauges and --gauge-series on the bundled Jacksboro flood: gauges at the deepest
+    # wet cell of a first run and at one of its shallowest, and one from a WGS84 layer at the
+    # release. Each gauge's column is its cell's record: its peak is the --max-depth raster's
+    # value there (read by gdallocationinfo), its first time over the wet depth the --arrival
+    # raster's, its level the ground plus the depth; --stats gauges says the same. Bad gauges
+    # exit 2 naming them.
+    S=data/scenes/jacksboro_utm.json
+    run_ok "$S" --max-depth "$TMP/first.tif"
+    gdal_translate -q -of AAIGrid "$TMP/first.tif" "$TMP/first.asc" || fail "gdal_translate"
+    read -r DEEP SHALLOW < <(python3 - "$TMP/first.asc" <<'PY'
+import sys
+lines = open(sys.argv[1]).read().split("\n")
+head = {l.split()[0].lower(): float(l.split()[1]) for l in lines[:6] if l.strip() and l.split()[0][0].isalpha()}
+body = [l.split() for l in lines if l.strip() and not l.split()[0][0].isalpha()]
+x0, y0, cs, nd = head["xllcorner"], head["yllcorner"], head["cellsize"], head.get("nodata_value", -9999)
+rows = len(body)
+# wet: over the default wet depth (half of r = 4.5 m) with a margin
+wet = sorted((float(v), c, r) for r, l in enumerate(body) for c, v in enumerate(l) if float(v) != nd and float(v) > 3.0)
+at = lambda c, r: "%.3f,%.3f" % (x0 + (c + 0.5) * cs, y0 + (rows - r - 0.5) * cs)
+print(at(wet[-1][1], wet[-1][2]), at(wet[0][1], wet[0][2]))
+PY
+)
+    [ -n "${SHALLOW:-}" ] || fail "no wet cells in the first run"
+    read -r LON LAT _ < <(echo "745834 4051181" | gdaltransform -s_srs EPSG:32616 -t_srs EPSG:4326 -output_xy 2>/dev/null)
+    printf '{"type":"FeatureCollection","crs":{"type":"name","properties":{"name":"urn:ogc:def:crs:OGC:1.3:CRS84"}},"features":[{"type":"Feature","properties":{"name":"release"},"geometry":{"type":"Point","coordinates":[%s,%s]}}]}' \
+        "$LON" "$LAT" > "$TMP/gauges.geojson"
+    run_ok "$S" --gauge "$DEEP,deep" --gauge "$SHALLOW,shallow" --gauges "$TMP/gauges.geojson" \
+        --gauge-series "$TMP/gauges.csv" --max-depth "$TMP/md.tif" --arrival "$TMP/arr.tif" --stats "$TMP/g_stats.json"
+    head -2 "$TMP/gauges.csv"
+    for k in DEEP SHALLOW; do
+      read -r X Y < <(echo "${!k}" | tr , ' ')
+      echo "$k $X $Y $(gdallocationinfo -valonly -geoloc "$TMP/md.tif" "$X" "$Y") $(gdallocationinfo -valonly -geoloc "$TMP/arr.tif" "$X" "$Y")"
+    done > "$TMP/at.txt"
+    echo "release 745834 4051181 $(gdallocationinfo -valonly -geoloc "$TMP/md.tif" 745834 4051181) $(gdallocationinfo -valonly -geoloc "$TMP/arr.tif" 745834 4051181)" >> "$TMP/at.txt"
+    cat "$TMP/at.txt"
+    python3 - "$TMP/gauges.csv" "$TMP/at.txt" "$TMP/g_stats.json" <<'PY' || fail "the gauges' series are not their cells' record"
+import csv, json, sys
+rows = list(csv.reader(open(sys.argv[1])))
+head, body = rows[0], [[float(v) for v in r] for r in rows[1:]]
+assert head[:4] == ["time_s", "deep depth_m", "deep level_m", "deep speed_m_s"], head
+assert head[6] == "shallow speed_m_s" and head[7] == "release depth_m", head
+stats = json.load(open(sys.argv[3]))
+wet_depth = 0.5 * stats["particle_radius_m"]
+raster = [l.split() for l in open(sys.argv[2])]
+for k, (name, x, y, peak_r, arr_r) in enumerate(raster):
+    d = [r[1 + 3 * k] for r in body]
+    level = [r[2 + 3 * k] for r in body]
+    g = stats["gauges"][k]
+    peak = max(d)
+    first = next((r[0] for r, v in zip(body, d) if v >= wet_depth), None)
+    print("%s: peak %.4f m (raster %s), first wet %s s (raster %s), ground %.1f m" % (g["name"], peak, peak_r, first, arr_r, g["ground_m"]))
+    assert abs(peak - float(peak_r)) <= 1e-4 * max(1.0, peak), (name, peak, peak_r)
+    assert abs(g["max_depth_m"] - peak) <= 1e-4 * max(1.0, peak), (g, peak)
+    if first is None:  # never over the wet depth: no arrival either
+        assert float(arr_r) == -9999 and g["first_wet_s"] is None, (name, arr_r, g)
+    else:
+        assert abs(first - float(arr_r)) < 1e-6 and abs(g["first_wet_s"] - first) < 1e-6, (name, first, arr_r)
+    assert all(abs(lv - (g["ground_m"] + dv)) < 1e-3 for lv, dv in zip(level, d)), name
+assert len(body) == stats["frames"] + 1, (len(body), stats["frames"])  # frame 0 and every frame
+assert stats["gauges"][0]["max_depth_m"] > stats["gauges"][1]["max_depth_m"] > 0
+PY
+    timeout 60 "$EXE" "$S" --headless --frames 40 --gauge "$DEEP,deep" --gauge-series "$TMP/summary.csv" >"$TMP/summary.out" 2>&1 </dev/null ||
+      fail "the summary run failed"
+    grep -q "gauges: $TMP/summary.csv (1 gauge; deepest deep, [0-9.]* m)" "$TMP/summary.out" ||
+      { cat "$TMP/summary.out"; fail "the summary does not name the gauges"; }
+    run_bad "--gauge 10,10: lies outside the DEM" "$UTM" --gauge 10,10 --gauge-series "$TMP/x.csv" --frames 1
+    run_bad "--gauge-series $TMP/x.csv: no gauge to record" "$UTM" --gauge-series "$TMP/x.csv" --frames 1
+    run_bad "no --gauge-series" "$UTM" --gauge 745834,4051181 --frames 1
+    run_bad "$TMP/t.csv" "$UTM" --gauge 745834,4051181 --gauge-series "$TMP/t.csv" --timeseries "$TMP/t.csv" --frames 1
+    mkfifo "$TMP/pipe.gpkg"
+    run_bad "pipe.gpkg" "$UTM" --gauges "$TMP/pipe.gpkg" --gauge-series "$TMP/x.csv" --frames 1
+    [ ! -e "$TMP/x.csv" ] && [ ! -e "$TMP/t.csv" ] || fail "a refused run wrote a series"
+    echo "gauges: ok" ;;
 
   flood_extent)
     # --extent as a GeoPackage and as GeoJSON: GDAL's own ogrinfo opens both, the layer is in the

@@ -1186,3 +1186,133 @@ TEST(SourcePoints, BadLayersAreRefusedNamingTheFileTheFeatureAndTheField) {
     std::vector<std::string> many(kMaxSourcePoints + 1, ok);
     refused("many.geojson", featureCollection(many), {"many.geojson", "more than 10000 points"});
 }
+
+// ---- gauges ----
+
+namespace {
+
+/// The map point of node (col, row) of the bowl DEM (a pixel's centre), as "X,Y".
+std::string bowlNode(int col, int row) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%.6f,%.6f", kGt[0] + (col + 0.5) * kGt[1], kGt[3] + (row + 0.5) * kGt[5]);
+    return buf;
+}
+
+std::vector<std::vector<std::string>> readCsv(const std::string& path) {
+    std::ifstream f(path);
+    std::vector<std::vector<std::string>> rows;
+    for (std::string line; std::getline(f, line);) {
+        std::vector<std::string> cells;
+        std::stringstream ss(line);
+        for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+        rows.push_back(cells);
+    }
+    return rows;
+}
+
+}  // namespace
+
+TEST(Gauges, EachGaugesSeriesIsItsCellsDepthEveryFrameAndItsPeakAndFirstWetTimeAreTheRastersThere) {
+    TempDir dir;
+    GisOutputOptions opt;
+    opt.maxDepth = dir.file("max_depth.tif");
+    opt.arrival = dir.file("arrival.tif");
+    opt.maxSpeed = dir.file("max_speed.tif");
+    opt.gaugeSeries = dir.file("gauges.csv");
+    opt.gauges = {bowlNode(20, 15) + ",sump", bowlNode(22, 15) + ",flank, east", bowlNode(38, 28)};
+    BowlRun run;
+    runBowl(run, dir, opt);
+    const std::vector<Gauge>& g = run.rec->gauges();
+    ASSERT_EQ(g.size(), 3u);
+    EXPECT_EQ(g[0].name, "sump");
+    EXPECT_EQ(g[1].name, "flank  east");  // a comma would split the CSV header
+    EXPECT_EQ(g[2].name, "gauge 3");
+    EXPECT_EQ(g[0].col, 20);
+    EXPECT_EQ(g[0].row, 15);
+    EXPECT_EQ(g[1].col, 22);
+    EXPECT_EQ(g[2].col, 38);
+    EXPECT_EQ(g[2].row, 28);
+
+    const auto csv = readCsv(opt.gaugeSeries);
+    ASSERT_EQ(csv.size(), std::size_t(run.frames) + 2);  // the header, frame 0 and every frame
+    ASSERT_EQ(csv[0].size(), 10u);
+    EXPECT_EQ(csv[0][0], "time_s");
+    EXPECT_EQ(csv[0][1], "sump depth_m");
+    EXPECT_EQ(csv[0][2], "sump level_m");
+    EXPECT_EQ(csv[0][3], "sump speed_m_s");
+    const Raster maxDepth = readRaster(opt.maxDepth), arrival = readRaster(opt.arrival), maxSpeed = readRaster(opt.maxSpeed);
+    const float wet = run.rec->wetDepth();
+    for (std::size_t k = 0; k < g.size(); ++k) {
+        double peak = 0.0, first = -1.0, fastest = 0.0;
+        for (std::size_t r = 1; r < csv.size(); ++r) {
+            ASSERT_EQ(csv[r].size(), 10u);
+            const double t = std::stod(csv[r][0]), d = std::stod(csv[r][1 + 3 * k]), level = std::stod(csv[r][2 + 3 * k]),
+                         v = std::stod(csv[r][3 + 3 * k]);
+            EXPECT_NEAR(t, double(r - 1) / 30.0, 1e-6);
+            EXPECT_NEAR(level, double(g[k].ground) + d, 1e-4) << "row " << r;
+            EXPECT_GE(d, 0.0);
+            peak = std::max(peak, d);
+            if (d >= wet && first < 0.0) first = t;
+            if (d >= wet) fastest = std::max(fastest, v);
+        }
+        // the gauge's record is its cell's, from the rasters' own depth pass
+        const float rasterPeak = maxDepth.at(g[k].col, g[k].row);
+        EXPECT_NEAR(peak, rasterPeak, 1e-6 * std::max(1.0, double(rasterPeak))) << g[k].name;
+        EXPECT_NEAR(g[k].maxDepth, rasterPeak, 1e-6) << g[k].name;
+        const float rasterArrival = arrival.at(g[k].col, g[k].row);
+        if (first < 0.0) {
+            EXPECT_EQ(rasterArrival, float(arrival.nodata)) << g[k].name;
+            EXPECT_LT(g[k].firstWet, 0.0);
+        } else {
+            EXPECT_NEAR(first, rasterArrival, 1e-5) << g[k].name;
+            EXPECT_NEAR(g[k].firstWet, rasterArrival, 1e-5) << g[k].name;
+        }
+        EXPECT_NEAR(fastest, maxSpeed.at(g[k].col, g[k].row), 1e-5 * std::max(1.0, fastest)) << g[k].name;
+    }
+    // the sump fills (100 m^3/s for 3 s into 10 m cells), the far corner stays dry
+    EXPECT_GT(g[0].maxDepth, 0.5f);
+    EXPECT_GE(g[0].firstWet, 0.0);
+    EXPECT_EQ(g[2].maxDepth, 0.f);
+    EXPECT_NEAR(g[0].ground, 100.0f, 1e-4f);  // the bowl's lowest node
+}
+
+TEST(Gauges, AGaugeOffTheDemOrOverNodataOrWithoutItsSeriesIsRefusedNamingIt) {
+    TempDir dir;
+    const std::string dem = dir.file("bowl.tif");
+    writeBowlDem(dem);
+    auto terrain = std::make_shared<const Heightfield>(readDem(dem));
+    Scene sc;
+    sc.fluid.particleRadius = 0.5;
+    Simulation sim(resolveConfig(sc, terrain.get()), terrain);
+    auto make = [&](const GisOutputOptions& o) { GisRecorder rec(o, sim, terrain.get(), nullptr); };
+    GisOutputOptions opt;
+    opt.gaugeSeries = dir.file("g.csv");
+    opt.gauges = {"700000,3999845"};
+    expectInputError([&] { make(opt); }, {"--gauge 700000,3999845", "outside the DEM"});
+    opt.gauges = {bowlNode(2, 2) + ",corner"};
+    expectInputError([&] { make(opt); }, {"--gauge " + bowlNode(2, 2), "nodata"});
+    opt.gauges = {"600205"};
+    expectInputError([&] { make(opt); }, {"--gauge 600205", "X,Y"});
+    opt.gauges = {"600205,abc"};
+    expectInputError([&] { make(opt); }, {"'abc'"});
+    opt.gauges.clear();
+    expectInputError([&] { make(opt); }, {"--gauge-series", "no gauge"});
+    opt.gaugeSeries.clear();
+    opt.gauges = {bowlNode(20, 15)};
+    expectInputError([&] { make(opt); }, {"--gauge " + bowlNode(20, 15), "--gauge-series"});
+    opt.gaugeSeries = dir.file("g.csv");
+    EXPECT_NO_THROW(make(opt));
+    expectInputError([&] { GisRecorder r(opt, sim, nullptr, nullptr); }, {"--gauge-series", "no terrain"});
+    // a layer of gauges: each point named by its name field
+    double lon, lat;
+    utm16nToLonLat(kGt[0] + 20.5 * kGt[1], kGt[3] + 15.5 * kGt[5], lon, lat);
+    const std::string layer = dir.file("gauges.geojson");
+    writeText(layer, featureCollection({pointFeature(lon, lat, "\"name\":\"weir\"")}));
+    opt.gauges.clear();
+    opt.gaugeLayers = {layer};
+    GisRecorder fromLayer(opt, sim, terrain.get(), nullptr);
+    ASSERT_EQ(fromLayer.gauges().size(), 1u);
+    EXPECT_EQ(fromLayer.gauges()[0].name, "weir");
+    EXPECT_EQ(fromLayer.gauges()[0].col, 20);
+    EXPECT_EQ(fromLayer.gauges()[0].row, 15);
+}

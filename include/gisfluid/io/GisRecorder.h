@@ -42,12 +42,16 @@ struct GisOutputOptions {
     std::string region;           ///< --region minx,miny,maxx,maxy (DEM CRS)
     std::vector<std::string> sourceLonLat;  ///< --source-lonlat LON,LAT[,Q]
     std::vector<std::string> sourceLayers;  ///< --sources FILE (a GIS layer of points, SourcePoints.h)
+    std::vector<std::string> gauges;        ///< --gauge X,Y[,NAME] (DEM CRS)
+    std::vector<std::string> gaugeLayers;   ///< --gauges FILE (a GIS layer of points, named by their name field)
+    std::string gaugeSeries;                ///< --gauge-series FILE.csv: depth, level, speed at each gauge a frame
 
     bool anyGrid() const {
         return !maxDepth.empty() || !arrival.empty() || !maxSpeed.empty() || !maxDv.empty() || !extent.empty();
     }
     bool any() const {
-        return anyGrid() || !timeseries.empty() || !exportParticles.empty() || !exportMesh.empty();
+        return anyGrid() || !timeseries.empty() || !exportParticles.empty() || !exportMesh.empty() ||
+               !gaugeSeries.empty();
     }
 };
 
@@ -67,10 +71,29 @@ void addLonLatSources(const GisOutputOptions& opt, Simulation& sim);
 /// numbered --every names), to be checked with the run's inputs before the first step.
 void declareGisOutputs(const GisOutputOptions& opt, RunFiles& files);
 
+/// A gauge (--gauge, --gauges): a point whose DEM cell's water the run records every frame, as
+/// a flood model's gauges (ANUGA's, TUFLOW's plot points) do, for a hydrograph of depth and level
+/// to hold against a measured one.
+struct Gauge {
+    std::string name;           ///< its NAME or name field, else "gauge K" (K from 1)
+    double mapX = 0.0, mapY = 0.0;  ///< where it was given (DEM CRS)
+    int col = 0, row = 0;       ///< the DEM cell it lies in (the node nearest to it)
+    float ground = 0.f;         ///< that cell's elevation (m)
+    float maxDepth = 0.f;       ///< the largest depth there so far (m)
+    float maxSpeed = 0.f;       ///< the largest speed there while wet (m/s)
+    double firstWet = -1.0;     ///< the first time its depth reached the wet depth (s); < 0: never
+};
+
+/// Parses "X,Y" or "X,Y,NAME" (DEM CRS; NAME the rest of the text). Throws InputError naming
+/// --gauge for bad syntax.
+void parseGauge(const std::string& text, double& x, double& y, std::string& name);
+
 /// Accumulates the per-cell results over the run and writes them at the end.
 class GisRecorder {
 public:
     /// @param terrain the DEM (null for a box-only scene: no rasters then)
+    /// Throws InputError for a gauge that lies outside the DEM or over nodata, a bad --gauge or
+    /// --gauges, gauges without --gauge-series or --gauge-series without a gauge.
     /// @param surface marching-cubes settings for --export-mesh; null: cell = r, iso = rho0 / 2
     GisRecorder(const GisOutputOptions& opt, const Simulation& sim, const Heightfield* terrain,
                 const MarchingCubesSettings* surface = nullptr);
@@ -110,6 +133,10 @@ public:
     };
     const ExtentSummary& extentWritten() const { return m_extentWritten; }
     const DepthGrid* depthGrid() const { return m_grid.get(); }
+    /// The gauges of --gauge and --gauges, in that order, with what they recorded so far.
+    const std::vector<Gauge>& gauges() const { return m_gauges; }
+    /// What reading the gauges had to say (a layer without a CRS), for the app to print.
+    const std::vector<std::string>& notes() const { return m_notes; }
 
 private:
     void exportFrame(long frame, const Simulation& sim, const SurfaceMesh* surface, bool numbered);
@@ -125,6 +152,9 @@ private:
     std::vector<float> m_maxDepth, m_arrival, m_maxSpeed, m_maxDv;
     ExtentSummary m_extentWritten;
     std::string m_csv;
+    std::vector<Gauge> m_gauges;
+    std::string m_gaugeCsv;
+    std::vector<std::string> m_notes;
     float m_wetDepth = 0.f;
     long m_lastFrame = -1;
     long m_lastExported = -1;

@@ -12,6 +12,8 @@
 ///   label (or name):  how messages name the source
 /// A field of another name is ignored; a field of these names holding something that is not
 /// a finite number in range is refused, naming the file, the feature and the field.
+#include <functional>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -19,6 +21,28 @@
 #include "gisfluid/core/Scene.h"
 
 namespace gisfluid::io {
+
+/// One point feature of a layer read by forEachLayerPoint(): where it lies in the DEM's CRS,
+/// and its fields.
+class LayerPoint {
+public:
+    double x = 0.0, y = 0.0;  ///< DEM CRS
+    std::string where;        ///< "OPTION FILE feature FID": how messages name it
+    /// The first of the fields @p names (matched without regard to case) that holds a value, as a
+    /// number; false when it holds none of them. A text field must hold one whole finite number.
+    /// Throws InputError naming the feature and the field otherwise. @p field: its name.
+    bool number(std::initializer_list<const char*> names, double& value, std::string& field) const;
+    /// The first of the fields @p names that holds a value, as text ("" when none).
+    std::string text(std::initializer_list<const char*> names) const;
+    const void* feature = nullptr;  ///< the OGRFeature (gisfluid_io's own)
+};
+
+/// Calls @p each for every point feature of the first layer of @p path holding any, in the
+/// layer's order, its point transformed into @p dem's CRS. @p option names the input in
+/// messages ("--sources"); at most @p maxPoints points. Notes and refusals as readSourcePoints().
+void forEachLayerPoint(const std::string& option, const std::string& path, const Heightfield& dem,
+                       std::size_t maxPoints, std::vector<std::string>& notes,
+                       const std::function<void(const LayerPoint&)>& each);
 
 /// At most this many points (each source keeps its own nozzle: a layer of a million points
 /// would hold gigabytes before the first step).
