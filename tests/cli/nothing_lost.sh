@@ -127,7 +127,7 @@ fi
 # ---- signals ----
 long_args=("$TMP/scene.json" --headless --frames 100000 --set fluid.particle_radius=6
            --max-depth "$TMP/out/depth.tif" --arrival "$TMP/out/arrival.tif" --timeseries "$TMP/out/ts.csv"
-           --extent "$TMP/out/extent.gpkg"
+           --extent "$TMP/out/extent.gpkg" --gauge "$SRCXY,release" --gauge-series "$TMP/out/gauges.csv"
            --export-particles "$TMP/out/p.vtk" --stats "$TMP/out/stats.json" --checkpoint-every 4)
 "$EXE" "${long_args[@]}" >"$TMP/out.txt" 2>"$TMP/err" </dev/null &
 pid=$!
@@ -158,6 +158,7 @@ if [ "$CASE" = sigkill_checkpoint ]; then
     ogrinfo -ro -so "$TMP/out/extent.gpkg" flood_extent >/dev/null 2>&1 || fail "the checkpointed extent does not open"
     rows=$(wc -l < "$TMP/out/ts.csv")
     [ "$rows" -ge 5 ] || fail "the checkpointed time series has $rows lines"
+    [ "$(wc -l < "$TMP/out/gauges.csv")" -eq "$rows" ] || fail "the checkpointed gauge series is not the time series' frames"
     gdalinfo -stats "$TMP/out/depth.tif" 2>/dev/null | grep -q "STATISTICS_MAXIMUM=[1-9]" || fail "the checkpointed depth is dry"
     rm -f "$TMP/out/depth.tif.aux.xml"
     find "$TMP" -name '*.partial' -delete  # a SIGKILL mid-write can leave one; the checkpoint itself is whole
@@ -172,7 +173,7 @@ raster_ok "$TMP/out/depth.tif"; raster_ok "$TMP/out/arrival.tif"
 # the flooded extent of the time reached: a whole GeoPackage that GDAL opens, saying that time
 ogrinfo -ro -so "$TMP/out/extent.gpkg" flood_extent >"$TMP/extent.txt" 2>&1 || { cat "$TMP/extent.txt"; fail "the extent does not open"; }
 grep -q "up to t = " "$TMP/extent.txt" || fail "the extent's description does not give the time reached"
-python3 - "$TMP/out/stats.json" "$TMP/out/ts.csv" "$CASE" <<'PY' || fail "stats / time series"
+python3 - "$TMP/out/stats.json" "$TMP/out/ts.csv" "$CASE" "$TMP/out/gauges.csv" <<'PY' || fail "stats / time series"
 import json, sys
 s = json.load(open(sys.argv[1]))
 assert s["interrupted"] is True, s.get("interrupted")
@@ -183,6 +184,11 @@ rows = open(sys.argv[2]).read().strip().splitlines()
 last_t = float(rows[-1].split(",")[0])
 # the time series ends at the time reached
 assert abs(last_t - s["sim_time_s"]) < 1e-6, (last_t, s["sim_time_s"])
+# and so does the gauges' series, the release's gauge wet
+gauges = open(sys.argv[4]).read().strip().splitlines()
+assert gauges[0].startswith("time_s,release depth_m"), gauges[0]
+assert abs(float(gauges[-1].split(",")[0]) - s["sim_time_s"]) < 1e-6, gauges[-1]
+assert s["gauges"][0]["max_depth_m"] > 0, s["gauges"]
 print("interrupted at", s["sim_time_s"], "s after", s["frames"], "frames;", len(rows) - 1, "rows")
 PY
 grep -q "interrupted at t = " "$TMP/out.txt" || fail "the summary does not say 'interrupted at t = '"
