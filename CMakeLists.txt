@@ -163,9 +163,9 @@ endif()
 
 # The libFuzzer harnesses of the scene, the DEM, the hydrograph and the rasters laid on a DEM (tests/fuzz/; clang only:
 # scripts/fuzz.sh configures them). The same files' replays of their corpora are tests of every build (tests/).
-option(GISFLUID_FUZZ "Build fuzz_scene, fuzz_dem, fuzz_hydrograph and fuzz_raster, the libFuzzer harnesses (clang, -fsanitize=fuzzer)" OFF)
+option(GISFLUID_FUZZ "Build fuzz_scene, fuzz_dem, fuzz_hydrograph, fuzz_raster and fuzz_layer, the libFuzzer harnesses (clang, -fsanitize=fuzzer)" OFF)
 if(GISFLUID_FUZZ)
-  foreach(harness scene dem hydrograph raster)
+  foreach(harness scene dem hydrograph raster layer)
     add_executable(fuzz_${harness} tests/fuzz/fuzz_${harness}.cpp)
     target_compile_definitions(fuzz_${harness} PRIVATE GISFLUID_LIBFUZZER GISFLUID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
     target_link_libraries(fuzz_${harness} PRIVATE gisfluid_io gisfluid_core gisfluid_warnings)

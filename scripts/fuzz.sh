@@ -1,20 +1,21 @@
 #!/usr/bin/env bash
 # A fuzzer (tests/fuzz/fuzz_HARNESS.cpp: scene, the scene's text; dem, a DEM file; hydrograph,
-# a source's hydrograph CSV; raster, a roughness raster or an image laid on a DEM) with libFuzzer, AddressSanitizer and UndefinedBehaviorSanitizer:
+# a source's hydrograph CSV; raster, a roughness raster or an image laid on a DEM; layer, a GIS layer of
+# points as --sources or --gauges) with libFuzzer, AddressSanitizer and UndefinedBehaviorSanitizer:
 # builds it with clang into build-fuzz/, then searches from its corpus (tests/fuzz/HARNESS_corpus, read only; what it finds
 # new goes to build-fuzz/HARNESS_corpus) for SECONDS (default 300) on JOBS processes (default 1).
 # A finding is written to build-fuzz/findings/ and ends the run with a failure: add the input to
 # tests/fuzz/HARNESS_corpus with the fix, so that the replay (CTest fuzz.HARNESS_corpus) keeps it
 # fixed.
-# Usage: scripts/fuzz.sh [scene|dem|hydrograph|raster] [SECONDS] [JOBS]
+# Usage: scripts/fuzz.sh [scene|dem|hydrograph|raster|layer] [SECONDS] [JOBS]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 HARNESS="${1:-scene}"
 SECONDS_TO_RUN="${2:-300}"
 JOBS="${3:-1}"
 case "$HARNESS" in
-  scene|dem|hydrograph|raster) ;;
-  *) echo "scripts/fuzz.sh: unknown harness '$HARNESS' (scene, dem, hydrograph or raster)" >&2; exit 2 ;;
+  scene|dem|hydrograph|raster|layer) ;;
+  *) echo "scripts/fuzz.sh: unknown harness '$HARNESS' (scene, dem, hydrograph, raster or layer)" >&2; exit 2 ;;
 esac
 bash "$ROOT/scripts/deps.sh"
 command -v clang++ >/dev/null || sudo apt-get install -y clang
@@ -32,6 +33,8 @@ mkdir -p "$BUILD/${HARNESS}_corpus" "$BUILD/findings"
 # the harnesses' input files (a worker killed at a timeout leaves its own behind)
 trap 'rm -f /dev/shm/gisfluid-fuzz-* /tmp/gisfluid-fuzz-*' EXIT
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}"
+# leaks inside the Debian libraries (GDAL's drivers), not gisfluid's: scripts/lsan.supp says which
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$ROOT/scripts/lsan.supp:print_suppressions=0}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 # one OpenMP thread: the search is over inputs, and each input's run stays deterministic
 export OMP_NUM_THREADS=1

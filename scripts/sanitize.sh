@@ -17,7 +17,7 @@ cmake -S "$ROOT" -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGISFLUID_NATIVE
     || { cat "$ROOT/build-asan.log"; exit 1; }
 # only what the run needs: the program, the unit tests, the shader-source tool that the unit
 # label's shader check runs and the fuzzers' corpus replays (no benchmarks, no validation tools)
-targets=(gisfluid gisfluid-shader-source fuzz_scene_replay fuzz_dem_replay fuzz_hydrograph_replay fuzz_raster_replay)
+targets=(gisfluid gisfluid-shader-source fuzz_scene_replay fuzz_dem_replay fuzz_hydrograph_replay fuzz_raster_replay fuzz_layer_replay)
 for t in "$ROOT"/tests/unit/*.cpp; do targets+=("$(basename "$t" .cpp)"); done
 cmake --build "$BUILD" -j"$JOBS" --target "${targets[@]}" >>"$ROOT/build-asan.log" 2>&1 \
     || { tail -n 60 "$ROOT/build-asan.log"; exit 1; }

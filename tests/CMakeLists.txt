@@ -73,11 +73,12 @@ add_test(NAME gpu.jacksboro_dfsph
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gpu_jacksboro.sh $<TARGET_FILE:gisfluid> ${CMAKE_SOURCE_DIR} dfsph)
 set_tests_properties(gpu.jacksboro_dfsph PROPERTIES LABELS "gpu;cli" TIMEOUT 900)
 
-# The fuzzers' corpora replayed (tests/fuzz/fuzz_scene.cpp, fuzz_dem.cpp, fuzz_hydrograph.cpp, fuzz_raster.cpp; scripts/fuzz.sh
+# The fuzzers' corpora replayed (tests/fuzz/fuzz_scene.cpp, fuzz_dem.cpp, fuzz_hydrograph.cpp, fuzz_raster.cpp,
+# fuzz_layer.cpp; scripts/fuzz.sh
 # explores with libFuzzer): every input refused with an InputError or run within the stats'
 # contract, never another exception or a crash (label "unit;safety": the sanitizer build replays
 # them too).
-foreach(harness scene dem hydrograph raster)
+foreach(harness scene dem hydrograph raster layer)
   add_executable(fuzz_${harness}_replay fuzz/fuzz_${harness}.cpp)
   target_link_libraries(fuzz_${harness}_replay PRIVATE gisfluid_io gisfluid_core gisfluid_warnings)
   target_compile_definitions(fuzz_${harness}_replay PRIVATE GISFLUID_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -161,7 +162,7 @@ target_link_libraries(test_offscreen_context PRIVATE gisfluid_viewer gisfluid_io
                       gisfluid_warnings)
 gtest_discover_tests(test_offscreen_context TEST_PREFIX render. PROPERTIES LABELS "render;gpu"
                      ENVIRONMENT LP_NUM_THREADS=2 DISCOVERY_TIMEOUT 60)
-set(GISFLUID_RENDER_CASES not_blank source_differs view_sources click bad_options xvfb_window roughness_colours window_interrupt
+set(GISFLUID_RENDER_CASES not_blank source_differs view_sources gauge_flags click bad_options xvfb_window roughness_colours window_interrupt
     window_live window_wheel_zoom window_default_water sea_level big_dem_window hud_map_aids record_frames
     tank_view record_bad_folder video_mp4 video_interrupt video_bad_paths window_record window_record_pace imagery window_save window_save_readonly window_click_discharge
     footprint window_footprint)

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <new>
 #include <sstream>
 #include <string>
@@ -382,7 +383,28 @@ int run(const Options& opt) {
         for (const std::string& n : sim.takeNotes()) note(n);
         progress.update(f, sim.time(), sim.particles().size(), f == frames);
     });
-    if (opt.gis.any()) frameHooks.push_back([&](long f) { gisRecorder.onFrame(f, sim); });
+    // the gauges' last readings for the window's HUD, written on the solver's thread
+    std::mutex gaugeTextMutex;
+    std::string gaugeText;
+    if (opt.gis.any())
+        frameHooks.push_back([&](long f) {
+            gisRecorder.onFrame(f, sim);
+            if (gisRecorder.gauges().empty()) return;
+            std::string text = "gauges";
+            std::size_t shown = 0;
+            for (const io::Gauge& g : gisRecorder.gauges()) {
+                if (++shown > 4) {
+                    text += "   +" + std::to_string(gisRecorder.gauges().size() - 4) + " more";
+                    break;
+                }
+                char buf[64];
+                if (g.depth > 0.f) std::snprintf(buf, sizeof buf, " %.3g m", double(g.depth));
+                else std::snprintf(buf, sizeof buf, " dry");
+                text += "   " + g.name.substr(0, 24) + buf;
+            }
+            std::lock_guard<std::mutex> lock(gaugeTextMutex);
+            gaugeText = std::move(text);
+        });
     if (opt.gis.checkpointEvery > 0)
         frameHooks.push_back([&](long f) {
             if (f % opt.gis.checkpointEvery == 0 && !app::stopRequested()) gisRecorder.writeResults(sim);
@@ -458,6 +480,13 @@ int run(const Options& opt) {
     vs.cellSize = scene.render.cellSize;
     vs.imagery = imagery;
     if (terrain) vs.saveOutputs = saveOutputs;
+    for (const io::Gauge& g : gisRecorder.gauges())
+        vs.gauges.push_back({float(g.col) * terrain->dx(), float(g.row) * terrain->dz()});
+    if (!gisRecorder.gauges().empty())
+        vs.gaugeReadout = [&gaugeTextMutex, &gaugeText] {
+            std::lock_guard<std::mutex> lock(gaugeTextMutex);
+            return gaugeText;
+        };
     // an image given is what the terrain shows, unless the roughness was asked for
     vs.imageryColours = imagery && scene.render.terrainColour != "roughness";
     vs.surfaceKernel = scene.render.surfaceKernel == "isotropic" ? SurfaceKernel::Isotropic : SurfaceKernel::Anisotropic;

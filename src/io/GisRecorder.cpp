@@ -261,6 +261,7 @@ void GisRecorder::onFrame(long frame, const Simulation& sim, const SurfaceMesh* 
         m_gaugeCsv += fmt(t, 10);
         for (Gauge& g : m_gauges) {
             const float d = m_grid->depth(g.col, g.row), v = d > 0.f ? m_grid->speed(g.col, g.row) : 0.f;
+            g.depth = d;
             g.maxDepth = std::max(g.maxDepth, d);
             if (d >= m_wetDepth && d > 0.f) {
                 if (g.firstWet < 0.0) g.firstWet = t;

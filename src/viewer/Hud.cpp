@@ -503,6 +503,10 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
         if (!m_picker->lastMessage().empty() && n > 0 && n < int(sizeof(buf)))
             n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\n%s", m_picker->lastMessage().c_str());
     }
+    if (m_readout && n > 0 && n < int(sizeof(buf))) {
+        const std::string line = m_readout();
+        if (!line.empty()) n += std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\n%s", line.c_str());
+    }
     if (!m_message.empty() && n > 0 && n < int(sizeof(buf)))
         std::snprintf(buf + n, sizeof(buf) - std::size_t(n), "\n%s", m_message.c_str());
     m_stats->setText(buf);

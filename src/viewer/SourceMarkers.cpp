@@ -35,6 +35,39 @@ SourceMarkers::SourceMarkers(const Simulation& sim) : m_sim(sim) {
     update(sim.sources());
 }
 
+void SourceMarkers::setGauges(const std::vector<std::array<float, 2>>& xz) {
+    if (!m_gaugeGeom) {
+        m_gaugeGeom = new osg::Geometry;
+        m_gaugeGeom->setName("gauge flags");
+        m_gaugeGeom->setUseDisplayList(false);
+        m_gaugeGeom->setUseVertexBufferObjects(true);
+        osg::ref_ptr<osg::Vec4Array> colour = new osg::Vec4Array(1);
+        (*colour)[0].set(1.f, 0.82f, 0.08f, 1.f);
+        m_gaugeGeom->setColorArray(colour.get(), osg::Array::BIND_OVERALL);
+        m_gaugeGeom->setVertexArray(new osg::Vec3Array);
+        m_gaugeGeom->addPrimitiveSet(new osg::DrawArrays(GL_LINES, 0, 0));
+        addDrawable(m_gaugeGeom.get());
+    }
+    auto* v = static_cast<osg::Vec3Array*>(m_gaugeGeom->getVertexArray());
+    v->clear();
+    const Heightfield* t = m_sim.terrain();
+    const float h = 0.5f * m_height, w = 0.3f * h;
+    for (const auto& p : xz) {
+        float g = 0.f;
+        if (!t || !t->sample(p[0], p[1], g)) continue;
+        // the pole, and a pennant of two strokes from its top to a point east of it
+        v->push_back(osg::Vec3(p[0], g, p[1]));
+        v->push_back(osg::Vec3(p[0], g + h, p[1]));
+        v->push_back(osg::Vec3(p[0], g + h, p[1]));
+        v->push_back(osg::Vec3(p[0] + w, g + h - 0.2f * h, p[1]));
+        v->push_back(osg::Vec3(p[0] + w, g + h - 0.2f * h, p[1]));
+        v->push_back(osg::Vec3(p[0], g + h - 0.4f * h, p[1]));
+    }
+    static_cast<osg::DrawArrays*>(m_gaugeGeom->getPrimitiveSet(0))->setCount(GLsizei(v->size()));
+    v->dirty();
+    m_gaugeGeom->dirtyBound();
+}
+
 void SourceMarkers::update(const std::vector<Emitter>& sources) {
     std::vector<float> xz;
     xz.reserve(2 * sources.size());

@@ -361,6 +361,7 @@ void ViewerApp::buildGraph() {
         m_runner->setMeshWanted(m_settings.surface == SurfaceMode::Mesh);
     }
     m_markers = new SourceMarkers(m_sim);
+    if (!m_settings.gauges.empty()) m_markers->setGauges(m_settings.gauges);
     m_world->addChild(m_markers.get());
     m_simCallback = new SimulationCallback(*m_runner, m_fluid.get(), m_markers.get());
     m_simCallback->setSnapshotListener([this](const SimulationSnapshot& s) { showFootprintOf(s); });
@@ -371,6 +372,7 @@ void ViewerApp::buildGraph() {
     m_root->setUpdateCallback(m_simCallback.get());
     m_picker = new PickHandler(*m_runner, m_settings.defaultDischarge);
     m_hud = new Hud(m_sim, m_picker.get(), m_settings.width, m_settings.height);
+    if (m_settings.gaugeReadout) m_hud->setReadout(m_settings.gaugeReadout);
     m_hud->setUpdateCallback(new HudUpdater(*this));
     m_hud->setWaterLegend(m_settings.waterColour == WaterColour::Speed);
     applyDepthRamp();

@@ -871,6 +871,32 @@ PY
     keep with.png without.png
     $PNG differ "$TMP/with.png" "$TMP/without.png" "$PX" "$PY" 60 || fail "no water drawn around the source" ;;
 
+  gauge_flags)
+    # --gauge puts a yellow flag at each gauge on the terrain and the HUD reads each one's last
+    # depth; the same run without gauges has none of the flag's yellow (measured 344 pixels
+    # within 40 of it with two gauges on the bundled Jacksboro flood, 0 without).
+    S=data/scenes/jacksboro_utm.json
+    run with "$S" --headless --gauge 745834,4051181,release --gauge 745564.219,4050551.162,valley \
+        --gauge-series "$TMP/g.csv" --screenshot "$TMP/with.png"
+    run without "$S" --headless --screenshot "$TMP/without.png"
+    keep with.png without.png
+    read -r nw _ < <($PNG where "$TMP/with.png" 0 0 1279 719 255 209 20 40)
+    read -r n0 _ < <($PNG where "$TMP/without.png" 0 0 1279 719 255 209 20 40)
+    echo "flag-yellow pixels: $nw with the gauges, $n0 without"
+    [ "$nw" -ge $((n0 + 100)) ] || fail "no gauge flags drawn ($nw vs $n0)"
+    # the HUD's line of readings (under the cursor's line, rows 68..84): text there with the
+    # gauges, the bare view without them
+    python3 - "$SRC/tests/render" "$TMP/with.png" "$TMP/without.png" <<'PY' || fail "no gauge readings under the HUD's stats"
+import sys
+sys.path.insert(0, sys.argv[1])
+from pngstats import read_png
+(w, h, a), (_, _, b) = read_png(sys.argv[2]), read_png(sys.argv[3])
+differ = sum(1 for y in range(68, 85) for x in range(0, 400) if sum(abs(int(u) - int(v)) for u, v in zip(a[y][x], b[y][x])) > 120)
+print("HUD pixels changed by the gauges' line:", differ)
+assert differ > 150, differ
+PY
+    ;;
+
   view_sources)
     # --view sources frames the water's own scale (a dozen inlet radii), not a fraction of the
     # DEM: on the 30 km WGS84 Jacksboro DEM, 20 s of the default source fill thousands of pixels

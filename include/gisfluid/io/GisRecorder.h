@@ -79,6 +79,7 @@ struct Gauge {
     double mapX = 0.0, mapY = 0.0;  ///< where it was given (DEM CRS)
     int col = 0, row = 0;       ///< the DEM cell it lies in (the node nearest to it)
     float ground = 0.f;         ///< that cell's elevation (m)
+    float depth = 0.f;          ///< its depth at the last frame recorded (m)
     float maxDepth = 0.f;       ///< the largest depth there so far (m)
     float maxSpeed = 0.f;       ///< the largest speed there while wet (m/s)
     double firstWet = -1.0;     ///< the first time its depth reached the wet depth (s); < 0: never

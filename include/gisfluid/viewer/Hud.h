@@ -13,6 +13,7 @@
 #include <osg/Camera>
 #include <osg/Geometry>
 #include <osgText/Text>
+#include <functional>
 #include <string>
 
 #include "gisfluid/core/Simulation.h"
@@ -74,6 +75,9 @@ public:
     double northAngle() const { return m_northAngle; }
     /// A line under the stats (key c, v: where the file went); empty: none.
     void setMessage(const std::string& text) { m_message = text; }
+    /// A line under the stats asked for at every refresh (the gauges' last readings); it may be
+    /// called from the render thread while the solver writes what it reads (it locks its own).
+    void setReadout(std::function<std::string()> readout) { m_readout = std::move(readout); }
     /// The simulation's target rate (keys [ ]; <= 0: none, the display's pace), shown beside its rate.
     void setTargetRate(double r) { m_targetRate = r; }
     /// The particle count shown instead of the snapshot's (a GPU run: its particles stay on the
@@ -124,6 +128,7 @@ private:
     double m_northAngle = 1.5707963267948966;
     bool m_legendRoughness = false, m_legendImagery = false;
     std::string m_message;
+    std::function<std::string()> m_readout;
     std::string m_device;
     const char* m_untimed = "";
     double m_targetRate = 0.0;

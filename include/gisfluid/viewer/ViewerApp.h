@@ -10,6 +10,7 @@
 /// v start/stop recording (./gisfluid-record-NNN/), [ / ] run slower / faster (a target of simulated s per wall s), , / . halve / double the next clicked source's discharge (PickHandler::scaleDischarge), h help, + / - vertical exaggeration, f look at the water, d back to the start view, Esc quit.
 #include <osg/MatrixTransform>
 #include <osgViewer/Viewer>
+#include <array>
 #include <atomic>
 #include <functional>
 #include <mutex>
@@ -72,6 +73,10 @@ struct ViewerSettings {
     /// frame hooks that accumulate them run); returns what the HUD says (the paths written).
     /// Empty: nothing to save (the HUD says so).
     std::function<std::string(const Simulation&)> saveOutputs;
+    /// The gauges (--gauge, --gauges): flags at these places (local x, z), and their last
+    /// readings for the HUD (thread-safe; null: none).
+    std::vector<std::array<float, 2>> gauges;
+    std::function<std::string()> gaugeReadout;
     double seaLevel = std::numeric_limits<double>::quiet_NaN();  ///< terrain.sea_level (display; NaN: none)
     const std::atomic<bool>* stop = nullptr;  ///< set (Ctrl-C): runWindow() returns after the frame
     bool quiet = false;  ///< -q: what the viewer says (recordings, rates) goes to the Hud only
