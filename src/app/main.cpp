@@ -314,7 +314,9 @@ int run(const Options& opt) {
         }
     }
     // GIS outputs: every output path checked now, before anything runs or is printed.
-    app::GisRecorder gisRecorder(opt.gis, sim, terrain.get(), nullptr);
+    io::GisOutputOptions recorded = opt.gis;
+    recorded.sceneGauges = scene.gauges;  // the scene's gauges[], first
+    app::GisRecorder gisRecorder(recorded, sim, terrain.get(), nullptr);
     gisRecorder.validatePaths();
     for (std::size_t i = 0; i < scene.blocks.size(); ++i)
         sim.addBlock(scene.blocks[i], (scene.path.empty() ? std::string() : scene.path + ": ") + "blocks[" +
@@ -333,6 +335,9 @@ int run(const Options& opt) {
     for (const std::string& n : config.notes) note(n);
     for (const std::string& n : layerNotes) note(n);
     for (const std::string& n : gisRecorder.notes()) note(n);
+    if (!scene.gauges.empty() && opt.gis.gaugeSeries.empty())
+        note("the scene's " + std::to_string(scene.gauges.size()) + " gauge" + (scene.gauges.size() == 1 ? "" : "s") +
+             " (gauges[]) record nothing: name --gauge-series FILE.csv to write them");
     if (imagery) note(imagery->note);
     if (terrain && terrain->frame.crsWkt.empty() && !terrain->frame.geographic && !scene.terrain.synthetic)
         notes.push_back(terrain->sourceName + " has no CRS: its units are taken as metres");

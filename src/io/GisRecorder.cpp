@@ -92,12 +92,14 @@ GisRecorder::GisRecorder(const GisOutputOptions& opt, const Simulation& sim,
     }
     if (!opt.timeseries.empty())
         m_csv = "time_s,particles,water_volume_m3,wetted_area_m2,inflow_volume_m3,outflow_volume_m3\n";
+    // the scene's own gauges are recorded only where a series is named (a scene is run many ways);
+    // the command line's ask for one
     const bool gaugesGiven = !opt.gauges.empty() || !opt.gaugeLayers.empty();
     if (gaugesGiven && opt.gaugeSeries.empty())
         throw InputError(std::string(opt.gauges.empty() ? "--gauges " + opt.gaugeLayers.front() : "--gauge " + opt.gauges.front()) +
                          ": no --gauge-series FILE.csv to write what the gauges record");
-    if (!opt.gaugeSeries.empty() && !gaugesGiven)
-        throw InputError("--gauge-series " + opt.gaugeSeries + ": no gauge to record (--gauge X,Y[,NAME] or --gauges FILE)");
+    if (!opt.gaugeSeries.empty() && !gaugesGiven && opt.sceneGauges.empty())
+        throw InputError("--gauge-series " + opt.gaugeSeries + ": no gauge to record (--gauge X,Y[,NAME], --gauges FILE or the scene's gauges[])");
     if (!opt.gaugeSeries.empty() && !m_terrain)
         throw InputError("--gauge-series " + opt.gaugeSeries + ": gauges lie on the DEM's cells; the scene has no terrain");
     if (m_terrain && !opt.gaugeSeries.empty()) {
@@ -130,6 +132,8 @@ GisRecorder::GisRecorder(const GisOutputOptions& opt, const Simulation& sim,
             g.ground = m_terrain->node(col, row);
             m_gauges.push_back(g);
         };
+        for (std::size_t i = 0; i < opt.sceneGauges.size(); ++i)
+            add(opt.sceneGauges[i].x, opt.sceneGauges[i].y, opt.sceneGauges[i].name, "gauges[" + std::to_string(i) + "]");
         for (const std::string& text : opt.gauges) {
             double x, y;
             std::string name;

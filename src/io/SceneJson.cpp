@@ -100,7 +100,7 @@ struct Section {
 const std::vector<Section>& sections() {
     static const std::vector<Section> s = {
         {"", {"$schema", "comment", "description", "terrain", "fluid", "neighbors", "emission",
-              "sources", "blocks", "box", "time", "render"}},
+              "sources", "gauges", "blocks", "box", "time", "render"}},
         {"terrain", {"dem", "synthetic", "band", "nodata", "cell_size_if_no_georef", "vertical_scale",
                      "k_stiff", "k_damp", "contact", "bed_friction", "sheet_pressure", "manning_n", "manning_raster", "sea_level", "imagery"}},
         {"terrain.synthetic", {"type", "size_x", "size_z", "spacing", "elevation", "slope_deg", "depth"}},
@@ -109,6 +109,7 @@ const std::vector<Section>& sections() {
         {"neighbors", {"method", "reorder_every"}},
         {"emission", {"default_discharge", "speed"}},
         {"sources[]", {"x", "y", "elevation", "discharge", "start", "end", "hydrograph", "radius"}},
+        {"gauges[]", {"x", "y", "name"}},
         {"blocks[]", {"min", "max", "velocity", "spacing"}},
         {"box", {"min", "max"}},
         {"time", {"max_dt", "cfl", "frame_dt", "frames", "seconds"}},
@@ -465,6 +466,24 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
                                        fmtNumber(src.start) + ")");
             src.label = P;
             sc.sources.push_back(src);
+        }
+    }
+
+    if (doc.contains("gauges")) {
+        const json& arr = doc.at("gauges");
+        V.requireArray(arr, "gauges");
+        for (std::size_t i = 0; i < arr.size(); ++i) {
+            const std::string P = "gauges[" + std::to_string(i) + "]";
+            const json& g = arr[i];
+            V.requireObject(g, P);
+            V.checkKeys(g, P, "gauges[]");
+            for (const char* k : {"x", "y"})
+                if (!g.contains(k)) V.fail(P, std::string("missing required key '") + k + "'");
+            GaugeSpec gs;
+            V.number(g, P, "x", gs.x, anyValue());
+            V.number(g, P, "y", gs.y, anyValue());
+            V.string(g, P, "name", gs.name);
+            sc.gauges.push_back(gs);
         }
     }
 

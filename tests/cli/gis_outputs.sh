@@ -276,6 +276,17 @@ PY
       fail "the summary run failed"
     grep -q "gauges: $TMP/summary.csv (1 gauge; deepest deep, [0-9.]* m)" "$TMP/summary.out" ||
       { cat "$TMP/summary.out"; fail "the summary does not name the gauges"; }
+    # the scene's own gauges[]: a note without a series, first in it with one
+    printf '{"terrain":{"dem":"%s","nodata":0},"sources":[{"x":745834,"y":4051181,"discharge":20000}],"gauges":[{"x":745834,"y":4051181,"name":"release"}],"time":{"frame_dt":0.25,"frames":8}}' \
+        "$SRC/$UTM" > "$TMP/gauged.json"
+    timeout 60 "$EXE" "$TMP/gauged.json" --headless >"$TMP/gauged.out" 2>&1 </dev/null || fail "the gauged scene failed"
+    grep -q "the scene's 1 gauge (gauges\[\]) record nothing: name --gauge-series FILE.csv" "$TMP/gauged.out" ||
+      { cat "$TMP/gauged.out"; fail "no note on the scene's unrecorded gauge"; }
+    run_ok "$TMP/gauged.json" --gauge "$DEEP,deep" --gauge-series "$TMP/scene_gauges.csv"
+    head -1 "$TMP/scene_gauges.csv" | grep -q "^time_s,release depth_m,release level_m,release speed_m_s,deep depth_m," ||
+      fail "the scene's gauge is not first in the series: $(head -1 "$TMP/scene_gauges.csv")"
+    printf '{"terrain":{"dem":"%s","nodata":0},"gauges":[{"x":10,"y":10}],"time":{"frames":1}}' "$SRC/$UTM" > "$TMP/far.json"
+    run_bad "gauges[0]: lies outside the DEM" "$TMP/far.json" --gauge-series "$TMP/x.csv"
     run_bad "--gauge 10,10: lies outside the DEM" "$UTM" --gauge 10,10 --gauge-series "$TMP/x.csv" --frames 1
     run_bad "--gauge-series $TMP/x.csv: no gauge to record" "$UTM" --gauge-series "$TMP/x.csv" --frames 1
     run_bad "no --gauge-series" "$UTM" --gauge 745834,4051181 --frames 1

@@ -1303,6 +1303,21 @@ TEST(Gauges, AGaugeOffTheDemOrOverNodataOrWithoutItsSeriesIsRefusedNamingIt) {
     opt.gaugeSeries = dir.file("g.csv");
     EXPECT_NO_THROW(make(opt));
     expectInputError([&] { GisRecorder r(opt, sim, nullptr, nullptr); }, {"--gauge-series", "no terrain"});
+    // the scene's gauges[]: recorded where a series is named, first, and named by their path
+    GisOutputOptions fromScene;
+    fromScene.sceneGauges = {GaugeSpec{kGt[0] + 20.5 * kGt[1], kGt[3] + 15.5 * kGt[5], "sump"}};
+    EXPECT_TRUE(GisRecorder(fromScene, sim, terrain.get(), nullptr).gauges().empty());  // no series: nothing
+    fromScene.gaugeSeries = dir.file("scene.csv");
+    fromScene.gauges = {bowlNode(22, 15)};
+    {
+        GisRecorder rec(fromScene, sim, terrain.get(), nullptr);
+        ASSERT_EQ(rec.gauges().size(), 2u);
+        EXPECT_EQ(rec.gauges()[0].name, "sump");
+        EXPECT_EQ(rec.gauges()[0].col, 20);
+        EXPECT_EQ(rec.gauges()[1].col, 22);
+    }
+    fromScene.sceneGauges.push_back(GaugeSpec{700000.0, 3999845.0, "far"});
+    expectInputError([&] { GisRecorder r(fromScene, sim, terrain.get(), nullptr); }, {"gauges[1]", "outside the DEM"});
     // a layer of gauges: each point named by its name field
     double lon, lat;
     utm16nToLonLat(kGt[0] + 20.5 * kGt[1], kGt[3] + 15.5 * kGt[5], lon, lat);

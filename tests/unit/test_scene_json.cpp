@@ -256,6 +256,25 @@ TEST_F(SceneJsonTest, CommentsInTheFileAreAllowed) {
 
 // ---- errors --------------------------------------------------------------------------------------
 
+TEST_F(SceneJsonTest, GaugesAreReadWithTheirNamesAndABadOneIsNamedByItsPath) {
+    json doc = minimal();
+    doc["gauges"] = {{{"x", 745834.5}, {"y", 4051181.25}, {"name", "release"}}, {{"x", -1}, {"y", 2}}};
+    const Scene s = gio::loadScene(write("g.json", doc));
+    ASSERT_EQ(s.gauges.size(), 2u);
+    EXPECT_DOUBLE_EQ(s.gauges[0].x, 745834.5);
+    EXPECT_DOUBLE_EQ(s.gauges[0].y, 4051181.25);
+    EXPECT_EQ(s.gauges[0].name, "release");
+    EXPECT_EQ(s.gauges[1].name, "");
+    doc["gauges"] = {{{"x", 1}}};
+    EXPECT_ERROR_HAS(errorForScene(doc), "gauges[0]: missing required key 'y'");
+    doc["gauges"] = {{{"x", 1}, {"y", "north"}}};
+    EXPECT_ERROR_HAS(errorForScene(doc), "gauges[0].y");
+    doc["gauges"] = {{{"x", 1}, {"y", 2}, {"nmae", "a"}}};
+    EXPECT_ERROR_HAS(errorForScene(doc), "unknown key 'gauges[0].nmae' (did you mean 'gauges[0].name'?)");
+    doc["gauges"] = {{"x", 1}};
+    EXPECT_ERROR_HAS(errorForScene(doc), "gauges");
+}
+
 TEST_F(SceneJsonTest, UnknownKeySuggestsTheNearestKey) {
     json doc = minimal();
     doc["fluid"] = {{"stifness", 1e6}};

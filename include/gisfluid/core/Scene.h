@@ -96,6 +96,13 @@ struct SourceSpec {
                                       ///< "--source X,Y[,Q]" from the command line ("" = "sources[i]")
 };
 
+/// A gauge of the scene (`gauges[]`): a place whose DEM cell's water a run records every frame
+/// when `--gauge-series FILE.csv` is named (io::GisRecorder).
+struct GaugeSpec {
+    double x = 0.0, y = 0.0;          ///< DEM CRS
+    std::string name;                 ///< "" = "gauge K"
+};
+
 struct EmissionSpec {
     double defaultDischarge = -1.0;   ///< m^3/s for sources without one; <0: 50 particle volumes/s
     double speed = 2.0;               ///< exit speed at the nozzle (m/s), sets its area A = Q / speed
@@ -147,6 +154,7 @@ struct Scene {
     NeighborSpec neighbors;
     EmissionSpec emission;
     std::vector<SourceSpec> sources;
+    std::vector<GaugeSpec> gauges;
     std::vector<BlockSpec> blocks;
     BoxSpec box;
     TimeSpec time;

@@ -42,6 +42,7 @@ struct GisOutputOptions {
     std::string region;           ///< --region minx,miny,maxx,maxy (DEM CRS)
     std::vector<std::string> sourceLonLat;  ///< --source-lonlat LON,LAT[,Q]
     std::vector<std::string> sourceLayers;  ///< --sources FILE (a GIS layer of points, SourcePoints.h)
+    std::vector<GaugeSpec> sceneGauges;     ///< the scene's gauges[] (first, named gauges[i] in messages)
     std::vector<std::string> gauges;        ///< --gauge X,Y[,NAME] (DEM CRS)
     std::vector<std::string> gaugeLayers;   ///< --gauges FILE (a GIS layer of points, named by their name field)
     std::string gaugeSeries;                ///< --gauge-series FILE.csv: depth, level, speed at each gauge a frame
