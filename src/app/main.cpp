@@ -318,6 +318,7 @@ int run(const Options& opt) {
     recorded.sceneGauges = scene.gauges;  // the scene's gauges[], first
     app::GisRecorder gisRecorder(recorded, sim, terrain.get(), nullptr);
     gisRecorder.validatePaths();
+    gisRecorder.checkGaugeBudget(frames);
     for (std::size_t i = 0; i < scene.blocks.size(); ++i)
         sim.addBlock(scene.blocks[i], (scene.path.empty() ? std::string() : scene.path + ": ") + "blocks[" +
                                           std::to_string(i) + "]");

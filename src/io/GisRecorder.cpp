@@ -150,6 +150,16 @@ GisRecorder::GisRecorder(const GisOutputOptions& opt, const Simulation& sim,
     }
 }
 
+void GisRecorder::checkGaugeBudget(long frames) const {
+    if (m_gauges.empty()) return;
+    const double bytes = double(m_gauges.size()) * (double(std::max(0L, frames)) + 1.0) * kGaugeBytesPerRow;
+    if (bytes > kMaxGaugeSeriesBytes)
+        throw InputError("--gauge-series " + m_opt.gaugeSeries + ": " + std::to_string(m_gauges.size()) + " gauges over " +
+                         std::to_string(frames) + " frames would hold about " + fmt(bytes / (1024.0 * 1024.0 * 1024.0), 3) +
+                         " GiB, more than the 1 GiB a series may (it is written whole, atomically); record fewer gauges or "
+                         "frames");
+}
+
 void parseGauge(const std::string& text, double& x, double& y, std::string& name) {
     const std::string what = "--gauge " + text;
     // X,Y then the name: the name may hold anything but is not a number list

@@ -1316,6 +1316,14 @@ TEST(Gauges, AGaugeOffTheDemOrOverNodataOrWithoutItsSeriesIsRefusedNamingIt) {
         EXPECT_EQ(rec.gauges()[0].col, 20);
         EXPECT_EQ(rec.gauges()[1].col, 22);
     }
+    {
+        // the series is kept whole: 3 gauges over 1e7 frames would be ~1.3 GiB, refused before the run
+        GisOutputOptions three = fromScene;
+        three.gauges.push_back(bowlNode(23, 15));
+        GisRecorder rec(three, sim, terrain.get(), nullptr);
+        EXPECT_NO_THROW(rec.checkGaugeBudget(100000));
+        expectInputError([&] { rec.checkGaugeBudget(10000000); }, {"--gauge-series", "3 gauges over 10000000 frames", "GiB"});
+    }
     fromScene.sceneGauges.push_back(GaugeSpec{700000.0, 3999845.0, "far"});
     expectInputError([&] { GisRecorder r(fromScene, sim, terrain.get(), nullptr); }, {"gauges[1]", "outside the DEM"});
     // a layer of gauges: each point named by its name field

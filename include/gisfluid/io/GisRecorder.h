@@ -86,6 +86,10 @@ struct Gauge {
     double firstWet = -1.0;     ///< the first time its depth reached the wet depth (s); < 0: never
 };
 
+/// The most a gauges' series may hold (bytes): a row a frame of about kGaugeBytesPerRow a gauge.
+constexpr double kMaxGaugeSeriesBytes = 1024.0 * 1024.0 * 1024.0;
+constexpr double kGaugeBytesPerRow = 48.0;
+
 /// Parses "X,Y" or "X,Y,NAME" (DEM CRS; NAME the rest of the text). Throws InputError naming
 /// --gauge for bad syntax.
 void parseGauge(const std::string& text, double& x, double& y, std::string& name);
@@ -135,6 +139,9 @@ public:
     };
     const ExtentSummary& extentWritten() const { return m_extentWritten; }
     const DepthGrid* depthGrid() const { return m_grid.get(); }
+    /// Throws InputError before the run when the gauges' series of @p frames frames would hold
+    /// more than kMaxGaugeSeriesBytes (it is kept whole in memory, to be written atomically).
+    void checkGaugeBudget(long frames) const;
     /// The gauges of --gauge and --gauges, in that order, with what they recorded so far.
     const std::vector<Gauge>& gauges() const { return m_gauges; }
     /// What reading the gauges had to say (a layer without a CRS), for the app to print.
