@@ -109,9 +109,14 @@ void forEachLayerPoint(const std::string& option, const std::string& path, const
     std::unique_ptr<OGRCoordinateTransformation> toDem;
     const OGRSpatialReference* layerSrs = layer->GetSpatialRef();
     if (layerSrs && !layerSrs->IsEmpty() && !undefinedCrs(*layerSrs)) {
-        if (dem.frame.crsWkt.empty())
+        if (dem.frame.crsWkt.empty()) {
+            // GDAL reads every GeoJSON file as WGS84 (RFC 7946 has no other CRS), so say which formats can do without one
+            const bool geojson = ds->GetDriver() && std::strcmp(ds->GetDriver()->GetDescription(), "GeoJSON") == 0;
             throw InputError(what + ": the layer has a CRS and the DEM has none, so its points cannot be placed on "
-                                    "it; give them in the DEM's own units (a layer without a CRS)");
+                                    "it; give them in the DEM's own units (a layer without a CRS" +
+                             std::string(geojson ? ": a GeoJSON file is WGS84 by its standard, so a GeoPackage or a "
+                                                   "Shapefile without a .prj" : "") + ")");
+        }
         OGRSpatialReference src(*layerSrs), dst;
         src.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
         if (dst.importFromWkt(dem.frame.crsWkt.c_str()) != OGRERR_NONE)

@@ -1181,7 +1181,8 @@ TEST(SourcePoints, BadLayersAreRefusedNamingTheFileTheFeatureAndTheField) {
     noCrs.frame.crsWkt.clear();
     const std::string fine = dir.file("fine.geojson");
     writeText(fine, featureCollection({ok}));
-    expectInputError([&] { readSourcePoints(fine, noCrs, notes); }, {"fine.geojson", "the DEM has none"});
+    expectInputError([&] { readSourcePoints(fine, noCrs, notes); },
+                     {"fine.geojson", "the DEM has none", "a GeoJSON file is WGS84 by its standard"});
     // More points than sources may be.
     std::vector<std::string> many(kMaxSourcePoints + 1, ok);
     refused("many.geojson", featureCollection(many), {"many.geojson", "more than 10000 points"});
