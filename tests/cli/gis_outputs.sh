@@ -274,6 +274,17 @@ assert stats["gauges"][0]["max_depth_m"] > stats["gauges"][1]["max_depth_m"] > 0
 PY
     timeout 60 "$EXE" "$S" --headless --frames 40 --gauge "$DEEP,deep" --gauge-series "$TMP/summary.csv" >"$TMP/summary.out" 2>&1 </dev/null ||
       fail "the summary run failed"
+    # scripts/plot_gauges.py draws the series' hydrographs; anything else it refuses, exit 2
+    # (Debian's python3 with python3-matplotlib, which scripts/deps.sh installs; a python3 of
+    # another installation first on PATH may lack it)
+    PLOT_PY=python3
+    /usr/bin/python3 -c "import matplotlib" 2>/dev/null && PLOT_PY=/usr/bin/python3
+    $PLOT_PY "$SRC/scripts/plot_gauges.py" "$TMP/gauges.csv" "$TMP/gauges.png" "test" || fail "plot_gauges.py failed"
+    colours=$(python3 "$SRC/tests/render/pngstats.py" info "$TMP/gauges.png" | sed -n 's/.*distinct_colours \([0-9]*\).*/\1/p')
+    [ "${colours:-0}" -ge 20 ] || fail "the hydrograph plot is blank ($colours colours)"
+    $PLOT_PY "$SRC/scripts/plot_gauges.py" "$TMP/g_stats.json" "$TMP/no.png" 2>"$TMP/plot.err"; rc=$?
+    [ "$rc" -eq 2 ] && grep -q "not a gauge series" "$TMP/plot.err" && [ ! -e "$TMP/no.png" ] ||
+      fail "plot_gauges.py took a file that is no series (exit $rc)"
     grep -q "gauges: $TMP/summary.csv (1 gauge; deepest deep, [0-9.]* m)" "$TMP/summary.out" ||
       { cat "$TMP/summary.out"; fail "the summary does not name the gauges"; }
     # the scene's own gauges[]: a note without a series, first in it with one
