@@ -942,7 +942,38 @@ void Simulation::setColumnDepths(const Particles& p, ContactParams& cp) {
     }
 }
 
+const Simulation::EmitIndex* Simulation::emitIndexFor(const Emitter&, float s) {
+    // a few sources: a scan of every particle per layer costs less than sorting them all each step
+    if (m_sources.size() < kEmitIndexSources) return nullptr;
+    EmitIndex& x = m_emitIndex;
+    if (!x.built) {
+        // cells as wide as the widest nozzle and its margin: a nozzle's columns reach at most two
+        // cells along each axis
+        float widest = 0.f;
+        for (const Emitter& o : m_sources) widest = std::max(widest, float(o.nozzle) * s);
+        x.cell = std::max(widest + 2.f * s, s);
+        const Particles& p = m_particles;
+        const std::size_t n = p.size();
+        std::vector<std::pair<std::uint64_t, std::uint32_t>> pairs(n);  // (a particle count fits 32 bits: maxParticles)
+        for (std::size_t i = 0; i < n; ++i)
+            pairs[i] = {EmitIndex::key(std::int64_t(std::floor(p.x[i] / x.cell)), std::int64_t(std::floor(p.z[i] / x.cell))),
+                        std::uint32_t(i)};
+        std::sort(pairs.begin(), pairs.end());
+        x.keys.resize(n);
+        x.order.resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            x.keys[i] = pairs[i].first;
+            x.order[i] = pairs[i].second;
+        }
+        x.covered = n;
+        x.fresh.clear();
+        x.built = true;
+    }
+    return &x;
+}
+
 void Simulation::emit(double t0, double t1) {
+    m_emitIndex.built = false;  // the particles moved since the last emission
     for (Emitter& e : m_sources) {
         const double due = e.scheduledVolume(t0, t1);
         if (due <= 0.0) continue;
@@ -1011,22 +1042,31 @@ void Simulation::columnStarts(const Emitter& e) {
     const Particles& p = m_particles;
     const int n = e.nozzle;
     const float s = 2.f * m_config.particleRadius, half = 0.5f * float(n - 1) * s;
-    const float floor0 = m_config.box.enabled ? m_config.box.min[1] : 0.f;
-    m_columnBase.assign(std::size_t(n) * std::size_t(n), floor0 + s);
-    for (int a = 0; a < n; ++a)
-        for (int b = 0; b < n; ++b) {
-            float g;
-            float& base = m_columnBase[std::size_t(a) * std::size_t(n) + std::size_t(b)];
-            if (!std::isnan(e.elevation))
-                base = e.elevation;
-            else if (m_terrain && m_terrain->sample(e.x - half + float(a) * s, e.z - half + float(b) * s, g))
-                base = g + s;
+    if (e.columnGround.size() != std::size_t(n) * std::size_t(n)) {
+        const float floor0 = m_config.box.enabled ? m_config.box.min[1] : 0.f;
+        e.columnGround.assign(std::size_t(n) * std::size_t(n), floor0 + s);
+        for (int a = 0; a < n; ++a)
+            for (int b = 0; b < n; ++b) {
+                float g;
+                float& base = e.columnGround[std::size_t(a) * std::size_t(n) + std::size_t(b)];
+                if (!std::isnan(e.elevation))
+                    base = e.elevation;
+                else if (m_terrain && m_terrain->sample(e.x - half + float(a) * s, e.z - half + float(b) * s, g))
+                    base = g + s;
+            }
+        if (e.mask.empty()) {
+            const float level = *std::max_element(e.columnGround.begin(), e.columnGround.end());
+            std::fill(e.columnGround.begin(), e.columnGround.end(), level);
         }
-    if (e.mask.empty()) {
-        const float level = *std::max_element(m_columnBase.begin(), m_columnBase.end());
-        std::fill(m_columnBase.begin(), m_columnBase.end(), level);
     }
+    m_columnBase = e.columnGround;
     m_columnY = m_columnBase;
+    // The particles near the nozzle: with many sources, the step's index of the particles by
+    // coarse cell (emitIndexFor), those there when the step's emission began and those emitted
+    // since; with a few, every particle is scanned. The blocking
+    // below is a maximum over them, so which are visited, in what order, changes nothing but the
+    // cost: all particles for every source made a layer of 10 000 sources O(particles x sources).
+    const EmitIndex* index = emitIndexFor(e, s);
     // A water particle blocks every column whose centre is closer than a spacing s to it, not
     // only the column it rounds to: particles drift off the emission lattice, and a new one
     // started beside a drifted one at less than s would be pushed out by the pressure of a
@@ -1035,9 +1075,9 @@ void Simulation::columnStarts(const Emitter& e) {
     // s from all of them.
     const Index count = Index(p.size());
     const float s2 = s * s;
-    for (Index i = 0; i < count; ++i) {
+    auto block = [&](Index i) {
         const float fa = (p.x[i] - (e.x - half)) / s, fb = (p.z[i] - (e.z - half)) / s;
-        if (fa < -1.f || fb < -1.f || fa > float(n) || fb > float(n)) continue;
+        if (fa < -1.f || fb < -1.f || fa > float(n) || fb > float(n)) return;
         const long a0 = std::lround(fa), b0 = std::lround(fb);
         for (long a = a0 - 1; a <= a0 + 1; ++a)
             for (long b = b0 - 1; b <= b0 + 1; ++b) {
@@ -1048,7 +1088,23 @@ void Simulation::columnStarts(const Emitter& e) {
                 if (d2 >= s2) continue;
                 m_columnY[k] = std::max(m_columnY[k], p.y[i] + std::sqrt(s2 - d2));
             }
+    };
+    if (!index) {
+        for (Index i = 0; i < count; ++i) block(i);
+        return;
     }
+    const auto cellOf = [&](float v) { return std::int64_t(std::floor(v / index->cell)); };
+    const std::int64_t a0 = cellOf(e.x - half - s), a1 = cellOf(e.x + half + s);
+    const std::int64_t b0 = cellOf(e.z - half - s), b1 = cellOf(e.z + half + s);
+    for (std::int64_t a = a0; a <= a1; ++a)
+        for (std::int64_t b = b0; b <= b1; ++b) {
+            const std::uint64_t key = EmitIndex::key(a, b);
+            auto lo = std::lower_bound(index->keys.begin(), index->keys.end(), key);
+            for (auto it = lo; it != index->keys.end() && *it == key; ++it)
+                block(Index(index->order[std::size_t(it - index->keys.begin())]));
+            if (auto f = index->fresh.find(key); f != index->fresh.end())  // emitted since the index was made
+                for (std::uint32_t i : f->second) block(Index(i));
+        }
 }
 
 void Simulation::emitLayerPart(Emitter& e, std::size_t first, std::size_t count) {
@@ -1060,12 +1116,19 @@ void Simulation::emitLayerPart(Emitter& e, std::size_t first, std::size_t count)
     const std::vector<int>& order = e.columnOrder;
     columnStarts(e);  // m_columnY: each column's start height on its ground or on the water in it
     const float t = float(m_counters.simTime);
-    p.reserve(p.size() + count);
+    // geometric growth: an exact reserve per call copied every array at every source's every
+    // emission (10 000 sources from a layer spent most of a step in the copies)
+    if (p.x.capacity() < p.size() + count) p.reserve(std::max(p.size() + count, p.x.capacity() + p.x.capacity() / 2));
     for (std::size_t q = first; q < first + count && q < order.size(); ++q) {
         const int k = order[q], a = k / n, b = k % n;
         const float py = m_columnY[std::size_t(k)];
         m_highestTop = std::max(m_highestTop, double(py) + s);
-        p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
+        const std::size_t i = p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
+        if (m_emitIndex.built) {  // the next sources' columns see it (emitIndexFor)
+            const float c = m_emitIndex.cell;
+            m_emitIndex.fresh[EmitIndex::key(std::int64_t(std::floor(p.x[i] / c)), std::int64_t(std::floor(p.z[i] / c)))]
+                .push_back(std::uint32_t(i));
+        }
     }
     e.emittedParticles += count;
     e.emittedVolume += double(count) * particleVolume();

@@ -315,6 +315,35 @@ TEST(Simulation, ASquareNozzleOverStandingWaterStartsEachNewParticleASpacingFrom
     newParticlesStartASpacingFromStandingWater(10.0, 0.0, 2);
 }
 
+// Many sources (from kEmitIndexSources on, a nozzle's particles are found through the step's
+// index of them by coarse cell, and those emitted since by the same cells): twelve overlapping
+// discs over standing water, several layers a step, each new particle a spacing from every other
+// (brute force), as with a scan of every particle; the volume exact.
+TEST(Simulation, ManyOverlappingSourcesStartEachNewParticleASpacingFromEveryOther) {
+    auto terrain = flat(60.0, 2.0);
+    Simulation sim(resolveConfig(sceneWithRadius(0.1), terrain.get()), terrain);
+    const float s = 0.2f;
+    for (int k = 0; k < 12; ++k)  // a 4 x 3 lattice 0.5 m apart: each disc of 0.5 m overlaps its neighbours'
+        sim.addSourceLocal(29.f + 0.5f * float(k % 4), 29.f + 0.5f * float(k / 4), 4.0, 0.0, 0.03,
+                           std::numeric_limits<float>::quiet_NaN(), "", 0.5);
+    ASSERT_GE(sim.sources().size(), kEmitIndexSources);
+    float g = 0.f;
+    ASSERT_TRUE(terrain->sample(30.f, 30.f, g));
+    BlockSpec b;  // water standing under all of them, off the emission lattice
+    b.min[0] = 28.55, b.min[1] = g, b.min[2] = 28.55;
+    b.max[0] = 31.15, b.max[1] = g + 2 * s, b.max[2] = 30.15;
+    sim.addBlock(b);
+    const double particle = double(s) * s * s;
+    for (int k = 0; k < 4; ++k) {
+        const std::uint64_t first = sim.particles().size();
+        sim.advance(0.005);  // 0.02 m^3 a source: 2.5 particles each, some sources a second layer
+        ASSERT_GT(sim.particles().size(), first) << "step " << k;
+        EXPECT_GE(closestPair(sim.particles(), first), 0.99f * s) << "step " << k;
+    }
+    for (int f = 0; f < 10; ++f) sim.advance(0.01);
+    for (const Emitter& e : sim.sources()) EXPECT_NEAR(e.emittedVolume, 4.0 * 0.03, 0.5 * particle + 1e-9);
+}
+
 // Every layer leaves particle by particle as its volume comes due, not only the first: a disc
 // of 317 columns at 50 particles a second (the bare DEM's default source) emitted a sheet every
 // 6.3 s and nothing between, and its emitted volume fell up to a layer behind the schedule.

@@ -34,6 +34,10 @@ struct Emitter {
     /// The columns (k = a n + b), centre-most first: the order a layer fills in. Set with the
     /// nozzle (Simulation::addSourceLocal), so a step's emission does not sort them again.
     std::vector<int> columnOrder;
+    /// Each column's start height on the bare ground (or at `elevation`), n x n: worked out at
+    /// the first emission and kept (the ground under a nozzle never changes), so that a step's
+    /// emission does not sample the terrain again (Simulation::columnStarts).
+    mutable std::vector<float> columnGround;
     float exitSpeed = 0.f;           ///< Q / (n^2 (2r)^2) (m/s)
     double owedVolume = 0.0;         ///< volume due but not yet released (m^3)
     double emittedVolume = 0.0;      ///< released so far (m^3)

@@ -13,6 +13,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "gisfluid/core/Emitter.h"
@@ -53,6 +54,10 @@ struct SimulationConfig {
     std::string particleRadiusRule = "scene";  ///< why r is what it is (defaultParticleRadius)
     std::vector<std::string> notes;       ///< what resolving the defaults has to say (the app prints them)
 };
+
+/// From this many sources the emission finds the particles standing in a nozzle's columns
+/// through an index of the step's particles by coarse cell, not a scan of all of them per layer.
+constexpr std::size_t kEmitIndexSources = 8;
 
 /// A source should show as a stream: at least this many particles a second (and one a frame).
 constexpr double kVisibleParticlesPerSecond = 20.0;
@@ -260,6 +265,22 @@ private:
     /// A nozzle's per-column start heights into m_columnY, at least a spacing from the water
     /// (m_columnBase: a disc's column's own ground + s, the square nozzle's highest ground + s).
     void columnStarts(const Emitter& e);
+    /// The particles by coarse cell at the start of this step's emission, for columnStarts with
+    /// kEmitIndexSources or more sources (null with fewer: it scans every particle).
+    struct EmitIndex {
+        float cell = 1.f;                 ///< the cells' side (m)
+        std::vector<std::uint64_t> keys;  ///< each indexed particle's cell, ascending
+        std::vector<std::uint32_t> order; ///< the particle of each key
+        std::size_t covered = 0;          ///< particles [0, covered) are indexed by keys/order
+        /// the particles emitted since the index was made, by the same cells
+        std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> fresh;
+        bool built = false;
+        static std::uint64_t key(std::int64_t a, std::int64_t b) {
+            return (std::uint64_t(std::uint32_t(std::int32_t(a))) << 32) | std::uint32_t(std::int32_t(b));
+        }
+    };
+    const EmitIndex* emitIndexFor(const Emitter& e, float s);
+    EmitIndex m_emitIndex;
     void removeLost();
     void noteOnce(int key, const std::string& text);
     /// The neighbour search of a step (with the periodic ghosts appended, when there is an axis).
