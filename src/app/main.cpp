@@ -440,7 +440,7 @@ int run(const Options& opt) {
         frameHooks.push_back([&](long f) { saveRecorder->onFrame(f, sim); });
     }
     auto saveOutputs = [&](const Simulation& s) -> std::string {
-        std::string names;
+        std::string names, where;  // where: why the default names are not beside the scene
         auto add = [&](const std::string& p) {
             if (!p.empty()) names += (names.empty() ? "" : ", ") + fs::absolute(p).string();
         };
@@ -467,12 +467,11 @@ int run(const Options& opt) {
             add(saveOpts.maxDepth);
             add(saveOpts.arrival);
             add(saveOpts.extent);
+            if (!saveElsewhere.empty()) where = "; the scene's folder " + saveElsewhere + " is not writable";
         }
         char t[64];
         std::snprintf(t, sizeof t, " (t = %.1f s)", s.time());
-        if (saveRecorder && !(opt.gis.anyGrid() || !opt.gis.timeseries.empty()) && !saveElsewhere.empty())
-            return "saved " + names + t + "; the scene's folder " + saveElsewhere + " is not writable";
-        return "saved " + names + t;
+        return "saved " + names + t + where;
     };
     auto runHooks = [&](long f) {
         for (const auto& hook : frameHooks) hook(f);

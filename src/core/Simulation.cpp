@@ -942,7 +942,7 @@ void Simulation::setColumnDepths(const Particles& p, ContactParams& cp) {
     }
 }
 
-const Simulation::EmitIndex* Simulation::emitIndexFor(const Emitter&, float s) {
+const Simulation::EmitIndex* Simulation::emitIndex(float s) {
     // a few sources: a scan of every particle per layer costs less than sorting them all each step
     if (m_sources.size() < kEmitIndexSources) return nullptr;
     EmitIndex& x = m_emitIndex;
@@ -953,19 +953,11 @@ const Simulation::EmitIndex* Simulation::emitIndexFor(const Emitter&, float s) {
         for (const Emitter& o : m_sources) widest = std::max(widest, float(o.nozzle) * s);
         x.cell = std::max(widest + 2.f * s, s);
         const Particles& p = m_particles;
-        const std::size_t n = p.size();
-        std::vector<std::pair<std::uint64_t, std::uint32_t>> pairs(n);  // (a particle count fits 32 bits: maxParticles)
-        for (std::size_t i = 0; i < n; ++i)
-            pairs[i] = {EmitIndex::key(std::int64_t(std::floor(p.x[i] / x.cell)), std::int64_t(std::floor(p.z[i] / x.cell))),
-                        std::uint32_t(i)};
-        std::sort(pairs.begin(), pairs.end());
-        x.keys.resize(n);
-        x.order.resize(n);
-        for (std::size_t i = 0; i < n; ++i) {
-            x.keys[i] = pairs[i].first;
-            x.order[i] = pairs[i].second;
-        }
-        x.covered = n;
+        x.sorted.resize(p.size());  // (a particle count fits 32 bits: maxParticles)
+        for (std::size_t i = 0; i < p.size(); ++i)
+            x.sorted[i] = {EmitIndex::key(std::int64_t(std::floor(p.x[i] / x.cell)), std::int64_t(std::floor(p.z[i] / x.cell))),
+                           std::uint32_t(i)};
+        std::sort(x.sorted.begin(), x.sorted.end());
         x.fresh.clear();
         x.built = true;
     }
@@ -1062,11 +1054,11 @@ void Simulation::columnStarts(const Emitter& e) {
     m_columnBase = e.columnGround;
     m_columnY = m_columnBase;
     // The particles near the nozzle: with many sources, the step's index of the particles by
-    // coarse cell (emitIndexFor), those there when the step's emission began and those emitted
+    // coarse cell (emitIndex), those there when the step's emission began and those emitted
     // since; with a few, every particle is scanned. The blocking
     // below is a maximum over them, so which are visited, in what order, changes nothing but the
     // cost: all particles for every source made a layer of 10 000 sources O(particles x sources).
-    const EmitIndex* index = emitIndexFor(e, s);
+    const EmitIndex* index = emitIndex(s);
     // A water particle blocks every column whose centre is closer than a spacing s to it, not
     // only the column it rounds to: particles drift off the emission lattice, and a new one
     // started beside a drifted one at less than s would be pushed out by the pressure of a
@@ -1099,9 +1091,10 @@ void Simulation::columnStarts(const Emitter& e) {
     for (std::int64_t a = a0; a <= a1; ++a)
         for (std::int64_t b = b0; b <= b1; ++b) {
             const std::uint64_t key = EmitIndex::key(a, b);
-            auto lo = std::lower_bound(index->keys.begin(), index->keys.end(), key);
-            for (auto it = lo; it != index->keys.end() && *it == key; ++it)
-                block(Index(index->order[std::size_t(it - index->keys.begin())]));
+            const auto& sorted = index->sorted;
+            for (auto it = std::lower_bound(sorted.begin(), sorted.end(), std::make_pair(key, std::uint32_t(0)));
+                 it != sorted.end() && it->first == key; ++it)
+                block(Index(it->second));
             if (auto f = index->fresh.find(key); f != index->fresh.end())  // emitted since the index was made
                 for (std::uint32_t i : f->second) block(Index(i));
         }
@@ -1124,7 +1117,7 @@ void Simulation::emitLayerPart(Emitter& e, std::size_t first, std::size_t count)
         const float py = m_columnY[std::size_t(k)];
         m_highestTop = std::max(m_highestTop, double(py) + s);
         const std::size_t i = p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
-        if (m_emitIndex.built) {  // the next sources' columns see it (emitIndexFor)
+        if (m_emitIndex.built) {  // the next sources' columns see it (emitIndex)
             const float c = m_emitIndex.cell;
             m_emitIndex.fresh[EmitIndex::key(std::int64_t(std::floor(p.x[i] / c)), std::int64_t(std::floor(p.z[i] / c)))]
                 .push_back(std::uint32_t(i));

@@ -201,6 +201,24 @@ public:
             fail(path, "expected an array (got " + show(v) + ")");
     }
 
+    /// Each element of the array doc[key] (none when absent) as an object of the section
+    /// "key[]" holding `required`, given to `each` with its path ("key[i]").
+    template <class Each>
+    void forEachElement(const json& doc, const char* key, std::initializer_list<const char*> required, Each&& each) const {
+        if (!doc.contains(key)) return;
+        const json& arr = doc.at(key);
+        requireArray(arr, key);
+        for (std::size_t i = 0; i < arr.size(); ++i) {
+            const std::string P = std::string(key) + "[" + std::to_string(i) + "]";
+            const json& e = arr[i];
+            requireObject(e, P);
+            checkKeys(e, P, std::string(key) + "[]");
+            for (const char* k : required)
+                if (!e.contains(k)) fail(P, std::string("missing required key '") + k + "'");
+            each(e, P);
+        }
+    }
+
     /// Rejects keys that `sectionId` does not know, with a suggestion.
     void checkKeys(const json& obj, const std::string& displayPath, const std::string& sectionId) const {
         const Section& sec = section(sectionId);
@@ -432,60 +450,40 @@ Scene buildScene(const json& doc, const std::string& label, const std::string& s
         V.number(e, P, "speed", sc.emission.speed, within(0, true, 1e4, false));
     }
 
-    if (doc.contains("sources")) {
-        const json& arr = doc.at("sources");
-        V.requireArray(arr, "sources");
-        for (std::size_t i = 0; i < arr.size(); ++i) {
-            const std::string P = "sources[" + std::to_string(i) + "]";
-            const json& s = arr[i];
-            V.requireObject(s, P);
-            V.checkKeys(s, P, "sources[]");
-            for (const char* k : {"x", "y"})
-                if (!s.contains(k)) V.fail(P, std::string("missing required key '") + k + "'");
-            SourceSpec src;
-            V.number(s, P, "x", src.x, anyValue());
-            V.number(s, P, "y", src.y, anyValue());
-            V.number(s, P, "elevation", src.elevation, anyValue());
-            V.number(s, P, "discharge", src.discharge, within(0, true, kMaxDischarge, false));
-            V.number(s, P, "radius", src.radius, within(0, false, 1e5, false));
-            if (V.string(s, P, "hydrograph", src.hydrograph)) {
-                if (s.contains("discharge"))
-                    V.fail(P, "give either discharge or hydrograph, not both");
-                fs::path hp(src.hydrograph);
-                if (hp.is_relative() && !scenePath.empty()) hp = fs::path(scenePath).parent_path() / hp;
-                src.hydrograph = hp.lexically_normal().string();
-                try {
-                    readHydrograph(src.hydrograph, src.hydroTime, src.hydroDischarge);
-                } catch (const InputError& e) {
-                    V.fail(P + ".hydrograph", e.what());
-                }
+    V.forEachElement(doc, "sources", {"x", "y"}, [&](const json& s, const std::string& P) {
+        SourceSpec src;
+        V.number(s, P, "x", src.x, anyValue());
+        V.number(s, P, "y", src.y, anyValue());
+        V.number(s, P, "elevation", src.elevation, anyValue());
+        V.number(s, P, "discharge", src.discharge, within(0, true, kMaxDischarge, false));
+        V.number(s, P, "radius", src.radius, within(0, false, 1e5, false));
+        if (V.string(s, P, "hydrograph", src.hydrograph)) {
+            if (s.contains("discharge"))
+                V.fail(P, "give either discharge or hydrograph, not both");
+            fs::path hp(src.hydrograph);
+            if (hp.is_relative() && !scenePath.empty()) hp = fs::path(scenePath).parent_path() / hp;
+            src.hydrograph = hp.lexically_normal().string();
+            try {
+                readHydrograph(src.hydrograph, src.hydroTime, src.hydroDischarge);
+            } catch (const InputError& e) {
+                V.fail(P + ".hydrograph", e.what());
             }
-            V.number(s, P, "start", src.start, within(0, false, kMaxScheduleSeconds, false));
-            if (V.number(s, P, "end", src.end, anyValue()) && !(src.end > src.start))
-                V.fail(P + ".end", "must be > start (got end " + show(s.at("end")) + ", start " +
-                                       fmtNumber(src.start) + ")");
-            src.label = P;
-            sc.sources.push_back(src);
         }
-    }
+        V.number(s, P, "start", src.start, within(0, false, kMaxScheduleSeconds, false));
+        if (V.number(s, P, "end", src.end, anyValue()) && !(src.end > src.start))
+            V.fail(P + ".end", "must be > start (got end " + show(s.at("end")) + ", start " +
+                                   fmtNumber(src.start) + ")");
+        src.label = P;
+        sc.sources.push_back(src);
+    });
 
-    if (doc.contains("gauges")) {
-        const json& arr = doc.at("gauges");
-        V.requireArray(arr, "gauges");
-        for (std::size_t i = 0; i < arr.size(); ++i) {
-            const std::string P = "gauges[" + std::to_string(i) + "]";
-            const json& g = arr[i];
-            V.requireObject(g, P);
-            V.checkKeys(g, P, "gauges[]");
-            for (const char* k : {"x", "y"})
-                if (!g.contains(k)) V.fail(P, std::string("missing required key '") + k + "'");
-            GaugeSpec gs;
-            V.number(g, P, "x", gs.x, anyValue());
-            V.number(g, P, "y", gs.y, anyValue());
-            V.string(g, P, "name", gs.name);
-            sc.gauges.push_back(gs);
-        }
-    }
+    V.forEachElement(doc, "gauges", {"x", "y"}, [&](const json& g, const std::string& P) {
+        GaugeSpec gs;
+        V.number(g, P, "x", gs.x, anyValue());
+        V.number(g, P, "y", gs.y, anyValue());
+        V.string(g, P, "name", gs.name);
+        sc.gauges.push_back(gs);
+    });
 
     if (doc.contains("blocks")) {
         const json& arr = doc.at("blocks");

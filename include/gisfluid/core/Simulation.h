@@ -268,10 +268,9 @@ private:
     /// The particles by coarse cell at the start of this step's emission, for columnStarts with
     /// kEmitIndexSources or more sources (null with fewer: it scans every particle).
     struct EmitIndex {
-        float cell = 1.f;                 ///< the cells' side (m)
-        std::vector<std::uint64_t> keys;  ///< each indexed particle's cell, ascending
-        std::vector<std::uint32_t> order; ///< the particle of each key
-        std::size_t covered = 0;          ///< particles [0, covered) are indexed by keys/order
+        float cell = 1.f;  ///< the cells' side (m)
+        /// (cell key, particle) of the particles there when the index was made, by key
+        std::vector<std::pair<std::uint64_t, std::uint32_t>> sorted;
         /// the particles emitted since the index was made, by the same cells
         std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> fresh;
         bool built = false;
@@ -279,7 +278,7 @@ private:
             return (std::uint64_t(std::uint32_t(std::int32_t(a))) << 32) | std::uint32_t(std::int32_t(b));
         }
     };
-    const EmitIndex* emitIndexFor(const Emitter& e, float s);
+    const EmitIndex* emitIndex(float s);
     EmitIndex m_emitIndex;
     void removeLost();
     void noteOnce(int key, const std::string& text);
