@@ -97,6 +97,7 @@ set(GISFLUID_NOTHING_LOST_CASES
   stats_wrong_extension screenshot_jpg stats_empty max_depth_empty screenshot_empty screenshot_proc
   dem_fifo bare_dem_fifo scene_fifo hydrograph_zero_device hydrograph_folder deep_scene huge_scene
   seconds_nan seconds_huge time_seconds_huge wet_depth_nan rest_density_huge max_dt_huge radius_tiny dem_pixel_tiny dem_pixel_huge
+  full_disk full_disk_mid_file
   sigint_mid_run sigterm_mid_run sigint_twice sigkill_checkpoint)
 foreach(case ${GISFLUID_NOTHING_LOST_CASES})
   add_test(NAME cli.nothing_lost.${case}

@@ -136,6 +136,7 @@ void writeFloodExtent(const std::string& path, const RasterGeoref& georef, const
     }
     // one transaction where the format has them: a GeoPackage commits once, not once a polygon
     const bool transaction = ok && out->TestCapability(ODsCTransactions) && out->StartTransaction() == OGRERR_NONE;
+    GIntBig written = 0;
     if (ok) {
         tracedLayer->ResetReading();
         for (auto& polygon : *tracedLayer) {
@@ -156,10 +157,25 @@ void writeFloodExtent(const std::string& path, const RasterGeoref& georef, const
                 ok = false;
                 break;
             }
+            ++written;
         }
     }
     if (ok && transaction) ok = out->CommitTransaction() == OGRERR_NONE;
-    detail::closeAndCommit(out, ok, partial, path, fail);
+    // Read back: the GeoJSON driver writes through an unchecked stream, so a full disk leaves a
+    // file cut short (or empty) with no error from GDAL; a file that does not open with every
+    // polygon written is not committed.
+    auto readBack = [&]() -> std::string {
+        const char* const drivers[] = {driverName, nullptr};
+        DatasetPtr back(GDALDataset::Open(partial.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY, drivers));
+        OGRLayer* l = back ? back->GetLayerByName("flood_extent") : nullptr;
+        if (!l) return "the file written does not read back; the disk may be full";
+        const GIntBig n = l->GetFeatureCount(TRUE);
+        if (n != written)
+            return "the file written reads back " + std::to_string(n) + " of " + std::to_string(written) +
+                   " polygons; the disk may be full";
+        return "";
+    };
+    detail::closeAndCommit(out, ok, partial, path, fail, readBack);
 }
 
 }  // namespace gisfluid::io

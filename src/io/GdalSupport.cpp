@@ -20,6 +20,15 @@ std::string gdalMessage(const char* fallback) {
     const char* msg = CPLGetLastErrorMsg();
     std::string s = (msg && *msg) ? std::string(msg) : std::string(fallback);
     while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
+    // SQLite-based drivers (GeoPackage) quote the whole statement that failed, kilobytes of SQL
+    // for a new file's schema, before the reason: keep the reason.
+    const std::string sqlite = "sqlite3_exec(";
+    const std::size_t failed = s.rfind(") failed: ");
+    if (s.compare(0, sqlite.size(), sqlite) == 0 && failed != std::string::npos)
+        return "SQLite: " + s.substr(failed + 10);
+    // any other message over a few lines: its start and its end, where the reason is
+    constexpr std::size_t kLongest = 300;
+    if (s.size() > kLongest) s = s.substr(0, 120) + " ... " + s.substr(s.size() - 160);
     return s;
 }
 
@@ -42,7 +51,8 @@ DatasetPtr openRasterForDem(const std::string& path, const std::string& noun, co
 }
 
 void closeAndCommit(GDALDataset* ds, bool ok, const std::string& partial, const std::string& path,
-                    const std::function<void(const std::string&)>& fail) {
+                    const std::function<void(const std::string&)>& fail,
+                    const std::function<std::string()>& verify) {
     if (ok) {
         CPLErrorReset();
         ds->FlushCache(false);
@@ -54,6 +64,10 @@ void closeAndCommit(GDALDataset* ds, bool ok, const std::string& partial, const 
     if (!ok) fail(msg);
     if (CPLGetLastErrorType() == CE_Failure || CPLGetLastErrorType() == CE_Fatal)
         fail(gdalMessage("write error on close; the disk may be full"));
+    if (verify) {
+        const std::string why = verify();
+        if (!why.empty()) fail(why);
+    }
     commitPartialFile(partial, path);
 }
 

@@ -64,9 +64,13 @@ DatasetPtr openRasterForDem(const std::string& path, const std::string& noun, co
 /// The end of a write to `partial` (OutputFile.h's preparePartialPath): flushes and closes `ds`,
 /// then renames `partial` over `path`. A write that already failed (`ok` false), a flush or a
 /// close that GDAL reports failing (a full disk shows there) calls `fail` with the reason, GDAL's
-/// message where it gave one; `fail` removes the partial and throws.
+/// message where it gave one; `fail` removes the partial and throws. `verify`, where given, reads
+/// the closed partial back and returns why it is not whole ("" when it is): a driver that writes
+/// through a stream without checking it (GDAL 3.6's GeoJSON) reports no error on a full disk and
+/// leaves a file cut short, or empty.
 void closeAndCommit(GDALDataset* ds, bool ok, const std::string& partial, const std::string& path,
-                    const std::function<void(const std::string&)>& fail);
+                    const std::function<void(const std::string&)>& fail,
+                    const std::function<std::string()>& verify = {});
 
 /// A raster whose driver reads its rows only in order (a text grid: Esri ASCII, GRASS ASCII,
 /// which finds row k by reading rows 0 .. k-1).

@@ -89,6 +89,8 @@ case "$CASE" in
   dem_pixel_huge)         { echo "ncols 5"; echo "nrows 5"; echo "xllcorner 0"; echo "yllcorner 0"; echo "cellsize 1e7";
                             for r in 1 2 3 4 5; do echo "1 2 3 4 5"; done; } > "$TMP/huge.asc"
                           args=("$TMP/huge.asc"); expect=("huge.asc" "1e+07") ;;
+  # ---- a full disk: each output's write fails (a file-size limit of 0, or 2 KiB mid-file) ----
+  full_disk|full_disk_mid_file) quick=2 ;;
   # ---- signals: every output written for the time reached ----
   sigint_mid_run|sigterm_mid_run|sigint_twice|sigkill_checkpoint) quick=0 ;;
   *) echo "unknown case $CASE"; exit 1 ;;
@@ -121,6 +123,62 @@ if [ "$quick" -eq 1 ]; then
       deep_scene) [ "$ms" -lt 5000 ] || fail "the deep scene took $ms ms to refuse" ;;
     esac
     check_common
+    echo "ok"; exit 0
+fi
+
+# ---- a full disk ----
+# A file-size limit (RLIMIT_FSIZE, SIGXFSZ ignored) makes every write past it fail with EFBIG, as
+# ENOSPC on a full disk, without needing a disk to fill. Each output is asked for alone; the run
+# must end with exit 2 and one message naming the file, and leave neither the file nor a partial.
+# Why: a driver that writes through an unchecked stream (GDAL 3.6's GeoJSON) reports no error and
+# leaves an empty or cut-short file that looks like a result.
+limited_run() {  # limited_run KIB ARGS...: the run's stderr in $TMP/err, its exit code in $rc
+    local kib="$1"; shift
+    # stderr through a pipe: a regular file would be under the limit too
+    local err
+    err=$( (cd "$TMP" && trap '' XFSZ && ulimit -f "$kib" && exec timeout 60 "$EXE" "$@" --headless -q) \
+           2>&1 >/dev/null </dev/null; echo "rc=$?")
+    rc="${err##*rc=}"; printf '%s' "${err%rc=*}" > "$TMP/err"
+}
+expect_refused() {  # expect_refused PATH: exit 2, one message naming PATH, PATH not written
+    echo "-> exit $rc; stderr:"; cat "$TMP/err"
+    [ "$rc" -eq 2 ] || fail "expected exit 2, got $rc"
+    grep -qF -- "$1" "$TMP/err" || fail "the message does not name $1"
+    [ "$(grep -c . "$TMP/err")" -eq 1 ] || fail "expected one message"
+    [ "$(wc -c < "$TMP/err")" -lt 400 ] || fail "the message is $(wc -c < "$TMP/err") characters, not one readable line"
+    [ ! -e "$1" ] || fail "$1 was left: $(ls -la "$1")"
+    check_common
+}
+if [ "$quick" -eq 2 ]; then
+    if [ "$CASE" = full_disk ]; then
+        # the file size ulimit is inherited by the run only; the test's own files are written after it
+        for out in out/depth.tif out/extent.geojson out/extent.gpkg out/ts.csv out/stats.json out/p.ply \
+                   out/p.vtk out/m.obj out/m.ply out/shot.png out/gauges.csv; do
+            case "$out" in
+              *depth.tif) a=(--max-depth "$TMP/$out") ;;  *extent*) a=(--extent "$TMP/$out") ;;
+              *ts.csv) a=(--timeseries "$TMP/$out") ;;     *stats.json) a=(--stats "$TMP/$out") ;;
+              *p.ply|*p.vtk) a=(--export-particles "$TMP/$out") ;; *m.obj|*m.ply) a=(--export-mesh "$TMP/$out") ;;
+              *shot.png) a=(--screenshot "$TMP/$out" --width 64 --height 64) ;;
+              *gauges.csv) a=(--gauge "$SRCXY,release" --gauge-series "$TMP/$out") ;;
+            esac
+            echo "== ${a[*]} on a full disk"
+            limited_run 0 "$TMP/scene.json" --frames 40 "${a[@]}"
+            expect_refused "$TMP/$out"
+            [ -z "$(ls -A "$TMP/out")" ] || fail "an output was written: $(ls "$TMP/out")"
+        done
+    else
+        # the flood extent as GeoJSON, cut short at 2 KiB: the bundled Jacksboro flood's extent
+        # after 200 frames is about 4 KiB
+        cp "$SRC/data/scenes/jacksboro_utm.json" "$TMP/jacksboro.json"
+        sed -i "s#\"[^\"]*jacksboro_utm16n_90m.tif\"#\"dem.tif\"#" "$TMP/jacksboro.json"
+        grep -q '"dem.tif"' "$TMP/jacksboro.json" || fail "the bundled scene's DEM path was not found"
+        (cd "$TMP" && "$EXE" jacksboro.json --headless -q --frames 200 --extent "$TMP/whole.geojson") || fail "the unlimited run"
+        size=$(stat -c %s "$TMP/whole.geojson"); rm -f "$TMP/whole.geojson"
+        [ "$size" -gt 2048 ] || fail "the unlimited extent is $size bytes, not over the 2 KiB limit"
+        echo "== --extent GeoJSON of $size bytes, limited to 2 KiB"
+        limited_run 2 "$TMP/jacksboro.json" --frames 200 --extent "$TMP/out/extent.geojson"
+        expect_refused "$TMP/out/extent.geojson"
+    fi
     echo "ok"; exit 0
 fi
 
