@@ -37,6 +37,7 @@
 #include <string>
 #include <vector>
 
+#include "gisfluid/core/DepthGrid.h"
 #include "gisfluid/core/MarchingCubes.h"
 #include "gisfluid/io/PassiveOpenMp.h"
 #include "gisfluid/core/NeighborGrid.h"
@@ -780,6 +781,33 @@ void registerAll() {
             const double steps = double(c.sim->counters().steps - count0.steps);
             setStageCounters(st, before, c.sim->stageMs(), steps > 0 ? 1e6 / steps / double(c.n) : 0.0);
             setIterationCounters(st, count0, c.sim->counters());
+        })->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.3);
+    }
+#endif
+
+#ifdef GISFLUID_BENCH_HAVE_IO
+    // The result rasters' depth pass (DepthGrid::computeSurface, run every frame that records
+    // --max-depth, --arrival, --extent or gauges) on the bundled Jacksboro flood: "stream" is the
+    // scene as it runs, its release after 300 frames (75 s); "lake" is FloodCase's lake at rest.
+    for (long n : {0L, 30000L, 100000L}) {
+        const std::string name = n == 0 ? std::string("depth_surface/stream/t:75s") : "depth_surface/lake/n:" + std::to_string(n);
+        benchmark::RegisterBenchmark(name.c_str(), [n](benchmark::State& st) {
+            FloodCase c(n == 0 ? 1 : n, "dfsph", -1.0, n != 0);
+            if (n == 0) {  // the release alone: no lake (reset keeps the source)
+                c.sim->reset();
+                for (int f = 0; f < 300; ++f) c.sim->advance(0.25);
+            }
+            DepthGrid grid(*c.terrain);
+            const Simulation& sim = *c.sim;
+            double t = 0.0;
+            for (auto _ : st) {
+                const double t0 = nowS();
+                grid.computeSurface(sim.particles(), sim.particleRadius(), double(sim.particleVolume()), sim.supportRadius());
+                t += nowS() - t0;
+            }
+            st.counters["particles"] = double(sim.particles().size());
+            st.counters["wet_cells"] = double(grid.wetIndices().size());
+            st.counters["ns_per_particle"] = t * 1e9 / double(st.iterations()) / double(sim.particles().size());
         })->UseRealTime()->Unit(benchmark::kMillisecond)->MinTime(0.3);
     }
 #endif

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "gisfluid/core/Kernels.h"
 
@@ -117,6 +118,62 @@ void DepthGrid::finish(bool surface) {
     }
 }
 
+namespace {
+
+/// The occupied columns of computeSurface by key (row-major, `stride` keys a row), for visiting
+/// those of one row between two keys: through a dense table of the occupied columns' bounding
+/// box where that box is small against their number (a flood's stream or lake), else by a
+/// binary search of the sorted keys (particles strewn over a large DEM). A column's lookup was
+/// a binary search for each of the (2 reach + 1)^2 columns around it, the pass's largest cost
+/// after the candidates' sort.
+class OccupiedColumns {
+public:
+    OccupiedColumns(const std::vector<std::int64_t>& keys, std::int64_t stride) : m_keys(keys), m_stride(stride) {
+        if (keys.empty()) return;
+        std::int64_t colMin = stride, colMax = -1;
+        for (std::int64_t k : keys) {
+            colMin = std::min(colMin, k % stride);
+            colMax = std::max(colMax, k % stride);
+        }
+        const std::int64_t rowMin = keys.front() / stride, rows = keys.back() / stride - rowMin + 1,
+                           cols = colMax - colMin + 1;
+        const std::int64_t budget = std::max<std::int64_t>(1 << 16, 32 * std::int64_t(keys.size()));
+        if (rows > budget / cols) return;  // the box is large against the columns: binary search
+        m_rowMin = rowMin;
+        m_rows = rows;
+        m_colMin = colMin;
+        m_cols = cols;
+        m_table.assign(std::size_t(rows * cols), -1);
+        for (std::size_t q = 0; q < keys.size(); ++q)
+            m_table[std::size_t((keys[q] / stride - rowMin) * cols + keys[q] % stride - colMin)] = std::int32_t(q);
+    }
+
+    /// f(q) for each q with lo <= keys[q] <= hi, ascending; lo and hi lie in one row.
+    template <class F>
+    void forEach(std::int64_t lo, std::int64_t hi, F&& f) const {
+        if (m_table.empty()) {
+            for (auto it = std::lower_bound(m_keys.begin(), m_keys.end(), lo); it != m_keys.end() && *it <= hi; ++it)
+                f(std::size_t(it - m_keys.begin()));
+            return;
+        }
+        const std::int64_t row = lo / m_stride - m_rowMin;
+        if (row < 0 || row >= m_rows) return;
+        const std::int32_t* line = m_table.data() + row * m_cols;
+        const std::int64_t c0 = std::max<std::int64_t>(lo % m_stride - m_colMin, 0),
+                           c1 = std::min<std::int64_t>(hi % m_stride - m_colMin, m_cols - 1);
+        for (std::int64_t col = c0; col <= c1; ++col)
+            if (line[col] >= 0) f(std::size_t(line[col]));
+    }
+
+private:
+    const std::vector<std::int64_t>& m_keys;
+    std::int64_t m_stride;
+    std::int64_t m_rowMin = 0, m_rows = 0, m_colMin = 0, m_cols = 0;
+    std::vector<std::int32_t> m_table;  // per column of the box: its index in m_keys, or -1
+};
+
+}  // namespace
+
 void DepthGrid::computeSurface(const Particles& p, float particleRadius, double particleVolume,
                                float supportRadius) {
     splat(p, particleRadius, particleVolume);
@@ -162,13 +219,32 @@ void DepthGrid::computeSurface(const Particles& p, float particleRadius, double 
     start.push_back(items.size());
     // the columns read: the occupied ones and their 8 neighbours (a disordered sheet leaves
     // columns without a particle centre that its water still covers)
-    std::vector<std::int64_t> cand;
-    cand.reserve(keys.size() * 9);
+    // In sorted order without a sort: the keys are sorted, so the union of [k-1, k+1] over them
+    // comes out sorted, and the rows above and below are that union shifted by a stride; three
+    // sorted sequences merge in linear time. (Sorting the 9 x keys candidates was the pass's
+    // largest cost.)
+    std::vector<std::int64_t> across;  // the union of [k - 1, k + 1]
+    across.reserve(keys.size() * 3);
     for (std::int64_t k : keys)
-        for (int dz = -1; dz <= 1; ++dz)
-            for (int dx = -1; dx <= 1; ++dx) cand.push_back(k + dz * stride + dx);
-    std::sort(cand.begin(), cand.end());
-    cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+        for (std::int64_t c = k - 1; c <= k + 1; ++c)
+            if (across.empty() || c > across.back()) across.push_back(c);
+    std::vector<std::int64_t> cand;
+    cand.reserve(across.size() * 3);
+    {
+        std::size_t a = 0, b = 0, c = 0;  // indices into across - stride, across, across + stride
+        const std::size_t n = across.size();
+        const std::int64_t none = std::numeric_limits<std::int64_t>::max();
+        while (a < n || b < n || c < n) {
+            const std::int64_t va = a < n ? across[a] - stride : none, vb = b < n ? across[b] : none,
+                               vc = c < n ? across[c] + stride : none;
+            const std::int64_t v = std::min(va, std::min(vb, vc));
+            cand.push_back(v);
+            a += va == v;
+            b += vb == v;
+            c += vc == v;
+        }
+    }
+    const OccupiedColumns occupied(keys, stride);
     const CubicSplineKernel W{float(h)};
     const double V = particleVolume;
     const double extentX = double(m_cols - 1) * m_dx, extentZ = double(m_rows - 1) * m_dz;
@@ -180,27 +256,27 @@ void DepthGrid::computeSurface(const Particles& p, float particleRadius, double 
         if (cx < 0 || cz < 0 || cx >= ncx || cz >= ncz) continue;
         const double x = x0 + (cx + 0.5) * sx, z = z0 + (cz + 0.5) * sz;
         if (x < 0.0 || z < 0.0 || x > extentX || z > extentZ) continue;
-        float g;
-        if (!m_terrain->sample(float(x), float(z), g)) continue;
         // the particles within h across (height above their ground, horizontal distance²),
         // sorted by height: a density at height η reads only those within h of η (and the
         // images of those within h of the ground), so a deep column costs what a shallow one does
         thread_local std::vector<std::pair<float, float>> near;
         near.clear();
         float ownTop = -1.f;  // the highest particle over this column's own square
-        for (int dz = -reach; dz <= reach; ++dz)
-            for (int dx = -reach; dx <= reach; ++dx) {
-                const std::int64_t k = cand[c] + dz * stride + dx;
-                const auto it = std::lower_bound(keys.begin(), keys.end(), k);
-                if (it == keys.end() || *it != k) continue;
-                const std::size_t b = start[std::size_t(it - keys.begin())], e = start[std::size_t(it - keys.begin()) + 1];
-                for (std::size_t j = b; j < e; ++j) {
+        for (int dz = -reach; dz <= reach; ++dz) {
+            // the row's occupied columns within reach, in ascending order
+            const std::int64_t rowMid = cand[c] + dz * stride;
+            occupied.forEach(rowMid - reach, rowMid + reach, [&](std::size_t q) {
+                const bool own = keys[q] == cand[c];
+                for (std::size_t j = start[q]; j < start[q + 1]; ++j) {
                     const double ex = items[j].x - x, ez = items[j].z - z, rho2 = ex * ex + ez * ez;
                     if (rho2 < h * h) near.emplace_back(items[j].d, float(rho2));
-                    if (dx == 0 && dz == 0) ownTop = std::max(ownTop, items[j].d);
+                    if (own) ownTop = std::max(ownTop, items[j].d);
                 }
-            }
-        if (near.empty()) continue;
+            });
+        }
+        // a column over nodata reads dry (asked once the column has water: most candidates have none)
+        float g;
+        if (near.empty() || !m_terrain->sample(float(x), float(z), g)) continue;
         // (a shallow column's few particles are cheaper read all than sorted)
         const bool sorted = near.size() > 64;
         if (sorted) std::sort(near.begin(), near.end());

@@ -192,3 +192,34 @@ TEST(DepthGrid, TheSurfaceDepthOfAStillPoolIsItsDepthAndALoneParticleIsDry) {
     EXPECT_GT(g.wetCells(1e-6f), 0u);
     for (std::size_t k = 0; k < g.wetIndices().size(); ++k) EXPECT_LT(g.wetDepthAt(k), 2 * r);
 }
+
+// A column's neighbours are looked up through a table of the occupied columns' bounding box
+// where that box is small, else by binary search (OccupiedColumns in DepthGrid.cpp). Two pools
+// in opposite corners of a 2 km DEM make the box 1800 columns across, which takes the search;
+// each pool alone takes the table. Far apart, the pools do not see each other: each cell's
+// depth and speed must be the same, to the bit, either way.
+TEST(DepthGrid, TheSurfaceDepthOfTwoFarPoolsIsEachPoolsAloneWhicheverLookupIsUsed) {
+    const Heightfield t = flatGrid(2000.0, 10.0);
+    const float r = 0.5f, h = 4.f * r;
+    const double V = std::pow(2.0 * r, 3);
+    const Particles a = lattice(r, 52.f, 88.f, 41.f, 79.f, 5.f, 2.f, 1.f, 0.f);
+    const Particles b = lattice(r, 1902.f, 1946.f, 1911.f, 1939.f, 5.f, 3.f, 0.f, -2.f);
+    Particles both = a;
+    for (std::size_t i = 0; i < b.size(); ++i) both.push(b.x[i], b.y[i], b.z[i], b.vx[i], b.vy[i], b.vz[i], 0.f, std::uint32_t(a.size() + i));
+    DepthGrid ga(t), gb(t), g(t);
+    ga.computeSurface(a, r, V, h);
+    gb.computeSurface(b, r, V, h);
+    g.computeSurface(both, r, V, h);
+    ASSERT_GT(ga.wetIndices().size(), 4u);
+    ASSERT_GT(gb.wetIndices().size(), 4u);
+    EXPECT_EQ(g.wetIndices().size(), ga.wetIndices().size() + gb.wetIndices().size());
+    for (int row = 0; row < t.rows(); ++row)
+        for (int col = 0; col < t.cols(); ++col) {
+            const DepthGrid& alone = col < t.cols() / 2 ? ga : gb;
+            ASSERT_EQ(g.depth(col, row), alone.depth(col, row)) << col << "," << row;
+            ASSERT_EQ(g.speed(col, row), alone.speed(col, row)) << col << "," << row;
+        }
+    // and each pool reads its depth (its top layer + r) in its inner cells
+    EXPECT_NEAR(ga.depth(7, 6), 2.0, 0.03 * 2 * r);
+    EXPECT_NEAR(gb.depth(192, 192), 3.0, 0.03 * 2 * r);
+}
