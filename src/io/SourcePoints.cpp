@@ -6,6 +6,7 @@
 #include <ogr_geometry.h>
 #include <ogr_spatialref.h>
 #include <ogrsf_frmts.h>
+#include <sys/stat.h>
 
 #include <cerrno>
 #include <cmath>
@@ -82,6 +83,13 @@ void forEachLayerPoint(const std::string& option, const std::string& path, const
                        std::size_t maxPoints, std::vector<std::string>& notes,
                        const std::function<void(const LayerPoint&)>& each) {
     const std::string what = option + " " + path;
+    // a file on this machine: OGR would answer a missing one "not a vector format", and would
+    // fetch a /vsicurl/ or http:// name over the network
+    struct stat st;
+    if (::stat(path.c_str(), &st) != 0) {
+        const int e = errno;
+        throw InputError(what + ": " + (e == ENOENT ? std::string("no such file") : std::strerror(e)));
+    }
     checkInputFile(option + " layer", path);  // a FIFO would block OGR's open; a device reads forever
     registerGdalOnce();
     QuietGdalErrors quiet;
