@@ -28,6 +28,7 @@
 #include "Progress.h"
 #include "gisfluid/core/Error.h"
 #include "gisfluid/core/Simulation.h"
+#include "gisfluid/core/Timer.h"
 #include "gisfluid/core/SyntheticTerrain.h"
 #include "gisfluid/gpu/GpuSimulation.h"
 #include "gisfluid/gpu/GpuSurface.h"
@@ -394,6 +395,7 @@ int run(const Options& opt) {
     std::string gaugeText;
     if (opt.gis.any())
         frameHooks.push_back([&](long f) {
+            gisfluid::ScopedTimer timer(sim.stageMs().results);
             gisRecorder.onFrame(f, sim);
             if (gisRecorder.gauges().empty()) return;
             std::string text = "gauges";
@@ -413,7 +415,10 @@ int run(const Options& opt) {
         });
     if (opt.gis.checkpointEvery > 0)
         frameHooks.push_back([&](long f) {
-            if (f % opt.gis.checkpointEvery == 0 && !app::stopRequested()) gisRecorder.writeResults(sim);
+            if (f % opt.gis.checkpointEvery == 0 && !app::stopRequested()) {
+                gisfluid::ScopedTimer timer(sim.stageMs().results);
+                gisRecorder.writeResults(sim);
+            }
         });
     // Key o in the window: the GIS outputs named on the command line now, or, when none was
     // named, max depth, arrival and the flooded extent next to the scene (named after it),
@@ -437,7 +442,10 @@ int run(const Options& opt) {
         saveOpts.extent = base.string() + "_extent.gpkg";
         saveRecorder = std::make_unique<app::GisRecorder>(saveOpts, sim, terrain.get(), nullptr);
         saveRecorder->onFrame(0, sim);
-        frameHooks.push_back([&](long f) { saveRecorder->onFrame(f, sim); });
+        frameHooks.push_back([&](long f) {
+            gisfluid::ScopedTimer timer(sim.stageMs().results);
+            saveRecorder->onFrame(f, sim);
+        });
     }
     auto saveOutputs = [&](const Simulation& s) -> std::string {
         std::string names, where;  // where: why the default names are not beside the scene
@@ -762,6 +770,7 @@ int run(const Options& opt) {
             gpuContext->profiler().collect();
             StageTimes st = gpu::GpuSimulation::stageTimes(gpuContext->profiler().passes());
             st.render = sim.stageMs().render;
+            st.results = sim.stageMs().results;
             sim.stageMs() = st;
         }
         io::RunInfo info;

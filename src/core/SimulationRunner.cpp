@@ -160,6 +160,7 @@ void SimulationRunner::runCommands() {
 void SimulationRunner::advanceOne() {
     m_sim.advance(m_frameDt);
     if (m_footprintWanted.load() && m_sim.terrain()) {
+        ScopedTimer timer(m_sim.stageMs().results);
         if (!m_footprint) m_footprint = std::make_unique<FootprintTracker>(*m_sim.terrain());
         m_footprint->update(m_sim.particles(), m_sim.particleRadius(), double(m_sim.particleVolume()),
                             m_sim.supportRadius());

@@ -42,7 +42,8 @@ nlohmann::json runStats(const Simulation& sim, const RunInfo& run) {
     }
     j["stage_ms"] = {{"neighbors", ms.neighbors}, {"density", ms.density},   {"pressure", ms.pressure},
                      {"forces", ms.forces},       {"terrain", ms.terrain},   {"integrate", ms.integrate},
-                     {"emit", ms.emit},           {"surface", ms.surface},   {"render", ms.render}};
+                     {"emit", ms.emit},           {"surface", ms.surface},   {"render", ms.render},
+                     {"results", ms.results}};
     j["dt_min_s"] = std::isfinite(c.dtMin) ? c.dtMin : 0.0;
     j["dt_max_s"] = c.dtMax;
     nlohmann::json limits = nlohmann::json::object();

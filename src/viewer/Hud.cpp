@@ -461,6 +461,7 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
         m_perFrameMs.forces = d(ms.forces, m_lastMs.forces);
         m_perFrameMs.terrain = d(ms.terrain, m_lastMs.terrain);
         m_perFrameMs.surface = d(ms.surface, m_lastMs.surface);
+        m_perFrameMs.results = d(ms.results, m_lastMs.results);
         m_lastMs = ms;
         m_lastFrames = framesAdvanced;
     } else if (framesAdvanced < m_lastFrames) {  // a new run (reset): its counters start again
@@ -470,10 +471,14 @@ void Hud::refresh(const SimulationSnapshot* snap, double fps, double renderMs, c
     }
     const StageTimes& pf = m_perFrameMs;
     char stages[256];
-    if (!*m_untimed)
-        std::snprintf(stages, sizeof stages,
-                      "neighbours %.1f  density %.1f  pressure %.1f  forces %.1f  terrain %.1f  surface %.1f  render %.1f",
-                      pf.neighbors, pf.density, pf.pressure, pf.forces, pf.terrain, pf.surface, renderMs);
+    if (!*m_untimed) {
+        int k = std::snprintf(stages, sizeof stages,
+                              "neighbours %.1f  density %.1f  pressure %.1f  forces %.1f  terrain %.1f  surface %.1f  render %.1f",
+                              pf.neighbors, pf.density, pf.pressure, pf.forces, pf.terrain, pf.surface, renderMs);
+        // the results' recording (key o's, the footprint, the GIS outputs) where the run has any
+        if (ms.results > 0.0 && k > 0 && k < int(sizeof stages))
+            std::snprintf(stages + k, sizeof stages - std::size_t(k), "  results %.1f", pf.results);
+    }
     else
         std::snprintf(stages, sizeof stages, "stages not timed (%s)  render %.1f", m_untimed, renderMs);
     char buf[1024];

@@ -67,8 +67,11 @@ case "$CASE" in
     # A projected DEM with zero-filled (sea-like) corners read as nodata.
     run_ok "$UTM" --set terrain.nodata=0 --source 745834,4051181,20000 --frames 60 --set time.frame_dt=0.25 \
         --max-depth "$TMP/depth.tif" --arrival "$TMP/arrival.tif" --max-speed "$TMP/speed.tif" --max-dv "$TMP/dv.tif" \
-        --timeseries "$TMP/ts.csv"
+        --timeseries "$TMP/ts.csv" --stats "$TMP/rasters_stats.json"
     for f in depth arrival speed dv; do same_grid "$TMP/$f.tif" "$UTM"; done
+    # the recording's time is its own stage, outside the step's
+    python3 -c "import json,sys; st=json.load(open(sys.argv[1]))['stage_ms']; assert st['results'] > 0, st" \
+        "$TMP/rasters_stats.json" || fail "stage_ms.results is 0 for a run that records rasters"
     d=$(value_at "$TMP/depth.tif" 745834 4051181); a=$(value_at "$TMP/arrival.tif" 745834 4051181)
     echo "at the source: depth $d m, arrival $a s"
     python3 -c "import sys; d,a=float(sys.argv[1]),float(sys.argv[2]); assert d>0 and 0<=a<=15, (d,a)" "$d" "$a" || fail "not wet at the source"

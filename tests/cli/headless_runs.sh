@@ -11,8 +11,9 @@ s=json.load(open(sys.argv[1])); want=sys.argv[2:]
 for k in ["particles","emitted","removed_outside","guard_corrections","below_terrain","nan_particles",
           "max_density_ratio","steps","sim_time_s","wall_s","stage_ms"]:
     assert k in s, "missing key "+k
-for k in ["neighbors","density","pressure","forces","terrain","integrate","surface","render"]:
+for k in ["neighbors","density","pressure","forces","terrain","integrate","surface","render","results"]:
     assert k in s["stage_ms"], "missing stage_ms."+k
+assert s["stage_ms"]["results"] == 0, "a headless run without GIS outputs recorded results"
 assert s["particles"] > 0, "no particles"
 assert s["below_terrain"] == 0, "below_terrain %d" % s["below_terrain"]
 assert s["nan_particles"] == 0, "nan_particles %d" % s["nan_particles"]

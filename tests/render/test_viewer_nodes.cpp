@@ -478,6 +478,11 @@ TEST(Hud, StageTimesAreAFramesAndSurviveRefreshesWithoutANewFrame) {
     snap = SimulationSnapshot{};  // a new run: its totals start again, nothing to show yet
     hud->refresh(&snap, 30.0, 5.0, "mesh", false, 1.0, false);
     EXPECT_NE(hud->statsText().find("neighbours 0.0  density 0.0"), std::string::npos) << hud->statsText();
+    EXPECT_EQ(hud->statsText().find("results"), std::string::npos) << "a run recording nothing shows no results stage";
+    snap.frame = 4;  // a run that records results (key o's, the footprint, GIS outputs): 5 ms a frame
+    snap.stageMs.results = 20.0;
+    hud->refresh(&snap, 30.0, 5.0, "mesh", false, 1.0, false);
+    EXPECT_NE(hud->statsText().find("render 5.0  results 5.0"), std::string::npos) << hud->statsText();
 }
 
 // A GPU run's image (ViewerSettings::gpuWater, off-screen through OSMesa): the Hud shows the

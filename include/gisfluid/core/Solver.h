@@ -86,6 +86,10 @@ struct SolverParams {
 struct StageTimes {
     double neighbors = 0, density = 0, pressure = 0, forces = 0, terrain = 0, integrate = 0,
            emit = 0, surface = 0, render = 0;
+    /// What the results take each frame, outside the step: the result rasters' depth pass and
+    /// maxima, the gauges, the time series, the checkpoints' writes, and the window's footprint
+    /// and key o's recording (DepthGrid::computeSurface is most of it).
+    double results = 0;
 };
 
 class DfsphSolver;
