@@ -8,6 +8,7 @@
 #include <ogrsf_frmts.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -79,6 +80,26 @@ std::string LayerPoint::text(std::initializer_list<const char*> names) const {
     return "";
 }
 
+namespace {
+
+/// Whether map point (x, y) has ground under it on @p dem: within the DEM's pixels (the outer
+/// half cell counts, as a source placed there moves onto the edge node), with its triangle's
+/// ground and its nearest node (a gauge's cell) both valid.
+bool onDem(const Heightfield& dem, double x, double y) {
+    double lx = dem.frame.localX(x), lz = dem.frame.localZ(y);
+    if (!std::isfinite(lx) || !std::isfinite(lz)) return false;
+    const double hx = 0.5 * dem.dx(), hz = 0.5 * dem.dz();
+    if (lx < -hx || lz < -hz || lx > dem.extentX() + hx || lz > dem.extentZ() + hz) return false;
+    lx = std::clamp(lx, 0.0, double(dem.extentX()));
+    lz = std::clamp(lz, 0.0, double(dem.extentZ()));
+    float ground;
+    if (!dem.inside(float(lx), float(lz)) || !dem.sample(float(lx), float(lz), ground)) return false;
+    const int col = int(std::lround(lx / double(dem.dx()))), row = int(std::lround(lz / double(dem.dz())));
+    return col >= 0 && row >= 0 && col < dem.cols() && row < dem.rows() && dem.nodeValid(col, row);
+}
+
+}  // namespace
+
 void forEachLayerPoint(const std::string& option, const std::string& path, const Heightfield& dem,
                        std::size_t maxPoints, std::vector<std::string>& notes,
                        const std::function<void(const LayerPoint&)>& each) {
@@ -140,12 +161,14 @@ void forEachLayerPoint(const std::string& option, const std::string& path, const
         notes.push_back(what + ": the layer has no CRS; its coordinates are read in the DEM's own");
     }
 
-    std::size_t count = 0;
+    std::size_t count = 0, features = 0, off = 0;
+    std::string offFeatures;  // the first few left out, by FID
     layer->ResetReading();
     for (OGRFeatureUniquePtr f{layer->GetNextFeature()}; f; f.reset(layer->GetNextFeature())) {
         LayerPoint pt;
         pt.where = what + " feature " + std::to_string(f->GetFID());
-        if (++count > maxPoints) throw InputError(what + ": more than " + std::to_string(maxPoints) + " points");
+        if (++features > kMaxLayerFeatures)
+            throw InputError(what + ": more than " + std::to_string(kMaxLayerFeatures) + " features");
         const OGRGeometry* g = f->GetGeometryRef();
         if (!g || g->IsEmpty()) throw InputError(pt.where + ": has no geometry (each is a point)");
         const OGRPoint* p = nullptr;
@@ -162,12 +185,33 @@ void forEachLayerPoint(const std::string& option, const std::string& path, const
         if (!std::isfinite(x) || !std::isfinite(y)) throw InputError(pt.where + ": its coordinates are not finite");
         if (toDem && (!toDem->Transform(1, &x, &y) || !std::isfinite(x) || !std::isfinite(y)))
             throw InputError(pt.where + ": cannot be transformed into the DEM's CRS (outside its domain?)");
+        // A point with no ground under it is left out, not refused: a layer of inflows or of
+        // gauges often covers more than the DEM read (a --region of it, one tile of a survey).
+        if (!onDem(dem, x, y)) {
+            if (++off <= 5) offFeatures += (off > 1 ? ", " : "") + std::to_string(f->GetFID());
+            continue;
+        }
+        if (++count > maxPoints) throw InputError(what + ": more than " + std::to_string(maxPoints) + " points on the DEM");
         pt.x = x;
         pt.y = y;
         pt.feature = f.get();
         each(pt);
     }
+    if (count == 0 && off > 0) {
+        const MapFrame& fr = dem.frame;
+        const double x0 = fr.mapX(-0.5 * dem.dx()), x1 = fr.mapX(dem.extentX() + 0.5 * dem.dx());
+        const double y0 = fr.mapY(-0.5 * dem.dz()), y1 = fr.mapY(dem.extentZ() + 0.5 * dem.dz());
+        throw InputError(what + ": none of its " + std::to_string(off) + " points lies on the DEM " + dem.sourceName +
+                         " (over ground, not nodata; the DEM spans x " + formatNumber(std::min(x0, x1), 10) + " .. " +
+                         formatNumber(std::max(x0, x1), 10) + ", y " + formatNumber(std::min(y0, y1), 10) + " .. " +
+                         formatNumber(std::max(y0, y1), 10) + " in its CRS)");
+    }
     if (count == 0) throw InputError(what + ": the layer holds no point");
+    if (off > 0)
+        notes.push_back(what + ": " + std::to_string(off) + " of its " + std::to_string(off + count) +
+                        (off > 1 ? " points lie off the DEM or over its nodata and are left out (features "
+                                 : " points lies off the DEM or over its nodata and is left out (feature ") +
+                        offFeatures + (off > 5 ? ", ..." : "") + ")");
 }
 
 std::vector<SourceSpec> readSourcePoints(const std::string& path, const Heightfield& dem, std::vector<std::string>& notes) {

@@ -203,6 +203,20 @@ assert 750000 < c["x"] < 751000 and 4053000 < c["y"] < 4055000, (c["x"], c["y"])
 print("sources from the layer:", [(round(x["x"], 2), round(x["y"], 2), x["discharge_m3_s"], round(x["emitted_volume_m3"])) for x in src])
 PY
     [ "$(md5sum "$TMP/inflows.geojson")" = "$before" ] || fail "the layer was changed"
+    # a --region holding the ridge's point and not the creek's: the creek is left out with a note
+    # (a layer often covers more than the DEM read); a region holding neither refuses the layer
+    run_ok "$UTM" --set terrain.nodata=0 --no-source --sources "$TMP/inflows.geojson" --region 744000,4049000,748000,4053000 \
+        --frames 2 --stats "$TMP/region_stats.json"
+    python3 - "$TMP/region_stats.json" <<'PY' || fail "the layer's sources over a region"
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert len(s["sources"]) == 1 and abs(s["sources"][0]["x"] - 745834) < 0.01, s["sources"]
+left = [n for n in s["notes"] if "1 of its 2 points lies off the DEM" in n and "feature 1" in n]
+assert left, s["notes"]
+print("over the region:", left[0])
+PY
+    run_bad "none of its 2 points lies on the DEM" "$UTM" --set terrain.nodata=0 --sources "$TMP/inflows.geojson" \
+        --region 735000,4040000,738000,4043000 --frames 1
     printf '{"type":"FeatureCollection","features":[{"type":"Feature","properties":{},"geometry":{"type":"LineString","coordinates":[[-84.25,36.57],[-84.2,36.6]]}}]}' \
         > "$TMP/line.geojson"
     run_bad "--sources $TMP/line.geojson feature 0: is a Line String, not a point" "$UTM" --sources "$TMP/line.geojson" --frames 1

@@ -1136,6 +1136,43 @@ TEST(SourcePoints, AWgs84LayerLandsOnTheUtmDemWhereProjPutsItWithItsFields) {
     EXPECT_NE(notes[0].find("no CRS"), std::string::npos) << notes[0];
 }
 
+// A layer of inflows or gauges often covers more than the DEM read (a --region, one tile of a
+// survey): its points with no ground under them are left out with a note that counts them and
+// names the first; a layer none of whose points lies on the DEM is refused, giving its extent.
+TEST(SourcePoints, PointsOffTheDemAreLeftOutWithANoteAndALayerWithNoneOnItIsRefused) {
+    TempDir dir;
+    const std::string dem = dir.file("bowl.tif");
+    writeBowlDem(dem);
+    const Heightfield hf = readDem(dem);
+    double lon, lat, farLon, farLat;
+    utm16nToLonLat(600205.0, 3999845.0, lon, lat);
+    utm16nToLonLat(640000.0, 3999845.0, farLon, farLat);  // 40 km east
+    const std::string layer = dir.file("county.geojson");
+    writeText(layer, featureCollection({pointFeature(farLon, farLat, "\"discharge\":3"),
+                                        pointFeature(lon, lat, "\"discharge\":12.5"),
+                                        pointFeature(farLon, farLat + 0.1, "\"discharge\":4")}));
+    std::vector<std::string> notes;
+    const std::vector<SourceSpec> s = readSourcePoints(layer, hf, notes);
+    ASSERT_EQ(s.size(), 1u);
+    EXPECT_EQ(s[0].discharge, 12.5);
+    EXPECT_NE(s[0].label.find("feature 1"), std::string::npos) << s[0].label;
+    ASSERT_EQ(notes.size(), 1u);
+    EXPECT_NE(notes[0].find("2 of its 3 points lie off the DEM"), std::string::npos) << notes[0];
+    EXPECT_NE(notes[0].find("features 0, 2"), std::string::npos) << notes[0];
+    // the gauges read the same way
+    std::size_t gauges = 0;
+    notes.clear();
+    forEachLayerPoint("--gauges", layer, hf, kMaxSourcePoints, notes, [&](const LayerPoint&) { ++gauges; });
+    EXPECT_EQ(gauges, 1u);
+    ASSERT_EQ(notes.size(), 1u);
+    EXPECT_NE(notes[0].find("--gauges " + layer), std::string::npos) << notes[0];
+
+    const std::string away = dir.file("away.geojson");
+    writeText(away, featureCollection({pointFeature(farLon, farLat, ""), pointFeature(farLon, farLat + 0.1, "")}));
+    expectInputError([&] { readSourcePoints(away, hf, notes); },
+                     {"away.geojson", "none of its 2 points lies on the DEM", "spans x"});
+}
+
 TEST(SourcePoints, BadLayersAreRefusedNamingTheFileTheFeatureAndTheField) {
     TempDir dir;
     const std::string dem = dir.file("bowl.tif");

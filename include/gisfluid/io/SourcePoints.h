@@ -39,14 +39,19 @@ public:
 
 /// Calls @p each for every point feature of the first layer of @p path holding any, in the
 /// layer's order, its point transformed into @p dem's CRS. @p option names the input in
-/// messages ("--sources"); at most @p maxPoints points. Notes and refusals as readSourcePoints().
+/// messages ("--sources"); at most @p maxPoints points on the DEM. A point with no ground under
+/// it (off the DEM, over its nodata) is left out, and a note counts them; a layer none of whose
+/// points lies on the DEM is refused. Notes and refusals as readSourcePoints().
 void forEachLayerPoint(const std::string& option, const std::string& path, const Heightfield& dem,
                        std::size_t maxPoints, std::vector<std::string>& notes,
                        const std::function<void(const LayerPoint&)>& each);
 
-/// At most this many points (each source keeps its own nozzle: a layer of a million points
-/// would hold gigabytes before the first step).
+/// At most this many points on the DEM (each source keeps its own nozzle: a layer of a million
+/// points would hold gigabytes before the first step).
 constexpr std::size_t kMaxSourcePoints = 10000;
+/// At most this many features read, on the DEM or off it (a statewide layer over one DEM's
+/// tile: its reading stays a few seconds).
+constexpr std::size_t kMaxLayerFeatures = 1000000;
 
 /// The point features of the first layer of @p path holding any, as sources in @p dem's CRS,
 /// each labelled "--sources PATH feature FID" (and its label or name field where it has one),
@@ -55,8 +60,8 @@ constexpr std::size_t kMaxSourcePoints = 10000;
 /// feature and field) for: a path that is not a regular file, a file OGR cannot read as vector
 /// data, no layer with a feature, a feature whose geometry is not one point (empty, a line, a
 /// polygon, a multipoint of several), a coordinate that is not finite or not transformable, a
-/// bad field value, more than kMaxSourcePoints points, and a layer with a CRS over a DEM
-/// without one.
+/// bad field value, more than kMaxSourcePoints points on the DEM (kMaxLayerFeatures in all), no
+/// point on the DEM, and a layer with a CRS over a DEM without one.
 std::vector<SourceSpec> readSourcePoints(const std::string& path, const Heightfield& dem, std::vector<std::string>& notes);
 
 }  // namespace gisfluid::io
