@@ -124,7 +124,22 @@ GisRecorder::GisRecorder(const GisOutputOptions& opt, const Simulation& sim,
             // a name in a CSV header: no comma, quote or line break in it
             for (char& c : name)
                 if (c == ',' || c == '"' || c == '\n' || c == '\r') c = ' ';
-            g.name = name.empty() ? "gauge " + std::to_string(m_gauges.size() + 1) : name.substr(0, 80);
+            if (name.size() > 80) {  // at most 80 bytes, not cutting a UTF-8 character
+                std::size_t n = 80;
+                while (n > 0 && (static_cast<unsigned char>(name[n]) & 0xC0) == 0x80) --n;
+                name.resize(n);
+            }
+            g.name = name.empty() ? "gauge " + std::to_string(m_gauges.size() + 1) : name;
+            // one column a gauge: a name given twice gets its count ("weir (2)"), as a CSV reader
+            // keys the columns by name
+            auto taken = [&](const std::string& n) {
+                return std::any_of(m_gauges.begin(), m_gauges.end(), [&](const Gauge& o) { return o.name == n; });
+            };
+            if (taken(g.name)) {
+                int k = 2;
+                while (taken(g.name + " (" + std::to_string(k) + ")")) ++k;
+                g.name += " (" + std::to_string(k) + ")";
+            }
             g.mapX = x;
             g.mapY = y;
             g.col = col;

@@ -1362,6 +1362,18 @@ TEST(Gauges, AGaugeOffTheDemOrOverNodataOrWithoutItsSeriesIsRefusedNamingIt) {
         EXPECT_NO_THROW(rec.checkGaugeBudget(100000));
         expectInputError([&] { rec.checkGaugeBudget(10000000); }, {"--gauge-series", "3 gauges over 10000000 frames", "GiB"});
     }
+    {
+        // one column a gauge: a name given twice gets its count; a long name is cut at 80 bytes
+        // on a UTF-8 character's boundary
+        GisOutputOptions twice = fromScene;
+        twice.gauges = {bowlNode(22, 15) + ",sump", bowlNode(23, 15) + ",sump", bowlNode(24, 15) + "," +
+                                                                             std::string(79, 'x') + "\xc3\xa9"};
+        GisRecorder rec(twice, sim, terrain.get(), nullptr);
+        ASSERT_EQ(rec.gauges().size(), 4u);
+        EXPECT_EQ(rec.gauges()[1].name, "sump (2)");
+        EXPECT_EQ(rec.gauges()[2].name, "sump (3)");
+        EXPECT_EQ(rec.gauges()[3].name, std::string(79, 'x'));  // the two-byte é would end past 80
+    }
     fromScene.sceneGauges.push_back(GaugeSpec{700000.0, 3999845.0, "far"});
     expectInputError([&] { GisRecorder r(fromScene, sim, terrain.get(), nullptr); }, {"gauges[1]", "outside the DEM"});
     // a layer of gauges: each point named by its name field
