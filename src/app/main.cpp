@@ -317,6 +317,7 @@ int run(const Options& opt) {
     // GIS outputs: every output path checked now, before anything runs or is printed.
     io::GisOutputOptions recorded = opt.gis;
     recorded.sceneGauges = scene.gauges;  // the scene's gauges[], first
+    recorded.surfaceIso = renderIso(scene);
     app::GisRecorder gisRecorder(recorded, sim, terrain.get(), nullptr);
     gisRecorder.validatePaths();
     gisRecorder.checkGaugeBudget(frames);
@@ -489,7 +490,7 @@ int run(const Options& opt) {
     vs.width = opt.width;
     vs.height = opt.height;
     vs.surface = viewer::surfaceModeFromName(scene.render.surface);
-    vs.isoFraction = scene.render.iso;
+    vs.isoFraction = renderIso(scene);
     vs.cellSize = scene.render.cellSize;
     vs.imagery = imagery;
     if (terrain) vs.saveOutputs = saveOutputs;

@@ -78,7 +78,7 @@ GisRecorder::GisRecorder(const GisOutputOptions& opt, const Simulation& sim,
         m_mcSettings.cellSize = r;
         m_mcSettings.supportRadius = sim.supportRadius();
         m_mcSettings.particleMass = sim.particleMass();
-        m_mcSettings.isoDensity = 0.5f * sim.restDensity();
+        m_mcSettings.isoDensity = float(opt.surfaceIso) * sim.restDensity();
     }
     if (m_terrain && (opt.anyGrid() || !opt.timeseries.empty())) {
         m_grid = std::make_unique<DepthGrid>(*m_terrain);

@@ -449,8 +449,11 @@ PY
     # are counted in the 281 px square about the image's centre that holds the flow, not the
     # depth legend's ramp (which shows with any water). The GPU's anisotropic water within 30 %
     # of the CPU's (measured 508 vs 525 px on llvmpipe), over 10 times its own isotropic
-    # image's (measured 21 px: the disc's layer under way), no particle read-back.
-    A=(data/volcano_maungawhau_10m.asc --headless --source 378,307 --frames 300 --width 640 --height 360)
+    # image's (measured 21 px: the disc's layer under way), no particle read-back. At iso
+    # rho_0 / 2, the level where the two kernels part (a DEM's default 0.25 lifts the isotropic
+    # blobs too: 404 px against 1218).
+    A=(data/volcano_maungawhau_10m.asc --headless --source 378,307 --frames 300 --width 640 --height 360
+       --set render.iso=0.5)
     run gpu "${A[@]}" --gpu --screenshot "$TMP/gpu.png" --stats "$TMP/gpu.json"
     run gpu_iso "${A[@]}" --gpu --set render.surface_kernel=isotropic --screenshot "$TMP/gpu_iso.png"
     run cpu "${A[@]}" --screenshot "$TMP/cpu.png"
@@ -776,9 +779,11 @@ PY
     # Key w in the window: the footprint shows from then on (the HUD and stderr say so), and w
     # again hides it. Screenshots (key c) with it and without, a second apart: many more
     # water-coloured pixels about the flow with it (measured 315 vs 79, under load 2.4 with a
-    # build beside it; the window shows the whole DEM, the flow a few cells of it).
+    # build beside it; the window shows the whole DEM, the flow a few cells of it). At iso
+    # rho_0 / 2: the water itself is thinner there than at a DEM's default 0.25, which drew 301
+    # pixels without the footprint, 640 with it.
     start_xvfb
-    start_window win "$SRC/$DEM" --source 378,307,300 --frames 3000
+    start_window win "$SRC/$DEM" --source 378,307,300 --frames 3000 --set render.iso=0.5
     sleep 1.5
     xdotool key --window "$wid" w; sleep 5
     xdotool key --window "$wid" c; sleep 0.7

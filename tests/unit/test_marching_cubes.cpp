@@ -764,9 +764,9 @@ TEST(AnisotropicSurface, SparseChainOfClumpsIsOneSheetHoldingItsWater) {
     // kernels stay small and round (k_n h) and the chain falls apart. Within the paper's
     // r_i = 2h it sees the clumps next to it along the line, its kernel stretches along it and
     // the chain is one sheet. Its enclosed volume depends on the iso level, as a sparse chain's
-    // must (the water between the clumps is spread thin or swollen): at the default iso
-    // (0.5 rho0) it holds less than its water, at the Jacksboro scene's 0.25 rho0 the low level
-    // swells it (within r_i = h, in 14 pieces, 0.87).
+    // must (the water between the clumps is spread thin or swollen): at a box's default iso
+    // (0.5 rho0) it holds less than its water, at a terrain's default 0.25 rho0 (renderIso) the
+    // low level swells it (within r_i = h, in 14 pieces, 0.87).
     const double r = 4.5, sp = 2 * r, pitch = 25.0, slope = 0.1;
     const int clumps = 16;
     Cloud c;

@@ -241,6 +241,21 @@ TEST_F(SceneJsonTest, BoxOnlySceneIsAValidationTank) {
     EXPECT_EQ(s.terrain.dem, "");
     EXPECT_DOUBLE_EQ(s.box.max[0], 4);
     ASSERT_EQ(s.blocks.size(), 1u);
+    EXPECT_DOUBLE_EQ(renderIso(s), 0.5);  // a box's splashes keep rho_0 / 2
+}
+
+// render.iso's default: a quarter of rho_0 over a terrain (a sheet running down a slope drawn
+// as one stream, not drops), a half in a box; the scene's own value wins.
+TEST_F(SceneJsonTest, TheIsoLevelIsAQuarterOverATerrainAndAHalfInABox) {
+    Scene dem;
+    dem.terrain.dem = "volcano.asc";
+    EXPECT_DOUBLE_EQ(renderIso(dem), 0.25);
+    Scene synthetic;
+    synthetic.terrain.synthetic = true;
+    EXPECT_DOUBLE_EQ(renderIso(synthetic), 0.25);
+    EXPECT_DOUBLE_EQ(renderIso(Scene{}), 0.5);
+    const Scene given = gio::sceneFromJson({{"terrain", {{"dem", "v.asc"}}}, {"render", {{"iso", 0.6}}}}, "v.json");
+    EXPECT_DOUBLE_EQ(renderIso(given), 0.6);
 }
 
 TEST_F(SceneJsonTest, CommentsInTheFileAreAllowed) {

@@ -131,7 +131,7 @@ struct TimeSpec {
 
 struct RenderSpec {
     std::string surface = "mesh";     ///< "mesh" | "particles" | "none"
-    double iso = 0.5;                 ///< iso-surface density as a fraction of rho_0 (eq. 5.1)
+    double iso = -1.0;                ///< iso-surface density as a fraction of rho_0 (eq. 5.1); <0: renderIso()
     double cellSize = -1.0;           ///< marching cubes cell (m); <0: the particle radius
     std::string terrainColour = "elevation";  ///< "elevation" | "roughness" (the bed's Manning's n) | "imagery"
     std::string waterColour = "depth";        ///< "depth" | "speed": the surface's colours at the start (key u)
@@ -160,5 +160,17 @@ struct Scene {
     TimeSpec time;
     RenderSpec render;
 };
+
+/// The surface's iso level as a fraction of rho_0 (render.iso): the scene's, else 0.25 over a
+/// terrain and 0.5 in a box. Why lower over a terrain: water running down a slope is a sheet one
+/// or two particles thick with gaps wider than 2r between them, where the density between
+/// particles stays under rho_0/2, so at 0.5 the sheet is drawn as drops; at 0.25 it is one
+/// stream (a sparse chain of clumps holds 1.5 times its water at 0.25 and 0.44 at 0.5,
+/// AnisotropicSurface.SparseChainOfClumpsIsOneSheetHoldingItsWater), while a pool's surface
+/// moves by a fraction of r. A box's splashes keep 0.5.
+inline double renderIso(const Scene& s) {
+    if (s.render.iso > 0.0) return s.render.iso;
+    return (!s.terrain.dem.empty() || s.terrain.synthetic) ? 0.25 : 0.5;
+}
 
 }  // namespace gisfluid

@@ -37,6 +37,7 @@ struct GisOutputOptions {
     std::string exportMesh;       ///< --export-mesh FILE.{obj,ply}
     int every = 0;                ///< --every N: exports every N frames, numbered; 0 = at the end
     long checkpointEvery = 0;     ///< --checkpoint-every N: rasters and time series every N frames
+    double surfaceIso = 0.5;      ///< the exported mesh's iso level / rho_0 without a viewer's surface (renderIso)
     double wetDepth = -1.0;       ///< --wet-depth M: a cell is wet from this depth (m);
                                   ///< <= 0: half a particle radius (see docs/gis-outputs.md)
     std::string region;           ///< --region minx,miny,maxx,maxy (DEM CRS)
