@@ -159,7 +159,9 @@ void SimulationRunner::runCommands() {
 
 void SimulationRunner::advanceOne() {
     m_sim.advance(m_frameDt);
-    if (m_footprintWanted.load() && m_sim.terrain()) {
+    // the footprint samples every windowRecordEvery frames, and at once when first asked for
+    const long next = m_frames.load() + 1;
+    if (m_footprintWanted.load() && m_sim.terrain() && (!m_footprint || next % windowRecordEvery(m_frameDt) == 0)) {
         ScopedTimer timer(m_sim.stageMs().results);
         if (!m_footprint) m_footprint = std::make_unique<FootprintTracker>(*m_sim.terrain());
         m_footprint->update(m_sim.particles(), m_sim.particleRadius(), double(m_sim.particleVolume()),

@@ -123,11 +123,17 @@ TEST(Footprint, TheRunnersSnapshotsCarryItOnceWantedAndAResetForgetsIt) {
     runner.setFootprintWanted();
     FootprintTracker tracker(*t);
     for (int f = 0; f < 5; ++f) twin->advance(1.0 / 30.0);
+    // the runner samples the footprint at once when it is first wanted, then every
+    // windowRecordEvery frames (every 3rd of 1/30 s: 0.1 s apart)
+    ASSERT_EQ(windowRecordEvery(1.0 / 30.0), 3);
+    EXPECT_EQ(windowRecordEvery(0.25), 1);
     for (int f = 0; f < 40; ++f) {
         runner.advanceFrameNow();
         twin->advance(1.0 / 30.0);
-        tracker.update(twin->particles(), twin->particleRadius(), double(twin->particleVolume()),
-                       twin->supportRadius());
+        const long frame = 5 + f + 1;
+        if (f == 0 || frame % 3 == 0)
+            tracker.update(twin->particles(), twin->particleRadius(), double(twin->particleVolume()),
+                           twin->supportRadius());
     }
     runner.publishNow();
     const auto s = runner.latest();

@@ -11,8 +11,10 @@
 /// Synchronous mode (never start()): the caller's thread does the same work with
 /// advanceFrameNow() and publishNow(), so a headless run stays deterministic and one code path
 /// builds what is drawn either way.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -58,6 +60,15 @@ struct SimulationSnapshot {
 inline const std::vector<float>& surfaceLevelCells() {
     static const std::vector<float> cells{4.f, 16.f, 64.f};
     return cells;
+}
+
+/// How often the window's own recordings (the footprint, key o's rasters when no output was
+/// named) sample the run: every kWindowRecordSeconds of simulated time, or every frame where
+/// frames are that long. Why not every frame: their depth pass (DepthGrid::computeSurface)
+/// costs more than a step of a thin flow, and a flood map's arrival times need no finer step.
+constexpr double kWindowRecordSeconds = 0.1;
+inline long windowRecordEvery(double frameDt) {
+    return frameDt > 0.0 ? std::max(1L, long(std::floor(kWindowRecordSeconds / frameDt + 1e-9))) : 1L;
 }
 
 class SimulationRunner {
