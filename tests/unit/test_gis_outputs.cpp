@@ -1068,22 +1068,26 @@ void writePointsGpkg(const std::string& path, int epsg, const std::vector<std::a
 
 }  // namespace
 
-TEST(SourcePoints, AWgs84LayerLandsOnTheUtmDemWhereProjPutsItWithItsFields) {
+/// The bowl DEM written in a folder of its own and read back: the layers' tests place points on it.
+struct BowlOnDisk {
     TempDir dir;
-    const std::string dem = dir.file("bowl.tif");
-    writeBowlDem(dem);
-    const Heightfield hf = readDem(dem);
+    std::string path = dir.file("bowl.tif");
+    Heightfield hf = (writeBowlDem(path), readDem(path));
+};
+
+TEST(SourcePoints, AWgs84LayerLandsOnTheUtmDemWhereProjPutsItWithItsFields) {
+    const BowlOnDisk bowl;
     double lon0, lat0, lon1, lat1;
     utm16nToLonLat(600205.0, 3999845.0, lon0, lat0);
     utm16nToLonLat(600155.0, 3999905.0, lon1, lat1);
-    const std::string layer = dir.file("inflows.geojson");
+    const std::string layer = bowl.dir.file("inflows.geojson");
     writeText(layer, featureCollection({
                          pointFeature(lon0, lat0, "\"name\":\"gauge A\",\"discharge\":12.5,\"start\":2,\"end\":9,\"radius\":0"),
                          pointFeature(lon1, lat1, "\"Q\":\"7.5\""),  // another name, as text
                          pointFeature(lon1, lat1, ""),               // none: the default discharge
                      }));
     std::vector<std::string> notes;
-    const std::vector<SourceSpec> s = readSourcePoints(layer, hf, notes);
+    const std::vector<SourceSpec> s = readSourcePoints(layer, bowl.hf, notes);
     ASSERT_EQ(s.size(), 3u);
     EXPECT_NEAR(s[0].x, 600205.0, 1e-3);
     EXPECT_NEAR(s[0].y, 3999845.0, 1e-3);
@@ -1102,7 +1106,7 @@ TEST(SourcePoints, AWgs84LayerLandsOnTheUtmDemWhereProjPutsItWithItsFields) {
     EXPECT_TRUE(notes.empty()) << notes.front();
 
     // Into the simulation: each source where its point is, releasing its own discharge.
-    auto terrain = std::make_shared<const Heightfield>(hf);
+    auto terrain = std::make_shared<const Heightfield>(bowl.hf);
     Scene sc;
     sc.fluid.particleRadius = 0.5;
     sc.sources = s;
@@ -1114,10 +1118,10 @@ TEST(SourcePoints, AWgs84LayerLandsOnTheUtmDemWhereProjPutsItWithItsFields) {
     EXPECT_EQ(sim.sources()[0].discharge, 12.5);
 
     // A GeoPackage in the DEM's own CRS: its coordinates as they are, the field's name in capitals.
-    const std::string gpkg = dir.file("inflows.gpkg");
+    const std::string gpkg = bowl.dir.file("inflows.gpkg");
     writePointsGpkg(gpkg, 32616, {{600205.0, 3999845.0, 3.0}, {600255.5, 3999801.25, 4.0}});
     notes.clear();
-    const std::vector<SourceSpec> g = readSourcePoints(gpkg, hf, notes);
+    const std::vector<SourceSpec> g = readSourcePoints(gpkg, bowl.hf, notes);
     ASSERT_EQ(g.size(), 2u);
     EXPECT_EQ(g[1].x, 600255.5);
     EXPECT_EQ(g[1].y, 3999801.25);
@@ -1126,10 +1130,10 @@ TEST(SourcePoints, AWgs84LayerLandsOnTheUtmDemWhereProjPutsItWithItsFields) {
     EXPECT_TRUE(notes.empty());
 
     // No CRS: read in the DEM's, and said.
-    const std::string bare = dir.file("bare.gpkg");
+    const std::string bare = bowl.dir.file("bare.gpkg");
     writePointsGpkg(bare, 0, {{600205.0, 3999845.0, 3.0}});
     notes.clear();
-    const std::vector<SourceSpec> b = readSourcePoints(bare, hf, notes);
+    const std::vector<SourceSpec> b = readSourcePoints(bare, bowl.hf, notes);
     ASSERT_EQ(b.size(), 1u);
     EXPECT_EQ(b[0].x, 600205.0);
     ASSERT_EQ(notes.size(), 1u);
@@ -1140,19 +1144,16 @@ TEST(SourcePoints, AWgs84LayerLandsOnTheUtmDemWhereProjPutsItWithItsFields) {
 // survey): its points with no ground under them are left out with a note that counts them and
 // names the first; a layer none of whose points lies on the DEM is refused, giving its extent.
 TEST(SourcePoints, PointsOffTheDemAreLeftOutWithANoteAndALayerWithNoneOnItIsRefused) {
-    TempDir dir;
-    const std::string dem = dir.file("bowl.tif");
-    writeBowlDem(dem);
-    const Heightfield hf = readDem(dem);
+    const BowlOnDisk bowl;
     double lon, lat, farLon, farLat;
     utm16nToLonLat(600205.0, 3999845.0, lon, lat);
     utm16nToLonLat(640000.0, 3999845.0, farLon, farLat);  // 40 km east
-    const std::string layer = dir.file("county.geojson");
+    const std::string layer = bowl.dir.file("county.geojson");
     writeText(layer, featureCollection({pointFeature(farLon, farLat, "\"discharge\":3"),
                                         pointFeature(lon, lat, "\"discharge\":12.5"),
                                         pointFeature(farLon, farLat + 0.1, "\"discharge\":4")}));
     std::vector<std::string> notes;
-    const std::vector<SourceSpec> s = readSourcePoints(layer, hf, notes);
+    const std::vector<SourceSpec> s = readSourcePoints(layer, bowl.hf, notes);
     ASSERT_EQ(s.size(), 1u);
     EXPECT_EQ(s[0].discharge, 12.5);
     EXPECT_NE(s[0].label.find("feature 1"), std::string::npos) << s[0].label;
@@ -1162,22 +1163,22 @@ TEST(SourcePoints, PointsOffTheDemAreLeftOutWithANoteAndALayerWithNoneOnItIsRefu
     // the gauges read the same way
     std::size_t gauges = 0;
     notes.clear();
-    forEachLayerPoint("--gauges", layer, hf, kMaxSourcePoints, notes, [&](const LayerPoint&) { ++gauges; });
+    forEachLayerPoint("--gauges", layer, bowl.hf, kMaxSourcePoints, notes, [&](const LayerPoint&) { ++gauges; });
     EXPECT_EQ(gauges, 1u);
     ASSERT_EQ(notes.size(), 1u);
     EXPECT_NE(notes[0].find("--gauges " + layer), std::string::npos) << notes[0];
 
-    const std::string away = dir.file("away.geojson");
+    const std::string away = bowl.dir.file("away.geojson");
     writeText(away, featureCollection({pointFeature(farLon, farLat, ""), pointFeature(farLon, farLat + 0.1, "")}));
-    expectInputError([&] { readSourcePoints(away, hf, notes); },
+    expectInputError([&] { readSourcePoints(away, bowl.hf, notes); },
                      {"away.geojson", "none of its 2 points lies on the DEM", "spans x"});
 }
 
 TEST(SourcePoints, BadLayersAreRefusedNamingTheFileTheFeatureAndTheField) {
-    TempDir dir;
-    const std::string dem = dir.file("bowl.tif");
-    writeBowlDem(dem);
-    const Heightfield hf = readDem(dem);
+    const BowlOnDisk bowl;
+    const TempDir& dir = bowl.dir;
+    const std::string& dem = bowl.path;
+    const Heightfield& hf = bowl.hf;
     double lon, lat;
     utm16nToLonLat(600205.0, 3999845.0, lon, lat);
     std::vector<std::string> notes;
