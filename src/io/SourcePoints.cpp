@@ -163,6 +163,7 @@ void forEachLayerPoint(const std::string& option, const std::string& path, const
 
     std::size_t count = 0, features = 0, off = 0;
     std::string offFeatures;  // the first few left out, by FID
+    double firstOffX = 0.0, firstOffY = 0.0;  // where the first of them lands (the DEM's CRS)
     layer->ResetReading();
     for (OGRFeatureUniquePtr f{layer->GetNextFeature()}; f; f.reset(layer->GetNextFeature())) {
         LayerPoint pt;
@@ -188,6 +189,7 @@ void forEachLayerPoint(const std::string& option, const std::string& path, const
         // A point with no ground under it is left out, not refused: a layer of inflows or of
         // gauges often covers more than the DEM read (a --region of it, one tile of a survey).
         if (!onDem(dem, x, y)) {
+            if (off == 0) firstOffX = x, firstOffY = y;
             if (++off <= 5) offFeatures += (off > 1 ? ", " : "") + std::to_string(f->GetFID());
             continue;
         }
@@ -204,7 +206,8 @@ void forEachLayerPoint(const std::string& option, const std::string& path, const
         throw InputError(what + ": none of its " + std::to_string(off) + " points lies on the DEM " + dem.sourceName +
                          " (over ground, not nodata; the DEM spans x " + formatNumber(std::min(x0, x1), 10) + " .. " +
                          formatNumber(std::max(x0, x1), 10) + ", y " + formatNumber(std::min(y0, y1), 10) + " .. " +
-                         formatNumber(std::max(y0, y1), 10) + " in its CRS)");
+                         formatNumber(std::max(y0, y1), 10) + " in its CRS; the first point lands at " +
+                         formatNumber(firstOffX, 10) + ", " + formatNumber(firstOffY, 10) + ")");
     }
     if (count == 0) throw InputError(what + ": the layer holds no point");
     if (off > 0)

@@ -1171,7 +1171,8 @@ TEST(SourcePoints, PointsOffTheDemAreLeftOutWithANoteAndALayerWithNoneOnItIsRefu
     const std::string away = bowl.dir.file("away.geojson");
     writeText(away, featureCollection({pointFeature(farLon, farLat, ""), pointFeature(farLon, farLat + 0.1, "")}));
     expectInputError([&] { readSourcePoints(away, bowl.hf, notes); },
-                     {"away.geojson", "none of its 2 points lies on the DEM", "spans x"});
+                     {"away.geojson", "none of its 2 points lies on the DEM", "spans x",
+                      "the first point lands at 640000, 3999845"});  // a CRS mismatch shows there
 }
 
 TEST(SourcePoints, BadLayersAreRefusedNamingTheFileTheFeatureAndTheField) {
