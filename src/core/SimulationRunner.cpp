@@ -277,8 +277,8 @@ void SimulationRunner::loop() {
         // A frame that another owed frame follows is not published when that one will be done
         // within a display frame (this one took under kSkipPublishSeconds) and the last snapshot
         // is under kMaxUnpublishedSeconds old: the display would draw the next one instead, and
-        // a snapshot's surface costs as much as many steps of a small flood. The frame hooks,
-        // the footprint and the counters still see every frame.
+        // a snapshot's surface costs as much as many steps of a small flood. The frame hooks
+        // and the counters still see every frame (the footprint, its samples).
         bool more = false;
         {
             std::lock_guard<std::mutex> lock(m_mutex);

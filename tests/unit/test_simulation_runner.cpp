@@ -28,14 +28,15 @@ std::shared_ptr<const Heightfield> bowl() {
     return std::make_shared<const Heightfield>(makeSyntheticTerrain(s));
 }
 
-std::unique_ptr<Simulation> poolSimulation(const std::shared_ptr<const Heightfield>& t) {
+/// A block of water at rest in the bowl: `side` m square (576 particles at 6 m), 2 m deep.
+std::unique_ptr<Simulation> poolSimulation(const std::shared_ptr<const Heightfield>& t, double side = 6.0) {
     Scene scene;
     scene.fluid.particleRadius = 0.25;
     scene.fluid.method = "wcsph";
     auto sim = std::make_unique<Simulation>(resolveConfig(scene, t.get()), t);
     BlockSpec b;
-    b.min[0] = 7; b.min[1] = 1; b.min[2] = 7;
-    b.max[0] = 13; b.max[1] = 3; b.max[2] = 13;
+    b.min[0] = 10 - side / 2; b.min[1] = 1; b.min[2] = 10 - side / 2;
+    b.max[0] = 10 + side / 2; b.max[1] = 3; b.max[2] = 10 + side / 2;
     sim->addBlock(b);
     return sim;
 }
@@ -256,7 +257,9 @@ TEST(SimulationRunner, ATargetRatePacesTheSimulatedTimeByTheWallClock) {
 TEST(SimulationRunner, AFrameTheNextReplacesWithinADisplayFrameIsNotPublished) {
     for (const bool slow : {false, true}) {
         auto t = bowl();
-        auto sim = poolSimulation(t);
+        // a 3 m pool (144 particles): its frames stay well under a display frame even in the
+        // sanitizer build beside another test (the 6 m pool's reached it there: 8 of 60 skipped)
+        auto sim = poolSimulation(t, 3.0);
         const MarchingCubesSettings mc = surfaceOf(*sim);
         SimulationRunner runner(*sim, 1.0 / 300.0);  // a step or two a frame: well under 1/60 s
         runner.setSurface(&mc);
