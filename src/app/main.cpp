@@ -427,7 +427,8 @@ int run(const Options& opt) {
     io::GisOutputOptions saveOpts;
     std::unique_ptr<app::GisRecorder> saveRecorder;
     std::string saveElsewhere;  // the scene's folder, where it cannot be written (the outputs go to ./)
-    long saveLastFrame = 0, saveRecordedFrame = 0;  // the last frame run, and the last saveRecorder sampled
+    long saveLastFrame = 0;  // the last frame run: saveRecorder samples the multiples of saveEvery
+    const long saveEvery = windowRecordEvery(frameDt);
     // (not on the gpu device: sampling every frame would read its particles back every frame)
     if (window && terrain && !opt.gis.anyGrid() && !onGpu) {
         fs::path base(scene.path.empty() ? opt.input : scene.path);
@@ -448,13 +449,11 @@ int run(const Options& opt) {
         // kWindowRecordSeconds of simulated time, not every frame: its depth pass cost more than
         // the step (the WGS84 Jacksboro DEM at the defaults: 1.5 ms a frame against 0.5). Key o
         // records the frame it saves first.
-        const long every = windowRecordEvery(frameDt);
-        frameHooks.push_back([&, every](long f) {
+        frameHooks.push_back([&](long f) {
             saveLastFrame = f;
-            if (f % every != 0) return;
+            if (f % saveEvery != 0) return;
             gisfluid::ScopedTimer timer(sim.stageMs().results);
             saveRecorder->onFrame(f, sim);
-            saveRecordedFrame = f;
         });
     }
     auto saveOutputs = [&](const Simulation& s) -> std::string {
@@ -481,10 +480,9 @@ int run(const Options& opt) {
             files.addOutput("arrival", saveOpts.arrival, {".tif"});
             files.addOutput("extent", saveOpts.extent, {".gpkg"});
             files.check();
-            if (saveRecordedFrame != saveLastFrame) {  // the frame saved, if the sampling passed it over
-                saveRecorder->onFrame(saveLastFrame, s);
-                saveRecordedFrame = saveLastFrame;
-            }
+            // the frame saved, where the sampling passed it over (a maximum and a first time:
+            // recording a frame twice changes nothing)
+            if (saveLastFrame % saveEvery != 0) saveRecorder->onFrame(saveLastFrame, s);
             saveRecorder->writeResults(s);
             add(saveOpts.maxDepth);
             add(saveOpts.arrival);

@@ -128,7 +128,10 @@ namespace {
 /// after the candidates' sort.
 class OccupiedColumns {
 public:
-    OccupiedColumns(const std::vector<std::int64_t>& keys, std::int64_t stride) : m_keys(keys), m_stride(stride) {
+    /// @param table storage for the table (its capacity reused between calls)
+    OccupiedColumns(const std::vector<std::int64_t>& keys, std::int64_t stride, std::vector<std::int32_t>& table)
+        : m_keys(keys), m_stride(stride), m_table(table) {
+        m_table.clear();
         if (keys.empty()) return;
         std::int64_t colMin = stride, colMax = -1;
         for (std::int64_t k : keys) {
@@ -169,7 +172,7 @@ private:
     const std::vector<std::int64_t>& m_keys;
     std::int64_t m_stride;
     std::int64_t m_rowMin = 0, m_rows = 0, m_colMin = 0, m_cols = 0;
-    std::vector<std::int32_t> m_table;  // per column of the box: its index in m_keys, or -1
+    std::vector<std::int32_t>& m_table;  // per column of the box: its index in m_keys, or -1 (empty: search)
 };
 
 }  // namespace
@@ -191,11 +194,8 @@ void DepthGrid::computeSurface(const Particles& p, float particleRadius, double 
     const int ncx = m_cols * mx, ncz = m_rows * mz;  // columns over the grid's pixels
     const int reach = int(std::ceil(h / std::min(sx, sz)));
     // every particle's column and height above its own ground
-    struct Item {
-        std::int64_t key;
-        float x, z, d;
-    };
-    std::vector<Item> items;
+    std::vector<SurfaceItem>& items = m_items;
+    items.clear();
     items.reserve(p.size());
     const std::int64_t stride = std::int64_t(ncx) + 2 * reach + 2;
     auto keyOf = [&](int cx, int cz) { return (std::int64_t(cz) + reach + 1) * stride + (cx + reach + 1); };
@@ -208,9 +208,11 @@ void DepthGrid::computeSurface(const Particles& p, float particleRadius, double 
         if (!m_terrain->sample(x, z, g)) continue;
         items.push_back({keyOf(cx, cz), x, z, y - g});
     }
-    std::sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.key < b.key; });
-    std::vector<std::int64_t> keys;  // occupied columns and where their particles start
-    std::vector<std::size_t> start;
+    std::sort(items.begin(), items.end(), [](const SurfaceItem& a, const SurfaceItem& b) { return a.key < b.key; });
+    std::vector<std::int64_t>& keys = m_keys;  // occupied columns and where their particles start
+    std::vector<std::size_t>& start = m_start;
+    keys.clear();
+    start.clear();
     for (std::size_t k = 0; k < items.size(); ++k)
         if (k == 0 || items[k].key != items[k - 1].key) {
             keys.push_back(items[k].key);
@@ -223,12 +225,14 @@ void DepthGrid::computeSurface(const Particles& p, float particleRadius, double 
     // comes out sorted, and the rows above and below are that union shifted by a stride; three
     // sorted sequences merge in linear time. (Sorting the 9 x keys candidates was the pass's
     // largest cost.)
-    std::vector<std::int64_t> across;  // the union of [k - 1, k + 1]
+    std::vector<std::int64_t>& across = m_across;  // the union of [k - 1, k + 1]
+    across.clear();
     across.reserve(keys.size() * 3);
     for (std::int64_t k : keys)
         for (std::int64_t c = k - 1; c <= k + 1; ++c)
             if (across.empty() || c > across.back()) across.push_back(c);
-    std::vector<std::int64_t> cand;
+    std::vector<std::int64_t>& cand = m_cand;
+    cand.clear();
     cand.reserve(across.size() * 3);
     {
         std::size_t a = 0, b = 0, c = 0;  // indices into across - stride, across, across + stride
@@ -244,11 +248,12 @@ void DepthGrid::computeSurface(const Particles& p, float particleRadius, double 
             c += vc == v;
         }
     }
-    const OccupiedColumns occupied(keys, stride);
+    const OccupiedColumns occupied(keys, stride, m_occupiedTable);
     const CubicSplineKernel W{float(h)};
     const double V = particleVolume;
     const double extentX = double(m_cols - 1) * m_dx, extentZ = double(m_rows - 1) * m_dz;
-    std::vector<float> colDepth(cand.size(), 0.f);
+    std::vector<float>& colDepth = m_colDepth;
+    colDepth.assign(cand.size(), 0.f);
     const std::ptrdiff_t nc = std::ptrdiff_t(cand.size());
 #pragma omp parallel for schedule(dynamic, 64) if (nc >= 2048)
     for (std::ptrdiff_t c = 0; c < nc; ++c) {

@@ -400,13 +400,8 @@ std::size_t Simulation::addSource(const SourceSpec& spec, float elevation) {
         const MapFrame& fr = m_terrain->frame;
         lx = fr.localX(spec.x);
         lz = fr.localZ(spec.y);
-        // Nodes are pixel centres: the raster's footprint reaches half a cell beyond them. A
-        // source in that outer half cell (a click on the DEM's very edge) moves onto the edge node.
+        m_terrain->snapIntoPixels(lx, lz);  // a source in the outer half cell: onto the edge
         const double hx = 0.5 * m_terrain->dx(), hz = 0.5 * m_terrain->dz();
-        if (lx >= -hx && lx < 0.0) lx = 0.0;
-        if (lx > m_terrain->extentX() && lx <= m_terrain->extentX() + hx) lx = m_terrain->extentX();
-        if (lz >= -hz && lz < 0.0) lz = 0.0;
-        if (lz > m_terrain->extentZ() && lz <= m_terrain->extentZ() + hz) lz = m_terrain->extentZ();
         if (!m_terrain->inside(float(lx), float(lz))) {
             const double x0 = fr.mapX(-hx), x1 = fr.mapX(m_terrain->extentX() + hx);
             const double y0 = fr.mapY(-hz), y1 = fr.mapY(m_terrain->extentZ() + hz);
@@ -955,8 +950,7 @@ const Simulation::EmitIndex* Simulation::emitIndex(float s) {
         const Particles& p = m_particles;
         x.sorted.resize(p.size());  // (a particle count fits 32 bits: maxParticles)
         for (std::size_t i = 0; i < p.size(); ++i)
-            x.sorted[i] = {EmitIndex::key(std::int64_t(std::floor(p.x[i] / x.cell)), std::int64_t(std::floor(p.z[i] / x.cell))),
-                           std::uint32_t(i)};
+            x.sorted[i] = {x.keyAt(p.x[i], p.z[i]), std::uint32_t(i)};
         std::sort(x.sorted.begin(), x.sorted.end());
         x.fresh.clear();
         x.built = true;
@@ -1051,8 +1045,8 @@ void Simulation::columnStarts(const Emitter& e) {
             std::fill(e.columnGround.begin(), e.columnGround.end(), level);
         }
     }
-    m_columnBase = e.columnGround;
-    m_columnY = m_columnBase;
+    const std::vector<float>& base = e.columnGround;
+    m_columnY = base;
     // The particles near the nozzle: with many sources, the step's index of the particles by
     // coarse cell (emitIndex), those there when the step's emission began and those emitted
     // since; with a few, every particle is scanned. The blocking
@@ -1075,7 +1069,7 @@ void Simulation::columnStarts(const Emitter& e) {
             for (long b = b0 - 1; b <= b0 + 1; ++b) {
                 if (a < 0 || b < 0 || a >= n || b >= n) continue;
                 const std::size_t k = std::size_t(a) * std::size_t(n) + std::size_t(b);
-                if (p.y[i] < m_columnBase[k] - s) continue;
+                if (p.y[i] < base[k] - s) continue;
                 const float dx = (fa - float(a)) * s, dz = (fb - float(b)) * s, d2 = dx * dx + dz * dz;
                 if (d2 >= s2) continue;
                 m_columnY[k] = std::max(m_columnY[k], p.y[i] + std::sqrt(s2 - d2));
@@ -1085,9 +1079,8 @@ void Simulation::columnStarts(const Emitter& e) {
         for (Index i = 0; i < count; ++i) block(i);
         return;
     }
-    const auto cellOf = [&](float v) { return std::int64_t(std::floor(v / index->cell)); };
-    const std::int64_t a0 = cellOf(e.x - half - s), a1 = cellOf(e.x + half + s);
-    const std::int64_t b0 = cellOf(e.z - half - s), b1 = cellOf(e.z + half + s);
+    const std::int64_t a0 = index->cellOf(e.x - half - s), a1 = index->cellOf(e.x + half + s);
+    const std::int64_t b0 = index->cellOf(e.z - half - s), b1 = index->cellOf(e.z + half + s);
     for (std::int64_t a = a0; a <= a1; ++a)
         for (std::int64_t b = b0; b <= b1; ++b) {
             const std::uint64_t key = EmitIndex::key(a, b);
@@ -1117,11 +1110,8 @@ void Simulation::emitLayerPart(Emitter& e, std::size_t first, std::size_t count)
         const float py = m_columnY[std::size_t(k)];
         m_highestTop = std::max(m_highestTop, double(py) + s);
         const std::size_t i = p.push(e.x - half + float(a) * s, py, e.z - half + float(b) * s, 0.f, -e.exitSpeed, 0.f, t, m_nextId++);
-        if (m_emitIndex.built) {  // the next sources' columns see it (emitIndex)
-            const float c = m_emitIndex.cell;
-            m_emitIndex.fresh[EmitIndex::key(std::int64_t(std::floor(p.x[i] / c)), std::int64_t(std::floor(p.z[i] / c)))]
-                .push_back(std::uint32_t(i));
-        }
+        if (m_emitIndex.built)  // the next sources' columns see it (emitIndex)
+            m_emitIndex.fresh[m_emitIndex.keyAt(p.x[i], p.z[i])].push_back(std::uint32_t(i));
     }
     e.emittedParticles += count;
     e.emittedVolume += double(count) * particleVolume();

@@ -16,6 +16,8 @@
 #include <cstring>
 #include <map>
 #include <sstream>
+#include <unordered_map>
+#include <unordered_set>
 
 #include "gisfluid/core/Error.h"
 #include "gisfluid/io/LonLat.h"
@@ -104,13 +106,12 @@ GisRecorder::GisRecorder(const GisOutputOptions& opt, const Simulation& sim,
         throw InputError("--gauge-series " + opt.gaugeSeries + ": gauges lie on the DEM's cells; the scene has no terrain");
     if (m_terrain && !opt.gaugeSeries.empty()) {
         if (!m_grid) m_grid = std::make_unique<DepthGrid>(*m_terrain);
+        std::unordered_set<std::string> names;            // the gauges' names so far
+        std::unordered_map<std::string, int> nextCount;   // a name given again: its next count
         auto add = [&](double x, double y, std::string name, const std::string& what) {
             const MapFrame& f = m_terrain->frame;
-            const double lx = f.localX(x), lz = f.localZ(y);
-            const int col = int(std::lround(lx / double(m_terrain->dx()))), row = int(std::lround(lz / double(m_terrain->dz())));
-            if (!std::isfinite(lx) || !std::isfinite(lz) || col < 0 || row < 0 || col >= m_terrain->cols() ||
-                row >= m_terrain->rows())
-            {
+            int col, row;
+            if (!m_terrain->nearestNode(f.localX(x), f.localZ(y), col, row)) {
                 const double x0 = f.mapX(0.0), x1 = f.mapX(m_terrain->extentX()), y0 = f.mapY(0.0),
                              y1 = f.mapY(m_terrain->extentZ());
                 throw InputError(what + ": lies outside the DEM (its cells' centres span x " + fmt(std::min(x0, x1), 10) +
@@ -131,14 +132,12 @@ GisRecorder::GisRecorder(const GisOutputOptions& opt, const Simulation& sim,
             }
             g.name = name.empty() ? "gauge " + std::to_string(m_gauges.size() + 1) : name;
             // one column a gauge: a name given twice gets its count ("weir (2)"), as a CSV reader
-            // keys the columns by name
-            auto taken = [&](const std::string& n) {
-                return std::any_of(m_gauges.begin(), m_gauges.end(), [&](const Gauge& o) { return o.name == n; });
-            };
-            if (taken(g.name)) {
-                int k = 2;
-                while (taken(g.name + " (" + std::to_string(k) + ")")) ++k;
-                g.name += " (" + std::to_string(k) + ")";
+            // keys the columns by name (a set of the names and each name's next count: a layer
+            // of 10 000 gauges all named alike stays linear)
+            if (!names.insert(g.name).second) {
+                int& k = nextCount.try_emplace(g.name, 2).first->second;
+                while (!names.insert(g.name + " (" + std::to_string(k) + ")").second) ++k;
+                g.name += " (" + std::to_string(k++) + ")";
             }
             g.mapX = x;
             g.mapY = y;

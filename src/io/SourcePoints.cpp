@@ -6,7 +6,6 @@
 #include <ogr_geometry.h>
 #include <ogr_spatialref.h>
 #include <ogrsf_frmts.h>
-#include <sys/stat.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -86,16 +85,13 @@ namespace {
 /// half cell counts, as a source placed there moves onto the edge node), with its triangle's
 /// ground and its nearest node (a gauge's cell) both valid.
 bool onDem(const Heightfield& dem, double x, double y) {
-    double lx = dem.frame.localX(x), lz = dem.frame.localZ(y);
-    if (!std::isfinite(lx) || !std::isfinite(lz)) return false;
-    const double hx = 0.5 * dem.dx(), hz = 0.5 * dem.dz();
-    if (lx < -hx || lz < -hz || lx > dem.extentX() + hx || lz > dem.extentZ() + hz) return false;
-    lx = std::clamp(lx, 0.0, double(dem.extentX()));
-    lz = std::clamp(lz, 0.0, double(dem.extentZ()));
+    const double lx = dem.frame.localX(x), lz = dem.frame.localZ(y);
+    int col, row;  // the gauge's cell, as GisRecorder finds it
+    if (!dem.nearestNode(lx, lz, col, row) || !dem.nodeValid(col, row)) return false;
+    double sx = lx, sz = lz;  // the source's ground, as Simulation::addSource finds it
+    dem.snapIntoPixels(sx, sz);
     float ground;
-    if (!dem.inside(float(lx), float(lz)) || !dem.sample(float(lx), float(lz), ground)) return false;
-    const int col = int(std::lround(lx / double(dem.dx()))), row = int(std::lround(lz / double(dem.dz())));
-    return col >= 0 && row >= 0 && col < dem.cols() && row < dem.rows() && dem.nodeValid(col, row);
+    return dem.inside(float(sx), float(sz)) && dem.sample(float(sx), float(sz), ground);
 }
 
 }  // namespace
@@ -104,19 +100,17 @@ void forEachLayerPoint(const std::string& option, const std::string& path, const
                        std::size_t maxPoints, std::vector<std::string>& notes,
                        const std::function<void(const LayerPoint&)>& each) {
     const std::string what = option + " " + path;
-    // a file on this machine: OGR would answer a missing one "not a vector format", and would
-    // fetch a /vsicurl/ or http:// name over the network
-    struct stat st;
-    if (::stat(path.c_str(), &st) != 0) {
-        const int e = errno;
-        throw InputError(what + ": " + (e == ENOENT ? std::string("no such file") : std::strerror(e)));
-    }
     checkInputFile(option + " layer", path);  // a FIFO would block OGR's open; a device reads forever
     registerGdalOnce();
     QuietGdalErrors quiet;
     DatasetPtr ds(GDALDataset::FromHandle(
         GDALOpenEx(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
-    if (!ds) throw InputError(what + ": cannot be read as GIS vector data (" + gdalMessage("not a vector format GDAL/OGR knows") + ")");
+    if (!ds) {
+        // as openRaster says it: OGR alone answers a missing file "not a vector format"
+        VSIStatBufL st;
+        if (VSIStatExL(path.c_str(), &st, VSI_STAT_EXISTS_FLAG) != 0) throw InputError(what + ": no such file");
+        throw InputError(what + ": cannot be read as GIS vector data (" + gdalMessage("not a vector format GDAL/OGR knows") + ")");
+    }
     // the first layer that holds a feature
     OGRLayer* layer = nullptr;
     for (int i = 0; i < ds->GetLayerCount() && !layer; ++i) {

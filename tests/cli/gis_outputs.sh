@@ -221,8 +221,8 @@ PY
         > "$TMP/line.geojson"
     run_bad "--sources $TMP/line.geojson feature 0: is a Line String, not a point" "$UTM" --sources "$TMP/line.geojson" --frames 1
     run_bad "--sources $UTM: cannot be read as GIS vector data" "$UTM" --sources "$UTM" --frames 1
-    # a missing file is named as missing (OGR alone says "not a vector format"), and a network
-    # name is not fetched
+    # a missing file is named as missing (OGR alone says "not a vector format"), a name GDAL
+    # cannot reach too (a /vsicurl/ one on this offline machine)
     run_bad "--sources $TMP/missing.geojson: no such file" "$UTM" --sources "$TMP/missing.geojson" --frames 1
     run_bad "--gauges /vsicurl/http://example.com/g.geojson: no such file" "$UTM" \
         --gauges /vsicurl/http://example.com/g.geojson --gauge-series "$TMP/g.csv" --frames 1

@@ -109,6 +109,17 @@ private:
     std::vector<std::uint32_t> m_touched;  // per wet cell: its cell index
     std::vector<Acc> m_acc;
     std::vector<float> m_depthT, m_speedT;
+    // computeSurface's working arrays, rebuilt each call and kept for their capacity (the pass
+    // runs every recorded frame)
+    struct SurfaceItem {
+        std::int64_t key;  // the particle's column
+        float x, z, d;     // where it is, and its height above its own ground
+    };
+    std::vector<SurfaceItem> m_items;
+    std::vector<std::int64_t> m_keys, m_across, m_cand;  // occupied, their row unions, candidates
+    std::vector<std::size_t> m_start;                    // each occupied column's first item
+    std::vector<std::int32_t> m_occupiedTable;           // OccupiedColumns's table
+    std::vector<float> m_colDepth;                       // each candidate's depth
 };
 
 }  // namespace gisfluid

@@ -68,6 +68,24 @@ public:
     bool inside(float x, float z) const {
         return x >= 0.f && z >= 0.f && x <= extentX() && z <= extentZ();
     }
+    /// Nodes are pixel centres: the raster reaches half a cell beyond them. A point in that outer
+    /// half cell (a click on the DEM's very edge) moves onto the edge; any other stays (inside()
+    /// then says whether it is on the grid).
+    void snapIntoPixels(double& x, double& z) const {
+        const double hx = 0.5 * m_dx, hz = 0.5 * m_dz;
+        if (x >= -hx && x < 0.0) x = 0.0;
+        if (x > extentX() && x <= extentX() + hx) x = extentX();
+        if (z >= -hz && z < 0.0) z = 0.0;
+        if (z > extentZ() && z <= extentZ() + hz) z = extentZ();
+    }
+    /// The node nearest (x, z), the pixel the point lies in; false for a point off the pixels
+    /// (or not finite).
+    bool nearestNode(double x, double z, int& col, int& row) const {
+        if (!std::isfinite(x) || !std::isfinite(z)) return false;
+        col = int(std::lround(x / double(m_dx)));
+        row = int(std::lround(z / double(m_dz)));
+        return col >= 0 && row >= 0 && col < m_cols && row < m_rows;
+    }
 
     /// Height of the terrain surface under (x, z) by eq. (4.1): the cell (m, n) with
     /// m = floor(x / dx), n = floor(z / dz) is split along its diagonal from Ver1 = node (m, n) to

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <cmath>
 #include <limits>
 #include <memory>
 #include <string>
@@ -263,7 +264,8 @@ private:
     /// The nozzle's columns (k = a n + b), centre-most first.
     static std::vector<int> centreMostColumns(const Emitter& e);
     /// A nozzle's per-column start heights into m_columnY, at least a spacing from the water
-    /// (m_columnBase: a disc's column's own ground + s, the square nozzle's highest ground + s).
+    /// (from Emitter::columnGround: a disc's column's own ground + s, the square nozzle's highest
+    /// ground + s).
     void columnStarts(const Emitter& e);
     /// The particles by coarse cell at the start of this step's emission, for columnStarts with
     /// kEmitIndexSources or more sources (null with fewer: it scans every particle).
@@ -277,6 +279,8 @@ private:
         static std::uint64_t key(std::int64_t a, std::int64_t b) {
             return (std::uint64_t(std::uint32_t(std::int32_t(a))) << 32) | std::uint32_t(std::int32_t(b));
         }
+        std::int64_t cellOf(float v) const { return std::int64_t(std::floor(v / cell)); }
+        std::uint64_t keyAt(float x, float z) const { return key(cellOf(x), cellOf(z)); }
     };
     const EmitIndex* emitIndex(float s);
     EmitIndex m_emitIndex;
@@ -304,7 +308,7 @@ private:
     StageTimes m_ms;
     std::uint32_t m_nextId = 0;
     std::vector<std::uint8_t> m_removeMask;
-    std::vector<float> m_columnY, m_columnBase;
+    std::vector<float> m_columnY;
     std::vector<float> m_columnDepth;  // per particle, the Manning bed's column depth (columnDepths())
     ColumnDepthTable m_columnTable;    // columnDepths()'s table, kept across steps
     std::vector<float> m_columnGradX, m_columnGradZ;  // per particle, its gradient (columnPressure)
